@@ -1,0 +1,195 @@
+//! The floor map the robot has, as after SLAM: free space and room regions with the
+//! doorways between them. No room classes and no object placements.
+
+use super::rooms::RoomId;
+use bevy_ecs::prelude::Resource;
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// State of one grid cell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CellState {
+    /// Known free.
+    Free,
+    /// Wall or furniture.
+    Occupied,
+    /// Never seen.
+    Unknown,
+}
+
+/// A 2D occupancy grid in the map frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OccupancyGrid {
+    /// Map coordinates of the corner of cell (0, 0).
+    pub origin: Vec2,
+    /// Cell edge, metres.
+    pub resolution_m: f32,
+    /// Cells along x.
+    pub width: usize,
+    /// Cells along y.
+    pub height: usize,
+    /// Row-major cells, `width * height`.
+    pub cells: Vec<CellState>,
+}
+
+impl OccupancyGrid {
+    /// A grid with every cell in `state`.
+    pub fn filled(
+        origin: Vec2,
+        resolution_m: f32,
+        width: usize,
+        height: usize,
+        state: CellState,
+    ) -> Self {
+        Self {
+            origin,
+            resolution_m,
+            width,
+            height,
+            cells: vec![state; width * height],
+        }
+    }
+
+    /// The cell holding a map point, if inside the grid.
+    pub fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
+        let c = (p - self.origin) / self.resolution_m;
+        (c.x >= 0.0 && c.y >= 0.0 && (c.x as usize) < self.width && (c.y as usize) < self.height)
+            .then(|| (c.x as usize, c.y as usize))
+    }
+
+    /// The centre of a cell in map coordinates.
+    pub fn center_of(&self, x: usize, y: usize) -> Vec2 {
+        self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * self.resolution_m
+    }
+
+    /// State of a cell; outside the grid is occupied.
+    pub fn get(&self, x: usize, y: usize) -> CellState {
+        if x < self.width && y < self.height {
+            self.cells[y * self.width + x]
+        } else {
+            CellState::Occupied
+        }
+    }
+
+    /// Sets a cell (ignored outside the grid).
+    pub fn set(&mut self, x: usize, y: usize, state: CellState) {
+        if x < self.width && y < self.height {
+            self.cells[y * self.width + x] = state;
+        }
+    }
+}
+
+/// A room's region on the map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoomRegion {
+    /// Index.
+    pub id: RoomId,
+    /// Footprint polygon, counter-clockwise, map frame.
+    pub polygon: Vec<Vec2>,
+}
+
+impl RoomRegion {
+    /// Whether a map point lies inside the room (even-odd rule).
+    pub fn contains(&self, p: Vec2) -> bool {
+        let n = self.polygon.len();
+        let mut inside = false;
+        for i in 0..n {
+            let (a, b) = (self.polygon[i], self.polygon[(i + 1) % n]);
+            if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+
+    /// Centroid of the polygon's vertices.
+    pub fn centroid(&self) -> Vec2 {
+        self.polygon.iter().copied().sum::<Vec2>() / self.polygon.len().max(1) as f32
+    }
+}
+
+/// A doorway joining two rooms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Doorway {
+    /// One side.
+    pub a: RoomId,
+    /// The other side.
+    pub b: RoomId,
+    /// Centre of the opening, map frame.
+    pub center: Vec2,
+    /// Clear width, metres.
+    pub width_m: f32,
+}
+
+/// Rooms and the doorways between them.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RoomGraph {
+    /// Every room.
+    pub rooms: Vec<RoomRegion>,
+    /// Every doorway.
+    pub doorways: Vec<Doorway>,
+}
+
+impl RoomGraph {
+    /// The room holding a map point.
+    pub fn room_at(&self, p: Vec2) -> Option<RoomId> {
+        self.rooms.iter().find(|r| r.contains(p)).map(|r| r.id)
+    }
+
+    /// Rooms one doorway away from `room`.
+    pub fn neighbours(&self, room: RoomId) -> impl Iterator<Item = RoomId> + '_ {
+        self.doorways.iter().filter_map(move |d| {
+            if d.a == room {
+                Some(d.b)
+            } else if d.b == room {
+                Some(d.a)
+            } else {
+                None
+            }
+        })
+    }
+}
+
+/// The map the robot navigates by.
+#[derive(Debug, Clone, PartialEq, Resource, Serialize, Deserialize)]
+pub struct FloorMap {
+    /// Free space.
+    pub grid: OccupancyGrid,
+    /// Room regions and doorways.
+    pub rooms: RoomGraph,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn room_lookup_and_grid_cells() {
+        let square = |id, x: f32| RoomRegion {
+            id: RoomId(id),
+            polygon: vec![
+                Vec2::new(x, 0.0),
+                Vec2::new(x + 4.0, 0.0),
+                Vec2::new(x + 4.0, 4.0),
+                Vec2::new(x, 4.0),
+            ],
+        };
+        let g = RoomGraph {
+            rooms: vec![square(0, 0.0), square(1, 4.0)],
+            doorways: vec![Doorway {
+                a: RoomId(0),
+                b: RoomId(1),
+                center: Vec2::new(4.0, 2.0),
+                width_m: 0.9,
+            }],
+        };
+        assert_eq!(g.room_at(Vec2::new(1.0, 1.0)), Some(RoomId(0)));
+        assert_eq!(g.room_at(Vec2::new(5.0, 1.0)), Some(RoomId(1)));
+        assert_eq!(g.room_at(Vec2::new(9.0, 1.0)), None);
+        assert_eq!(g.neighbours(RoomId(1)).collect::<Vec<_>>(), vec![RoomId(0)]);
+        let grid = OccupancyGrid::filled(Vec2::new(-1.0, -1.0), 0.5, 10, 10, CellState::Free);
+        assert_eq!(grid.cell_of(Vec2::new(0.1, -0.9)), Some((2, 0)));
+        assert_eq!(grid.cell_of(Vec2::new(-2.0, 0.0)), None);
+        assert!(grid.center_of(2, 0).distance(Vec2::new(0.25, -0.75)) < 1e-6);
+    }
+}

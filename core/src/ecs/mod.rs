@@ -1,0 +1,27 @@
+//! The robot's world as bevy_ecs data: components on entities (the robot, objects, rooms),
+//! resources (clock, map, latest frame, mission), and messages between stages.
+//!
+//! These are the only types stages share; a plugin never calls another plugin.
+
+mod clock;
+mod map;
+mod messages;
+mod mission_state;
+mod objects;
+mod robot;
+mod rooms;
+mod search;
+mod sensing;
+
+pub use clock::MissionClock;
+pub use map::{CellState, Doorway, FloorMap, OccupancyGrid, RoomGraph, RoomRegion};
+pub use messages::{
+    Detection, FrameCaptured, MissionEnded, NavigationGoal, ObjectsObserved, SceneObserved,
+    TargetFound, ViewRequest,
+};
+pub use mission_state::{MissionOutcome, MissionStatus};
+pub use objects::{DetectedObject, ObjectId};
+pub use robot::{BaseVelocity, PanTiltLimits, PanTiltState, Robot, RobotPose};
+pub use rooms::{InspectionState, Room, RoomId, SceneBelief};
+pub use search::{SearchGoal, SurfaceBelief, TargetBelief};
+pub use sensing::{CameraIntrinsics, LatestFrame, RgbdFrame};

@@ -1,0 +1,30 @@
+//! Persistent objects in the world, fused from detections over frames.
+
+use super::rooms::RoomId;
+use crate::geometry::OrientedBox;
+use crate::taxonomy::ObjectClassId;
+use bevy_ecs::prelude::Component;
+use serde::{Deserialize, Serialize};
+
+/// Stable id of a fused object (entity ids are not stable across runs; these are).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct ObjectId(pub u32);
+
+/// An object the robot believes is in the world.
+#[derive(Debug, Clone, PartialEq, Component, Serialize, Deserialize)]
+pub struct DetectedObject {
+    /// Stable id.
+    pub id: ObjectId,
+    /// Class in the taxonomy.
+    pub class: ObjectClassId,
+    /// Box in the map frame.
+    pub bbox: OrientedBox,
+    /// Accumulated confidence in 0..1.
+    pub confidence: f32,
+    /// Frames that saw it.
+    pub observations: u32,
+    /// Mission time of the last observation, seconds.
+    pub last_seen_s: f64,
+    /// The room it stands in, once known.
+    pub room: Option<RoomId>,
+}

@@ -1,0 +1,39 @@
+//! garvey-core: the pieces every other garvey crate stands on.
+//!
+//! - [`app`]: the [`App`] around a bevy_ecs `World` and its staged `Schedule`.
+//! - [`plugin`]: the [`Plugin`] contract and the [`PluginRegistry`] that builds plugins by name.
+//! - [`ecs`]: components, resources and messages of the robot's world.
+//! - [`geometry`]: gravity-aligned oriented boxes, IoU and box-to-box distances.
+//! - [`frames`]: rigid transforms between upright-depth, upright-camera, optical, base_link, map.
+//! - [`taxonomy`]: object and scene classes, loaded from `assets/taxonomy.toml`.
+//! - [`mission`]: mission files (TOML) with errors that name file, line and column.
+//!
+//! Nothing here depends on the simulator, ONNX Runtime or ROS: those live in their own crates.
+
+pub mod app;
+pub mod ecs;
+pub mod error;
+pub mod frames;
+pub mod geometry;
+pub mod mission;
+pub mod plugin;
+pub mod safety;
+pub mod taxonomy;
+pub mod toml_error;
+
+pub use app::{App, Stage};
+pub use error::CoreError;
+pub use plugin::{Plugin, PluginRegistry};
+
+/// Everything a plugin author usually needs, in one `use`.
+pub mod prelude {
+    pub use crate::app::{App, Stage};
+    pub use crate::ecs::*;
+    pub use crate::error::CoreError;
+    pub use crate::frames::RigidTransform;
+    pub use crate::geometry::{Aabb, OrientedBox};
+    pub use crate::plugin::{Plugin, PluginRegistry, PluginSettings};
+    pub use crate::taxonomy::{ObjectClassId, SceneClassId, Taxonomy};
+    pub use bevy_ecs::prelude::*;
+    pub use glam::{Vec2, Vec3};
+}
