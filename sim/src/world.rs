@@ -1,0 +1,193 @@
+//! The plain-data description of a simulated building. Deterministic generation produces
+//! one from a seed; everything else (Rapier colliders, the ray-cast camera, ground truth,
+//! SUN RGB-D export, map drawing) reads it. No ECS, no physics types here.
+//!
+//! Frames: everything is in the map frame (x, y on the floor, z up, metres). The floor
+//! is the plane z = 0.
+
+use garvey_core::ecs::{Doorway, RoomId};
+use garvey_core::frames::{Pose2, RigidTransform};
+use garvey_core::geometry::OrientedBox;
+use garvey_core::mission::BuildingKind;
+use garvey_core::taxonomy::{ObjectClassId, SceneClassId};
+use glam::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Index of an object in [`SimWorld::objects`]; also its instance id in masks (+1, 0 = none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct SimObjectId(pub u32);
+
+/// A whole generated building.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimWorld {
+    /// The seed it was generated from.
+    pub seed: u64,
+    /// Apartment or office.
+    pub kind: BuildingKind,
+    /// Rooms with their true scene class.
+    pub rooms: Vec<RoomPlan>,
+    /// Wall segments (doorways are gaps between segments).
+    pub walls: Vec<Wall>,
+    /// Openings between rooms.
+    pub doorways: Vec<Doorway>,
+    /// Furniture, fixtures, appliances and clutter, and the targets (class kind `target`).
+    pub objects: Vec<SimObject>,
+    /// Where the robot starts (the entrance).
+    pub start: Pose2,
+    /// Ceiling height, metres.
+    pub ceiling_m: f32,
+}
+
+/// One room: an axis-aligned rectangle of floor with its true class.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoomPlan {
+    /// Index (equal to its position in [`SimWorld::rooms`]).
+    pub id: RoomId,
+    /// True scene class.
+    pub scene: SceneClassId,
+    /// Floor rectangle, min corner.
+    pub min: Vec2,
+    /// Floor rectangle, max corner.
+    pub max: Vec2,
+}
+
+impl RoomPlan {
+    /// Whether a floor point is inside.
+    pub fn contains(&self, p: Vec2) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    /// The footprint polygon, counter-clockwise.
+    pub fn polygon(&self) -> Vec<Vec2> {
+        vec![
+            self.min,
+            Vec2::new(self.max.x, self.min.y),
+            self.max,
+            Vec2::new(self.min.x, self.max.y),
+        ]
+    }
+}
+
+/// A straight wall: a box from `a` to `b` on the floor.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Wall {
+    /// One end on the floor.
+    pub a: Vec2,
+    /// The other end.
+    pub b: Vec2,
+    /// Thickness, metres.
+    pub thickness_m: f32,
+    /// Height, metres.
+    pub height_m: f32,
+    /// Surface.
+    pub material: Material,
+}
+
+impl Wall {
+    /// The wall as a gravity-aligned box.
+    pub fn as_box(&self) -> OrientedBox {
+        let d = self.b - self.a;
+        let mid = (self.a + self.b) * 0.5;
+        OrientedBox::new(
+            mid.extend(self.height_m * 0.5),
+            Vec3::new(d.length(), self.thickness_m, self.height_m),
+            d.y.atan2(d.x),
+        )
+    }
+}
+
+/// A simulated object: its class, its ground-truth box, and the primitives it is built of.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimObject {
+    /// Index in [`SimWorld::objects`].
+    pub id: SimObjectId,
+    /// Class in the taxonomy.
+    pub class: ObjectClassId,
+    /// The room it stands in.
+    pub room: RoomId,
+    /// Ground-truth amodal box in the map frame (what SUN RGB-D would label).
+    pub bbox: OrientedBox,
+    /// The primitives, in the map frame, that colliders and the renderer use.
+    pub parts: Vec<Part>,
+    /// Height of the top surface small things can lie on, when it is a support.
+    pub support_top_m: Option<f32>,
+    /// The object it lies on (targets and clutter on tables, ...).
+    pub on: Option<SimObjectId>,
+}
+
+/// One primitive of an object.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Part {
+    /// Shape in its own frame.
+    pub shape: PartShape,
+    /// map_from_part: where the shape sits.
+    pub pose: RigidTransform,
+    /// Surface appearance.
+    pub material: Material,
+}
+
+/// Primitive shapes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum PartShape {
+    /// A box with these half-extents.
+    Cuboid {
+        /// Half-extents, metres.
+        half_extents: Vec3,
+    },
+    /// A cylinder along its z axis.
+    Cylinder {
+        /// Radius, metres.
+        radius: f32,
+        /// Half the height, metres.
+        half_height: f32,
+    },
+}
+
+/// How a surface looks to the RGB camera.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Material {
+    /// Base colour, linear RGB 0..1.
+    pub albedo: [f32; 3],
+    /// Procedural texture on top of the albedo.
+    pub texture: Texture,
+}
+
+/// Procedural textures, so a detector must learn shape rather than one colour per class.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Texture {
+    /// Flat colour.
+    Plain,
+    /// Stripes along the part's x axis with this period, metres (wood grain, fabric).
+    Stripes {
+        /// Period, metres.
+        period_m: f32,
+        /// Brightness swing, 0..1.
+        contrast: f32,
+    },
+    /// A checker (tiles) with this cell size, metres.
+    Checker {
+        /// Cell size, metres.
+        cell_m: f32,
+        /// Brightness swing, 0..1.
+        contrast: f32,
+    },
+    /// Value noise with this feature size, metres.
+    Noise {
+        /// Feature size, metres.
+        scale_m: f32,
+        /// Brightness swing, 0..1.
+        contrast: f32,
+    },
+}
+
+impl SimWorld {
+    /// The room holding a floor point.
+    pub fn room_at(&self, p: Vec2) -> Option<&RoomPlan> {
+        self.rooms.iter().find(|r| r.contains(p))
+    }
+
+    /// The object with this id.
+    pub fn object(&self, id: SimObjectId) -> &SimObject {
+        &self.objects[id.0 as usize]
+    }
+}

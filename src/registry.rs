@@ -1,0 +1,12 @@
+//! The plugin registry of the `garvey` binary: every plugin crate registers its plugins
+//! here under their roles, so mission files can select them by name.
+
+use garvey_core::PluginRegistry;
+
+/// A registry holding every plugin this binary ships.
+pub fn plugins() -> PluginRegistry {
+    #[allow(unused_mut)]
+    let mut registry = PluginRegistry::new();
+    // Each plugin crate adds one line here: `garvey_<crate>::register(&mut registry);`
+    registry
+}
