@@ -8,6 +8,7 @@ pub enum CliError {
     /// Bad input: a malformed file, unknown name, missing model. Exit 2.
     BadInput(anyhow::Error),
     /// The command ran but its goal was not met (target not found, accuracy too low). Exit 1.
+    #[allow(dead_code)] // constructed by the mission and evaluation commands as they land
     GoalFailed(String),
 }
 
