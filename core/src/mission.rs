@@ -23,7 +23,8 @@
 //! time_s = 600
 //! ```
 
-use crate::ecs::PanTiltLimits;
+use crate::app::App;
+use crate::ecs::{MissionClock, PanTiltLimits, SearchGoal};
 use crate::error::CoreError;
 use crate::plugin::{PluginRegistry, PluginSettings};
 use crate::safety::SafetyLimits;
@@ -390,6 +391,85 @@ impl Mission {
     }
 }
 
+/// The plugin slots a mission fills, in build order, with the plugin each gets when the
+/// mission file does not say. `None`: the slot stays empty unless the file names one.
+pub const PLUGIN_SLOTS: [(&str, Option<&str>); 6] = [
+    ("world", Some("sim")),
+    ("perception", Some("onnx")),
+    ("scene", Some("soor")),
+    ("planner", Some("indirect")),
+    ("viewpoint", Some("nbv")),
+    ("record", None),
+];
+
+/// The mission being run, as a resource: every plugin's `build` and systems read the
+/// building, seed, target, budget and events from here rather than from their own files.
+#[derive(Debug, Clone, bevy_ecs::prelude::Resource)]
+pub struct ActiveMission {
+    /// The parsed file.
+    pub file: MissionFile,
+    /// The seed in force (the file's, or `--seed`).
+    pub seed: u64,
+    /// Where the file came from.
+    pub origin: String,
+}
+
+impl Mission {
+    /// Builds an [`App`] for this mission: the mission, taxonomy, safety limits, clock and
+    /// search goal as resources, then one plugin per slot in [`PLUGIN_SLOTS`] order, then
+    /// any extra slots the file names, alphabetically.
+    pub fn build_app(
+        &self,
+        taxonomy: Taxonomy,
+        registry: &PluginRegistry,
+        seed: u64,
+    ) -> Result<App, CoreError> {
+        let target = taxonomy
+            .object_id(self.file.target.class.get_ref())
+            .map_err(|e| {
+                config_error_at(
+                    &self.origin,
+                    &self.text,
+                    self.file.target.class.span().start,
+                    e.to_string(),
+                )
+            })?;
+        let mut app = App::new();
+        let dt_s = (1.0 / self.file.robot.camera.rate_hz as f64).clamp(0.01, 1.0);
+        app.insert_resource(taxonomy)
+            .insert_resource(self.file.robot.safety)
+            .insert_resource(MissionClock::with_step(dt_s))
+            .insert_resource(SearchGoal {
+                target,
+                confirm_confidence: self.file.target.confirm_confidence,
+            })
+            .insert_resource(ActiveMission {
+                file: self.file.clone(),
+                seed,
+                origin: self.origin.clone(),
+            });
+        let mut roles: Vec<(String, Option<String>)> = PLUGIN_SLOTS
+            .iter()
+            .map(|(r, d)| (r.to_string(), d.map(str::to_string)))
+            .collect();
+        for role in self.file.plugins.keys() {
+            if !roles.iter().any(|(r, _)| r == role) {
+                roles.push((role.clone(), None));
+            }
+        }
+        for (role, default) in roles {
+            let settings = match (self.file.plugins.get(&role), default) {
+                (Some(choice), _) => self.plugin_settings_spanned(&role, choice),
+                (None, Some(d)) => PluginSettings::empty(&role, &d),
+                (None, None) => continue,
+            };
+            let plugin = registry.build(&settings)?;
+            app.add_boxed_plugin(plugin)?;
+        }
+        Ok(app)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -533,6 +613,29 @@ duration_s = 2
             .unwrap_err()
             .to_string();
         assert!(err.contains("horizn"), "{err}");
+    }
+
+    #[test]
+    fn build_app_fills_slots_in_order_with_defaults() {
+        let mut r = registry();
+        for (role, name) in [
+            ("world", "sim"),
+            ("scene", "soor"),
+            ("viewpoint", "nbv"),
+            ("extra", "thing"),
+        ] {
+            r.register(role, name, move |_| Ok(Box::new(Nop(name))));
+        }
+        let text = GOOD.replace("[budget]", "[plugins.extra]\nuse = \"thing\"\n\n[budget]");
+        let m = Mission::from_toml_str(&text, "good.toml").unwrap();
+        let app = m.build_app(Taxonomy::embedded(), &r, 42).unwrap();
+        assert_eq!(
+            app.plugin_names(),
+            ["sim", "oracle", "soor", "indirect", "nbv", "thing"]
+        );
+        assert_eq!(app.world.resource::<ActiveMission>().seed, 42);
+        let goal = app.world.resource::<SearchGoal>();
+        assert_eq!(Taxonomy::embedded().object_name(goal.target), "keys");
     }
 
     #[test]
