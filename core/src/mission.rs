@@ -101,6 +101,19 @@ pub struct WorldSection {
     /// A taxonomy other than the embedded one.
     #[serde(default)]
     pub taxonomy: Option<PathBuf>,
+    /// Clutter multiplier: 0 = bare furniture, 1 = typical, 3 = very cluttered.
+    #[serde(default = "default_clutter")]
+    pub clutter: f32,
+    /// Put the target in a room of this scene class (instead of by the placement table).
+    #[serde(default)]
+    pub target_scene: Option<Spanned<String>>,
+    /// Wall off the doorways of rooms of these scene classes (for unreachable targets).
+    #[serde(default)]
+    pub closed_scenes: Vec<Spanned<String>>,
+}
+
+fn default_clutter() -> f32 {
+    1.0
 }
 
 /// `[robot]`.
@@ -303,7 +316,13 @@ impl Mission {
         taxonomy
             .object_id(target.get_ref())
             .map_err(|e| at(target.span(), e.to_string()))?;
-        for scene in &self.file.world.scenes {
+        let w = &self.file.world;
+        for scene in w
+            .scenes
+            .iter()
+            .chain(&w.closed_scenes)
+            .chain(&w.target_scene)
+        {
             taxonomy
                 .scene_id(scene.get_ref())
                 .map_err(|e| at(scene.span(), e.to_string()))?;
@@ -325,6 +344,12 @@ impl Mission {
             return Err(self.invalid(
                 "budget.distance_m",
                 format!("must be a positive number of metres, got {d}"),
+            ));
+        }
+        if !(w.clutter.is_finite() && (0.0..=5.0).contains(&w.clutter)) {
+            return Err(self.invalid(
+                "world.clutter",
+                format!("must be within 0..5, got {}", w.clutter),
             ));
         }
         let c = &self.file.robot.camera;
