@@ -6,6 +6,7 @@
 //!   budget runs out, reporting progress.
 //! - [`report`]: the summary and `report.json`.
 
+pub mod plots;
 pub mod report;
 pub mod runner;
 pub mod trace;

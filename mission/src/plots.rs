@@ -1,0 +1,320 @@
+//! The report's time plots: `beliefs.png` (each visited room's scene belief over time) and
+//! `target.png` (the probability of the target per room over time), drawn with plotters.
+
+use crate::report::MissionReport;
+use garvey_core::taxonomy::Taxonomy;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Once;
+
+/// DejaVu Sans, embedded so plotting needs nothing installed.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+const FONT_NAME: &str = "sans-serif";
+
+/// Why a plot could not be drawn.
+#[derive(Debug, thiserror::Error)]
+#[error("drawing {path}: {message}")]
+pub struct PlotError {
+    /// The output file.
+    pub path: String,
+    /// What went wrong.
+    pub message: String,
+}
+
+fn ensure_font() {
+    static REGISTER: Once = Once::new();
+    REGISTER.call_once(|| {
+        // A font that fails to load leaves plotters' text drawing to report it per call.
+        let _ = register_font(FONT_NAME, FontStyle::Normal, FONT);
+    });
+}
+
+/// A palette of distinguishable line colours.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// Draws `beliefs.png`: one panel per room that received evidence, with the probability
+/// over time of the room's true class and of the (at most four) classes that were ever
+/// most probable.
+pub fn draw_beliefs(
+    report: &MissionReport,
+    taxonomy: &Taxonomy,
+    path: &Path,
+) -> Result<(), PlotError> {
+    ensure_font();
+    let err = |m: String| PlotError {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let mut per_room: BTreeMap<u16, Vec<(f64, &Vec<f32>)>> = BTreeMap::new();
+    for b in &report.trace.beliefs {
+        per_room
+            .entry(b.room)
+            .or_default()
+            .push((b.time_s, &b.probabilities));
+    }
+    let panels = per_room.len().max(1);
+    let cols = panels.min(2);
+    let rows = panels.div_ceil(cols);
+    let root = BitMapBackend::new(path, (760 * cols as u32, 300 * rows as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    if per_room.is_empty() {
+        root.draw(&Text::new(
+            "no room received scene evidence",
+            (40, 140),
+            (FONT_NAME, 22).into_font(),
+        ))
+        .map_err(|e| err(e.to_string()))?;
+        return root.present().map_err(|e| err(e.to_string()));
+    }
+    let t_end = report.time_s.max(1.0);
+    for (area, (room, series)) in root.split_evenly((rows, cols)).iter().zip(&per_room) {
+        let truth = report
+            .rooms
+            .iter()
+            .find(|r| r.id == *room)
+            .and_then(|r| r.true_class.clone());
+        // Classes worth drawing: the true one and every class that was top-1 at some time.
+        let mut classes: Vec<usize> = Vec::new();
+        if let Some(t) = truth.as_deref().and_then(|t| taxonomy.scene_id(t).ok()) {
+            classes.push(t.0 as usize);
+        }
+        for (_, p) in series {
+            let top = p
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .map(|(i, _)| i)
+                .unwrap_or(0);
+            if !classes.contains(&top) && classes.len() < 5 {
+                classes.push(top);
+            }
+        }
+        let title = format!("room {room} (true: {})", truth.as_deref().unwrap_or("?"));
+        let mut chart = ChartBuilder::on(area)
+            .caption(title, (FONT_NAME, 18))
+            .margin(10)
+            .x_label_area_size(32)
+            .y_label_area_size(44)
+            .build_cartesian_2d(0.0..t_end, 0.0f32..1.0f32)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("mission time (s)")
+            .y_desc("P(class)")
+            .label_style((FONT_NAME, 13))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        for (k, class) in classes.iter().enumerate() {
+            let colour = PALETTE[k % PALETTE.len()];
+            let name = taxonomy.scenes()[*class].clone();
+            let is_true = truth.as_deref() == Some(name.as_str());
+            let label = if is_true {
+                format!("{name} (true)")
+            } else {
+                name
+            };
+            let points: Vec<(f64, f32)> = series.iter().map(|(t, p)| (*t, p[*class])).collect();
+            let width = if is_true { 3 } else { 2 };
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(width)))
+                .map_err(|e| err(e.to_string()))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT_NAME, 13))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))
+}
+
+/// Draws `target.png`: the probability that the target is in each room, over time, with
+/// the moment it was found marked.
+pub fn draw_target(report: &MissionReport, path: &Path) -> Result<(), PlotError> {
+    ensure_font();
+    let err = |m: String| PlotError {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let root = BitMapBackend::new(path, (1000, 480)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+    let mut per_room: BTreeMap<u16, Vec<(f64, f32)>> = BTreeMap::new();
+    for s in &report.trace.samples {
+        for (room, p) in &s.target_rooms {
+            per_room.entry(*room).or_default().push((s.time_s, *p));
+        }
+    }
+    let t_end = report.time_s.max(1.0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("P({} in room) over time", report.target),
+            (FONT_NAME, 20),
+        )
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0.0..t_end, 0.0f32..1.0f32)
+        .map_err(|e| err(e.to_string()))?;
+    chart
+        .configure_mesh()
+        .x_desc("mission time (s)")
+        .y_desc("probability")
+        .label_style((FONT_NAME, 14))
+        .draw()
+        .map_err(|e| err(e.to_string()))?;
+    for (k, (room, points)) in per_room.iter().enumerate() {
+        let colour = PALETTE[k % PALETTE.len()];
+        let class = report
+            .rooms
+            .iter()
+            .find(|r| r.id == *room)
+            .and_then(|r| r.true_class.clone())
+            .unwrap_or_default();
+        chart
+            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
+            .map_err(|e| err(e.to_string()))?
+            .label(format!("room {room} {class}"))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
+            });
+    }
+    if let Some(f) = report.found_at {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(f.time_s, 0.0), (f.time_s, 1.0)],
+                BLACK.stroke_width(2),
+            )))
+            .map_err(|e| err(e.to_string()))?
+            .label("found")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(2)));
+    }
+    if !per_room.is_empty() || report.found_at.is_some() {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT_NAME, 13))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    root.present().map_err(|e| err(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::{MissionReport, RoomSummary, WallClock};
+    use crate::trace::{BeliefSample, FoundAt, MissionTrace, TraceSample};
+    use garvey_core::ecs::MissionOutcome;
+    use garvey_core::frames::Pose2;
+
+    /// A small synthetic report: two rooms, beliefs converging, target found at 40 s.
+    pub(crate) fn synthetic_report() -> MissionReport {
+        let mut trace = MissionTrace::default();
+        for i in 0..50 {
+            let t = i as f64;
+            let mut p = vec![0.01f32; 21];
+            p[12] = 0.2 + 0.6 * (i as f32 / 50.0);
+            p[0] = 0.3 - 0.2 * (i as f32 / 50.0);
+            trace.beliefs.push(BeliefSample {
+                time_s: t,
+                room: 0,
+                probabilities: p.clone(),
+            });
+            p.swap(12, 2);
+            trace.beliefs.push(BeliefSample {
+                time_s: t,
+                room: 1,
+                probabilities: p,
+            });
+            trace.samples.push(TraceSample {
+                time_s: t,
+                pose: Pose2::new(t as f32 * 0.1, 1.0, 0.0),
+                pan_rad: 0.0,
+                tilt_rad: -0.2,
+                distance_m: t * 0.1,
+                room: Some(0),
+                target_rooms: [(0, 0.3 + 0.01 * i as f32), (1, 0.6 - 0.01 * i as f32)]
+                    .into_iter()
+                    .collect(),
+                objects: i,
+                linear_mps: 0.3,
+                stop_reason: None,
+            });
+        }
+        trace.found = Some(FoundAt {
+            time_s: 40.0,
+            position: [1.0, 2.0, 0.8],
+            confidence: 0.9,
+        });
+        MissionReport {
+            scenario: "synthetic".into(),
+            seed: 1,
+            target: "keys".into(),
+            outcome: MissionOutcome::Found { time_s: 40.0 },
+            found: true,
+            time_s: 49.0,
+            path_m: 4.9,
+            collisions: 0,
+            rooms: vec![
+                RoomSummary {
+                    id: 0,
+                    true_class: Some("kitchen".into()),
+                    believed_class: Some("kitchen".into()),
+                    confidence: 0.8,
+                    frames: 50,
+                },
+                RoomSummary {
+                    id: 1,
+                    true_class: Some("living_room".into()),
+                    believed_class: Some("living_room".into()),
+                    confidence: 0.8,
+                    frames: 50,
+                },
+            ],
+            room_accuracy: Some(1.0),
+            objects: vec![],
+            target_position: Some([1.0, 2.0, 0.8]),
+            found_at: trace.found,
+            pass: vec![],
+            passed: true,
+            wall: WallClock::default(),
+            trace,
+        }
+    }
+
+    #[test]
+    fn plots_are_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let report = synthetic_report();
+        let taxonomy = Taxonomy::embedded();
+        draw_beliefs(&report, &taxonomy, &dir.path().join("beliefs.png")).unwrap();
+        draw_target(&report, &dir.path().join("target.png")).unwrap();
+        for f in ["beliefs.png", "target.png"] {
+            let bytes = std::fs::read(dir.path().join(f)).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG", "{f} is a PNG");
+            assert!(bytes.len() > 5_000, "{f} has content");
+        }
+    }
+}
