@@ -1,0 +1,319 @@
+//! Fusion of per-frame detections into persistent objects: class-gated association on
+//! 3D IoU or centre distance, confidence accumulated as a noisy-or of detection scores,
+//! score-weighted box averaging, and removal of objects that were never confirmed and
+//! have not been seen for a while (false positives and label flips fade out; confirmed
+//! objects stay, since furniture does not walk away).
+
+use garvey_core::ecs::ObjectId;
+use garvey_core::geometry::OrientedBox;
+use garvey_core::taxonomy::ObjectClassId;
+use serde::{Deserialize, Serialize};
+use std::f32::consts::PI;
+
+/// Association and confirmation rules.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FusionConfig {
+    /// A detection matches an object of its class at this 3D IoU or more...
+    pub min_iou: f32,
+    /// ...or when the centres are at most this far apart, metres.
+    pub max_center_distance_m: f32,
+    /// Observations needed to confirm an object.
+    pub confirm_observations: u32,
+    /// Confidence needed to confirm an object.
+    pub confirm_confidence: f32,
+    /// Unconfirmed objects not seen for this long are removed, seconds.
+    pub stale_after_s: f64,
+    /// Weight of a new observation's box against the running average, 0..1 (at most;
+    /// early observations weigh more, so the box settles quickly).
+    pub max_box_update: f32,
+}
+
+impl Default for FusionConfig {
+    fn default() -> Self {
+        Self {
+            min_iou: 0.1,
+            max_center_distance_m: 0.5,
+            confirm_observations: 2,
+            confirm_confidence: 0.6,
+            stale_after_s: 5.0,
+            max_box_update: 0.5,
+        }
+    }
+}
+
+/// One detection as fusion sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FusionInput {
+    /// Class.
+    pub class: ObjectClassId,
+    /// Score, 0..1.
+    pub score: f32,
+    /// Box in the map.
+    pub bbox: OrientedBox,
+}
+
+/// A fused object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrackedObject {
+    /// Stable id.
+    pub id: ObjectId,
+    /// Class.
+    pub class: ObjectClassId,
+    /// Fused box, map frame.
+    pub bbox: OrientedBox,
+    /// Noisy-or of the detection scores, 0..1.
+    pub confidence: f32,
+    /// Frames that saw it.
+    pub observations: u32,
+    /// First and last observation, mission seconds.
+    pub first_seen_s: f64,
+    /// Last observation, mission seconds.
+    pub last_seen_s: f64,
+    /// Confirmed objects are never removed as stale.
+    pub confirmed: bool,
+}
+
+/// What one update changed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FusionUpdate {
+    /// Objects created this frame.
+    pub created: Vec<ObjectId>,
+    /// Objects matched and updated this frame.
+    pub updated: Vec<ObjectId>,
+    /// Objects removed as stale.
+    pub removed: Vec<ObjectId>,
+    /// For each input detection, the object it went into.
+    pub assignment: Vec<ObjectId>,
+}
+
+/// The set of fused objects.
+#[derive(Debug, Clone, Default)]
+pub struct ObjectFusion {
+    /// Rules.
+    pub config: FusionConfig,
+    objects: Vec<TrackedObject>,
+    next_id: u32,
+}
+
+/// The yaw equivalent to `yaw` (modulo pi, since a box turned by half a turn is the same
+/// box) that is nearest to `reference`.
+fn nearest_equivalent_yaw(yaw: f32, reference: f32) -> f32 {
+    let d = (yaw - reference + PI / 2.0).rem_euclid(PI) - PI / 2.0;
+    reference + d
+}
+
+impl ObjectFusion {
+    /// Empty, with these rules.
+    pub fn new(config: FusionConfig) -> Self {
+        Self {
+            config,
+            objects: Vec::new(),
+            next_id: 0,
+        }
+    }
+
+    /// The objects, in creation order.
+    pub fn objects(&self) -> &[TrackedObject] {
+        &self.objects
+    }
+
+    /// The object with this id.
+    pub fn get(&self, id: ObjectId) -> Option<&TrackedObject> {
+        self.objects.iter().find(|o| o.id == id)
+    }
+
+    fn gate(&self, o: &TrackedObject, d: &FusionInput) -> Option<f32> {
+        if o.class != d.class {
+            return None;
+        }
+        let iou = o.bbox.iou(&d.bbox);
+        let dist = o.bbox.center_distance(&d.bbox);
+        // Big objects get a proportionally wider gate: half their footprint diagonal.
+        let reach = self
+            .config
+            .max_center_distance_m
+            .max(0.5 * o.bbox.half_extents.truncate().length());
+        if iou >= self.config.min_iou || dist <= reach {
+            // Higher is better: IoU first, then closeness.
+            Some(iou + 1.0 / (1.0 + dist))
+        } else {
+            None
+        }
+    }
+
+    /// Fuses one frame's detections at `stamp_s`, then removes stale unconfirmed objects.
+    pub fn update(&mut self, stamp_s: f64, detections: &[FusionInput]) -> FusionUpdate {
+        let mut result = FusionUpdate {
+            assignment: vec![ObjectId(u32::MAX); detections.len()],
+            ..Default::default()
+        };
+        // Candidate pairs, best first; greedy one-to-one matching.
+        let mut pairs: Vec<(f32, usize, usize)> = Vec::new();
+        for (di, d) in detections.iter().enumerate() {
+            if !d.bbox.is_valid() || !d.score.is_finite() {
+                continue;
+            }
+            for (oi, o) in self.objects.iter().enumerate() {
+                if let Some(s) = self.gate(o, d) {
+                    pairs.push((s, di, oi));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        let mut det_used = vec![false; detections.len()];
+        let mut obj_used = vec![false; self.objects.len()];
+        for (_, di, oi) in pairs {
+            if det_used[di] || obj_used[oi] {
+                continue;
+            }
+            det_used[di] = true;
+            obj_used[oi] = true;
+            let d = &detections[di];
+            let cfg = self.config;
+            let o = &mut self.objects[oi];
+            let w = (d.score / (o.observations as f32 + d.score)).min(cfg.max_box_update);
+            let yaw = nearest_equivalent_yaw(d.bbox.yaw, o.bbox.yaw);
+            // A box turned by 90° with swapped extents is the same box: compare both.
+            let (he, yaw) = {
+                let swapped = glam::Vec3::new(
+                    d.bbox.half_extents.y,
+                    d.bbox.half_extents.x,
+                    d.bbox.half_extents.z,
+                );
+                let alt = nearest_equivalent_yaw(d.bbox.yaw + PI / 2.0, o.bbox.yaw);
+                if (alt - o.bbox.yaw).abs() < (yaw - o.bbox.yaw).abs() {
+                    (swapped, alt)
+                } else {
+                    (d.bbox.half_extents, yaw)
+                }
+            };
+            o.bbox.center = o.bbox.center.lerp(d.bbox.center, w);
+            o.bbox.half_extents = o.bbox.half_extents.lerp(he, w);
+            o.bbox.yaw += (yaw - o.bbox.yaw) * w;
+            o.confidence = 1.0 - (1.0 - o.confidence) * (1.0 - d.score.clamp(0.0, 1.0));
+            o.observations += 1;
+            o.last_seen_s = stamp_s;
+            o.confirmed |= o.observations >= cfg.confirm_observations
+                && o.confidence >= cfg.confirm_confidence;
+            result.updated.push(o.id);
+            result.assignment[di] = o.id;
+        }
+        for (di, d) in detections.iter().enumerate() {
+            if det_used[di] || !d.bbox.is_valid() || !d.score.is_finite() {
+                continue;
+            }
+            let id = ObjectId(self.next_id);
+            self.next_id += 1;
+            let confidence = d.score.clamp(0.0, 1.0);
+            self.objects.push(TrackedObject {
+                id,
+                class: d.class,
+                bbox: d.bbox,
+                confidence,
+                observations: 1,
+                first_seen_s: stamp_s,
+                last_seen_s: stamp_s,
+                confirmed: 1 >= self.config.confirm_observations
+                    && confidence >= self.config.confirm_confidence,
+            });
+            result.created.push(id);
+            result.assignment[di] = id;
+        }
+        let stale = self.config.stale_after_s;
+        self.objects.retain(|o| {
+            let keep = o.confirmed || stamp_s - o.last_seen_s <= stale;
+            if !keep {
+                result.removed.push(o.id);
+            }
+            keep
+        });
+        result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    fn det(class: u16, x: f32, score: f32) -> FusionInput {
+        FusionInput {
+            class: ObjectClassId(class),
+            score,
+            bbox: OrientedBox::new(Vec3::new(x, 0.0, 0.4), Vec3::new(1.0, 0.6, 0.8), 0.0),
+        }
+    }
+
+    #[test]
+    fn repeated_detections_fuse_into_one_confirmed_object() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        let u = f.update(0.0, &[det(1, 2.0, 0.5)]);
+        assert_eq!(u.created.len(), 1);
+        assert!(!f.objects()[0].confirmed);
+        let u = f.update(0.2, &[det(1, 2.1, 0.5)]);
+        assert_eq!(u.created.len(), 0);
+        assert_eq!(u.updated, vec![ObjectId(0)]);
+        let o = &f.objects()[0];
+        assert_eq!(o.observations, 2);
+        assert!((o.confidence - 0.75).abs() < 1e-6);
+        assert!(o.confirmed);
+        assert!(o.bbox.center.x > 2.0 && o.bbox.center.x < 2.1);
+        // Confirmed objects survive long absences.
+        f.update(100.0, &[]);
+        assert_eq!(f.objects().len(), 1);
+    }
+
+    #[test]
+    fn classes_gate_the_association_and_unconfirmed_objects_go_stale() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        f.update(0.0, &[det(1, 2.0, 0.9), det(2, 2.0, 0.3)]);
+        assert_eq!(f.objects().len(), 2);
+        f.update(1.0, &[det(1, 2.0, 0.9)]);
+        let u = f.update(10.0, &[]);
+        assert_eq!(u.removed, vec![ObjectId(1)]);
+        assert_eq!(f.objects().len(), 1);
+        assert_eq!(f.objects()[0].class, ObjectClassId(1));
+    }
+
+    #[test]
+    fn far_detections_make_new_objects_and_matching_is_one_to_one() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        f.update(0.0, &[det(3, 0.0, 0.9), det(3, 5.0, 0.9)]);
+        // Two detections near the first object: only one may take it.
+        let u = f.update(0.1, &[det(3, 0.05, 0.9), det(3, 0.1, 0.9)]);
+        assert_eq!(u.updated.len(), 1);
+        assert_eq!(u.created.len(), 1);
+        assert_eq!(u.assignment[0], ObjectId(0));
+        assert_eq!(f.objects().len(), 3);
+    }
+
+    #[test]
+    fn half_turned_and_quarter_turned_boxes_average_without_spinning() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        let mut a = det(1, 0.0, 0.9);
+        a.bbox.yaw = 0.1;
+        f.update(0.0, &[a]);
+        let mut b = a;
+        b.bbox.yaw = 0.1 + PI; // the same box
+        f.update(0.1, &[b]);
+        assert!((f.objects()[0].bbox.yaw - 0.1).abs() < 1e-5);
+        let mut c = a;
+        c.bbox.yaw = 0.1 + PI / 2.0;
+        c.bbox.half_extents = Vec3::new(0.3, 0.5, 0.4); // swapped: the same box again
+        f.update(0.2, &[c]);
+        let o = &f.objects()[0];
+        assert!((o.bbox.yaw - 0.1).abs() < 1e-4, "{o:?}");
+        assert!((o.bbox.half_extents - Vec3::new(0.5, 0.3, 0.4)).length() < 1e-4);
+    }
+
+    #[test]
+    fn invalid_boxes_are_ignored() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        let mut d = det(1, 0.0, 0.9);
+        d.bbox.center.x = f32::NAN;
+        let u = f.update(0.0, &[d]);
+        assert!(f.objects().is_empty());
+        assert_eq!(u.assignment, vec![ObjectId(u32::MAX)]);
+    }
+}

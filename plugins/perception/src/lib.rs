@@ -1,0 +1,20 @@
+//! garvey-perception: from an RGB-D frame to persistent objects in the world.
+//!
+//! The pipeline of the thesis: 2D proposals (a Faster R-CNN exported to ONNX) ->
+//! frustum point clouds -> Frustum PointNet v1 amodal 3D boxes -> association across
+//! frames into [`garvey_core::ecs::DetectedObject`] entities. An oracle detector built
+//! from simulator ground truth stands in for the networks in fast scenario tests.
+//!
+//! Pure modules (no ECS): [`image_prep`], [`proposals`], [`frustum`], [`box_decode`], [`oracle`],
+//! [`fusion`]. The [`detector::Detector`] trait is what the plugin runs.
+
+pub mod box_decode;
+pub mod detector;
+pub mod error;
+pub mod frustum;
+pub mod fusion;
+pub mod image_prep;
+pub mod oracle;
+pub mod proposals;
+
+pub use error::PerceptionError;
