@@ -1,0 +1,333 @@
+//! A model loaded together with its sidecar, and the check that they agree.
+//!
+//! The check is a pure function over a [`GraphSignature`] (names, element types and
+//! shapes of the graph's inputs and outputs, as ONNX Runtime reports them) so it can be
+//! tested without a runtime. A sidecar must describe every graph input and output, with
+//! the same element type and rank; a fixed size in the sidecar must be the same fixed size
+//! in the graph, and a symbolic size must be dynamic there.
+
+use crate::error::OnnxError;
+use crate::runtime;
+use crate::sidecar::{Dim, ElementType, ModelSidecar, TensorSpec};
+use ort::session::Session;
+use ort::value::ValueType;
+use std::path::{Path, PathBuf};
+
+/// One graph input or output as the graph declares it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TensorSignature {
+    /// Name.
+    pub name: String,
+    /// Element type, `Err(name)` for a type the sidecar cannot express.
+    pub dtype: Result<ElementType, String>,
+    /// Sizes, `-1` where dynamic. `None` for a non-tensor value.
+    pub shape: Option<Vec<i64>>,
+}
+
+/// A graph's inputs and outputs.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GraphSignature {
+    /// Inputs in graph order.
+    pub inputs: Vec<TensorSignature>,
+    /// Outputs in graph order.
+    pub outputs: Vec<TensorSignature>,
+}
+
+impl GraphSignature {
+    /// Reads the signature of a loaded session.
+    pub fn of(session: &Session) -> Self {
+        let conv = |o: &ort::value::Outlet| signature(o.name(), o.dtype());
+        Self {
+            inputs: session.inputs().iter().map(conv).collect(),
+            outputs: session.outputs().iter().map(conv).collect(),
+        }
+    }
+
+    /// Every disagreement between this graph and a sidecar, empty when they agree.
+    pub fn mismatches(&self, sidecar: &ModelSidecar) -> Vec<String> {
+        let mut problems = Vec::new();
+        compare("input", &self.inputs, &sidecar.inputs, &mut problems);
+        compare("output", &self.outputs, &sidecar.outputs, &mut problems);
+        problems
+    }
+}
+
+fn signature(name: &str, dtype: &ValueType) -> TensorSignature {
+    use ort::value::TensorElementType as T;
+    match dtype {
+        ValueType::Tensor { ty, shape, .. } => TensorSignature {
+            name: name.into(),
+            dtype: match ty {
+                T::Float32 => Ok(ElementType::Float32),
+                T::Float64 => Ok(ElementType::Float64),
+                T::Float16 => Ok(ElementType::Float16),
+                T::Int64 => Ok(ElementType::Int64),
+                T::Int32 => Ok(ElementType::Int32),
+                T::Int8 => Ok(ElementType::Int8),
+                T::Uint8 => Ok(ElementType::Uint8),
+                T::Bool => Ok(ElementType::Bool),
+                other => Err(other.to_string()),
+            },
+            shape: Some(shape.to_vec()),
+        },
+        other => TensorSignature {
+            name: name.into(),
+            dtype: Err(other.to_string()),
+            shape: None,
+        },
+    }
+}
+
+fn compare(kind: &str, graph: &[TensorSignature], declared: &[TensorSpec], out: &mut Vec<String>) {
+    for g in graph {
+        if !declared.iter().any(|d| d.name == g.name) {
+            out.push(format!("graph {kind} `{}` is not in the sidecar", g.name));
+        }
+    }
+    for d in declared {
+        let Some(g) = graph.iter().find(|g| g.name == d.name) else {
+            let names: Vec<&str> = graph.iter().map(|g| g.name.as_str()).collect();
+            out.push(format!(
+                "sidecar {kind} `{}` is not in the graph (graph {kind}s: {})",
+                d.name,
+                names.join(", ")
+            ));
+            continue;
+        };
+        match &g.dtype {
+            Ok(t) if *t == d.dtype => {}
+            Ok(t) => out.push(format!(
+                "{kind} `{}`: sidecar says {}, graph has {t}",
+                d.name, d.dtype
+            )),
+            Err(t) => out.push(format!(
+                "{kind} `{}`: graph type {t} is not a supported tensor type",
+                d.name
+            )),
+        }
+        let Some(shape) = &g.shape else { continue };
+        if shape.len() != d.shape.len() {
+            out.push(format!(
+                "{kind} `{}`: sidecar rank {} [{}], graph rank {} {:?}",
+                d.name,
+                d.shape.len(),
+                join_dims(&d.shape),
+                shape.len(),
+                shape
+            ));
+            continue;
+        }
+        for (axis, (dd, gd)) in d.shape.iter().zip(shape).enumerate() {
+            match dd {
+                Dim::Fixed(n) if n != gd => out.push(format!(
+                    "{kind} `{}` axis {axis}: sidecar size {n}, graph {}",
+                    d.name,
+                    if *gd < 0 {
+                        "dynamic".to_string()
+                    } else {
+                        gd.to_string()
+                    }
+                )),
+                Dim::Symbolic(s) if *gd >= 0 => out.push(format!(
+                    "{kind} `{}` axis {axis}: sidecar says dynamic `{s}`, graph fixes it at {gd}",
+                    d.name
+                )),
+                _ => {}
+            }
+        }
+    }
+}
+
+fn join_dims(dims: &[Dim]) -> String {
+    dims.iter()
+        .map(Dim::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// How to build a session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SessionOptions {
+    /// Threads inside one operator. Small recurrent models run fastest on one.
+    pub intra_threads: usize,
+}
+
+impl Default for SessionOptions {
+    fn default() -> Self {
+        Self { intra_threads: 1 }
+    }
+}
+
+/// An ONNX model and the sidecar it was checked against.
+pub struct ModelSession {
+    /// The ORT session; run it with [`ort::inputs!`].
+    pub session: Session,
+    /// The sidecar.
+    pub sidecar: ModelSidecar,
+    /// The model file.
+    pub model_path: PathBuf,
+    /// The sidecar file.
+    pub sidecar_path: PathBuf,
+}
+
+impl std::fmt::Debug for ModelSession {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ModelSession")
+            .field("model_path", &self.model_path)
+            .field("sidecar_path", &self.sidecar_path)
+            .field("model", &self.sidecar.model.name)
+            .finish()
+    }
+}
+
+impl ModelSession {
+    /// Loads `model.onnx` and the `model.toml` beside it, with default options.
+    pub fn load(model: &Path) -> Result<Self, OnnxError> {
+        Self::load_with(
+            model,
+            &ModelSidecar::path_for(model),
+            SessionOptions::default(),
+        )
+    }
+
+    /// Loads a model and an explicitly named sidecar; refuses a missing or corrupt file, or
+    /// a sidecar that does not describe the graph.
+    pub fn load_with(
+        model: &Path,
+        sidecar_path: &Path,
+        options: SessionOptions,
+    ) -> Result<Self, OnnxError> {
+        if !model.is_file() {
+            return Err(OnnxError::io(
+                model,
+                std::io::Error::new(std::io::ErrorKind::NotFound, "model file not found"),
+            ));
+        }
+        let sidecar = ModelSidecar::load(sidecar_path)?;
+        let env = runtime::environment()?;
+        let model_error = |e: &dyn std::fmt::Display| OnnxError::Model {
+            path: model.to_path_buf(),
+            message: e.to_string(),
+        };
+        let session = Session::builder(env)
+            .map_err(|e| model_error(&e))?
+            .with_intra_threads(options.intra_threads)
+            .map_err(|e| model_error(&e))?
+            .commit_from_file(model)
+            .map_err(|e| model_error(&e))?;
+        let problems = GraphSignature::of(&session).mismatches(&sidecar);
+        if !problems.is_empty() {
+            return Err(OnnxError::Mismatch {
+                model: model.to_path_buf(),
+                sidecar: sidecar_path.to_path_buf(),
+                problems,
+            });
+        }
+        Ok(Self {
+            session,
+            sidecar,
+            model_path: model.to_path_buf(),
+            sidecar_path: sidecar_path.to_path_buf(),
+        })
+    }
+
+    /// An inference error about this model.
+    pub fn inference_error(&self, message: impl std::fmt::Display) -> OnnxError {
+        OnnxError::Inference {
+            path: self.model_path.clone(),
+            message: message.to_string(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_model::spec;
+
+    fn sidecar(inputs: Vec<TensorSpec>, outputs: Vec<TensorSpec>) -> ModelSidecar {
+        let mut s = ModelSidecar::parse(
+            "format = 1\n[model]\nname='t'\nkind='t'\n[[inputs]]\nname='a'\ndtype='int64'\nshape=[]\n[[outputs]]\nname='b'\ndtype='int64'\nshape=[]\n[training]\ndescription='t'\n",
+            Path::new("t.toml"),
+        )
+        .unwrap();
+        s.inputs = inputs;
+        s.outputs = outputs;
+        s
+    }
+
+    fn graph() -> GraphSignature {
+        GraphSignature {
+            inputs: vec![TensorSignature {
+                name: "tokens".into(),
+                dtype: Ok(ElementType::Int64),
+                shape: Some(vec![-1, -1, 6]),
+            }],
+            outputs: vec![TensorSignature {
+                name: "logits".into(),
+                dtype: Ok(ElementType::Float32),
+                shape: Some(vec![-1, 21]),
+            }],
+        }
+    }
+
+    fn sym(s: &str) -> Dim {
+        Dim::Symbolic(s.into())
+    }
+
+    #[test]
+    fn a_matching_sidecar_passes() {
+        let s = sidecar(
+            vec![spec(
+                "tokens",
+                ElementType::Int64,
+                &[sym("b"), sym("t"), Dim::Fixed(6)],
+            )],
+            vec![spec(
+                "logits",
+                ElementType::Float32,
+                &[sym("b"), Dim::Fixed(21)],
+            )],
+        );
+        assert!(graph().mismatches(&s).is_empty());
+    }
+
+    #[test]
+    fn every_kind_of_mismatch_is_reported() {
+        let s = sidecar(
+            vec![spec(
+                "tokenz",
+                ElementType::Int64,
+                &[sym("b"), sym("t"), Dim::Fixed(6)],
+            )],
+            vec![spec(
+                "logits",
+                ElementType::Float64,
+                &[Dim::Fixed(1), Dim::Fixed(22)],
+            )],
+        );
+        let p = graph().mismatches(&s).join("\n");
+        assert!(
+            p.contains("graph input `tokens` is not in the sidecar"),
+            "{p}"
+        );
+        assert!(
+            p.contains("sidecar input `tokenz` is not in the graph"),
+            "{p}"
+        );
+        assert!(p.contains("sidecar says float64, graph has float32"), "{p}");
+        assert!(p.contains("axis 0: sidecar size 1, graph dynamic"), "{p}");
+        assert!(p.contains("axis 1: sidecar size 22, graph 21"), "{p}");
+        let s = sidecar(
+            vec![spec("tokens", ElementType::Int64, &[sym("b"), sym("t")])],
+            vec![spec(
+                "logits",
+                ElementType::Float32,
+                &[sym("b"), sym("classes")],
+            )],
+        );
+        let p = graph().mismatches(&s).join("\n");
+        assert!(p.contains("sidecar rank 2"), "{p}");
+        assert!(p.contains("graph fixes it at 21"), "{p}");
+    }
+}
