@@ -1,0 +1,22 @@
+//! garvey-record: ROS 2 message types, MCAP recording and replay.
+//!
+//! - [`msgs`], [`msg_defs`], [`cdr`]: ROS 2 messages as serde structs in wire order, their
+//!   `.msg` definitions and CDR payloads. Shared with the DDS bridge in `garvey-ros2`.
+//! - [`image`], [`pairing`]: ROS images to garvey frames, with checks; RGB/depth pairing.
+//! - [`writer`], [`reader`]: the MCAP writer (ROS 2 profile) and a reader that survives
+//!   files cut off mid-write.
+
+pub mod cdr;
+pub mod error;
+pub mod image;
+pub mod msg_defs;
+pub mod msgs;
+pub mod pairing;
+pub mod plugin;
+pub mod reader;
+pub mod replay;
+pub mod scene;
+pub mod writer;
+
+pub use error::RecordError;
+pub use plugin::{RecordPlugin, install_ctrl_c_handler, register, stop_requested};

@@ -1,0 +1,466 @@
+//! A forgiving MCAP reader: it walks the data section record by record, so a file that
+//! was cut off mid-write (no summary, no footer, half a chunk) still yields every
+//! complete chunk, and says where and why it stopped.
+//!
+//! It reads what `ros2 bag`, the Python `mcap` writer and [`crate::writer`] produce:
+//! chunked (zstd, lz4 or uncompressed) or unchunked messages. A chunk whose CRC or
+//! decompression fails is skipped and reported; reading goes on with the next record,
+//! because record lengths still frame the file.
+
+use crate::error::RecordError;
+use mcap::records::Record;
+use std::collections::HashMap;
+use std::fs::File;
+use std::io::{BufReader, ErrorKind, Read};
+use std::path::Path;
+use std::sync::Arc;
+
+const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+const OP_FOOTER: u8 = 0x02;
+const OP_DATA_END: u8 = 0x0F;
+/// A record longer than this is taken as corruption rather than allocated.
+const MAX_RECORD_BYTES: u64 = 1 << 32;
+
+/// A schema as a channel refers to it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SchemaInfo {
+    /// `sensor_msgs/msg/Image`, `foxglove.SceneUpdate`.
+    pub name: String,
+    /// `ros2msg`, `jsonschema`, ...
+    pub encoding: String,
+    /// The schema text.
+    pub data: Vec<u8>,
+}
+
+/// A channel: a topic with its encoding and schema.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelInfo {
+    /// Topic name.
+    pub topic: String,
+    /// `cdr`, `json`, ...
+    pub message_encoding: String,
+    /// Its schema, if it has one.
+    pub schema: Option<Arc<SchemaInfo>>,
+}
+
+/// One message as read.
+#[derive(Debug, Clone, Copy)]
+pub struct MessageRef<'a> {
+    /// Its channel.
+    pub channel: &'a ChannelInfo,
+    /// Log time, nanoseconds.
+    pub log_time_ns: u64,
+    /// The payload (CDR with its 4-byte header for ROS 2 channels).
+    pub data: &'a [u8],
+}
+
+/// How reading ended.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum ReadEnd {
+    /// The data section ended properly (DataEnd or Footer record).
+    Complete,
+    /// The callback asked to stop.
+    Stopped,
+    /// The file ends inside a record (cut off mid-write).
+    Truncated {
+        /// Offset of the incomplete record.
+        offset: u64,
+        /// What was incomplete.
+        detail: String,
+    },
+    /// The bytes stop making sense as MCAP.
+    Corrupt {
+        /// Offset of the bad record.
+        offset: u64,
+        /// What was wrong.
+        detail: String,
+    },
+}
+
+/// What a read found.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct ReadReport {
+    /// How it ended.
+    pub end: ReadEnd,
+    /// Messages handed to the callback.
+    pub messages: u64,
+    /// Chunks fully decoded.
+    pub chunks: u64,
+    /// Chunks skipped (bad CRC, bad compression), with their offsets and reasons.
+    pub skipped_chunks: Vec<(u64, String)>,
+    /// Bytes of the file consumed.
+    pub bytes_read: u64,
+}
+
+impl ReadReport {
+    /// A one-line description of how reading ended, for logs and CLI output.
+    pub fn end_text(&self) -> String {
+        match &self.end {
+            ReadEnd::Complete => "complete".into(),
+            ReadEnd::Stopped => "stopped early".into(),
+            ReadEnd::Truncated { offset, detail } => {
+                format!("truncated at byte {offset}: {detail}")
+            }
+            ReadEnd::Corrupt { offset, detail } => format!("corrupt at byte {offset}: {detail}"),
+        }
+    }
+}
+
+struct State {
+    schemas: HashMap<u16, Arc<SchemaInfo>>,
+    channels: HashMap<u16, ChannelInfo>,
+    messages: u64,
+}
+
+impl State {
+    /// Handles one record; Ok(false) when the callback wants to stop.
+    fn handle(
+        &mut self,
+        op: u8,
+        body: &[u8],
+        on_message: &mut dyn FnMut(MessageRef<'_>) -> bool,
+    ) -> Result<bool, String> {
+        match mcap::parse_record(op, body).map_err(|e| e.to_string())? {
+            Record::Schema { header, data } => {
+                self.schemas.insert(
+                    header.id,
+                    Arc::new(SchemaInfo {
+                        name: header.name,
+                        encoding: header.encoding,
+                        data: data.into_owned(),
+                    }),
+                );
+            }
+            Record::Channel(c) => {
+                let schema = self.schemas.get(&c.schema_id).cloned();
+                self.channels.insert(
+                    c.id,
+                    ChannelInfo {
+                        topic: c.topic,
+                        message_encoding: c.message_encoding,
+                        schema,
+                    },
+                );
+            }
+            Record::Message { header, data } => {
+                if let Some(channel) = self.channels.get(&header.channel_id) {
+                    self.messages += 1;
+                    if !on_message(MessageRef {
+                        channel,
+                        log_time_ns: header.log_time,
+                        data: &data,
+                    }) {
+                        return Ok(false);
+                    }
+                }
+            }
+            _ => {}
+        }
+        Ok(true)
+    }
+}
+
+enum ChunkOutcome {
+    Done,
+    Stop,
+    Skip(String),
+}
+
+fn handle_chunk(
+    state: &mut State,
+    body: &[u8],
+    on_message: &mut dyn FnMut(MessageRef<'_>) -> bool,
+) -> ChunkOutcome {
+    let (header, data) = match mcap::parse_record(0x06, body) {
+        Ok(Record::Chunk { header, data }) => (header, data),
+        Ok(_) => return ChunkOutcome::Skip("not a chunk".into()),
+        Err(e) => return ChunkOutcome::Skip(format!("chunk header: {e}")),
+    };
+    let size = header.uncompressed_size as usize;
+    let records: Vec<u8> = match header.compression.as_str() {
+        "" => data.into_owned(),
+        "zstd" => match zstd::bulk::decompress(&data, size) {
+            Ok(v) => v,
+            Err(e) => return ChunkOutcome::Skip(format!("zstd: {e}")),
+        },
+        "lz4" => {
+            let mut out = Vec::with_capacity(size);
+            let r = lz4::Decoder::new(&data[..]).and_then(|mut d| d.read_to_end(&mut out));
+            if let Err(e) = r {
+                return ChunkOutcome::Skip(format!("lz4: {e}"));
+            }
+            out
+        }
+        other => return ChunkOutcome::Skip(format!("unknown compression `{other}`")),
+    };
+    if records.len() != size {
+        return ChunkOutcome::Skip(format!(
+            "decompressed to {} bytes, header says {size}",
+            records.len()
+        ));
+    }
+    if header.uncompressed_crc != 0 && crc32fast::hash(&records) != header.uncompressed_crc {
+        return ChunkOutcome::Skip("CRC mismatch".into());
+    }
+    let mut pos = 0usize;
+    while pos < records.len() {
+        if records.len() - pos < 9 {
+            return ChunkOutcome::Skip(format!("record header cut at chunk byte {pos}"));
+        }
+        let op = records[pos];
+        let len = u64::from_le_bytes(records[pos + 1..pos + 9].try_into().unwrap_or_default());
+        let start = pos + 9;
+        let Some(end) = start
+            .checked_add(len as usize)
+            .filter(|e| *e <= records.len())
+        else {
+            return ChunkOutcome::Skip(format!("record at chunk byte {pos} overruns the chunk"));
+        };
+        match state.handle(op, &records[start..end], on_message) {
+            Ok(true) => {}
+            Ok(false) => return ChunkOutcome::Stop,
+            Err(e) => return ChunkOutcome::Skip(format!("record at chunk byte {pos}: {e}")),
+        }
+        pos = end;
+    }
+    ChunkOutcome::Done
+}
+
+/// Reads every message of an MCAP file in file order, calling `on_message` for each until
+/// it returns false. Errors only when the file cannot be opened or is not MCAP; damage
+/// inside the file ends the read and is described in the report.
+pub fn read_messages(
+    path: &Path,
+    mut on_message: impl FnMut(MessageRef<'_>) -> bool,
+) -> Result<ReadReport, RecordError> {
+    let file = File::open(path).map_err(|e| RecordError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let mut r = BufReader::with_capacity(1 << 20, file);
+    let mut magic = [0u8; 8];
+    r.read_exact(&mut magic).map_err(|e| RecordError::NotMcap {
+        path: path.to_path_buf(),
+        why: format!("cannot read the 8-byte magic: {e}"),
+    })?;
+    if &magic != MAGIC {
+        return Err(RecordError::NotMcap {
+            path: path.to_path_buf(),
+            why: "wrong magic bytes".into(),
+        });
+    }
+    let mut state = State {
+        schemas: HashMap::new(),
+        channels: HashMap::new(),
+        messages: 0,
+    };
+    let mut report = ReadReport {
+        end: ReadEnd::Complete,
+        messages: 0,
+        chunks: 0,
+        skipped_chunks: Vec::new(),
+        bytes_read: 8,
+    };
+    let mut offset = 8u64;
+    let mut body = Vec::new();
+    let end = loop {
+        let mut head = [0u8; 9];
+        match read_fully(&mut r, &mut head) {
+            Ok(0) => {
+                break ReadEnd::Truncated {
+                    offset,
+                    detail: "file ends without a DataEnd or Footer record".into(),
+                };
+            }
+            Ok(n) if n < 9 => {
+                break ReadEnd::Truncated {
+                    offset,
+                    detail: format!("record header has {n} of 9 bytes"),
+                };
+            }
+            Ok(_) => {}
+            Err(e) => {
+                break ReadEnd::Corrupt {
+                    offset,
+                    detail: format!("read error: {e}"),
+                };
+            }
+        }
+        let op = head[0];
+        let len = u64::from_le_bytes(head[1..9].try_into().unwrap_or_default());
+        if op == OP_DATA_END || op == OP_FOOTER {
+            break ReadEnd::Complete;
+        }
+        if op == 0 || len > MAX_RECORD_BYTES {
+            break ReadEnd::Corrupt {
+                offset,
+                detail: format!("record with opcode 0x{op:02x} and length {len}"),
+            };
+        }
+        body.resize(len as usize, 0);
+        match read_fully(&mut r, &mut body) {
+            Ok(n) if (n as u64) < len => {
+                break ReadEnd::Truncated {
+                    offset,
+                    detail: format!(
+                        "{} record has {n} of {len} bytes",
+                        if op == 0x06 { "chunk" } else { "a" }
+                    ),
+                };
+            }
+            Ok(_) => {}
+            Err(e) => {
+                break ReadEnd::Corrupt {
+                    offset,
+                    detail: format!("read error: {e}"),
+                };
+            }
+        }
+        let record_offset = offset;
+        offset += 9 + len;
+        report.bytes_read = offset;
+        if op == 0x06 {
+            match handle_chunk(&mut state, &body, &mut on_message) {
+                ChunkOutcome::Done => report.chunks += 1,
+                ChunkOutcome::Stop => break ReadEnd::Stopped,
+                ChunkOutcome::Skip(why) => report.skipped_chunks.push((record_offset, why)),
+            }
+        } else {
+            match state.handle(op, &body, &mut on_message) {
+                Ok(true) => {}
+                Ok(false) => break ReadEnd::Stopped,
+                Err(e) => {
+                    break ReadEnd::Corrupt {
+                        offset: record_offset,
+                        detail: format!("opcode 0x{op:02x}: {e}"),
+                    };
+                }
+            }
+        }
+    };
+    report.end = end;
+    report.messages = state.messages;
+    Ok(report)
+}
+
+/// Reads into `buf` until full or end of file; returns the bytes read.
+fn read_fully(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..]) {
+            Ok(0) => break,
+            Ok(k) => n += k,
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msgs::{StringMsg, Twist};
+    use crate::writer::{ChunkCompression, McapRecorder, RecorderOptions};
+
+    fn write(path: &Path, compression: ChunkCompression, n: u64) {
+        let opts = RecorderOptions {
+            compression,
+            chunk_size_bytes: 2048,
+            zstd_level: 1,
+        };
+        let mut rec = McapRecorder::create(path, &opts).unwrap();
+        for i in 0..n {
+            rec.write_ros("/cmd_vel", i * 1_000_000, &Twist::planar(i as f64, 0.0))
+                .unwrap();
+            rec.write_ros(
+                "/status",
+                i * 1_000_000,
+                &StringMsg {
+                    data: format!("tick {i} {}", "x".repeat(50)),
+                },
+            )
+            .unwrap();
+        }
+        rec.finish().unwrap();
+    }
+
+    #[test]
+    fn reads_back_everything_in_every_compression() {
+        let dir = tempfile::tempdir().unwrap();
+        for c in [
+            ChunkCompression::Zstd,
+            ChunkCompression::Lz4,
+            ChunkCompression::None,
+        ] {
+            let p = dir.path().join("a.mcap");
+            write(&p, c, 100);
+            let mut speeds = Vec::new();
+            let rep = read_messages(&p, |m| {
+                if m.channel.topic == "/cmd_vel" {
+                    assert_eq!(
+                        m.channel.schema.as_ref().unwrap().name,
+                        "geometry_msgs/msg/Twist"
+                    );
+                    speeds.push(crate::cdr::decode::<Twist>(m.data).unwrap().linear.x);
+                }
+                true
+            })
+            .unwrap();
+            assert_eq!(rep.end, ReadEnd::Complete, "{c:?}");
+            assert_eq!(rep.messages, 200);
+            assert!(rep.chunks > 1, "small chunks: {}", rep.chunks);
+            assert_eq!(speeds, (0..100).map(|i| i as f64).collect::<Vec<_>>());
+        }
+    }
+
+    #[test]
+    fn a_file_cut_mid_write_yields_its_complete_chunks() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("full.mcap");
+        write(&p, ChunkCompression::Zstd, 400);
+        let full = std::fs::read(&p).unwrap();
+        let cut = dir.path().join("cut.mcap");
+        std::fs::write(&cut, &full[..full.len() * 2 / 3]).unwrap();
+        let rep = read_messages(&cut, |_| true).unwrap();
+        match &rep.end {
+            ReadEnd::Truncated { offset, detail } => {
+                assert!(*offset > 8 && *offset < full.len() as u64);
+                assert!(detail.contains("of"), "{detail}");
+            }
+            other => panic!("expected truncation, got {other:?}"),
+        }
+        assert!(rep.messages > 100 && rep.messages < 800, "{}", rep.messages);
+        assert!(rep.end_text().starts_with("truncated at byte"));
+    }
+
+    #[test]
+    fn a_corrupt_chunk_is_skipped_and_reported() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("full.mcap");
+        write(&p, ChunkCompression::None, 200);
+        let mut bytes = std::fs::read(&p).unwrap();
+        // Flip bytes in the middle of the data section: inside some chunk's records.
+        let mid = bytes.len() / 3;
+        for b in &mut bytes[mid..mid + 16] {
+            *b ^= 0x5a;
+        }
+        std::fs::write(&p, &bytes).unwrap();
+        let rep = read_messages(&p, |_| true).unwrap();
+        assert!(
+            !rep.skipped_chunks.is_empty() || matches!(rep.end, ReadEnd::Corrupt { .. }),
+            "{rep:?}"
+        );
+        assert!(rep.messages > 0);
+    }
+
+    #[test]
+    fn not_mcap_is_an_error_naming_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("x.mcap");
+        std::fs::write(&p, b"hello world, not mcap").unwrap();
+        let e = read_messages(&p, |_| true).unwrap_err().to_string();
+        assert!(e.contains("x.mcap") && e.contains("not an MCAP"), "{e}");
+    }
+}

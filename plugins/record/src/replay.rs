@@ -1,0 +1,351 @@
+//! Reading a ROS 2 bag (MCAP, as `ros2 bag record -s mcap` or our recorder writes it)
+//! into garvey frames: RGB and depth decoded and paired by stamp, intrinsics from
+//! camera_info, the pose from odometry or TF.
+//!
+//! This is the part of `garvey replay` that knows about the bag; feeding the frames
+//! through an App is the CLI's job. Damage in the file ends the read with a report of
+//! where and why; bad messages are counted per topic and kind, like the live bridge.
+
+use crate::cdr;
+use crate::error::RecordError;
+use crate::image::{decode_depth, decode_rgb, intrinsics};
+use crate::msgs::{CameraInfo, Image, Odometry, TFMessage};
+use crate::pairing::{FramePairer, PairedFrame, PairingStats};
+use crate::reader::{ReadReport, read_messages};
+use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid, RoomGraph, RoomId, RoomRegion};
+use garvey_core::frames::Pose2;
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Which topics of a bag carry what. Defaults: both ZED2 name generations, `/odom`, `/tf`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BagTopics {
+    /// RGB image topics.
+    pub rgb: Vec<String>,
+    /// Depth image topics.
+    pub depth: Vec<String>,
+    /// camera_info topics.
+    pub camera_info: Vec<String>,
+    /// Odometry topics.
+    pub odom: Vec<String>,
+    /// TF topics.
+    pub tf: Vec<String>,
+    /// TF parent of the pose.
+    pub tf_parent: String,
+    /// TF child of the pose.
+    pub tf_child: String,
+}
+
+impl Default for BagTopics {
+    fn default() -> Self {
+        let z = "/zed/zed_node";
+        Self {
+            rgb: vec![
+                format!("{z}/rgb/color/rect/image"),
+                format!("{z}/rgb/image_rect_color"),
+            ],
+            depth: vec![format!("{z}/depth/depth_registered")],
+            camera_info: vec![
+                format!("{z}/rgb/color/rect/camera_info"),
+                format!("{z}/rgb/camera_info"),
+            ],
+            odom: vec!["/odom".into(), format!("{z}/odom")],
+            tf: vec!["/tf".into()],
+            tf_parent: "map".into(),
+            tf_child: "base_link".into(),
+        }
+    }
+}
+
+impl BagTopics {
+    /// Keeps only the topics named in `only` (the CLI's `--topics`); errors name a topic
+    /// that is in no role.
+    pub fn restrict(&mut self, only: &[String]) -> Result<(), String> {
+        let all: Vec<&String> = self
+            .rgb
+            .iter()
+            .chain(&self.depth)
+            .chain(&self.camera_info)
+            .chain(&self.odom)
+            .chain(&self.tf)
+            .collect();
+        for t in only {
+            if !all.contains(&t) {
+                return Err(format!(
+                    "topic `{t}` is none of the RGB, depth, camera_info, odometry or TF topics ({})",
+                    all.iter()
+                        .map(|s| s.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+        }
+        for list in [
+            &mut self.rgb,
+            &mut self.depth,
+            &mut self.camera_info,
+            &mut self.odom,
+            &mut self.tf,
+        ] {
+            list.retain(|t| only.contains(t));
+        }
+        Ok(())
+    }
+}
+
+/// A map for runs without one (a bag, a robot without a floor plan): one room, id 0,
+/// a square of `half_size_m` around the origin, all free. Scene beliefs then describe
+/// "where the robot is" as a single room.
+pub fn open_floor_map(half_size_m: f32) -> FloorMap {
+    let h = half_size_m.max(1.0);
+    let resolution_m = 0.5;
+    let cells = ((2.0 * h) / resolution_m).ceil() as usize;
+    FloorMap {
+        grid: OccupancyGrid::filled(Vec2::splat(-h), resolution_m, cells, cells, CellState::Free),
+        rooms: RoomGraph {
+            rooms: vec![RoomRegion {
+                id: RoomId(0),
+                polygon: vec![
+                    Vec2::new(-h, -h),
+                    Vec2::new(h, -h),
+                    Vec2::new(h, h),
+                    Vec2::new(-h, h),
+                ],
+            }],
+            doorways: Vec::new(),
+        },
+    }
+}
+
+/// A frame from a bag.
+#[derive(Debug, Clone)]
+pub struct BagFrame {
+    /// RGB-D and intrinsics; `stamp_s` is the header stamp.
+    pub frame: PairedFrame,
+    /// The newest pose at or before the frame, if the bag has one.
+    pub pose: Option<Pose2>,
+    /// Log time of the message that completed the pair, nanoseconds.
+    pub log_time_ns: u64,
+}
+
+/// What reading a bag found.
+#[derive(Debug, Clone, Serialize)]
+pub struct BagSummary {
+    /// How the file read ended.
+    pub read: ReadReport,
+    /// Messages per topic (all topics, used or not).
+    pub topics: BTreeMap<String, u64>,
+    /// Bad messages by `topic kind`.
+    pub bad_input: BTreeMap<String, u64>,
+    /// Pairing counters.
+    pub pairing: PairingStats,
+}
+
+/// Reads a bag, calling `on_frame` for every paired frame in order until it returns false.
+pub fn read_bag(
+    path: &Path,
+    topics: &BagTopics,
+    pair_tolerance_s: f64,
+    mut on_frame: impl FnMut(BagFrame) -> bool,
+) -> Result<BagSummary, RecordError> {
+    let mut pairer = FramePairer::new(pair_tolerance_s, 8);
+    let mut per_topic: BTreeMap<String, u64> = BTreeMap::new();
+    let mut bad: BTreeMap<String, u64> = BTreeMap::new();
+    let mut pose: Option<Pose2> = None;
+    let mut count_bad = |topic: &str, kind: &str| {
+        *bad.entry(format!("{topic} {kind}")).or_default() += 1;
+    };
+    let has = |list: &[String], t: &str| list.iter().any(|x| x == t);
+    let read = read_messages(path, |m| {
+        let topic = m.channel.topic.as_str();
+        *per_topic.entry(topic.to_string()).or_default() += 1;
+        if m.channel.message_encoding != "cdr" {
+            return true;
+        }
+        let paired = if has(&topics.rgb, topic) {
+            match cdr::decode::<Image>(m.data) {
+                Ok(img) => match decode_rgb(&img) {
+                    Ok(rgb) => pairer.push_rgb(rgb),
+                    Err(e) => {
+                        count_bad(topic, e.kind());
+                        None
+                    }
+                },
+                Err(_) => {
+                    count_bad(topic, "cdr");
+                    None
+                }
+            }
+        } else if has(&topics.depth, topic) {
+            match cdr::decode::<Image>(m.data) {
+                Ok(img) => match decode_depth(&img) {
+                    Ok(d) => pairer.push_depth(d),
+                    Err(e) => {
+                        count_bad(topic, e.kind());
+                        None
+                    }
+                },
+                Err(_) => {
+                    count_bad(topic, "cdr");
+                    None
+                }
+            }
+        } else if has(&topics.camera_info, topic) {
+            match cdr::decode::<CameraInfo>(m.data).map(|i| intrinsics(&i)) {
+                Ok(Ok(k)) => pairer.set_intrinsics(k),
+                Ok(Err(e)) => count_bad(topic, e.kind()),
+                Err(_) => count_bad(topic, "cdr"),
+            }
+            None
+        } else if has(&topics.odom, topic) {
+            match cdr::decode::<Odometry>(m.data) {
+                Ok(o) => {
+                    let p = &o.pose.pose;
+                    let p2 = Pose2::new(
+                        p.position.x as f32,
+                        p.position.y as f32,
+                        p.orientation.yaw() as f32,
+                    );
+                    if p2.is_finite() {
+                        pose = Some(p2);
+                    } else {
+                        count_bad(topic, "pose");
+                    }
+                }
+                Err(_) => count_bad(topic, "cdr"),
+            }
+            None
+        } else if has(&topics.tf, topic) {
+            match cdr::decode::<TFMessage>(m.data) {
+                Ok(tf) => {
+                    for t in &tf.transforms {
+                        if t.header.frame_id.trim_start_matches('/') == topics.tf_parent
+                            && t.child_frame_id.trim_start_matches('/') == topics.tf_child
+                        {
+                            let tr = &t.transform;
+                            let p2 = Pose2::new(
+                                tr.translation.x as f32,
+                                tr.translation.y as f32,
+                                tr.rotation.yaw() as f32,
+                            );
+                            if p2.is_finite() {
+                                pose = Some(p2);
+                            }
+                        }
+                    }
+                }
+                Err(_) => count_bad(topic, "cdr"),
+            }
+            None
+        } else {
+            None
+        };
+        match paired {
+            Some(Ok(frame)) => on_frame(BagFrame {
+                frame,
+                pose,
+                log_time_ns: m.log_time_ns,
+            }),
+            Some(Err(e)) => {
+                count_bad(topic, e.kind());
+                true
+            }
+            None => true,
+        }
+    })?;
+    Ok(BagSummary {
+        read,
+        topics: per_topic,
+        bad_input: bad,
+        pairing: pairer.stats,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::{camera_info, depth_image};
+    use crate::msgs::{Header, Time};
+    use crate::writer::{McapRecorder, RecorderOptions};
+    use garvey_core::ecs::CameraIntrinsics;
+
+    /// A small ZED2-like bag: bgra8 RGB, 16UC1 depth, camera_info, odometry; frame 3
+    /// has a wrong encoding.
+    fn write_bag(path: &Path, frames: u32) {
+        let mut rec = McapRecorder::create(path, &RecorderOptions::default()).unwrap();
+        let k = CameraIntrinsics::zed2_like(4, 2);
+        let t = BagTopics::default();
+        for i in 0..frames {
+            let stamp = Time::from_secs_f64(100.0 + i as f64 / 15.0);
+            let ns = stamp.as_nanos();
+            let h = Header {
+                stamp,
+                frame_id: "zed_left_camera_optical_frame".into(),
+            };
+            let mut odom = Odometry::default();
+            odom.pose.pose.position.x = i as f64 * 0.1;
+            rec.write_ros("/odom", ns, &odom).unwrap();
+            rec.write_ros(&t.camera_info[0], ns, &camera_info(h.clone(), &k))
+                .unwrap();
+            let rgb = Image {
+                header: h.clone(),
+                height: 2,
+                width: 4,
+                encoding: if i == 3 {
+                    "yuv422".into()
+                } else {
+                    "bgra8".into()
+                },
+                is_bigendian: 0,
+                step: 16,
+                data: vec![i as u8; 32],
+            };
+            rec.write_ros(&t.rgb[0], ns, &rgb).unwrap();
+            let mut depth = depth_image(h, 4, 2, &[1.5; 8]);
+            depth.encoding = "16UC1".into();
+            depth.step = 8;
+            depth.data = [1500u16; 8].iter().flat_map(|v| v.to_le_bytes()).collect();
+            rec.write_ros(&t.depth[0], ns, &depth).unwrap();
+        }
+        rec.finish().unwrap();
+    }
+
+    #[test]
+    fn reads_pairs_and_counts_bad_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("zed.mcap");
+        write_bag(&p, 10);
+        let mut frames = Vec::new();
+        let s = read_bag(&p, &BagTopics::default(), 0.01, |f| {
+            frames.push(f);
+            true
+        })
+        .unwrap();
+        assert_eq!(frames.len(), 9);
+        assert_eq!(
+            s.bad_input
+                .get("/zed/zed_node/rgb/color/rect/image encoding"),
+            Some(&1)
+        );
+        let f = &frames[0].frame;
+        assert!((f.depth_m[0] - 1.5).abs() < 1e-6);
+        assert_eq!(f.intrinsics.width, 4);
+        assert!((frames[8].pose.unwrap().x - 0.9).abs() < 1e-5);
+        assert_eq!(s.pairing.paired, 9);
+    }
+
+    #[test]
+    fn restricting_topics_names_unknown_ones() {
+        let mut t = BagTopics::default();
+        assert!(t.restrict(&["/nope".into()]).unwrap_err().contains("/nope"));
+        t.restrict(&[
+            "/odom".into(),
+            "/zed/zed_node/depth/depth_registered".into(),
+        ])
+        .unwrap();
+        assert!(t.rgb.is_empty() && t.odom == ["/odom"]);
+    }
+}

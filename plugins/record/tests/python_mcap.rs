@@ -1,0 +1,213 @@
+//! Interop with the third-party MCAP tooling (PyPI `mcap` 1.6.0 + `mcap-ros2-support`
+//! 0.6.0): a recording written by garvey is decoded by Python, and a ZED2-like bag written
+//! by Python is read by garvey. The Python environment comes from `python-env.sh`; if pip
+//! cannot reach the index the tests say so loudly and skip.
+
+use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
+use garvey_core::prelude::*;
+use garvey_record::RecordPlugin;
+use garvey_record::reader::ReadEnd;
+use garvey_record::replay::{BagTopics, read_bag};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn here() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests")
+}
+
+fn python() -> Option<PathBuf> {
+    let out = Command::new("bash")
+        .arg(here().join("python-env.sh"))
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("bash runs");
+    match out.status.code() {
+        Some(0) => Some(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())),
+        Some(3) => {
+            eprintln!(
+                "\n\n*** SKIPPED: pip cannot reach the package index, so the Python MCAP interop test did not run ***\n"
+            );
+            None
+        }
+        _ => panic!("python-env.sh failed: {out:?}"),
+    }
+}
+
+fn run_py(py: &Path, script: &str, args: &[&str]) -> String {
+    let out = Command::new(py)
+        .arg(here().join(script))
+        .args(args)
+        .env("ROS_DISTRO", "jazzy")
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "{script} failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+fn sense(
+    clock: Res<MissionClock>,
+    mut latest: ResMut<LatestFrame>,
+    mut w: MessageWriter<FrameCaptured>,
+    mut robots: Query<&mut RobotPose>,
+) {
+    let pose = Pose2::new(clock.time_s as f32 * 0.1, 0.5, 0.25);
+    for mut p in &mut robots {
+        p.0 = pose;
+    }
+    latest.0 = Some(RgbdFrame {
+        stamp_s: clock.time_s,
+        intrinsics: CameraIntrinsics::zed2_like(32, 24),
+        frames: CameraFrames::new(pose, &CameraMount::default(), 0.0, 0.0),
+        rgb: vec![128; 32 * 24 * 3],
+        depth_m: vec![1.5; 32 * 24],
+    });
+    w.write(FrameCaptured {
+        stamp_s: clock.time_s,
+    });
+}
+
+#[test]
+fn python_decodes_a_garvey_recording() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    {
+        let mut app = App::new();
+        app.world.spawn((Robot::default(), RobotPose::default()));
+        app.world.spawn(DetectedObject {
+            id: ObjectId(7),
+            class: ObjectClassId(1),
+            bbox: OrientedBox::new(Vec3::new(2.0, 1.0, 0.4), Vec3::new(0.5, 0.5, 0.8), 0.0),
+            confidence: 0.75,
+            observations: 3,
+            last_seen_s: 0.0,
+            room: None,
+        });
+        app.world.spawn((
+            Room {
+                id: RoomId(0),
+                polygon: vec![
+                    Vec2::ZERO,
+                    Vec2::new(4.0, 0.0),
+                    Vec2::new(4.0, 4.0),
+                    Vec2::new(0.0, 4.0),
+                ],
+            },
+            SceneBelief::uniform(app.world.resource::<Taxonomy>().num_scenes()),
+        ));
+        app.add_systems(Stage::Sense, sense);
+        app.add_plugin(RecordPlugin::to_file(&path)).unwrap();
+        for _ in 0..20 {
+            app.update();
+        }
+    }
+    let out = run_py(&py, "mcap_decode.py", &[path.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["profile"], "ros2");
+    let t = &v["topics"];
+    let rgb = &t["/zed/zed_node/rgb/color/rect/image"];
+    assert_eq!(rgb["schema"], "sensor_msgs/msg/Image");
+    assert_eq!(rgb["schema_encoding"], "ros2msg");
+    assert_eq!(rgb["message_encoding"], "cdr");
+    assert_eq!(rgb["count"], 20);
+    assert_eq!(rgb["last"]["encoding"], "rgb8");
+    assert_eq!(rgb["last"]["bytes"], 32 * 24 * 3);
+    let depth = &t["/zed/zed_node/depth/depth_registered"]["last"];
+    assert_eq!(depth["encoding"], "32FC1");
+    assert_eq!(depth["step"], 32 * 4);
+    let info = &t["/zed/zed_node/rgb/color/rect/camera_info"]["last"];
+    assert!(
+        (info["fx"].as_f64().unwrap() - CameraIntrinsics::zed2_like(32, 24).fx as f64).abs() < 1e-3
+    );
+    let odom = &t["/odom"]["last"];
+    assert!((odom["x"].as_f64().unwrap() - 0.19).abs() < 1e-3, "{odom}");
+    assert!((odom["qz"].as_f64().unwrap() - (0.125f64).sin()).abs() < 1e-6);
+    assert_eq!(odom["cov_len"], 36);
+    assert_eq!(
+        t["/tf"]["last"]["children"],
+        serde_json::json!(["base_link", "camera_link", "camera_optical_frame"])
+    );
+    assert_eq!(t["/cmd_vel"]["schema"], "geometry_msgs/msg/Twist");
+    let markers = &t["/garvey/markers"]["last"];
+    assert_eq!(
+        markers["types"],
+        serde_json::json!([0, 1, 9, 9]),
+        "{markers}"
+    );
+    assert!(
+        markers["texts"][1].as_str().unwrap().starts_with("room 0:"),
+        "{markers}"
+    );
+    let scene = &t["/garvey/scene"];
+    assert_eq!(scene["schema"], "foxglove.SceneUpdate");
+    assert_eq!(scene["schema_encoding"], "jsonschema");
+    assert_eq!(scene["message_encoding"], "json");
+    assert_eq!(
+        scene["last"]["ids"],
+        serde_json::json!(["object/7", "room/0"])
+    );
+}
+
+#[test]
+fn garvey_reads_zed2_bags_written_by_python() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for (name, extra) in [
+        ("new.mcap", vec![]),
+        ("old_mm.mcap", vec!["--old-names", "--depth", "16UC1"]),
+    ] {
+        let path = dir.path().join(name);
+        let mut args = vec![path.to_str().unwrap(), "--frames", "12"];
+        args.extend(extra);
+        run_py(&py, "write_zed_bag.py", &args);
+        let mut frames = Vec::new();
+        let s = read_bag(&path, &BagTopics::default(), 0.01, |f| {
+            frames.push(f);
+            true
+        })
+        .unwrap();
+        assert_eq!(s.read.end, ReadEnd::Complete, "{name}");
+        assert_eq!(frames.len(), 12, "{name}: {s:?}");
+        let f = &frames[11];
+        // bgra8 [30, 60, 90, 255] is RGB (90, 60, 30); depth 1.25 m either way.
+        assert_eq!(&f.frame.rgb[..3], &[90, 60, 30]);
+        assert!((f.frame.depth_m[0] - 1.25).abs() < 1e-6, "{name}");
+        // The bag writes odometry after the images of a frame: the pose at frame 11 is
+        // the newest before it, frame 10's.
+        assert!((f.pose.unwrap().x - 0.5).abs() < 1e-5, "{:?}", f.pose);
+        assert_eq!(f.frame.intrinsics.width, 64);
+        assert!(s.bad_input.is_empty(), "{:?}", s.bad_input);
+    }
+}
+
+#[test]
+fn a_python_bag_cut_mid_write_still_yields_frames() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("long.mcap");
+    // Small chunks are the Python writer's default 1 MiB; 64x48 frames are ~25 KB each.
+    run_py(
+        &py,
+        "write_zed_bag.py",
+        &[path.to_str().unwrap(), "--frames", "150"],
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 3 / 4]).unwrap();
+    let mut n = 0;
+    let s = read_bag(&cut, &BagTopics::default(), 0.01, |_| {
+        n += 1;
+        true
+    })
+    .unwrap();
+    assert!(
+        matches!(s.read.end, ReadEnd::Truncated { .. }),
+        "{:?}",
+        s.read.end
+    );
+    assert!(n > 20 && n < 150, "{n} frames");
+}
