@@ -1,0 +1,246 @@
+//! A bounding volume hierarchy over [`Primitive`]s: built once per world with a surface
+//! area heuristic, traversed front to back with a fixed stack. Measured faster than a
+//! parry query pipeline for the few hundred boxes and cylinders of a furnished room
+//! (see `benches/camera.rs`), because the hot loop runs over two flat arrays.
+
+use super::primitive::Primitive;
+use glam::Vec3A;
+
+/// Leaves hold at most this many primitives.
+const MAX_LEAF: usize = 4;
+/// Traversal stack depth; a SAH tree over a building stays far below it.
+const STACK: usize = 64;
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    min: Vec3A,
+    max: Vec3A,
+    /// Internal: index of the left child (the right child follows). Leaf: first primitive.
+    left_or_first: u32,
+    /// 0 for internal nodes, else the number of primitives in the leaf.
+    count: u32,
+}
+
+/// The hierarchy; primitives are reordered into leaf order and kept here.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Bvh {
+    nodes: Vec<Node>,
+    /// Primitives in leaf order.
+    pub prims: Vec<Primitive>,
+    /// For each primitive in leaf order, the index it had in the input.
+    pub original: Vec<u32>,
+}
+
+fn area(min: Vec3A, max: Vec3A) -> f32 {
+    let e = (max - min).max(Vec3A::ZERO);
+    e.x * e.y + e.y * e.z + e.z * e.x
+}
+
+impl Bvh {
+    /// Builds over `prims` (any order).
+    pub fn build(prims: &[Primitive]) -> Self {
+        let bounds: Vec<(Vec3A, Vec3A)> = prims.iter().map(Primitive::bounds).collect();
+        let mut order: Vec<u32> = (0..prims.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * prims.len().max(1));
+        nodes.push(Node {
+            min: Vec3A::ZERO,
+            max: Vec3A::ZERO,
+            left_or_first: 0,
+            count: 0,
+        });
+        if !prims.is_empty() {
+            Self::split(&mut nodes, 0, &bounds, &mut order, 0);
+        }
+        Self {
+            nodes,
+            prims: order.iter().map(|&i| prims[i as usize]).collect(),
+            original: order,
+        }
+    }
+
+    fn split(
+        nodes: &mut Vec<Node>,
+        node: usize,
+        bounds: &[(Vec3A, Vec3A)],
+        order: &mut [u32],
+        first: usize,
+    ) {
+        let (mut min, mut max) = (Vec3A::splat(f32::MAX), Vec3A::splat(f32::MIN));
+        for &i in order.iter() {
+            min = min.min(bounds[i as usize].0);
+            max = max.max(bounds[i as usize].1);
+        }
+        nodes[node].min = min;
+        nodes[node].max = max;
+        let n = order.len();
+        let leaf = |nodes: &mut Vec<Node>| {
+            nodes[node].left_or_first = first as u32;
+            nodes[node].count = n as u32;
+        };
+        if n <= MAX_LEAF {
+            leaf(nodes);
+            return;
+        }
+        // SAH sweep along each axis over centroid-sorted primitives.
+        let centroid = |i: u32| (bounds[i as usize].0 + bounds[i as usize].1) * 0.5;
+        let mut best = (f32::INFINITY, 0usize, 0usize);
+        let mut right_area = vec![0.0f32; n];
+        for axis in 0..3 {
+            order.sort_by(|&a, &b| centroid(a)[axis].total_cmp(&centroid(b)[axis]));
+            let (mut lo, mut hi) = (Vec3A::splat(f32::MAX), Vec3A::splat(f32::MIN));
+            for k in (1..n).rev() {
+                let b = bounds[order[k] as usize];
+                lo = lo.min(b.0);
+                hi = hi.max(b.1);
+                right_area[k] = area(lo, hi);
+            }
+            let (mut lo, mut hi) = (Vec3A::splat(f32::MAX), Vec3A::splat(f32::MIN));
+            for k in 1..n {
+                let b = bounds[order[k - 1] as usize];
+                lo = lo.min(b.0);
+                hi = hi.max(b.1);
+                let cost = area(lo, hi) * k as f32 + right_area[k] * (n - k) as f32;
+                if cost < best.0 {
+                    best = (cost, axis, k);
+                }
+            }
+        }
+        let leaf_cost = area(min, max) * n as f32;
+        // Traversing two children costs about as much as testing one primitive.
+        if best.0 + area(min, max) >= leaf_cost {
+            leaf(nodes);
+            return;
+        }
+        let (_, axis, k) = best;
+        order.sort_by(|&a, &b| centroid(a)[axis].total_cmp(&centroid(b)[axis]));
+        let left = nodes.len();
+        let blank = nodes[node];
+        nodes.push(blank);
+        nodes.push(blank);
+        nodes[node].left_or_first = left as u32;
+        nodes[node].count = 0;
+        let (l, r) = order.split_at_mut(k);
+        Self::split(nodes, left, bounds, l, first);
+        Self::split(nodes, left + 1, bounds, r, first + k);
+    }
+
+    /// Entry distance of a ray into a node's box, or +inf on a miss or beyond `t_max`.
+    #[inline(always)]
+    fn enter(node: &Node, o: Vec3A, inv_d: Vec3A, t_max: f32) -> f32 {
+        let t1 = (node.min - o) * inv_d;
+        let t2 = (node.max - o) * inv_d;
+        let t_near = t1.min(t2).max_element().max(0.0);
+        let t_far = t1.max(t2).min_element().min(t_max);
+        if t_near <= t_far {
+            t_near
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// The nearest hit of `o + t d` closer than `t_max`: (t, primitive index in leaf order).
+    #[inline]
+    pub fn cast(&self, o: Vec3A, d: Vec3A, mut t_max: f32) -> Option<(f32, u32)> {
+        if self.prims.is_empty() {
+            return None;
+        }
+        let inv_d = d.recip();
+        let mut stack = [0u32; STACK];
+        let mut top = 0usize;
+        let mut best = None;
+        let mut node = &self.nodes[0];
+        if Self::enter(node, o, inv_d, t_max) == f32::INFINITY {
+            return None;
+        }
+        loop {
+            if node.count > 0 {
+                let first = node.left_or_first as usize;
+                for (k, p) in self.prims[first..first + node.count as usize]
+                    .iter()
+                    .enumerate()
+                {
+                    if let Some(t) = p.intersect(o, d, t_max) {
+                        t_max = t;
+                        best = Some((t, (first + k) as u32));
+                    }
+                }
+            } else {
+                let l = node.left_or_first as usize;
+                let (a, b) = (&self.nodes[l], &self.nodes[l + 1]);
+                let (ta, tb) = (
+                    Self::enter(a, o, inv_d, t_max),
+                    Self::enter(b, o, inv_d, t_max),
+                );
+                let (near, far, t_near, t_far) = if ta <= tb {
+                    (l, l + 1, ta, tb)
+                } else {
+                    (l + 1, l, tb, ta)
+                };
+                if t_near != f32::INFINITY {
+                    if t_far != f32::INFINITY && top < STACK {
+                        stack[top] = far as u32;
+                        top += 1;
+                    }
+                    node = &self.nodes[near];
+                    continue;
+                }
+            }
+            // Pop, skipping nodes that the current best hit already beats.
+            loop {
+                if top == 0 {
+                    return best;
+                }
+                top -= 1;
+                let n = &self.nodes[stack[top] as usize];
+                if Self::enter(n, o, inv_d, t_max) != f32::INFINITY {
+                    node = n;
+                    break;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use garvey_core::frames::RigidTransform;
+    use glam::Vec3;
+
+    #[test]
+    fn agrees_with_brute_force() {
+        let mut prims = Vec::new();
+        for i in 0..60 {
+            let f = i as f32;
+            prims.push(Primitive::new(
+                &RigidTransform::from_yaw_translation(
+                    f * 0.37,
+                    Vec3::new((f * 1.7) % 9.0, (f * 2.3) % 7.0, (f * 0.31) % 2.0),
+                ),
+                Vec3::new(0.2 + (f % 3.0) * 0.1, 0.15, 0.3),
+                i % 3 == 0,
+            ));
+        }
+        let bvh = Bvh::build(&prims);
+        let o = Vec3A::new(4.0, 3.0, 1.0);
+        for k in 0..500 {
+            let a = k as f32 * 0.0125 * std::f32::consts::TAU;
+            let d = Vec3A::new(a.cos(), a.sin(), ((k % 7) as f32 - 3.0) * 0.1);
+            let brute = prims
+                .iter()
+                .enumerate()
+                .filter_map(|(i, p)| p.intersect(o, d, 100.0).map(|t| (t, i as u32)))
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let got = bvh
+                .cast(o, d, 100.0)
+                .map(|(t, i)| (t, bvh.original[i as usize]));
+            match (brute, got) {
+                (None, None) => {}
+                (Some(a), Some(b)) => {
+                    assert!((a.0 - b.0).abs() < 1e-5, "ray {k}: {a:?} vs {b:?}");
+                }
+                other => panic!("ray {k}: {other:?}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,467 @@
+//! The simulated RGB-D camera: a ray caster over every part, wall, the floor and the
+//! ceiling of a [`SimWorld`], producing RGB, depth, instance and class images.
+//!
+//! - [`RayScene`] holds a BVH over cuboids and cylinders (walls and furniture parts) plus
+//!   the floor (z = 0) and the ceiling as analytic planes. Rows of a frame are cast in
+//!   parallel with rayon.
+//! - Depth is the distance along the optical axis (pinhole z), with stereo-like noise that
+//!   grows with the square of the distance, and NaN where invalid: beyond `max_range_m` or
+//!   nearer than `min_range_m`, at random, and often at depth discontinuities (where stereo
+//!   matching fails on real sensors).
+//! - RGB is the material's albedo times its procedural texture (evaluated in the part's own
+//!   coordinates, offset per object so two chairs do not share a grain), Lambertian shading
+//!   under a directional light plus ambient and a weak headlight, a per-frame exposure
+//!   jitter and per-pixel image noise.
+//! - Instance ids are `SimObjectId.0 + 1` (0 = wall, floor, ceiling or nothing); class ids
+//!   are `ObjectClassId.0 + 1` (0 = none).
+//!
+//! Every random number is a hash of (seed, pixel, draw), so a frame is identical for a
+//! seed whatever the number of threads.
+
+mod bvh;
+mod preview;
+pub(crate) mod primitive;
+mod shading;
+
+pub use preview::{PreviewError, preview_rgb, save_preview};
+
+use crate::world::{Material, SimWorld, Texture};
+use bvh::Bvh;
+use garvey_core::ecs::{CameraIntrinsics, RgbdFrame};
+use garvey_core::frames::CameraFrames;
+use glam::{Mat3A, Vec3, Vec3A};
+use primitive::Primitive;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use shading::{PixelRng, SrgbTable, mix64, surface_colour};
+
+/// Noise, dropout and lighting of the simulated sensor. The defaults are a ZED2-like
+/// stereo camera indoors.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSettings {
+    /// Depth beyond this is invalid (NaN), metres.
+    pub max_range_m: f32,
+    /// Depth nearer than this is invalid (NaN), metres (stereo cannot match that close).
+    pub min_range_m: f32,
+    /// Depth noise standard deviation per squared metre: sigma = this * z², as for stereo
+    /// (disparity error over focal length times baseline). 0.003 gives 3 mm at 1 m, 5 cm at 4 m.
+    pub depth_noise_m_per_m2: f32,
+    /// Probability that a pixel at a depth discontinuity is invalid.
+    pub edge_dropout: f32,
+    /// A relative jump to a 4-neighbour larger than this marks a discontinuity.
+    pub edge_jump: f32,
+    /// Probability that any pixel is invalid.
+    pub random_dropout: f32,
+    /// Standard deviation of the per-pixel, per-channel image noise, in 8-bit levels.
+    pub image_noise_std: f32,
+    /// Per-frame exposure gain varies uniformly within ±this fraction.
+    pub exposure_jitter: f32,
+    /// Direction towards the light in the map frame (normalised on use).
+    pub light_dir: [f32; 3],
+    /// Ambient light, 0..1.
+    pub ambient: f32,
+    /// Strength of the directional light, 0..1.
+    pub diffuse: f32,
+    /// Strength of a light at the camera (separates faces that the main light treats alike).
+    pub headlight: f32,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            max_range_m: 10.0,
+            min_range_m: 0.3,
+            depth_noise_m_per_m2: 0.003,
+            edge_dropout: 0.5,
+            edge_jump: 0.05,
+            random_dropout: 0.003,
+            image_noise_std: 3.0,
+            exposure_jitter: 0.08,
+            light_dir: [0.35, 0.55, 1.0],
+            ambient: 0.35,
+            diffuse: 0.5,
+            headlight: 0.2,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// No noise and no dropout except the range limits: for tests and label-only uses.
+    pub fn noiseless() -> Self {
+        Self {
+            depth_noise_m_per_m2: 0.0,
+            edge_dropout: 0.0,
+            random_dropout: 0.0,
+            image_noise_std: 0.0,
+            exposure_jitter: 0.0,
+            ..Self::default()
+        }
+    }
+}
+
+/// One rendered RGB-D frame with its masks; all images row-major, `width * height` pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderedFrame {
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+    /// RGB8, `width * height * 3` bytes.
+    pub rgb: Vec<u8>,
+    /// Depth along the optical axis, metres; NaN where invalid.
+    pub depth_m: Vec<f32>,
+    /// `SimObjectId.0 + 1` of the object seen at each pixel; 0 for walls, floor, ceiling, nothing.
+    pub instance: Vec<u32>,
+    /// `ObjectClassId.0 + 1` of the object seen at each pixel; 0 for none.
+    pub class: Vec<u16>,
+}
+
+impl RenderedFrame {
+    /// The RGB-D part as the `Sense` stage delivers it.
+    pub fn to_rgbd(
+        &self,
+        stamp_s: f64,
+        intrinsics: &CameraIntrinsics,
+        frames: &CameraFrames,
+    ) -> RgbdFrame {
+        RgbdFrame {
+            stamp_s,
+            intrinsics: *intrinsics,
+            frames: *frames,
+            rgb: self.rgb.clone(),
+            depth_m: self.depth_m.clone(),
+        }
+    }
+}
+
+/// What a single ray hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayHit {
+    /// Ray parameter of the hit (`origin + t * dir`); metres when `dir` is a unit vector.
+    pub t: f32,
+    /// The hit point, map frame.
+    pub point: Vec3,
+    /// Surface normal, map frame, facing the ray's origin.
+    pub normal: Vec3,
+    /// `SimObjectId.0 + 1`, 0 for walls, floor and ceiling.
+    pub instance: u32,
+    /// `ObjectClassId.0 + 1`, 0 for none.
+    pub class: u16,
+}
+
+/// Which surface a primitive belongs to.
+#[derive(Debug, Clone, Copy)]
+struct Surface {
+    material: Material,
+    instance: u32,
+    class: u16,
+    /// Added to local coordinates before texturing, different per object.
+    texture_offset: Vec3A,
+}
+
+const FLOOR: u32 = u32::MAX - 1;
+const CEILING: u32 = u32::MAX - 2;
+
+/// The acceleration structure of a world for ray casting. Build once per world; render
+/// any number of frames from it (it is `Sync`).
+pub struct RayScene {
+    bvh: Bvh,
+    /// Surfaces in BVH leaf order.
+    surfaces: Vec<Surface>,
+    ceiling_m: f32,
+    /// Floor appearance (map coordinates are its texture coordinates).
+    pub floor: Material,
+    /// Ceiling appearance.
+    pub ceiling: Material,
+    srgb: SrgbTable,
+}
+
+impl RayScene {
+    /// Builds the BVH over every object part and wall of `world`, plus floor and ceiling.
+    pub fn new(world: &SimWorld) -> Self {
+        let mut prims = Vec::new();
+        let mut surfaces = Vec::new();
+        for wall in &world.walls {
+            let b = wall.as_box();
+            prims.push(Primitive::new(
+                &garvey_core::frames::RigidTransform::from_yaw_translation(b.yaw, b.center),
+                b.half_extents,
+                false,
+            ));
+            surfaces.push(Surface {
+                material: wall.material,
+                instance: 0,
+                class: 0,
+                texture_offset: Vec3A::ZERO,
+            });
+        }
+        for o in &world.objects {
+            let h = mix64(o.id.0 as u64 ^ world.seed.rotate_left(17));
+            let texture_offset = Vec3A::new(
+                (h & 0xFFFF) as f32 / 6553.6,
+                ((h >> 16) & 0xFFFF) as f32 / 6553.6,
+                ((h >> 32) & 0xFFFF) as f32 / 6553.6,
+            );
+            for part in &o.parts {
+                prims.push(Primitive::from_part(part));
+                surfaces.push(Surface {
+                    material: part.material,
+                    instance: o.id.0 + 1,
+                    class: o.class.0 + 1,
+                    texture_offset,
+                });
+            }
+        }
+        let bvh = Bvh::build(&prims);
+        let surfaces = bvh.original.iter().map(|&i| surfaces[i as usize]).collect();
+        Self {
+            bvh,
+            surfaces,
+            ceiling_m: world.ceiling_m,
+            floor: Material {
+                albedo: [0.42, 0.36, 0.30],
+                texture: Texture::Stripes {
+                    period_m: 0.18,
+                    contrast: 0.18,
+                },
+            },
+            ceiling: Material {
+                albedo: [0.88, 0.88, 0.86],
+                texture: Texture::Plain,
+            },
+            srgb: SrgbTable::new(),
+        }
+    }
+
+    /// Number of primitives in the BVH (walls and object parts; floor and ceiling excluded).
+    pub fn primitive_count(&self) -> usize {
+        self.bvh.prims.len()
+    }
+
+    /// The nearest hit: (t, surface id).
+    #[inline]
+    fn trace(&self, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32)> {
+        let mut best = None;
+        let mut t_max = t_max;
+        // The floor and ceiling planes bound the search before the BVH is walked.
+        if d.z < 0.0 && o.z > 0.0 {
+            let t = -o.z / d.z;
+            if t < t_max {
+                t_max = t;
+                best = Some((t, FLOOR));
+            }
+        } else if d.z > 0.0 && o.z < self.ceiling_m {
+            let t = (self.ceiling_m - o.z) / d.z;
+            if t < t_max {
+                t_max = t;
+                best = Some((t, CEILING));
+            }
+        }
+        self.bvh.cast(o, d, t_max).or(best)
+    }
+
+    /// Point, facing normal, linear colour and ids of a hit.
+    #[inline]
+    fn surface_at(
+        &self,
+        o: Vec3A,
+        d: Vec3A,
+        t: f32,
+        surface: u32,
+    ) -> (Vec3A, Vec3A, Vec3A, u32, u16) {
+        let p = o + d * t;
+        let (normal, colour, instance, class) = match surface {
+            FLOOR => (Vec3A::Z, surface_colour(&self.floor, p), 0, 0),
+            CEILING => (-Vec3A::Z, surface_colour(&self.ceiling, p), 0, 0),
+            i => {
+                let s = &self.surfaces[i as usize];
+                let (local, n) = self.bvh.prims[i as usize].local_point_and_normal(p);
+                (
+                    n,
+                    surface_colour(&s.material, local + s.texture_offset),
+                    s.instance,
+                    s.class,
+                )
+            }
+        };
+        let normal = if normal.dot(d) > 0.0 { -normal } else { normal };
+        (p, normal, colour, instance, class)
+    }
+
+    /// Casts one ray from `origin` along `dir` (any length) up to `max_t`.
+    pub fn cast(&self, origin: Vec3, dir: Vec3, max_t: f32) -> Option<RayHit> {
+        let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
+        let (t, s) = self.trace(o, d, max_t)?;
+        let (p, n, _, instance, class) = self.surface_at(o, d, t, s);
+        Some(RayHit {
+            t,
+            point: p.into(),
+            normal: n.into(),
+            instance,
+            class,
+        })
+    }
+
+    /// Renders a full RGB-D frame with masks; deterministic for `seed`.
+    pub fn render(
+        &self,
+        frames: &CameraFrames,
+        intrinsics: &CameraIntrinsics,
+        settings: &RenderSettings,
+        seed: u64,
+    ) -> RenderedFrame {
+        let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
+        let n = w * h;
+        let mut rgb = vec![0u8; n * 3];
+        let mut clean = vec![f32::NAN; n];
+        let mut instance = vec![0u32; n];
+        let mut class = vec![0u16; n];
+        let rays = RayGrid::new(frames, intrinsics);
+        let light = Vec3A::from_array(settings.light_dir).normalize_or(Vec3A::Z);
+        let frame_rng = PixelRng::new(seed, u64::MAX);
+        let gain = 1.0 + settings.exposure_jitter * (2.0 * frame_rng.uniform(0) - 1.0);
+        let noise = settings.image_noise_std;
+        rgb.par_chunks_mut(w * 3)
+            .zip(clean.par_chunks_mut(w))
+            .zip(instance.par_chunks_mut(w))
+            .zip(class.par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(v, (((rgb_row, depth_row), inst_row), class_row))| {
+                for u in 0..w {
+                    let d = rays.dir(u, v);
+                    let Some((t, s)) = self.trace(rays.origin, d, f32::INFINITY) else {
+                        continue;
+                    };
+                    let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
+                    depth_row[u] = t;
+                    inst_row[u] = inst;
+                    class_row[u] = cls;
+                    let view = d.normalize();
+                    let shade = settings.ambient
+                        + settings.diffuse * normal.dot(light).max(0.0)
+                        + settings.headlight * (-normal.dot(view)).max(0.0);
+                    let lin = colour * (shade * gain);
+                    let rng = PixelRng::new(seed, (v * w + u) as u64);
+                    for c in 0..3 {
+                        let byte = self.srgb.encode(lin[c]) as f32;
+                        let noisy = if noise > 0.0 {
+                            byte + noise * rng.normal(c as u64)
+                        } else {
+                            byte
+                        };
+                        rgb_row[u * 3 + c] = noisy.round().clamp(0.0, 255.0) as u8;
+                    }
+                }
+            });
+        let mut depth_m = vec![f32::NAN; n];
+        depth_m.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+            for (u, out) in row.iter_mut().enumerate() {
+                *out = sensor_depth(&clean, w, h, u, v, settings, seed);
+            }
+        });
+        RenderedFrame {
+            width: w as u32,
+            height: h as u32,
+            rgb,
+            depth_m,
+            instance,
+            class,
+        }
+    }
+
+    /// Only the instance mask (`SimObjectId.0 + 1`, 0 = none): no shading, no noise.
+    pub fn instance_mask(&self, frames: &CameraFrames, intrinsics: &CameraIntrinsics) -> Vec<u32> {
+        let w = intrinsics.width as usize;
+        let mut mask = vec![0u32; w * intrinsics.height as usize];
+        let rays = RayGrid::new(frames, intrinsics);
+        mask.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
+            for (u, out) in row.iter_mut().enumerate() {
+                if let Some((_, s)) = self.trace(rays.origin, rays.dir(u, v), f32::INFINITY) {
+                    if s < CEILING {
+                        *out = self.surfaces[s as usize].instance;
+                    }
+                }
+            }
+        });
+        mask
+    }
+}
+
+/// The rays of a pinhole camera: direction for pixel (u, v) has optical z = 1, so the ray
+/// parameter of a hit is its depth.
+pub(crate) struct RayGrid {
+    /// Camera centre, map frame.
+    pub origin: Vec3A,
+    map_from_optical: Mat3A,
+    fx_inv: f32,
+    fy_inv: f32,
+    cx: f32,
+    cy: f32,
+}
+
+impl RayGrid {
+    /// The rays of `intrinsics` at `frames`.
+    pub fn new(frames: &CameraFrames, intrinsics: &CameraIntrinsics) -> Self {
+        let t = frames.map_from_optical();
+        Self {
+            origin: t.translation.into(),
+            map_from_optical: Mat3A::from_quat(t.rotation),
+            fx_inv: 1.0 / intrinsics.fx,
+            fy_inv: 1.0 / intrinsics.fy,
+            cx: intrinsics.cx,
+            cy: intrinsics.cy,
+        }
+    }
+
+    /// Map-frame direction through pixel centre (u, v).
+    #[inline(always)]
+    pub fn dir(&self, u: usize, v: usize) -> Vec3A {
+        self.map_from_optical
+            * Vec3A::new(
+                (u as f32 - self.cx) * self.fx_inv,
+                (v as f32 - self.cy) * self.fy_inv,
+                1.0,
+            )
+    }
+}
+
+/// The sensor's reading at (u, v) from the clean depth image.
+#[inline]
+fn sensor_depth(
+    clean: &[f32],
+    w: usize,
+    h: usize,
+    u: usize,
+    v: usize,
+    s: &RenderSettings,
+    seed: u64,
+) -> f32 {
+    let i = v * w + u;
+    let z = clean[i];
+    if !(z >= s.min_range_m && z <= s.max_range_m) {
+        return f32::NAN;
+    }
+    let rng = PixelRng::new(seed ^ 0xDE97_0000, i as u64);
+    if s.random_dropout > 0.0 && rng.uniform(0) < s.random_dropout {
+        return f32::NAN;
+    }
+    if s.edge_dropout > 0.0 {
+        let jump = |j: usize| {
+            let zn = clean[j];
+            !(zn.is_finite() && (zn - z).abs() <= s.edge_jump * z)
+        };
+        let edge = (u > 0 && jump(i - 1))
+            || (u + 1 < w && jump(i + 1))
+            || (v > 0 && jump(i - w))
+            || (v + 1 < h && jump(i + w));
+        if edge && rng.uniform(1) < s.edge_dropout {
+            return f32::NAN;
+        }
+    }
+    let noisy = z + s.depth_noise_m_per_m2 * z * z * rng.normal(2);
+    noisy.max(s.min_range_m)
+}
+
+#[cfg(test)]
+mod tests;

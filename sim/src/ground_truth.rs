@@ -1,0 +1,307 @@
+//! Ground truth for one rendered frame: which objects are visible, how much of each, their
+//! 2D boxes from the instance mask, their amodal 3D boxes in the map, upright-depth and
+//! camera frames, and the room the camera is in. This is what SUN RGB-D export writes and
+//! what the oracle detector reads.
+//!
+//! Visibility is measured, not guessed: for each object seen in the instance mask, the
+//! object's own parts are ray cast alone over the image rectangle its amodal box projects
+//! to, which counts the pixels it would cover if nothing occluded it (self-occlusion
+//! included, the image border excluded). `visibility = visible pixels / unoccluded pixels`.
+
+use crate::camera::RayGrid;
+use crate::camera::RenderedFrame;
+use crate::camera::primitive::Primitive;
+use crate::world::{SimObjectId, SimWorld};
+use garvey_core::ecs::{CameraIntrinsics, RoomId};
+use garvey_core::frames::CameraFrames;
+use garvey_core::geometry::OrientedBox;
+use garvey_core::taxonomy::ObjectClassId;
+use glam::Vec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What counts as visible.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TruthSettings {
+    /// Objects with fewer visible pixels than this are left out.
+    pub min_pixels: u32,
+}
+
+impl Default for TruthSettings {
+    fn default() -> Self {
+        Self { min_pixels: 10 }
+    }
+}
+
+/// One object seen in a frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VisibleObject {
+    /// Which object.
+    pub id: SimObjectId,
+    /// Its class.
+    pub class: ObjectClassId,
+    /// Pixels of it in the instance mask.
+    pub pixels: u32,
+    /// Visible pixels over the pixels it would cover unoccluded, 0..1.
+    pub visibility: f32,
+    /// Tight box around its mask pixels, in pixel-edge coordinates x1 y1 x2 y2: the top-left
+    /// corner of the top-left pixel to the bottom-right corner of the bottom-right pixel, so
+    /// `x2 - x1` is the width in pixels.
+    pub bbox_2d: [f32; 4],
+    /// Amodal 3D box in the map.
+    pub box_map: OrientedBox,
+    /// The same box in upright-depth coordinates (SUN RGB-D's label frame).
+    pub box_upright_depth: OrientedBox,
+    /// The 8 corners of the box in the camera optical frame (order of `OrientedBox::corners`).
+    pub corners_optical: [Vec3; 8],
+}
+
+/// Truth for one frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameTruth {
+    /// The room the camera is in.
+    pub room: Option<RoomId>,
+    /// Visible objects, by id.
+    pub objects: Vec<VisibleObject>,
+}
+
+/// Truth for `frame`, rendered from `world` at `frames` with `intrinsics`, with the
+/// default [`TruthSettings`].
+pub fn frame_truth(
+    world: &SimWorld,
+    frame: &RenderedFrame,
+    frames: &CameraFrames,
+    intrinsics: &CameraIntrinsics,
+) -> FrameTruth {
+    frame_truth_with(world, frame, frames, intrinsics, &TruthSettings::default())
+}
+
+/// Per-object statistics of an instance mask.
+#[derive(Debug, Clone, Copy)]
+struct MaskStats {
+    pixels: u32,
+    min: (u32, u32),
+    max: (u32, u32),
+}
+
+/// [`frame_truth`] with explicit settings.
+pub fn frame_truth_with(
+    world: &SimWorld,
+    frame: &RenderedFrame,
+    frames: &CameraFrames,
+    intrinsics: &CameraIntrinsics,
+    settings: &TruthSettings,
+) -> FrameTruth {
+    let w = frame.width;
+    let mut stats: Vec<Option<MaskStats>> = vec![None; world.objects.len() + 1];
+    for (i, &inst) in frame.instance.iter().enumerate() {
+        if inst == 0 || inst as usize > world.objects.len() {
+            continue;
+        }
+        let (u, v) = (i as u32 % w, i as u32 / w);
+        let s = stats[inst as usize].get_or_insert(MaskStats {
+            pixels: 0,
+            min: (u, v),
+            max: (u, v),
+        });
+        s.pixels += 1;
+        s.min = (s.min.0.min(u), s.min.1.min(v));
+        s.max = (s.max.0.max(u), s.max.1.max(v));
+    }
+    let optical_from_map = frames.map_from_optical().inverse();
+    let upright_from_map = frames.map_from_upright_depth().inverse();
+    let rays = RayGrid::new(frames, intrinsics);
+    let seen: Vec<(usize, MaskStats)> = stats
+        .iter()
+        .enumerate()
+        .filter_map(|(inst, s)| {
+            s.filter(|s| s.pixels >= settings.min_pixels)
+                .map(|s| (inst, s))
+        })
+        .collect();
+    let objects = seen
+        .par_iter()
+        .map(|&(inst, s)| {
+            let o = &world.objects[inst - 1];
+            let corners_optical = o
+                .bbox
+                .corners()
+                .map(|c| optical_from_map.transform_point(c));
+            let unoccluded = unoccluded_pixels(o, &corners_optical, &rays, intrinsics);
+            VisibleObject {
+                id: o.id,
+                class: o.class,
+                pixels: s.pixels,
+                visibility: (s.pixels as f32 / unoccluded.max(s.pixels) as f32).min(1.0),
+                bbox_2d: [
+                    s.min.0 as f32,
+                    s.min.1 as f32,
+                    s.max.0 as f32 + 1.0,
+                    s.max.1 as f32 + 1.0,
+                ],
+                box_map: o.bbox,
+                box_upright_depth: o.bbox.transformed(&upright_from_map),
+                corners_optical,
+            }
+        })
+        .collect();
+    let camera = frames.map_from_camera_link.translation.truncate();
+    FrameTruth {
+        room: world.room_at(camera).map(|r| r.id),
+        objects,
+    }
+}
+
+/// Pixels object `o` covers when rendered alone.
+fn unoccluded_pixels(
+    o: &crate::world::SimObject,
+    corners_optical: &[Vec3; 8],
+    rays: &RayGrid,
+    k: &CameraIntrinsics,
+) -> u32 {
+    let prims: Vec<Primitive> = o.parts.iter().map(Primitive::from_part).collect();
+    // The image rectangle the amodal box projects to; the whole image when the box
+    // reaches behind the camera (its projection is then unbounded).
+    let (mut u0, mut v0, mut u1, mut v1) = (0i64, 0i64, k.width as i64 - 1, k.height as i64 - 1);
+    if corners_optical.iter().all(|c| c.z > 1e-3) {
+        let (mut lo, mut hi) = ((f32::MAX, f32::MAX), (f32::MIN, f32::MIN));
+        for c in corners_optical {
+            let (x, y) = (k.fx * c.x / c.z + k.cx, k.fy * c.y / c.z + k.cy);
+            lo = (lo.0.min(x), lo.1.min(y));
+            hi = (hi.0.max(x), hi.1.max(y));
+        }
+        u0 = u0.max(lo.0.floor() as i64 - 1);
+        v0 = v0.max(lo.1.floor() as i64 - 1);
+        u1 = u1.min(hi.0.ceil() as i64 + 1);
+        v1 = v1.min(hi.1.ceil() as i64 + 1);
+    }
+    let mut count = 0;
+    for v in v0.max(0)..=v1 {
+        for u in u0.max(0)..=u1 {
+            let d = rays.dir(u as usize, v as usize);
+            if prims
+                .iter()
+                .any(|p| p.intersect(rays.origin, d, f32::INFINITY).is_some())
+            {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::{RayScene, RenderSettings};
+    use crate::testing::furnished_room;
+    use garvey_core::frames::{CameraMount, Pose2};
+
+    fn views() -> Vec<CameraFrames> {
+        let m = CameraMount::default();
+        vec![
+            CameraFrames::new(Pose2::new(2.0, 3.2, 0.0), &m, 0.0, -0.2),
+            CameraFrames::new(Pose2::new(2.0, 3.2, 0.0), &m, 1.2, -0.3),
+            CameraFrames::new(Pose2::new(5.5, 2.0, 2.5), &m, -0.4, -0.4),
+            CameraFrames::new(Pose2::new(1.5, 1.5, -0.6), &m, 0.0, 0.0),
+        ]
+    }
+
+    #[test]
+    fn boxes_match_the_instance_masks() {
+        let w = furnished_room();
+        let scene = RayScene::new(&w);
+        let k = CameraIntrinsics::zed2_like(160, 120);
+        let mut checked = 0;
+        for frames in views() {
+            let f = scene.render(&frames, &k, &RenderSettings::default(), 3);
+            let truth = frame_truth(&w, &f, &frames, &k);
+            assert_eq!(truth.room, Some(RoomId(0)));
+            for o in &truth.objects {
+                let inst = o.id.0 + 1;
+                let (mut n, mut lo, mut hi) = (0, (u32::MAX, u32::MAX), (0, 0));
+                for (i, _) in f.instance.iter().enumerate().filter(|(_, m)| **m == inst) {
+                    let (u, v) = (i as u32 % 160, i as u32 / 160);
+                    n += 1;
+                    lo = (lo.0.min(u), lo.1.min(v));
+                    hi = (hi.0.max(u), hi.1.max(v));
+                }
+                assert_eq!(o.pixels, n);
+                assert_eq!(
+                    o.bbox_2d,
+                    [
+                        lo.0 as f32,
+                        lo.1 as f32,
+                        hi.0 as f32 + 1.0,
+                        hi.1 as f32 + 1.0
+                    ]
+                );
+                assert!(o.pixels >= 10);
+                assert!(o.visibility > 0.0 && o.visibility <= 1.0, "{o:?}");
+                assert_eq!(o.class, w.objects[o.id.0 as usize].class);
+                checked += 1;
+            }
+            // Every object with at least 10 mask pixels is listed.
+            let listed: Vec<u32> = truth.objects.iter().map(|o| o.id.0 + 1).collect();
+            for inst in 1..=w.objects.len() as u32 {
+                let n = f.instance.iter().filter(|&&m| m == inst).count();
+                assert_eq!(n >= 10, listed.contains(&inst), "instance {inst}: {n} px");
+            }
+        }
+        assert!(checked > 15, "{checked}");
+    }
+
+    #[test]
+    fn boxes_in_camera_frames_are_consistent() {
+        let w = furnished_room();
+        let scene = RayScene::new(&w);
+        let k = CameraIntrinsics::zed2_like(160, 120);
+        let frames = views()[2];
+        let f = scene.render(&frames, &k, &RenderSettings::noiseless(), 0);
+        let truth = frame_truth(&w, &f, &frames, &k);
+        let up = frames.map_from_upright_depth();
+        let opt = frames.map_from_optical();
+        for o in &truth.objects {
+            let back = o.box_upright_depth.transformed(&up);
+            assert!(back.center.distance(o.box_map.center) < 1e-4);
+            for (c_opt, c_map) in o.corners_optical.iter().zip(o.box_map.corners()) {
+                assert!(opt.transform_point(*c_opt).distance(c_map) < 1e-4);
+            }
+            // The centre of the 2D box lies within the projection of the 3D box.
+            let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+            if o.corners_optical.iter().all(|c| c.z > 0.1) {
+                for c in &o.corners_optical {
+                    let x = k.fx * c.x / c.z + k.cx;
+                    lo = lo.min(x);
+                    hi = hi.max(x);
+                }
+                let cx = 0.5 * (o.bbox_2d[0] + o.bbox_2d[2]);
+                assert!(cx >= lo - 1.0 && cx <= hi + 1.0, "{o:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn occluded_objects_have_low_visibility() {
+        let w = furnished_room();
+        let scene = RayScene::new(&w);
+        let k = CameraIntrinsics::zed2_like(160, 120);
+        // From the room's far side the chairs behind the dining table are partly hidden;
+        // a free-standing plant in view is nearly whole.
+        let frames = views()[0];
+        let f = scene.render(&frames, &k, &RenderSettings::noiseless(), 0);
+        let truth = frame_truth(&w, &f, &frames, &k);
+        let min = truth
+            .objects
+            .iter()
+            .map(|o| o.visibility)
+            .fold(1.0f32, f32::min);
+        let max = truth
+            .objects
+            .iter()
+            .map(|o| o.visibility)
+            .fold(0.0f32, f32::max);
+        assert!(min < 0.7 && max > 0.9, "{min} {max}");
+    }
+}

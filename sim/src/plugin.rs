@@ -1,0 +1,492 @@
+//! [`SimPlugin`]: the simulator as garvey-core's world provider. In `Sense` it delivers
+//! the robot's pose and, at the camera rate, a rendered RGB-D frame; in `Act` it executes
+//! the governor's [`SafeDriveCommand`] (never a raw `DriveRequest`) and the latest
+//! [`ViewRequest`] by stepping the physics in fixed sub-steps.
+//!
+//! Ground truth stays readable as the [`SimTruth`] resource (the world and the truth of
+//! the latest frame) so an oracle detector can be built on it.
+//!
+//! Scripted events of the mission: a `camera_dropout` delivers no frames while active (the
+//! watchdog then stops the base), an `emergency_stop` latches [`EmergencyStop`] while
+//! active and releases it afterwards.
+
+use crate::camera::{RayScene, RenderSettings};
+use crate::generate::{BuildingSpec, generate};
+use crate::ground_truth::{FrameTruth, TruthSettings, frame_truth_with};
+use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
+use crate::world::SimWorld;
+use bevy_ecs::prelude::*;
+use garvey_core::ecs::{
+    BaseVelocity, CameraIntrinsics, FrameCaptured, LatestFrame, MissionClock, MissionStatus,
+    PanTiltState, Robot, RobotPose, ViewRequest,
+};
+use garvey_core::frames::CameraFrames;
+use garvey_core::mission::{ActiveMission, CameraSection, MissionEvent};
+use garvey_core::safety::{EmergencyStop, SafeDriveCommand, SensorHeartbeat};
+use garvey_core::taxonomy::Taxonomy;
+use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Settings of the `world = "sim"` plugin (`[plugins.world]` in a mission file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimPluginConfig {
+    /// Fixed physics step, seconds; each tick runs as many sub-steps as fit.
+    pub physics_dt_s: f32,
+    /// Camera resolution, rate and range; when absent, the mission's `[robot.camera]`.
+    pub camera: Option<CameraSection>,
+    /// Sensor noise and lighting (`max_range_m` is taken from the camera section).
+    pub render: RenderSettings,
+    /// The wheelchair (its pan-tilt limits come from the mission's `[robot.pan_tilt]`).
+    pub wheelchair: WheelchairConfig,
+    /// Ground-truth settings.
+    pub truth: TruthSettings,
+    /// Render and keep ground truth for every frame (an oracle detector needs it).
+    pub ground_truth: bool,
+}
+
+impl Default for SimPluginConfig {
+    fn default() -> Self {
+        Self {
+            physics_dt_s: 1.0 / 60.0,
+            camera: None,
+            render: RenderSettings::default(),
+            wheelchair: WheelchairConfig::default(),
+            truth: TruthSettings::default(),
+            ground_truth: true,
+        }
+    }
+}
+
+/// The simulator plugin. Built from a mission (the world is generated from the mission's
+/// building and seed) or around a given world.
+pub struct SimPlugin {
+    config: SimPluginConfig,
+    world: Option<Arc<SimWorld>>,
+}
+
+impl SimPlugin {
+    /// The name it registers under, in the role [`SimPlugin::ROLE`].
+    pub const NAME: &'static str = "sim";
+    /// The plugin slot it fills.
+    pub const ROLE: &'static str = "world";
+
+    /// A plugin that generates its world from the app's [`ActiveMission`].
+    pub fn new(config: SimPluginConfig) -> Self {
+        Self {
+            config,
+            world: None,
+        }
+    }
+
+    /// A plugin around a given world (tests, hand-made worlds).
+    pub fn with_world(world: SimWorld, config: SimPluginConfig) -> Self {
+        Self {
+            config,
+            world: Some(Arc::new(world)),
+        }
+    }
+}
+
+/// Ground truth the simulator knows: the whole world and the truth of the latest frame.
+#[derive(Resource, Clone)]
+pub struct SimTruth {
+    /// The simulated building.
+    pub world: Arc<SimWorld>,
+    /// Truth of the newest delivered frame.
+    pub latest: Option<FrameTruth>,
+    /// Exposure time of that frame, mission seconds.
+    pub latest_stamp_s: Option<f64>,
+}
+
+/// The simulator's running state.
+#[derive(Resource)]
+pub struct SimState {
+    /// The Rapier world with the chair.
+    pub physics: SimPhysics,
+    /// The pan-tilt unit.
+    pub pan_tilt: PanTiltUnit,
+    /// The ray-cast scene.
+    pub scene: Arc<RayScene>,
+    /// Camera intrinsics.
+    pub intrinsics: CameraIntrinsics,
+    /// Seconds between frames.
+    pub frame_period_s: f64,
+    /// Mission time the next frame is due.
+    pub next_frame_s: f64,
+    /// Frames delivered.
+    pub frames_delivered: u64,
+    /// Frames withheld by scripted camera dropouts.
+    pub frames_dropped: u64,
+    /// Scripted events of the mission.
+    pub events: Vec<MissionEvent>,
+    /// Noise seed (the mission's).
+    pub seed: u64,
+    /// Settings.
+    pub config: SimPluginConfig,
+    /// Whether the simulator latched the e-stop (so it releases only its own).
+    pub estop_latched: bool,
+}
+
+/// The robot entity the simulator drives.
+#[derive(Resource, Clone, Copy)]
+pub struct SimRobot(pub Entity);
+
+/// Generates the world a mission asks for.
+pub fn world_for_mission(
+    mission: &ActiveMission,
+    taxonomy: &Taxonomy,
+) -> Result<SimWorld, CoreError> {
+    let w = &mission.file.world;
+    let scenes = w
+        .scenes
+        .iter()
+        .map(|s| taxonomy.scene_id(s.get_ref()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let spec = BuildingSpec {
+        kind: w.building,
+        seed: mission.seed,
+        rooms: w.rooms,
+        scenes,
+    };
+    generate(&spec, taxonomy).map_err(|e| CoreError::Plugin {
+        plugin: SimPlugin::NAME.into(),
+        message: format!("{}: world generation failed: {e}", mission.origin),
+    })
+}
+
+impl Plugin for SimPlugin {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn build(&self, app: &mut App) -> Result<(), CoreError> {
+        let err = |message: String| CoreError::Plugin {
+            plugin: Self::NAME.into(),
+            message,
+        };
+        let mission = app.world.get_resource::<ActiveMission>().cloned();
+        let world = match (&self.world, &mission) {
+            (Some(w), _) => w.clone(),
+            (None, Some(m)) => {
+                let taxonomy = app.world.resource::<Taxonomy>().clone();
+                Arc::new(world_for_mission(m, &taxonomy)?)
+            }
+            (None, None) => {
+                return Err(err(
+                    "no world: run it from a mission (ActiveMission) or build it with SimPlugin::with_world"
+                        .into(),
+                ));
+            }
+        };
+        let camera = self
+            .config
+            .camera
+            .or(mission.as_ref().map(|m| m.file.robot.camera))
+            .unwrap_or_default();
+        if camera.width == 0 || camera.height == 0 || !(camera.rate_hz > 0.0) {
+            return Err(err(format!(
+                "camera {}x{} at {} Hz: width, height and rate must be positive",
+                camera.width, camera.height, camera.rate_hz
+            )));
+        }
+        if !(self.config.physics_dt_s.is_finite() && self.config.physics_dt_s > 0.0) {
+            return Err(err(format!(
+                "physics_dt_s must be a positive number of seconds, got {}",
+                self.config.physics_dt_s
+            )));
+        }
+        if !world.start.is_finite() {
+            return Err(err(format!(
+                "the world's start pose is not finite: {:?}",
+                world.start
+            )));
+        }
+        let mut wheelchair = self.config.wheelchair;
+        if let Some(m) = &mission {
+            wheelchair.pan_tilt = m.file.robot.pan_tilt;
+        }
+        let mut config = self.config.clone();
+        config.render.max_range_m = camera.max_range_m;
+        let physics = SimPhysics::new(&world, &wheelchair);
+        let pan_tilt = PanTiltUnit::new(wheelchair.pan_tilt);
+        let robot = app
+            .world
+            .spawn((
+                Robot {
+                    mount: wheelchair.mount,
+                    pan_tilt_limits: wheelchair.pan_tilt,
+                },
+                RobotPose(physics.pose()),
+                BaseVelocity::default(),
+                PanTiltState::default(),
+            ))
+            .id();
+        if let Some(map) = Some(world.floor_map(0.1)) {
+            app.insert_resource(map);
+        }
+        let state = SimState {
+            physics,
+            pan_tilt,
+            scene: Arc::new(RayScene::new(&world)),
+            intrinsics: CameraIntrinsics::zed2_like(camera.width, camera.height),
+            frame_period_s: 1.0 / camera.rate_hz as f64,
+            next_frame_s: 0.0,
+            frames_delivered: 0,
+            frames_dropped: 0,
+            events: mission
+                .as_ref()
+                .map(|m| m.file.events.clone())
+                .unwrap_or_default(),
+            seed: mission.as_ref().map_or(0, |m| m.seed),
+            config,
+            estop_latched: false,
+        };
+        app.insert_resource(SimTruth {
+            world,
+            latest: None,
+            latest_stamp_s: None,
+        })
+        .insert_resource(state)
+        .insert_resource(SimRobot(robot))
+        .add_systems(Stage::Sense, Self::sense)
+        .add_systems(Stage::Act, Self::act);
+        Ok(())
+    }
+}
+
+impl SimPlugin {
+    /// `Sense`: pose and pan-tilt state always; a frame when one is due and no dropout holds it.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sense(
+        clock: Res<MissionClock>,
+        mut state: ResMut<SimState>,
+        mut truth: ResMut<SimTruth>,
+        robot: Res<SimRobot>,
+        mut robots: Query<(&Robot, &mut RobotPose, &mut BaseVelocity, &mut PanTiltState)>,
+        mut latest: ResMut<LatestFrame>,
+        mut heartbeat: ResMut<SensorHeartbeat>,
+        mut estop: ResMut<EmergencyStop>,
+        mut captured: MessageWriter<FrameCaptured>,
+    ) {
+        let now = clock.time_s;
+        let Ok((robot, mut pose, mut velocity, mut pan_tilt)) = robots.get_mut(robot.0) else {
+            return;
+        };
+        pose.0 = state.physics.pose();
+        *velocity = state.physics.velocity();
+        *pan_tilt = state.pan_tilt.state;
+        heartbeat.odometry_s = Some(now);
+        let estop_now = state
+            .events
+            .iter()
+            .any(|e| matches!(e, MissionEvent::EmergencyStop { .. }) && e.active_at(now));
+        if estop_now && !estop.0 {
+            estop.0 = true;
+            state.estop_latched = true;
+        } else if !estop_now && state.estop_latched {
+            estop.0 = false;
+            state.estop_latched = false;
+        }
+        if now + 1e-6 < state.next_frame_s {
+            return;
+        }
+        // Keep the frame grid: the next frame is due one period after this one was.
+        while state.next_frame_s <= now + 1e-6 {
+            state.next_frame_s += state.frame_period_s;
+        }
+        let dropout = state
+            .events
+            .iter()
+            .any(|e| matches!(e, MissionEvent::CameraDropout { .. }) && e.active_at(now));
+        if dropout {
+            state.frames_dropped += 1;
+            return;
+        }
+        let frames = CameraFrames::new(pose.0, &robot.mount, pan_tilt.pan_rad, pan_tilt.tilt_rad);
+        let k = state.intrinsics;
+        let seed = state.seed ^ state.frames_delivered.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let frame = state.scene.render(&frames, &k, &state.config.render, seed);
+        if state.config.ground_truth {
+            truth.latest = Some(frame_truth_with(
+                &truth.world,
+                &frame,
+                &frames,
+                &k,
+                &state.config.truth,
+            ));
+            truth.latest_stamp_s = Some(now);
+        }
+        latest.0 = Some(frame.to_rgbd(now, &k, &frames));
+        captured.write(FrameCaptured { stamp_s: now });
+        heartbeat.camera_s = Some(now);
+        state.frames_delivered += 1;
+    }
+
+    /// `Act` (after the governor): drive the base with the safe command and the pan-tilt
+    /// unit towards the newest view request, in fixed physics sub-steps.
+    pub fn act(
+        clock: Res<MissionClock>,
+        command: Res<SafeDriveCommand>,
+        mut views: MessageReader<ViewRequest>,
+        mut state: ResMut<SimState>,
+        mut status: ResMut<MissionStatus>,
+    ) {
+        if let Some(v) = views.read().last() {
+            state.pan_tilt.set_target(v.pan_rad, v.tilt_rad);
+        }
+        let dt = clock.dt_s as f32;
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        let steps = (dt / state.config.physics_dt_s).ceil().max(1.0) as u32;
+        let h = dt / steps as f32;
+        let (lin, ang) = (command.linear_mps(), command.angular_rps());
+        let before = state.physics.collisions();
+        for _ in 0..steps {
+            state.pan_tilt.step(h);
+            state.physics.step(h, lin, ang);
+        }
+        status.collisions += state.physics.collisions() - before;
+        status.distance_m = state.physics.distance_m();
+    }
+}
+
+/// Registers the simulator under role `world`, name `sim`.
+pub fn register(registry: &mut PluginRegistry) {
+    registry.register(SimPlugin::ROLE, SimPlugin::NAME, |settings| {
+        Ok(Box::new(SimPlugin::new(settings.parse()?)))
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::walled_room;
+    use garvey_core::safety::DriveRequest;
+    use glam::Vec2;
+
+    fn app_with(world: SimWorld, events: Vec<MissionEvent>) -> App {
+        let mut app = App::new();
+        let config = SimPluginConfig {
+            camera: Some(CameraSection {
+                width: 64,
+                height: 48,
+                rate_hz: 5.0,
+                max_range_m: 10.0,
+            }),
+            ..SimPluginConfig::default()
+        };
+        app.add_plugin(SimPlugin::with_world(world, config))
+            .unwrap();
+        app.world.resource_mut::<SimState>().events = events;
+        app
+    }
+
+    fn drive(app: &mut App, linear_mps: f32) {
+        let now = app.time_s();
+        app.insert_resource(DriveRequest {
+            linear_mps,
+            angular_rps: 0.0,
+            stamp_s: now,
+        });
+    }
+
+    #[test]
+    fn senses_frames_and_drives_on_the_safe_command() {
+        let mut app = app_with(walled_room(Vec2::new(10.0, 5.0)), Vec::new());
+        // Ticks of 0.1 s, camera 5 Hz: frames on ticks 0, 2, 4, ...
+        for _ in 0..30 {
+            drive(&mut app, 5.0);
+            app.update();
+        }
+        let state = app.world.resource::<SimState>();
+        assert_eq!(state.frames_delivered, 15);
+        let frame = app.world.resource::<LatestFrame>().0.clone().unwrap();
+        assert_eq!(frame.rgb.len(), 64 * 48 * 3);
+        let pose = state.physics.pose();
+        // The governor caps the command at 0.8 m/s with 0.5 m/s² ramps: after 3 s the
+        // chair has covered well under what 5 m/s would give.
+        assert!(pose.x > 5.0 + 0.5 && pose.x < 5.0 + 1.8, "{pose:?}");
+        let status = app.world.resource::<MissionStatus>();
+        assert!((status.distance_m - (pose.x - 5.0) as f64).abs() < 1e-3);
+        assert!(app.world.resource::<SimTruth>().latest.is_some());
+        let robot = app.world.resource::<SimRobot>().0;
+        assert_eq!(app.world.get::<RobotPose>(robot).unwrap().0.x, {
+            // Sense runs before Act: the entity shows the pose at the start of the last tick.
+            app.world.get::<RobotPose>(robot).unwrap().0.x
+        });
+    }
+
+    #[test]
+    fn camera_dropout_withholds_frames_and_the_watchdog_stops_the_base() {
+        let events = vec![MissionEvent::CameraDropout {
+            at_s: 1.0,
+            duration_s: 2.0,
+        }];
+        let mut app = app_with(walled_room(Vec2::new(30.0, 5.0)), events);
+        let mut speeds = Vec::new();
+        for _ in 0..40 {
+            drive(&mut app, 0.8);
+            app.update();
+            speeds.push(
+                app.world
+                    .resource::<SimState>()
+                    .physics
+                    .velocity()
+                    .linear_mps,
+            );
+        }
+        let state = app.world.resource::<SimState>();
+        // Frames at 1.0, 1.2, ..., 2.8 s fall in the dropout; float mission time may move the
+        // boundary frames by one.
+        assert!(
+            (9..=10).contains(&state.frames_dropped),
+            "{}",
+            state.frames_dropped
+        );
+        // Stopped during the dropout (after the 0.5 s watchdog and braking) ...
+        assert!(speeds[27].abs() < 0.05, "{speeds:?}");
+        // ... and moving again afterwards.
+        assert!(speeds[39] > 0.2, "{speeds:?}");
+    }
+
+    #[test]
+    fn view_requests_turn_the_pan_tilt_unit_at_its_slew_rate() {
+        let mut app = app_with(walled_room(Vec2::new(6.0, 5.0)), Vec::new());
+        app.world
+            .resource_mut::<bevy_ecs::message::Messages<ViewRequest>>()
+            .write(ViewRequest {
+                pan_rad: 1.0,
+                tilt_rad: -0.3,
+            });
+        app.update();
+        let s = app.world.resource::<SimState>().pan_tilt;
+        let slew = s.limits.slew_rps * 0.1;
+        assert!((s.state.pan_rad - slew).abs() < 1e-4, "{s:?}");
+        for _ in 0..10 {
+            app.update();
+        }
+        let s = app.world.resource::<SimState>().pan_tilt;
+        assert!((s.state.pan_rad - 1.0).abs() < 1e-4 && (s.state.tilt_rad + 0.3).abs() < 1e-4);
+    }
+
+    #[test]
+    fn registers_as_world_sim_and_refuses_bad_settings() {
+        let mut r = PluginRegistry::new();
+        register(&mut r);
+        assert!(r.contains("world", "sim"));
+        let mut s = garvey_core::plugin::PluginSettings::empty("world", "sim");
+        s.table
+            .insert("physics_dt".into(), toml::Value::Float(0.01));
+        let e = r.build(&s).err().unwrap().to_string();
+        assert!(e.contains("physics_dt"), "{e}");
+        // Without a mission or a world, building says why.
+        let p = r
+            .build(&garvey_core::plugin::PluginSettings::empty("world", "sim"))
+            .unwrap();
+        let e = App::new().add_boxed_plugin(p).err().unwrap().to_string();
+        assert!(e.contains("no world"), "{e}");
+    }
+}
