@@ -131,3 +131,29 @@ fn single_rays_report_what_they_hit() {
 }
 
 use garvey_core::taxonomy::Taxonomy;
+
+#[test]
+fn preview_png_has_three_panels() {
+    let w = furnished_room();
+    let scene = RayScene::new(&w);
+    let k = CameraIntrinsics::zed2_like(320, 240);
+    let frames = CameraFrames::new(w.start, &CameraMount::default(), 0.0, -0.25);
+    let f = scene.render(&frames, &k, &RenderSettings::default(), 4);
+    let truth = crate::ground_truth::frame_truth(&w, &f, &frames, &k);
+    let t = Taxonomy::embedded();
+    // GARVEY_PREVIEW_OUT=/tmp/x.png keeps the picture for a person to look at.
+    let path = std::env::var_os("GARVEY_PREVIEW_OUT")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::env::temp_dir().join(format!("garvey-preview-{}.png", std::process::id()))
+        });
+    save_preview(&path, &f, &truth, &t, "fixture room", 10.0).unwrap();
+    let img = image::open(&path).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (3 * 320, 240 + 28));
+    if std::env::var_os("GARVEY_PREVIEW_OUT").is_none() {
+        std::fs::remove_file(&path).unwrap();
+    }
+    // The middle panel is depth-coloured, not a copy of the RGB.
+    let (a, b) = (img.get_pixel(100, 150), img.get_pixel(420, 150));
+    assert_ne!(a, b);
+}
