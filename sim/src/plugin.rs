@@ -223,9 +223,7 @@ impl Plugin for SimPlugin {
                 PanTiltState::default(),
             ))
             .id();
-        if let Some(map) = Some(world.floor_map(0.1)) {
-            app.insert_resource(map);
-        }
+        app.insert_resource(world.floor_map(0.1));
         let state = SimState {
             physics,
             pan_tilt,
@@ -412,11 +410,12 @@ mod tests {
         let status = app.world.resource::<MissionStatus>();
         assert!((status.distance_m - (pose.x - 5.0) as f64).abs() < 1e-3);
         assert!(app.world.resource::<SimTruth>().latest.is_some());
+        // Sense runs before Act: the entity shows the pose at the start of the last tick,
+        // a little behind the physics.
         let robot = app.world.resource::<SimRobot>().0;
-        assert_eq!(app.world.get::<RobotPose>(robot).unwrap().0.x, {
-            // Sense runs before Act: the entity shows the pose at the start of the last tick.
-            app.world.get::<RobotPose>(robot).unwrap().0.x
-        });
+        let seen = app.world.get::<RobotPose>(robot).unwrap().0;
+        let now = app.world.resource::<SimState>().physics.pose();
+        assert!(seen.x > 5.0 && seen.x < now.x, "{seen:?} vs {now:?}");
     }
 
     #[test]
@@ -470,6 +469,43 @@ mod tests {
         }
         let s = app.world.resource::<SimState>().pan_tilt;
         assert!((s.state.pan_rad - 1.0).abs() < 1e-4 && (s.state.tilt_rad + 0.3).abs() < 1e-4);
+    }
+
+    #[test]
+    fn builds_the_mission_building_with_its_camera_and_floor_map() {
+        let text = r#"
+[mission]
+name = "t"
+seed = 4
+[world]
+building = "apartment"
+[robot.camera]
+width = 96
+height = 72
+rate_hz = 10.0
+[target]
+class = "keys"
+[budget]
+time_s = 60
+"#;
+        let m = garvey_core::mission::Mission::from_toml_str(text, "t.toml").unwrap();
+        let mut app = App::new();
+        app.insert_resource(ActiveMission {
+            file: m.file.clone(),
+            seed: 4,
+            origin: "t.toml".into(),
+        });
+        app.add_plugin(SimPlugin::new(SimPluginConfig::default()))
+            .unwrap();
+        assert!(app.world.contains_resource::<garvey_core::ecs::FloorMap>());
+        app.update();
+        let truth = app.world.resource::<SimTruth>();
+        let start = truth.world.start;
+        assert!(truth.world.rooms.len() >= 4);
+        let frame = app.world.resource::<LatestFrame>().0.clone().unwrap();
+        assert_eq!((frame.intrinsics.width, frame.intrinsics.height), (96, 72));
+        let robot = app.world.resource::<SimRobot>().0;
+        assert_eq!(app.world.get::<RobotPose>(robot).unwrap().0, start);
     }
 
     #[test]
