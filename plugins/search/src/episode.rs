@@ -1,0 +1,311 @@
+//! One search episode end to end: a mission built from a building kind, a seed, a target
+//! and plugin choices, run headless until the planner ends it or the budget runs out, and
+//! measured: success, time, path length, collisions, and the inputs of SPL.
+//!
+//! SPL follows Habitat's ObjectNav: for each episode S·l / max(p, l), with S success, p the
+//! path driven, and l the shortest drivable path from the start to the nearest *target
+//! viewpoint*, a drivable pose within reach of the target (same clearance as the planner).
+
+use crate::nav_grid::NavGrid;
+use garvey_core::App;
+use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose};
+use garvey_core::mission::{ActiveMission, BuildingKind, Mission};
+use garvey_core::plugin::PluginRegistry;
+use garvey_core::taxonomy::Taxonomy;
+use garvey_sim::generate::{BuildingSpec, generate, scenes_by_name};
+use garvey_sim::world::SimWorld;
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeSpec {
+    /// Apartment or office.
+    pub building: BuildingKind,
+    /// World seed.
+    pub seed: u64,
+    /// Target class name.
+    pub target: String,
+    /// Mission time budget, seconds.
+    pub budget_s: f64,
+    /// Planner plugin.
+    pub planner: String,
+    /// Perception plugin.
+    pub perception: String,
+    /// Viewpoint plugin.
+    pub viewpoint: String,
+    /// Scene plugin.
+    pub scene: String,
+    /// World plugin.
+    pub world: String,
+}
+
+impl EpisodeSpec {
+    /// The mission file this episode runs, as TOML.
+    pub fn mission_toml(&self) -> String {
+        let b = match self.building {
+            BuildingKind::Apartment => "apartment",
+            BuildingKind::Office => "office",
+        };
+        format!(
+            "[mission]\nname = \"batch-{b}-{target}\"\nseed = {seed}\n\n[world]\nbuilding = \"{b}\"\n\n\
+             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = \"{world}\"\nperception = \"{perception}\"\n\
+             scene = \"{scene}\"\nplanner = \"{planner}\"\nviewpoint = \"{viewpoint}\"\n\n[budget]\ntime_s = {budget:?}\n",
+            target = self.target,
+            seed = self.seed,
+            world = self.world,
+            perception = self.perception,
+            scene = self.scene,
+            planner = self.planner,
+            viewpoint = self.viewpoint,
+            budget = self.budget_s,
+        )
+    }
+}
+
+/// What happened.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// World seed.
+    pub seed: u64,
+    /// Found within the budget.
+    pub success: bool,
+    /// How it ended, in words ("found", or the reason).
+    pub outcome: String,
+    /// Mission time at the end, seconds.
+    pub time_s: f64,
+    /// Path driven, metres.
+    pub path_m: f64,
+    /// Collisions counted by the simulator.
+    pub collisions: u32,
+    /// Shortest path from the start to the nearest target viewpoint, metres.
+    pub shortest_path_m: Option<f64>,
+    /// This episode's SPL term.
+    pub spl: f64,
+    /// Wall-clock seconds the episode took.
+    pub wall_s: f64,
+    /// Set when the episode crashed or could not start.
+    pub error: Option<String>,
+}
+
+impl EpisodeResult {
+    /// A failed episode (crash or bad setup), with its seed and why.
+    pub fn failed(seed: u64, error: String, wall_s: f64) -> Self {
+        Self {
+            seed,
+            success: false,
+            outcome: "error".into(),
+            time_s: 0.0,
+            path_m: 0.0,
+            collisions: 0,
+            shortest_path_m: None,
+            spl: 0.0,
+            wall_s,
+            error: Some(error),
+        }
+    }
+}
+
+/// SPL of one episode: S·l / max(p, l).
+pub fn spl_term(success: bool, shortest_m: f64, path_m: f64) -> f64 {
+    if !success || shortest_m <= 0.0 {
+        return if success { 1.0 } else { 0.0 };
+    }
+    shortest_m / path_m.max(shortest_m)
+}
+
+/// Generates the mission's world the way the simulator does (kind, seed, rooms, scenes).
+pub fn generate_world(mission: &ActiveMission, taxonomy: &Taxonomy) -> Result<SimWorld, String> {
+    let w = &mission.file.world;
+    let names: Vec<String> = w.scenes.iter().map(|s| s.get_ref().clone()).collect();
+    let scenes = scenes_by_name(&names, taxonomy).map_err(|e| e.to_string())?;
+    let spec = BuildingSpec {
+        kind: w.building,
+        seed: mission.seed,
+        rooms: w.rooms,
+        scenes,
+    };
+    generate(&spec, taxonomy).map_err(|e| e.to_string())
+}
+
+/// Shortest drivable path from `start` to any drivable cell within `reach_m` of `target`.
+pub fn shortest_path_to_target(
+    nav: &NavGrid,
+    start: Vec2,
+    target: Vec2,
+    reach_m: f32,
+) -> Option<f64> {
+    let field = nav.distance_field(start, 0.8).ok()?;
+    let r = (reach_m / nav.resolution_m).ceil() as i64;
+    let tc = nav.cell_of(target)?;
+    let mut best: Option<f32> = None;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (x, y) = (tc.0 as i64 + dx, tc.1 as i64 + dy);
+            if x < 0 || y < 0 {
+                continue;
+            }
+            let c = (x as usize, y as usize);
+            if nav.center_of(c).distance(target) > reach_m {
+                continue;
+            }
+            if let Some(d) = field.to_cell(c) {
+                best = Some(best.map_or(d, |b: f32| b.min(d)));
+            }
+        }
+    }
+    best.map(f64::from)
+}
+
+/// Runs one episode with the plugins of `registry`. Errors are setup problems (bad
+/// target class, unknown plugin, unreachable start); a crash inside is the caller's to
+/// catch.
+pub fn run_episode(
+    spec: &EpisodeSpec,
+    registry: &PluginRegistry,
+    taxonomy: &Taxonomy,
+) -> Result<EpisodeResult, String> {
+    let t0 = Instant::now();
+    let text = spec.mission_toml();
+    let origin = format!("episode seed {}", spec.seed);
+    let mission = Mission::from_toml_str(&text, &origin).map_err(|e| e.to_string())?;
+    mission
+        .validate(taxonomy, registry)
+        .map_err(|e| e.to_string())?;
+    let mut app = mission
+        .build_app(taxonomy.clone(), registry, spec.seed)
+        .map_err(|e| e.to_string())?;
+    let active = app.world.resource::<ActiveMission>().clone();
+    let world = generate_world(&active, taxonomy)?;
+    let target_class = taxonomy
+        .object_id(&spec.target)
+        .map_err(|e| e.to_string())?;
+    let target = world
+        .objects
+        .iter()
+        .find(|o| o.class == target_class)
+        .map(|o| Vec2::new(o.bbox.center.x, o.bbox.center.y))
+        .ok_or_else(|| format!("the world of seed {} holds no `{}`", spec.seed, spec.target))?;
+    let result = run_app(&mut app, spec.budget_s)?;
+    let shortest = app.world.get_resource::<FloorMap>().and_then(|map| {
+        let cfg = crate::SearchConfig::default();
+        let nav = NavGrid::new(&map.grid, cfg.clearance_m, false);
+        shortest_path_to_target(
+            &nav,
+            Vec2::new(world.start.x, world.start.y),
+            target,
+            cfg.reach_m,
+        )
+    });
+    let success = matches!(result.outcome, MissionOutcome::Found { .. });
+    let outcome = match &result.outcome {
+        MissionOutcome::Found { .. } => "found".to_string(),
+        MissionOutcome::NotFound { reason } => format!("not found: {reason}"),
+        MissionOutcome::Aborted { reason } => format!("aborted: {reason}"),
+    };
+    let error = match &result.outcome {
+        MissionOutcome::Aborted { reason } => Some(reason.clone()),
+        _ => None,
+    };
+    Ok(EpisodeResult {
+        seed: spec.seed,
+        success,
+        outcome,
+        time_s: result.time_s,
+        path_m: result.path_m,
+        collisions: result.collisions,
+        shortest_path_m: shortest,
+        spl: spl_term(success, shortest.unwrap_or(0.0), result.path_m),
+        wall_s: t0.elapsed().as_secs_f64(),
+        error,
+    })
+}
+
+/// What ticking an app to its end measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AppRun {
+    /// How it ended.
+    pub outcome: MissionOutcome,
+    /// Mission time at the end.
+    pub time_s: f64,
+    /// Path driven (from the robot pose, tick to tick), metres.
+    pub path_m: f64,
+    /// Collisions.
+    pub collisions: u32,
+}
+
+/// Ticks `app` until the planner sets an outcome or `budget_s` (plus a grace second) is
+/// over; measures the path from the robot's pose.
+pub fn run_app(app: &mut App, budget_s: f64) -> Result<AppRun, String> {
+    let mut last: Option<Vec2> = None;
+    let mut path_m = 0.0f64;
+    loop {
+        app.update();
+        let pose = {
+            let mut q = app
+                .world
+                .query_filtered::<&RobotPose, bevy_ecs::prelude::With<Robot>>();
+            q.iter(&app.world).next().map(|p| Vec2::new(p.0.x, p.0.y))
+        };
+        if let (Some(a), Some(b)) = (last, pose) {
+            path_m += a.distance(b) as f64;
+        }
+        if pose.is_some() {
+            last = pose;
+        }
+        let time_s = app.time_s();
+        let status = app.world.resource::<MissionStatus>();
+        if let Some(outcome) = status.outcome.clone() {
+            return Ok(AppRun {
+                outcome,
+                time_s,
+                path_m,
+                collisions: status.collisions,
+            });
+        }
+        if time_s >= budget_s + 1.0 {
+            let collisions = status.collisions;
+            let outcome = MissionOutcome::NotFound {
+                reason: format!("budget exhausted: {budget_s} s of mission time"),
+            };
+            app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
+            return Ok(AppRun {
+                outcome,
+                time_s,
+                path_m,
+                collisions,
+            });
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spl_follows_habitat() {
+        assert_eq!(spl_term(false, 5.0, 5.0), 0.0);
+        assert_eq!(spl_term(true, 5.0, 10.0), 0.5);
+        assert_eq!(spl_term(true, 5.0, 4.0), 1.0);
+    }
+
+    #[test]
+    fn mission_text_parses() {
+        let spec = EpisodeSpec {
+            building: BuildingKind::Apartment,
+            seed: 3,
+            target: "keys".into(),
+            budget_s: 300.0,
+            planner: "indirect".into(),
+            perception: "oracle".into(),
+            viewpoint: "nbv".into(),
+            scene: "oracle".into(),
+            world: "sim".into(),
+        };
+        let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
+        assert_eq!(m.file.mission.seed, 3);
+        assert_eq!(m.plugin_settings("planner", "x").name, "indirect");
+    }
+}

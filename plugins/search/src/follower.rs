@@ -1,0 +1,399 @@
+//! A differential-drive path follower (pure pursuit with turn-in-place), and the obstacle
+//! clearance ahead measured from the depth image.
+//!
+//! The follower only *asks*: its output becomes a `DriveRequest`, and the safety governor
+//! in `Act` clamps speeds and accelerations and runs the watchdog. The follower still
+//! plans speeds the governor will not have to cut hard (it slows before the goal and in
+//! tight turns), so the executed path stays close to the planned one.
+
+use garvey_core::ecs::RgbdFrame;
+use garvey_core::frames::Pose2;
+use glam::{Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Follower settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FollowerConfig {
+    /// Look-ahead distance along the path, metres.
+    pub lookahead_m: f32,
+    /// Cruise speed, m/s (the governor caps it too).
+    pub cruise_mps: f32,
+    /// Fastest turn rate asked for, rad/s.
+    pub max_turn_rps: f32,
+    /// Turn in place when the heading error exceeds this, radians.
+    pub turn_in_place_rad: f32,
+    /// The goal is reached within this distance, metres.
+    pub goal_tolerance_m: f32,
+    /// Final heading is reached within this, radians.
+    pub heading_tolerance_rad: f32,
+    /// Deceleration planned towards the goal, m/s² (below the governor's limit).
+    pub decel_mps2: f32,
+    /// Stop when an obstacle ahead is nearer than this to the front of the base, metres.
+    pub stop_distance_m: f32,
+    /// Slow down linearly from this distance to the stop distance, metres.
+    pub slow_distance_m: f32,
+    /// How far the base extends ahead of base_link, metres.
+    pub front_extent_m: f32,
+    /// Half the width of the corridor checked for obstacles, metres.
+    pub corridor_half_width_m: f32,
+}
+
+impl Default for FollowerConfig {
+    fn default() -> Self {
+        Self {
+            lookahead_m: 0.6,
+            cruise_mps: 0.7,
+            max_turn_rps: 0.8,
+            turn_in_place_rad: 0.9,
+            goal_tolerance_m: 0.15,
+            heading_tolerance_rad: 0.12,
+            decel_mps2: 0.4,
+            stop_distance_m: 0.15,
+            slow_distance_m: 0.6,
+            front_extent_m: 0.45,
+            corridor_half_width_m: 0.35,
+        }
+    }
+}
+
+/// One control output.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Twist {
+    /// Forward speed, m/s.
+    pub linear_mps: f32,
+    /// Turn rate, rad/s.
+    pub angular_rps: f32,
+}
+
+/// What the follower did this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FollowStatus {
+    /// Still driving.
+    Driving(Twist),
+    /// At the goal position (and heading, if one was asked for): stopped.
+    Arrived,
+    /// An obstacle blocks the way closer than the stop distance: stopped.
+    Blocked,
+}
+
+/// Wraps an angle to -π..π.
+pub fn wrap_angle(a: f32) -> f32 {
+    let t = (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU);
+    t - std::f32::consts::PI
+}
+
+/// Pure pursuit along a polyline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathFollower {
+    /// Settings.
+    pub config: FollowerConfig,
+    path: Vec<Vec2>,
+    final_yaw: Option<f32>,
+    /// Index of the segment the robot is on.
+    segment: usize,
+}
+
+impl PathFollower {
+    /// A follower for `path` (first point = where the robot is), ending facing
+    /// `final_yaw` when given.
+    pub fn new(config: FollowerConfig, path: Vec<Vec2>, final_yaw: Option<f32>) -> Self {
+        Self {
+            config,
+            path,
+            final_yaw,
+            segment: 0,
+        }
+    }
+
+    /// The path being followed.
+    pub fn path(&self) -> &[Vec2] {
+        &self.path
+    }
+
+    /// Length of the path still ahead of `p`, metres.
+    pub fn remaining_m(&self, p: Vec2) -> f32 {
+        let Some(next) = self.path.get(self.segment + 1) else {
+            return 0.0;
+        };
+        p.distance(*next)
+            + self.path[self.segment + 1..]
+                .windows(2)
+                .map(|w| w[0].distance(w[1]))
+                .sum::<f32>()
+    }
+
+    /// One control step from the current pose. `obstacle_ahead_m` is the free distance
+    /// ahead of the base's front from the depth image, when known.
+    pub fn step(&mut self, pose: Pose2, obstacle_ahead_m: Option<f32>) -> FollowStatus {
+        let c = self.config;
+        let p = Vec2::new(pose.x, pose.y);
+        let Some(&goal) = self.path.last() else {
+            return FollowStatus::Arrived;
+        };
+        // Advance the segment index past points already behind us.
+        while self.segment + 1 < self.path.len() {
+            let (a, b) = (self.path[self.segment], self.path[self.segment + 1]);
+            let ab = b - a;
+            let t = if ab.length_squared() > 1e-9 {
+                (p - a).dot(ab) / ab.length_squared()
+            } else {
+                1.0
+            };
+            if t >= 1.0
+                || p.distance(b) < c.goal_tolerance_m.max(c.lookahead_m * 0.5)
+                    && self.segment + 2 < self.path.len()
+            {
+                self.segment += 1;
+            } else {
+                break;
+            }
+        }
+        let to_goal = p.distance(goal);
+        if to_goal <= c.goal_tolerance_m || self.segment + 1 >= self.path.len() {
+            return match self.final_yaw {
+                Some(yaw) => {
+                    let err = wrap_angle(yaw - pose.yaw);
+                    if err.abs() <= c.heading_tolerance_rad {
+                        FollowStatus::Arrived
+                    } else {
+                        FollowStatus::Driving(turn_towards(err, c.max_turn_rps))
+                    }
+                }
+                None => FollowStatus::Arrived,
+            };
+        }
+        let target = self.lookahead_point(p);
+        let d = target - p;
+        let heading_err = wrap_angle(d.y.atan2(d.x) - pose.yaw);
+        if heading_err.abs() > c.turn_in_place_rad {
+            return FollowStatus::Driving(turn_towards(heading_err, c.max_turn_rps));
+        }
+        // Pure pursuit curvature: 2 sin(alpha) / L.
+        let l = d.length().max(1e-3);
+        let curvature = 2.0 * heading_err.sin() / l;
+        let remaining = self.remaining_m(p);
+        let mut v = c
+            .cruise_mps
+            .min((2.0 * c.decel_mps2 * remaining).sqrt().max(0.08));
+        // Slow in tight turns so the angular limit is not what bends the path.
+        if curvature.abs() > 1e-3 {
+            v = v.min(c.max_turn_rps / curvature.abs());
+        }
+        // Slow for heading error, so a turn finishes before the speed builds.
+        v *= (1.0 - heading_err.abs() / c.turn_in_place_rad).clamp(0.2, 1.0);
+        if let Some(free) = obstacle_ahead_m {
+            if free <= c.stop_distance_m {
+                return FollowStatus::Blocked;
+            }
+            let scale = ((free - c.stop_distance_m) / (c.slow_distance_m - c.stop_distance_m))
+                .clamp(0.0, 1.0);
+            v *= scale.max(0.15);
+        }
+        FollowStatus::Driving(Twist {
+            linear_mps: v,
+            angular_rps: (v * curvature).clamp(-c.max_turn_rps, c.max_turn_rps),
+        })
+    }
+
+    fn lookahead_point(&self, p: Vec2) -> Vec2 {
+        // Walk from the projection on the current segment forward by the look-ahead.
+        let (a, b) = (self.path[self.segment], self.path[self.segment + 1]);
+        let ab = b - a;
+        let t = if ab.length_squared() > 1e-9 {
+            ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let mut left = self.config.lookahead_m;
+        let mut from = a + ab * t;
+        for w in self.path[self.segment..].windows(2).enumerate() {
+            let (i, seg) = w;
+            let start = if i == 0 { from } else { seg[0] };
+            let len = start.distance(seg[1]);
+            if len >= left {
+                return start + (seg[1] - start).normalize_or_zero() * left;
+            }
+            left -= len;
+            from = seg[1];
+        }
+        from
+    }
+}
+
+/// A turn in place towards a heading error.
+pub fn turn_towards(err_rad: f32, max_turn_rps: f32) -> Twist {
+    // Proportional with a floor, so the last few degrees do not take forever.
+    let w = (1.5 * err_rad).clamp(-max_turn_rps, max_turn_rps);
+    let w = if w.abs() < 0.15 {
+        0.15 * err_rad.signum()
+    } else {
+        w
+    };
+    Twist {
+        linear_mps: 0.0,
+        angular_rps: w,
+    }
+}
+
+/// Free distance ahead of the base's front, from the depth image: the nearest point that
+/// is above the floor, below the camera mount, inside a corridor as wide as the base and
+/// ahead of it. `None` when nothing is in the corridor (or no frame).
+pub fn obstacle_ahead_m(frame: &RgbdFrame, config: &FollowerConfig, stride: usize) -> Option<f32> {
+    let k = frame.intrinsics;
+    let map_from_optical = frame.frames.map_from_optical();
+    let base_from_map = frame.frames.map_from_base.inverse();
+    let base_from_optical = base_from_map * map_from_optical;
+    let (w, h) = (k.width as usize, k.height as usize);
+    let mut nearest: Option<f32> = None;
+    let stride = stride.max(1);
+    for v in (0..h).step_by(stride) {
+        for u in (0..w).step_by(stride) {
+            let d = frame.depth_m[v * w + u];
+            if !d.is_finite() || d <= 0.0 {
+                continue;
+            }
+            let p_opt = Vec3::new(
+                (u as f32 - k.cx) * d / k.fx,
+                (v as f32 - k.cy) * d / k.fy,
+                d,
+            );
+            let p = base_from_optical.transform_point(p_opt);
+            // Ignore the floor (and small bumps the casters roll over) and anything
+            // higher than the wheelchair with its occupant.
+            if p.z < 0.08 || p.z > 1.5 {
+                continue;
+            }
+            if p.x <= 0.0 || p.y.abs() > config.corridor_half_width_m {
+                continue;
+            }
+            let free = p.x - config.front_extent_m;
+            nearest = Some(nearest.map_or(free, |n: f32| n.min(free)));
+        }
+    }
+    nearest.map(|n| n.max(0.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use garvey_core::ecs::CameraIntrinsics;
+    use garvey_core::frames::{CameraFrames, CameraMount};
+
+    /// Integrates a unicycle with the follower for `steps` ticks of `dt`.
+    fn drive(f: &mut PathFollower, mut pose: Pose2, steps: usize, dt: f32) -> (Pose2, bool) {
+        for _ in 0..steps {
+            match f.step(pose, None) {
+                FollowStatus::Arrived => return (pose, true),
+                FollowStatus::Blocked => return (pose, false),
+                FollowStatus::Driving(t) => {
+                    pose.yaw = wrap_angle(pose.yaw + t.angular_rps * dt);
+                    pose.x += t.linear_mps * pose.yaw.cos() * dt;
+                    pose.y += t.linear_mps * pose.yaw.sin() * dt;
+                }
+            }
+        }
+        (pose, false)
+    }
+
+    #[test]
+    fn follows_an_l_shaped_path_and_ends_facing_the_goal_heading() {
+        let path = vec![Vec2::ZERO, Vec2::new(3.0, 0.0), Vec2::new(3.0, 3.0)];
+        let mut f = PathFollower::new(FollowerConfig::default(), path, Some(std::f32::consts::PI));
+        let (pose, arrived) = drive(&mut f, Pose2::new(0.0, 0.0, 0.0), 400, 0.1);
+        assert!(arrived);
+        assert!(
+            Vec2::new(pose.x, pose.y).distance(Vec2::new(3.0, 3.0)) < 0.2,
+            "{pose:?}"
+        );
+        assert!(wrap_angle(pose.yaw - std::f32::consts::PI).abs() < 0.15);
+    }
+
+    #[test]
+    fn turns_in_place_when_the_path_is_behind() {
+        let path = vec![Vec2::ZERO, Vec2::new(-2.0, 0.0)];
+        let mut f = PathFollower::new(FollowerConfig::default(), path, None);
+        let FollowStatus::Driving(t) = f.step(Pose2::new(0.0, 0.0, 0.0), None) else {
+            panic!()
+        };
+        assert_eq!(t.linear_mps, 0.0);
+        assert!(t.angular_rps.abs() > 0.5);
+    }
+
+    #[test]
+    fn obstacle_slows_then_blocks() {
+        let path = vec![Vec2::ZERO, Vec2::new(5.0, 0.0)];
+        let mut f = PathFollower::new(FollowerConfig::default(), path, None);
+        let pose = Pose2::new(1.0, 0.0, 0.0);
+        let FollowStatus::Driving(free) = f.step(pose, None) else {
+            panic!()
+        };
+        let FollowStatus::Driving(slow) = f.step(pose, Some(0.3)) else {
+            panic!()
+        };
+        assert!(slow.linear_mps < free.linear_mps);
+        assert_eq!(f.step(pose, Some(0.1)), FollowStatus::Blocked);
+    }
+
+    #[test]
+    fn depth_obstacle_ahead_ignores_the_floor() {
+        let k = CameraIntrinsics::zed2_like(64, 48);
+        let pose = Pose2::new(0.0, 0.0, 0.0);
+        let frames = CameraFrames::new(pose, &CameraMount::default(), 0.0, -0.3);
+        let map_from_optical = frames.map_from_optical();
+        let optical_from_map = map_from_optical.inverse();
+        // Render a depth image of the floor plus a wall at x = 2 m.
+        let mut depth = vec![f32::NAN; 64 * 48];
+        let cam = map_from_optical.translation;
+        for v in 0..48 {
+            for u in 0..64 {
+                let dir_opt = Vec3::new((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
+                let dir = map_from_optical.transform_vector(dir_opt);
+                let mut t_best = f32::INFINITY;
+                if dir.z < 0.0 {
+                    t_best = t_best.min(-cam.z / dir.z);
+                }
+                if dir.x > 0.0 {
+                    t_best = t_best.min((2.0 - cam.x) / dir.x);
+                }
+                if t_best.is_finite() {
+                    let hit = cam + dir * t_best;
+                    depth[v * 64 + u] = optical_from_map.transform_point(hit).z;
+                }
+            }
+        }
+        let frame = RgbdFrame {
+            stamp_s: 0.0,
+            intrinsics: k,
+            frames,
+            rgb: vec![],
+            depth_m: depth.clone(),
+        };
+        let c = FollowerConfig::default();
+        let free = obstacle_ahead_m(&frame, &c, 1).unwrap();
+        assert!((free - (2.0 - c.front_extent_m)).abs() < 0.1, "{free}");
+        // Only floor: nothing ahead.
+        let floor_only: Vec<f32> = depth
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let (u, v) = (i % 64, i / 64);
+                let dir = map_from_optical.transform_vector(Vec3::new(
+                    (u as f32 - k.cx) / k.fx,
+                    (v as f32 - k.cy) / k.fy,
+                    1.0,
+                ));
+                if dir.z < 0.0 && (cam + dir * (-cam.z / dir.z)).x < 2.0 {
+                    *d
+                } else {
+                    f32::NAN
+                }
+            })
+            .collect();
+        let frame = RgbdFrame {
+            depth_m: floor_only,
+            ..frame
+        };
+        assert_eq!(obstacle_ahead_m(&frame, &c, 1), None);
+    }
+}

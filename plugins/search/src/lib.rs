@@ -1,0 +1,41 @@
+//! garvey-search: indirect object search.
+//!
+//! Pure modules (no ECS), each tested alone:
+//! - [`priors`]: P(target | scene) and P(target on support | scene), learned by counting
+//!   over generated training worlds, stored with provenance in `assets/priors.toml`.
+//! - [`detection_model`]: P(detect) from distance, viewing angle, occlusion, image size.
+//! - [`coverage`]: how well each room's floor has been seen.
+//! - [`belief`]: the target belief over rooms and surfaces, with negative evidence.
+//! - [`nav_grid`]: clearance-inflated occupancy grid, A*, distance fields.
+//! - [`follower`]: pure-pursuit path following and depth-image obstacle clearance.
+//! - [`planner`]: the indirect planner and the exhaustive / random baselines.
+//!
+//! ECS glue and evaluation:
+//! - [`plugin`]: [`SearchPlugin`], role `planner`, names `indirect`, `exhaustive`, `random`.
+//! - [`scene_oracle`]: a ground-truth scene baseline, role `scene`, name `oracle`.
+//! - [`kinematic_world`]: a light kinematic stand-in for the simulator, role `world`,
+//!   name `kinematic`, for fast planner tests.
+//! - [`episode`]: one headless episode with SPL inputs; [`suite`]: suites and batches.
+
+pub mod belief;
+pub mod coverage;
+pub mod detection_model;
+pub mod episode;
+pub mod follower;
+pub mod kinematic_world;
+pub mod nav_grid;
+pub mod planner;
+pub mod plugin;
+pub mod priors;
+pub mod scene_oracle;
+pub mod suite;
+
+pub use plugin::{CameraControl, SearchConfig, SearchPlugin, SearchRuntime};
+
+/// Registers the planners (`indirect`, `exhaustive`, `random`) and the ground-truth scene
+/// oracle (`scene = "oracle"`).
+pub fn register(registry: &mut garvey_core::PluginRegistry) {
+    plugin::register(registry);
+    scene_oracle::register(registry);
+    kinematic_world::register(registry);
+}

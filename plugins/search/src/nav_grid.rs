@@ -1,0 +1,465 @@
+//! Where the wheelchair can drive: the occupancy grid inflated by a clearance radius,
+//! A* paths on it (the `pathfinding` crate), distance fields for travel-cost estimates,
+//! and line-of-sight shortcuts that turn a staircase of cells into a few straight legs.
+//!
+//! The robot is treated as a disc of radius `clearance_m` around base_link: a cell is
+//! drivable when it is free and no occupied (or unknown, if asked) cell is nearer than
+//! that. Costs also carry a small penalty near obstacles so paths keep to the middle of
+//! corridors and doorways rather than brushing the walls.
+
+use garvey_core::ecs::{CellState, OccupancyGrid};
+use glam::Vec2;
+
+/// A grid cell, (x, y).
+pub type Cell = (usize, usize);
+
+/// Errors from path planning.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NavError {
+    /// The start is inside an obstacle and no drivable cell is near it.
+    #[error(
+        "start pose ({x:.2}, {y:.2}) is not drivable: no free cell within {radius_m} m with {clearance_m} m clearance"
+    )]
+    StartBlocked {
+        /// Map x.
+        x: f32,
+        /// Map y.
+        y: f32,
+        /// Search radius used.
+        radius_m: f32,
+        /// Clearance used.
+        clearance_m: f32,
+    },
+    /// No path joins start and goal.
+    #[error("no path from ({sx:.2}, {sy:.2}) to ({gx:.2}, {gy:.2}) with {clearance_m} m clearance")]
+    Unreachable {
+        /// Start x.
+        sx: f32,
+        /// Start y.
+        sy: f32,
+        /// Goal x.
+        gx: f32,
+        /// Goal y.
+        gy: f32,
+        /// Clearance used.
+        clearance_m: f32,
+    },
+}
+
+/// The inflated grid.
+#[derive(Debug, Clone)]
+pub struct NavGrid {
+    /// Map coordinates of the corner of cell (0, 0).
+    pub origin: Vec2,
+    /// Cell edge, metres.
+    pub resolution_m: f32,
+    /// Cells along x.
+    pub width: usize,
+    /// Cells along y.
+    pub height: usize,
+    /// Robot radius the grid was inflated by, metres.
+    pub clearance_m: f32,
+    /// Distance from each cell centre to the nearest obstacle, metres (chamfer estimate).
+    obstacle_distance_m: Vec<f32>,
+}
+
+/// Extra cost per metre for driving at zero obstacle margin; fades out over `MARGIN_M`.
+const NEAR_OBSTACLE_PENALTY: f32 = 1.5;
+/// Margin beyond the clearance over which the penalty fades, metres.
+const MARGIN_M: f32 = 0.3;
+
+impl NavGrid {
+    /// Inflates `grid` by `clearance_m`. Unknown cells count as obstacles unless
+    /// `unknown_is_free`.
+    pub fn new(grid: &OccupancyGrid, clearance_m: f32, unknown_is_free: bool) -> Self {
+        let (w, h) = (grid.width, grid.height);
+        let big = f32::MAX / 4.0;
+        let mut d = vec![big; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let blocked = match grid.get(x, y) {
+                    CellState::Free => false,
+                    CellState::Occupied => true,
+                    CellState::Unknown => !unknown_is_free,
+                };
+                if blocked {
+                    d[y * w + x] = 0.0;
+                }
+            }
+        }
+        // Two-pass 3x3 chamfer distance transform (in cells), then to metres. The grid
+        // border counts as an obstacle one cell outside.
+        let (a, b) = (1.0f32, std::f32::consts::SQRT_2);
+        for y in 0..h {
+            for x in 0..w {
+                let mut v = d[y * w + x];
+                let edge = (x as f32 + 1.0).min(y as f32 + 1.0);
+                v = v.min(edge);
+                if x > 0 {
+                    v = v.min(d[y * w + x - 1] + a);
+                }
+                if y > 0 {
+                    v = v.min(d[(y - 1) * w + x] + a);
+                    if x > 0 {
+                        v = v.min(d[(y - 1) * w + x - 1] + b);
+                    }
+                    if x + 1 < w {
+                        v = v.min(d[(y - 1) * w + x + 1] + b);
+                    }
+                }
+                d[y * w + x] = v;
+            }
+        }
+        for y in (0..h).rev() {
+            for x in (0..w).rev() {
+                let mut v = d[y * w + x];
+                let edge = ((w - x) as f32).min((h - y) as f32);
+                v = v.min(edge);
+                if x + 1 < w {
+                    v = v.min(d[y * w + x + 1] + a);
+                }
+                if y + 1 < h {
+                    v = v.min(d[(y + 1) * w + x] + a);
+                    if x + 1 < w {
+                        v = v.min(d[(y + 1) * w + x + 1] + b);
+                    }
+                    if x > 0 {
+                        v = v.min(d[(y + 1) * w + x - 1] + b);
+                    }
+                }
+                d[y * w + x] = v;
+            }
+        }
+        // Cell centres to the nearest obstacle cell's edge: subtract half a cell.
+        let obstacle_distance_m = d
+            .into_iter()
+            .map(|c| ((c - 0.5).max(0.0)) * grid.resolution_m)
+            .collect();
+        Self {
+            origin: grid.origin,
+            resolution_m: grid.resolution_m,
+            width: w,
+            height: h,
+            clearance_m,
+            obstacle_distance_m,
+        }
+    }
+
+    /// The cell holding a map point, if inside.
+    pub fn cell_of(&self, p: Vec2) -> Option<Cell> {
+        let c = (p - self.origin) / self.resolution_m;
+        (c.x >= 0.0 && c.y >= 0.0 && (c.x as usize) < self.width && (c.y as usize) < self.height)
+            .then(|| (c.x as usize, c.y as usize))
+    }
+
+    /// The centre of a cell.
+    pub fn center_of(&self, c: Cell) -> Vec2 {
+        self.origin + (Vec2::new(c.0 as f32, c.1 as f32) + 0.5) * self.resolution_m
+    }
+
+    /// Distance from a cell to the nearest obstacle, metres (0 outside the grid).
+    pub fn obstacle_distance(&self, c: Cell) -> f32 {
+        if c.0 < self.width && c.1 < self.height {
+            self.obstacle_distance_m[c.1 * self.width + c.0]
+        } else {
+            0.0
+        }
+    }
+
+    /// Distance from a map point to the nearest obstacle, metres.
+    pub fn obstacle_distance_at(&self, p: Vec2) -> f32 {
+        self.cell_of(p).map_or(0.0, |c| self.obstacle_distance(c))
+    }
+
+    /// Whether the robot disc fits at a cell.
+    pub fn is_drivable(&self, c: Cell) -> bool {
+        self.obstacle_distance(c) >= self.clearance_m
+    }
+
+    /// Whether the robot disc fits at a map point.
+    pub fn is_drivable_at(&self, p: Vec2) -> bool {
+        self.cell_of(p).is_some_and(|c| self.is_drivable(c))
+    }
+
+    /// The drivable cell nearest to `p` within `radius_m` (breadth-first by distance).
+    pub fn nearest_drivable(&self, p: Vec2, radius_m: f32) -> Option<Cell> {
+        let c0 = self.cell_of(p).or_else(|| {
+            // Outside the grid: clamp in.
+            let q = ((p - self.origin) / self.resolution_m).max(Vec2::ZERO);
+            Some((
+                (q.x as usize).min(self.width.saturating_sub(1)),
+                (q.y as usize).min(self.height.saturating_sub(1)),
+            ))
+        })?;
+        if self.is_drivable(c0) {
+            return Some(c0);
+        }
+        let r = (radius_m / self.resolution_m).ceil() as i64;
+        let mut best: Option<(f32, Cell)> = None;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (c0.0 as i64 + dx, c0.1 as i64 + dy);
+                if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+                    continue;
+                }
+                let c = (x as usize, y as usize);
+                let dist = self.center_of(c).distance(p);
+                if dist <= radius_m && self.is_drivable(c) && best.is_none_or(|(bd, _)| dist < bd) {
+                    best = Some((dist, c));
+                }
+            }
+        }
+        best.map(|(_, c)| c)
+    }
+
+    /// Neighbours of a drivable cell with their step cost (millimetre-ish integer units).
+    fn successors(&self, c: Cell) -> impl Iterator<Item = (Cell, u32)> + '_ {
+        const STEPS: [(i64, i64, f32); 8] = [
+            (1, 0, 1.0),
+            (-1, 0, 1.0),
+            (0, 1, 1.0),
+            (0, -1, 1.0),
+            (1, 1, std::f32::consts::SQRT_2),
+            (1, -1, std::f32::consts::SQRT_2),
+            (-1, 1, std::f32::consts::SQRT_2),
+            (-1, -1, std::f32::consts::SQRT_2),
+        ];
+        STEPS.iter().filter_map(move |&(dx, dy, len)| {
+            let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
+            if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+                return None;
+            }
+            let n = (x as usize, y as usize);
+            if !self.is_drivable(n) {
+                return None;
+            }
+            Some((n, self.step_cost(n, len)))
+        })
+    }
+
+    fn step_cost(&self, n: Cell, len_cells: f32) -> u32 {
+        let margin = self.obstacle_distance(n) - self.clearance_m;
+        let penalty = NEAR_OBSTACLE_PENALTY * (1.0 - (margin / MARGIN_M).clamp(0.0, 1.0));
+        (len_cells * self.resolution_m * (1.0 + penalty) * 1000.0) as u32
+    }
+
+    /// An A* path from `start` to `goal` (map points), smoothed by line-of-sight
+    /// shortcuts. A start inside an inflated obstacle escapes to the nearest drivable cell
+    /// within `escape_radius_m`; a goal in one snaps to the nearest drivable cell within
+    /// the same radius. The first point is `start`, the last the (snapped) goal.
+    pub fn plan(
+        &self,
+        start: Vec2,
+        goal: Vec2,
+        escape_radius_m: f32,
+    ) -> Result<Vec<Vec2>, NavError> {
+        let s = self
+            .nearest_drivable(start, escape_radius_m)
+            .ok_or(NavError::StartBlocked {
+                x: start.x,
+                y: start.y,
+                radius_m: escape_radius_m,
+                clearance_m: self.clearance_m,
+            })?;
+        let unreachable = || NavError::Unreachable {
+            sx: start.x,
+            sy: start.y,
+            gx: goal.x,
+            gy: goal.y,
+            clearance_m: self.clearance_m,
+        };
+        let g = self
+            .nearest_drivable(goal, escape_radius_m)
+            .ok_or_else(unreachable)?;
+        let gc = self.center_of(g);
+        let heuristic = |c: &Cell| (self.center_of(*c).distance(gc) * 1000.0) as u32;
+        let (cells, _cost) = pathfinding::directed::astar::astar(
+            &s,
+            |c| self.successors(*c).collect::<Vec<_>>(),
+            heuristic,
+            |c| *c == g,
+        )
+        .ok_or_else(unreachable)?;
+        let mut points: Vec<Vec2> = cells.iter().map(|c| self.center_of(*c)).collect();
+        if self.is_drivable_at(start) {
+            points[0] = start;
+        } else {
+            // Escaping an inflated obstacle: drive out to the nearest drivable cell first.
+            points.insert(0, start);
+        }
+        Ok(self.shortcut(&points))
+    }
+
+    /// Drops intermediate points while the straight segment stays drivable with margin.
+    fn shortcut(&self, points: &[Vec2]) -> Vec<Vec2> {
+        if points.len() <= 2 {
+            return points.to_vec();
+        }
+        let mut out = vec![points[0]];
+        let mut i = 0;
+        while i + 1 < points.len() {
+            let mut j = points.len() - 1;
+            while j > i + 1 && !self.segment_clear(points[i], points[j], self.clearance_m + 0.05) {
+                j -= 1;
+            }
+            out.push(points[j]);
+            i = j;
+        }
+        out
+    }
+
+    /// Whether every point of a segment keeps at least `margin_m` from obstacles.
+    pub fn segment_clear(&self, a: Vec2, b: Vec2, margin_m: f32) -> bool {
+        let n = ((a.distance(b) / (self.resolution_m * 0.5)).ceil() as usize).max(1);
+        (0..=n).all(|i| {
+            let p = a.lerp(b, i as f32 / n as f32);
+            self.cell_of(p)
+                .is_some_and(|c| self.obstacle_distance(c) >= margin_m.min(self.clearance_m + 0.05))
+        })
+    }
+
+    /// Travel distances (metres, with the near-obstacle penalty) from `start` to every
+    /// reachable cell: a Dijkstra flood for costing many goals at once.
+    pub fn distance_field(
+        &self,
+        start: Vec2,
+        escape_radius_m: f32,
+    ) -> Result<DistanceField, NavError> {
+        let s = self
+            .nearest_drivable(start, escape_radius_m)
+            .ok_or(NavError::StartBlocked {
+                x: start.x,
+                y: start.y,
+                radius_m: escape_radius_m,
+                clearance_m: self.clearance_m,
+            })?;
+        let mut dist = vec![u32::MAX; self.width * self.height];
+        let mut heap = std::collections::BinaryHeap::new();
+        dist[s.1 * self.width + s.0] = 0;
+        heap.push(std::cmp::Reverse((0u32, s)));
+        while let Some(std::cmp::Reverse((d, c))) = heap.pop() {
+            if d > dist[c.1 * self.width + c.0] {
+                continue;
+            }
+            for (n, step) in self.successors(c) {
+                let nd = d + step;
+                let slot = &mut dist[n.1 * self.width + n.0];
+                if nd < *slot {
+                    *slot = nd;
+                    heap.push(std::cmp::Reverse((nd, n)));
+                }
+            }
+        }
+        Ok(DistanceField {
+            start: s,
+            width: self.width,
+            dist_mm: dist,
+            escape_m: self.center_of(s).distance(start),
+        })
+    }
+}
+
+/// Travel costs from one start to every cell.
+#[derive(Debug, Clone)]
+pub struct DistanceField {
+    /// The start cell.
+    pub start: Cell,
+    width: usize,
+    dist_mm: Vec<u32>,
+    escape_m: f32,
+}
+
+impl DistanceField {
+    /// Travel cost to a cell, metres, or `None` when unreachable.
+    pub fn to_cell(&self, c: Cell) -> Option<f32> {
+        let d = *self.dist_mm.get(c.1 * self.width + c.0)?;
+        (d != u32::MAX).then(|| d as f32 / 1000.0 + self.escape_m)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// Two 4 x 4 m rooms side by side, a wall at x = 4 with a 0.9 m doorway at y 1.5..2.4,
+    /// a 0.05 m grid with walls of 0.1 m.
+    pub(crate) fn two_rooms() -> OccupancyGrid {
+        let mut g = OccupancyGrid::filled(Vec2::new(-0.2, -0.2), 0.05, 168, 88, CellState::Free);
+        for y in 0..g.height {
+            for x in 0..g.width {
+                let p = g.center_of(x, y);
+                let outer = p.x < 0.0 || p.y < 0.0 || p.x > 8.0 || p.y > 4.0;
+                let mid = (p.x - 4.0).abs() < 0.05 && !(1.5..2.4).contains(&p.y);
+                if outer || mid {
+                    g.set(x, y, CellState::Occupied);
+                }
+            }
+        }
+        g
+    }
+
+    #[test]
+    fn a_star_goes_through_the_doorway_and_keeps_clearance() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let path = nav
+            .plan(Vec2::new(1.0, 1.0), Vec2::new(7.0, 1.0), 0.5)
+            .unwrap();
+        assert_eq!(path[0], Vec2::new(1.0, 1.0));
+        assert!(path.last().unwrap().distance(Vec2::new(7.0, 1.0)) < 0.1);
+        // Crosses the wall line inside the doorway.
+        let crossing = path
+            .windows(2)
+            .find(|w| (w[0].x - 4.0) * (w[1].x - 4.0) <= 0.0)
+            .unwrap();
+        let t = (4.0 - crossing[0].x) / (crossing[1].x - crossing[0].x);
+        let y = crossing[0].y + t * (crossing[1].y - crossing[0].y);
+        assert!((1.5 + 0.3..2.4 - 0.3).contains(&y), "crosses at y = {y}");
+        // Smoothed to a few legs.
+        assert!(path.len() <= 6, "{path:?}");
+        for w in path.windows(2) {
+            assert!(nav.segment_clear(w[0], w[1], 0.34));
+        }
+    }
+
+    #[test]
+    fn too_wide_a_robot_cannot_pass_and_says_so() {
+        let nav = NavGrid::new(&two_rooms(), 0.5, false);
+        let err = nav
+            .plan(Vec2::new(1.0, 1.0), Vec2::new(7.0, 1.0), 0.5)
+            .unwrap_err();
+        assert!(matches!(err, NavError::Unreachable { .. }));
+        let err = nav
+            .plan(Vec2::new(-5.0, -5.0), Vec2::new(7.0, 1.0), 0.3)
+            .unwrap_err();
+        assert!(matches!(err, NavError::StartBlocked { .. }), "{err}");
+    }
+
+    #[test]
+    fn distance_field_agrees_with_geometry() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let f = nav.distance_field(Vec2::new(1.0, 2.0), 0.5).unwrap();
+        let same_room = f
+            .to_cell(nav.cell_of(Vec2::new(3.0, 2.0)).unwrap())
+            .unwrap();
+        assert!((same_room - 2.0).abs() < 0.3, "{same_room}");
+        let other = f
+            .to_cell(nav.cell_of(Vec2::new(6.0, 2.0)).unwrap())
+            .unwrap();
+        assert!(other > 4.9 && other < 6.0, "{other}");
+        // Inside the wall: unreachable.
+        assert!(
+            f.to_cell(nav.cell_of(Vec2::new(4.0, 0.5)).unwrap())
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn start_near_a_wall_escapes() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let path = nav
+            .plan(Vec2::new(0.15, 0.15), Vec2::new(2.0, 2.0), 0.6)
+            .unwrap();
+        assert_eq!(path[0], Vec2::new(0.15, 0.15));
+        assert!(nav.is_drivable_at(path[1]));
+    }
+}

@@ -1,0 +1,534 @@
+//! The search planners: which action next — go to a room's vantage pose and look around,
+//! or go to a surface and inspect it.
+//!
+//! - `indirect` (Garvey's indirect search): each action's gain is the probability of
+//!   finding the target by doing it, from the target belief and the detection model; its
+//!   cost is travel time plus dwell (pan-tilt or turning) time. It picks the first action
+//!   of the short sequence (up to `horizon` actions) with the best gain per second, and is
+//!   asked again whenever evidence changes.
+//! - `exhaustive`: nearest first, every room and every discovered surface once.
+//! - `random`: a random remaining room or surface.
+//!
+//! All three share candidates, navigation and perception, so comparisons measure the
+//! choice alone.
+
+use crate::belief::{BeliefSnapshot, SurfaceHypothesis, TargetBeliefModel};
+use crate::coverage::CoverageGrid;
+use crate::detection_model::DetectionModel;
+use crate::nav_grid::{DistanceField, NavGrid};
+use garvey_core::ecs::{ObjectId, RoomId, RoomRegion};
+use garvey_core::frames::{CameraMount, Pose2};
+use glam::{Vec2, Vec3};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Which planner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlannerKind {
+    /// Probability of finding per unit cost, with scene priors.
+    Indirect,
+    /// Nearest first, everything once.
+    Exhaustive,
+    /// Random order.
+    Random,
+}
+
+impl PlannerKind {
+    /// The registered plugin name.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Indirect => "indirect",
+            Self::Exhaustive => "exhaustive",
+            Self::Random => "random",
+        }
+    }
+}
+
+/// What an action does once the robot is there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ActionKind {
+    /// Look around a room from its vantage pose.
+    LookAround {
+        /// The room.
+        room: RoomId,
+    },
+    /// Look at one surface from close by.
+    Inspect {
+        /// The surface.
+        surface: ObjectId,
+        /// Its room.
+        room: RoomId,
+    },
+}
+
+/// A candidate action with its expected gain and cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// What it is.
+    pub kind: ActionKind,
+    /// Where the base goes.
+    pub pose: Pose2,
+    /// Probability of finding the target by doing it.
+    pub gain: f32,
+    /// Travel distance from the robot, metres.
+    pub travel_m: f32,
+    /// Time spent there, seconds.
+    pub dwell_s: f32,
+}
+
+/// Planner settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Actions looked ahead (1 = greedy).
+    pub horizon: usize,
+    /// Average travel speed used for costs, m/s (below the cruise speed: turns, ramps).
+    pub travel_mps: f32,
+    /// Seconds added per action for turning and settling.
+    pub overhead_s: f32,
+    /// Dwell of a look-around with a pan-tilt camera, seconds.
+    pub look_around_s: f32,
+    /// Dwell of a look-around when the camera is fixed (the base turns), seconds.
+    pub look_around_fixed_s: f32,
+    /// Dwell of a surface inspection, seconds.
+    pub inspect_s: f32,
+    /// Actions with less gain than this are not worth doing (indirect).
+    pub min_gain: f32,
+    /// At most this many look-arounds per room.
+    pub max_looks_per_room: u32,
+    /// At most this many inspections per surface.
+    pub max_inspections: u32,
+    /// Distance from a surface's edge to inspect it from, metres (on top of clearance).
+    pub inspect_standoff_m: f32,
+    /// Radius around a vantage pose assumed well seen by a look-around, metres.
+    pub look_radius_m: f32,
+    /// Candidates kept for the horizon search.
+    pub beam: usize,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            horizon: 2,
+            travel_mps: 0.5,
+            overhead_s: 2.0,
+            look_around_s: 5.0,
+            look_around_fixed_s: 11.0,
+            inspect_s: 1.5,
+            min_gain: 0.004,
+            max_looks_per_room: 2,
+            max_inspections: 2,
+            inspect_standoff_m: 0.25,
+            look_radius_m: 4.0,
+            beam: 8,
+        }
+    }
+}
+
+/// The vantage pose of a room: a drivable cell inside it, reachable, far from obstacles
+/// and near its middle. Facing the room's centroid.
+pub fn vantage_pose(nav: &NavGrid, reach: &DistanceField, room: &RoomRegion) -> Option<Pose2> {
+    let centroid = room.centroid();
+    let (lo, hi) = room.polygon.iter().fold(
+        (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let size = (hi - lo).length().max(1.0);
+    let mut best: Option<(f32, Vec2)> = None;
+    let step = (0.1 / nav.resolution_m).max(1.0) as usize;
+    let c0 = nav.cell_of(lo.max(nav.origin))?;
+    let c1 = nav.cell_of(hi.min(
+        nav.origin + Vec2::new(nav.width as f32, nav.height as f32) * nav.resolution_m - 1e-3,
+    ))?;
+    for y in (c0.1..=c1.1).step_by(step) {
+        for x in (c0.0..=c1.0).step_by(step) {
+            let p = nav.center_of((x, y));
+            if !room.contains(p) || !nav.is_drivable((x, y)) || reach.to_cell((x, y)).is_none() {
+                continue;
+            }
+            let score = nav.obstacle_distance((x, y)).min(1.0) - 1.5 * p.distance(centroid) / size;
+            if best.is_none_or(|(s, _)| score > s) {
+                best = Some((score, p));
+            }
+        }
+    }
+    best.map(|(_, p)| {
+        let d = centroid - p;
+        Pose2::new(
+            p.x,
+            p.y,
+            if d.length() > 0.1 {
+                d.y.atan2(d.x)
+            } else {
+                0.0
+            },
+        )
+    })
+}
+
+/// A pose from which to inspect a surface: drivable, reachable, about `standoff_m` from
+/// its footprint, facing it; the one with the shortest travel. Returns the pose and travel.
+pub fn inspect_pose(
+    nav: &NavGrid,
+    field: &DistanceField,
+    surface: &SurfaceHypothesis,
+    standoff_m: f32,
+) -> Option<(Pose2, f32)> {
+    let c = Vec2::new(surface.bbox.center.x, surface.bbox.center.y);
+    let (ax, ay) = surface.bbox.axes_2d();
+    let h = surface.bbox.half_extents;
+    let mut best: Option<(f32, Pose2, f32)> = None;
+    for extra in [0.0f32, 0.25, 0.5, 0.8] {
+        for i in 0..24 {
+            let a = i as f32 / 24.0 * std::f32::consts::TAU;
+            let dir = Vec2::new(a.cos(), a.sin());
+            // Distance from centre to the footprint edge along dir.
+            let lx = dir.dot(ax).abs() / h.x.max(1e-3);
+            let ly = dir.dot(ay).abs() / h.y.max(1e-3);
+            let edge = 1.0 / lx.max(ly).max(1e-3);
+            let r = edge + nav.clearance_m + standoff_m + extra;
+            let p = c + dir * r;
+            let Some(cell) = nav.cell_of(p) else { continue };
+            if !nav.is_drivable(cell) {
+                continue;
+            }
+            let Some(travel) = field.to_cell(cell) else {
+                continue;
+            };
+            // Prefer close views: each metre further counts like 3 m of travel.
+            let score = travel + 3.0 * extra;
+            if best.is_none_or(|(s, _, _)| score < s) {
+                let yaw = (-dir).y.atan2((-dir).x);
+                best = Some((score, Pose2::new(p.x, p.y, yaw), travel));
+            }
+        }
+    }
+    best.map(|(_, pose, travel)| (pose, travel))
+}
+
+/// Expected detection probability of a target on `surface` from a base pose, with the
+/// camera pointed at it (no occlusion assumed).
+pub fn expected_pd_from(
+    pose: Pose2,
+    mount: &CameraMount,
+    surface: &SurfaceHypothesis,
+    model: &DetectionModel,
+    focal_px: f32,
+) -> f32 {
+    let cam = pose.to_transform().transform_point(mount.position);
+    let pts = surface.top_points();
+    pts.iter()
+        .map(|p| {
+            let d = cam - *p;
+            model.probability_at(d.length(), d.normalize_or_zero(), Vec3::Z, focal_px)
+        })
+        .sum::<f32>()
+        / pts.len() as f32
+}
+
+/// What the planner needs to know to list candidates.
+pub struct CandidateInputs<'a> {
+    /// Drivable space.
+    pub nav: &'a NavGrid,
+    /// Travel costs from the robot.
+    pub field: &'a DistanceField,
+    /// The current posterior.
+    pub snapshot: &'a BeliefSnapshot,
+    /// Surfaces with their evidence.
+    pub belief: &'a TargetBeliefModel,
+    /// Floor coverage.
+    pub coverage: &'a CoverageGrid,
+    /// Vantage pose per reachable room.
+    pub vantages: &'a BTreeMap<RoomId, Pose2>,
+    /// Look-arounds done per room.
+    pub looks: &'a BTreeMap<RoomId, u32>,
+    /// Inspections done per surface.
+    pub inspections: &'a BTreeMap<ObjectId, u32>,
+    /// The detection model.
+    pub model: &'a DetectionModel,
+    /// Camera mount.
+    pub mount: &'a CameraMount,
+    /// Focal length, pixels.
+    pub focal_px: f32,
+    /// Whether the camera can pan (else the base turns to look around).
+    pub pan_tilt: bool,
+}
+
+/// Lists candidate actions with gains and costs. For the baselines, every room not yet
+/// looked around and every surface not yet inspected is a candidate with gain 1.
+pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig) -> Vec<Candidate> {
+    let mut out = Vec::new();
+    let look_s = if inp.pan_tilt {
+        cfg.look_around_s
+    } else {
+        cfg.look_around_fixed_s
+    };
+    for (&room, &pose) in inp.vantages {
+        let looks = inp.looks.get(&room).copied().unwrap_or(0);
+        let limit = if kind == PlannerKind::Indirect {
+            cfg.max_looks_per_room
+        } else {
+            1
+        };
+        if looks >= limit {
+            continue;
+        }
+        let Some(cell) = inp.nav.cell_of(Vec2::new(pose.x, pose.y)) else {
+            continue;
+        };
+        let Some(travel_m) = inp.field.to_cell(cell) else {
+            continue;
+        };
+        let gain = match kind {
+            PlannerKind::Indirect => {
+                // What a look-around would show: the room's floor near the vantage pose.
+                // Targets on the floor there may be detected; surfaces there will be
+                // discovered (and are then worth inspecting: counted at half value).
+                let v = Vec2::new(pose.x, pose.y);
+                let (mut n, mut new_seen) = (0usize, 0usize);
+                for (p, seen) in inp.coverage.room_cells_seen(room) {
+                    n += 1;
+                    if !seen && p.distance(v) < cfg.look_radius_m {
+                        new_seen += 1;
+                    }
+                }
+                let seen_now = inp.coverage.room_seen_fraction(room);
+                let seen_gain = if n > 0 {
+                    new_seen as f32 / n as f32 / (1.0 - seen_now).max(0.05)
+                } else {
+                    0.0
+                };
+                let undiscovered = inp.snapshot.undiscovered.get(&room).copied().unwrap_or(0.0);
+                let floor =
+                    inp.snapshot.elsewhere.get(&room).copied().unwrap_or(0.0) - undiscovered;
+                let (mut m, mut cov_gain) = (0usize, 0.0f32);
+                for (p, best) in inp.coverage.room_cells(room) {
+                    m += 1;
+                    let d = p.distance(v);
+                    let expect = if d < 0.8 { 0.5 } else { 0.0 };
+                    cov_gain += (expect - best).max(0.0);
+                }
+                let cov = inp.coverage.room_coverage(room);
+                let cov_gain = if m > 0 {
+                    cov_gain / m as f32 / (1.0 - cov).max(0.05)
+                } else {
+                    0.0
+                };
+                let mut g = 0.5 * undiscovered * seen_gain.clamp(0.0, 1.0)
+                    + floor.max(0.0) * cov_gain.clamp(0.0, 1.0);
+                for (id, s) in inp.belief.surfaces.iter().filter(|(_, s)| s.room == room) {
+                    let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px) * 0.7;
+                    let p = inp.snapshot.surfaces.get(id).copied().unwrap_or(0.0);
+                    g += p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05));
+                }
+                g
+            }
+            _ => 1.0,
+        };
+        out.push(Candidate {
+            kind: ActionKind::LookAround { room },
+            pose,
+            gain,
+            travel_m,
+            dwell_s: look_s,
+        });
+    }
+    for (&id, s) in &inp.belief.surfaces {
+        let done = inp.inspections.get(&id).copied().unwrap_or(0);
+        let limit = if kind == PlannerKind::Indirect {
+            cfg.max_inspections
+        } else {
+            1
+        };
+        if done >= limit || !inp.vantages.contains_key(&s.room) {
+            continue;
+        }
+        let Some((pose, travel_m)) = inspect_pose(inp.nav, inp.field, s, cfg.inspect_standoff_m)
+        else {
+            continue;
+        };
+        let gain = match kind {
+            PlannerKind::Indirect => {
+                let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px);
+                let p = inp.snapshot.surfaces.get(&id).copied().unwrap_or(0.0);
+                p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05))
+            }
+            _ => 1.0,
+        };
+        out.push(Candidate {
+            kind: ActionKind::Inspect {
+                surface: id,
+                room: s.room,
+            },
+            pose,
+            gain,
+            travel_m,
+            dwell_s: cfg.inspect_s,
+        });
+    }
+    if kind == PlannerKind::Indirect {
+        out.retain(|c| c.gain >= cfg.min_gain);
+    }
+    out
+}
+
+/// Seconds to do a candidate from the robot.
+pub fn cost_s(c: &Candidate, cfg: &PlannerConfig) -> f32 {
+    c.travel_m / cfg.travel_mps + c.dwell_s + cfg.overhead_s
+}
+
+/// Picks the next action: the index into `cands`, or `None` when nothing is left.
+pub fn choose(
+    kind: PlannerKind,
+    cands: &[Candidate],
+    cfg: &PlannerConfig,
+    rng: &mut impl Rng,
+) -> Option<usize> {
+    if cands.is_empty() {
+        return None;
+    }
+    match kind {
+        PlannerKind::Exhaustive => (0..cands.len()).min_by(|&a, &b| {
+            cands[a]
+                .travel_m
+                .total_cmp(&cands[b].travel_m)
+                .then(cands[a].kind.cmp(&cands[b].kind))
+        }),
+        PlannerKind::Random => Some(rng.random_range(0..cands.len())),
+        PlannerKind::Indirect => Some(best_sequence_start(cands, cfg)),
+    }
+}
+
+/// The first action of the sequence of up to `horizon` actions with the best total gain
+/// per total second. Travel between later actions is estimated from straight-line
+/// distance. Only the `beam` best single actions are expanded.
+fn best_sequence_start(cands: &[Candidate], cfg: &PlannerConfig) -> usize {
+    let mut order: Vec<usize> = (0..cands.len()).collect();
+    let rate = |i: usize| cands[i].gain / cost_s(&cands[i], cfg);
+    order.sort_by(|&a, &b| rate(b).total_cmp(&rate(a)).then(a.cmp(&b)));
+    order.truncate(cfg.beam.max(1));
+    let horizon = cfg.horizon.clamp(1, 4);
+    let mut best = (f32::MIN, order[0]);
+    for &first in &order {
+        let mut used = vec![first];
+        let v = extend(
+            cands,
+            cfg,
+            &order,
+            &mut used,
+            cands[first].gain,
+            cost_s(&cands[first], cfg),
+            horizon,
+        );
+        if v > best.0 + 1e-9 {
+            best = (v, first);
+        }
+    }
+    best.1
+}
+
+fn extend(
+    cands: &[Candidate],
+    cfg: &PlannerConfig,
+    order: &[usize],
+    used: &mut Vec<usize>,
+    gain: f32,
+    time: f32,
+    horizon: usize,
+) -> f32 {
+    let mut best = gain / time;
+    if used.len() >= horizon {
+        return best;
+    }
+    let last = cands[*used.last().unwrap()].pose;
+    for &next in order {
+        if used.contains(&next) {
+            continue;
+        }
+        let c = &cands[next];
+        let hop = Vec2::new(last.x, last.y).distance(Vec2::new(c.pose.x, c.pose.y)) * 1.3;
+        let t = hop / cfg.travel_mps + c.dwell_s + cfg.overhead_s;
+        used.push(next);
+        best = best.max(extend(
+            cands,
+            cfg,
+            order,
+            used,
+            gain + c.gain,
+            time + t,
+            horizon,
+        ));
+        used.pop();
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn cand(room: u16, x: f32, gain: f32, travel_m: f32) -> Candidate {
+        Candidate {
+            kind: ActionKind::LookAround { room: RoomId(room) },
+            pose: Pose2::new(x, 0.0, 0.0),
+            gain,
+            travel_m,
+            dwell_s: 5.0,
+        }
+    }
+
+    #[test]
+    fn indirect_prefers_probability_per_second_and_exhaustive_the_nearest() {
+        let cfg = PlannerConfig {
+            horizon: 1,
+            ..Default::default()
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        // Near but unlikely, far but very likely.
+        let cands = [cand(0, 1.0, 0.05, 1.0), cand(1, 8.0, 0.8, 8.0)];
+        assert_eq!(
+            choose(PlannerKind::Indirect, &cands, &cfg, &mut rng),
+            Some(1)
+        );
+        assert_eq!(
+            choose(PlannerKind::Exhaustive, &cands, &cfg, &mut rng),
+            Some(0)
+        );
+        assert_eq!(choose(PlannerKind::Indirect, &[], &cfg, &mut rng), None);
+        let r = choose(PlannerKind::Random, &cands, &cfg, &mut rng).unwrap();
+        assert!(r < 2);
+    }
+
+    #[test]
+    fn horizon_prefers_a_pair_of_nearby_rooms_over_the_best_single_one() {
+        // A alone has the best gain per second; B and C together, close to each other,
+        // beat it, so a horizon of 2 starts with B.
+        let a = Candidate {
+            pose: Pose2::new(-2.0, 0.0, 0.0),
+            ..cand(0, -2.0, 0.25, 2.0)
+        };
+        let b = cand(1, 3.0, 0.26, 3.0);
+        let c = cand(2, 4.0, 0.28, 4.0);
+        let cands = [a, b, c];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let greedy = PlannerConfig {
+            horizon: 1,
+            ..Default::default()
+        };
+        assert_eq!(
+            choose(PlannerKind::Indirect, &cands, &greedy, &mut rng),
+            Some(0)
+        );
+        let h2 = PlannerConfig {
+            horizon: 2,
+            ..Default::default()
+        };
+        assert_eq!(
+            choose(PlannerKind::Indirect, &cands, &h2, &mut rng),
+            Some(1)
+        );
+    }
+}

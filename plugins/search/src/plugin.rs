@@ -1,0 +1,828 @@
+//! [`SearchPlugin`]: the planner slot (`planner = "indirect" | "exhaustive" | "random"`).
+//!
+//! - `Stage::Understand`: folds detected support surfaces, the new frame's negative
+//!   evidence and the rooms' scene beliefs into the target belief (core's
+//!   [`TargetBelief`] resource, plus the detail in [`SearchRuntime`]).
+//! - `Stage::Decide`: picks the next action, plans an A* path, follows it, dwells to look
+//!   around or inspect, replans on new evidence, and ends the mission: found (stopped
+//!   within reach, facing the target) or not found with a reason.
+//!
+//! The follower writes a `DriveRequest` only; the safety governor in `Act` does the rest.
+
+use crate::belief::{BeliefSnapshot, TargetBeliefModel};
+use crate::coverage::CoverageGrid;
+use crate::detection_model::{CameraView, DetectionModel};
+use crate::follower::{
+    FollowStatus, FollowerConfig, PathFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
+};
+use crate::nav_grid::{NavError, NavGrid};
+use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig, PlannerKind};
+use crate::priors::{PriorsOverride, ScenePriors};
+use bevy_ecs::prelude::*;
+use garvey_core::CoreError;
+use garvey_core::ecs::{
+    DetectedObject, FloorMap, LatestFrame, MissionClock, MissionEnded, MissionOutcome,
+    MissionStatus, NavigationGoal, ObjectId, PanTiltState, Robot, RobotPose, Room, RoomId,
+    SceneBelief, SearchGoal, SurfaceBelief, TargetBelief, TargetFound,
+};
+use garvey_core::frames::Pose2;
+use garvey_core::mission::ActiveMission;
+use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
+use garvey_core::safety::DriveRequest;
+use garvey_core::taxonomy::Taxonomy;
+use garvey_core::{App, Stage};
+use glam::{Vec2, Vec3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+/// Settings of the planner slot (`[plugins.planner]` in a mission file).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SearchConfig {
+    /// A priors file other than the embedded `assets/priors.toml`.
+    pub priors_file: Option<PathBuf>,
+    /// Overrides of single priors for the mission's target (must still sum to one).
+    pub priors: Option<PriorsOverride>,
+    /// Actions looked ahead by the indirect planner (shorthand for `planning.horizon`).
+    pub horizon: Option<usize>,
+    /// Robot radius the map is inflated by, metres.
+    pub clearance_m: f32,
+    /// Re-evaluate the current action this often while travelling, seconds.
+    pub replan_every_s: f64,
+    /// Switch to a new action only when its gain per second beats the current one's by
+    /// this factor.
+    pub switch_factor: f32,
+    /// The target is within reach when base_link is this close to it, metres.
+    pub reach_m: f32,
+    /// Give up on an action after being blocked this long, seconds.
+    pub blocked_timeout_s: f64,
+    /// Seed of the random planner (mixed with the mission seed).
+    pub seed: u64,
+    /// Candidate scoring and dwell times.
+    pub planning: PlannerConfig,
+    /// Path following.
+    pub follower: FollowerConfig,
+    /// The detection-probability model.
+    pub detection: DetectionModel,
+}
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        Self {
+            priors_file: None,
+            priors: None,
+            horizon: None,
+            clearance_m: 0.4,
+            replan_every_s: 2.0,
+            switch_factor: 1.3,
+            reach_m: 1.2,
+            blocked_timeout_s: 4.0,
+            seed: 0,
+            planning: PlannerConfig::default(),
+            follower: FollowerConfig::default(),
+            detection: DetectionModel::default(),
+        }
+    }
+}
+
+/// Whether the camera can pan (a viewpoint plugin inserts it); without one, a
+/// look-around turns the base.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Resource, Default)]
+pub struct CameraControl {
+    /// True when a pan-tilt view selector is running.
+    pub pan_tilt: bool,
+}
+
+/// The target once seen with confidence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FoundTarget {
+    /// Where, map frame.
+    pub position: Vec3,
+    /// Detection confidence.
+    pub confidence: f32,
+    /// When it was first confirmed, mission seconds.
+    pub seen_s: f64,
+}
+
+/// What the robot is doing for the current action.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Phase {
+    /// Driving to the action's pose.
+    Travel,
+    /// Looking around or inspecting, since this time; `turned_rad` for base turns.
+    Dwell {
+        /// Start, mission seconds.
+        since_s: f64,
+        /// Accumulated base rotation, radians (look-around without pan-tilt).
+        turned_rad: f32,
+        /// Last yaw, for accumulating the turn.
+        last_yaw: f32,
+    },
+}
+
+/// The action being carried out.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActiveAction {
+    /// The chosen candidate.
+    pub candidate: Candidate,
+    /// Its path follower.
+    pub follower: PathFollower,
+    /// Phase.
+    pub phase: Phase,
+    /// Since when the follower has been blocked, mission seconds.
+    pub blocked_since_s: Option<f64>,
+    /// When it was chosen.
+    pub started_s: f64,
+}
+
+/// The planner's state, public so the viewpoint selector and reports can read it.
+#[derive(Resource)]
+pub struct SearchRuntime {
+    /// Which planner.
+    pub kind: PlannerKind,
+    /// Settings.
+    pub config: SearchConfig,
+    /// The target's priors.
+    pub priors: ScenePriors,
+    /// Drivable space.
+    pub nav: NavGrid,
+    /// Floor coverage.
+    pub coverage: CoverageGrid,
+    /// Surfaces and their evidence.
+    pub belief: TargetBeliefModel,
+    /// The current posterior.
+    pub snapshot: BeliefSnapshot,
+    /// Vantage pose per reachable room.
+    pub vantages: BTreeMap<RoomId, Pose2>,
+    /// Rooms no vantage pose could be reached in.
+    pub unreachable_rooms: Vec<RoomId>,
+    /// Look-arounds done per room.
+    pub looks: BTreeMap<RoomId, u32>,
+    /// Inspections done per surface.
+    pub inspections: BTreeMap<ObjectId, u32>,
+    /// The current action.
+    pub current: Option<ActiveAction>,
+    /// Approach to the found target.
+    pub approach: Option<PathFollower>,
+    /// The target, once confirmed.
+    pub found: Option<FoundTarget>,
+    /// Stamp of the last frame folded in.
+    pub last_frame_s: Option<f64>,
+    /// Last time the current action was re-evaluated.
+    pub last_replan_s: f64,
+    /// Actions chosen so far, with the time (for reports).
+    pub decisions: Vec<(f64, String)>,
+    rng: ChaCha8Rng,
+}
+
+/// The planner plugin.
+pub struct SearchPlugin {
+    /// Which planner.
+    pub kind: PlannerKind,
+    /// Settings.
+    pub config: SearchConfig,
+}
+
+impl SearchPlugin {
+    /// The role this plugin fills.
+    pub const ROLE: &'static str = "planner";
+
+    /// A plugin from mission settings.
+    pub fn from_settings(kind: PlannerKind, settings: &PluginSettings) -> Result<Self, CoreError> {
+        let mut config: SearchConfig = settings.parse()?;
+        if let Some(h) = config.horizon {
+            if !(1..=4).contains(&h) {
+                return Err(CoreError::Invalid {
+                    origin: format!("{} [plugins.planner]", settings.origin),
+                    message: format!("horizon must be 1..=4, got {h}"),
+                });
+            }
+            config.planning.horizon = h;
+        }
+        if !(config.clearance_m > 0.0 && config.clearance_m < 1.0) {
+            return Err(CoreError::Invalid {
+                origin: format!("{} [plugins.planner]", settings.origin),
+                message: format!(
+                    "clearance_m must be within 0..1 m, got {}",
+                    config.clearance_m
+                ),
+            });
+        }
+        Ok(Self { kind, config })
+    }
+}
+
+/// Registers `indirect`, `exhaustive` and `random` under the role `planner`.
+pub fn register(registry: &mut PluginRegistry) {
+    for kind in [
+        PlannerKind::Indirect,
+        PlannerKind::Exhaustive,
+        PlannerKind::Random,
+    ] {
+        registry.register(SearchPlugin::ROLE, kind.name(), move |s| {
+            Ok(Box::new(SearchPlugin::from_settings(kind, s)?) as Box<dyn Plugin>)
+        });
+    }
+}
+
+impl Plugin for SearchPlugin {
+    fn name(&self) -> &str {
+        self.kind.name()
+    }
+
+    fn build(&self, app: &mut App) -> Result<(), CoreError> {
+        // Check what can be checked now: the target and the priors.
+        let taxonomy = app.world.resource::<Taxonomy>().clone();
+        if let Some(goal) = app.world.get_resource::<SearchGoal>() {
+            let name = taxonomy.object_name(goal.target).to_string();
+            ScenePriors::load(
+                &taxonomy,
+                &name,
+                self.config.priors_file.as_deref(),
+                self.config.priors.as_ref(),
+                "[plugins.planner] priors",
+            )
+            .map_err(|e| CoreError::Plugin {
+                plugin: self.kind.name().into(),
+                message: e.to_string(),
+            })?;
+        }
+        app.insert_resource(PendingSearch {
+            kind: self.kind,
+            config: self.config.clone(),
+        });
+        app.init_resource::<TargetBelief>();
+        app.init_resource::<CameraControl>();
+        app.add_systems(Stage::Understand, update_target_belief);
+        app.add_systems(Stage::Decide, plan_and_drive);
+        Ok(())
+    }
+}
+
+/// The plugin's settings until the map and robot exist.
+#[derive(Resource, Clone)]
+struct PendingSearch {
+    kind: PlannerKind,
+    config: SearchConfig,
+}
+
+/// Builds the runtime once the map, the goal and the robot are there. Errors are the
+/// mission's clear "cannot start" reasons.
+pub fn init_runtime(
+    kind: PlannerKind,
+    config: SearchConfig,
+    taxonomy: &Taxonomy,
+    goal: &SearchGoal,
+    map: &FloorMap,
+    start: Pose2,
+    seed: u64,
+) -> Result<SearchRuntime, String> {
+    let target = taxonomy.object_name(goal.target).to_string();
+    let priors = ScenePriors::load(
+        taxonomy,
+        &target,
+        config.priors_file.as_deref(),
+        config.priors.as_ref(),
+        "[plugins.planner] priors",
+    )
+    .map_err(|e| e.to_string())?;
+    let nav = NavGrid::new(&map.grid, config.clearance_m, false);
+    let start_xy = Vec2::new(start.x, start.y);
+    let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
+        NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
+        other => other.to_string(),
+    })?;
+    let mut vantages = BTreeMap::new();
+    let mut unreachable_rooms = Vec::new();
+    for room in &map.rooms.rooms {
+        match planner::vantage_pose(&nav, &field, room) {
+            Some(p) => {
+                vantages.insert(room.id, p);
+            }
+            None => unreachable_rooms.push(room.id),
+        }
+    }
+    if vantages.is_empty() {
+        return Err(format!(
+            "unreachable start pose ({:.2}, {:.2}): no room can be reached from it with {} m clearance",
+            start.x, start.y, config.clearance_m
+        ));
+    }
+    Ok(SearchRuntime {
+        kind,
+        priors,
+        coverage: CoverageGrid::new(map, 0.2),
+        nav,
+        belief: TargetBeliefModel::default(),
+        snapshot: BeliefSnapshot::default(),
+        vantages,
+        unreachable_rooms,
+        looks: BTreeMap::new(),
+        inspections: BTreeMap::new(),
+        current: None,
+        approach: None,
+        found: None,
+        last_frame_s: None,
+        last_replan_s: f64::MIN,
+        decisions: Vec::new(),
+        rng: ChaCha8Rng::seed_from_u64(config.seed ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
+        config,
+    })
+}
+
+fn end_mission(
+    status: &mut MissionStatus,
+    ended: &mut MessageWriter<MissionEnded>,
+    outcome: MissionOutcome,
+) {
+    if status.outcome.is_none() {
+        tracing::info!(?outcome, "search ended");
+        status.outcome = Some(outcome.clone());
+        ended.write(MissionEnded { outcome });
+    }
+}
+
+/// `Understand`: surfaces, negative evidence, posterior.
+#[allow(clippy::too_many_arguments)]
+fn update_target_belief(
+    mut commands: Commands,
+    pending: Option<Res<PendingSearch>>,
+    runtime: Option<ResMut<SearchRuntime>>,
+    taxonomy: Res<Taxonomy>,
+    goal: Option<Res<SearchGoal>>,
+    map: Option<Res<FloorMap>>,
+    mission: Option<Res<ActiveMission>>,
+    frame: Res<LatestFrame>,
+    clock: Res<MissionClock>,
+    robots: Query<&RobotPose, With<Robot>>,
+    objects: Query<&DetectedObject>,
+    rooms: Query<(&Room, &SceneBelief)>,
+    mut belief_out: ResMut<TargetBelief>,
+    mut status: ResMut<MissionStatus>,
+    mut ended: MessageWriter<MissionEnded>,
+) {
+    if status.is_over() {
+        return;
+    }
+    let (Some(goal), Some(map)) = (goal, map) else {
+        return;
+    };
+    let Some(pose) = robots.iter().next() else {
+        return;
+    };
+    let mut runtime = match runtime {
+        Some(r) => r,
+        None => {
+            let Some(pending) = pending else { return };
+            let seed = mission.as_ref().map_or(0, |m| m.seed);
+            match init_runtime(
+                pending.kind,
+                pending.config.clone(),
+                &taxonomy,
+                &goal,
+                &map,
+                pose.0,
+                seed,
+            ) {
+                Ok(rt) => {
+                    commands.insert_resource(rt);
+                }
+                Err(reason) => {
+                    end_mission(&mut status, &mut ended, MissionOutcome::Aborted { reason })
+                }
+            }
+            return;
+        }
+    };
+    let rt = &mut *runtime;
+    // Surfaces and the target from the fused objects.
+    for o in &objects {
+        if o.class == goal.target {
+            if o.confidence >= goal.confirm_confidence && rt.found.is_none() {
+                tracing::info!(position = ?o.bbox.center, confidence = o.confidence, "target confirmed");
+                rt.found = Some(FoundTarget {
+                    position: o.bbox.center,
+                    confidence: o.confidence,
+                    seen_s: clock.time_s,
+                });
+            }
+            continue;
+        }
+        if !taxonomy.object(o.class).support || o.confidence < 0.3 {
+            continue;
+        }
+        let c = Vec2::new(o.bbox.center.x, o.bbox.center.y);
+        let Some(room) = o.room.or_else(|| map.rooms.room_at(c)) else {
+            continue;
+        };
+        rt.belief.upsert_surface(o.id, room, o.class, o.bbox);
+    }
+    // Negative evidence from the new frame.
+    if let Some(f) = &frame.0 {
+        if rt.last_frame_s != Some(f.stamp_s) {
+            rt.last_frame_s = Some(f.stamp_s);
+            let cam = CameraView {
+                intrinsics: f.intrinsics,
+                map_from_optical: f.frames.map_from_optical(),
+            };
+            let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
+                .then_some(f.depth_m.as_slice());
+            rt.coverage.observe(&cam, depth, &rt.config.detection);
+            if rt.found.is_none() {
+                rt.belief
+                    .observe_without_target(&cam, depth, &rt.config.detection);
+            }
+        }
+    }
+    let scene: BTreeMap<RoomId, Vec<f32>> = rooms
+        .iter()
+        .filter(|(_, b)| b.frames > 0 || b.evidence > 0.0)
+        .map(|(r, b)| (r.id, b.probabilities.clone()))
+        .collect();
+    let room_ids: Vec<RoomId> = map.rooms.rooms.iter().map(|r| r.id).collect();
+    rt.snapshot = rt
+        .belief
+        .posterior(&rt.priors, &room_ids, &scene, &rt.coverage);
+    if let Some(found) = rt.found {
+        // Positive evidence: the belief collapses onto the detection.
+        let room = map
+            .rooms
+            .room_at(Vec2::new(found.position.x, found.position.y));
+        belief_out.rooms = room_ids
+            .iter()
+            .map(|r| (*r, if Some(*r) == room { 1.0 } else { 0.0 }))
+            .collect();
+        belief_out.surfaces.clear();
+    } else {
+        belief_out.rooms = rt.snapshot.rooms.clone();
+        belief_out.surfaces = rt
+            .snapshot
+            .surfaces
+            .iter()
+            .map(|(id, p)| SurfaceBelief {
+                surface: *id,
+                room: rt.belief.surfaces[id].room,
+                probability: *p,
+            })
+            .collect();
+    }
+}
+
+/// The budget in force: the mission's, or 600 s.
+fn budget(mission: Option<&ActiveMission>) -> (f64, Option<f64>) {
+    mission.map_or((600.0, None), |m| {
+        (m.file.budget.time_s, m.file.budget.distance_m)
+    })
+}
+
+/// `Decide`: choose, travel, dwell, end.
+#[allow(clippy::too_many_arguments)]
+fn plan_and_drive(
+    mut commands: Commands,
+    runtime: Option<ResMut<SearchRuntime>>,
+    camera: Res<CameraControl>,
+    goal: Option<Res<SearchGoal>>,
+    mission: Option<Res<ActiveMission>>,
+    frame: Res<LatestFrame>,
+    clock: Res<MissionClock>,
+    robots: Query<(&Robot, &RobotPose, Option<&PanTiltState>)>,
+    mut status: ResMut<MissionStatus>,
+    mut ended: MessageWriter<MissionEnded>,
+    mut found_out: MessageWriter<TargetFound>,
+    mut goals: MessageWriter<NavigationGoal>,
+) {
+    let now = clock.time_s;
+    let mut twist = Twist::default();
+    let stop = |commands: &mut Commands, t: Twist| {
+        commands.insert_resource(DriveRequest {
+            linear_mps: t.linear_mps,
+            angular_rps: t.angular_rps,
+            stamp_s: now,
+        });
+    };
+    let (Some(mut runtime), Some(_goal)) = (runtime, goal) else {
+        stop(&mut commands, twist);
+        return;
+    };
+    if status.is_over() {
+        stop(&mut commands, twist);
+        return;
+    }
+    let Some((robot, pose, _pan)) = robots.iter().next() else {
+        stop(&mut commands, twist);
+        return;
+    };
+    let pose = pose.0;
+    let rt = &mut *runtime;
+    let (time_budget, distance_budget) = budget(mission.as_deref());
+    if now >= time_budget {
+        end_mission(
+            &mut status,
+            &mut ended,
+            MissionOutcome::NotFound {
+                reason: format!("budget exhausted: {time_budget} s of mission time"),
+            },
+        );
+        stop(&mut commands, twist);
+        return;
+    }
+    if let Some(d) = distance_budget.filter(|d| status.distance_m >= *d) {
+        end_mission(
+            &mut status,
+            &mut ended,
+            MissionOutcome::NotFound {
+                reason: format!("budget exhausted: {d} m driven"),
+            },
+        );
+        stop(&mut commands, twist);
+        return;
+    }
+    let obstacle = frame
+        .0
+        .as_ref()
+        .filter(|f| f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
+        .and_then(|f| obstacle_ahead_m(f, &rt.config.follower, 4));
+    let p = Vec2::new(pose.x, pose.y);
+
+    // Found: approach, face, end.
+    if let Some(found) = rt.found {
+        let t = Vec2::new(found.position.x, found.position.y);
+        if rt.approach.is_none() {
+            match approach_path(rt, pose, t) {
+                Ok(f) => {
+                    goals.write(NavigationGoal {
+                        pose: Pose2::new(
+                            f.path().last().unwrap().x,
+                            f.path().last().unwrap().y,
+                            0.0,
+                        ),
+                        reason: "approach the target".into(),
+                    });
+                    rt.approach = Some(f);
+                }
+                Err(reason) => {
+                    end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
+                    stop(&mut commands, twist);
+                    return;
+                }
+            }
+        }
+        let f = rt.approach.as_mut().unwrap();
+        match f.step(pose, obstacle) {
+            FollowStatus::Driving(tw) => twist = tw,
+            FollowStatus::Blocked => {}
+            FollowStatus::Arrived => {
+                let dist = p.distance(t);
+                if dist <= rt.config.reach_m + 0.1 {
+                    found_out.write(TargetFound {
+                        stamp_s: now,
+                        position: found.position,
+                        confidence: found.confidence,
+                    });
+                    end_mission(
+                        &mut status,
+                        &mut ended,
+                        MissionOutcome::Found { time_s: now },
+                    );
+                } else {
+                    end_mission(
+                        &mut status,
+                        &mut ended,
+                        MissionOutcome::NotFound {
+                            reason: format!(
+                                "target unreachable: seen at ({:.2}, {:.2}) but the nearest drivable pose is {dist:.2} m away",
+                                t.x, t.y
+                            ),
+                        },
+                    );
+                }
+            }
+        }
+        stop(&mut commands, twist);
+        return;
+    }
+
+    // Re-evaluate while travelling.
+    let replan_due = now - rt.last_replan_s >= rt.config.replan_every_s;
+    let travelling = matches!(rt.current.as_ref().map(|a| &a.phase), Some(Phase::Travel));
+    if rt.current.is_none() || (travelling && replan_due && rt.kind == PlannerKind::Indirect) {
+        rt.last_replan_s = now;
+        let mount = robot.mount;
+        let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+        let Ok(field) = rt.nav.distance_field(p, 0.8) else {
+            stop(&mut commands, twist);
+            return;
+        };
+        let cands = {
+            let inp = CandidateInputs {
+                nav: &rt.nav,
+                field: &field,
+                snapshot: &rt.snapshot,
+                belief: &rt.belief,
+                coverage: &rt.coverage,
+                vantages: &rt.vantages,
+                looks: &rt.looks,
+                inspections: &rt.inspections,
+                model: &rt.config.detection,
+                mount: &mount,
+                focal_px: focal,
+                pan_tilt: camera.pan_tilt,
+            };
+            planner::candidates(rt.kind, &inp, &rt.config.planning)
+        };
+        let choice = planner::choose(rt.kind, &cands, &rt.config.planning, &mut rt.rng);
+        match (choice, rt.current.as_ref()) {
+            (None, None) => {
+                let mut reason = "nothing left to search".to_string();
+                if !rt.unreachable_rooms.is_empty() {
+                    reason += &format!(" ({} rooms unreachable)", rt.unreachable_rooms.len());
+                }
+                end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
+                stop(&mut commands, twist);
+                return;
+            }
+            (Some(i), current) => {
+                let new = cands[i];
+                let switch = match current {
+                    None => true,
+                    Some(cur) => {
+                        let same = cur.candidate.kind == new.kind;
+                        let cur_now = cands.iter().find(|c| c.kind == cur.candidate.kind);
+                        let rate = |c: &Candidate| c.gain / planner::cost_s(c, &rt.config.planning);
+                        !same
+                            && match cur_now {
+                                Some(c) => rate(&new) > rate(c) * rt.config.switch_factor,
+                                None => true,
+                            }
+                    }
+                };
+                if switch {
+                    match rt.nav.plan(p, Vec2::new(new.pose.x, new.pose.y), 0.8) {
+                        Ok(path) => {
+                            let why = describe(&new);
+                            rt.decisions.push((now, why.clone()));
+                            goals.write(NavigationGoal {
+                                pose: new.pose,
+                                reason: why,
+                            });
+                            rt.current = Some(ActiveAction {
+                                candidate: new,
+                                follower: PathFollower::new(
+                                    rt.config.follower,
+                                    path,
+                                    Some(new.pose.yaw),
+                                ),
+                                phase: Phase::Travel,
+                                blocked_since_s: None,
+                                started_s: now,
+                            });
+                        }
+                        Err(_) => mark_done(rt, &new.kind, u32::MAX),
+                    }
+                }
+            }
+            (None, Some(_)) => {}
+        }
+    }
+
+    let pan_tilt = camera.pan_tilt;
+    let cfg = rt.config.planning;
+    let blocked_timeout = rt.config.blocked_timeout_s;
+    let max_turn = rt.config.follower.max_turn_rps;
+    let mut finished = None;
+    if let Some(action) = rt.current.as_mut() {
+        match action.phase.clone() {
+            Phase::Travel => match action.follower.step(pose, obstacle) {
+                FollowStatus::Driving(tw) => {
+                    twist = tw;
+                    action.blocked_since_s = None;
+                }
+                FollowStatus::Blocked => {
+                    let since = *action.blocked_since_s.get_or_insert(now);
+                    if now - since > blocked_timeout {
+                        finished = Some(action.candidate.kind);
+                    }
+                }
+                FollowStatus::Arrived => {
+                    action.phase = Phase::Dwell {
+                        since_s: now,
+                        turned_rad: 0.0,
+                        last_yaw: pose.yaw,
+                    };
+                }
+            },
+            Phase::Dwell {
+                since_s,
+                turned_rad,
+                last_yaw,
+            } => match action.candidate.kind {
+                ActionKind::LookAround { .. } if !pan_tilt => {
+                    let turned = turned_rad + wrap_angle(pose.yaw - last_yaw).abs();
+                    action.phase = Phase::Dwell {
+                        since_s,
+                        turned_rad: turned,
+                        last_yaw: pose.yaw,
+                    };
+                    if turned >= std::f32::consts::TAU - 0.2 {
+                        finished = Some(action.candidate.kind);
+                    } else {
+                        twist = Twist {
+                            linear_mps: 0.0,
+                            angular_rps: 0.6,
+                        };
+                    }
+                }
+                ActionKind::LookAround { .. } => {
+                    if now - since_s >= cfg.look_around_s as f64 {
+                        finished = Some(action.candidate.kind);
+                    }
+                }
+                ActionKind::Inspect { .. } => {
+                    let err = wrap_angle(action.candidate.pose.yaw - pose.yaw);
+                    if err.abs() > 0.15 {
+                        twist = turn_towards(err, max_turn);
+                    } else if now - since_s >= cfg.inspect_s as f64 {
+                        finished = Some(action.candidate.kind);
+                    }
+                }
+            },
+        }
+        // Give up on actions that take far longer than planned (stuck in a corner).
+        let planned = planner::cost_s(&action.candidate, &cfg) as f64;
+        if finished.is_none() && now - action.started_s > 3.0 * planned + 30.0 {
+            finished = Some(action.candidate.kind);
+        }
+    }
+    if let Some(kind) = finished {
+        mark_done(rt, &kind, 1);
+        rt.current = None;
+    }
+    stop(&mut commands, twist);
+}
+
+fn describe(c: &Candidate) -> String {
+    match c.kind {
+        ActionKind::LookAround { room } => format!("look around room {}", room.0),
+        ActionKind::Inspect { surface, room } => {
+            format!("inspect surface {} in room {}", surface.0, room.0)
+        }
+    }
+}
+
+/// Counts an action as done (`by` = 1) or as impossible (`u32::MAX`).
+fn mark_done(rt: &mut SearchRuntime, kind: &ActionKind, by: u32) {
+    match kind {
+        ActionKind::LookAround { room } => {
+            let e = rt.looks.entry(*room).or_default();
+            *e = e.saturating_add(by);
+        }
+        ActionKind::Inspect { surface, .. } => {
+            let e = rt.inspections.entry(*surface).or_default();
+            *e = e.saturating_add(by);
+        }
+    }
+}
+
+/// A path to a drivable pose within reach of the target, ending facing it.
+fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollower, String> {
+    let p = Vec2::new(pose.x, pose.y);
+    let face = |from: Vec2| (t - from).y.atan2((t - from).x);
+    if p.distance(t) <= rt.config.reach_m {
+        return Ok(PathFollower::new(
+            rt.config.follower,
+            vec![p],
+            Some(face(p)),
+        ));
+    }
+    let field = rt.nav.distance_field(p, 0.8).map_err(|e| e.to_string())?;
+    let mut best: Option<(f32, Vec2)> = None;
+    for r in [0.6f32, 0.8, 1.0, rt.config.reach_m] {
+        for i in 0..24 {
+            let a = i as f32 / 24.0 * std::f32::consts::TAU;
+            let q = t + Vec2::new(a.cos(), a.sin()) * r.min(rt.config.reach_m);
+            let Some(c) = rt.nav.cell_of(q) else { continue };
+            if !rt.nav.is_drivable(c) {
+                continue;
+            }
+            if let Some(d) = field.to_cell(c) {
+                if best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, q));
+                }
+            }
+        }
+    }
+    let Some((_, q)) = best else {
+        return Err(format!(
+            "target unreachable: seen at ({:.2}, {:.2}) but no drivable pose lies within {} m of it",
+            t.x, t.y, rt.config.reach_m
+        ));
+    };
+    let path = rt
+        .nav
+        .plan(p, q, 0.8)
+        .map_err(|e| format!("target unreachable: {e}"))?;
+    Ok(PathFollower::new(rt.config.follower, path, Some(face(q))))
+}

@@ -1,0 +1,81 @@
+//! Short end-to-end episodes on the kinematic stand-in world: the planners, the
+//! viewpoint selector, the governor and the scene oracle together, a few seconds each.
+
+use garvey_core::App;
+use garvey_core::ecs::{MissionClock, MissionOutcome, SearchGoal};
+use garvey_core::mission::{ActiveMission, Mission};
+use garvey_core::plugin::PluginSettings;
+use garvey_core::taxonomy::Taxonomy;
+use garvey_search::episode::run_app;
+use garvey_search::kinematic_world::{KinematicConfig, KinematicWorldPlugin};
+use garvey_search::planner::PlannerKind;
+use garvey_search::scene_oracle::{SceneOracleConfig, SceneOraclePlugin};
+use garvey_search::{SearchConfig, SearchPlugin};
+use garvey_viewpoint::{ViewpointConfig, ViewpointPlugin};
+
+fn app(seed: u64, kind: PlannerKind, nbv: bool, budget_s: f64) -> App {
+    let text = format!(
+        "[mission]\nname = \"t\"\nseed = {seed}\n[world]\nbuilding = \"apartment\"\n[target]\nclass = \"keys\"\n[budget]\ntime_s = {budget_s:?}\n"
+    );
+    let m = Mission::from_toml_str(&text, "test").unwrap();
+    let tax = Taxonomy::embedded();
+    let mut app = App::new();
+    app.insert_resource(MissionClock::with_step(0.2))
+        .insert_resource(SearchGoal {
+            target: tax.object_id("keys").unwrap(),
+            confirm_confidence: 0.5,
+        })
+        .insert_resource(ActiveMission {
+            file: m.file.clone(),
+            seed,
+            origin: "test".into(),
+        });
+    app.add_plugin(KinematicWorldPlugin {
+        config: KinematicConfig::default(),
+    })
+    .unwrap();
+    app.add_plugin(SceneOraclePlugin {
+        config: SceneOracleConfig::default(),
+    })
+    .unwrap();
+    app.add_plugin(
+        SearchPlugin::from_settings(kind, &PluginSettings::empty("planner", kind.name())).unwrap(),
+    )
+    .unwrap();
+    app.add_plugin(ViewpointPlugin {
+        active: nbv,
+        config: ViewpointConfig::default(),
+    })
+    .unwrap();
+    let _ = SearchConfig::default();
+    app
+}
+
+#[test]
+fn indirect_search_finds_the_keys_in_a_few_apartments() {
+    let mut found = 0;
+    for seed in [1u64, 2, 3] {
+        let mut a = app(seed, PlannerKind::Indirect, true, 400.0);
+        let run = run_app(&mut a, 400.0).unwrap();
+        eprintln!(
+            "seed {seed}: {:?} in {:.0} s, {:.1} m, {} collisions",
+            run.outcome, run.time_s, run.path_m, run.collisions
+        );
+        if matches!(run.outcome, MissionOutcome::Found { .. }) {
+            found += 1;
+        }
+        assert_eq!(run.collisions, 0, "seed {seed}");
+    }
+    assert!(found >= 2, "found {found} of 3");
+}
+
+#[test]
+fn exhaustive_and_fixed_camera_also_run_to_an_outcome() {
+    let mut a = app(4, PlannerKind::Exhaustive, false, 300.0);
+    let run = run_app(&mut a, 300.0).unwrap();
+    assert!(
+        !matches!(run.outcome, MissionOutcome::Aborted { .. }),
+        "{:?}",
+        run.outcome
+    );
+}

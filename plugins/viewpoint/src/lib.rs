@@ -1,0 +1,11 @@
+//! garvey-viewpoint: where the pan-tilt camera looks next.
+//!
+//! - [`nbv`]: the pure next-best-view selection (expected scene information gain while the
+//!   room class is uncertain, expected target detection while searching, minus slew cost).
+//! - [`ViewpointPlugin`]: the `viewpoint` slot, `nbv` or the `fixed` ablation; it writes
+//!   [`garvey_core::ecs::ViewRequest`] messages in `Stage::Decide`.
+
+pub mod nbv;
+mod plugin;
+
+pub use plugin::{ViewpointConfig, ViewpointPlugin, register};
