@@ -16,6 +16,9 @@ pub mod classifier;
 pub mod encoding;
 pub mod encoding2d;
 pub mod error;
+pub mod eval;
+pub mod fusion;
+pub mod plugin;
 pub mod scene;
 
 pub use encoding::{
@@ -23,3 +26,4 @@ pub use encoding::{
     Vocabulary, encode_scene,
 };
 pub use error::SoorError;
+pub use plugin::{SoorConfig, SoorPlugin, register};

@@ -1,0 +1,325 @@
+//! [`SoorPlugin`]: the `Understand`-stage systems that turn each frame's detections into
+//! per-room scene beliefs. Registered as role `scene`, name `soor`.
+//!
+//! Per tick: spawn `Room` entities from the `FloorMap` if there are none; then, for every
+//! `ObjectsObserved` message, group the detections by the room their centre stands in,
+//! express each group's boxes in the encoding frame (the current camera's upright frame
+//! from `LatestFrame`, or the room frame), classify all groups in one batch, write one
+//! `SceneObserved` per room and fuse it into that room's `SceneBelief`.
+
+use crate::classifier::SceneClassifier;
+use crate::encoding::SceneObject;
+use crate::fusion::FusionRule;
+use garvey_core::ecs::{
+    FloorMap, InspectionState, LatestFrame, ObjectsObserved, Room, RoomId, SceneBelief,
+    SceneObserved,
+};
+use garvey_core::frames::RigidTransform;
+use garvey_core::geometry::OrientedBox;
+use garvey_core::prelude::*;
+use garvey_core::taxonomy::Taxonomy;
+use glam::{Quat, Vec2, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Which frame boxes are encoded in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EncodingFrame {
+    /// The current camera's upright frame (x right, y forward, z up), as the models are
+    /// trained (SUN RGB-D depth coordinates). Falls back to the room frame before the
+    /// first camera frame arrives.
+    #[default]
+    UprightCamera,
+    /// The room's frame: x along its longest wall, y across, z up; independent of where
+    /// the robot stands.
+    Room,
+}
+
+/// Settings of `scene = "soor"` in a mission file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SoorConfig {
+    /// The classifier model (`.onnx`, with its `.toml` sidecar beside it). Relative paths
+    /// are tried from the working directory, then from the garvey checkout.
+    pub model: PathBuf,
+    /// The encoding frame.
+    pub frame: EncodingFrame,
+    /// Detections below this score are ignored.
+    pub min_score: f32,
+    /// The belief fusion rule.
+    pub fusion: FusionRule,
+}
+
+impl Default for SoorConfig {
+    fn default() -> Self {
+        Self {
+            model: PathBuf::from("assets/models/soor_gru_pairs.onnx"),
+            frame: EncodingFrame::UprightCamera,
+            min_score: 0.3,
+            fusion: FusionRule::default(),
+        }
+    }
+}
+
+/// Resolves a model path: as given, else relative to the garvey checkout.
+pub fn resolve_model_path(p: &Path) -> PathBuf {
+    if p.is_absolute() || p.exists() {
+        return p.to_path_buf();
+    }
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p);
+    if repo.exists() { repo } else { p.to_path_buf() }
+}
+
+/// The plugin: a loaded classifier and its settings.
+pub struct SoorPlugin {
+    config: SoorConfig,
+    classifier: Mutex<Option<SceneClassifier>>,
+}
+
+/// The plugin's state in the world.
+#[derive(Resource)]
+pub struct SoorRuntime {
+    /// The classifier (ORT sessions need `&mut` to run).
+    pub classifier: Mutex<SceneClassifier>,
+    /// Settings.
+    pub config: SoorConfig,
+}
+
+impl SoorPlugin {
+    /// The role this plugin fills.
+    pub const ROLE: &'static str = "scene";
+    /// Its name in mission files.
+    pub const NAME: &'static str = "soor";
+
+    /// Loads the model named in `config`, checked against `taxonomy`.
+    pub fn new(config: SoorConfig, taxonomy: &Taxonomy) -> Result<Self, CoreError> {
+        let path = resolve_model_path(&config.model);
+        let classifier = SceneClassifier::load(&path, taxonomy).map_err(|e| CoreError::Plugin {
+            plugin: "scene = \"soor\"".into(),
+            message: e.to_string(),
+        })?;
+        Ok(Self {
+            config,
+            classifier: Mutex::new(Some(classifier)),
+        })
+    }
+
+    /// Spawns a `Room` (with a uniform `SceneBelief`) per map room when there are none.
+    pub fn spawn_rooms(
+        mut commands: Commands,
+        map: Option<Res<FloorMap>>,
+        taxonomy: Res<Taxonomy>,
+        rooms: Query<&Room>,
+    ) {
+        let Some(map) = map else { return };
+        if !rooms.is_empty() {
+            return;
+        }
+        for r in &map.rooms.rooms {
+            commands.spawn((
+                Room {
+                    id: r.id,
+                    polygon: r.polygon.clone(),
+                },
+                SceneBelief::uniform(taxonomy.num_scenes()),
+                InspectionState::default(),
+            ));
+        }
+    }
+
+    /// Adds a uniform belief to rooms that have none.
+    pub fn add_missing_beliefs(
+        mut commands: Commands,
+        taxonomy: Res<Taxonomy>,
+        rooms: Query<Entity, (With<Room>, Without<SceneBelief>)>,
+    ) {
+        for e in &rooms {
+            commands
+                .entity(e)
+                .insert(SceneBelief::uniform(taxonomy.num_scenes()));
+        }
+    }
+
+    /// Classifies each frame's detections per room and fuses them into the beliefs.
+    pub fn classify_frames(
+        runtime: Res<SoorRuntime>,
+        map: Option<Res<FloorMap>>,
+        latest: Res<LatestFrame>,
+        mut observed: MessageReader<ObjectsObserved>,
+        mut scenes: MessageWriter<SceneObserved>,
+        mut rooms: Query<(&Room, &mut SceneBelief)>,
+    ) {
+        let Some(map) = map else {
+            observed.clear();
+            return;
+        };
+        let mut classifier = runtime.classifier.lock().unwrap_or_else(|e| e.into_inner());
+        for msg in observed.read() {
+            let mut groups: BTreeMap<RoomId, Vec<&OrientedBox>> = BTreeMap::new();
+            let mut classes: BTreeMap<RoomId, Vec<u16>> = BTreeMap::new();
+            for d in &msg.detections {
+                if d.score < runtime.config.min_score || !d.bbox_map.is_valid() {
+                    continue;
+                }
+                let c = d.bbox_map.center;
+                if let Some(room) = map.rooms.room_at(Vec2::new(c.x, c.y)) {
+                    groups.entry(room).or_default().push(&d.bbox_map);
+                    classes.entry(room).or_default().push(d.class.0);
+                }
+            }
+            let mut ids = Vec::new();
+            let mut objects: Vec<Vec<SceneObject>> = Vec::new();
+            for (room, boxes) in &groups {
+                let encoding_from_map = match (runtime.config.frame, &latest.0) {
+                    (EncodingFrame::UprightCamera, Some(frame)) => {
+                        frame.frames.map_from_upright_depth().inverse()
+                    }
+                    _ => match map.rooms.rooms.iter().find(|r| r.id == *room) {
+                        Some(r) => room_frame(&r.polygon).inverse(),
+                        None => RigidTransform::IDENTITY,
+                    },
+                };
+                ids.push(*room);
+                objects.push(
+                    boxes
+                        .iter()
+                        .zip(&classes[room])
+                        .map(|(b, c)| scene_object(*c, b, &encoding_from_map))
+                        .collect(),
+                );
+            }
+            let refs: Vec<&[SceneObject]> = objects.iter().map(Vec::as_slice).collect();
+            let results = match classifier.classify_batch(&refs) {
+                Ok(r) => r,
+                Err(e) => {
+                    tracing::warn!("scene classification failed: {e}");
+                    continue;
+                }
+            };
+            for ((room, probs), objs) in ids.iter().zip(results).zip(&objects) {
+                let Some(probs) = probs else { continue };
+                for (r, mut belief) in &mut rooms {
+                    if r.id == *room {
+                        runtime.config.fusion.fuse(&mut belief, &probs, objs.len());
+                    }
+                }
+                scenes.write(SceneObserved {
+                    room: *room,
+                    stamp_s: msg.stamp_s,
+                    probabilities: probs,
+                    objects: objs.len(),
+                });
+            }
+        }
+    }
+}
+
+/// A map-frame box as an encoder object in the frame `encoding_from_map` maps into.
+pub fn scene_object(
+    class: u16,
+    b: &OrientedBox,
+    encoding_from_map: &RigidTransform,
+) -> SceneObject {
+    let a = b.aabb_in(encoding_from_map);
+    SceneObject {
+        class,
+        min: a.min.to_array().map(f64::from),
+        max: a.max.to_array().map(f64::from),
+    }
+}
+
+/// map_from_room: origin at the polygon's vertex centroid, x along its longest edge.
+pub fn room_frame(polygon: &[Vec2]) -> RigidTransform {
+    let n = polygon.len();
+    let centroid = polygon.iter().copied().sum::<Vec2>() / n.max(1) as f32;
+    let mut best = (0.0f32, Vec2::X);
+    for i in 0..n {
+        let e = polygon[(i + 1) % n] - polygon[i];
+        if e.length() > best.0 {
+            best = (e.length(), e);
+        }
+    }
+    let yaw = best.1.y.atan2(best.1.x);
+    RigidTransform::new(
+        Quat::from_rotation_z(yaw),
+        Vec3::new(centroid.x, centroid.y, 0.0),
+    )
+}
+
+impl Plugin for SoorPlugin {
+    fn name(&self) -> &str {
+        "soor"
+    }
+
+    fn build(&self, app: &mut App) -> Result<(), CoreError> {
+        let classifier = self
+            .classifier
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+            .ok_or_else(|| CoreError::Plugin {
+                plugin: "scene = \"soor\"".into(),
+                message: "built twice".into(),
+            })?;
+        app.insert_resource(SoorRuntime {
+            classifier: Mutex::new(classifier),
+            config: self.config.clone(),
+        })
+        .add_message::<ObjectsObserved>()
+        .add_message::<SceneObserved>()
+        .add_systems(
+            Stage::Understand,
+            (
+                Self::spawn_rooms,
+                Self::add_missing_beliefs,
+                Self::classify_frames,
+            )
+                .chain(),
+        );
+        Ok(())
+    }
+}
+
+/// Registers `scene = "soor"`.
+pub fn register(registry: &mut PluginRegistry) {
+    registry.register(SoorPlugin::ROLE, SoorPlugin::NAME, |s| {
+        let config: SoorConfig = s.parse()?;
+        Ok(Box::new(SoorPlugin::new(config, &Taxonomy::embedded())?))
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn room_frame_follows_the_longest_wall() {
+        let poly = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.0, 6.0),
+            Vec2::new(-3.0, 6.0),
+            Vec2::new(-3.0, 0.0),
+        ];
+        let t = room_frame(&poly);
+        let p = t.inverse().transform_point(Vec3::new(-1.5, 5.0, 1.0));
+        assert!((p - Vec3::new(2.0, 0.0, 1.0)).length() < 1e-5, "{p}");
+    }
+
+    #[test]
+    fn boxes_become_their_extent_in_the_encoding_frame() {
+        let b = OrientedBox::new(Vec3::new(2.0, 0.0, 0.5), Vec3::new(2.0, 1.0, 1.0), 0.0);
+        let o = scene_object(
+            3,
+            &b,
+            &RigidTransform::from_yaw_translation(std::f32::consts::FRAC_PI_2, Vec3::ZERO),
+        );
+        assert_eq!(o.class, 3);
+        assert!(
+            (o.min[0] + 0.5).abs() < 1e-5 && (o.max[1] - 3.0).abs() < 1e-5,
+            "{o:?}"
+        );
+    }
+}
