@@ -24,7 +24,7 @@
 
 use crate::camera::{RayScene, RenderSettings, RenderedFrame};
 use crate::generate::{
-    BuildingSpec, GenerateError, Viewpoint, generate, generate_room, sample_viewpoints,
+    BuildingSpec, GenerateError, Viewpoint, generate, sample_viewpoints, try_generate_room,
 };
 use crate::ground_truth::{FrameTruth, TruthSettings, frame_truth_with};
 use crate::world::SimWorld;
@@ -430,7 +430,7 @@ fn build_unit(
     let (kind, world) = match spec.units {
         ExportUnits::Rooms => {
             let scene = SceneClassId((index % taxonomy.num_scenes() as u64) as u16);
-            ("room", generate_room(scene, seed, taxonomy))
+            ("room", room_unit(scene, seed, taxonomy)?)
         }
         units => {
             let kind = match units {
@@ -463,6 +463,31 @@ fn build_unit(
         world,
         views,
     })
+}
+
+/// Tries to lay out a single room this many times (sub-seeds) before skipping the unit.
+const ROOM_ATTEMPTS: u64 = 16;
+
+/// A single furnished room; unlike `generate_room` this never panics: after
+/// [`ROOM_ATTEMPTS`] failed sub-seeds the unit is skipped (and reported) by the caller.
+fn room_unit(
+    scene: SceneClassId,
+    seed: u64,
+    taxonomy: &Taxonomy,
+) -> Result<SimWorld, GenerateError> {
+    let mut last = None;
+    for k in 0..ROOM_ATTEMPTS {
+        match try_generate_room(
+            scene,
+            seed.wrapping_add(k.wrapping_mul(0x5851_F42D_4C95_7F2D)),
+            None,
+            taxonomy,
+        ) {
+            Ok(w) => return Ok(w),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.expect("at least one attempt"))
 }
 
 /// Renders (or, labels-only, masks) one frame, converts its truth and writes it.
@@ -770,7 +795,7 @@ mod tests {
             let scene = SceneClassId(((seed - 40) % taxonomy.num_scenes() as u64) as u16);
             let world = worlds
                 .entry(seed)
-                .or_insert_with(|| generate_room(scene, seed, &taxonomy));
+                .or_insert_with(|| room_unit(scene, seed, &taxonomy).unwrap());
             assert_eq!(f.scene.as_deref(), Some(taxonomy.scene_name(scene)));
             let [x, y, yaw] = meta.robot_pose.unwrap();
             let [pan, tilt] = meta.pan_tilt_rad.unwrap();
