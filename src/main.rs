@@ -32,6 +32,10 @@ pub struct Cli {
 pub enum Command {
     /// Validate a mission file without running it: syntax, keys, classes, plugin names.
     Check(commands::check::CheckArgs),
+    /// Run a mission on the real robot over ROS 2 (the bridge is the Sense/Act provider).
+    Ros2(commands::ros2::Ros2Args),
+    /// Run perception and scene understanding on a ROS 2 bag (MCAP).
+    Replay(commands::replay::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -42,6 +46,8 @@ fn main() -> ExitCode {
     }
     let result = match &cli.command {
         Command::Check(args) => commands::check::run(args, &cli),
+        Command::Ros2(args) => commands::ros2::run(args, &cli),
+        Command::Replay(args) => commands::replay::run(args, &cli),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

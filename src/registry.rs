@@ -8,5 +8,7 @@ pub fn plugins() -> PluginRegistry {
     #[allow(unused_mut)]
     let mut registry = PluginRegistry::new();
     // Each plugin crate adds one line here: `garvey_<crate>::register(&mut registry);`
+    garvey_record::register(&mut registry);
+    garvey_ros2::register(&mut registry);
     registry
 }

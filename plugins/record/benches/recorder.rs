@@ -9,6 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
 use garvey_core::prelude::*;
 use garvey_record::RecordPlugin;
+use garvey_record::plugin::RecordConfig;
+use garvey_record::writer::{ChunkCompression, RecorderOptions};
 use std::time::Instant;
 
 const W: u32 = 640;
@@ -33,7 +35,7 @@ fn sense(
     });
 }
 
-fn app(record: Option<&std::path::Path>) -> App {
+fn app(record: Option<(&std::path::Path, ChunkCompression)>) -> App {
     let mut app = App::new();
     app.world.spawn((Robot::default(), RobotPose::default()));
     for i in 0..30 {
@@ -48,8 +50,16 @@ fn app(record: Option<&std::path::Path>) -> App {
         });
     }
     app.add_systems(Stage::Sense, sense);
-    if let Some(p) = record {
-        app.add_plugin(RecordPlugin::to_file(p)).unwrap();
+    if let Some((p, compression)) = record {
+        let config = RecordConfig {
+            path: Some(p.to_path_buf()),
+            options: RecorderOptions {
+                compression,
+                ..RecorderOptions::default()
+            },
+            ..RecordConfig::default()
+        };
+        app.add_plugin(RecordPlugin::new(config)).unwrap();
     }
     app
 }
@@ -57,29 +67,37 @@ fn app(record: Option<&std::path::Path>) -> App {
 fn bench(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
     let mut g = c.benchmark_group("recorder_640x480");
-    g.sample_size(20);
+    g.sample_size(10);
     let mut base = app(None);
     g.bench_function("tick_without_recorder", |b| b.iter(|| base.update()));
-    let mut rec = app(Some(&dir.path().join("bench.mcap")));
+    let mut rec = app(Some((
+        &dir.path().join("bench.mcap"),
+        ChunkCompression::default(),
+    )));
     g.bench_function("tick_with_recorder", |b| b.iter(|| rec.update()));
     drop(rec);
-    // Full cost, writer included: N ticks then finalising the file.
-    g.bench_function("100_ticks_with_recorder_drain", |b| {
-        b.iter_custom(|iters| {
-            let mut total = std::time::Duration::ZERO;
-            for _ in 0..iters {
-                let path = dir.path().join("drain.mcap");
-                let start = Instant::now();
-                let mut a = app(Some(&path));
-                for _ in 0..100 {
-                    a.update();
+    // Full cost, writer included: 100 ticks then finalising the file.
+    for (name, compression) in [
+        ("100_ticks_with_recorder_drain_zstd", ChunkCompression::Zstd),
+        ("100_ticks_with_recorder_drain_lz4", ChunkCompression::Lz4),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = std::time::Duration::ZERO;
+                for _ in 0..iters {
+                    let path = dir.path().join("drain.mcap");
+                    let start = Instant::now();
+                    let mut a = app(Some((&path, compression)));
+                    for _ in 0..100 {
+                        a.update();
+                    }
+                    drop(a);
+                    total += start.elapsed();
                 }
-                drop(a);
-                total += start.elapsed();
-            }
-            total
-        })
-    });
+                total
+            })
+        });
+    }
     g.bench_function("100_ticks_without_recorder", |b| {
         b.iter_custom(|iters| {
             let mut total = std::time::Duration::ZERO;

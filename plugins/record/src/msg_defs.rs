@@ -217,11 +217,11 @@ pub fn dependencies(type_name: &str) -> Option<Vec<String>> {
     fn walk(name: &str, seen: &mut Vec<String>) -> Option<()> {
         let package = name.split('/').next().unwrap_or_default();
         for f in fields(name)? {
-            if let Some(dep) = resolve(&f.type_text, package) {
-                if !seen.contains(&dep) {
-                    seen.push(dep.clone());
-                    walk(&dep, seen)?;
-                }
+            if let Some(dep) = resolve(&f.type_text, package)
+                && !seen.contains(&dep)
+            {
+                seen.push(dep.clone());
+                walk(&dep, seen)?;
             }
         }
         Some(())

@@ -79,7 +79,7 @@ impl FramePairer {
         match best {
             Some(i) => {
                 self.stats.unpaired += i as u64;
-                let depth = self.depth.drain(..=i).last()?;
+                let depth = self.depth.drain(..=i).next_back()?;
                 self.drop_older_rgb(img.stamp_s);
                 Some(self.make(img, depth))
             }
@@ -100,7 +100,7 @@ impl FramePairer {
         match best {
             Some(i) => {
                 self.stats.unpaired += i as u64;
-                let rgb = self.rgb.drain(..=i).last()?;
+                let rgb = self.rgb.drain(..=i).next_back()?;
                 let older = self
                     .depth
                     .iter()

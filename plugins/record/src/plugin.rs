@@ -452,7 +452,7 @@ fn record_system(
     let mut frame = None;
     if new_frame && sink.config.images {
         let every = sink.config.image_every_n.max(1) as u64;
-        if sink.frames_seen % every == 0 {
+        if sink.frames_seen.is_multiple_of(every) {
             frame = latest.0.clone();
         }
         sink.frames_seen += 1;

@@ -1,0 +1,345 @@
+//! Settings of the ROS 2 bridge (`[plugins.world] use = "ros2"` in a mission file):
+//! node, domain, topic names with the ZED2 defaults, QoS per topic, pairing and safety.
+
+use ros2_client::QosProfile;
+use ros2_client::qos::{Durability, History, Reliability, WhenFull};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::net::Ipv4Addr;
+
+/// How the pan-tilt command is published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PanTiltMessage {
+    /// trajectory_msgs/JointTrajectory with one point.
+    #[default]
+    JointTrajectory,
+    /// std_msgs/Float64MultiArray `[pan, tilt]`.
+    Float64MultiArray,
+}
+
+/// Where the robot's pose comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseSource {
+    /// nav_msgs/Odometry on `topics.odom`.
+    #[default]
+    Odometry,
+    /// A transform `tf_parent -> tf_child` on `/tf`.
+    Tf,
+}
+
+/// Topic names. `~/` stands for `camera_prefix` (the ZED wrapper's node), so both ZED
+/// name generations are the defaults: every name in a list is subscribed, and whichever
+/// the camera publishes is used.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TopicNames {
+    /// The camera node's namespace that `~/` expands to.
+    pub camera_prefix: String,
+    /// RGB images (bgra8, rgb8 or bgr8).
+    pub rgb: Vec<String>,
+    /// Depth registered to RGB (32FC1 metres, 16UC1/mono16 millimetres).
+    pub depth: Vec<String>,
+    /// camera_info of the RGB image.
+    pub camera_info: Vec<String>,
+    /// Odometry.
+    pub odom: String,
+    /// TF (when `pose_source = "tf"`).
+    pub tf: String,
+    /// Emergency stop (std_msgs/Bool: true latches, false releases).
+    pub estop: String,
+    /// Velocity command out.
+    pub cmd_vel: String,
+    /// Pan-tilt command out.
+    pub pan_tilt: String,
+    /// Objects and room beliefs out (visualization_msgs/MarkerArray).
+    pub markers: String,
+    /// JSON status out (std_msgs/String).
+    pub status: String,
+}
+
+impl Default for TopicNames {
+    fn default() -> Self {
+        Self {
+            camera_prefix: "/zed/zed_node".into(),
+            rgb: vec![
+                "~/rgb/color/rect/image".into(),
+                "~/rgb/image_rect_color".into(),
+            ],
+            depth: vec!["~/depth/depth_registered".into()],
+            camera_info: vec![
+                "~/rgb/color/rect/camera_info".into(),
+                "~/rgb/camera_info".into(),
+            ],
+            odom: "/odom".into(),
+            tf: "/tf".into(),
+            estop: "/garvey/estop".into(),
+            cmd_vel: "/cmd_vel".into(),
+            pan_tilt: "/pan_tilt/joint_trajectory".into(),
+            markers: "/garvey/markers".into(),
+            status: "/garvey/status".into(),
+        }
+    }
+}
+
+impl TopicNames {
+    /// A name with `~/` expanded.
+    pub fn expand(&self, name: &str) -> String {
+        match name.strip_prefix("~/") {
+            Some(rest) => format!("{}/{rest}", self.camera_prefix.trim_end_matches('/')),
+            None => name.to_string(),
+        }
+    }
+}
+
+/// Reliability of a topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReliabilityKind {
+    /// Resent until acknowledged.
+    Reliable,
+    /// Sent once.
+    BestEffort,
+}
+
+/// Durability of a topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DurabilityKind {
+    /// Only live samples.
+    Volatile,
+    /// Late joiners get the last samples.
+    TransientLocal,
+}
+
+/// QoS of one topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TopicQos {
+    /// Reliability.
+    pub reliability: ReliabilityKind,
+    /// Durability.
+    pub durability: DurabilityKind,
+    /// Keep-last depth.
+    pub depth: usize,
+}
+
+impl Default for TopicQos {
+    fn default() -> Self {
+        // The ZED wrapper's default: reliable, volatile, keep last 10.
+        Self {
+            reliability: ReliabilityKind::Reliable,
+            durability: DurabilityKind::Volatile,
+            depth: 10,
+        }
+    }
+}
+
+impl TopicQos {
+    /// As a ros2-client profile.
+    pub fn profile(&self) -> QosProfile {
+        let reliability = match self.reliability {
+            ReliabilityKind::Reliable => Reliability::Reliable {
+                when_full: WhenFull::Wait(std::time::Duration::from_millis(20)),
+            },
+            ReliabilityKind::BestEffort => Reliability::BestEffort,
+        };
+        let durability = match self.durability {
+            DurabilityKind::Volatile => Durability::Volatile,
+            DurabilityKind::TransientLocal => Durability::TransientLocal,
+        };
+        QosProfile::publisher_default()
+            .reliability(reliability)
+            .durability(durability)
+            .history(History::KeepLast {
+                depth: self.depth.max(1),
+            })
+    }
+}
+
+/// Every setting of the bridge.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ros2Config {
+    /// Node name.
+    pub node_name: String,
+    /// Node namespace.
+    pub namespace: String,
+    /// DDS domain id (ROS_DOMAIN_ID).
+    pub domain_id: u16,
+    /// Restrict DDS to these IPv4 interface addresses (e.g. `["127.0.0.1"]`); empty = all.
+    pub networks: Vec<Ipv4Addr>,
+    /// Topic names.
+    pub topics: TopicNames,
+    /// QoS per topic key (`rgb`, `depth`, `camera_info`, `odom`, `tf`, `estop`, `cmd_vel`,
+    /// `pan_tilt`, `markers`, `status`); unlisted keys use the default.
+    pub qos: BTreeMap<String, TopicQos>,
+    /// Largest stamp difference between an RGB and a depth image of one frame, seconds.
+    pub pair_tolerance_s: f64,
+    /// Camera or odometry silent for longer than this stops the base, seconds.
+    pub sensor_timeout_s: f64,
+    /// Where the pose comes from.
+    pub pose_source: PoseSource,
+    /// TF parent frame of the pose (`map` or `odom`).
+    pub tf_parent: String,
+    /// TF child frame of the pose.
+    pub tf_child: String,
+    /// Pan-tilt message type.
+    pub pan_tilt_message: PanTiltMessage,
+    /// Joint names for the JointTrajectory.
+    pub pan_tilt_joints: [String; 2],
+    /// Time to reach a pan-tilt target, seconds (JointTrajectory time_from_start).
+    pub pan_tilt_move_s: f64,
+    /// How often cmd_vel is repeated while the command does not change, Hz.
+    pub cmd_vel_rate_hz: f64,
+    /// How often markers and status are published, Hz.
+    pub status_rate_hz: f64,
+    /// At most one warning per kind of bad input per this many seconds.
+    pub warn_interval_s: f64,
+    /// Frames waiting for the main loop beyond this many are dropped (counted).
+    pub frame_queue: usize,
+    /// Where the pan-tilt unit holds the camera on base_link, metres.
+    pub camera_mount_m: [f32; 3],
+    /// Without a floor map from elsewhere, one open room of this half size is assumed.
+    pub map_half_size_m: f32,
+}
+
+impl Default for Ros2Config {
+    fn default() -> Self {
+        Self {
+            node_name: "garvey".into(),
+            namespace: "/".into(),
+            domain_id: 0,
+            networks: Vec::new(),
+            topics: TopicNames::default(),
+            qos: BTreeMap::new(),
+            pair_tolerance_s: 0.02,
+            sensor_timeout_s: 0.5,
+            pose_source: PoseSource::Odometry,
+            tf_parent: "odom".into(),
+            tf_child: "base_link".into(),
+            pan_tilt_message: PanTiltMessage::JointTrajectory,
+            pan_tilt_joints: ["pan_joint".into(), "tilt_joint".into()],
+            pan_tilt_move_s: 0.5,
+            cmd_vel_rate_hz: 20.0,
+            status_rate_hz: 2.0,
+            warn_interval_s: 5.0,
+            frame_queue: 4,
+            camera_mount_m: [0.3, 0.0, 1.2],
+            map_half_size_m: 50.0,
+        }
+    }
+}
+
+/// QoS keys a config may name.
+pub const QOS_KEYS: &[&str] = &[
+    "rgb",
+    "depth",
+    "camera_info",
+    "odom",
+    "tf",
+    "estop",
+    "cmd_vel",
+    "pan_tilt",
+    "markers",
+    "status",
+];
+
+impl Ros2Config {
+    /// QoS of a topic key.
+    pub fn qos_of(&self, key: &str) -> QosProfile {
+        self.qos.get(key).copied().unwrap_or_default().profile()
+    }
+
+    /// Checks numbers and names; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("pair_tolerance_s", self.pair_tolerance_s),
+            ("sensor_timeout_s", self.sensor_timeout_s),
+            ("cmd_vel_rate_hz", self.cmd_vel_rate_hz),
+            ("status_rate_hz", self.status_rate_hz),
+            ("warn_interval_s", self.warn_interval_s),
+            ("pan_tilt_move_s", self.pan_tilt_move_s),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be a positive number, got {v}"));
+            }
+        }
+        for key in self.qos.keys() {
+            if !QOS_KEYS.contains(&key.as_str()) {
+                return Err(format!(
+                    "qos.{key}: unknown topic key (known: {})",
+                    QOS_KEYS.join(", ")
+                ));
+            }
+        }
+        let t = &self.topics;
+        for (field, list) in [
+            ("rgb", &t.rgb),
+            ("depth", &t.depth),
+            ("camera_info", &t.camera_info),
+        ] {
+            if list.is_empty() {
+                return Err(format!("topics.{field} needs at least one topic name"));
+            }
+        }
+        for name in t.rgb.iter().chain(&t.depth).chain(&t.camera_info).chain([
+            &t.odom,
+            &t.tf,
+            &t.estop,
+            &t.cmd_vel,
+            &t.pan_tilt,
+            &t.markers,
+            &t.status,
+        ]) {
+            let full = t.expand(name);
+            ros2_client::Name::parse(&full).map_err(|e| {
+                format!("topic `{name}` (= `{full}`) is not a valid ROS name: {e:?}")
+            })?;
+        }
+        ros2_client::NodeName::new(&self.namespace, &self.node_name)
+            .map_err(|e| format!("node `{}` in `{}`: {e:?}", self.node_name, self.namespace))?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_zed2_names_of_both_generations() {
+        let c = Ros2Config::default();
+        let rgb: Vec<String> = c.topics.rgb.iter().map(|n| c.topics.expand(n)).collect();
+        assert_eq!(
+            rgb,
+            [
+                "/zed/zed_node/rgb/color/rect/image",
+                "/zed/zed_node/rgb/image_rect_color"
+            ]
+        );
+        assert_eq!(c.topics.expand("/odom"), "/odom");
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn bad_settings_name_the_field() {
+        let c = Ros2Config {
+            sensor_timeout_s: 0.0,
+            ..Ros2Config::default()
+        };
+        assert!(c.validate().unwrap_err().contains("sensor_timeout_s"));
+        let mut c = Ros2Config::default();
+        c.qos.insert("rbg".into(), TopicQos::default());
+        assert!(c.validate().unwrap_err().contains("qos.rbg"));
+        let mut c = Ros2Config::default();
+        c.topics.cmd_vel = "/bad//name".into();
+        assert!(c.validate().unwrap_err().contains("/bad//name"));
+        let e = toml::from_str::<Ros2Config>("domain_idd = 3")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("domain_idd"), "{e}");
+    }
+}

@@ -1,0 +1,16 @@
+//! garvey-ros2: garvey as a ROS 2 node (ros2-client, no ROS installation needed).
+//!
+//! - [`config`]: node, domain, topic names (ZED2 defaults, both name generations), QoS.
+//! - [`bridge`]: the DDS threads: subscriptions, decoding, pairing, the safety timer,
+//!   publications.
+//! - [`plugin`]: [`Ros2Plugin`], the bridge as the `Sense` provider and `Act` consumer.
+//!
+//! Message types and image decoding are shared with recording and live in
+//! `garvey_record::msgs` and `garvey_record::image`.
+
+pub mod bridge;
+pub mod config;
+pub mod plugin;
+
+pub use config::Ros2Config;
+pub use plugin::{Ros2Plugin, register};

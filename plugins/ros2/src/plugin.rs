@@ -1,0 +1,287 @@
+//! [`Ros2Plugin`]: the bridge as garvey's `Sense` provider and `Act` consumer.
+//!
+//! `Sense` moves the oldest waiting frame into `LatestFrame` (with `FrameCaptured`), the
+//! newest pose into the robot's `RobotPose`, sensor freshness into the governor's
+//! `SensorHeartbeat`, and the e-stop into `EmergencyStop`; it also drives `MissionClock`
+//! from the wall clock (`external = true`). `Act` hands the governor's `SafeDriveCommand`
+//! — never a planner's request — to the bridge, with pan-tilt targets, markers and the
+//! JSON status.
+
+use crate::bridge::{Bridge, BridgeError, Shared};
+use crate::config::Ros2Config;
+use bevy_ecs::prelude::*;
+use garvey_core::ecs::FloorMap;
+use garvey_core::ecs::{
+    BaseVelocity, DetectedObject, FrameCaptured, LatestFrame, MissionClock, PanTiltState,
+    RgbdFrame, Robot, RobotPose, Room, SceneBelief, ViewRequest,
+};
+use garvey_core::frames::{CameraFrames, CameraMount};
+use garvey_core::mission::ActiveMission;
+use garvey_core::safety::{EmergencyStop, RequireOdometry, SafeDriveCommand, SensorHeartbeat};
+use garvey_core::taxonomy::Taxonomy;
+use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
+use garvey_record::msgs::Time;
+use garvey_record::plugin::world_views;
+use garvey_record::replay::open_floor_map;
+use garvey_record::scene;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The running bridge, as a world resource.
+#[derive(Resource)]
+pub struct BridgeLink {
+    /// Shared with the bridge's threads.
+    pub shared: Arc<Shared>,
+    /// Keeps the bridge alive; dropping the App stops it.
+    _bridge: Arc<Mutex<Bridge>>,
+    config: Ros2Config,
+    last_status: Option<Instant>,
+    last_frame_stamp_s: Option<f64>,
+}
+
+impl BridgeLink {
+    /// Mission seconds of an instant (since the bridge started).
+    pub fn mission_s(&self, t: Instant) -> f64 {
+        t.saturating_duration_since(self.shared.start).as_secs_f64()
+    }
+
+    /// Blocks until a frame is waiting or `timeout` passes; true if one is.
+    pub fn wait_for_frame(&self, timeout: Duration) -> bool {
+        self.shared.wait_for_frame(timeout)
+    }
+}
+
+/// The ROS 2 bridge plugin.
+pub struct Ros2Plugin {
+    config: Ros2Config,
+}
+
+impl Ros2Plugin {
+    /// The name in mission files (`[plugins.world] use = "ros2"`).
+    pub const NAME: &'static str = "ros2";
+    /// The role it fills.
+    pub const ROLE: &'static str = "world";
+
+    /// A bridge with these settings.
+    pub fn new(config: Ros2Config) -> Self {
+        Self { config }
+    }
+}
+
+/// Registers `bridge = "ros2"`.
+pub fn register(registry: &mut PluginRegistry) {
+    registry.register(Ros2Plugin::ROLE, Ros2Plugin::NAME, |s| {
+        let config: Ros2Config = s.parse()?;
+        config.validate().map_err(|message| CoreError::Invalid {
+            origin: format!("{} [plugins.{}]", s.origin, s.role),
+            message,
+        })?;
+        Ok(Box::new(Ros2Plugin::new(config)))
+    });
+}
+
+impl Plugin for Ros2Plugin {
+    fn name(&self) -> &str {
+        Self::NAME
+    }
+
+    fn build(&self, app: &mut App) -> Result<(), CoreError> {
+        let bridge = Bridge::start(&self.config).map_err(|e: BridgeError| CoreError::Plugin {
+            plugin: Self::NAME.into(),
+            message: e.to_string(),
+        })?;
+        let link = BridgeLink {
+            shared: bridge.shared.clone(),
+            _bridge: Arc::new(Mutex::new(bridge)),
+            config: self.config.clone(),
+            last_status: None,
+            last_frame_stamp_s: None,
+        };
+        // The robot entity and, unless some other plugin brings a floor plan, one open room.
+        let pan_tilt_limits = app
+            .world
+            .get_resource::<ActiveMission>()
+            .map(|m| m.file.robot.pan_tilt)
+            .unwrap_or_default();
+        let [x, y, z] = self.config.camera_mount_m;
+        app.world.spawn((
+            Robot {
+                mount: CameraMount {
+                    position: glam::Vec3::new(x, y, z),
+                },
+                pan_tilt_limits,
+            },
+            RobotPose::default(),
+            BaseVelocity::default(),
+            PanTiltState::default(),
+        ));
+        if !app.world.contains_resource::<FloorMap>() {
+            app.insert_resource(open_floor_map(self.config.map_half_size_m));
+        }
+        {
+            let mut clock = app.world.resource_mut::<MissionClock>();
+            clock.external = true;
+            clock.time_s = 0.0;
+        }
+        app.insert_resource(link)
+            .insert_resource(RequireOdometry(true))
+            .add_systems(Stage::Sense, ros2_sense_system)
+            .add_systems(Stage::Act, ros2_act_system);
+        Ok(())
+    }
+}
+
+type RobotQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static Robot,
+        &'static mut RobotPose,
+        Option<&'static mut BaseVelocity>,
+        Option<&'static PanTiltState>,
+    ),
+>;
+
+/// Sense: frame, pose, heartbeat, e-stop and the clock from the bridge.
+#[allow(clippy::too_many_arguments)]
+pub fn ros2_sense_system(
+    mut link: ResMut<BridgeLink>,
+    mut clock: ResMut<MissionClock>,
+    mut latest: ResMut<LatestFrame>,
+    mut captured: MessageWriter<FrameCaptured>,
+    mut heartbeat: ResMut<SensorHeartbeat>,
+    mut estop: ResMut<EmergencyStop>,
+    mut robots: RobotQuery,
+    mut commands: Commands,
+) {
+    let now = Instant::now();
+    let now_s = link.mission_s(now);
+    clock.dt_s = (now_s - clock.time_s).max(0.0);
+    clock.time_s = now_s;
+    let (frame, pose, last_camera, last_odometry, estop_latched) = {
+        let mut inbox = link.shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
+        (
+            inbox.frames.pop_front(),
+            inbox.pose,
+            inbox.last_camera,
+            inbox.last_odometry,
+            inbox.estop,
+        )
+    };
+    heartbeat.camera_s = last_camera.map(|t| link.mission_s(t));
+    heartbeat.odometry_s = last_odometry.map(|t| link.mission_s(t));
+    estop.0 = estop_latched;
+
+    let Some(mut robot) = robots.iter_mut().next() else {
+        // No robot entity yet (a real robot has no simulator to spawn one): make it.
+        commands.spawn((
+            Robot::default(),
+            RobotPose(pose.map(|p| p.pose).unwrap_or_default()),
+            BaseVelocity::default(),
+            PanTiltState::default(),
+        ));
+        return;
+    };
+    if let Some(p) = pose {
+        robot.1.0 = p.pose;
+        if let Some(v) = robot.2.as_mut() {
+            v.linear_mps = p.velocity.0;
+            v.angular_rps = p.velocity.1;
+        }
+    }
+    if let Some(rf) = frame {
+        let (pan, tilt) = robot.3.map(|s| (s.pan_rad, s.tilt_rad)).unwrap_or_default();
+        // ROS stamps to mission time; a camera on another clock falls back to receive time.
+        let received_s = link.mission_s(rf.received);
+        let mut stamp_s = rf.frame.stamp_s - link.shared.epoch_s;
+        if !(stamp_s.is_finite() && (stamp_s - received_s).abs() < 5.0) {
+            stamp_s = received_s;
+        }
+        if link.last_frame_stamp_s.is_some_and(|t| stamp_s <= t) {
+            stamp_s = received_s.max(link.last_frame_stamp_s.unwrap_or(0.0) + 1e-6);
+        }
+        link.last_frame_stamp_s = Some(stamp_s);
+        let frames = CameraFrames::new(robot.1.0, &robot.0.mount, pan, tilt);
+        latest.0 = Some(RgbdFrame {
+            stamp_s,
+            intrinsics: rf.frame.intrinsics,
+            frames,
+            rgb: rf.frame.rgb,
+            depth_m: rf.frame.depth_m,
+        });
+        captured.write(FrameCaptured { stamp_s });
+    }
+}
+
+/// Act: the governor's command, pan-tilt, markers and status to the bridge.
+#[allow(clippy::too_many_arguments)]
+pub fn ros2_act_system(
+    mut link: ResMut<BridgeLink>,
+    command: Res<SafeDriveCommand>,
+    mut views: MessageReader<ViewRequest>,
+    mut pan_tilt: Query<(&Robot, &mut PanTiltState)>,
+    objects: Query<&DetectedObject>,
+    rooms: Query<(&Room, &SceneBelief)>,
+    taxonomy: Res<Taxonomy>,
+    clock: Res<MissionClock>,
+) {
+    let now = Instant::now();
+    let view = views.read().last().copied();
+    let mut target = None;
+    if let Some(v) = view
+        && let Some((robot, mut state)) = pan_tilt.iter_mut().next()
+    {
+        let (pan, tilt) = robot.pan_tilt_limits.clamp(v.pan_rad, v.tilt_rad);
+        // Without joint feedback the commanded position is taken as reached.
+        state.pan_rad = pan;
+        state.tilt_rad = tilt;
+        target = Some((pan, tilt));
+    }
+    let status_due = link
+        .last_status
+        .is_none_or(|t| now.duration_since(t).as_secs_f64() >= 1.0 / link.config.status_rate_hz);
+    let (markers, status) = if status_due {
+        link.last_status = Some(now);
+        let (objects, rooms) = world_views(
+            &taxonomy,
+            objects.iter().cloned(),
+            rooms.iter().map(|(r, b)| (r.clone(), b.clone())),
+        );
+        let stamp = Time::from_secs_f64(link.shared.epoch_s + clock.time_s);
+        let markers = scene::marker_array(stamp, "map", &objects, &rooms);
+        let (counters, forced) = {
+            let inbox = link.shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
+            (inbox.counters.clone(), inbox.forced_stop)
+        };
+        let status = serde_json::json!({
+            "t": clock.time_s,
+            "tick": clock.tick,
+            "cmd": [command.linear_mps(), command.angular_rps()],
+            "governor_stop": command.stop_reason(),
+            "bridge_stop": forced,
+            "objects": objects.len(),
+            "rooms": rooms.iter().map(|r| serde_json::json!({
+                "room": r.room,
+                "top": r.top.first().map(|t| &t.0),
+                "p": r.top.first().map(|t| t.1),
+            })).collect::<Vec<_>>(),
+            "frames": counters.frames,
+            "dropped": counters.frames_dropped_queue,
+            "bad_input": counters.bad_input,
+        });
+        (Some(markers), Some(status.to_string()))
+    } else {
+        (None, None)
+    };
+    let mut out = link.shared.outbox.lock().unwrap_or_else(|p| p.into_inner());
+    out.command = Some(((command.linear_mps(), command.angular_rps()), now));
+    if target.is_some() {
+        out.pan_tilt = target;
+    }
+    if markers.is_some() {
+        out.markers = markers;
+    }
+    if status.is_some() {
+        out.status = status;
+    }
+}

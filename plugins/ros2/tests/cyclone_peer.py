@@ -1,0 +1,217 @@
+"""A ZED2-like camera and a wheelchair base, played by Eclipse Cyclone DDS (PyPI cyclonedds).
+
+Publishes RGB (bgra8), depth (32FC1), camera_info and odometry with ROS 2 type names at
+--rate Hz for --publish-s seconds, listening to cmd_vel all along; then falls silent and
+keeps listening for --silent-s seconds. Prints one JSON line: what it sent and every
+cmd_vel it received, with receive times relative to the moment it fell silent.
+
+Loopback only: the caller sets CYCLONEDDS_URI (no multicast, peer 127.0.0.1).
+"""
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+
+from cyclonedds.core import Qos, Policy
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
+    header: Header
+    height: uint32
+    width: uint32
+    encoding: str
+    is_bigendian: uint8
+    step: uint32
+    data: sequence[uint8]
+
+
+@dataclass
+class RegionOfInterest(IdlStruct, typename="sensor_msgs::msg::dds_::RegionOfInterest_"):
+    x_offset: uint32
+    y_offset: uint32
+    height: uint32
+    width: uint32
+    do_rectify: bool
+
+
+@dataclass
+class CameraInfo(IdlStruct, typename="sensor_msgs::msg::dds_::CameraInfo_"):
+    header: Header
+    height: uint32
+    width: uint32
+    distortion_model: str
+    d: sequence[float64]
+    k: array[float64, 9]
+    r: array[float64, 9]
+    p: array[float64, 12]
+    binning_x: uint32
+    binning_y: uint32
+    roi: RegionOfInterest
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose
+    covariance: array[float64, 36]
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
+    linear: Vector3
+    angular: Vector3
+
+
+@dataclass
+class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
+    twist: Twist
+    covariance: array[float64, 36]
+
+
+@dataclass
+class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
+    header: Header
+    child_frame_id: str
+    pose: PoseWithCovariance
+    twist: TwistWithCovariance
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--domain", type=int, default=0)
+    ap.add_argument("--rate", type=float, default=15.0)
+    ap.add_argument("--width", type=int, default=64)
+    ap.add_argument("--height", type=int, default=48)
+    ap.add_argument("--publish-s", type=float, default=4.0)
+    ap.add_argument("--silent-s", type=float, default=1.5)
+    ap.add_argument("--prefix", default="/zed/zed_node")
+    ap.add_argument("--old-names", action="store_true", help="pre-5.1 ZED topic names")
+    ap.add_argument("--match-timeout-s", type=float, default=10.0)
+    ap.add_argument("--bad-every", type=int, default=0, help="every n-th RGB gets a wrong encoding")
+    args = ap.parse_args()
+
+    dp = DomainParticipant(args.domain)
+    qos = Qos(
+        Policy.Reliability.Reliable(duration(seconds=1)),
+        Policy.History.KeepLast(10),
+        Policy.Durability.Volatile,
+    )
+    rgb_name = "rgb/image_rect_color" if args.old_names else "rgb/color/rect/image"
+    info_name = "rgb/camera_info" if args.old_names else "rgb/color/rect/camera_info"
+    p = "rt" + args.prefix
+    w_rgb = DataWriter(dp, Topic(dp, f"{p}/{rgb_name}", Image), qos=qos)
+    w_depth = DataWriter(dp, Topic(dp, f"{p}/depth/depth_registered", Image), qos=qos)
+    w_info = DataWriter(dp, Topic(dp, f"{p}/{info_name}", CameraInfo), qos=qos)
+    w_odom = DataWriter(dp, Topic(dp, "rt/odom", Odometry), qos=qos)
+    r_cmd = DataReader(dp, Topic(dp, "rt/cmd_vel", Twist), qos=qos)
+
+    w, h = args.width, args.height
+    fx = w * 0.5 / 1.428  # about 110 degrees horizontal field of view
+    k = [fx, 0.0, (w - 1) / 2, 0.0, fx, (h - 1) / 2, 0.0, 0.0, 1.0]
+    bgra = bytes([40, 80, 160, 255]) * (w * h)
+    import struct
+
+    depth = struct.pack("<f", 2.0) * (w * h)
+    received = []
+    sent = 0
+
+    def take(now_ref):
+        for s in r_cmd.take(N=100):
+            received.append({"t": time.monotonic() - now_ref, "linear": s.linear.x, "angular": s.angular.z})
+
+    # Start once garvey's readers have matched, so no frame is lost to discovery.
+    wait_until = time.monotonic() + args.match_timeout_s
+    matched = False
+    while time.monotonic() < wait_until:
+        try:
+            matched = all(len(wr.get_matched_subscriptions()) > 0 for wr in (w_rgb, w_depth, w_info, w_odom))
+        except Exception:
+            matched = True  # older bindings: fall back to publishing at once
+        if matched:
+            break
+        time.sleep(0.02)
+    time.sleep(0.2)  # let the reliable writers learn the reader's locators
+
+    start = time.monotonic()
+    period = 1.0 / args.rate
+    next_t = start
+    end_publish = start + args.publish_s
+    while time.monotonic() < end_publish:
+        now = time.time()
+        stamp = Time(sec=int(now), nanosec=int((now % 1) * 1e9))
+        hdr = Header(stamp=stamp, frame_id="zed_left_camera_optical_frame")
+        enc = "bgra8"
+        if args.bad_every and sent % args.bad_every == args.bad_every - 1:
+            enc = "yuv422"
+        w_info.write(CameraInfo(hdr, h, w, "plumb_bob", [0.0] * 5, k, [1, 0, 0, 0, 1, 0, 0, 0, 1],
+                                k[:3] + [0.0] + k[3:6] + [0.0] + k[6:] + [0.0], 0, 0,
+                                RegionOfInterest(0, 0, 0, 0, False)))
+        w_rgb.write(Image(hdr, h, w, enc, 0, w * 4, bgra))
+        w_depth.write(Image(hdr, h, w, "32FC1", 0, w * 4, depth))
+        odom_hdr = Header(stamp=stamp, frame_id="odom")
+        w_odom.write(Odometry(odom_hdr, "base_link",
+                              PoseWithCovariance(Pose(Point(0.1 * sent / args.rate, 0, 0), Quaternion(0, 0, 0, 1)), [0.0] * 36),
+                              TwistWithCovariance(Twist(Vector3(0, 0, 0), Vector3(0, 0, 0)), [0.0] * 36)))
+        sent += 1
+        take(end_publish)
+        next_t += period
+        time.sleep(max(0.0, next_t - time.monotonic()))
+    silent_at = time.monotonic()
+    while time.monotonic() < silent_at + args.silent_s:
+        take(silent_at)
+        time.sleep(0.005)
+    print(json.dumps({"sent_frames": sent, "matched": matched, "cmd_vel": received}))
+    sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()
