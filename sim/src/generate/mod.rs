@@ -1,0 +1,602 @@
+//! Procedural buildings: floor plans ([`building`]), the composite-primitive furniture
+//! library ([`furniture`]), one layout grammar per scene class ([`layouts`]), target
+//! placement from `assets/placement.toml` ([`placement`]) and robot viewpoints
+//! ([`viewpoints`]).
+//!
+//! Everything is deterministic per seed: one ChaCha8 stream per concern (plan, each room,
+//! each retry, targets) derived from the seed, and no hash-map iteration anywhere.
+//!
+//! Defaults a user should know: apartments have 4–8 rooms, offices 6–12, counting the
+//! corridor (or, in a 4–5 room apartment, the living room) every other room opens onto;
+//! exactly one instance of each of the six target classes is placed per building; a room
+//! whose grammar fails is retried with new sub-seeds up to
+//! [`GenerateOptions::max_attempts`] times, each failure logged as a warning.
+
+pub mod building;
+pub mod furniture;
+pub mod layouts;
+mod occupancy;
+pub mod placement;
+pub mod viewpoints;
+
+pub use placement::PlacementTable;
+pub use viewpoints::{Viewpoint, sample_viewpoints};
+
+use crate::world::{RoomPlan, SimObject, SimObjectId, SimWorld, Wall};
+use garvey_core::CoreError;
+use garvey_core::ecs::RoomId;
+use garvey_core::mission::BuildingKind;
+use garvey_core::taxonomy::{ObjectKind, SceneClassId, Taxonomy};
+use glam::Vec2;
+use layouts::{DoorSlot, LayoutError, RoomCtx};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// What building to generate.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BuildingSpec {
+    /// Apartment or office floor.
+    pub kind: BuildingKind,
+    /// World seed.
+    pub seed: u64,
+    /// Number of rooms including the corridor; the generator picks within the kind's
+    /// range when absent.
+    pub rooms: Option<u32>,
+    /// Scene classes that must appear (others are chosen around them).
+    pub scenes: Vec<SceneClassId>,
+}
+
+impl BuildingSpec {
+    /// A spec with only a kind and a seed.
+    pub fn new(kind: BuildingKind, seed: u64) -> Self {
+        Self {
+            kind,
+            seed,
+            rooms: None,
+            scenes: Vec::new(),
+        }
+    }
+}
+
+/// Knobs with sane defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenerateOptions {
+    /// Instances of each target class per building.
+    pub targets_per_class: u32,
+    /// Layout attempts per room (new sub-seed each) before giving up.
+    pub max_attempts: u32,
+}
+
+impl Default for GenerateOptions {
+    fn default() -> Self {
+        Self {
+            targets_per_class: 1,
+            max_attempts: 8,
+        }
+    }
+}
+
+/// Why a world could not be generated.
+#[derive(Debug, thiserror::Error)]
+pub enum GenerateError {
+    /// A class name the taxonomy does not know, a file that does not parse, ...
+    #[error(transparent)]
+    Core(#[from] CoreError),
+    /// A room too small or too crowded for its grammar, after every retry.
+    #[error(
+        "room {room} ({scene}, {width_m:.1} x {depth_m:.1} m) could not be laid out after {attempts} attempts: {reason}"
+    )]
+    ImpossibleLayout {
+        /// Room index.
+        room: u32,
+        /// Its scene class.
+        scene: String,
+        /// Clear width, metres.
+        width_m: f32,
+        /// Clear depth, metres.
+        depth_m: f32,
+        /// Attempts made.
+        attempts: u32,
+        /// The last grammar's complaint.
+        reason: String,
+    },
+    /// A room count outside the building kind's range.
+    #[error("{kind} buildings have {min}–{max} rooms, {rooms} were asked for")]
+    RoomCount {
+        /// "apartment" or "office".
+        kind: &'static str,
+        /// The count asked for.
+        rooms: u32,
+        /// Smallest allowed.
+        min: u32,
+        /// Largest allowed.
+        max: u32,
+    },
+    /// More forced scene classes than rooms.
+    #[error(
+        "{scenes} scene classes were asked for but the building has only {rooms} rooms (one is the corridor); ask for more rooms or fewer scenes"
+    )]
+    TooManyScenes {
+        /// Forced classes.
+        scenes: usize,
+        /// Rooms.
+        rooms: u32,
+    },
+    /// A scene class id beyond the taxonomy.
+    #[error("scene class id {0} is not in the taxonomy ({1} scene classes)")]
+    SceneId(u16, usize),
+    /// The taxonomy lacks a class the generator needs.
+    #[error("the taxonomy has no object class `{0}`, which the generator needs")]
+    MissingClass(String),
+    /// No support surface could take a target.
+    #[error("no free support surface for the target `{0}`")]
+    NoSupportFor(String),
+    /// The placement table says something impossible.
+    #[error("{origin}: {message}")]
+    Table {
+        /// The file.
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A non-finite number where a pose or size belongs.
+    #[error("{0} is not a finite number")]
+    NotFinite(String),
+}
+
+/// Scene class ids for names (a mission's `world.scenes`); the error names the unknown
+/// class and suggests the nearest known one.
+pub fn scenes_by_name<S: AsRef<str>>(
+    names: &[S],
+    taxonomy: &Taxonomy,
+) -> Result<Vec<SceneClassId>, GenerateError> {
+    names
+        .iter()
+        .map(|n| taxonomy.scene_id(n.as_ref()).map_err(GenerateError::from))
+        .collect()
+}
+
+/// Scene classes of apartments every apartment has (when there is room).
+const APARTMENT_ESSENTIAL: &[&str] = &["living_room", "kitchen", "bathroom", "bedroom"];
+/// What else an apartment may have.
+const APARTMENT_OPTIONAL: &[&str] = &[
+    "bedroom",
+    "dining_room",
+    "home_office",
+    "study_space",
+    "recreation_room",
+    "bathroom",
+    "bedroom",
+];
+/// What every office floor has.
+const OFFICE_ESSENTIAL: &[&str] = &["office", "conference_room", "office_kitchen"];
+/// What else an office floor may have.
+const OFFICE_OPTIONAL: &[&str] = &[
+    "office",
+    "classroom",
+    "printer_room",
+    "computer_room",
+    "lab",
+    "library",
+    "lecture_theatre",
+    "discussion_area",
+    "dining_area",
+    "rest_space",
+    "study_space",
+    "conference_room",
+];
+
+/// Room count range of a building kind.
+pub fn room_range(kind: BuildingKind) -> (u32, u32) {
+    match kind {
+        BuildingKind::Apartment => (4, 8),
+        BuildingKind::Office => (6, 12),
+    }
+}
+
+fn kind_name(kind: BuildingKind) -> &'static str {
+    match kind {
+        BuildingKind::Apartment => "apartment",
+        BuildingKind::Office => "office",
+    }
+}
+
+/// A sub-seed for one concern of one world.
+fn sub_seed(seed: u64, stream: u64, attempt: u64) -> u64 {
+    // SplitMix64 over the three numbers.
+    let mut z = seed
+        ^ stream.wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ attempt.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Generates a building with the embedded placement table and default options.
+pub fn generate(spec: &BuildingSpec, taxonomy: &Taxonomy) -> Result<SimWorld, GenerateError> {
+    let table = PlacementTable::embedded(taxonomy)?;
+    generate_with(spec, taxonomy, &table, &GenerateOptions::default())
+}
+
+/// Generates a building with an explicit placement table and options.
+pub fn generate_with(
+    spec: &BuildingSpec,
+    taxonomy: &Taxonomy,
+    table: &PlacementTable,
+    options: &GenerateOptions,
+) -> Result<SimWorld, GenerateError> {
+    for s in &spec.scenes {
+        if s.0 as usize >= taxonomy.num_scenes() {
+            return Err(GenerateError::SceneId(s.0, taxonomy.num_scenes()));
+        }
+    }
+    let (min, max) = room_range(spec.kind);
+    let mut rng = ChaCha8Rng::seed_from_u64(sub_seed(spec.seed, 1, 0));
+    let forced: Vec<String> = spec
+        .scenes
+        .iter()
+        .map(|s| taxonomy.scene_name(*s).to_string())
+        .collect();
+    let rooms = match spec.rooms {
+        Some(n) if !(min..=max).contains(&n) => {
+            return Err(GenerateError::RoomCount {
+                kind: kind_name(spec.kind),
+                rooms: n,
+                min,
+                max,
+            });
+        }
+        Some(n) => n,
+        None => rng
+            .random_range(min..=max)
+            .max((forced.len() as u32 + 1).min(max)),
+    };
+    let scenes = choose_scenes(spec.kind, rooms, &forced, &mut rng)?;
+    let plan = building::plan(&scenes, &mut rng);
+    let start = plan.start;
+    let entrance = (spec.kind == BuildingKind::Apartment).then(|| Vec2::new(start.x, start.y));
+    let mut ctxs = Vec::with_capacity(plan.rooms.len());
+    for (i, room) in plan.rooms.iter().enumerate() {
+        let (lo, hi) = room.interior();
+        let doors: Vec<DoorSlot> = plan
+            .doorways
+            .iter()
+            .filter(|d| d.a.0 as usize == i || d.b.0 as usize == i)
+            .map(|d| DoorSlot {
+                side: building::door_side(lo, hi, d.center),
+                center: d.center,
+                width_m: d.width_m,
+            })
+            .collect();
+        let entrance = if i == 0 { entrance } else { None };
+        let start_zone = (i == 0).then_some(Vec2::new(start.x, start.y));
+        let ctx = lay_out_room(
+            i as u32,
+            &room.scene,
+            lo,
+            hi,
+            doors,
+            entrance,
+            start_zone,
+            spec.kind,
+            spec.seed,
+            options.max_attempts,
+        )?;
+        ctxs.push(ctx);
+    }
+    let mut target_rng = ChaCha8Rng::seed_from_u64(sub_seed(spec.seed, 3, 0));
+    placement::place_targets(
+        &mut ctxs,
+        &scenes,
+        taxonomy,
+        table,
+        options.targets_per_class,
+        true,
+        &mut target_rng,
+    )?;
+    let room_plans: Vec<RoomPlan> = plan
+        .rooms
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let (lo, hi) = r.interior();
+            Ok(RoomPlan {
+                id: RoomId(i as u16),
+                scene: taxonomy.scene_id(&r.scene)?,
+                min: lo,
+                max: hi,
+            })
+        })
+        .collect::<Result<_, GenerateError>>()?;
+    let mut walls = plan.walls;
+    let objects = collect_objects(&ctxs, taxonomy, &mut walls)?;
+    let world = SimWorld {
+        seed: spec.seed,
+        kind: spec.kind,
+        rooms: room_plans,
+        walls,
+        doorways: plan.doorways,
+        objects,
+        start,
+        ceiling_m: building::WALL_HEIGHT_M,
+    };
+    world.validate(taxonomy).map_err(GenerateError::NotFinite)?;
+    Ok(world)
+}
+
+/// Runs a room's grammar, retrying with new sub-seeds.
+#[allow(clippy::too_many_arguments)]
+fn lay_out_room(
+    index: u32,
+    scene: &str,
+    lo: Vec2,
+    hi: Vec2,
+    doors: Vec<DoorSlot>,
+    entrance: Option<Vec2>,
+    start_zone: Option<Vec2>,
+    kind: BuildingKind,
+    seed: u64,
+    max_attempts: u32,
+) -> Result<RoomCtx, GenerateError> {
+    let mut last = LayoutError(String::new());
+    let attempts = max_attempts.max(1);
+    for attempt in 0..attempts {
+        let rng = ChaCha8Rng::seed_from_u64(sub_seed(seed, 100 + index as u64, attempt as u64));
+        let mut ctx = RoomCtx::new(lo, hi, doors.clone(), entrance, kind, rng);
+        if let Some(s) = start_zone {
+            // The robot's starting spot stays clear in every building.
+            ctx.keep_clear
+                .push((s - Vec2::splat(0.8), s + Vec2::splat(0.8)));
+        }
+        match layouts::lay_out(scene, &mut ctx) {
+            Ok(()) => return Ok(ctx),
+            Err(e) => {
+                let size = hi - lo;
+                if attempt + 1 < attempts {
+                    tracing::warn!(
+                        "layout of room {index} ({scene}, {:.1} x {:.1} m) failed: {e}; retrying with another sub-seed (attempt {}/{attempts})",
+                        size.x,
+                        size.y,
+                        attempt + 2
+                    );
+                } else {
+                    tracing::warn!(
+                        "layout of room {index} ({scene}, {:.1} x {:.1} m) failed: {e}; giving up after {attempts} attempts",
+                        size.x,
+                        size.y
+                    );
+                }
+                last = e;
+            }
+        }
+    }
+    let size = hi - lo;
+    Err(GenerateError::ImpossibleLayout {
+        room: index,
+        scene: scene.to_string(),
+        width_m: size.x,
+        depth_m: size.y,
+        attempts,
+        reason: last.0,
+    })
+}
+
+/// The scene classes of a building's rooms, spine first.
+fn choose_scenes(
+    kind: BuildingKind,
+    rooms: u32,
+    forced: &[String],
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<String>, GenerateError> {
+    let (essential, optional) = match kind {
+        BuildingKind::Apartment => (APARTMENT_ESSENTIAL, APARTMENT_OPTIONAL),
+        BuildingKind::Office => (OFFICE_ESSENTIAL, OFFICE_OPTIONAL),
+    };
+    let mut forced: Vec<String> = forced.to_vec();
+    let spine =
+        if kind == BuildingKind::Apartment && rooms <= 5 && !forced.iter().any(|s| s == "corridor")
+        {
+            // A small flat: the living room is the hall every room opens onto.
+            "living_room"
+        } else {
+            "corridor"
+        };
+    if let Some(k) = forced.iter().position(|s| s == spine) {
+        forced.remove(k);
+    }
+    let others = rooms as usize - 1;
+    if forced.len() > others {
+        return Err(GenerateError::TooManyScenes {
+            scenes: forced.len() + 1,
+            rooms,
+        });
+    }
+    let mut list = forced;
+    for e in essential {
+        if list.len() < others && *e != spine && !list.iter().any(|s| s == e) {
+            list.push(e.to_string());
+        }
+    }
+    let mut pool: Vec<&str> = optional.to_vec();
+    pool.shuffle(rng);
+    let mut k = 0;
+    while list.len() < others {
+        list.push(pool[k % pool.len()].to_string());
+        k += 1;
+    }
+    list.shuffle(rng);
+    let mut out = vec![spine.to_string()];
+    out.extend(list);
+    Ok(out)
+}
+
+/// Turns the rooms' placements into world objects (ids in room order) and their risers
+/// into walls.
+fn collect_objects(
+    ctxs: &[RoomCtx],
+    taxonomy: &Taxonomy,
+    walls: &mut Vec<Wall>,
+) -> Result<Vec<SimObject>, GenerateError> {
+    let mut objects = Vec::new();
+    for (r, ctx) in ctxs.iter().enumerate() {
+        let base = objects.len() as u32;
+        walls.extend(ctx.risers.iter().copied());
+        for p in &ctx.placed {
+            let class = taxonomy
+                .object_id(p.template.class)
+                .map_err(|_| GenerateError::MissingClass(p.template.class.to_string()))?;
+            let map_from_local =
+                garvey_core::frames::RigidTransform::from_yaw_translation(p.yaw, p.base);
+            let parts = p
+                .template
+                .parts
+                .iter()
+                .map(|part| crate::world::Part {
+                    pose: map_from_local * part.pose,
+                    ..*part
+                })
+                .collect();
+            let support = taxonomy.object(class).support
+                || matches!(taxonomy.object(class).kind, ObjectKind::Furniture)
+                    && !p.template.surfaces.is_empty();
+            objects.push(SimObject {
+                id: SimObjectId(objects.len() as u32),
+                class,
+                room: RoomId(r as u16),
+                bbox: p.bbox,
+                parts,
+                support_top_m: (support && !p.template.surfaces.is_empty())
+                    .then(|| p.template.surfaces[0].z_m + p.base.z),
+                on: p.on.map(|i| SimObjectId(base + i as u32)),
+            });
+        }
+    }
+    Ok(objects)
+}
+
+/// A single furnished room of `scene` with its walls (one doorway in the south wall), for
+/// datasets that want many rooms of one class quickly. Never fails for a scene class of
+/// the embedded taxonomy: a failing size is retried with the next seeds.
+///
+/// # Panics
+/// If `scene` is not a scene class of `taxonomy`.
+pub fn generate_room(scene: SceneClassId, seed: u64, taxonomy: &Taxonomy) -> SimWorld {
+    for k in 0..64u64 {
+        if let Ok(w) = try_generate_room(
+            scene,
+            seed.wrapping_add(k.wrapping_mul(0x5851_F42D_4C95_7F2D)),
+            None,
+            taxonomy,
+        ) {
+            return w;
+        }
+    }
+    panic!(
+        "no layout of `{}` succeeded in 64 seeds; its grammar and size range disagree",
+        taxonomy.scene_name(scene)
+    )
+}
+
+/// A single furnished room of `scene`, of clear size `size_m` (or a size from the class's
+/// range), with walls and an opening in the south wall (no doorway record: there is no
+/// second room). Targets are placed as in a building (one of each class), except those
+/// no support of the room can take.
+pub fn try_generate_room(
+    scene: SceneClassId,
+    seed: u64,
+    size_m: Option<Vec2>,
+    taxonomy: &Taxonomy,
+) -> Result<SimWorld, GenerateError> {
+    if scene.0 as usize >= taxonomy.num_scenes() {
+        return Err(GenerateError::SceneId(scene.0, taxonomy.num_scenes()));
+    }
+    let name = taxonomy.scene_name(scene).to_string();
+    let mut rng = ChaCha8Rng::seed_from_u64(sub_seed(seed, 2, 0));
+    let size = match size_m {
+        Some(s) if !s.is_finite() => {
+            return Err(GenerateError::NotFinite(format!("room size {s}")));
+        }
+        Some(s) => s,
+        None => {
+            let (w0, w1, d0, d1) = layouts::size_range(&name);
+            // Corridors alone are short.
+            let w1 = if name == "corridor" { w0 + 2.0 } else { w1 };
+            Vec2::new(
+                furniture::uniform(&mut rng, w0, w1),
+                furniture::uniform(&mut rng, d0, d1),
+            )
+        }
+    };
+    let size = (size * 10.0).round() / 10.0;
+    let t = building::WALL_THICKNESS_M;
+    let lo = Vec2::ZERO;
+    let hi = size;
+    let door_x = (size.x * 0.5).clamp(0.0, size.x);
+    let slot = DoorSlot {
+        side: layouts::Side::South,
+        center: Vec2::new(door_x, 0.0),
+        width_m: building::DOOR_WIDTH_M,
+    };
+    let ctx = lay_out_room(
+        0,
+        &name,
+        lo,
+        hi,
+        vec![slot],
+        None,
+        None,
+        BuildingKind::Apartment,
+        seed,
+        GenerateOptions::default().max_attempts,
+    )?;
+    let mut ctxs = vec![ctx];
+    let table = PlacementTable::embedded(taxonomy)?;
+    placement::place_targets(
+        &mut ctxs,
+        std::slice::from_ref(&name),
+        taxonomy,
+        &table,
+        1,
+        false,
+        &mut rng,
+    )?;
+    let material = layouts::wall_material(&mut rng);
+    let h = building::WALL_HEIGHT_M;
+    let (a, b) = (lo - Vec2::splat(t * 0.5), hi + Vec2::splat(t * 0.5));
+    let hw = building::DOOR_WIDTH_M * 0.5;
+    let wall = |p: Vec2, q: Vec2| Wall {
+        a: p,
+        b: q,
+        thickness_m: t,
+        height_m: h,
+        material,
+    };
+    let mut walls = vec![
+        wall(Vec2::new(a.x - t * 0.5, a.y), Vec2::new(door_x - hw, a.y)),
+        wall(Vec2::new(door_x + hw, a.y), Vec2::new(b.x + t * 0.5, a.y)),
+        wall(Vec2::new(a.x - t * 0.5, b.y), Vec2::new(b.x + t * 0.5, b.y)),
+        wall(Vec2::new(a.x, a.y), Vec2::new(a.x, b.y)),
+        wall(Vec2::new(b.x, a.y), Vec2::new(b.x, b.y)),
+    ];
+    let objects = collect_objects(&ctxs, taxonomy, &mut walls)?;
+    let start = garvey_core::frames::Pose2::new(door_x, 0.6, std::f32::consts::FRAC_PI_2);
+    Ok(SimWorld {
+        seed,
+        kind: BuildingKind::Apartment,
+        rooms: vec![RoomPlan {
+            id: RoomId(0),
+            scene,
+            min: lo,
+            max: hi,
+        }],
+        walls,
+        doorways: Vec::new(),
+        objects,
+        start,
+        ceiling_m: h,
+    })
+}
+
+#[cfg(test)]
+mod tests;

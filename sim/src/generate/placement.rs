@@ -1,0 +1,250 @@
+//! Target placement: the six small search targets on support surfaces, with probabilities
+//! per scene class and support class read from `assets/placement.toml` (documented there).
+//! The table is the true placement rule of every generated world, so it is inspectable.
+
+use super::GenerateError;
+use super::furniture::{self, SizeHint};
+use super::layouts::RoomCtx;
+use garvey_core::taxonomy::{ObjectKind, Taxonomy};
+use garvey_core::toml_error::config_error;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// The placement table that ships with garvey.
+pub const EMBEDDED_PLACEMENT: &str = include_str!("../../../assets/placement.toml");
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlacementFile {
+    version: u32,
+    targets: BTreeMap<String, TargetRuleFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TargetRuleFile {
+    #[serde(default)]
+    other_scenes: f32,
+    #[serde(default)]
+    scenes: BTreeMap<String, f32>,
+    #[serde(default)]
+    supports: BTreeMap<String, f32>,
+}
+
+/// Where one target class lies: weights per scene class and per support class.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetRule {
+    /// Target class name.
+    pub target: String,
+    /// Weight of a room of a scene class not in `scenes`.
+    pub other_scenes: f32,
+    /// Weight per scene class name.
+    pub scenes: BTreeMap<String, f32>,
+    /// Weight per support class name (absent: never).
+    pub supports: BTreeMap<String, f32>,
+}
+
+impl TargetRule {
+    /// The weight of a surface of class `support` in a room of class `scene`.
+    pub fn weight(&self, scene: &str, support: &str) -> f32 {
+        let s = self.scenes.get(scene).copied().unwrap_or(self.other_scenes);
+        let o = self.supports.get(support).copied().unwrap_or(0.0);
+        s * o
+    }
+}
+
+/// The parsed and checked placement table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlacementTable {
+    /// One rule per target class, in the file's (name) order.
+    pub rules: Vec<TargetRule>,
+}
+
+impl PlacementTable {
+    /// The embedded `assets/placement.toml`.
+    pub fn embedded(taxonomy: &Taxonomy) -> Result<Self, GenerateError> {
+        Self::from_toml_str(
+            EMBEDDED_PLACEMENT,
+            "assets/placement.toml (embedded)",
+            taxonomy,
+        )
+    }
+
+    /// Loads a placement table file.
+    pub fn load(path: &std::path::Path, taxonomy: &Taxonomy) -> Result<Self, GenerateError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| GenerateError::Core(garvey_core::CoreError::io(path, e)))?;
+        Self::from_toml_str(&text, &path.display().to_string(), taxonomy)
+    }
+
+    /// Parses a table and checks every name against the taxonomy; `origin` names it in
+    /// errors.
+    pub fn from_toml_str(
+        text: &str,
+        origin: &str,
+        taxonomy: &Taxonomy,
+    ) -> Result<Self, GenerateError> {
+        let file: PlacementFile = toml::from_str(text)
+            .map_err(|e| GenerateError::Core(config_error(origin, text, &e)))?;
+        let invalid = |message: String| GenerateError::Table {
+            origin: origin.to_string(),
+            message,
+        };
+        if file.version != 1 {
+            return Err(invalid(format!(
+                "unsupported placement table version {}",
+                file.version
+            )));
+        }
+        let mut rules = Vec::new();
+        for (target, rule) in file.targets {
+            let id = taxonomy
+                .object_id(&target)
+                .map_err(|e| invalid(format!("targets.{target}: {e}")))?;
+            if taxonomy.object(id).kind != ObjectKind::Target {
+                return Err(invalid(format!(
+                    "targets.{target}: `{target}` is not a target class"
+                )));
+            }
+            for scene in rule.scenes.keys() {
+                taxonomy
+                    .scene_id(scene)
+                    .map_err(|e| invalid(format!("targets.{target}.scenes: {e}")))?;
+            }
+            for (support, w) in &rule.supports {
+                let sid = taxonomy
+                    .object_id(support)
+                    .map_err(|e| invalid(format!("targets.{target}.supports: {e}")))?;
+                if !taxonomy.object(sid).support {
+                    return Err(invalid(format!(
+                        "targets.{target}.supports: `{support}` is not a support class in the taxonomy"
+                    )));
+                }
+                if !(w.is_finite() && *w >= 0.0) {
+                    return Err(invalid(format!(
+                        "targets.{target}.supports.{support}: weight must be a non-negative number, got {w}"
+                    )));
+                }
+            }
+            for (scene, w) in &rule.scenes {
+                if !(w.is_finite() && *w >= 0.0) {
+                    return Err(invalid(format!(
+                        "targets.{target}.scenes.{scene}: weight must be a non-negative number, got {w}"
+                    )));
+                }
+            }
+            if !(rule.other_scenes.is_finite() && rule.other_scenes >= 0.0) {
+                return Err(invalid(format!(
+                    "targets.{target}.other_scenes: must be a non-negative number"
+                )));
+            }
+            rules.push(TargetRule {
+                target,
+                other_scenes: rule.other_scenes,
+                scenes: rule.scenes,
+                supports: rule.supports,
+            });
+        }
+        Ok(Self { rules })
+    }
+
+    /// The rule of a target class.
+    pub fn rule(&self, target: &str) -> Option<&TargetRule> {
+        self.rules.iter().find(|r| r.target == target)
+    }
+}
+
+/// Places `per_class` instances of every target class of the taxonomy on the rooms'
+/// supports. `scenes[i]` is room `i`'s scene class name. Unless `strict`, a target no
+/// support can take is left out instead of failing.
+pub fn place_targets(
+    rooms: &mut [RoomCtx],
+    scenes: &[String],
+    taxonomy: &Taxonomy,
+    table: &PlacementTable,
+    per_class: u32,
+    strict: bool,
+    rng: &mut ChaCha8Rng,
+) -> Result<(), GenerateError> {
+    let targets: Vec<String> = taxonomy
+        .objects_of_kind(ObjectKind::Target)
+        .map(|id| taxonomy.object_name(id).to_string())
+        .collect();
+    for target in &targets {
+        for _ in 0..per_class {
+            match place_one(rooms, scenes, target, table.rule(target), rng) {
+                // A single small room (a bathroom) may not hold all six targets.
+                Err(GenerateError::NoSupportFor(t)) if !strict => {
+                    tracing::debug!("no free support for `{t}` in this room; left out");
+                }
+                other => other?,
+            }
+        }
+    }
+    Ok(())
+}
+
+fn place_one(
+    rooms: &mut [RoomCtx],
+    scenes: &[String],
+    target: &str,
+    rule: Option<&TargetRule>,
+    rng: &mut ChaCha8Rng,
+) -> Result<(), GenerateError> {
+    // Candidates: (room, object, surface, weight), in a fixed order.
+    let mut candidates = Vec::new();
+    for (r, ctx) in rooms.iter().enumerate() {
+        for (i, p) in ctx.placed.iter().enumerate() {
+            let n = p.template.surfaces.len();
+            if n == 0 || furniture_kind_is_small(p.template.class) {
+                continue;
+            }
+            let w = rule
+                .map(|rule| rule.weight(&scenes[r], p.template.class))
+                .unwrap_or(0.0);
+            for s in 0..n {
+                candidates.push((r, i, s, w / n as f32));
+            }
+        }
+    }
+    let any_positive = candidates.iter().any(|c| c.3 > 0.0);
+    if !any_positive {
+        tracing::warn!(
+            "no support in this building has a positive weight for `{target}` in the placement table; placing it on any support"
+        );
+        for c in &mut candidates {
+            c.3 = 1.0;
+        }
+    }
+    let template = furniture::build(target, rng, &SizeHint::default())
+        .ok_or_else(|| GenerateError::MissingClass(target.to_string()))?;
+    while !candidates.is_empty() {
+        let total: f32 = candidates.iter().map(|c| c.3).sum();
+        if total <= 0.0 {
+            break;
+        }
+        let mut pick = rng.random::<f32>() * total;
+        let mut k = candidates.len() - 1;
+        for (j, c) in candidates.iter().enumerate() {
+            if pick < c.3 {
+                k = j;
+                break;
+            }
+            pick -= c.3;
+        }
+        let (r, i, s, _) = candidates[k];
+        if rooms[r].place_on(i, s, template.clone(), 12).is_some() {
+            return Ok(());
+        }
+        candidates.remove(k);
+    }
+    Err(GenerateError::NoSupportFor(target.to_string()))
+}
+
+/// Things too small to carry a target themselves (a key dish is the exception: it exists
+/// to carry keys).
+fn furniture_kind_is_small(class: &str) -> bool {
+    matches!(class, "books" | "box" | "laptop" | "keyboard")
+}

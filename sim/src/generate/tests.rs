@@ -1,0 +1,478 @@
+//! Properties of generated buildings: determinism, room counts, scene coverage, no
+//! interpenetration, everything inside its room, a clear way to every room, targets,
+//! the group overlap the scene classifier relies on, and the bad-input errors.
+
+use super::layouts::boxes_overlap;
+use super::*;
+use std::collections::BTreeMap;
+
+fn tax() -> Taxonomy {
+    Taxonomy::embedded()
+}
+
+fn worlds(kind: BuildingKind, seeds: std::ops::Range<u64>) -> Vec<SimWorld> {
+    let t = tax();
+    seeds
+        .map(|s| {
+            generate(&BuildingSpec::new(kind, s), &t)
+                .unwrap_or_else(|e| panic!("{kind:?} seed {s}: {e}"))
+        })
+        .collect()
+}
+
+#[test]
+fn same_seed_same_world() {
+    let t = tax();
+    for kind in [BuildingKind::Apartment, BuildingKind::Office] {
+        let a = generate(&BuildingSpec::new(kind, 42), &t).unwrap();
+        let b = generate(&BuildingSpec::new(kind, 42), &t).unwrap();
+        assert_eq!(a, b);
+        let c = generate(&BuildingSpec::new(kind, 43), &t).unwrap();
+        assert_ne!(a, c);
+    }
+    let r1 = generate_room(t.scene_id("kitchen").unwrap(), 5, &t);
+    let r2 = generate_room(t.scene_id("kitchen").unwrap(), 5, &t);
+    assert_eq!(r1, r2);
+}
+
+#[test]
+fn room_counts_stay_in_range_and_every_class_occurs() {
+    let t = tax();
+    let mut seen = std::collections::BTreeSet::new();
+    for (kind, lo, hi) in [
+        (BuildingKind::Apartment, 4, 8),
+        (BuildingKind::Office, 6, 12),
+    ] {
+        let mut counts = std::collections::BTreeSet::new();
+        for w in worlds(kind, 0..24) {
+            assert!(
+                (lo..=hi).contains(&w.rooms.len()),
+                "{kind:?}: {} rooms",
+                w.rooms.len()
+            );
+            counts.insert(w.rooms.len());
+            for r in &w.rooms {
+                seen.insert(t.scene_name(r.scene).to_string());
+            }
+        }
+        assert!(
+            counts.len() >= 3,
+            "{kind:?} room counts do not vary: {counts:?}"
+        );
+        let spec = BuildingSpec {
+            rooms: Some(hi as u32),
+            ..BuildingSpec::new(kind, 9)
+        };
+        assert_eq!(generate(&spec, &t).unwrap().rooms.len(), hi);
+    }
+    let missing: Vec<&String> = t.scenes().iter().filter(|s| !seen.contains(*s)).collect();
+    assert!(missing.is_empty(), "never generated: {missing:?}");
+}
+
+#[test]
+fn forced_scenes_appear() {
+    let t = tax();
+    let scenes = scenes_by_name(&["lecture_theatre", "library", "bedroom"], &t).unwrap();
+    for seed in 0..3 {
+        let spec = BuildingSpec {
+            scenes: scenes.clone(),
+            ..BuildingSpec::new(BuildingKind::Office, seed)
+        };
+        let w = generate(&spec, &t).unwrap();
+        for s in &scenes {
+            assert!(
+                w.rooms.iter().any(|r| r.scene == *s),
+                "seed {seed}: {} missing",
+                t.scene_name(*s)
+            );
+        }
+    }
+}
+
+/// No two objects interpenetrate (except a thing and what it lies on, whose box may hold
+/// it, as a bed's holds a phone on the mattress), and every object is inside its room.
+fn check_no_overlaps(w: &SimWorld, t: &Taxonomy) {
+    for (i, a) in w.objects.iter().enumerate() {
+        let room = &w.rooms[a.room.0 as usize];
+        for c in a.bbox.footprint() {
+            assert!(
+                c.x >= room.min.x - 1e-3
+                    && c.y >= room.min.y - 1e-3
+                    && c.x <= room.max.x + 1e-3
+                    && c.y <= room.max.y + 1e-3,
+                "seed {}: {} outside room {}",
+                w.seed,
+                t.object_name(a.class),
+                room.id.0
+            );
+        }
+        for b in &w.objects[i + 1..] {
+            let related = a.on == Some(b.id) || b.on == Some(a.id);
+            if related {
+                continue;
+            }
+            assert!(
+                !boxes_overlap(&a.bbox, &b.bbox, 2e-3),
+                "seed {}: {} #{} overlaps {} #{}",
+                w.seed,
+                t.object_name(a.class),
+                a.id.0,
+                t.object_name(b.class),
+                b.id.0
+            );
+        }
+    }
+}
+
+#[test]
+fn furniture_does_not_interpenetrate_and_stays_in_its_room() {
+    let t = tax();
+    for kind in [BuildingKind::Apartment, BuildingKind::Office] {
+        for w in worlds(kind, 0..6) {
+            check_no_overlaps(&w, &t);
+        }
+    }
+    for s in 0..t.num_scenes() as u16 {
+        let w = generate_room(SceneClassId(s), 11, &t);
+        check_no_overlaps(&w, &t);
+    }
+}
+
+#[test]
+fn a_wheelchair_can_reach_every_room_and_doorway() {
+    for kind in [BuildingKind::Apartment, BuildingKind::Office] {
+        for w in worlds(kind, 0..6) {
+            let map = w.floor_map(0.05);
+            let reach = w.reachable_cells(&map, 0.3);
+            let g = &map.grid;
+            for d in &w.doorways {
+                let (x, y) = g.cell_of(d.center).unwrap();
+                assert!(
+                    reach[y * g.width + x],
+                    "seed {}: doorway {:?} unreachable",
+                    w.seed,
+                    d.center
+                );
+            }
+            for r in &w.rooms {
+                let n = (0..g.height)
+                    .flat_map(|y| (0..g.width).map(move |x| (x, y)))
+                    .filter(|&(x, y)| reach[y * g.width + x] && r.contains(g.center_of(x, y)))
+                    .count();
+                assert!(
+                    n as f32 * 0.05 * 0.05 > 0.5,
+                    "seed {}: room {} has {n} reachable cells",
+                    w.seed,
+                    r.id.0
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn every_target_class_once_on_a_support() {
+    let t = tax();
+    let targets: Vec<_> = t
+        .objects_of_kind(garvey_core::taxonomy::ObjectKind::Target)
+        .collect();
+    for kind in [BuildingKind::Apartment, BuildingKind::Office] {
+        for w in worlds(kind, 0..6) {
+            for &c in &targets {
+                let found: Vec<_> = w.objects.iter().filter(|o| o.class == c).collect();
+                assert_eq!(
+                    found.len(),
+                    1,
+                    "seed {}: {} x{}",
+                    w.seed,
+                    t.object_name(c),
+                    found.len()
+                );
+                let support = w.object(found[0].on.expect("a target lies on something"));
+                assert!(
+                    support.support_top_m.is_some() || t.object(support.class).support,
+                    "{}",
+                    t.object_name(support.class)
+                );
+            }
+        }
+    }
+    // Keys mostly end up in the key dish by an apartment's entrance.
+    let keys = t.object_id("keys").unwrap();
+    let dish = t.object_id("key_dish").unwrap();
+    let apartments = worlds(BuildingKind::Apartment, 0..12);
+    let with_dish = apartments
+        .iter()
+        .filter(|w| w.objects.iter().any(|o| o.class == dish))
+        .count();
+    let in_dish = apartments
+        .iter()
+        .filter(|w| {
+            w.objects
+                .iter()
+                .any(|o| o.class == keys && o.on.is_some_and(|s| w.object(s).class == dish))
+        })
+        .count();
+    assert!(
+        with_dish >= 10,
+        "a key dish by the entrance in only {with_dish}/12 apartments"
+    );
+    assert!(
+        in_dish * 2 >= with_dish,
+        "keys in the dish in {in_dish} of {with_dish} apartments with one"
+    );
+}
+
+/// Mean normalised histogram of furniture-and-appliance classes over rooms of a class.
+fn class_histogram(scene: &str, n: u64, t: &Taxonomy) -> BTreeMap<String, f32> {
+    let id = t.scene_id(scene).unwrap();
+    let mut sum = BTreeMap::new();
+    for seed in 0..n {
+        let w = generate_room(id, 1000 + seed, t);
+        let kept: Vec<_> = w
+            .objects
+            .iter()
+            .filter(|o| {
+                matches!(
+                    t.object(o.class).kind,
+                    garvey_core::taxonomy::ObjectKind::Furniture
+                        | garvey_core::taxonomy::ObjectKind::Appliance
+                )
+            })
+            .collect();
+        for o in &kept {
+            *sum.entry(t.object_name(o.class).to_string()).or_insert(0.0) +=
+                1.0 / kept.len() as f32 / n as f32;
+        }
+    }
+    sum
+}
+
+fn total_variation(a: &BTreeMap<String, f32>, b: &BTreeMap<String, f32>) -> f32 {
+    let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+    keys.iter()
+        .map(|k| (a.get(*k).unwrap_or(&0.0) - b.get(*k).unwrap_or(&0.0)).abs())
+        .sum::<f32>()
+        * 0.5
+}
+
+#[test]
+fn the_two_groups_share_classes_and_counts_but_not_arrangements() {
+    let t = tax();
+    let groups = [
+        vec![
+            "conference_room",
+            "classroom",
+            "dining_area",
+            "discussion_area",
+            "lecture_theatre",
+        ],
+        vec![
+            "office",
+            "home_office",
+            "computer_room",
+            "study_space",
+            "library",
+        ],
+    ];
+    let hists: Vec<Vec<BTreeMap<String, f32>>> = groups
+        .iter()
+        .map(|g| g.iter().map(|s| class_histogram(s, 12, &t)).collect())
+        .collect();
+    let mut report = String::new();
+    let mut worst_within = 0.0f32;
+    for (g, group) in groups.iter().enumerate() {
+        for i in 0..group.len() {
+            for j in i + 1..group.len() {
+                let tv = total_variation(&hists[g][i], &hists[g][j]);
+                report += &format!("{} vs {}: {tv:.2}\n", group[i], group[j]);
+                worst_within = worst_within.max(tv);
+            }
+        }
+    }
+    let mut best_across = 1.0f32;
+    for i in 0..5 {
+        for j in 0..5 {
+            best_across = best_across.min(total_variation(&hists[0][i], &hists[1][j]));
+        }
+    }
+    for other in ["bedroom", "kitchen", "bathroom", "living_room"] {
+        let h = class_histogram(other, 6, &t);
+        for g in &hists {
+            for x in g {
+                best_across = best_across.min(total_variation(&h, x));
+            }
+        }
+    }
+    report +=
+        &format!("worst within a group {worst_within:.2}, best across groups {best_across:.2}");
+    // Measured on 12 rooms per class: within-group total variation at most about 0.45,
+    // across groups (and against bedroom, kitchen, bathroom, living room) at least 0.7.
+    assert!(worst_within < 0.5, "{report}");
+    assert!(best_across > worst_within + 0.15, "{report}");
+}
+
+#[test]
+#[ignore]
+fn debug_office_7() {
+    let t = tax();
+    let r = generate(&BuildingSpec::new(BuildingKind::Office, 7), &t);
+    println!("{:?}", r.err());
+}
+
+#[test]
+fn a_room_too_small_fails_after_bounded_retries_with_a_clear_error() {
+    let t = tax();
+    let err = try_generate_room(
+        t.scene_id("lecture_theatre").unwrap(),
+        1,
+        Some(Vec2::new(2.0, 2.0)),
+        &t,
+    )
+    .unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(err, GenerateError::ImpossibleLayout { attempts: 8, .. }),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("lecture_theatre") && msg.contains("8 attempts") && msg.contains("2.0 x 2.0"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn bad_input_is_refused_with_names() {
+    let t = tax();
+    let err = scenes_by_name(&["kitchen", "kichen"], &t)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("kichen") && err.contains("kitchen"), "{err}");
+    let spec = BuildingSpec {
+        rooms: Some(3),
+        ..BuildingSpec::new(BuildingKind::Apartment, 0)
+    };
+    let err = generate(&spec, &t).unwrap_err().to_string();
+    assert!(err.contains("4–8"), "{err}");
+    let many = scenes_by_name(&["bedroom", "kitchen", "bathroom", "library", "lab"], &t).unwrap();
+    let spec = BuildingSpec {
+        rooms: Some(4),
+        scenes: many,
+        ..BuildingSpec::new(BuildingKind::Apartment, 0)
+    };
+    assert!(matches!(
+        generate(&spec, &t),
+        Err(GenerateError::TooManyScenes { .. })
+    ));
+    let spec = BuildingSpec {
+        scenes: vec![SceneClassId(999)],
+        ..BuildingSpec::new(BuildingKind::Office, 0)
+    };
+    assert!(generate(&spec, &t).unwrap_err().to_string().contains("999"));
+    let nan =
+        try_generate_room(SceneClassId(0), 0, Some(Vec2::new(f32::NAN, 3.0)), &t).unwrap_err();
+    assert!(matches!(nan, GenerateError::NotFinite(_)), "{nan}");
+    let mut w = generate_room(SceneClassId(0), 0, &t);
+    assert!(w.validate(&t).is_ok());
+    w.start.yaw = f32::NAN;
+    assert!(w.validate(&t).unwrap_err().contains("start pose"));
+    let bad_table = "version = 1\n[targets.keys]\nsupports = { key_bowl = 1.0 }\n";
+    let err = PlacementTable::from_toml_str(bad_table, "p.toml", &t)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("p.toml")
+            && err.contains("targets.keys.supports")
+            && err.contains("`key_bowl`"),
+        "{err}"
+    );
+}
+
+#[test]
+fn viewpoints_stand_on_free_floor_and_look_into_the_room() {
+    let t = tax();
+    let w = generate(&BuildingSpec::new(BuildingKind::Apartment, 3), &t).unwrap();
+    for r in &w.rooms {
+        let vps = sample_viewpoints(&w, r.id, 6, 7);
+        assert!(
+            !vps.is_empty(),
+            "room {} ({}) has no viewpoint",
+            r.id.0,
+            t.scene_name(r.scene)
+        );
+        for v in &vps {
+            assert!(r.contains(Vec2::new(v.pose.x, v.pose.y)));
+            assert!(v.tilt_rad < 0.0 && v.tilt_rad > -0.5);
+            assert!(v.pan_rad.abs() <= 1.2 + 1e-6);
+            let fp = garvey_core::geometry::OrientedBox::new(
+                Vec2::new(v.pose.x, v.pose.y).extend(0.6),
+                glam::Vec3::new(1.1, 0.7, 1.2),
+                v.pose.yaw,
+            );
+            for o in w
+                .objects
+                .iter()
+                .filter(|o| o.on.is_none() && o.bbox.center.z - o.bbox.half_extents.z < 1.3)
+            {
+                assert!(
+                    !boxes_overlap(&fp, &o.bbox, 0.0),
+                    "viewpoint inside a {}",
+                    t.object_name(o.class)
+                );
+            }
+        }
+        assert_eq!(vps, sample_viewpoints(&w, r.id, 6, 7));
+    }
+}
+
+/// Per-attempt failure rates of every grammar over its size range (run with --ignored
+/// --nocapture when tuning grammars).
+#[test]
+#[ignore]
+fn grammar_failure_rates() {
+    use rand::Rng;
+    let t = tax();
+    for scene in t.scenes() {
+        let (w0, w1, d0, d1) = layouts::size_range(scene);
+        let mut fails = BTreeMap::new();
+        let n = 60;
+        for seed in 0..n {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let size = Vec2::new(rng.random_range(w0..=w1), rng.random_range(d0..=d1));
+            let door_x = rng.random_range(0.8..size.x - 0.8);
+            let slot = DoorSlot {
+                side: layouts::Side::South,
+                center: Vec2::new(door_x, 0.0),
+                width_m: 1.0,
+            };
+            let mut ctx = RoomCtx::new(
+                Vec2::ZERO,
+                size,
+                vec![slot],
+                None,
+                BuildingKind::Office,
+                rng,
+            );
+            if std::env::var("GARVEY_LAYOUT_DEBUG").is_ok_and(|v| v == *scene) {
+                eprintln!("--- seed {seed} size {size:?} door {door_x}");
+            } else if std::env::var_os("GARVEY_LAYOUT_DEBUG").is_some() {
+                continue;
+            }
+            if let Err(e) = layouts::lay_out(scene, &mut ctx) {
+                if std::env::var_os("GARVEY_LAYOUT_DEBUG").is_some() {
+                    eprintln!("=> {e}");
+                }
+                *fails.entry(e.0).or_insert(0) += 1;
+            }
+        }
+        let total: i32 = fails.values().sum();
+        if std::env::var("GARVEY_LAYOUT_DEBUG").is_ok_and(|v| v == *scene) {
+            break;
+        }
+        println!(
+            "{scene:16} {:5.1}% {:?}",
+            100.0 * total as f32 / n as f32,
+            fails
+        );
+    }
+}
