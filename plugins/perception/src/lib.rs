@@ -9,12 +9,19 @@
 //! [`fusion`]. The [`detector::Detector`] trait is what the plugin runs.
 
 pub mod box_decode;
+pub mod dataset_frames;
 pub mod detector;
+pub mod draw;
 pub mod error;
+pub mod evaluation;
 pub mod frustum;
 pub mod fusion;
 pub mod image_prep;
+pub mod metrics;
 pub mod oracle;
+pub mod pipeline;
+pub mod plugin;
 pub mod proposals;
 
 pub use error::PerceptionError;
+pub use plugin::{PerceptionPlugin, PerceptionStats, register};

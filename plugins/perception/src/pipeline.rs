@@ -1,0 +1,470 @@
+//! The ONNX pipeline: Faster R-CNN proposals -> frustums -> Frustum PointNet -> 3D boxes,
+//! each model loaded with its sidecar through `garvey-onnx` (which refuses a missing or
+//! corrupt file, or a sidecar that does not match the graph, naming the file).
+//!
+//! Per frame: resize + normalise ([`crate::image_prep`]), one detector session run,
+//! rescale + threshold + class-wise NMS ([`crate::proposals`]), frustum extraction
+//! ([`crate::frustum`]), one batched box-network run for all frustums, and decoding
+//! ([`crate::box_decode`]). Each stage is timed.
+
+use crate::box_decode::{BoxHeadLayout, FrustumNetRow, decode_box};
+use crate::detector::{Detection3d, Detector, FrameDetections, FrameInput};
+use crate::error::PerceptionError;
+use crate::frustum::{
+    FrustumCamera, FrustumCloud, FrustumConfig, FrustumExtractor, FrustumScratch, POINT_CHANNELS,
+};
+use crate::image_prep::{InputSize, resize_to_chw, validate_frame};
+use crate::proposals::{Proposal2d, ProposalFilter};
+use garvey_core::ecs::RgbdFrame;
+use garvey_core::taxonomy::{ObjectClassId, Taxonomy};
+use garvey_onnx::ort::value::Tensor;
+use garvey_onnx::session::SessionOptions;
+use garvey_onnx::{ModelSession, ModelSidecar};
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Settings of the ONNX pipeline (`perception = "onnx"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OnnxPipelineConfig {
+    /// The 2D detector; relative paths are tried from the working directory, then from the
+    /// garvey source tree.
+    pub detector_model: PathBuf,
+    /// The Frustum PointNet.
+    pub box_model: PathBuf,
+    /// Score threshold, NMS and proposal cap; `None` fields come from the sidecar.
+    pub score_threshold: Option<f32>,
+    /// Class-wise NMS overlap.
+    pub nms_iou: f32,
+    /// At most this many proposals per frame go on to 3D.
+    pub max_proposals: usize,
+    /// Depth beyond this is ignored in frustums, metres.
+    pub max_depth_m: f32,
+    /// Seed of frustum resampling.
+    pub frustum_seed: u64,
+    /// Threads inside one ONNX operator.
+    pub intra_threads: usize,
+}
+
+impl Default for OnnxPipelineConfig {
+    fn default() -> Self {
+        Self {
+            detector_model: PathBuf::from("assets/models/detector2d.onnx"),
+            box_model: PathBuf::from("assets/models/frustum_pointnet.onnx"),
+            score_threshold: None,
+            nms_iou: 0.5,
+            max_proposals: 32,
+            max_depth_m: 8.0,
+            frustum_seed: 0,
+            intra_threads: 2,
+        }
+    }
+}
+
+/// Finds a model file: as given, else under the garvey source tree.
+pub fn resolve_model_path(path: &Path) -> PathBuf {
+    if path.is_absolute() || path.exists() {
+        return path.to_path_buf();
+    }
+    let tree = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path);
+    if tree.exists() {
+        tree
+    } else {
+        path.to_path_buf()
+    }
+}
+
+fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
+    PerceptionError::Model {
+        path: path.to_path_buf(),
+        message: message.to_string(),
+    }
+}
+
+fn config_f64(sidecar: &ModelSidecar, key: &str) -> Option<f64> {
+    let v = sidecar.config.get(key)?;
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// The 2D detector half.
+struct Detector2d {
+    model: ModelSession,
+    input: InputSize,
+    classes: Vec<ObjectClassId>,
+    label_offset: i64,
+    filter: ProposalFilter,
+    buffer: Vec<f32>,
+}
+
+/// The 3D half.
+struct BoxNet {
+    model: ModelSession,
+    class_index: HashMap<ObjectClassId, usize>,
+    num_class: usize,
+    layout: BoxHeadLayout,
+    frustum: FrustumExtractor,
+}
+
+fn map_classes(
+    sidecar: &ModelSidecar,
+    path: &Path,
+    taxonomy: &Taxonomy,
+) -> Result<Vec<ObjectClassId>, PerceptionError> {
+    sidecar
+        .classes
+        .iter()
+        .map(|c| {
+            taxonomy
+                .object_id(c)
+                .map_err(|e| model_error(path, format!("sidecar class list: {e}")))
+        })
+        .collect()
+}
+
+/// Faster R-CNN + Frustum PointNet behind the [`Detector`] interface.
+pub struct OnnxPipeline {
+    det: Detector2d,
+    boxnet: BoxNet,
+    scratch: FrustumScratch,
+}
+
+impl OnnxPipeline {
+    /// Loads both models and checks their sidecars.
+    pub fn load(config: &OnnxPipelineConfig, taxonomy: &Taxonomy) -> Result<Self, PerceptionError> {
+        let options = SessionOptions {
+            intra_threads: config.intra_threads.max(1),
+        };
+        let det_path = resolve_model_path(&config.detector_model);
+        let det = ModelSession::load_with(&det_path, &ModelSidecar::path_for(&det_path), options)
+            .map_err(|e| model_error(&det_path, e))?;
+        let shape = &det.sidecar.inputs[0].shape;
+        let dims: Vec<i64> = shape
+            .iter()
+            .filter_map(|d| match d {
+                garvey_onnx::Dim::Fixed(n) => Some(*n),
+                garvey_onnx::Dim::Symbolic(_) => None,
+            })
+            .collect();
+        if dims.len() != 3 || dims[0] != 3 {
+            return Err(model_error(
+                &det_path,
+                format!("input must be fixed [3, H, W], the sidecar says {shape:?}"),
+            ));
+        }
+        let input = InputSize {
+            width: dims[2] as u32,
+            height: dims[1] as u32,
+        };
+        let det_classes = map_classes(&det.sidecar, &det_path, taxonomy)?;
+        let score_threshold = config
+            .score_threshold
+            .or_else(|| {
+                det.sidecar
+                    .threshold_f64("score_threshold")
+                    .map(|v| v as f32)
+            })
+            .unwrap_or(0.05);
+        let label_offset = config_f64(&det.sidecar, "label_offset").unwrap_or(1.0) as i64;
+
+        let box_path = resolve_model_path(&config.box_model);
+        let boxm = ModelSession::load_with(&box_path, &ModelSidecar::path_for(&box_path), options)
+            .map_err(|e| model_error(&box_path, e))?;
+        let box_classes = map_classes(&boxm.sidecar, &box_path, taxonomy)?;
+        let num_point = config_f64(&boxm.sidecar, "num_point")
+            .ok_or_else(|| model_error(&box_path, "sidecar [config] has no num_point"))?
+            as usize;
+        let num_heading_bin = config_f64(&boxm.sidecar, "num_heading_bin").unwrap_or(12.0) as usize;
+        let mean_sizes: Vec<Vec3> = boxm
+            .sidecar
+            .config
+            .get("mean_sizes")
+            .and_then(|v| v.as_array())
+            .ok_or_else(|| model_error(&box_path, "sidecar [config] has no mean_sizes"))?
+            .iter()
+            .map(|row| {
+                let r: Option<Vec<f32>> = row.as_array().map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_float().or_else(|| x.as_integer().map(|i| i as f64)))
+                        .map(|x| x as f32)
+                        .collect()
+                });
+                match r {
+                    Some(v) if v.len() == 3 && v.iter().all(|x| *x > 0.0) => {
+                        Ok(Vec3::new(v[0], v[1], v[2]))
+                    }
+                    _ => Err(model_error(
+                        &box_path,
+                        format!("mean_sizes row {row} is not 3 positive numbers"),
+                    )),
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        if mean_sizes.len() != box_classes.len() {
+            return Err(model_error(
+                &box_path,
+                format!(
+                    "{} mean sizes for {} classes",
+                    mean_sizes.len(),
+                    box_classes.len()
+                ),
+            ));
+        }
+        let min_points = boxm.sidecar.threshold_f64("min_points").unwrap_or(8.0) as usize;
+        Ok(Self {
+            det: Detector2d {
+                model: det,
+                input,
+                classes: det_classes,
+                label_offset,
+                filter: ProposalFilter {
+                    score_threshold,
+                    nms_iou: config.nms_iou,
+                    max_proposals: config.max_proposals,
+                    ..Default::default()
+                },
+                buffer: Vec::new(),
+            },
+            boxnet: BoxNet {
+                model: boxm,
+                class_index: box_classes
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (*c, i))
+                    .collect(),
+                num_class: box_classes.len(),
+                layout: BoxHeadLayout {
+                    num_heading_bin,
+                    mean_sizes,
+                },
+                frustum: FrustumExtractor::new(FrustumConfig {
+                    num_point,
+                    min_points,
+                    max_depth_m: config.max_depth_m,
+                    seed: config.frustum_seed,
+                }),
+            },
+            scratch: FrustumScratch::default(),
+        })
+    }
+
+    /// The detector's fixed input size.
+    pub fn input_size(&self) -> InputSize {
+        self.det.input
+    }
+
+    /// 2D proposals for a frame (resize, session, rescale, filter); also returns the
+    /// preprocessing, session and filtering times in milliseconds.
+    pub fn propose(
+        &mut self,
+        frame: &RgbdFrame,
+    ) -> Result<(Vec<Proposal2d>, [f64; 3]), PerceptionError> {
+        let k = &frame.intrinsics;
+        let t0 = Instant::now();
+        let scale = resize_to_chw(
+            &frame.rgb,
+            k.width,
+            k.height,
+            self.det.input,
+            &mut self.det.buffer,
+        )?;
+        let t1 = Instant::now();
+        let (h, w) = (
+            self.det.input.height as usize,
+            self.det.input.width as usize,
+        );
+        let path = self.det.model.model_path.clone();
+        let tensor = Tensor::from_array(([3usize, h, w], std::mem::take(&mut self.det.buffer)))
+            .map_err(|e| model_error(&path, e))?;
+        let outputs = self
+            .det
+            .model
+            .session
+            .run(garvey_onnx::ort::inputs!["image" => tensor])
+            .map_err(|e| model_error(&path, e))?;
+        let (bshape, boxes) = outputs["boxes"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| model_error(&path, e))?;
+        let (_, labels) = outputs["labels"]
+            .try_extract_tensor::<i64>()
+            .map_err(|e| model_error(&path, e))?;
+        let (_, scores) = outputs["scores"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| model_error(&path, e))?;
+        let n = scores.len();
+        if boxes.len() != 4 * n || labels.len() != n {
+            return Err(PerceptionError::ModelOutput {
+                name: "boxes".into(),
+                message: format!(
+                    "shape {bshape:?} for {n} scores and {} labels",
+                    labels.len()
+                ),
+            });
+        }
+        let t2 = Instant::now();
+        let mut proposals = Vec::with_capacity(n);
+        for i in 0..n {
+            let li = labels[i] - self.det.label_offset;
+            let Some(class) = usize::try_from(li)
+                .ok()
+                .and_then(|l| self.det.classes.get(l))
+            else {
+                continue; // background or out of range
+            };
+            let b = [
+                boxes[4 * i],
+                boxes[4 * i + 1],
+                boxes[4 * i + 2],
+                boxes[4 * i + 3],
+            ];
+            proposals.push(Proposal2d {
+                bbox: scale.to_original(b),
+                class: *class,
+                score: scores[i],
+            });
+        }
+        let proposals = self.det.filter.apply(proposals);
+        let t3 = Instant::now();
+        let ms = |a: Instant, b: Instant| (b - a).as_secs_f64() * 1e3;
+        Ok((proposals, [ms(t0, t1), ms(t1, t2), ms(t2, t3)]))
+    }
+
+    /// 3D boxes for given proposals (frustums from the frame's depth).
+    pub fn lift(
+        &mut self,
+        frame: &RgbdFrame,
+        proposals: &[Proposal2d],
+        out: &mut FrameDetections,
+    ) -> Result<(), PerceptionError> {
+        let t0 = Instant::now();
+        let camera = FrustumCamera::new(frame.intrinsics, &frame.frames);
+        let mut clouds: Vec<(usize, FrustumCloud)> = Vec::new();
+        for (i, p) in proposals.iter().enumerate() {
+            let Some(&ci) = self.boxnet.class_index.get(&p.class) else {
+                out.warnings.unknown_classes += 1;
+                continue;
+            };
+            match self
+                .boxnet
+                .frustum
+                .from_frame(frame, &camera, p, i, &mut self.scratch)
+            {
+                Ok(c) => clouds.push((ci, c)),
+                Err(_) => out.warnings.empty_frustums += 1,
+            }
+        }
+        let t1 = Instant::now();
+        out.latency.frustum_ms += (t1 - t0).as_secs_f64() * 1e3;
+        self.run_box_net(&clouds, &frame.frames, out)
+    }
+
+    /// Runs the box network on frustums (class model index, cloud) and decodes the boxes.
+    pub fn run_box_net(
+        &mut self,
+        clouds: &[(usize, FrustumCloud)],
+        frames: &garvey_core::frames::CameraFrames,
+        out: &mut FrameDetections,
+    ) -> Result<(), PerceptionError> {
+        if clouds.is_empty() {
+            return Ok(());
+        }
+        let t0 = Instant::now();
+        let b = clouds.len();
+        let np = self.boxnet.frustum.config.num_point;
+        let nc = self.boxnet.num_class;
+        let mut points = Vec::with_capacity(b * np * POINT_CHANNELS);
+        let mut one_hot = vec![0f32; b * nc];
+        for (k, (ci, c)) in clouds.iter().enumerate() {
+            points.extend_from_slice(&c.points);
+            one_hot[k * nc + ci] = 1.0;
+        }
+        let path = self.boxnet.model.model_path.clone();
+        let pt = Tensor::from_array(([b, np, POINT_CHANNELS], points))
+            .map_err(|e| model_error(&path, e))?;
+        let oh = Tensor::from_array(([b, nc], one_hot)).map_err(|e| model_error(&path, e))?;
+        let outputs = self
+            .boxnet
+            .model
+            .session
+            .run(garvey_onnx::ort::inputs!["points" => pt, "one_hot" => oh])
+            .map_err(|e| model_error(&path, e))?;
+        let (_, seg) = outputs["seg_logits"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| model_error(&path, e))?;
+        let (_, off) = outputs["center_offset"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| model_error(&path, e))?;
+        let (_, bp) = outputs["box_params"]
+            .try_extract_tensor::<f32>()
+            .map_err(|e| model_error(&path, e))?;
+        let bl = self.boxnet.layout.len();
+        if seg.len() != b * np * 2 || off.len() != b * 3 || bp.len() != b * bl {
+            return Err(PerceptionError::ModelOutput {
+                name: "box network".into(),
+                message: format!(
+                    "{} seg, {} offset, {} box values for a batch of {b}",
+                    seg.len(),
+                    off.len(),
+                    bp.len()
+                ),
+            });
+        }
+        let t1 = Instant::now();
+        let map_from_upright = frames.map_from_upright_depth();
+        for (k, (_, c)) in clouds.iter().enumerate() {
+            let row = FrustumNetRow {
+                points: &c.points,
+                seg_logits: &seg[k * np * 2..(k + 1) * np * 2],
+                center_offset: [off[3 * k], off[3 * k + 1], off[3 * k + 2]],
+                box_params: &bp[k * bl..(k + 1) * bl],
+            };
+            match decode_box(&row, &self.boxnet.layout, c.rot_angle)? {
+                Some(d) => out.detections.push(Detection3d {
+                    class: c.proposal.class,
+                    score: c.proposal.score,
+                    bbox_2d: Some(c.proposal.bbox),
+                    box_upright_depth: d.upright_depth,
+                    box_map: d.upright_depth.transformed(&map_from_upright),
+                }),
+                None => out.warnings.invalid_boxes += 1,
+            }
+        }
+        let t2 = Instant::now();
+        out.latency.box_net_ms += (t1 - t0).as_secs_f64() * 1e3;
+        out.latency.decode_ms += (t2 - t1).as_secs_f64() * 1e3;
+        Ok(())
+    }
+
+    /// The frustum rules the box network was trained with.
+    pub fn frustum_extractor(&self) -> &FrustumExtractor {
+        &self.boxnet.frustum
+    }
+
+    /// The model index of a class for the box network, if it knows the class.
+    pub fn box_class_index(&self, class: ObjectClassId) -> Option<usize> {
+        self.boxnet.class_index.get(&class).copied()
+    }
+}
+
+impl Detector for OnnxPipeline {
+    fn name(&self) -> &str {
+        "onnx"
+    }
+
+    fn detect(&mut self, input: &FrameInput<'_>) -> Result<FrameDetections, PerceptionError> {
+        let frame = input.frame;
+        validate_frame(frame)?;
+        let (proposals, [pre, det, prop]) = self.propose(frame)?;
+        let mut out = FrameDetections::default();
+        out.latency.preprocess_ms = pre;
+        out.latency.detector_ms = det;
+        out.latency.proposals_ms = prop;
+        self.lift(frame, &proposals, &mut out)?;
+        out.proposals = proposals;
+        Ok(out)
+    }
+}

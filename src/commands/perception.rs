@@ -1,0 +1,206 @@
+//! `garvey perception eval|run`: the ONNX perception pipeline on a SUN RGB-D-layout
+//! dataset. A thin shell over `garvey_perception::evaluation` and `::draw`.
+
+use crate::Cli;
+use crate::exit::CliError;
+use anyhow::Context;
+use garvey_core::taxonomy::Taxonomy;
+use garvey_dataset::{DatasetReader, Split};
+use garvey_perception::detector::{Detector, FrameInput};
+use garvey_perception::pipeline::{OnnxPipeline, OnnxPipelineConfig};
+use std::path::PathBuf;
+
+/// Arguments of `garvey perception`.
+#[derive(clap::Args, Debug)]
+pub struct PerceptionArgs {
+    #[command(subcommand)]
+    pub command: PerceptionCommand,
+}
+
+/// Models to load (defaults: the committed ones).
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// The 2D detector (a sidecar `.toml` must sit beside it).
+    #[arg(long, default_value = "assets/models/detector2d.onnx")]
+    pub detector: PathBuf,
+    /// The Frustum PointNet.
+    #[arg(long, default_value = "assets/models/frustum_pointnet.onnx")]
+    pub box_model: PathBuf,
+    /// Proposal score threshold (default: the detector sidecar's).
+    #[arg(long)]
+    pub score_threshold: Option<f32>,
+}
+
+impl ModelArgs {
+    fn load(&self, taxonomy: &Taxonomy) -> anyhow::Result<OnnxPipeline> {
+        let config = OnnxPipelineConfig {
+            detector_model: self.detector.clone(),
+            box_model: self.box_model.clone(),
+            score_threshold: self.score_threshold,
+            ..Default::default()
+        };
+        Ok(OnnxPipeline::load(&config, taxonomy)?)
+    }
+}
+
+/// The perception subcommands.
+#[derive(clap::Subcommand, Debug)]
+pub enum PerceptionCommand {
+    /// 2D AP@0.5 and recall, 3D AP@0.25 and mAP (10 Frustum PointNets classes), mean 3D
+    /// IoU and per-stage latency on a dataset split.
+    #[command(
+        after_help = "Example:\n  garvey perception eval --data /work/data/sim_perception_4000 --json"
+    )]
+    Eval {
+        /// A SUN RGB-D-layout dataset (e.g. from `garvey sim export`).
+        #[arg(long)]
+        data: PathBuf,
+        /// Which split.
+        #[arg(long, default_value = "test")]
+        split: String,
+        /// Evaluate at most this many frames.
+        #[arg(long)]
+        limit: Option<usize>,
+        #[command(flatten)]
+        models: ModelArgs,
+    },
+    /// Draw one frame's 2D proposals and projected 3D boxes.
+    #[command(
+        after_help = "Example:\n  garvey perception run --data /work/data/sim_perception_4000 --frame 12 --out boxes.png"
+    )]
+    Run {
+        /// A SUN RGB-D-layout dataset.
+        #[arg(long)]
+        data: PathBuf,
+        /// Frame id.
+        #[arg(long)]
+        frame: u32,
+        /// PNG to write.
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        models: ModelArgs,
+    },
+}
+
+fn parse_split(s: &str) -> anyhow::Result<Split> {
+    Split::ALL
+        .into_iter()
+        .find(|x| x.name() == s)
+        .with_context(|| format!("--split `{s}`: expected train, val or test"))
+}
+
+/// Runs a perception subcommand.
+pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
+    let taxonomy = Taxonomy::embedded();
+    match &args.command {
+        PerceptionCommand::Eval {
+            data,
+            split,
+            limit,
+            models,
+        } => {
+            let split = parse_split(split)?;
+            let mut pipeline = models.load(&taxonomy)?;
+            let report = garvey_perception::evaluation::evaluate(
+                &mut pipeline,
+                data,
+                split,
+                *limit,
+                &taxonomy,
+            )
+            .map_err(anyhow::Error::from)?;
+            if cli.json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report).map_err(anyhow::Error::from)?
+                );
+            } else {
+                println!(
+                    "{} frames of {} ({})",
+                    report.frames, report.data, report.split
+                );
+                println!(
+                    "{:<16} {:>7} {:>8} {:>7} {:>6}",
+                    "class", "AP2D", "recall", "AP3D", "n"
+                );
+                for (name, n) in &report.positives {
+                    println!(
+                        "{:<16} {:>7.3} {:>8.3} {:>7.3} {:>6}",
+                        name,
+                        report.ap2d.get(name).copied().unwrap_or(0.0),
+                        report.recall2d.get(name).copied().unwrap_or(0.0),
+                        report.ap3d.get(name).copied().unwrap_or(0.0),
+                        n
+                    );
+                }
+                println!(
+                    "3D mAP@0.25 (Frustum PointNets classes): {:.1}",
+                    100.0 * report.map3d
+                );
+                println!("mean 3D IoU: {:.3}", report.miou3d);
+                let lat: Vec<String> = report
+                    .latency_ms
+                    .iter()
+                    .map(|(k, v)| format!("{k} {v:.1}"))
+                    .collect();
+                println!("latency ms/frame: {}", lat.join(", "));
+                println!("warnings: {:?}", report.warnings);
+            }
+            Ok(())
+        }
+        PerceptionCommand::Run {
+            data,
+            frame,
+            out,
+            models,
+        } => {
+            let mut pipeline = models.load(&taxonomy)?;
+            let reader = DatasetReader::open(data).map_err(anyhow::Error::from)?;
+            let lf = garvey_perception::dataset_frames::read_labelled_frame(&reader, *frame)
+                .map_err(anyhow::Error::from)?;
+            let dets = pipeline
+                .detect(&FrameInput {
+                    frame: &lf.frame,
+                    truth: None,
+                })
+                .map_err(anyhow::Error::from)?;
+            let img = garvey_perception::draw::draw_detections(&lf.frame, &dets);
+            let k = lf.frame.intrinsics;
+            garvey_dataset::RgbImage::from_raw(k.width, k.height, img)
+                .context("image buffer")?
+                .save(out)
+                .with_context(|| format!("writing {}", out.display()))?;
+            if cli.json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&dets).map_err(anyhow::Error::from)?
+                );
+            } else {
+                for d in &dets.detections {
+                    let b = d.box_upright_depth;
+                    println!(
+                        "{:<14} score {:.2} centre ({:.2}, {:.2}, {:.2}) size ({:.2}, {:.2}, {:.2}) yaw {:.2}",
+                        taxonomy.object_name(d.class),
+                        d.score,
+                        b.center.x,
+                        b.center.y,
+                        b.center.z,
+                        b.size().x,
+                        b.size().y,
+                        b.size().z,
+                        b.yaw
+                    );
+                }
+                println!(
+                    "{} proposals, {} boxes, warnings {:?}; wrote {}",
+                    dets.proposals.len(),
+                    dets.detections.len(),
+                    dets.warnings,
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,125 @@
+"""Reading garvey's SUN RGB-D-layout exports (see shared/DATA.md and crate garvey-dataset).
+
+Conventions the training code relies on (the same as the Rust runtime):
+- `K` and label 2D boxes are 1-based (MATLAB) in the files; everything here is converted
+  to 0-based pixel-edge boxes x1 y1 x2 y2 (array column c spans [c, c+1)) and 0-based
+  pixel-centre projections (array column c has its centre at u = c).
+- 3D boxes are returned as garvey's OrientedBox in upright depth coordinates: centre,
+  half extents (along the box x = orientation vector, along box y, up), yaw = atan2(oy, ox).
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import shutil
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@dataclass
+class Label:
+    classname: str
+    box2d: np.ndarray  # x1 y1 x2 y2, 0-based pixel edges
+    center: np.ndarray  # upright depth, metres
+    half_extents: np.ndarray  # along box x, box y, up
+    yaw: float
+
+
+def read_ids(root: Path, split: str) -> list[int]:
+    p = root / f"{split}.txt"
+    if not p.exists():
+        raise FileNotFoundError(f"{p}: missing split file")
+    return [int(t) for t in p.read_text().split()]
+
+
+def read_calib(root: Path, i: int):
+    lines = (root / "calib" / f"{i:06d}.txt").read_text().strip().splitlines()
+    rtilt = np.array([float(v) for v in lines[0].split()], dtype=np.float64).reshape(3, 3, order="F")
+    k = np.array([float(v) for v in lines[1].split()], dtype=np.float64).reshape(3, 3, order="F")
+    return rtilt, k
+
+
+def read_labels(root: Path, i: int) -> list[Label]:
+    p = root / "label_dimension" / f"{i:06d}.txt"
+    if not p.exists():
+        p = root / "label" / f"{i:06d}.txt"
+    out = []
+    for line in p.read_text().splitlines():
+        t = line.split()
+        if not t:
+            continue
+        name = t[0]
+        v = [float(x) for x in t[1:]]
+        if len(v) not in (12, 16):
+            raise ValueError(f"{p}: line with {len(t)} tokens")
+        x, y, w, h = v[0:4]
+        c = np.array(v[4:7])
+        c1, c2, c3 = v[7:10]
+        ox, oy = v[-2], v[-1]
+        out.append(
+            Label(
+                classname=name,
+                box2d=np.array([x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h], dtype=np.float32),
+                center=c,
+                half_extents=np.array([c2, c1, c3]),
+                yaw=float(np.arctan2(oy, ox)),
+            )
+        )
+    return out
+
+
+def image_path(root: Path, i: int) -> Path:
+    for ext in ("png", "jpg"):
+        p = root / "image" / f"{i:06d}.{ext}"
+        if p.exists():
+            return p
+    raise FileNotFoundError(f"{root}/image/{i:06d}.png|jpg: missing image")
+
+
+def read_image(root: Path, i: int) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(image_path(root, i)).convert("RGB"))
+
+
+def read_depth(root: Path, i: int) -> np.ndarray:
+    """N x 6: upright depth x y z, rgb 0..1."""
+    p = root / "depth" / f"{i:06d}.txt"
+    a = np.loadtxt(p, dtype=np.float32, ndmin=2)
+    return a.reshape(-1, 6)
+
+
+def taxonomy_objects() -> list[tuple[str, str]]:
+    t = tomllib.loads((REPO / "assets" / "taxonomy.toml").read_text())
+    return [(o["name"], o["kind"]) for o in t["objects"]]
+
+
+def garvey_command() -> list[str]:
+    """How to run the garvey binary: $GARVEY_BIN, a built release binary, or cargo run."""
+    if os.environ.get("GARVEY_BIN"):
+        return [os.environ["GARVEY_BIN"]]
+    for d in ("target/release/garvey",):
+        if (REPO / d).exists():
+            return [str(REPO / d)]
+    cargo = shutil.which("cargo") or "cargo"
+    return [cargo, "run", "--release", "--quiet", "--bin", "garvey", "--"]
+
+
+def ensure_sim_export(out: Path, frames: int, seed: int, width: int, height: int, depth_points: int) -> Path:
+    """Runs `garvey sim export` once into `out` (skipped when `out/dataset.toml` exists)."""
+    if (out / "dataset.toml").exists():
+        return out
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cmd = garvey_command() + [
+        "sim", "export", "--format", "sunrgbd", "--frames", str(frames), "--seed", str(seed),
+        "--width", str(width), "--height", str(height), "--depth-points", str(depth_points),
+        "--image-format", "png", "--out", str(out), "--overwrite",
+    ]
+    print("running:", " ".join(cmd), flush=True)
+    subprocess.run(cmd, check=True, cwd=REPO)
+    return out

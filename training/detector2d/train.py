@@ -1,0 +1,385 @@
+#!/usr/bin/env python3
+"""Train garvey's 2D detector from scratch on simulator renders and export it to ONNX.
+
+A torchvision Faster R-CNN with a tiny 5-layer backbone (stride 16, 128 channels), one
+feature map, 15 anchors per cell and a 256-wide RoI head, at a fixed 320x240 input.
+No pretrained weights: everything is learnt from `garvey sim export` frames.
+
+One command reproduces the committed model (data made on the first run, then reused):
+
+    python training/detector2d/train.py --sim-frames 4000
+
+Runs in the background-friendly way: checkpoints every --ckpt-every steps into
+--work-dir and resumes from the last one; `--export-only` evaluates and exports the
+last checkpoint. Uses CUDA when present, else CPU. Writes
+assets/models/detector2d.onnx and detector2d.toml (sidecar with measured metrics).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import sunrgbd  # noqa: E402
+
+REPO = sunrgbd.REPO
+
+
+def parse_args():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", type=Path, help="an existing SUN RGB-D-layout export (default: made with --sim-frames)")
+    p.add_argument("--sim-frames", type=int, default=4000, help="frames to export when --data is not given")
+    p.add_argument("--sim-seed", type=int, default=1000)
+    p.add_argument("--width", type=int, default=320)
+    p.add_argument("--height", type=int, default=240)
+    p.add_argument("--work-dir", type=Path, default=Path("/work/data/detector2d"))
+    p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--batch", type=int, default=4)
+    p.add_argument("--lr", type=float, default=2e-3)
+    p.add_argument("--ckpt-every", type=int, default=200)
+    p.add_argument("--min-class-count", type=int, default=30, help="classes with fewer train labels are not detected")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--export-only", action="store_true")
+    p.add_argument("--eval-frames", type=int, default=300)
+    p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "detector2d.onnx")
+    return p.parse_args()
+
+
+def build_model(num_classes: int, width: int, height: int):
+    import torch.nn as nn
+    from torchvision.models.detection import FasterRCNN
+    from torchvision.models.detection.anchor_utils import AnchorGenerator
+    from torchvision.models.detection.faster_rcnn import TwoMLPHead
+    from torchvision.ops import MultiScaleRoIAlign
+
+    def block(i, o, s):
+        return nn.Sequential(nn.Conv2d(i, o, 3, s, 1, bias=False), nn.BatchNorm2d(o), nn.ReLU(inplace=True))
+
+    # Few layers at high resolution: on a shared 2-core CPU the early, wide tensors cost
+    # the most (memory-bound BN/ReLU), so the stem narrows fast.
+    backbone = nn.Sequential(
+        block(3, 16, 2), block(16, 32, 2), block(32, 64, 2), block(64, 96, 2), block(96, 128, 1),
+    )
+    backbone.out_channels = 128
+    anchors = AnchorGenerator(sizes=((16, 32, 64, 128, 256),), aspect_ratios=((0.5, 1.0, 2.0),))
+    roi = MultiScaleRoIAlign(featmap_names=["0"], output_size=7, sampling_ratio=2)
+    head = TwoMLPHead(128 * 7 * 7, 256)
+    model = FasterRCNN(
+        backbone,
+        num_classes=num_classes + 1,
+        min_size=min(width, height), max_size=max(width, height),
+        rpn_anchor_generator=anchors, box_roi_pool=roi, box_head=head,
+        rpn_pre_nms_top_n_train=600, rpn_post_nms_top_n_train=300,
+        rpn_pre_nms_top_n_test=300, rpn_post_nms_top_n_test=100,
+        rpn_batch_size_per_image=128, box_batch_size_per_image=128,
+        box_score_thresh=0.01, box_nms_thresh=0.5, box_detections_per_img=50,
+    )
+    # TwoMLPHead's output width is 256; the default predictor assumed 1024.
+    from torchvision.models.detection.faster_rcnn import FastRCNNPredictor
+
+    model.roi_heads.box_predictor = FastRCNNPredictor(256, num_classes + 1)
+    return model
+
+
+def choose_classes(root: Path, min_count: int) -> list[str]:
+    counts: dict[str, int] = {}
+    for i in sunrgbd.read_ids(root, "train"):
+        for l in sunrgbd.read_labels(root, i):
+            counts[l.classname] = counts.get(l.classname, 0) + 1
+    return [n for n, kind in sunrgbd.taxonomy_objects() if kind != "target" and counts.get(n, 0) >= min_count]
+
+
+class Frames:
+    """Images and 2D targets of one split, loaded lazily and cached in memory as uint8."""
+
+    def __init__(self, root: Path, split: str, classes: list[str]):
+        self.root = root
+        self.ids = sunrgbd.read_ids(root, split)
+        self.index = {c: i + 1 for i, c in enumerate(classes)}
+        self.cache: dict[int, tuple] = {}
+
+    def get(self, i: int):
+        if i not in self.cache:
+            img = sunrgbd.read_image(self.root, i)
+            boxes, labels = [], []
+            for l in sunrgbd.read_labels(self.root, i):
+                if l.classname in self.index:
+                    b = l.box2d
+                    if b[2] - b[0] >= 2 and b[3] - b[1] >= 2:
+                        boxes.append(b)
+                        labels.append(self.index[l.classname])
+            self.cache[i] = (img, np.array(boxes, np.float32).reshape(-1, 4), np.array(labels, np.int64))
+        return self.cache[i]
+
+
+def to_tensor(img, torch):
+    return torch.from_numpy(np.ascontiguousarray(img)).permute(2, 0, 1).float() / 255.0
+
+
+def voc_ap(rec, prec):
+    mrec = np.concatenate(([0.0], rec, [1.0]))
+    mpre = np.concatenate(([0.0], prec, [0.0]))
+    for i in range(len(mpre) - 2, -1, -1):
+        mpre[i] = max(mpre[i], mpre[i + 1])
+    idx = np.where(mrec[1:] != mrec[:-1])[0]
+    return float(np.sum((mrec[idx + 1] - mrec[idx]) * mpre[idx + 1]))
+
+
+def iou(a, b):
+    iw = np.clip(np.minimum(a[2], b[:, 2]) - np.maximum(a[0], b[:, 0]), 0, None)
+    ih = np.clip(np.minimum(a[3], b[:, 3]) - np.maximum(a[1], b[:, 1]), 0, None)
+    inter = iw * ih
+    ua = (a[2] - a[0]) * (a[3] - a[1]) + (b[:, 2] - b[:, 0]) * (b[:, 3] - b[:, 1]) - inter
+    return inter / np.maximum(ua, 1e-9)
+
+
+def evaluate(model, frames: Frames, classes, torch, limit: int, score_threshold: float = 0.05):
+    """2D AP@0.5 (VOC all-point) and recall at the score threshold, per class."""
+    model.eval()
+    dets = {c: [] for c in range(1, len(classes) + 1)}
+    gts: dict[int, dict[int, np.ndarray]] = {c: {} for c in dets}
+    npos = {c: 0 for c in dets}
+    ids = frames.ids[:limit]
+    t0 = time.time()
+    with torch.no_grad():
+        for i in ids:
+            img, boxes, labels = frames.get(i)
+            out = model([to_tensor(img, torch)])[0]
+            for c in dets:
+                g = boxes[labels == c]
+                gts[c][i] = g
+                npos[c] += len(g)
+            for b, l, s in zip(out["boxes"].numpy(), out["labels"].numpy(), out["scores"].numpy()):
+                if s >= score_threshold:
+                    dets[int(l)].append((i, float(s), b))
+    ms = (time.time() - t0) / max(len(ids), 1) * 1000
+    ap, recall = {}, {}
+    for c in dets:
+        if npos[c] == 0:
+            continue
+        d = sorted(dets[c], key=lambda x: -x[1])
+        used = {i: np.zeros(len(g), bool) for i, g in gts[c].items()}
+        tp = np.zeros(len(d))
+        for k, (i, s, b) in enumerate(d):
+            g = gts[c].get(i, np.zeros((0, 4)))
+            if len(g):
+                o = iou(b, g)
+                j = int(np.argmax(o))
+                if o[j] >= 0.5 and not used[i][j]:
+                    used[i][j] = True
+                    tp[k] = 1
+        fp = 1 - tp
+        tpc, fpc = np.cumsum(tp), np.cumsum(fp)
+        rec = tpc / npos[c]
+        prec = tpc / np.maximum(tpc + fpc, 1e-9)
+        name = classes[c - 1]
+        ap[name] = voc_ap(rec, prec) if len(d) else 0.0
+        recall[name] = float(rec[-1]) if len(d) else 0.0
+    model.train()
+    return {"ap2d": ap, "recall2d": recall, "npos": {classes[c - 1]: n for c, n in npos.items() if n},
+            "map2d": float(np.mean(list(ap.values()))) if ap else 0.0, "torch_ms_per_frame": ms, "frames": len(ids)}
+
+
+def export(model, classes, args, metrics, root: Path, torch):
+    import torch.nn as nn
+
+    class Wrapper(nn.Module):
+        def __init__(self, m):
+            super().__init__()
+            self.m = m
+
+        def forward(self, image):
+            o = self.m([image])[0]
+            return o["boxes"], o["labels"], o["scores"]
+
+    model.eval()
+    w = Wrapper(model).eval()
+    x = torch.rand(3, args.height, args.width)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    torch.onnx.export(
+        w, (x,), str(args.out), input_names=["image"], output_names=["boxes", "labels", "scores"],
+        dynamic_axes={"boxes": {0: "detections"}, "labels": {0: "detections"}, "scores": {0: "detections"}},
+        opset_version=17, dynamo=False,
+    )
+    import onnxruntime as ort
+
+    sess = ort.InferenceSession(str(args.out), providers=["CPUExecutionProvider"])
+    ids = sunrgbd.read_ids(root, "test")[:3]
+    for i in ids:
+        img = to_tensor(sunrgbd.read_image(root, i), torch)
+        b, l, s = sess.run(None, {"image": img.numpy()})
+        with torch.no_grad():
+            tb, tl, ts = w(img)
+        n = min(len(s), len(ts), 10)
+        assert np.allclose(b[:n], tb.numpy()[:n], atol=1e-2), "ONNX and torch boxes differ"
+    write_sidecar(args, classes, metrics, root)
+    print(f"exported {args.out} ({args.out.stat().st_size / 1e6:.1f} MB)", flush=True)
+
+
+def toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def write_sidecar(args, classes, metrics, root: Path):
+    summary = {}
+    ds = root / "dataset.toml"
+    if ds.exists():
+        summary = sunrgbd.tomllib.loads(ds.read_text())
+    description = (f"garvey sim export, {summary.get('frames', '?')} frames at {args.width}x{args.height}, "
+                   f"seed {args.sim_seed}, splits by building")
+    lines = [
+        "# Sidecar of detector2d.onnx (see shared/DATA.md, ONNX model contracts).",
+        "format = 1",
+        f"classes = {toml_value(classes)}",
+        "",
+        "[model]",
+        'name = "detector2d-tiny-frcnn"',
+        'kind = "faster_rcnn"',
+        "opset = 17",
+        'description = "torchvision Faster R-CNN, tiny 5-layer backbone (stride 16), trained from scratch on garvey sim renders"',
+        "",
+        "[[inputs]]",
+        'name = "image"',
+        'dtype = "float32"',
+        f"shape = [3, {args.height}, {args.width}]",
+        'description = "RGB, 0..1, CHW, resized to the export size; the graph normalises"',
+        "",
+        "[[outputs]]",
+        'name = "boxes"',
+        'dtype = "float32"',
+        'shape = ["detections", 4]',
+        'description = "x1 y1 x2 y2 in input pixels"',
+        "",
+        "[[outputs]]",
+        'name = "labels"',
+        'dtype = "int64"',
+        'shape = ["detections"]',
+        'description = "1-based index into classes (0 is background)"',
+        "",
+        "[[outputs]]",
+        'name = "scores"',
+        'dtype = "float32"',
+        'shape = ["detections"]',
+        "",
+        "[normalisation]",
+        "scale = 0.00392156862745098",
+        "mean = [0.0, 0.0, 0.0]",
+        "std = [1.0, 1.0, 1.0]",
+        "",
+        "[thresholds]",
+        "score_threshold = 0.05",
+        "nms_iou = 0.5",
+        "",
+        "[config]",
+        "label_offset = 1",
+        f"input_width = {args.width}",
+        f"input_height = {args.height}",
+        "",
+        "[training]",
+        f"description = {toml_value(description)}",
+        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames} --steps {args.steps}')}",
+        f"steps = {metrics.get('steps', 0)}",
+        "",
+        "[metrics]",
+        f"split = {toml_value('test')}",
+        f"eval_frames = {metrics['frames']}",
+        f"map2d = {metrics['map2d']:.4f}",
+        f"torch_ms_per_frame = {metrics['torch_ms_per_frame']:.1f}",
+    ]
+    for key in ("ap2d", "recall2d"):
+        lines.append("")
+        lines.append(f"[metrics.{key}]")
+        for k, v in metrics[key].items():
+            lines.append(f"{k} = {v:.4f}")
+    args.out.with_suffix(".toml").write_text("\n".join(lines) + "\n")
+
+
+def main():
+    args = parse_args()
+    import torch
+
+    torch.set_num_threads(args.threads)
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    root = args.data or sunrgbd.ensure_sim_export(
+        Path(f"/work/data/sim_perception_{args.sim_frames}"), args.sim_frames, args.sim_seed, args.width, args.height, 12000)
+    args.work_dir.mkdir(parents=True, exist_ok=True)
+    ckpt_path = args.work_dir / "ckpt.pt"
+    ckpt = torch.load(ckpt_path, map_location="cpu") if ckpt_path.exists() else None
+    classes = ckpt["classes"] if ckpt else choose_classes(root, args.min_class_count)
+    print(f"{len(classes)} classes: {classes}", flush=True)
+    model = build_model(len(classes), args.width, args.height)
+    opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
+    step = 0
+    if ckpt:
+        model.load_state_dict(ckpt["model"])
+        opt.load_state_dict(ckpt["opt"])
+        step = ckpt["step"]
+        print(f"resumed at step {step}", flush=True)
+    model.to(device)
+    train = Frames(root, "train", classes)
+    test = Frames(root, "test", classes)
+    if not args.export_only:
+        rng = random.Random(step)
+        ids = [i for i in train.ids if len(train.get(i)[2]) > 0] if len(train.ids) < 3000 else train.ids
+        model.train()
+        t0, avg = time.time(), None
+        while step < args.steps:
+            lr = args.lr * min(1.0, (step + 1) / 300) * (0.5 * (1 + math.cos(math.pi * step / args.steps)))
+            for g in opt.param_groups:
+                g["lr"] = lr
+            images, targets = [], []
+            for i in rng.sample(ids, args.batch):
+                img, boxes, labels = train.get(i)
+                img, boxes = img.copy(), boxes.copy()
+                if rng.random() < 0.5:  # horizontal flip
+                    img = img[:, ::-1]
+                    w = img.shape[1]
+                    boxes = np.stack([w - boxes[:, 2], boxes[:, 1], w - boxes[:, 0], boxes[:, 3]], 1) if len(boxes) else boxes
+                t = to_tensor(img, torch) * rng.uniform(0.8, 1.2)
+                images.append(t.clamp(0, 1).to(device))
+                targets.append({"boxes": torch.from_numpy(boxes).reshape(-1, 4).to(device),
+                                "labels": torch.from_numpy(labels).to(device)})
+            losses = model(images, targets)
+            loss = sum(losses.values())
+            opt.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
+            opt.step()
+            step += 1
+            avg = loss.item() if avg is None else 0.95 * avg + 0.05 * loss.item()
+            if step % 20 == 0:
+                parts = " ".join(f"{k[5:]}={v.item():.3f}" for k, v in losses.items())
+                print(f"step {step} loss {avg:.3f} ({parts}) lr {lr:.2e} {(time.time() - t0) / 20:.2f}s/step", flush=True)
+                t0 = time.time()
+            if step % args.ckpt_every == 0 or step == args.steps:
+                torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "classes": classes},
+                           str(ckpt_path) + ".tmp")
+                Path(str(ckpt_path) + ".tmp").replace(ckpt_path)
+            if step % (args.ckpt_every * 10) == 0:
+                m = evaluate(model, test, classes, torch, 100)
+                print(f"eval step {step}: map2d {m['map2d']:.3f} recall {json.dumps({k: round(v, 2) for k, v in m['recall2d'].items()})}", flush=True)
+    model.to("cpu")
+    metrics = evaluate(model, test, classes, torch, args.eval_frames)
+    metrics["steps"] = step
+    (args.work_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    print(json.dumps(metrics), flush=True)
+    export(model, classes, args, metrics, root, torch)
+
+
+if __name__ == "__main__":
+    main()
