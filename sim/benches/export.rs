@@ -41,5 +41,10 @@ fn bench_export(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_export);
+criterion_group! {
+    name = benches;
+    // No plots: the plotters backend needs system fonts this machine may not have.
+    config = Criterion::default().without_plots();
+    targets = bench_export
+}
 criterion_main!(benches);
