@@ -22,6 +22,50 @@ fn generated_room() -> SimWorld {
     garvey_sim::generate::generate_room(scene, 7, &t)
 }
 
+/// CPU seconds this process has used (all threads), from /proc/self/stat (Linux; 100 Hz
+/// clock ticks). `None` elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Rays per CPU-second: a figure that stays meaningful on a machine shared with other jobs,
+/// where wall-clock throughput measures the contention as much as the code.
+fn cpu_time_report(name: &str, scene: &RayScene, frames: &CameraFrames) {
+    let k = CameraIntrinsics::zed2_like(640, 480);
+    let n = 20;
+    let (Some(cpu0), wall0) = (cpu_seconds(), std::time::Instant::now()) else {
+        return;
+    };
+    for i in 0..n {
+        black_box(scene.render(frames, &k, &RenderSettings::default(), i));
+    }
+    let cpu = cpu_seconds().unwrap_or(cpu0) - cpu0;
+    let wall = wall0.elapsed().as_secs_f64();
+    let rays = (n * 640 * 480) as f64;
+    let cpu1 = cpu_seconds().unwrap_or(cpu0);
+    for _ in 0..n {
+        black_box(scene.instance_mask(frames, &k));
+    }
+    let mask_cpu = cpu_seconds().unwrap_or(cpu1) - cpu1;
+    eprintln!(
+        "{name}: 640x480 instance mask only: {:.1} M rays per CPU-second",
+        rays / mask_cpu.max(1e-9) / 1e6
+    );
+    eprintln!(
+        "{name}: 640x480 render: {:.1} M rays per CPU-second ({:.2} CPU-ms per frame), \
+         wall {:.1} ms per frame on {} rayon threads",
+        rays / cpu / 1e6,
+        cpu * 1e3 / n as f64,
+        wall * 1e3 / n as f64,
+        rayon::current_num_threads()
+    );
+}
+
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("camera");
     g.sample_size(20);
@@ -40,6 +84,7 @@ fn bench(c: &mut Criterion) {
             scene.primitive_count()
         );
         let frames = CameraFrames::new(pose, &CameraMount::default(), 0.2, -0.25);
+        cpu_time_report(name, &scene, &frames);
         for (w, h) in [(640u32, 480u32), (320, 240)] {
             let k = CameraIntrinsics::zed2_like(w, h);
             g.throughput(Throughput::Elements((w * h) as u64));

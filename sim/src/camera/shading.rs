@@ -49,11 +49,17 @@ impl PixelRng {
     }
 }
 
-/// A lattice hash in [0, 1) for value noise.
+/// A lattice hash in [0, 1) for value noise: a cheap 32-bit integer mix (value noise
+/// needs eight per sample, and a full SplitMix64 each was the renderer's largest cost).
 #[inline(always)]
 fn lattice(x: i32, y: i32, z: i32) -> f32 {
-    let h = mix64(((x as u32 as u64) << 42) ^ ((y as u32 as u64) << 21) ^ (z as u32 as u64));
-    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+    let mut h = (x as u32).wrapping_mul(0x8DA6_B343)
+        ^ (y as u32).wrapping_mul(0xD816_3841)
+        ^ (z as u32).wrapping_mul(0xCB1A_B31F);
+    h ^= h >> 15;
+    h = h.wrapping_mul(0x2C1B_3C6D);
+    h ^= h >> 12;
+    (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
 /// Trilinear value noise with smoothstep weights, in [0, 1).
