@@ -36,6 +36,8 @@ pub enum Command {
     Ros2(commands::ros2::Ros2Args),
     /// Run perception and scene understanding on a ROS 2 bag (MCAP).
     Replay(commands::replay::ReplayArgs),
+    /// SOOR scene recognition: evaluate classifiers, classify a label file.
+    Soor(commands::soor::SoorArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Check(args) => commands::check::run(args, &cli),
         Command::Ros2(args) => commands::ros2::run(args, &cli),
         Command::Replay(args) => commands::replay::run(args, &cli),
+        Command::Soor(args) => commands::soor::run(args, &cli),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

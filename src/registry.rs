@@ -10,5 +10,6 @@ pub fn plugins() -> PluginRegistry {
     // Each plugin crate adds one line here: `garvey_<crate>::register(&mut registry);`
     garvey_record::register(&mut registry);
     garvey_ros2::register(&mut registry);
+    garvey_soor::register(&mut registry);
     registry
 }

@@ -3,3 +3,4 @@
 pub mod check;
 pub mod replay;
 pub mod ros2;
+pub mod soor;
