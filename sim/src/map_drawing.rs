@@ -294,3 +294,39 @@ pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<()
     root.present().map_err(|x| e(&x))?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::{BuildingSpec, generate};
+    use garvey_core::mission::BuildingKind;
+
+    #[test]
+    fn draws_a_png_of_a_building() {
+        let t = Taxonomy::embedded();
+        let dir = tempfile::tempdir().unwrap();
+        for (kind, name) in [
+            (BuildingKind::Apartment, "apartment.png"),
+            (BuildingKind::Office, "office.png"),
+        ] {
+            let w = generate(&BuildingSpec::new(kind, 1), &t).unwrap();
+            let path = std::env::var_os("GARVEY_MAP_OUT")
+                .map(|d| std::path::PathBuf::from(d).join(name))
+                .unwrap_or_else(|| dir.path().join(name));
+            draw_map(&w, &t, &path).unwrap();
+            let bytes = std::fs::read(&path).unwrap();
+            assert_eq!(&bytes[1..4], b"PNG");
+            assert!(bytes.len() > 20_000, "{} bytes", bytes.len());
+        }
+        let err = draw_map(
+            &generate(&BuildingSpec::new(BuildingKind::Apartment, 1), &t).unwrap(),
+            &t,
+            Path::new("/nonexistent/dir/map.png"),
+        );
+        assert!(
+            err.unwrap_err()
+                .to_string()
+                .contains("/nonexistent/dir/map.png")
+        );
+    }
+}

@@ -347,6 +347,7 @@ impl Kit {
     }
 
     /// Four legs under a `d` x `w` top whose underside is at `h`.
+    #[allow(clippy::too_many_arguments)]
     fn legs(&mut self, d: f32, w: f32, h: f32, t: f32, inset: f32, m: Material, round: bool) {
         for sx in [-1.0, 1.0] {
             for sy in [-1.0, 1.0] {
@@ -1546,7 +1547,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         for c in LIBRARY_CLASSES {
             let tpl = build(c, &mut rng, &SizeHint::default()).unwrap();
-            assert!(tpl.parts.len() >= 1, "{c}");
+            assert!(!tpl.parts.is_empty(), "{c}");
             assert!(tpl.size.min_element() > 0.0, "{c}: {:?}", tpl.size);
             let (lo, hi) = parts_bounds(&tpl.parts);
             assert!(

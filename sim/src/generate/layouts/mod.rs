@@ -361,8 +361,12 @@ impl RoomCtx {
     /// Places `t` with its base at `at` (height `base_z`), front towards `yaw`.
     pub fn place(&mut self, t: Template, at: Vec2, base_z: f32, yaw: f32) -> Option<usize> {
         if !self.fits(&t, at, base_z, yaw, None) {
-            if std::env::var_os("GARVEY_LAYOUT_DEBUG").is_some() && matches!(t.class, "table") {
-                eprintln!("place: {:?}", self.why_not(&t, at, base_z, yaw));
+            if tracing::enabled!(tracing::Level::TRACE) {
+                tracing::trace!(
+                    "{} refused: {:?}",
+                    t.class,
+                    self.why_not(&t, at, base_z, yaw)
+                );
             }
             return None;
         }
@@ -586,10 +590,10 @@ impl RoomCtx {
     pub fn chair_facing(&mut self, at: Vec2, toward: Vec2, jitter_rad: f32) -> Option<usize> {
         let t = self.make("chair", SizeHint::default());
         let yaw = (toward - at).to_angle() + self.u(-jitter_rad, jitter_rad);
-        if std::env::var_os("GARVEY_LAYOUT_DEBUG").is_some() {
-            if let Some(why) = self.why_not(&t, at, 0.0, yaw) {
-                eprintln!("chair: {why}");
-            }
+        if tracing::enabled!(tracing::Level::TRACE)
+            && let Some(why) = self.why_not(&t, at, 0.0, yaw)
+        {
+            tracing::trace!("chair refused: {why}");
         }
         self.place_floor(t, at, yaw)
     }

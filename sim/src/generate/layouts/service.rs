@@ -24,10 +24,10 @@ pub fn printer_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     for _ in 0..ctx.n(1, 2) {
         let class = ["shelf", "cabinet", "file_cabinet"][ctx.n(0, 2)];
         let t = ctx.make(class, SizeHint::default());
-        if let Some(i) = ctx.place_along_walls(t, &[], 0.0, 20) {
-            if class == "shelf" {
-                fill_shelf(ctx, i);
-            }
+        if let Some(i) = ctx.place_along_walls(t, &[], 0.0, 20)
+            && class == "shelf"
+        {
+            fill_shelf(ctx, i);
         }
     }
     if ctx.chance(0.4) {
