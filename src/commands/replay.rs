@@ -198,7 +198,8 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
             timeline.push(serde_json::json!({ "t_s": t_s, "rooms": b }));
         }
         !stop_requested() && args.max_frames.is_none_or(|m| frames < m)
-    })?;
+    })
+    .map_err(|e| CliError::BadInput(e.into()))?;
     let final_beliefs = beliefs(&mut app, &taxonomy);
     let mut q = app.world.query::<&DetectedObject>();
     let mut objects: Vec<serde_json::Value> = q
