@@ -405,6 +405,13 @@ def main():
         os.path.relpath(args.data, ROOT), len(splits["train"]), len(splits["val"]), len(splits["test"]),
         len(bsets["train"]), len(bsets["val"]), len(bsets["test"]))
 
+    dtoml = os.path.join(args.data, "dataset.toml")
+    if os.path.exists(dtoml):
+        import tomllib
+        with open(dtoml, "rb") as f:
+            d = tomllib.load(f)
+        description += "; simulator export (garvey sim export: seed %s, units %s, %s frames, labels_only %s)" % (
+            d.get("seed"), d.get("units"), d.get("frames"), d.get("labels_only"))
     SoorGru, Bag = build_models(torch)
     wanted = [m for m in args.models.split(",") if m]
     for m in wanted:
