@@ -12,7 +12,6 @@ use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose
 use garvey_core::mission::{ActiveMission, BuildingKind, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
-use garvey_sim::generate::{BuildingSpec, generate, scenes_by_name};
 use garvey_sim::world::SimWorld;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -115,18 +114,9 @@ pub fn spl_term(success: bool, shortest_m: f64, path_m: f64) -> f64 {
     shortest_m / path_m.max(shortest_m)
 }
 
-/// Generates the mission's world the way the simulator does (kind, seed, rooms, scenes).
+/// Generates the mission's world exactly as the simulator does.
 pub fn generate_world(mission: &ActiveMission, taxonomy: &Taxonomy) -> Result<SimWorld, String> {
-    let w = &mission.file.world;
-    let names: Vec<String> = w.scenes.iter().map(|s| s.get_ref().clone()).collect();
-    let scenes = scenes_by_name(&names, taxonomy).map_err(|e| e.to_string())?;
-    let spec = BuildingSpec {
-        kind: w.building,
-        seed: mission.seed,
-        rooms: w.rooms,
-        scenes,
-    };
-    generate(&spec, taxonomy).map_err(|e| e.to_string())
+    garvey_sim::plugin::world_for_mission(mission, taxonomy).map_err(|e| e.to_string())
 }
 
 /// Shortest drivable path from `start` to any drivable cell within `reach_m` of `target`.

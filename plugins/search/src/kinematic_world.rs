@@ -3,8 +3,8 @@
 //! governor's `SafeDriveCommand`, a pan-tilt unit that slews towards `ViewRequest`s, and
 //! an oracle that "detects" every object whose centre is in the camera's field of view,
 //! not behind a wall, and big enough in the image (the same pixel-area rule as the
-//! perception oracle). No rendering and no depth image; collisions are counted when the
-//! base's footprint overlaps an occupied map cell.
+//! perception oracle). No rendering and no depth image; a collision is counted when the
+//! base's footprint would overlap an occupied map cell, and the base then slides.
 //!
 //! The real simulator (`world = "sim"`: Rapier physics and a ray-cast camera) is what the
 //! suites run; this one exists so planner tests take seconds.
@@ -247,19 +247,35 @@ fn act(
         pose.0.y + v * yaw.sin() * dt,
         crate::follower::wrap_angle(yaw),
     );
-    let contact = footprint_hits(&map, next, truth.config.length_m, truth.config.width_m);
-    if contact {
-        if !truth.in_contact {
-            status.collisions += 1;
-        }
-        // A collision stops the base where it was.
-        vel.linear_mps = 0.0;
-        vel.angular_rps = 0.0;
+    let (len, wid) = (truth.config.length_m, truth.config.width_m);
+    let contact = footprint_hits(&map, next, len, wid);
+    if contact && !truth.in_contact {
+        status.collisions += 1;
+    }
+    // On contact the base slides like a rigid body would: it keeps whichever part of the
+    // motion (the turn or the translation) stays clear, else stays put.
+    let turned = Pose2::new(pose.0.x, pose.0.y, next.yaw);
+    let shifted = Pose2::new(next.x, next.y, pose.0.yaw);
+    let moved = if !contact {
+        Some(next)
+    } else if !footprint_hits(&map, turned, len, wid) {
+        Some(turned)
+    } else if !footprint_hits(&map, shifted, len, wid) {
+        Some(shifted)
     } else {
-        status.distance_m += (v * dt).abs() as f64;
-        pose.0 = next;
-        vel.linear_mps = v;
-        vel.angular_rps = w;
+        None
+    };
+    match moved {
+        Some(p) => {
+            status.distance_m += Vec2::new(p.x - pose.0.x, p.y - pose.0.y).length() as f64;
+            pose.0 = p;
+            vel.linear_mps = if contact { 0.0 } else { v };
+            vel.angular_rps = w;
+        }
+        None => {
+            vel.linear_mps = 0.0;
+            vel.angular_rps = 0.0;
+        }
     }
     truth.in_contact = contact;
 }

@@ -61,12 +61,17 @@ pub struct NavGrid {
     pub clearance_m: f32,
     /// Distance from each cell centre to the nearest obstacle, metres (chamfer estimate).
     obstacle_distance_m: Vec<f32>,
+    /// Doorway centres with the unit direction one passes them in.
+    doorways: Vec<(Vec2, Vec2)>,
 }
 
+/// Paths pass a doorway straight: through points this far before and after its centre.
+const DOOR_APPROACH_M: f32 = 0.8;
+
 /// Extra cost per metre for driving at zero obstacle margin; fades out over `MARGIN_M`.
-const NEAR_OBSTACLE_PENALTY: f32 = 1.5;
+const NEAR_OBSTACLE_PENALTY: f32 = 3.0;
 /// Margin beyond the clearance over which the penalty fades, metres.
-const MARGIN_M: f32 = 0.3;
+const MARGIN_M: f32 = 0.4;
 
 impl NavGrid {
     /// Inflates `grid` by `clearance_m`. Unknown cells count as obstacles unless
@@ -142,7 +147,28 @@ impl NavGrid {
             height: h,
             clearance_m,
             obstacle_distance_m,
+            doorways: Vec::new(),
         }
+    }
+
+    /// Registers doorways: paths through them get waypoints before and after the opening
+    /// on its axis, so a long wheelchair enters square instead of cutting the jamb.
+    pub fn with_doorways(mut self, doorways: &[garvey_core::ecs::Doorway]) -> Self {
+        for d in doorways {
+            let ok = |dir: Vec2| {
+                self.is_drivable_at(d.center + dir * DOOR_APPROACH_M)
+                    && self.is_drivable_at(d.center - dir * DOOR_APPROACH_M)
+            };
+            let dir = if ok(Vec2::X) {
+                Vec2::X
+            } else if ok(Vec2::Y) {
+                Vec2::Y
+            } else {
+                continue;
+            };
+            self.doorways.push((d.center, dir));
+        }
+        self
     }
 
     /// The cell holding a map point, if inside.
@@ -287,7 +313,49 @@ impl NavGrid {
             // Escaping an inflated obstacle: drive out to the nearest drivable cell first.
             points.insert(0, start);
         }
-        Ok(self.shortcut(&points))
+        // Split at doorway crossings, forcing the approach points, and shortcut each piece.
+        let mut pieces: Vec<Vec<Vec2>> = vec![Vec::new()];
+        let mut i = 0;
+        while i < points.len() {
+            let p = points[i];
+            pieces.last_mut().unwrap().push(p);
+            let door = self.doorways.iter().find(|(c, _)| c.distance(p) < 0.3);
+            if let (Some(&(c, dir)), true) = (door, i > 0 && i + 1 < points.len()) {
+                let travel = points[(i + 1).min(points.len() - 1)] - points[i.saturating_sub(1)];
+                let dir = if travel.dot(dir) >= 0.0 { dir } else { -dir };
+                let (before, after) = (c - dir * DOOR_APPROACH_M, c + dir * DOOR_APPROACH_M);
+                let piece = pieces.last_mut().unwrap();
+                piece.pop();
+                if piece
+                    .last()
+                    .is_some_and(|q| q.distance(c) > DOOR_APPROACH_M)
+                {
+                    piece.push(before);
+                }
+                piece.push(c);
+                pieces.push(vec![c]);
+                // Skip the cells inside the doorway, then continue from the far side.
+                let mut j = i + 1;
+                while j + 1 < points.len() && points[j].distance(c) < DOOR_APPROACH_M {
+                    j += 1;
+                }
+                if points[j].distance(c) >= DOOR_APPROACH_M {
+                    pieces.last_mut().unwrap().push(after);
+                }
+                i = j;
+                continue;
+            }
+            i += 1;
+        }
+        let mut out: Vec<Vec2> = Vec::new();
+        for piece in pieces {
+            for q in self.shortcut(&piece) {
+                if out.last().is_none_or(|l: &Vec2| l.distance(q) > 1e-4) {
+                    out.push(q);
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// Drops intermediate points while the straight segment stays drivable with margin.
@@ -316,6 +384,40 @@ impl NavGrid {
             self.cell_of(p)
                 .is_some_and(|c| self.obstacle_distance(c) >= margin_m.min(self.clearance_m + 0.05))
         })
+    }
+
+    /// Whether a rectangular footprint (`length_m` × `width_m`, centred on base_link) at
+    /// `pose` keeps `margin_m` from every obstacle along its perimeter.
+    pub fn footprint_clear(
+        &self,
+        pose: garvey_core::frames::Pose2,
+        length_m: f32,
+        width_m: f32,
+        margin_m: f32,
+    ) -> bool {
+        let (c, s) = (pose.yaw.cos(), pose.yaw.sin());
+        let step = self.resolution_m * 0.5;
+        let (nx, ny) = (
+            (length_m / step).ceil() as i32,
+            (width_m / step).ceil() as i32,
+        );
+        for i in 0..=nx {
+            for j in 0..=ny {
+                if i != 0 && i != nx && j != 0 && j != ny {
+                    continue;
+                }
+                let lx = -length_m * 0.5 + length_m * i as f32 / nx as f32;
+                let ly = -width_m * 0.5 + width_m * j as f32 / ny as f32;
+                let p = Vec2::new(pose.x + c * lx - s * ly, pose.y + s * lx + c * ly);
+                if self
+                    .cell_of(p)
+                    .is_none_or(|cell| self.obstacle_distance(cell) < margin_m)
+                {
+                    return false;
+                }
+            }
+        }
+        true
     }
 
     /// Travel distances (metres, with the near-obstacle penalty) from `start` to every
@@ -441,11 +543,12 @@ pub(crate) mod tests {
         let same_room = f
             .to_cell(nav.cell_of(Vec2::new(3.0, 2.0)).unwrap())
             .unwrap();
-        assert!((same_room - 2.0).abs() < 0.3, "{same_room}");
+        // Costs are path length plus the near-obstacle penalty: at least the distance.
+        assert!((1.95..2.6).contains(&same_room), "{same_room}");
         let other = f
             .to_cell(nav.cell_of(Vec2::new(6.0, 2.0)).unwrap())
             .unwrap();
-        assert!(other > 4.9 && other < 6.0, "{other}");
+        assert!(other > 4.9 && other < 8.0, "{other}");
         // Inside the wall: unreachable.
         assert!(
             f.to_cell(nav.cell_of(Vec2::new(4.0, 0.5)).unwrap())

@@ -61,6 +61,11 @@ pub struct SearchConfig {
     pub blocked_timeout_s: f64,
     /// Seed of the random planner (mixed with the mission seed).
     pub seed: u64,
+    /// The base's footprint, length × width, metres: commands that would sweep it into an
+    /// obstacle within `guard_horizon_s` are replaced by a safer one.
+    pub footprint_m: [f32; 2],
+    /// Look-ahead of the footprint guard, seconds.
+    pub guard_horizon_s: f32,
     /// Candidate scoring and dwell times.
     pub planning: PlannerConfig,
     /// Path following.
@@ -75,12 +80,14 @@ impl Default for SearchConfig {
             priors_file: None,
             priors: None,
             horizon: None,
-            clearance_m: 0.4,
+            clearance_m: 0.3,
             replan_every_s: 2.0,
             switch_factor: 1.3,
             reach_m: 1.2,
             blocked_timeout_s: 4.0,
             seed: 0,
+            footprint_m: [1.1, 0.7],
+            guard_horizon_s: 0.6,
             planning: PlannerConfig::default(),
             follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
@@ -289,7 +296,7 @@ pub fn init_runtime(
         "[plugins.planner] priors",
     )
     .map_err(|e| e.to_string())?;
-    let nav = NavGrid::new(&map.grid, config.clearance_m, false);
+    let nav = NavGrid::new(&map.grid, config.clearance_m, false).with_doorways(&map.rooms.doorways);
     let start_xy = Vec2::new(start.x, start.y);
     let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
         NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
@@ -496,6 +503,11 @@ fn plan_and_drive(
 ) {
     let now = clock.time_s;
     let mut twist = Twist::default();
+    let guard_pose = robots.iter().next().map(|(_, p, _)| p.0);
+    let guard = |rt: &SearchRuntime, t: Twist| -> Twist {
+        let Some(pose) = guard_pose else { return t };
+        footprint_guard(rt, pose, t)
+    };
     let stop = |commands: &mut Commands, t: Twist| {
         commands.insert_resource(DriveRequest {
             linear_mps: t.linear_mps,
@@ -517,6 +529,11 @@ fn plan_and_drive(
     };
     let pose = pose.0;
     let rt = &mut *runtime;
+    if rt.snapshot.rooms.is_empty() {
+        // The belief is computed in `Understand` from the tick after start-up.
+        stop(&mut commands, twist);
+        return;
+    }
     let (time_budget, distance_budget) = budget(mission.as_deref());
     if now >= time_budget {
         end_mission(
@@ -572,7 +589,7 @@ fn plan_and_drive(
         }
         let f = rt.approach.as_mut().unwrap();
         match f.step(pose, obstacle) {
-            FollowStatus::Driving(tw) => twist = tw,
+            FollowStatus::Driving(tw) => twist = guard(rt, tw),
             FollowStatus::Blocked => {}
             FollowStatus::Arrived => {
                 let dist = p.distance(t);
@@ -760,7 +777,52 @@ fn plan_and_drive(
         mark_done(rt, &kind, 1);
         rt.current = None;
     }
+    let twist = guard(rt, twist);
     stop(&mut commands, twist);
+}
+
+/// Replaces a command whose predicted footprint would touch an obstacle: first the turn
+/// alone, then a slow reverse, else standing still. The disc inflation of the map keeps
+/// base_link clear; this keeps the long chair's corners clear while it turns.
+fn footprint_guard(rt: &SearchRuntime, pose: Pose2, t: Twist) -> Twist {
+    let [len, wid] = rt.config.footprint_m;
+    let h = rt.config.guard_horizon_s;
+    let predict = |t: Twist| {
+        let yaw = pose.yaw + t.angular_rps * h;
+        let mid = pose.yaw + t.angular_rps * h * 0.5;
+        Pose2::new(
+            pose.x + t.linear_mps * h * mid.cos(),
+            pose.y + t.linear_mps * h * mid.sin(),
+            yaw,
+        )
+    };
+    let clear = |t: Twist| rt.nav.footprint_clear(predict(t), len, wid, 0.03);
+    if t == Twist::default() || clear(t) {
+        return t;
+    }
+    // Already touching: whatever reduces contact is allowed, so do not freeze.
+    if !rt.nav.footprint_clear(pose, len, wid, 0.03) {
+        return t;
+    }
+    for alt in [
+        Twist {
+            linear_mps: 0.0,
+            angular_rps: t.angular_rps,
+        },
+        Twist {
+            linear_mps: t.linear_mps * 0.3,
+            angular_rps: t.angular_rps * 0.3,
+        },
+        Twist {
+            linear_mps: -0.15,
+            angular_rps: 0.0,
+        },
+    ] {
+        if clear(alt) {
+            return alt;
+        }
+    }
+    Twist::default()
 }
 
 fn describe(c: &Candidate) -> String {
