@@ -52,6 +52,15 @@ fn cpu_time_report(name: &str, scene: &RayScene, frames: &CameraFrames) {
         black_box(scene.instance_mask(frames, &k));
     }
     let mask_cpu = cpu_seconds().unwrap_or(cpu1) - cpu1;
+    let cpu2 = cpu_seconds().unwrap_or(cpu1);
+    for i in 0..n {
+        black_box(scene.render(frames, &k, &RenderSettings::noiseless(), i));
+    }
+    let clean_cpu = cpu_seconds().unwrap_or(cpu2) - cpu2;
+    eprintln!(
+        "{name}: 640x480 render without noise: {:.1} M rays per CPU-second",
+        rays / clean_cpu.max(1e-9) / 1e6
+    );
     eprintln!(
         "{name}: 640x480 instance mask only: {:.1} M rays per CPU-second",
         rays / mask_cpu.max(1e-9) / 1e6
