@@ -65,11 +65,11 @@ pub fn bedroom(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         let _ = ctx.place_along_walls(dresser, &others, 0.0, 20);
     }
     if ctx.chance(0.35) {
-        let v0 = ctx.u(1.0, 1.3);
+        let width2 = ctx.u(1.0, 1.3);
         let desk = ctx.make(
             "desk",
             SizeHint {
-                width_m: Some(v0),
+                width_m: Some(width2),
                 ..SizeHint::default()
             },
         );
@@ -83,10 +83,10 @@ pub fn bedroom(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     }
     let n = ctx.n(0, 2);
     ctx.pictures(n);
-    let v1 = ctx.n(0, 1);
-    let v2 = ctx.n(0, 1);
-    let v3 = ctx.n(0, 1);
-    ctx.floor_clutter(v1, v2, v3);
+    let plants = ctx.n(0, 1);
+    let bins = ctx.n(0, 1);
+    let boxes = ctx.n(0, 1);
+    ctx.floor_clutter(plants, bins, boxes);
     let n = ctx.n(1, 4);
     ctx.clutter_on_supports(n, &["books", "bottle", "box", "plant"]);
     Ok(())
@@ -185,9 +185,9 @@ pub fn living_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     }
     let n = ctx.n(1, 3);
     ctx.pictures(n);
-    let v4 = ctx.n(1, 2);
-    let v5 = ctx.n(0, 1);
-    ctx.floor_clutter(v4, v5, 0);
+    let plants2 = ctx.n(1, 2);
+    let bins2 = ctx.n(0, 1);
+    ctx.floor_clutter(plants2, bins2, 0);
     let n = ctx.n(2, 5);
     ctx.clutter_on_supports(n, &["books", "plant", "bottle", "box"]);
     Ok(())
@@ -228,9 +228,9 @@ pub fn kitchen(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         }
     }
     if ctx.size().min_element() >= 3.4 && ctx.chance(0.55) {
-        let v6 = ctx.u(0.7, 0.9);
-        let v7 = ctx.u(0.8, 1.2);
-        let t = ctx.make("table", SizeHint::footprint(v6, v7));
+        let depth2 = ctx.u(0.7, 0.9);
+        let width3 = ctx.u(0.8, 1.2);
+        let t = ctx.make("table", SizeHint::footprint(depth2, width3));
         let c = ctx.free_center();
         for _ in 0..6 {
             let at = c + Vec2::new(ctx.u(-0.4, 0.4), ctx.u(-0.4, 0.4));
@@ -343,18 +343,18 @@ pub fn bathroom(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         let _ = ctx.place_along_walls(t, &[], 0.0, 20);
     }
     if ctx.chance(0.35) {
-        let v8 = ctx.u(0.5, 0.8);
+        let width4 = ctx.u(0.5, 0.8);
         let t = ctx.make(
             "cabinet",
             SizeHint {
-                width_m: Some(v8),
+                width_m: Some(width4),
                 ..SizeHint::default()
             },
         );
         let _ = ctx.place_along_walls(t, &[], 0.0, 20);
     }
-    let v9 = ctx.n(0, 1);
-    ctx.floor_clutter(0, v9, 0);
+    let bins3 = ctx.n(0, 1);
+    ctx.floor_clutter(0, bins3, 0);
     let n = ctx.n(1, 3);
     ctx.clutter_on_supports(n, &["bottle", "towel", "bottle"]);
     Ok(())
@@ -366,14 +366,14 @@ pub fn dining_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     let along_x = size.x >= size.y;
     let seats_per_side = ctx.n(2, 3);
     let width = 0.6 * seats_per_side as f32 + ctx.u(0.1, 0.4);
-    let v10 = ctx.u(0.85, 1.0);
-    let t = ctx.make("table", SizeHint::footprint(v10, width));
+    let depth3 = ctx.u(0.85, 1.0);
+    let t = ctx.make("table", SizeHint::footprint(depth3, width));
     let yaw = if along_x { PI / 2.0 } else { 0.0 };
     let mut table = None;
     for _ in 0..10 {
         let at = ctx.center() + Vec2::new(ctx.u(-0.3, 0.3), ctx.u(-0.3, 0.3));
-        let v11 = ctx.u(-0.05, 0.05);
-        if let Some(i) = ctx.place_floor(t.clone(), at, yaw + v11) {
+        let yaw_jitter = ctx.u(-0.05, 0.05);
+        if let Some(i) = ctx.place_floor(t.clone(), at, yaw + yaw_jitter) {
             table = Some(i);
             break;
         }
@@ -396,8 +396,8 @@ pub fn dining_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     }
     let n = ctx.n(1, 2);
     ctx.pictures(n);
-    let v12 = ctx.n(0, 2);
-    ctx.floor_clutter(v12, 0, 0);
+    let plants3 = ctx.n(0, 2);
+    ctx.floor_clutter(plants3, 0, 0);
     let n = ctx.n(1, 4);
     ctx.clutter_on_supports(n, &["bottle", "plant", "books"]);
     Ok(())
@@ -421,8 +421,8 @@ pub fn corridor(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         let rack = ctx.make("coat_rack", SizeHint::default());
         let _ = ctx.place_in_corner(rack, 10);
         if ctx.chance(0.5) {
-            let v13 = ctx.u(0.8, 1.2);
-            let b = ctx.make("bench", SizeHint::footprint(0.35, v13));
+            let width5 = ctx.u(0.8, 1.2);
+            let b = ctx.make("bench", SizeHint::footprint(0.35, width5));
             let _ = ctx.place_along_walls(b, &[], 0.0, 20);
         }
     } else {
@@ -441,8 +441,8 @@ pub fn corridor(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
             let _ = ctx.place_along_walls(w, &[], 0.0, 20);
         }
         for _ in 0..ctx.n(0, 2) {
-            let v14 = ctx.u(1.0, 1.6);
-            let b = ctx.make("bench", SizeHint::footprint(0.4, v14));
+            let width6 = ctx.u(1.0, 1.6);
+            let b = ctx.make("bench", SizeHint::footprint(0.4, width6));
             let _ = ctx.place_along_walls(b, &[], 0.0, 20);
         }
         if ctx.chance(0.3) {
@@ -452,9 +452,9 @@ pub fn corridor(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     }
     let n = ctx.n(1, 3);
     ctx.pictures(n);
-    let v15 = ctx.n(0, 2);
-    let v16 = ctx.n(0, 1);
-    ctx.floor_clutter(v15, v16, 0);
+    let plants4 = ctx.n(0, 2);
+    let bins4 = ctx.n(0, 1);
+    ctx.floor_clutter(plants4, bins4, 0);
     Ok(())
 }
 
@@ -462,15 +462,15 @@ pub fn corridor(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
 /// entrance gets one.
 pub fn entrance_cabinet(ctx: &mut RoomCtx) -> Option<usize> {
     let e = ctx.entrance?;
-    let v17 = ctx.u(0.35, 0.45);
-    let v18 = ctx.u(0.6, 0.9);
-    let v19 = ctx.u(0.8, 1.0);
+    let depth4 = ctx.u(0.35, 0.45);
+    let width7 = ctx.u(0.6, 0.9);
+    let height = ctx.u(0.8, 1.0);
     let t = ctx.make(
         "cabinet",
         SizeHint {
-            depth_m: Some(v17),
-            width_m: Some(v18),
-            height_m: Some(v19),
+            depth_m: Some(depth4),
+            width_m: Some(width7),
+            height_m: Some(height),
             ..SizeHint::default()
         },
     );
@@ -520,8 +520,8 @@ pub fn recreation_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     let mut ok = false;
     for _ in 0..10 {
         let at = ctx.center() + Vec2::new(ctx.u(-0.5, 0.5), ctx.u(-0.5, 0.5));
-        let v20 = ctx.u(-0.05, 0.05);
-        if ctx.place_floor(t.clone(), at, yaw + v20).is_some() {
+        let yaw_jitter2 = ctx.u(-0.05, 0.05);
+        if ctx.place_floor(t.clone(), at, yaw + yaw_jitter2).is_some() {
             ok = true;
             break;
         }
@@ -554,9 +554,9 @@ pub fn recreation_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     }
     let n = ctx.n(0, 2);
     ctx.pictures(n);
-    let v21 = ctx.n(0, 2);
-    let v22 = ctx.n(0, 1);
-    ctx.floor_clutter(v21, v22, 0);
+    let plants5 = ctx.n(0, 2);
+    let bins5 = ctx.n(0, 1);
+    ctx.floor_clutter(plants5, bins5, 0);
     let n = ctx.n(1, 3);
     ctx.clutter_on_supports(n, &["bottle", "books", "box"]);
     Ok(())

@@ -247,8 +247,8 @@ pub fn classroom(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
             };
             let at = base + back_dir * d + across * ctx.u(-0.04, 0.04);
             let t = ctx.make("table", SizeHint::footprint(td, tw - 0.01));
-            let v23 = ctx.u(-0.03, 0.03);
-            if ctx.place_floor(t, at, yaw + v23).is_some() {
+            let yaw_jitter = ctx.u(-0.03, 0.03);
+            if ctx.place_floor(t, at, yaw + yaw_jitter).is_some() {
                 placed += 1;
                 // Two pupils per table, side by side behind it.
                 for s in [-0.25f32, 0.25] {

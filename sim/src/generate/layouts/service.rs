@@ -31,13 +31,13 @@ pub fn printer_room(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         }
     }
     if ctx.chance(0.4) {
-        let v31 = ctx.u(0.6, 0.8);
-        let v32 = ctx.u(1.0, 1.4);
-        let t = ctx.make("table", SizeHint::footprint(v31, v32));
+        let depth = ctx.u(0.6, 0.8);
+        let width = ctx.u(1.0, 1.4);
+        let t = ctx.make("table", SizeHint::footprint(depth, width));
         let _ = ctx.place_along_walls(t, &[], 0.0, 20);
     }
-    let v33 = ctx.n(1, 3);
-    ctx.floor_clutter(0, 1, v33);
+    let boxes = ctx.n(1, 3);
+    ctx.floor_clutter(0, 1, boxes);
     let n = ctx.n(1, 3);
     ctx.clutter_on_supports(n, &["box", "books", "bottle"]);
     Ok(())
@@ -98,15 +98,15 @@ pub fn office_kitchen(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
                     let n = ctx.n(2, 4);
                     ctx.chairs_around_round(i, n);
                 } else {
-                    let v34 = ctx.n(1, 2);
-                    ctx.chairs_around(i, v34, false);
+                    let pick = ctx.n(1, 2);
+                    ctx.chairs_around(i, pick, false);
                 }
                 break;
             }
         }
     }
-    let v35 = ctx.n(0, 1);
-    ctx.floor_clutter(v35, 1, 0);
+    let plants = ctx.n(0, 1);
+    ctx.floor_clutter(plants, 1, 0);
     let n = ctx.n(2, 4);
     ctx.clutter_on_supports(n, &["bottle", "bottle", "box", "plant"]);
     Ok(())
@@ -177,9 +177,9 @@ pub fn rest_space(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         let t = ctx.make("end_table", SizeHint::default());
         let _ = ctx.place_in_corner(t, 10);
     }
-    let v36 = ctx.n(1, 3);
-    let v37 = ctx.n(0, 1);
-    ctx.floor_clutter(v36, v37, 0);
+    let plants2 = ctx.n(1, 3);
+    let bins = ctx.n(0, 1);
+    ctx.floor_clutter(plants2, bins, 0);
     let n = ctx.n(1, 2);
     ctx.pictures(n);
     let n = ctx.n(1, 3);
@@ -196,14 +196,14 @@ pub fn lab(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         let w = ctx.u(1.6, 2.2);
         let mut along = lo + 0.2 + w * 0.5;
         while along + w * 0.5 < hi - 0.2 {
-            let v38 = ctx.u(0.7, 0.85);
-            let v39 = ctx.u(0.88, 0.95);
+            let depth2 = ctx.u(0.7, 0.85);
+            let height = ctx.u(0.88, 0.95);
             let t = ctx.make(
                 "table",
                 SizeHint {
-                    depth_m: Some(v38),
+                    depth_m: Some(depth2),
                     width_m: Some(w),
-                    height_m: Some(v39),
+                    height_m: Some(height),
                     ..SizeHint::default()
                 },
             );
@@ -222,12 +222,12 @@ pub fn lab(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     // A central island when the room is wide enough.
     let s = ctx.size();
     let along_x = s.x >= s.y;
-    let v40 = ctx.u(0.9, 1.2);
+    let depth3 = ctx.u(0.9, 1.2);
     let island = ctx.make(
         "counter",
         SizeHint {
             width_m: Some((if along_x { s.x } else { s.y }) * 0.4),
-            depth_m: Some(v40),
+            depth_m: Some(depth3),
             ..SizeHint::default()
         },
     );
@@ -235,19 +235,19 @@ pub fn lab(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     let island = ctx.place_floor(island, ctx.center(), yaw);
     for &b in &benches {
         if ctx.chance(0.6) {
-            let v41 = ctx.u(0.6, 0.7);
+            let height2 = ctx.u(0.6, 0.7);
             let t = ctx.make(
                 "stool",
                 SizeHint {
-                    height_m: Some(v41),
+                    height_m: Some(height2),
                     ..SizeHint::default()
                 },
             );
             let p = &ctx.placed[b];
             let at = p.bbox.center.truncate()
                 + Vec2::from_angle(p.yaw) * (p.template.size.x * 0.5 + 0.3);
-            let v42 = ctx.u(-PI, PI);
-            let _ = ctx.place_floor(t, at, v42);
+            let jitter = ctx.u(-PI, PI);
+            let _ = ctx.place_floor(t, at, jitter);
         }
         if ctx.chance(0.35) {
             let m = ctx.make("monitor", SizeHint::default());
@@ -277,7 +277,7 @@ pub fn lab(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
         let t = ctx.make("sink", SizeHint::default());
         let _ = ctx.place_along_walls(t, &[], 0.0, 20);
     }
-    let v43 = ctx.n(0, 2);
-    ctx.floor_clutter(0, 1, v43);
+    let boxes2 = ctx.n(0, 2);
+    ctx.floor_clutter(0, 1, boxes2);
     Ok(())
 }

@@ -27,13 +27,13 @@ pub fn equip_desk(ctx: &mut RoomCtx, desk: usize, monitor_p: f64) {
                 ctx.u(-0.1, 0.1)
             };
             let t = ctx.make("monitor", SizeHint::default());
-            let v27 = ctx.u(-0.1, 0.1);
-            let _ = ctx.place_on_at(desk, 0, t, Vec2::new(back, y), v27);
+            let jitter = ctx.u(-0.1, 0.1);
+            let _ = ctx.place_on_at(desk, 0, t, Vec2::new(back, y), jitter);
         }
         let kb = ctx.make("keyboard", SizeHint::default());
-        let v28 = ctx.u(-0.08, 0.08);
-        let v29 = ctx.u(-0.1, 0.1);
-        let _ = ctx.place_on_at(desk, 0, kb, Vec2::new(back + 0.28, v28), v29);
+        let jitter2 = ctx.u(-0.08, 0.08);
+        let jitter3 = ctx.u(-0.1, 0.1);
+        let _ = ctx.place_on_at(desk, 0, kb, Vec2::new(back + 0.28, jitter2), jitter3);
         if ctx.chance(0.5) {
             let pc = ctx.make("computer", SizeHint::default());
             let side = if ctx.chance(0.5) { 1.0 } else { -1.0 };
@@ -79,8 +79,8 @@ pub fn shared_extras(ctx: &mut RoomCtx, shelves: usize, cabinets: usize) {
     }
     let plants = ctx.n(0, 2);
     let bins = ctx.n(0, 1);
-    let v30 = ctx.n(0, 1);
-    ctx.floor_clutter(plants, bins, v30);
+    let boxes = ctx.n(0, 1);
+    ctx.floor_clutter(plants, bins, boxes);
 }
 
 /// Books (and now and then a box) on a shelf's boards.
