@@ -306,8 +306,9 @@ fn the_two_groups_share_classes_and_counts_but_not_arrangements() {
     }
     report +=
         &format!("worst within a group {worst_within:.2}, best across groups {best_across:.2}");
-    // Measured on 12 rooms per class: within-group total variation at most about 0.45,
-    // across groups (and against bedroom, kitchen, bathroom, living room) at least 0.7.
+    println!("{report}");
+    // Measured on 12 rooms per class: within-group total variation at most 0.40,
+    // across groups (and against bedroom, kitchen, bathroom, living room) at least 0.72.
     assert!(worst_within < 0.5, "{report}");
     assert!(best_across > worst_within + 0.15, "{report}");
 }
