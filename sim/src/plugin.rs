@@ -185,7 +185,10 @@ impl Plugin for SimPlugin {
             .camera
             .or(mission.as_ref().map(|m| m.file.robot.camera))
             .unwrap_or_default();
-        if camera.width == 0 || camera.height == 0 || !(camera.rate_hz > 0.0) {
+        if camera.width == 0
+            || camera.height == 0
+            || !(camera.rate_hz.is_finite() && camera.rate_hz > 0.0)
+        {
             return Err(err(format!(
                 "camera {}x{} at {} Hz: width, height and rate must be positive",
                 camera.width, camera.height, camera.rate_hz

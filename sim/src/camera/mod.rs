@@ -377,10 +377,10 @@ impl RayScene {
         let rays = RayGrid::new(frames, intrinsics);
         mask.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             for (u, out) in row.iter_mut().enumerate() {
-                if let Some((_, s)) = self.trace(rays.origin, rays.dir(u, v), f32::INFINITY) {
-                    if s < CEILING {
-                        *out = self.surfaces[s as usize].instance;
-                    }
+                if let Some((_, s)) = self.trace(rays.origin, rays.dir(u, v), f32::INFINITY)
+                    && s < CEILING
+                {
+                    *out = self.surfaces[s as usize].instance;
                 }
             }
         });
