@@ -181,22 +181,21 @@ impl CoverageGrid {
 
     /// Cells of a room with their best detection probability so far (for view selection).
     pub fn room_cells(&self, room: RoomId) -> impl Iterator<Item = (Vec2, f32)> + '_ {
-        (0..self.width * self.height).filter_map(move |i| {
-            (self.room_of[i] == Some(room)).then(|| {
+        (0..self.width * self.height)
+            .filter(move |&i| self.room_of[i] == Some(room))
+            .map(move |i| {
                 (
                     self.center_of(i % self.width, i / self.width),
                     self.best_pd[i],
                 )
             })
-        })
     }
 
     /// Cells of a room with whether each has been in view.
     pub fn room_cells_seen(&self, room: RoomId) -> impl Iterator<Item = (Vec2, bool)> + '_ {
-        (0..self.width * self.height).filter_map(move |i| {
-            (self.room_of[i] == Some(room))
-                .then(|| (self.center_of(i % self.width, i / self.width), self.seen[i]))
-        })
+        (0..self.width * self.height)
+            .filter(move |&i| self.room_of[i] == Some(room))
+            .map(move |i| (self.center_of(i % self.width, i / self.width), self.seen[i]))
     }
 
     /// Every room cell with its room and best detection probability.

@@ -125,6 +125,7 @@ impl Plugin for KinematicWorldPlugin {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn sense(
     mut commands: Commands,
     truth: Res<KinematicTruth>,

@@ -175,7 +175,7 @@ impl NavGrid {
     pub fn cell_of(&self, p: Vec2) -> Option<Cell> {
         let c = (p - self.origin) / self.resolution_m;
         (c.x >= 0.0 && c.y >= 0.0 && (c.x as usize) < self.width && (c.y as usize) < self.height)
-            .then(|| (c.x as usize, c.y as usize))
+            .then_some((c.x as usize, c.y as usize))
     }
 
     /// The centre of a cell.

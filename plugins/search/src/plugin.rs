@@ -428,20 +428,20 @@ fn update_target_belief(
         rt.belief.upsert_surface(o.id, room, o.class, o.bbox);
     }
     // Negative evidence from the new frame.
-    if let Some(f) = &frame.0 {
-        if rt.last_frame_s != Some(f.stamp_s) {
-            rt.last_frame_s = Some(f.stamp_s);
-            let cam = CameraView {
-                intrinsics: f.intrinsics,
-                map_from_optical: f.frames.map_from_optical(),
-            };
-            let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
-                .then_some(f.depth_m.as_slice());
-            rt.coverage.observe(&cam, depth, &rt.config.detection);
-            if rt.found.is_none() {
-                rt.belief
-                    .observe_without_target(&cam, depth, &rt.config.detection);
-            }
+    if let Some(f) = &frame.0
+        && rt.last_frame_s != Some(f.stamp_s)
+    {
+        rt.last_frame_s = Some(f.stamp_s);
+        let cam = CameraView {
+            intrinsics: f.intrinsics,
+            map_from_optical: f.frames.map_from_optical(),
+        };
+        let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
+            .then_some(f.depth_m.as_slice());
+        rt.coverage.observe(&cam, depth, &rt.config.detection);
+        if rt.found.is_none() {
+            rt.belief
+                .observe_without_target(&cam, depth, &rt.config.detection);
         }
     }
     let scene: BTreeMap<RoomId, Vec<f32>> = rooms
@@ -869,10 +869,10 @@ fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollowe
             if !rt.nav.is_drivable(c) {
                 continue;
             }
-            if let Some(d) = field.to_cell(c) {
-                if best.is_none_or(|(bd, _)| d < bd) {
-                    best = Some((d, q));
-                }
+            if let Some(d) = field.to_cell(c)
+                && best.is_none_or(|(bd, _)| d < bd)
+            {
+                best = Some((d, q));
             }
         }
     }

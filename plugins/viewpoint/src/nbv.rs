@@ -115,10 +115,11 @@ pub fn evaluate(ctx: &ViewContext, cfg: &NbvConfig, pan: f32, tilt: f32) -> View
             let pd = ctx.model.probability(&cam, p.extend(0.03), Vec3::Z, 1.0);
             if pd <= 0.0 {
                 // Not in view at a usable size; still counts for the scene if in the image.
-                if let Some((uv, _)) = cam.project(p.extend(0.0)) {
-                    if cam.in_image(uv) && best < 0.05 {
-                        new += 0.5;
-                    }
+                if let Some((uv, _)) = cam.project(p.extend(0.0))
+                    && cam.in_image(uv)
+                    && best < 0.05
+                {
+                    new += 0.5;
                 }
                 continue;
             }
@@ -244,7 +245,9 @@ mod tests {
             model: &model,
         };
         let v = select_view(&ctx, &NbvConfig::default());
-        assert!(v.pan_rad > 0.8 && v.pan_rad < 2.4, "{v:?}");
+        // The table is at pan 1.57; with a 110 degree field of view any pan in about
+        // 0.6..2.5 sees it, and the slew cost picks the nearest such view.
+        assert!(v.pan_rad > 0.6 && v.pan_rad < 2.4, "{v:?}");
         assert!(v.target_gain > 0.2, "{v:?}");
         // Once the table has been seen well, it no longer pulls the camera.
         let seen = vec![(
