@@ -78,5 +78,10 @@ fn gru(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, encoding, gru);
+criterion_group! {
+    name = benches;
+    // No plots: plotters finds no font on headless machines.
+    config = Criterion::default().without_plots();
+    targets = encoding, gru
+}
 criterion_main!(benches);
