@@ -1,8 +1,10 @@
 //! Perception speed at the model input size (320x240) with 16 objects:
 //! - `rust/*`: the Rust stages alone (image prep, NMS, frustums, decoding, fusion);
-//! - `onnx/pipeline`: the whole ONNX pipeline (2D + 3D) plus fusion, one frame;
-//! - `onnx/bare_sessions`: the two ORT sessions alone on the same inputs, so the Rust
-//!   overhead is `pipeline - bare_sessions` (goal: at most 10 % of the session time).
+//! - `onnx/pipeline`: the whole ONNX pipeline (2D + 3D) plus fusion, one frame (goal:
+//!   at least 10 Hz on 2 cores);
+//! - after it, the stage split of 20 more frames in the same process is printed: time in
+//!   the two ORT `Session::run` calls versus everything else, i.e. the Rust overhead
+//!   (goal: at most 10 % of the session time).
 //!
 //! `cargo bench -p garvey-perception --bench pipeline`. The ONNX group needs the models
 //! under assets/models/ and an ONNX Runtime (garvey-onnx provisions it); it is skipped

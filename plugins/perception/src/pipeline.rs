@@ -468,3 +468,46 @@ impl Detector for OnnxPipeline {
         Ok(out)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_models_and_sidecars_are_errors_naming_the_file() {
+        let taxonomy = Taxonomy::embedded();
+        let config = OnnxPipelineConfig {
+            detector_model: PathBuf::from("/nonexistent/detector.onnx"),
+            ..Default::default()
+        };
+        let err = OnnxPipeline::load(&config, &taxonomy)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("/nonexistent/detector.onnx"), "{err}");
+        // A model file without its sidecar: the error names the sidecar.
+        let dir =
+            std::env::temp_dir().join(format!("garvey-perception-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = dir.join("det.onnx");
+        std::fs::write(&model, b"not a model").unwrap();
+        let config = OnnxPipelineConfig {
+            detector_model: model.clone(),
+            ..Default::default()
+        };
+        let err = OnnxPipeline::load(&config, &taxonomy)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(err.contains("det.toml"), "{err}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn default_paths_resolve_into_the_source_tree() {
+        let p = resolve_model_path(Path::new("assets/taxonomy.toml"));
+        assert!(p.exists(), "{}", p.display());
+        let q = resolve_model_path(Path::new("assets/no-such-model.onnx"));
+        assert_eq!(q, Path::new("assets/no-such-model.onnx"));
+    }
+}
