@@ -26,7 +26,10 @@ impl Plugin for RoomCensusPlugin {
             move |objects: Query<&DetectedObject>, mut census: ResMut<RoomCensus>| {
                 census.0.clear();
                 for o in objects.iter().filter(|o| o.observations >= min) {
-                    *census.0.entry(o.room.unwrap_or(RoomId(u16::MAX))).or_default() += 1;
+                    *census
+                        .0
+                        .entry(o.room.unwrap_or(RoomId(u16::MAX)))
+                        .or_default() += 1;
                 }
             },
         );
@@ -36,7 +39,9 @@ impl Plugin for RoomCensusPlugin {
 
 /// Makes `[plugins] census = "room_census"` work in mission files.
 pub fn register(registry: &mut PluginRegistry) {
-    registry.register("census", "room_census", |s| Ok(Box::new(RoomCensusPlugin(s.parse()?))));
+    registry.register("census", "room_census", |s| {
+        Ok(Box::new(RoomCensusPlugin(s.parse()?)))
+    });
 }
 
 fn main() -> Result<(), CoreError> {

@@ -32,12 +32,22 @@ pub struct Cli {
 pub enum Command {
     /// Validate a mission file without running it: syntax, keys, classes, plugin names.
     Check(commands::check::CheckArgs),
+    /// Run one mission end to end (e.g. scenarios/apartment_keys.toml): drive, perceive,
+    /// recognise rooms, search; print a summary and write a report folder.
+    Mission(commands::mission::MissionArgs),
+    /// Run a suite of seeded search episodes in parallel and print success rate, SPL, path
+    /// length, time to find and collisions (optionally against a baseline planner).
+    Batch(commands::batch::BatchArgs),
+    /// The simulator: render a camera frame, draw a floor plan, export a dataset.
+    Sim(commands::sim::SimArgs),
     /// Run a mission on the real robot over ROS 2 (the bridge is the Sense/Act provider).
     Ros2(commands::ros2::Ros2Args),
     /// Run perception and scene understanding on a ROS 2 bag (MCAP).
     Replay(commands::replay::ReplayArgs),
     /// SOOR scene recognition: evaluate classifiers, classify a label file.
     Soor(commands::soor::SoorArgs),
+    /// Evaluate or run the 2D + 3D perception pipeline (ONNX) on a SUN RGB-D-layout dataset.
+    Perception(commands::perception::PerceptionArgs),
 }
 
 fn main() -> ExitCode {
@@ -48,9 +58,13 @@ fn main() -> ExitCode {
     }
     let result = match &cli.command {
         Command::Check(args) => commands::check::run(args, &cli),
+        Command::Mission(args) => commands::mission::run(args, &cli),
+        Command::Batch(args) => commands::batch::run(args, &cli),
+        Command::Sim(args) => commands::sim::run(args, &cli),
         Command::Ros2(args) => commands::ros2::run(args, &cli),
         Command::Replay(args) => commands::replay::run(args, &cli),
         Command::Soor(args) => commands::soor::run(args, &cli),
+        Command::Perception(args) => commands::perception::run(args, &cli),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

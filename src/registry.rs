@@ -5,11 +5,14 @@ use garvey_core::PluginRegistry;
 
 /// A registry holding every plugin this binary ships.
 pub fn plugins() -> PluginRegistry {
-    #[allow(unused_mut)]
     let mut registry = PluginRegistry::new();
     // Each plugin crate adds one line here: `garvey_<crate>::register(&mut registry);`
     garvey_record::register(&mut registry);
     garvey_ros2::register(&mut registry);
+    garvey_sim::register(&mut registry);
     garvey_soor::register(&mut registry);
+    garvey_perception::register(&mut registry);
+    garvey_search::register(&mut registry);
+    garvey_viewpoint::register(&mut registry);
     registry
 }

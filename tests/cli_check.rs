@@ -3,7 +3,10 @@
 use std::process::Command;
 
 fn garvey(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_garvey")).args(args).output().expect("run garvey")
+    Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args(args)
+        .output()
+        .expect("run garvey")
 }
 
 fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
@@ -15,7 +18,11 @@ fn write(dir: &tempfile::TempDir, name: &str, text: &str) -> String {
 #[test]
 fn shipped_main_mission_checks_ok() {
     let out = garvey(&["check", "scenarios/apartment_keys.toml"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));
 }
 
@@ -29,7 +36,10 @@ fn broken_mission_prints_line_and_column_and_exits_2() {
     let out = garvey(&["check", &path]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(&format!("bad.toml:{line}:1: unknown field `biulding`")), "{err}");
+    assert!(
+        err.contains(&format!("bad.toml:{line}:1: unknown field `biulding`")),
+        "{err}"
+    );
     assert!(err.contains("did you mean `building`?"), "{err}");
 }
 
@@ -42,7 +52,10 @@ fn json_errors_go_to_stdout_and_logs_to_stderr() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
     assert_eq!(v["ok"], false);
     assert_eq!(v["error"], "bad_input");
-    assert!(v["message"].as_str().unwrap().contains("syntax.toml:1:"), "{v}");
+    assert!(
+        v["message"].as_str().unwrap().contains("syntax.toml:1:"),
+        "{v}"
+    );
 }
 
 #[test]
@@ -56,9 +69,16 @@ fn missing_file_is_bad_input() {
 fn unknown_target_class_is_reported_with_its_line() {
     let dir = tempfile::tempdir().unwrap();
     let good = std::fs::read_to_string("scenarios/apartment_keys.toml").unwrap();
-    let path = write(&dir, "target.toml", &good.replace("class = \"keys\"", "class = \"kees\""));
+    let path = write(
+        &dir,
+        "target.toml",
+        &good.replace("class = \"keys\"", "class = \"kees\""),
+    );
     let out = garvey(&["check", &path]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("unknown object class `kees`") && err.contains("keys"), "{err}");
+    assert!(
+        err.contains("unknown object class `kees`") && err.contains("keys"),
+        "{err}"
+    );
 }

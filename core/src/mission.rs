@@ -353,7 +353,13 @@ impl Mission {
             ));
         }
         let c = &self.file.robot.camera;
-        if c.width == 0 || c.height == 0 || !(c.rate_hz > 0.0) || !(c.max_range_m > 0.0) {
+        if c.width == 0
+            || c.height == 0
+            || c.rate_hz.is_nan()
+            || c.rate_hz <= 0.0
+            || c.max_range_m.is_nan()
+            || c.max_range_m <= 0.0
+        {
             return Err(self.invalid(
                 "robot.camera",
                 "width, height, rate_hz and max_range_m must be positive".into(),

@@ -61,7 +61,8 @@ impl SafetyLimits {
             ("watchdog_s", self.watchdog_s),
         ];
         for (name, v) in fields {
-            if !(v.is_finite() && v > 0.0) && !(name == "max_reverse_mps" && v == 0.0) {
+            let allowed = (v.is_finite() && v > 0.0) || (name == "max_reverse_mps" && v == 0.0);
+            if !allowed {
                 return Err(crate::CoreError::Invalid {
                     origin: format!("{origin}: safety.{name}"),
                     message: format!("must be a positive number, got {v}"),
@@ -245,10 +246,10 @@ pub fn safety_governor_system(
         require_odometry: require_odometry.0,
     };
     let next = govern(&limits, &input);
-    if next.stop != command.stop {
-        if let Some(reason) = next.stop {
-            tracing::info!(?reason, "safety governor stopping the base");
-        }
+    if next.stop != command.stop
+        && let Some(reason) = next.stop
+    {
+        tracing::info!(?reason, "safety governor stopping the base");
     }
     *command = next;
 }

@@ -18,9 +18,9 @@ pub mod camera;
 pub mod export;
 pub mod generate;
 pub mod ground_truth;
+pub mod map_drawing;
 pub mod physics;
 pub mod plugin;
-pub mod map_drawing;
 pub mod testing;
 pub mod world;
 

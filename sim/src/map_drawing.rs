@@ -2,12 +2,18 @@
 //! their true scene class, walls, doorways, furniture footprints coloured by class kind,
 //! the targets marked and named, the start pose as an arrow, a scale bar and a legend.
 //! The font (DejaVu Sans, `assets/fonts/`) is embedded so drawing needs nothing installed.
+//!
+//! [`draw_floor_plan`] draws the plan and hands back a [`MapCanvas`] so other reports
+//! (the mission's `map.png`) can draw paths, beliefs and detections over the same plan.
 
 use crate::world::SimWorld;
+use garvey_core::ecs::RoomId;
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
 use glam::Vec2;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Once;
 
@@ -44,8 +50,89 @@ const ROOM_TINTS: &[RGBColor] = &[
     RGBColor(252, 250, 226),
 ];
 
+/// What to show on a floor plan besides walls and furniture.
+#[derive(Debug, Clone)]
+pub struct PlanStyle {
+    /// Title line; the default names the building, seed and counts.
+    pub title: Option<String>,
+    /// Per-room fill colour; rooms not listed get a neutral tint.
+    pub room_tints: BTreeMap<RoomId, RGBColor>,
+    /// Per-room label; rooms not listed are labelled with id and true class.
+    pub room_labels: BTreeMap<RoomId, String>,
+    /// Mark and name the targets' true positions.
+    pub show_targets: bool,
+}
+
+impl Default for PlanStyle {
+    fn default() -> Self {
+        Self {
+            title: None,
+            room_tints: BTreeMap::new(),
+            room_labels: BTreeMap::new(),
+            show_targets: true,
+        }
+    }
+}
+
+/// A drawn floor plan, ready for more layers: map coordinates to pixels, and the area.
+pub struct MapCanvas<'a> {
+    /// The image being drawn.
+    pub root: DrawingArea<BitMapBackend<'a>, Shift>,
+    lo: Vec2,
+    hi: Vec2,
+    scale: f32,
+    margin: f32,
+    title_h: f32,
+    path: String,
+}
+
+impl MapCanvas<'_> {
+    /// Pixel of a map point (map y points up, image y down).
+    pub fn px(&self, p: Vec2) -> (i32, i32) {
+        let x = self.margin + (p.x - self.lo.x) * self.scale;
+        let y = self.title_h + self.margin + (self.hi.y - p.y) * self.scale;
+        (x.round() as i32, y.round() as i32)
+    }
+
+    /// Pixels per metre.
+    pub fn pixels_per_m(&self) -> f32 {
+        self.scale
+    }
+
+    /// The embedded font's name, for `(name, size).into_font()`.
+    pub fn font_name(&self) -> &'static str {
+        FONT_NAME
+    }
+
+    /// A drawing error for this canvas's file.
+    pub fn error(&self, message: impl std::fmt::Display) -> DrawError {
+        DrawError {
+            path: self.path.clone(),
+            message: message.to_string(),
+        }
+    }
+
+    /// Writes the PNG.
+    pub fn present(self) -> Result<(), DrawError> {
+        self.root.present().map_err(|e| DrawError {
+            path: self.path.clone(),
+            message: e.to_string(),
+        })
+    }
+}
+
 /// Draws `world` to a PNG at `path`.
 pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<(), DrawError> {
+    draw_floor_plan(world, taxonomy, path, &PlanStyle::default())?.present()
+}
+
+/// Draws the floor plan in `style` and returns the canvas, not yet written.
+pub fn draw_floor_plan<'a>(
+    world: &SimWorld,
+    taxonomy: &Taxonomy,
+    path: &'a Path,
+    style: &PlanStyle,
+) -> Result<MapCanvas<'a>, DrawError> {
     let err = |m: String| DrawError {
         path: path.display().to_string(),
         message: m,
@@ -89,20 +176,27 @@ pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<()
     let e = |x: &dyn std::fmt::Display| err(x.to_string());
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let font = |size: f64| (FONT_NAME, size).into_font();
-    root.draw(&Text::new(
+    let title = style.title.clone().unwrap_or_else(|| {
         format!(
             "{:?} seed {}: {} rooms, {} objects",
             world.kind,
             world.seed,
             world.rooms.len(),
             world.objects.len()
-        ),
+        )
+    });
+    root.draw(&Text::new(
+        title,
         (margin as i32, 10),
         font(20.0).color(&BLACK),
     ))
     .map_err(|x| e(&x))?;
     for (i, r) in world.rooms.iter().enumerate() {
-        let tint = ROOM_TINTS[i % ROOM_TINTS.len()];
+        let tint = style
+            .room_tints
+            .get(&r.id)
+            .copied()
+            .unwrap_or(ROOM_TINTS[i % ROOM_TINTS.len()]);
         root.draw(&Rectangle::new(
             [
                 px(Vec2::new(r.min.x, r.max.y)),
@@ -189,7 +283,11 @@ pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<()
     for r in &world.rooms {
         let c = (r.min + r.max) * 0.5;
         let (x, y) = px(Vec2::new(c.x, r.max.y));
-        let label = format!("{} {}", r.id.0, taxonomy.scene_name(r.scene));
+        let label = style
+            .room_labels
+            .get(&r.id)
+            .cloned()
+            .unwrap_or_else(|| format!("{} {}", r.id.0, taxonomy.scene_name(r.scene)));
         let w = (label.len() as f64 * 8.5) as i32;
         root.draw(&Rectangle::new(
             [(x - w / 2 - 4, y + 4), (x + w / 2 + 4, y + 26)],
@@ -203,7 +301,7 @@ pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<()
         ))
         .map_err(|x| e(&x))?;
     }
-    for o in &world.objects {
+    for o in world.objects.iter().filter(|_| style.show_targets) {
         if taxonomy.object(o.class).kind != ObjectKind::Target {
             continue;
         }
@@ -291,8 +389,15 @@ pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<()
         font(13.0).color(&BLACK.mix(0.7)),
     ))
     .map_err(|x| e(&x))?;
-    root.present().map_err(|x| e(&x))?;
-    Ok(())
+    Ok(MapCanvas {
+        root,
+        lo,
+        hi,
+        scale,
+        margin,
+        title_h,
+        path: path.display().to_string(),
+    })
 }
 
 #[cfg(test)]

@@ -72,7 +72,7 @@ pub fn run(args: &RenderArgs, cli: &Cli) -> Result<(), CliError> {
     let world = generate(&BuildingSpec::new(kind, args.seed), &taxonomy)
         .with_context(|| format!("generating the {kind:?} of seed {}", args.seed))?;
     let room = match args.room {
-        Some(r) if (r as usize) < world.rooms.len() => RoomId(r),
+        Some(r) if (r as usize) < world.rooms.len() => RoomId(r as u16),
         Some(r) => {
             return Err(anyhow::anyhow!(
                 "--room {r}: the building of seed {} has rooms 0..={}",

@@ -96,14 +96,17 @@ pub fn run(args: &SoorArgs, cli: &Cli) -> Result<(), CliError> {
 }
 
 fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
-    let noise = BoxNoise::parse(&a.boxes)
-        .map_err(|e| anyhow::anyhow!("--boxes {e}"))?;
+    let noise = BoxNoise::parse(&a.boxes).map_err(|e| anyhow::anyhow!("--boxes {e}"))?;
     let split = match a.split.as_str() {
         "all" => None,
         "train" => Some(Split::Train),
         "val" => Some(Split::Val),
         "test" => Some(Split::Test),
-        other => return Err(anyhow::anyhow!("--split `{other}`: expected train, val, test or all").into()),
+        other => {
+            return Err(
+                anyhow::anyhow!("--split `{other}`: expected train, val, test or all").into(),
+            );
+        }
     };
     let mut classifier = SceneClassifier::load(&resolve_model_path(&a.model), taxonomy)
         .context("loading the model")?;
@@ -118,13 +121,15 @@ fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
     )
     .with_context(|| format!("reading {}", a.data.display()))?;
     if a.format == DataFormat::Sim && scenes.iter().any(|s| s.building.is_none()) {
-        tracing::warn!("--format sim: some frames have no meta/ building; is this a simulator export?");
+        tracing::warn!(
+            "--format sim: some frames have no meta/ building; is this a simulator export?"
+        );
     }
     for (name, n) in &skipped {
         tracing::warn!("skipped {n} objects of unknown class `{name}`");
     }
-    let report = evaluate(&mut classifier, &scenes, taxonomy, noise, a.seed)
-        .context("evaluating")?;
+    let report =
+        evaluate(&mut classifier, &scenes, taxonomy, noise, a.seed).context("evaluating")?;
     write_confusion_png(&report.confusion, &a.confusion_png)
         .context("writing the confusion matrix")?;
     if cli.json {
@@ -134,10 +139,27 @@ fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
         return Ok(());
     }
     println!("model  {}", report.model);
-    println!("data   {} ({} scenes, {} without objects), boxes {}", a.data.display(), report.n, report.empty, a.boxes);
-    println!("top-1 {:.1}%  top-2 {:.1}%  top-3 {:.1}%", 100.0 * report.top1, 100.0 * report.top2, 100.0 * report.top3);
+    println!(
+        "data   {} ({} scenes, {} without objects), boxes {}",
+        a.data.display(),
+        report.n,
+        report.empty,
+        a.boxes
+    );
+    println!(
+        "top-1 {:.1}%  top-2 {:.1}%  top-3 {:.1}%",
+        100.0 * report.top1,
+        100.0 * report.top2,
+        100.0 * report.top3
+    );
     for (g, s) in &report.groups {
-        println!("group {g:<10} n {:<5} top-1 {:.1}%  top-3 {:.1}%  ({})", s.n, 100.0 * s.top1, 100.0 * s.top3, s.classes.join(", "));
+        println!(
+            "group {g:<10} n {:<5} top-1 {:.1}%  top-3 {:.1}%  ({})",
+            s.n,
+            100.0 * s.top1,
+            100.0 * s.top3,
+            s.classes.join(", ")
+        );
     }
     println!("per class (top-1):");
     for (c, s) in &report.per_class {
@@ -162,7 +184,9 @@ fn classify(a: &ClassifyArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliE
     };
     let probs = classifier.classify(&objects).context("classifying")?;
     let Some(probs) = probs else {
-        return Err(anyhow::anyhow!("{}: no objects, nothing to classify", a.file.display()).into());
+        return Err(
+            anyhow::anyhow!("{}: no objects, nothing to classify", a.file.display()).into(),
+        );
     };
     let mut ranked: Vec<(usize, f32)> = probs.iter().copied().enumerate().collect();
     ranked.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));

@@ -54,7 +54,7 @@ impl OccupancyGrid {
     pub fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
         let c = (p - self.origin) / self.resolution_m;
         (c.x >= 0.0 && c.y >= 0.0 && (c.x as usize) < self.width && (c.y as usize) < self.height)
-            .then(|| (c.x as usize, c.y as usize))
+            .then_some((c.x as usize, c.y as usize))
     }
 
     /// The centre of a cell in map coordinates.

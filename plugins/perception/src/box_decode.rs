@@ -102,7 +102,7 @@ pub fn decode_box(
     rot_angle: f32,
 ) -> Result<Option<DecodedBox>, PerceptionError> {
     let n = row.points.len() / POINT_CHANNELS;
-    if n == 0 || row.points.len() % POINT_CHANNELS != 0 {
+    if n == 0 || !row.points.len().is_multiple_of(POINT_CHANNELS) {
         return Err(PerceptionError::ModelOutput {
             name: "points".into(),
             message: format!(
@@ -313,7 +313,7 @@ mod tests {
     fn empty_mask_falls_back_to_all_points_and_map_frame_moves_the_box() {
         let truth = OrientedBox::new(Vec3::new(0.0, 2.0, 0.0), Vec3::ONE, 0.0);
         let (pts, _, off, b) = perfect_outputs(&truth, 0.0, 1);
-        let seg = vec![1.0, 0.0].repeat(10);
+        let seg = [1.0, 0.0].repeat(10);
         let row = FrustumNetRow {
             points: &pts,
             seg_logits: &seg,

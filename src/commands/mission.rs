@@ -1,0 +1,217 @@
+//! `garvey mission FILE`: run one mission end to end and report what happened.
+
+use crate::exit::CliError;
+use crate::{Cli, registry};
+use anyhow::Context;
+use garvey_core::ecs::{MissionOutcome, Room, SceneBelief, TargetBelief};
+use garvey_core::mission::Mission;
+use garvey_core::taxonomy::Taxonomy;
+use garvey_mission::plots;
+use garvey_mission::report::{MissionReport, WallClock};
+use garvey_mission::runner::run_to_outcome;
+use garvey_mission::trace::TracePlugin;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `garvey mission`.
+#[derive(clap::Args, Debug)]
+pub struct MissionArgs {
+    /// The mission file, e.g. scenarios/apartment_keys.toml.
+    pub file: PathBuf,
+    /// Seed for the world and all noise (default: the file's `mission.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Perception plugin, overriding the file (onnx, oracle, ...).
+    #[arg(long)]
+    pub perception: Option<String>,
+    /// Planner plugin, overriding the file (indirect, exhaustive, random).
+    #[arg(long)]
+    pub planner: Option<String>,
+    /// Viewpoint plugin, overriding the file (nbv, fixed).
+    #[arg(long)]
+    pub viewpoint: Option<String>,
+    /// Record the run to this MCAP file.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Report folder (default: runs/<scenario>-<seed>/).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Write report.json only, without the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Runs the mission; exit 0 when every pass criterion holds (found, unless the file
+/// expects otherwise), 1 when not, 2 on bad input.
+pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
+    let mut mission = Mission::load(&args.file)?;
+    for (role, choice) in [
+        ("perception", &args.perception),
+        ("planner", &args.planner),
+        ("viewpoint", &args.viewpoint),
+    ] {
+        if let Some(name) = choice {
+            mission.set_plugin(role, name);
+        }
+    }
+    if let Some(path) = &args.record {
+        mission.set_plugin("record", "mcap");
+        let choice = mission.file.plugins.get_mut("record").expect("just set");
+        choice.get_mut().settings.insert(
+            "path".into(),
+            toml::Value::String(path.display().to_string()),
+        );
+    }
+    let taxonomy = match &mission.file.world.taxonomy {
+        Some(path) => Taxonomy::load(path)?,
+        None => Taxonomy::embedded(),
+    };
+    let registry = registry::plugins();
+    mission.validate(&taxonomy, &registry)?;
+    let seed = args.seed.unwrap_or(mission.file.mission.seed);
+    let name = mission.file.mission.name.clone();
+    let report_dir = args
+        .report
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("runs/{name}-{seed}")));
+    std::fs::create_dir_all(&report_dir)
+        .with_context(|| format!("cannot create the report folder {}", report_dir.display()))?;
+    let probe = report_dir.join(".write-test");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("the report folder {} is not writable", report_dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+
+    let mut app = mission.build_app(taxonomy.clone(), &registry, seed)?;
+    app.add_plugin(TracePlugin)?;
+    let truth = garvey_mission::sim_view::ground_truth(&app.world);
+    tracing::info!(scenario = %name, seed, plugins = ?app.plugin_names(), "mission starting");
+
+    let bar = progress_bar(cli.json);
+    let started = Instant::now();
+    let mut next_line_s = 0.0;
+    let outcome = run_to_outcome(&mut app, &mission.file.budget, |app| {
+        let t = app.time_s();
+        if t >= next_line_s {
+            next_line_s = t + 1.0;
+            let line = progress_line(app);
+            match &bar {
+                Some(b) => b.set_message(line),
+                None if (t as u64).is_multiple_of(30) => tracing::info!("{line}"),
+                None => {}
+            }
+        }
+        true
+    });
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let wall = WallClock {
+        wall_time_s,
+        realtime_factor: app.time_s() / wall_time_s.max(1e-9),
+    };
+    let target = mission.file.target.class.get_ref().clone();
+    let report = MissionReport::collect(
+        &mut app.world,
+        &name,
+        seed,
+        &target,
+        &truth,
+        &mission.file.pass,
+        wall,
+    );
+    report
+        .write_json(&report_dir)
+        .with_context(|| format!("writing {}/report.json", report_dir.display()))?;
+    if !args.no_plots {
+        plots::draw_beliefs(&report, &taxonomy, &report_dir.join("beliefs.png"))
+            .map_err(anyhow::Error::from)?;
+        plots::draw_target(&report, &report_dir.join("target.png")).map_err(anyhow::Error::from)?;
+        garvey_mission::sim_view::draw_mission_map(
+            &app.world,
+            &report,
+            &taxonomy,
+            &report_dir.join("map.png"),
+        )
+        .map_err(anyhow::Error::from)?;
+    }
+    if cli.json {
+        let mut v = serde_json::to_value(&report).map_err(anyhow::Error::from)?;
+        v.as_object_mut().map(|o| o.remove("trace"));
+        v["report_dir"] = serde_json::json!(report_dir);
+        println!("{v}");
+    } else {
+        println!("{}", report.summary());
+        println!("  report: {}", report_dir.display());
+    }
+    if let MissionOutcome::Aborted { reason } = &outcome {
+        return Err(CliError::GoalFailed(format!("mission aborted: {reason}")));
+    }
+    if !report.passed {
+        let failed: Vec<String> = report
+            .pass
+            .iter()
+            .filter(|c| !c.ok)
+            .map(|c| format!("{} ({})", c.criterion, c.detail))
+            .collect();
+        return Err(CliError::GoalFailed(format!(
+            "{name} did not pass: {}",
+            failed.join("; ")
+        )));
+    }
+    Ok(())
+}
+
+fn progress_bar(json: bool) -> Option<ProgressBar> {
+    if json || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    bar.set_style(ProgressStyle::with_template("{spinner} {msg}").expect("valid template"));
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    Some(bar)
+}
+
+/// "t 12.0 s | room 2: kitchen 0.71 | 8.3 m | target: room 2 (0.64)".
+fn progress_line(app: &garvey_core::App) -> String {
+    let taxonomy = app.world.resource::<Taxonomy>();
+    let t = app.time_s();
+    let status = app.world.resource::<garvey_core::ecs::MissionStatus>();
+    let pose = app
+        .world
+        .iter_entities()
+        .find_map(|e| e.get::<garvey_core::ecs::RobotPose>().copied())
+        .map(|p| p.0)
+        .unwrap_or_default();
+    let here = app
+        .world
+        .get_resource::<garvey_core::ecs::FloorMap>()
+        .and_then(|m| m.rooms.room_at(glam::Vec2::new(pose.x, pose.y)));
+    let room = here
+        .and_then(|id| {
+            app.world.iter_entities().find_map(|e| {
+                let (r, b) = (e.get::<Room>()?, e.get::<SceneBelief>()?);
+                (r.id == id).then(|| {
+                    if b.frames == 0 {
+                        format!("room {}: ?", id.0)
+                    } else {
+                        let (c, p) = b.top();
+                        format!("room {}: {} {:.2}", id.0, taxonomy.scene_name(c), p)
+                    }
+                })
+            })
+        })
+        .unwrap_or_else(|| "between rooms".into());
+    let guess = app
+        .world
+        .get_resource::<TargetBelief>()
+        .and_then(|b| b.best_room())
+        .map(|(r, p)| format!("room {} ({p:.2})", r.0))
+        .unwrap_or_else(|| "?".into());
+    format!(
+        "t {t:6.1} s | {room} | {:.1} m | target: {guess}",
+        status.distance_m
+    )
+}
