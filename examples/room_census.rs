@@ -4,7 +4,6 @@ use std::collections::BTreeMap;
 /// Objects per room, refreshed every tick.
 #[derive(Resource, Default, Debug)]
 pub struct RoomCensus(pub BTreeMap<RoomId, usize>);
-
 /// Settings from the mission file's `[plugins.census]` table.
 #[derive(serde::Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -12,31 +11,25 @@ pub struct CensusConfig {
     /// Ignore objects seen fewer times than this.
     pub min_observations: u32,
 }
-
 pub struct RoomCensusPlugin(pub CensusConfig);
-
 impl Plugin for RoomCensusPlugin {
     fn name(&self) -> &str {
         "census"
     }
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
         let min = self.0.min_observations;
-        app.init_resource::<RoomCensus>().add_systems(
-            Stage::Understand,
-            move |objects: Query<&DetectedObject>, mut census: ResMut<RoomCensus>| {
-                census.0.clear();
-                for o in objects.iter().filter(|o| o.observations >= min) {
-                    *census
-                        .0
-                        .entry(o.room.unwrap_or(RoomId(u16::MAX)))
-                        .or_default() += 1;
-                }
-            },
-        );
+        let count = move |objects: Query<&DetectedObject>, mut census: ResMut<RoomCensus>| {
+            census.0.clear();
+            let seen = objects.iter().filter(|o| o.observations >= min);
+            for room in seen.filter_map(|o| o.room) {
+                *census.0.entry(room).or_default() += 1;
+            }
+        };
+        app.init_resource::<RoomCensus>()
+            .add_systems(Stage::Understand, count);
         Ok(())
     }
 }
-
 /// Makes `[plugins] census = "room_census"` work in mission files.
 pub fn register(registry: &mut PluginRegistry) {
     registry.register("census", "room_census", |s| {

@@ -1,0 +1,96 @@
+//! End-to-end tests of `garvey mission`: a whole simulated mission, its report folder, and
+//! determinism of the report for a scenario and seed.
+
+use std::process::Command;
+
+fn run_mission(report: &std::path::Path) -> (Option<i32>, serde_json::Value) {
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args([
+            "--json",
+            "mission",
+            "scenarios/apartment_keys.toml",
+            "--perception",
+            "oracle",
+            "--report",
+        ])
+        .arg(report)
+        .output()
+        .expect("run garvey");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let last = stdout.lines().last().unwrap_or_default().to_string();
+    let v = serde_json::from_str(&last)
+        .unwrap_or_else(|e| panic!("{e}: {stdout}\n{}", String::from_utf8_lossy(&out.stderr)));
+    (out.status.code(), v)
+}
+
+fn without_wall_clock(mut v: serde_json::Value) -> serde_json::Value {
+    v.as_object_mut().unwrap().remove("wall");
+    v
+}
+
+#[test]
+fn main_mission_runs_and_writes_its_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, summary) = run_mission(dir.path());
+    // 0 when every pass criterion holds, 1 when one fails; never a crash or bad input.
+    assert!(
+        matches!(code, Some(0) | Some(1)),
+        "exit {code:?}: {summary}"
+    );
+    assert_eq!(code == Some(0), summary["passed"].as_bool().unwrap());
+    for f in ["report.json", "map.png", "beliefs.png", "target.png"] {
+        assert!(dir.path().join(f).exists(), "{f} written");
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap()).unwrap();
+    assert!(report["trace"]["samples"].as_array().unwrap().len() > 5);
+    assert!(!report["rooms"].as_array().unwrap().is_empty());
+    assert_eq!(report["scenario"], "apartment_keys");
+}
+
+#[test]
+fn same_scenario_and_seed_give_the_same_report() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run_mission(a.path());
+    run_mission(b.path());
+    let read = |d: &tempfile::TempDir| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.path().join("report.json")).unwrap()).unwrap()
+    };
+    assert_eq!(without_wall_clock(read(&a)), without_wall_clock(read(&b)));
+}
+
+#[test]
+fn unwritable_report_folder_is_bad_input() {
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args([
+            "mission",
+            "scenarios/apartment_keys.toml",
+            "--perception",
+            "oracle",
+            "--report",
+            "/proc/garvey-cannot-write",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/proc/garvey-cannot-write"));
+}
+
+#[test]
+fn unknown_plugin_lists_the_known_ones() {
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args([
+            "mission",
+            "scenarios/apartment_keys.toml",
+            "--planner",
+            "teleport",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("unknown planner plugin `teleport`") && err.contains("indirect"),
+        "{err}"
+    );
+}
