@@ -17,8 +17,8 @@ fn run_mission(report: &std::path::Path) -> (Option<i32>, serde_json::Value) {
         .output()
         .expect("run garvey");
     let stdout = String::from_utf8_lossy(&out.stdout);
-    let last = stdout.lines().last().unwrap_or_default().to_string();
-    let v = serde_json::from_str(&last)
+    let first = stdout.lines().next().unwrap_or_default().to_string();
+    let v = serde_json::from_str(&first)
         .unwrap_or_else(|e| panic!("{e}: {stdout}\n{}", String::from_utf8_lossy(&out.stderr)));
     (out.status.code(), v)
 }

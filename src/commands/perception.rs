@@ -48,9 +48,7 @@ impl ModelArgs {
 pub enum PerceptionCommand {
     /// 2D AP@0.5 and recall, 3D AP@0.25 and mAP (10 Frustum PointNets classes), mean 3D
     /// IoU and per-stage latency on a dataset split.
-    #[command(
-        after_help = "Example:\n  garvey perception eval --data /work/data/sim_perception_4000 --json"
-    )]
+    #[command(after_help = "Example:\n  garvey perception eval --data data/sim_perception --json")]
     Eval {
         /// A SUN RGB-D-layout dataset (e.g. from `garvey sim export`).
         #[arg(long)]
@@ -66,7 +64,7 @@ pub enum PerceptionCommand {
     },
     /// Draw one frame's 2D proposals and projected 3D boxes.
     #[command(
-        after_help = "Example:\n  garvey perception run --data /work/data/sim_perception_4000 --frame 12 --out boxes.png"
+        after_help = "Example:\n  garvey perception run --data data/sim_perception --frame 12 --out boxes.png"
     )]
     Run {
         /// A SUN RGB-D-layout dataset.

@@ -111,8 +111,12 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
             tracing::warn!("no `{name}` {role} plugin in this binary; replay runs without {role}");
             continue;
         }
-        let plugin = registry.build(&PluginSettings::empty(role, &name))?;
-        match app.add_boxed_plugin(plugin) {
+        // A default plugin that cannot start (its model is not trained yet) is skipped with
+        // a warning; one the user asked for by name is an error.
+        let built = registry
+            .build(&PluginSettings::empty(role, &name))
+            .and_then(|p| app.add_boxed_plugin(p).map(|_| ()));
+        match built {
             Ok(_) => pipeline.push(format!("{role}={name}")),
             Err(e) if chosen.is_none() => {
                 tracing::warn!(
