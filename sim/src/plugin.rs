@@ -139,6 +139,15 @@ pub fn world_for_mission(
     taxonomy: &Taxonomy,
 ) -> Result<SimWorld, CoreError> {
     let w = &mission.file.world;
+    // Parsed and validated by core, not yet honoured by the generator: say so rather than
+    // let a scenario silently build something other than what it describes.
+    if w.target_scene.is_some() || !w.closed_scenes.is_empty() || w.clutter != 1.0 {
+        tracing::warn!(
+            "{}: world.target_scene, world.closed_scenes and world.clutter are not implemented by the \
+             generator yet and are ignored",
+            mission.origin
+        );
+    }
     let scenes = w
         .scenes
         .iter()
