@@ -114,6 +114,20 @@ pub fn spl_term(success: bool, shortest_m: f64, path_m: f64) -> f64 {
     shortest_m / path_m.max(shortest_m)
 }
 
+/// The simulated world of the app's mission, for plugins that need the building itself;
+/// errors name `plugin`.
+pub fn world_for_plugin(app: &App, plugin: &str) -> Result<SimWorld, garvey_core::CoreError> {
+    let err = |message: String| garvey_core::CoreError::Plugin {
+        plugin: plugin.into(),
+        message,
+    };
+    let mission = app
+        .world
+        .get_resource::<ActiveMission>()
+        .ok_or_else(|| err("needs a mission (ActiveMission) to know the world".into()))?;
+    generate_world(mission, app.world.resource::<Taxonomy>()).map_err(err)
+}
+
 /// Generates the mission's world exactly as the simulator does.
 pub fn generate_world(mission: &ActiveMission, taxonomy: &Taxonomy) -> Result<SimWorld, String> {
     garvey_sim::plugin::world_for_mission(mission, taxonomy).map_err(|e| e.to_string())

@@ -15,7 +15,6 @@ use garvey_core::ecs::{
     MissionStatus, ObjectId, PanTiltState, RgbdFrame, Robot, RobotPose, ViewRequest,
 };
 use garvey_core::frames::{CameraFrames, Pose2};
-use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry};
 use garvey_core::safety::{SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
@@ -90,20 +89,7 @@ impl Plugin for KinematicWorldPlugin {
     }
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
-        let mission = app
-            .world
-            .get_resource::<ActiveMission>()
-            .cloned()
-            .ok_or_else(|| CoreError::Plugin {
-                plugin: "kinematic-world".into(),
-                message: "needs a mission (ActiveMission)".into(),
-            })?;
-        let taxonomy = app.world.resource::<Taxonomy>().clone();
-        let world =
-            crate::episode::generate_world(&mission, &taxonomy).map_err(|e| CoreError::Plugin {
-                plugin: "kinematic-world".into(),
-                message: e,
-            })?;
+        let world = crate::episode::world_for_plugin(app, "kinematic-world")?;
         let map = world.floor_map(self.config.map_resolution_m);
         let start = world.start;
         app.insert_resource(map);

@@ -9,7 +9,6 @@
 
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{DetectedObject, FloorMap, Robot, RobotPose, Room, RoomId, SceneBelief};
-use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry};
 use garvey_core::taxonomy::{SceneClassId, Taxonomy};
 use garvey_core::{App, CoreError, Stage};
@@ -66,20 +65,7 @@ impl Plugin for SceneOraclePlugin {
     }
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
-        let mission = app
-            .world
-            .get_resource::<ActiveMission>()
-            .cloned()
-            .ok_or_else(|| CoreError::Plugin {
-                plugin: "scene-oracle".into(),
-                message: "needs a mission (ActiveMission) to know the world".into(),
-            })?;
-        let taxonomy = app.world.resource::<Taxonomy>().clone();
-        let world =
-            crate::episode::generate_world(&mission, &taxonomy).map_err(|e| CoreError::Plugin {
-                plugin: "scene-oracle".into(),
-                message: e,
-            })?;
+        let world = crate::episode::world_for_plugin(app, "scene-oracle")?;
         app.insert_resource(TrueRoomScenes {
             scenes: world.rooms.iter().map(|r| (r.id, r.scene)).collect(),
             config: self.config,
