@@ -41,6 +41,10 @@ def parse_args():
     p.add_argument("--height", type=int, default=240)
     p.add_argument("--work-dir", type=Path, default=Path("/work/data/detector2d"))
     p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--time-budget-h", type=float, default=None,
+                   help="also stop after this many hours of training (summed over resumes); the learning-rate "
+                        "schedule follows whichever of steps and time runs out first, so a run on a shared CPU "
+                        "still anneals before its deadline")
     p.add_argument("--batch", type=int, default=4)
     p.add_argument("--lr", type=float, default=2e-3)
     p.add_argument("--ckpt-every", type=int, default=200)
@@ -292,7 +296,7 @@ def write_sidecar(args, classes, metrics, root: Path):
         "",
         "[training]",
         f"description = {toml_value(description)}",
-        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames} --steps {args.steps}')}",
+        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames} --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else ''))}",
         f"steps = {metrics.get('steps', 0)}",
         "",
         "[metrics]",
@@ -325,11 +329,13 @@ def main():
     model = build_model(len(classes), args.width, args.height)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     step = 0
+    trained_s = 0.0
     if ckpt:
         model.load_state_dict(ckpt["model"])
         opt.load_state_dict(ckpt["opt"])
         step = ckpt["step"]
-        print(f"resumed at step {step}", flush=True)
+        trained_s = ckpt.get("trained_s", 0.0)
+        print(f"resumed at step {step} after {trained_s / 3600:.2f} h", flush=True)
     model.to(device)
     train = Frames(root, "train", classes)
     test = Frames(root, "test", classes)
@@ -338,8 +344,16 @@ def main():
         ids = [i for i in train.ids if len(train.get(i)[2]) > 0] if len(train.ids) < 3000 else train.ids
         model.train()
         t0, avg = time.time(), None
-        while step < args.steps:
-            lr = args.lr * min(1.0, (step + 1) / 300) * (0.5 * (1 + math.cos(math.pi * step / args.steps)))
+
+        def progress():
+            p = step / args.steps
+            if args.time_budget_h:
+                p = max(p, trained_s / (3600 * args.time_budget_h))
+            return min(p, 1.0)
+
+        while progress() < 1.0:
+            t_step = time.time()
+            lr = args.lr * min(1.0, (step + 1) / 300) * (0.5 * (1 + math.cos(math.pi * progress())))
             for g in opt.param_groups:
                 g["lr"] = lr
             images, targets = [], []
@@ -361,13 +375,15 @@ def main():
             torch.nn.utils.clip_grad_norm_(model.parameters(), 10.0)
             opt.step()
             step += 1
+            trained_s += time.time() - t_step
             avg = loss.item() if avg is None else 0.95 * avg + 0.05 * loss.item()
             if step % 20 == 0:
                 parts = " ".join(f"{k[5:]}={v.item():.3f}" for k, v in losses.items())
                 print(f"step {step} loss {avg:.3f} ({parts}) lr {lr:.2e} {(time.time() - t0) / 20:.2f}s/step", flush=True)
                 t0 = time.time()
-            if step % args.ckpt_every == 0 or step == args.steps:
-                torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "classes": classes},
+            if step % args.ckpt_every == 0 or progress() >= 1.0:
+                torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "classes": classes,
+                            "trained_s": trained_s},
                            str(ckpt_path) + ".tmp")
                 Path(str(ckpt_path) + ".tmp").replace(ckpt_path)
             if step % (args.ckpt_every * 10) == 0:

@@ -44,10 +44,16 @@ def parse_args():
     p.add_argument("--sim-seed", type=int, default=1000)
     p.add_argument("--width", type=int, default=320)
     p.add_argument("--height", type=int, default=240)
-    p.add_argument("--num-point", type=int, default=512)
+    p.add_argument("--num-point", type=int, default=256, help="points per frustum the network sees")
+    p.add_argument("--cache-points", type=int, default=512,
+                   help="points per frustum in the cached data set; when larger than --num-point, each "
+                        "training batch draws a fresh random subset (test: one fixed subset)")
     p.add_argument("--augment", type=int, default=3, help="jittered copies per training object")
     p.add_argument("--work-dir", type=Path, default=Path("/work/data/frustum"))
     p.add_argument("--steps", type=int, default=20000)
+    p.add_argument("--time-budget-h", type=float, default=None,
+                   help="also stop after this many hours of training (summed over resumes); the learning-rate "
+                        "schedule follows whichever of steps and time runs out first")
     p.add_argument("--batch", type=int, default=32)
     p.add_argument("--lr", type=float, default=1e-3)
     p.add_argument("--ckpt-every", type=int, default=200)
@@ -145,7 +151,7 @@ def build_cache(root: Path, split: str, classes, args, augment: int, rng):
             for a in range(augment):
                 box = jitter(l.box2d, rng) if augment > 1 else l.box2d
                 rot = rot_angle_of(box, rtilt, k)
-                pts, choice = make_frustum(depth, u, v, box, rot, args.num_point, rng, args.min_points)
+                pts, choice = make_frustum(depth, u, v, box, rot, args.cache_points, rng, args.min_points)
                 if pts is None:
                     continue
                 seg = inside_box3d(depth[choice, :3], l.center, l.half_extents, l.yaw)
@@ -457,7 +463,7 @@ def export(model, classes, mean_sizes, args, metrics, torch):
         "",
         "[training]",
         f"description = {q(f'frustums from ground-truth 2D boxes jittered 10%, x{args.augment} per object, garvey sim export seed {args.sim_seed}')}",
-        f"command = {q(f'python training/frustum/train.py --sim-frames {args.sim_frames} --steps {args.steps}')}",
+        f"command = {q(f'python training/frustum/train.py --sim-frames {args.sim_frames} --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else ''))}",
         f"steps = {metrics.get('steps', 0)}",
         "",
         "[metrics]",
@@ -490,34 +496,55 @@ def main():
     rng = np.random.default_rng(0)
     data = {}
     for split, aug in (("train", args.augment), ("test", 1)):
-        cache = args.work_dir / f"{split}_{args.num_point}.npz"
+        cache = args.work_dir / f"{split}_{args.cache_points}.npz"
         if not cache.exists():
             d = build_cache(root, split, classes, args, aug, rng)
             np.savez(cache, **d)
         data[split] = dict(np.load(cache))
         print(f"{split}: {len(data[split]['cls'])} frustums", flush=True)
+    if args.num_point > args.cache_points:
+        raise SystemExit(f"--num-point {args.num_point} exceeds --cache-points {args.cache_points}")
+    if args.num_point < args.cache_points:
+        # The cached points were drawn uniformly with replacement, so a uniform subset of
+        # them is a frustum resampled to num_point by the same rule.
+        t = data["test"]
+        sub = np.random.default_rng(1).integers(0, args.cache_points, (len(t["cls"]), args.num_point))
+        t["points"] = np.take_along_axis(t["points"], sub[:, :, None], 1)
+        t["seg"] = np.take_along_axis(t["seg"], sub, 1)
     model = build_model(len(classes), mean_sizes)
     opt = torch.optim.Adam(model.parameters(), lr=args.lr)
     step = 0
+    trained_s = 0.0
     ckpt_path = args.work_dir / "ckpt.pt"
     if ckpt_path.exists():
         ck = torch.load(ckpt_path, map_location="cpu")
         model.load_state_dict(ck["model"])
         opt.load_state_dict(ck["opt"])
         step = ck["step"]
-        print(f"resumed at step {step}", flush=True)
+        trained_s = ck.get("trained_s", 0.0)
+        print(f"resumed at step {step} after {trained_s / 3600:.2f} h", flush=True)
     tr = data["train"]
     n = len(tr["cls"])
     if not args.export_only:
         model.train()
         t0, avg = time.time(), None
-        while step < args.steps:
-            lr = args.lr * (0.5 ** (step / max(args.steps / 4, 1)))
+
+        def progress():
+            p = step / args.steps
+            if args.time_budget_h:
+                p = max(p, trained_s / (3600 * args.time_budget_h))
+            return min(p, 1.0)
+
+        while progress() < 1.0:
+            t_step = time.time()
+            lr = args.lr * (0.5 ** (4 * progress()))
             for g in opt.param_groups:
                 g["lr"] = lr
             idx = rng.integers(0, n, args.batch)
-            batch = {k: torch.from_numpy(tr[k][idx]) for k in ("points", "cls", "center", "hbin", "hres", "size")}
-            batch["seg"] = torch.from_numpy(tr["seg"][idx].astype(np.int64))
+            batch = {k: torch.from_numpy(tr[k][idx]) for k in ("cls", "center", "hbin", "hres", "size")}
+            sub = rng.integers(0, args.cache_points, (args.batch, args.num_point))
+            batch["points"] = torch.from_numpy(np.take_along_axis(tr["points"][idx], sub[:, :, None], 1))
+            batch["seg"] = torch.from_numpy(np.take_along_axis(tr["seg"][idx], sub, 1).astype(np.int64))
             batch["cls"] = batch["cls"].long()
             batch["hbin"] = batch["hbin"].long()
             oh = torch.nn.functional.one_hot(batch["cls"], len(classes)).float()
@@ -527,13 +554,15 @@ def main():
             loss.backward()
             opt.step()
             step += 1
+            trained_s += time.time() - t_step
             avg = loss.item() if avg is None else 0.95 * avg + 0.05 * loss.item()
             if step % 20 == 0:
                 p = " ".join(f"{k}={v.item():.3f}" for k, v in parts.items())
                 print(f"step {step} loss {avg:.3f} ({p}) lr {lr:.1e} {(time.time() - t0) / 20:.2f}s/step", flush=True)
                 t0 = time.time()
-            if step % args.ckpt_every == 0 or step == args.steps:
-                torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step}, str(ckpt_path) + ".tmp")
+            if step % args.ckpt_every == 0 or progress() >= 1.0:
+                torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "trained_s": trained_s},
+                           str(ckpt_path) + ".tmp")
                 Path(str(ckpt_path) + ".tmp").replace(ckpt_path)
             if step % (args.ckpt_every * 5) == 0:
                 m = evaluate(model, data["test"], classes, torch)
