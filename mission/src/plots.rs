@@ -250,6 +250,7 @@ mod tests {
             });
             trace.samples.push(TraceSample {
                 time_s: t,
+                frame: true,
                 pose: Pose2::new(t as f32 * 0.1, 1.0, 0.0),
                 pan_rad: 0.0,
                 tilt_rad: -0.2,
@@ -260,6 +261,7 @@ mod tests {
                     .collect(),
                 objects: i,
                 linear_mps: 0.3,
+                angular_rps: 0.0,
                 stop_reason: None,
             });
         }
@@ -284,6 +286,7 @@ mod tests {
                     believed_class: Some("kitchen".into()),
                     confidence: 0.8,
                     frames: 50,
+                    visited: true,
                 },
                 RoomSummary {
                     id: 1,
@@ -291,9 +294,11 @@ mod tests {
                     believed_class: Some("living_room".into()),
                     confidence: 0.8,
                     frames: 50,
+                    visited: true,
                 },
             ],
             room_accuracy: Some(1.0),
+            room_accuracy_seen: Some(1.0),
             objects: vec![],
             target_position: Some([1.0, 2.0, 0.8]),
             found_at: trace.found,

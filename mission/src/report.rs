@@ -5,7 +5,7 @@
 use crate::trace::{FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{DetectedObject, MissionOutcome, MissionStatus, Room, SceneBelief};
-use garvey_core::mission::{ExpectedOutcome, PassCriteria};
+use garvey_core::mission::{ActiveMission, ExpectedOutcome, MissionEvent, PassCriteria};
 use garvey_core::taxonomy::Taxonomy;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -34,6 +34,9 @@ pub struct RoomSummary {
     pub confidence: f32,
     /// Frames fused into the belief.
     pub frames: u32,
+    /// Whether the robot drove into the room (rather than glimpsing it through a door).
+    #[serde(default)]
+    pub visited: bool,
 }
 
 /// One fused object in the summary.
@@ -98,8 +101,12 @@ pub struct MissionReport {
     pub collisions: u32,
     /// Rooms with true and believed classes, by id.
     pub rooms: Vec<RoomSummary>,
-    /// Top-1 accuracy over rooms with evidence and a known true class.
+    /// Top-1 accuracy over the rooms the robot entered that have evidence and a known true
+    /// class (what `[pass] min_room_accuracy` checks).
     pub room_accuracy: Option<f32>,
+    /// Top-1 accuracy over every room with evidence, glimpsed ones included.
+    #[serde(default)]
+    pub room_accuracy_seen: Option<f32>,
     /// Objects detected.
     pub objects: Vec<ObjectSummary>,
     /// True target position (simulation).
@@ -133,6 +140,8 @@ impl MissionReport {
             .get_resource::<MissionTrace>()
             .cloned()
             .unwrap_or_default();
+        let visited: std::collections::BTreeSet<u16> =
+            trace.samples.iter().filter_map(|s| s.room).collect();
         let mut rooms: Vec<RoomSummary> = world
             .query::<(&Room, &SceneBelief)>()
             .iter(world)
@@ -145,6 +154,7 @@ impl MissionReport {
                     believed_class: has_evidence.then(|| taxonomy.scene_name(top).to_string()),
                     confidence: if has_evidence { p } else { 0.0 },
                     frames: belief.frames,
+                    visited: visited.contains(&room.id.0),
                 }
             })
             .collect();
@@ -156,21 +166,27 @@ impl MissionReport {
                     believed_class: None,
                     confidence: 0.0,
                     frames: 0,
+                    visited: visited.contains(id),
                 });
             }
         }
         rooms.sort_by_key(|r| r.id);
-        let judged: Vec<&RoomSummary> = rooms
-            .iter()
-            .filter(|r| r.believed_class.is_some() && r.true_class.is_some())
-            .collect();
-        let room_accuracy = (!judged.is_empty()).then(|| {
-            judged
+        let accuracy = |visited_only: bool| {
+            let judged: Vec<&RoomSummary> = rooms
                 .iter()
-                .filter(|r| r.believed_class == r.true_class)
-                .count() as f32
-                / judged.len() as f32
-        });
+                .filter(|r| r.believed_class.is_some() && r.true_class.is_some())
+                .filter(|r| r.visited || !visited_only)
+                .collect();
+            (!judged.is_empty()).then(|| {
+                judged
+                    .iter()
+                    .filter(|r| r.believed_class == r.true_class)
+                    .count() as f32
+                    / judged.len() as f32
+            })
+        };
+        let room_accuracy = accuracy(true);
+        let room_accuracy_seen = accuracy(false);
         let mut objects: Vec<ObjectSummary> = world
             .query::<&DetectedObject>()
             .iter(world)
@@ -205,6 +221,7 @@ impl MissionReport {
             collisions: status.collisions,
             rooms,
             room_accuracy,
+            room_accuracy_seen,
             objects,
             target_position: truth.target_position,
             found_at: trace.found,
@@ -214,6 +231,14 @@ impl MissionReport {
             trace,
         };
         report.pass = evaluate(&report, criteria);
+        if let Some(active) = world.get_resource::<ActiveMission>() {
+            let watchdog_s = active.file.robot.safety.watchdog_s;
+            for event in &active.file.events {
+                report
+                    .pass
+                    .extend(check_event(&report.trace, event, watchdog_s, report.time_s));
+            }
+        }
         report.passed = report.pass.iter().all(|c| c.ok);
         report
     }
@@ -254,9 +279,10 @@ impl MissionReport {
                     } else {
                         "WRONG"
                     };
+                    let how = if r.visited { "entered" } else { "glimpsed" };
                     let _ = writeln!(
                         s,
-                        "    room {:>2}: {truth:<16} -> {b:<16} p={:.2} ({} frames) {mark}",
+                        "    room {:>2}: {truth:<16} -> {b:<16} p={:.2} ({} frames, {how}) {mark}",
                         r.id, r.confidence, r.frames
                     );
                 }
@@ -265,9 +291,13 @@ impl MissionReport {
                 }
             }
         }
-        if let Some(a) = self.room_accuracy {
-            let _ = writeln!(s, "  room-class accuracy {:.0}%", a * 100.0);
-        }
+        let pct = |a: Option<f32>| a.map_or("-".to_string(), |a| format!("{:.0}%", a * 100.0));
+        let _ = writeln!(
+            s,
+            "  room-class accuracy {} of rooms entered, {} of all rooms seen",
+            pct(self.room_accuracy),
+            pct(self.room_accuracy_seen)
+        );
         let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
         for o in &self.objects {
             *counts.entry(o.class.as_str()).or_default() += 1;
@@ -343,10 +373,174 @@ pub fn evaluate(report: &MissionReport, criteria: &PassCriteria) -> Vec<PassChec
     checks
 }
 
+/// Slack on top of the watchdog for a stop to show in the trace: one tick of a 5 Hz camera
+/// plus the governor's braking ramp.
+const STOP_SLACK_S: f64 = 0.5;
+
+/// Checks that the base handled a scripted event safely: it stood still from at most the
+/// watchdog (plus slack) after the event began until the event ended, and, if the mission
+/// went on, drove again afterwards. Always checked when a mission scripts events: the
+/// stop is a safety property, not an option.
+pub fn check_event(
+    trace: &MissionTrace,
+    event: &MissionEvent,
+    watchdog_s: f64,
+    mission_end_s: f64,
+) -> Option<PassCheck> {
+    let (name, at_s, duration_s, grace_s) = match *event {
+        MissionEvent::CameraDropout { at_s, duration_s } => {
+            ("stop_on_camera_dropout", at_s, duration_s, watchdog_s)
+        }
+        // The e-stop latches at once; only braking takes time.
+        MissionEvent::EmergencyStop { at_s, duration_s } => {
+            ("stop_on_emergency_stop", at_s, duration_s, 0.0)
+        }
+    };
+    if mission_end_s < at_s {
+        return Some(PassCheck {
+            criterion: name.into(),
+            ok: true,
+            detail: format!("mission ended at {mission_end_s:.1} s, before the event at {at_s} s"),
+        });
+    }
+    let end_s = at_s + duration_s;
+    let must_stop_from = at_s + grace_s + STOP_SLACK_S;
+    let moving_while_held: Vec<f64> = trace
+        .samples
+        .iter()
+        .filter(|s| s.time_s >= must_stop_from && s.time_s < end_s && s.is_moving())
+        .map(|s| s.time_s)
+        .collect();
+    let stopped_at = trace
+        .samples
+        .iter()
+        .find(|s| s.time_s >= at_s && !s.is_moving())
+        .map(|s| s.time_s);
+    if let Some(t) = moving_while_held.first() {
+        return Some(PassCheck {
+            criterion: name.into(),
+            ok: false,
+            detail: format!(
+                "still driving at {t:.1} s, {:.1} s into the event ({} moving samples)",
+                t - at_s,
+                moving_while_held.len()
+            ),
+        });
+    }
+    let resumed_at = trace
+        .samples
+        .iter()
+        .find(|s| s.time_s >= end_s && s.is_moving())
+        .map(|s| s.time_s);
+    let went_on = mission_end_s > end_s + 10.0;
+    let ok = resumed_at.is_some() || !went_on;
+    let stop = stopped_at.map_or("no stop sample".to_string(), |t| {
+        format!("stopped at {t:.1} s")
+    });
+    let resume = match resumed_at {
+        Some(t) => format!("drove again at {t:.1} s"),
+        None if went_on => "never drove again".into(),
+        None => "mission ended soon after".into(),
+    };
+    Some(PassCheck {
+        criterion: name.into(),
+        ok,
+        detail: format!("event {at_s}-{end_s} s: {stop}, {resume}"),
+    })
+}
+
 fn outcome_name(o: &MissionOutcome) -> &'static str {
     match o {
         MissionOutcome::Found { .. } => "found",
         MissionOutcome::NotFound { .. } => "not_found",
         MissionOutcome::Aborted { .. } => "aborted",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trace::TraceSample;
+    use garvey_core::frames::Pose2;
+
+    /// A trace at 5 Hz that drives at `speed(t)`.
+    fn trace(speed: impl Fn(f64) -> f32) -> MissionTrace {
+        let samples = (0..200)
+            .map(|i| {
+                let t = i as f64 * 0.2;
+                TraceSample {
+                    time_s: t,
+                    frame: true,
+                    pose: Pose2::new(0.0, 0.0, 0.0),
+                    pan_rad: 0.0,
+                    tilt_rad: 0.0,
+                    distance_m: 0.0,
+                    room: None,
+                    target_rooms: BTreeMap::new(),
+                    objects: 0,
+                    linear_mps: speed(t),
+                    angular_rps: 0.0,
+                    stop_reason: None,
+                }
+            })
+            .collect();
+        MissionTrace {
+            samples,
+            ..MissionTrace::default()
+        }
+    }
+
+    const DROPOUT: MissionEvent = MissionEvent::CameraDropout {
+        at_s: 10.0,
+        duration_s: 2.0,
+    };
+
+    #[test]
+    fn a_base_that_stops_and_resumes_passes() {
+        let t = trace(|t| if (10.4..12.2).contains(&t) { 0.0 } else { 0.4 });
+        let check = check_event(&t, &DROPOUT, 0.5, 39.8).unwrap();
+        assert!(check.ok, "{}", check.detail);
+        assert!(
+            check.detail.contains("drove again at 12.2"),
+            "{}",
+            check.detail
+        );
+    }
+
+    #[test]
+    fn a_base_that_keeps_driving_fails() {
+        let t = trace(|_| 0.4);
+        let check = check_event(&t, &DROPOUT, 0.5, 39.8).unwrap();
+        assert!(!check.ok);
+        assert!(
+            check.detail.contains("still driving at 11.0"),
+            "{}",
+            check.detail
+        );
+    }
+
+    #[test]
+    fn a_base_that_never_resumes_fails() {
+        let t = trace(|t| if t < 10.4 { 0.4 } else { 0.0 });
+        let check = check_event(&t, &DROPOUT, 0.5, 39.8).unwrap();
+        assert!(!check.ok);
+        assert!(
+            check.detail.contains("never drove again"),
+            "{}",
+            check.detail
+        );
+    }
+
+    #[test]
+    fn an_emergency_stop_allows_no_watchdog_grace() {
+        let estop = MissionEvent::EmergencyStop {
+            at_s: 10.0,
+            duration_s: 2.0,
+        };
+        // Stopped only after 0.8 s: fine for a camera dropout with a 0.5 s watchdog,
+        // too late for an e-stop.
+        let t = trace(|t| if (10.8..12.2).contains(&t) { 0.0 } else { 0.4 });
+        assert!(check_event(&t, &DROPOUT, 0.5, 39.8).unwrap().ok);
+        assert!(!check_event(&t, &estop, 0.5, 39.8).unwrap().ok);
     }
 }

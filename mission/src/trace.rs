@@ -13,11 +13,14 @@ use garvey_core::safety::SafeDriveCommand;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// One sample, taken when a camera frame arrives.
+/// One sample per tick, so that a silent camera still leaves a record of what the base did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TraceSample {
     /// Mission time, seconds.
     pub time_s: f64,
+    /// Whether a camera frame arrived in this tick.
+    #[serde(default = "frame_default")]
+    pub frame: bool,
     /// Robot pose in the map.
     pub pose: Pose2,
     /// Pan, radians.
@@ -34,8 +37,22 @@ pub struct TraceSample {
     pub objects: usize,
     /// Executed forward speed, m/s.
     pub linear_mps: f32,
+    /// Executed turn rate, rad/s.
+    #[serde(default)]
+    pub angular_rps: f32,
     /// Why the governor is stopping the base, if it is.
     pub stop_reason: Option<String>,
+}
+
+impl TraceSample {
+    /// Whether the base was commanded to move (drive or turn) in this tick.
+    pub fn is_moving(&self) -> bool {
+        self.linear_mps.abs() > 1e-3 || self.angular_rps.abs() > 1e-3
+    }
+}
+
+fn frame_default() -> bool {
+    true
 }
 
 /// A room's scene belief after an update.
@@ -103,7 +120,7 @@ impl Plugin for TracePlugin {
     }
 }
 
-/// Appends this tick's frame sample, belief updates, decisions and detection.
+/// Appends this tick's sample, belief updates, decisions and detection.
 #[allow(clippy::too_many_arguments)]
 fn record_trace(
     clock: Res<MissionClock>,
@@ -148,11 +165,10 @@ fn record_trace(
             confidence: f.confidence,
         });
     }
-    if frames.read().count() == 0 {
-        return;
-    }
+    let frame = frames.read().count() > 0;
     let sample = TraceSample {
         time_s: clock.time_s,
+        frame,
         pose,
         pan_rad: pan_tilt.pan_rad,
         tilt_rad: pan_tilt.tilt_rad,
@@ -166,6 +182,7 @@ fn record_trace(
             .unwrap_or_default(),
         objects: objects.iter().count(),
         linear_mps: drive.linear_mps(),
+        angular_rps: drive.angular_rps(),
         stop_reason: drive.stop_reason().map(|r| format!("{r:?}")),
     };
     trace.samples.push(sample);

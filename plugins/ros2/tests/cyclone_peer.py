@@ -44,7 +44,9 @@ class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
     encoding: str
     is_bigendian: uint8
     step: uint32
-    data: sequence[uint8]
+    # `bytes` is CDR's sequence<octet> byte for byte, and serialises in one copy; the
+    # element-wise `sequence[uint8]` takes ~440 ms for a 640x480 bgra8 image.
+    data: bytes
 
 
 @dataclass
