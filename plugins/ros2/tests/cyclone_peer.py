@@ -36,6 +36,29 @@ class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
     frame_id: str
 
 
+def _serialize_bytes_in_one_copy():
+    """cyclonedds packs a `sequence[uint8]` element by element (~440 ms for one 640x480
+    bgra8 image); a `bytes` value is the same CDR written in one copy (~6 ms). Declaring the
+    field as `bytes` instead breaks the XTypes type object, so patch the writer."""
+    from cyclonedds.idl import _machinery
+
+    machine = _machinery.PlainCdrV2SequenceOfPrimitiveMachine
+    generic = machine.serialize
+
+    def serialize(self, buffer, value, *args, **kwargs):
+        if self.code == "B" and isinstance(value, (bytes, bytearray)):
+            buffer.align(4)
+            buffer.write("I", 4, len(value))
+            buffer.write_bytes(value)
+            return
+        generic(self, buffer, value, *args, **kwargs)
+
+    machine.serialize = serialize
+
+
+_serialize_bytes_in_one_copy()
+
+
 @dataclass
 class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
     header: Header
@@ -44,9 +67,7 @@ class Image(IdlStruct, typename="sensor_msgs::msg::dds_::Image_"):
     encoding: str
     is_bigendian: uint8
     step: uint32
-    # `bytes` is CDR's sequence<octet> byte for byte, and serialises in one copy; the
-    # element-wise `sequence[uint8]` takes ~440 ms for a 640x480 bgra8 image.
-    data: bytes
+    data: sequence[uint8]
 
 
 @dataclass
