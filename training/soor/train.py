@@ -28,10 +28,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 
+import numpy as np  # noqa: E402
+
 import soor_encoding as enc  # noqa: E402
+import pair_table as pt  # noqa: E402
 import data as ds  # noqa: E402
 
-ALL_MODELS = ["soor3d_pairs", "soor3d_words", "cooccurrence", "soor2d", "bag"]
+ALL_MODELS = ["soor3d_pairs", "cooccurrence", "bag", "soor2d", "soor3d_words"]
 
 
 def log(msg):
@@ -79,49 +82,100 @@ def distance_quantiles(scenes, key, qs, max_pairs=enc.MAX_PAIRS, sample=3000, se
 
 # ---------------------------------------------------------------- encoding
 
-def encode_split(scenes, key, config, restriction, n_obj):
-    width = 6 if restriction == "full" else 2
+def table_split(scenes, key, config, restriction, n_obj):
+    """[(pair table [n, n, width] int16, label, object classes)] of the scenes with objects."""
     out = []
     for s in scenes:
         objs = s[key]
         if not objs:
             continue
-        pairs = enc.encode_scene(objs, config)
-        out.append((enc.ids(pairs, n_obj, restriction), s["label"], objs))
-    return out, width
-
-
-def rebalance(encoded, config, restriction, n_obj, n_classes, min_per_class, seed):
-    """Copies of under-represented classes with permuted pair order (SOOR.md)."""
-    rng = random.Random(seed)
-    by_class = {c: [e for e in encoded if e[1] == c] for c in range(n_classes)}
-    extra = []
-    for c, items in by_class.items():
-        if not items:
-            continue
-        need = min_per_class - len(items)
-        k = 0
-        while need > 0:
-            ids, label, objs = items[k % len(items)]
-            order = enc.pair_order(objs, config.get("max_pairs", enc.MAX_PAIRS))
-            rng.shuffle(order)
-            pairs = enc.encode_scene(objs, config, order=order)
-            extra.append((enc.ids(pairs, n_obj, restriction), label, objs))
-            need -= 1
-            k += 1
-    return encoded + extra
-
-
-def counts_split(scenes, n_obj):
-    out = []
-    for s in scenes:
-        if not s["objects"]:
-            continue
-        v = [0.0] * n_obj
-        for o in s["objects"]:
-            v[o[0]] += 1.0
-        out.append((v, s["label"]))
+        t = pt.pair_table(objs, config, n_obj, restriction)
+        out.append((t, s["label"], [objs[k][0] for k in enc.object_order(objs)]))
     return out
+
+
+def check_tables(scenes, key, tables, config, restriction, n_obj, count=300):
+    """The vectorised encoder must give the reference encoder's ids (soor_encoding.py)."""
+    with_objs = [s for s in scenes if s[key]]
+    for s, (t, _, _) in list(zip(with_objs, tables))[:count]:
+        want = enc.ids(enc.encode_scene(s[key], config), n_obj, restriction)
+        got = pt.sequence(t, None, config.get("max_pairs", enc.MAX_PAIRS)).reshape(-1).tolist()
+        if got != want:
+            raise RuntimeError("pair_table.py disagrees with soor_encoding.py on scene %s" % s["id"])
+
+
+def partial_view(n, partial, rng):
+    """Positions (object order) seen in one augmented view: with probability `partial`,
+    a uniformly random subset of 1..n-1 objects (a room seen through a doorway, part of a
+    room in view), else all of them (None)."""
+    if n > 1 and rng.random() < partial:
+        k = int(rng.integers(1, n))
+        return np.sort(rng.choice(n, size=k, replace=False))
+    return None
+
+
+def epoch_items(tables, n_classes, min_per_class, partial, max_pairs, seed, epoch):
+    """One epoch of training sequences: every scene once (a partial view with probability
+    `partial`), plus copies of classes with fewer than `min_per_class` scenes whose pair
+    order is a random permutation (SOOR.md re-balancing), until each has that many."""
+    rng = np.random.default_rng([seed, epoch])
+    items = [(pt.sequence(t, partial_view(t.shape[0], partial, rng), max_pairs), y) for t, y, _ in tables]
+    by_class = {}
+    for k, (_, y, _) in enumerate(tables):
+        by_class.setdefault(y, []).append(k)
+    for y, ks in sorted(by_class.items()):
+        for m in range(max(0, min_per_class - len(ks))):
+            t = tables[ks[m % len(ks)]][0]
+            seq = pt.sequence(t, partial_view(t.shape[0], partial, rng), max_pairs)
+            items.append((seq[rng.permutation(len(seq))], y))
+    return items
+
+
+def eval_items(tables, max_pairs, drop=0.0, seed=12345):
+    """Deterministic sequences (no permutation); `drop` > 0 removes each object with that
+    probability (at least one stays), a fixed partial-view test."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for t, y, _ in tables:
+        kept = None
+        if drop > 0.0:
+            keep = rng.random(t.shape[0]) >= drop
+            if not keep.any():
+                keep[int(rng.integers(t.shape[0]))] = True
+            kept = np.nonzero(keep)[0]
+        out.append((pt.sequence(t, kept, max_pairs), y))
+    return out
+
+
+def counts_items(tables, n_obj, n_classes, min_per_class, partial, seed, epoch, drop=0.0):
+    """Bag-of-objects vectors, with the same partial views and class re-balancing."""
+    rng = np.random.default_rng(12345 if epoch is None else [seed, epoch])
+
+    def vec(classes, kept):
+        v = np.zeros(n_obj, dtype=np.float32)
+        for c in (classes if kept is None else [classes[k] for k in kept]):
+            v[c] += 1.0
+        return v
+    if epoch is None:  # evaluation
+        items = []
+        for _, y, cl in tables:
+            kept = None
+            if drop > 0.0:
+                keep = rng.random(len(cl)) >= drop
+                if not keep.any():
+                    keep[int(rng.integers(len(cl)))] = True
+                kept = np.nonzero(keep)[0]
+            items.append((vec(cl, kept), y))
+        return items
+    items = [(vec(cl, partial_view(len(cl), partial, rng)), y) for _, y, cl in tables]
+    by_class = {}
+    for k, (_, y, _) in enumerate(tables):
+        by_class.setdefault(y, []).append(k)
+    for y, ks in sorted(by_class.items()):
+        for m in range(max(0, min_per_class - len(ks))):
+            cl = tables[ks[m % len(ks)]][2]
+            items.append((vec(cl, partial_view(len(cl), partial, rng)), y))
+    return items
 
 
 # ---------------------------------------------------------------- models
@@ -162,6 +216,8 @@ def build_models(torch):
 
 
 def batches_seq(torch, items, width, layout, batch, shuffle, rng):
+    """Batches of (item indices, tokens, lengths, labels); items are ([pairs, width] ids,
+    label). Right padding with 0; lengths count pairs (pairs layout) or words (words)."""
     order = list(range(len(items)))
     if shuffle:
         rng.shuffle(order)
@@ -174,17 +230,18 @@ def batches_seq(torch, items, width, layout, batch, shuffle, rng):
         order.sort(key=lambda k: len(items[k][0]))
         groups = [order[i:i + batch] for i in range(0, len(order), batch)]
     for g in groups:
-        steps = max(len(items[k][0]) // width for k in g)
-        t = torch.zeros((len(g), steps * width), dtype=torch.long)
-        lens = torch.zeros(len(g), dtype=torch.long)
+        steps = max(len(items[k][0]) for k in g)
+        t = np.zeros((len(g), steps, width), dtype=np.int64)
+        lens = np.zeros(len(g), dtype=np.int64)
         for r, k in enumerate(g):
-            ids = items[k][0]
-            t[r, :len(ids)] = torch.tensor(ids, dtype=torch.long)
-            lens[r] = len(ids) // width if layout == "pairs" else len(ids)
-        if layout == "pairs":
-            t = t.view(len(g), steps, width)
+            seq = items[k][0]
+            t[r, :len(seq)] = seq
+            lens[r] = len(seq) if layout == "pairs" else len(seq) * width
+        t = torch.from_numpy(t)
+        if layout != "pairs":
+            t = t.view(len(g), steps * width)
         y = torch.tensor([items[k][1] for k in g], dtype=torch.long)
-        yield g, t, lens, y
+        yield g, t, torch.from_numpy(lens), y
 
 
 def batches_bag(torch, items, batch, shuffle, rng):
@@ -193,7 +250,7 @@ def batches_bag(torch, items, batch, shuffle, rng):
         rng.shuffle(order)
     for i in range(0, len(order), batch):
         g = order[i:i + batch]
-        x = torch.tensor([items[k][0] for k in g], dtype=torch.float32)
+        x = torch.from_numpy(np.stack([items[k][0] for k in g]))
         y = torch.tensor([items[k][1] for k in g], dtype=torch.long)
         yield g, x, None, y
 
@@ -244,15 +301,19 @@ def metrics(torch, p, y, scene_names):
 def train_model(torch, name, model, make_train, make_val, args, work):
     ckpt = os.path.join(work, name + ".pt")
     opt = torch.optim.Adam(model.parameters(), lr=args.lr, weight_decay=1e-5 if name != "bag" else 1e-4)
-    state = {"epoch": 0, "best": -1.0, "best_state": None, "bad": 0}
+    state = {"epoch": 0, "best": -1.0, "best_state": None, "bad": 0, "seconds": 0.0}
     if os.path.exists(ckpt) and not args.restart:
         saved = torch.load(ckpt, weights_only=False)
         model.load_state_dict(saved["model"])
         opt.load_state_dict(saved["opt"])
         state = saved["state"]
+        state.setdefault("seconds", 0.0)
         log("%s: resumed at epoch %d (best val top-1 %.4f)" % (name, state["epoch"], state["best"]))
     loss_fn = torch.nn.CrossEntropyLoss()
     while state["epoch"] < args.epochs and state["bad"] < args.patience:
+        if args.max_minutes and state["seconds"] > 60.0 * args.max_minutes:
+            log("%s: time budget of %s min spent after %d epochs" % (name, args.max_minutes, state["epoch"]))
+            break
         model.train()
         t0, total, nb = time.time(), 0.0, 0
         for _, x, lens, y in make_train(state["epoch"]):
@@ -266,11 +327,16 @@ def train_model(torch, name, model, make_train, make_val, args, work):
             nb += 1
         v1, v2, v3, _, _ = evaluate(torch, model, make_val, None)
         state["epoch"] += 1
+        state["seconds"] += time.time() - t0
         if v1 > state["best"]:
             state["best"], state["bad"] = v1, 0
             state["best_state"] = {k: v.clone() for k, v in model.state_dict().items()}
         else:
+            # No progress: halve the learning rate before the next try (early stopping
+            # ends the run after --patience such epochs in a row).
             state["bad"] += 1
+            for group in opt.param_groups:
+                group["lr"] *= 0.5
         log("%s: epoch %d loss %.4f val top1 %.4f top3 %.4f (%.0f s)" % (name, state["epoch"], total / max(nb, 1), v1, v3, time.time() - t0))
         torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "state": state}, ckpt)
     if state["best_state"] is not None:
@@ -363,14 +429,19 @@ def main():
     ap.add_argument("--sim-seed", type=int, default=0)
     ap.add_argument("--models", default=",".join(ALL_MODELS), help="comma list of " + ", ".join(ALL_MODELS))
     ap.add_argument("--out", default=os.path.join(ROOT, "assets", "models"))
-    ap.add_argument("--work", default=os.path.join(HERE, "checkpoints"))
+    ap.add_argument("--work", help="checkpoints, logs and results (default training/soor/checkpoints/<data folder name>)")
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--patience", type=int, default=4)
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--lr", type=float, default=2e-3)
-    ap.add_argument("--hidden", type=int, default=128)
+    ap.add_argument("--hidden", type=int, default=64, help="GRU hidden size (64 keeps a 200-pair scene under 2 ms on one core)")
     ap.add_argument("--min-per-class", type=int, default=1000)
-    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--threads", type=int, default=1, help="torch threads")
+    ap.add_argument("--partial", type=float, default=0.5,
+                    help="probability that a training scene is shown as a partial view (a random 1..n-1 of its objects) in an epoch")
+    ap.add_argument("--test-drop", type=float, default=0.5,
+                    help="the partial-view test metric drops each test object with this probability")
+    ap.add_argument("--max-minutes", type=float, default=35.0, help="training time budget per model (0 = none)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--limit", type=int, default=0, help="frames per split (0 = all), for smoke tests")
     ap.add_argument("--tune-distances", action="store_true", help="pick distance thresholds on validation among quantiles 0.33/0.5/0.67 (three short trainings)")
@@ -378,6 +449,10 @@ def main():
     ap.add_argument("--restart", action="store_true", help="ignore checkpoints")
     args = ap.parse_args()
 
+    if args.sim_scenes:
+        args.data = os.path.join(ROOT, "data", "soor-sim-%d" % args.sim_scenes)
+    if not args.work:
+        args.work = os.path.join(HERE, "checkpoints", os.path.basename(os.path.normpath(args.data)))
     os.makedirs(args.work, exist_ok=True)
     os.makedirs(args.out, exist_ok=True)
     LOG_PATH = os.path.join(args.work, "train.log")
@@ -387,7 +462,6 @@ def main():
 
     command = " ".join(["python", "training/soor/train.py"] + sys.argv[1:])
     if args.sim_scenes:
-        args.data = os.path.join(ROOT, "data", "soor-sim-%d" % args.sim_scenes)
         simulate(args.sim_scenes, args.data, args.sim_seed)
     object_names, scene_names = ds.load_taxonomy(ROOT)
     n_obj, n_cls = len(object_names), len(scene_names)
@@ -418,26 +492,34 @@ def main():
         if m not in ALL_MODELS:
             raise SystemExit("unknown model %s (have %s)" % (m, ", ".join(ALL_MODELS)))
     results = {}
+    rpath = os.path.join(args.work, "results.json")
+    if os.path.exists(rpath) and not args.restart:
+        with open(rpath) as f:
+            results = json.load(f)
+    augmentation = {"partial_views": args.partial, "rebalance": "copies with permuted pair order up to %d per class" % args.min_per_class}
     for name in wanted:
         rng = random.Random(args.seed)
         torch.manual_seed(args.seed)
         if name == "bag":
-            tr = counts_split(splits["train"], n_obj)
-            va = counts_split(splits["val"], n_obj)
-            te = counts_split(splits["test"], n_obj)
+            tr, va, te = ([(None, s["label"], [o[0] for o in s["objects"]]) for s in splits[k] if s["objects"]] for k in ("train", "val", "test"))
             model = Bag(n_obj, n_cls)
-            mk = lambda items, shuffle: (lambda *_: batches_bag(torch, items, args.batch, shuffle, rng))  # noqa: E731
-            state = train_model(torch, name, model, mk(tr, True), mk(va, False), args, args.work)
-            _, _, _, p, y = evaluate(torch, model, mk(te, False), n_cls)
+            train_b = lambda epoch: batches_bag(torch, counts_items(tr, n_obj, n_cls, args.min_per_class, args.partial, args.seed, epoch), args.batch, True, rng)  # noqa: E731
+            evals = {k: counts_items(v, n_obj, n_cls, 0, 0.0, args.seed, None) for k, v in (("val", va), ("test", te))}
+            evals["test_partial"] = counts_items(te, n_obj, n_cls, 0, 0.0, args.seed, None, drop=args.test_drop)
+            state = train_model(torch, name, model, train_b, lambda *_: batches_bag(torch, evals["val"], args.batch, False, rng), args, args.work)
+            _, _, _, p, y = evaluate(torch, model, lambda *_: batches_bag(torch, evals["test"], args.batch, False, rng), n_cls)
             met = metrics(torch, p, y, scene_names)
+            _, _, _, p, y = evaluate(torch, model, lambda *_: batches_bag(torch, evals["test_partial"], args.batch, False, rng), n_cls)
+            met["partial"] = metrics(torch, p, y, scene_names)
             onnx_path = os.path.join(args.out, "scene_bag_of_objects.onnx")
-            export_onnx(torch, model, onnx_path, (torch.tensor([tr[0][0], tr[1][0]], dtype=torch.float32),), ["counts"], {"counts": {0: "batch"}, "logits": {0: "batch"}})
+            export_onnx(torch, model, onnx_path, (torch.from_numpy(np.stack([evals["test"][0][0], evals["test"][1][0]])),), ["counts"], {"counts": {0: "batch"}, "logits": {0: "batch"}})
             write_sidecar(onnx_path.replace(".onnx", ".toml"), "scene-bag-of-objects", "bag_of_objects",
                           "Bag of objects: per-class object counts -> multinomial logistic regression.",
                           [("counts", "float32", ["batch", n_obj])], [("logits", "float32", ["batch", n_cls])],
                           scene_names, None, {"object_classes": object_names},
-                          {"description": description, "command": command, "epochs": state["epoch"], "val_top1": round(state["best"], 4)},
-                          flat_metrics(met))
+                          {"description": description, "command": command, "epochs": state["epoch"], "val_top1": round(state["best"], 4),
+                           "train_seconds": round(state["seconds"]), **augmentation},
+                          flat_metrics(met, args.test_drop))
             results[name] = met
             log("%s test: %s" % (name, json.dumps(met)))
             continue
@@ -452,34 +534,42 @@ def main():
             best = None
             for q, cand in zip([0.33, 0.5, 0.67], cands):
                 cfg = dict(size_m3=size, max_pairs=enc.MAX_PAIRS, **cand)
-                tr, w = encode_split(splits["train"], key, cfg, restriction, n_obj)
-                va, _ = encode_split(splits["val"], key, cfg, restriction, n_obj)
+                tr = table_split(splits["train"], key, cfg, restriction, n_obj)
+                va = eval_items(table_split(splits["val"], key, cfg, restriction, n_obj), enc.MAX_PAIRS)
+                w = tr[0][0].shape[2]
                 m = SoorGru(enc.vocab_size(n_obj), n_cls, layout, w, hidden=args.hidden)
                 sub = argparse.Namespace(**vars(args))
-                sub.epochs, sub.patience, sub.restart = 2, 99, True
+                sub.epochs, sub.patience, sub.restart, sub.max_minutes = 2, 99, True, 0
                 st = train_model(torch, "%s_tune_q%.2f" % (name, q), m,
-                                 lambda *_: batches_seq(torch, tr, w, layout, args.batch, True, rng),
+                                 lambda epoch: batches_seq(torch, epoch_items(tr, n_cls, args.min_per_class, args.partial, enc.MAX_PAIRS, args.seed, epoch), w, layout, args.batch, True, rng),
                                  lambda *_: batches_seq(torch, va, w, layout, args.batch, False, rng), sub, args.work)
                 log("%s: distance quantile %.2f %s -> val top1 %.4f" % (name, q, cand, st["best"]))
                 if best is None or st["best"] > best[0]:
                     best = (st["best"], cand)
             dist = best[1]
         cfg = dict(size_m3=size, max_pairs=enc.MAX_PAIRS, **dist)
-        tr, width = encode_split(splits["train"], key, cfg, restriction, n_obj)
-        tr = rebalance(tr, cfg, restriction, n_obj, n_cls, args.min_per_class, args.seed)
-        va, _ = encode_split(splits["val"], key, cfg, restriction, n_obj)
-        te, _ = encode_split(splits["test"], key, cfg, restriction, n_obj)
-        counts = [sum(1 for e in tr if e[1] == c) for c in range(n_cls)]
-        counts = [c for c in counts if c > 0]
-        log("%s: %d training sequences after re-balancing (min per class present %d), thresholds %s" % (name, len(tr), min(counts), cfg))
+        t0 = time.time()
+        tr = table_split(splits["train"], key, cfg, restriction, n_obj)
+        check_tables(splits["train"], key, tr, cfg, restriction, n_obj)
+        te_tables = table_split(splits["test"], key, cfg, restriction, n_obj)
+        va = eval_items(table_split(splits["val"], key, cfg, restriction, n_obj), enc.MAX_PAIRS)
+        te = eval_items(te_tables, enc.MAX_PAIRS)
+        te_partial = eval_items(te_tables, enc.MAX_PAIRS, drop=args.test_drop)
+        width = tr[0][0].shape[2]
+        per_class = [sum(1 for e in tr if e[1] == c) for c in range(n_cls)]
+        min_after = min(max(c, args.min_per_class) for c in per_class if c > 0)
+        log("%s: %d training scenes (fewest per class %d, re-balanced to >= %d), encoded in %.0f s, thresholds %s" % (
+            name, len(tr), min(c for c in per_class if c > 0), min_after, time.time() - t0, cfg))
         model = SoorGru(enc.vocab_size(n_obj), n_cls, layout, width, hidden=args.hidden)
         state = train_model(torch, name, model,
-                            lambda *_: batches_seq(torch, tr, width, layout, args.batch, True, rng),
+                            lambda epoch: batches_seq(torch, epoch_items(tr, n_cls, args.min_per_class, args.partial, enc.MAX_PAIRS, args.seed, epoch), width, layout, args.batch, True, rng),
                             lambda *_: batches_seq(torch, va, width, layout, args.batch, False, rng), args, args.work)
         t0 = time.time()
         _, _, _, p, y = evaluate(torch, model, lambda *_: batches_seq(torch, te, width, layout, args.batch, False, rng), n_cls)
         met = metrics(torch, p, y, scene_names)
         met["torch_eval_s"] = round(time.time() - t0, 2)
+        _, _, _, p, y = evaluate(torch, model, lambda *_: batches_seq(torch, te_partial, width, layout, args.batch, False, rng), n_cls)
+        met["partial"] = metrics(torch, p, y, scene_names)
         file = {"soor3d_pairs": "soor_gru_pairs", "soor3d_words": "soor_gru_words", "cooccurrence": "soor_cooccurrence", "soor2d": "soor2d_gru"}[name]
         onnx_path = os.path.join(args.out, file + ".onnx")
         _, t, lens, _ = next(batches_seq(torch, te[:2], width, layout, 2, False, rng))
@@ -502,22 +592,29 @@ def main():
                        "space": "soor2d" if name == "soor2d" else "soor3d", "max_pairs": enc.MAX_PAIRS,
                        "vocab_size": enc.vocab_size(n_obj), "embedding": 32, "hidden": args.hidden, "object_classes": object_names},
                       {"description": description, "command": command, "epochs": state["epoch"], "val_top1": round(state["best"], 4),
-                       "train_sequences": len(tr), "min_per_class_after_rebalancing": min(counts),
+                       "train_seconds": round(state["seconds"]), "train_scenes": len(tr), "min_per_class_after_rebalancing": min_after,
+                       **augmentation,
                        "size_thresholds": "class-mean volumes of the training split, quartile boundaries (SOOR.md)",
                        "distance_thresholds": "quantiles of training-pair distances" + (", tuned on validation" if args.tune_distances else " (median)")},
-                      flat_metrics(met))
+                      flat_metrics(met, args.test_drop))
         results[name] = met
         log("%s test: %s" % (name, json.dumps(met)))
+        with open(rpath, "w") as f:
+            json.dump(results, f, indent=2)
     with open(os.path.join(args.work, "results.json"), "w") as f:
         json.dump(results, f, indent=2)
     log("done: %s" % {k: (v["top1"], v["top3"]) for k, v in results.items()})
 
 
-def flat_metrics(met):
+def flat_metrics(met, drop):
     out = {"split": "test", "n": met["n"], "top1": met["top1"], "top2": met["top2"], "top3": met["top3"]}
     for g, v in met["groups"].items():
         out["%s_top1" % g] = v["top1"]
         out["%s_top3" % g] = v["top3"]
+    if "partial" in met:
+        out["partial_views_drop"] = drop
+        out["partial_top1"] = met["partial"]["top1"]
+        out["partial_top3"] = met["partial"]["top3"]
     out["per_class_top1"] = met["per_class"]
     return out
 
