@@ -3,28 +3,14 @@
 //! from `plugins/record/tests/python-env.sh`; without pip the test skips loudly.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn python() -> Option<PathBuf> {
-    let out = Command::new("bash")
-        .arg(root().join("plugins/record/tests/python-env.sh"))
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("bash runs");
-    match out.status.code() {
-        Some(0) => Some(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())),
-        Some(3) => {
-            eprintln!(
-                "\n\n*** SKIPPED: pip cannot reach the package index, so the replay interop test did not run ***\n"
-            );
-            None
-        }
-        _ => panic!("python-env.sh failed: {out:?}"),
-    }
+    garvey_record::interop::python_or_skip("the replay interop test")
 }
 
 fn replay_json(bag: &Path, extra: &[&str]) -> serde_json::Value {

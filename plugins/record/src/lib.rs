@@ -5,10 +5,12 @@
 //! - [`image`], [`pairing`]: ROS images to garvey frames, with checks; RGB/depth pairing.
 //! - [`writer`], [`reader`]: the MCAP writer (ROS 2 profile) and a reader that survives
 //!   files cut off mid-write.
+//! - [`interop`]: the pinned Python environment of the interop tests.
 
 pub mod cdr;
 pub mod error;
 pub mod image;
+pub mod interop;
 pub mod msg_defs;
 pub mod msgs;
 pub mod pairing;

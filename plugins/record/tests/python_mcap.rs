@@ -9,28 +9,14 @@ use garvey_record::RecordPlugin;
 use garvey_record::reader::ReadEnd;
 use garvey_record::replay::{BagTopics, read_bag};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 fn here() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests")
 }
 
 fn python() -> Option<PathBuf> {
-    let out = Command::new("bash")
-        .arg(here().join("python-env.sh"))
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("bash runs");
-    match out.status.code() {
-        Some(0) => Some(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())),
-        Some(3) => {
-            eprintln!(
-                "\n\n*** SKIPPED: pip cannot reach the package index, so the Python MCAP interop test did not run ***\n"
-            );
-            None
-        }
-        _ => panic!("python-env.sh failed: {out:?}"),
-    }
+    garvey_record::interop::python_or_skip("the Python MCAP interop test")
 }
 
 fn run_py(py: &Path, script: &str, args: &[&str]) -> String {

@@ -23,12 +23,8 @@ fn main() {
     let arg = |i: usize, d: f64| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
     let (seconds, width, height, rate) = (arg(0, 20.0), arg(1, 640.0), arg(2, 480.0), arg(3, 15.0));
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let env = Command::new("bash")
-        .arg(root.join("plugins/record/tests/python-env.sh"))
-        .output()
-        .expect("bash");
-    assert!(env.status.success(), "python-env.sh: {env:?}");
-    let py = String::from_utf8_lossy(&env.stdout).trim().to_string();
+    let py = garvey_record::interop::python_or_skip("the loopback benchmark")
+        .expect("the benchmark needs the interop Python (pip could not reach the index)");
     let domain = 150 + (std::process::id() % 50) as u16;
     let config = Ros2Config {
         domain_id: domain,

@@ -19,23 +19,8 @@ fn repo_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// The interop Python, or None (after a loud message) when pip is unreachable.
 fn python() -> Option<PathBuf> {
-    let out = Command::new("bash")
-        .arg(repo_root().join("plugins/record/tests/python-env.sh"))
-        .stderr(Stdio::inherit())
-        .output()
-        .expect("bash runs");
-    match out.status.code() {
-        Some(0) => Some(PathBuf::from(String::from_utf8_lossy(&out.stdout).trim())),
-        Some(3) => {
-            eprintln!(
-                "\n\n*** SKIPPED: pip cannot reach the package index, so the Cyclone DDS interop test did not run ***\n"
-            );
-            None
-        }
-        _ => panic!("python-env.sh failed: {out:?}"),
-    }
+    garvey_record::interop::python_or_skip("the Cyclone DDS interop test")
 }
 
 const CYCLONE_LOOPBACK: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address="127.0.0.1"/></Peers><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>"#;
