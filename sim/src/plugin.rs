@@ -11,7 +11,7 @@
 //! active and releases it afterwards.
 
 use crate::camera::{RayScene, RenderSettings};
-use crate::generate::{BuildingSpec, generate};
+use crate::generate::{BuildingSpec, TargetScene, generate};
 use crate::ground_truth::{FrameTruth, TruthSettings, frame_truth_with};
 use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
 use crate::world::SimWorld;
@@ -139,25 +139,32 @@ pub fn world_for_mission(
     taxonomy: &Taxonomy,
 ) -> Result<SimWorld, CoreError> {
     let w = &mission.file.world;
-    // Parsed and validated by core, not yet honoured by the generator: say so rather than
-    // let a scenario silently build something other than what it describes.
-    if w.target_scene.is_some() || !w.closed_scenes.is_empty() || w.clutter != 1.0 {
-        tracing::warn!(
-            "{}: world.target_scene, world.closed_scenes and world.clutter are not implemented by the \
-             generator yet and are ignored",
-            mission.origin
-        );
-    }
+    let scene = |s: &String| taxonomy.scene_id(s);
     let scenes = w
         .scenes
         .iter()
-        .map(|s| taxonomy.scene_id(s.get_ref()))
+        .map(|s| scene(s.get_ref()))
         .collect::<Result<Vec<_>, _>>()?;
+    let closed_scenes = w
+        .closed_scenes
+        .iter()
+        .map(|s| scene(s.get_ref()))
+        .collect::<Result<Vec<_>, _>>()?;
+    let target_scene = match &w.target_scene {
+        Some(s) => Some(TargetScene {
+            target: taxonomy.object_id(mission.file.target.class.get_ref())?,
+            scene: scene(s.get_ref())?,
+        }),
+        None => None,
+    };
     let spec = BuildingSpec {
         kind: w.building,
         seed: mission.seed,
         rooms: w.rooms,
         scenes,
+        target_scene,
+        closed_scenes,
+        clutter: w.clutter,
     };
     generate(&spec, taxonomy).map_err(|e| CoreError::Plugin {
         plugin: SimPlugin::NAME.into(),
@@ -518,6 +525,45 @@ time_s = 60
         assert_eq!((frame.intrinsics.width, frame.intrinsics.height), (96, 72));
         let robot = app.world.resource::<SimRobot>().0;
         assert_eq!(app.world.get::<RobotPose>(robot).unwrap().0, start);
+    }
+
+    /// The scenario files' world options reach the generator.
+    #[test]
+    fn scenario_world_options_shape_the_building() {
+        let t = Taxonomy::embedded();
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let load = |name: &str| {
+            let m = garvey_core::mission::Mission::load(&dir.join(name)).unwrap();
+            let seed = m.file.mission.seed;
+            ActiveMission {
+                file: m.file,
+                seed,
+                origin: name.into(),
+            }
+        };
+        let scene_of = |w: &SimWorld, class: &str| {
+            let id = t.object_id(class).unwrap();
+            let o = w.objects.iter().find(|o| o.class == id).unwrap();
+            (
+                o.room,
+                t.scene_name(w.rooms[o.room.0 as usize].scene).to_string(),
+            )
+        };
+        // The wallet lies in the bathroom, whose doors are shut.
+        let w = world_for_mission(&load("unreachable_target.toml"), &t).unwrap();
+        let (room, scene) = scene_of(&w, "wallet");
+        assert_eq!(scene, "bathroom");
+        assert!(w.doorways.iter().all(|d| d.a != room && d.b != room));
+        // The glasses lie in the classroom.
+        let w = world_for_mission(&load("layout_ambiguous.toml"), &t).unwrap();
+        assert_eq!(scene_of(&w, "glasses").1, "classroom");
+        // A cluttered kitchen has more small things than the same world at clutter 1.
+        let m = load("cluttered_kitchen.toml");
+        let busy = world_for_mission(&m, &t).unwrap();
+        let mut plain = m.clone();
+        plain.file.world.clutter = 1.0;
+        let plain = world_for_mission(&plain, &t).unwrap();
+        assert!(busy.objects.len() > plain.objects.len() + 5);
     }
 
     #[test]

@@ -37,6 +37,13 @@ pub struct MapArgs {
     /// Scene classes the building must contain, comma separated (e.g. `kitchen,library`).
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
+    /// Scene classes whose rooms get their doors shut (as a mission's
+    /// `world.closed_scenes`), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    pub closed_scenes: Vec<String>,
+    /// Clutter multiplier, 0..5 (as a mission's `world.clutter`).
+    #[arg(long, default_value_t = 1.0)]
+    pub clutter: f32,
     /// Output PNG.
     #[arg(long, default_value = "map.png")]
     pub out: PathBuf,
@@ -50,11 +57,14 @@ pub fn run(args: &MapArgs, cli: &Cli) -> Result<(), CliError> {
         MapBuilding::Office => BuildingKind::Office,
     };
     let scenes = scenes_by_name(&args.scenes, &taxonomy).context("--scenes")?;
+    let closed_scenes =
+        scenes_by_name(&args.closed_scenes, &taxonomy).context("--closed-scenes")?;
     let spec = BuildingSpec {
-        kind,
-        seed: args.seed,
         rooms: args.rooms,
         scenes,
+        closed_scenes,
+        clutter: args.clutter,
+        ..BuildingSpec::new(kind, args.seed)
     };
     let world = generate(&spec, &taxonomy).context("generating the building")?;
     draw_map(&world, &taxonomy, &args.out)?;

@@ -3,8 +3,8 @@
 //! parry query pipeline for the few hundred boxes and cylinders of a furnished room
 //! (see `benches/camera.rs`), because the hot loop runs over two flat arrays.
 
-use super::primitive::Primitive;
-use glam::Vec3A;
+use super::primitive::{Primitive, T_EPSILON};
+use glam::{Mat3A, Vec3A};
 
 /// Leaves hold at most this many primitives.
 const MAX_LEAF: usize = 4;
@@ -201,6 +201,187 @@ impl Bvh {
     }
 }
 
+/// A primitive moved into the frame of one fixed ray origin: everything of its ray test
+/// that does not depend on the ray's direction is computed once per frame, which leaves
+/// one matrix-vector product and one slab test per cuboid and ray.
+#[derive(Debug, Clone, Copy)]
+struct RelPrim {
+    /// local_from_map rotation.
+    m: Mat3A,
+    /// Cuboid: `-half - lo`, the near slab planes relative to the origin in the local
+    /// frame `lo`. Cylinder: `(lo.x, lo.y, lo.x² + lo.y² - r²)`.
+    a: Vec3A,
+    /// Cuboid: `half - lo`. Cylinder: `(-h.z - lo.z, h.z - lo.z, 1 if |lo.z| > h.z else 0)`.
+    b: Vec3A,
+    is_cylinder: bool,
+}
+
+impl RelPrim {
+    fn new(p: &Primitive, o: Vec3A) -> Self {
+        let lo = p.local_from_map * (o - p.center);
+        let h = p.half;
+        if p.is_cylinder {
+            let c = lo.x * lo.x + lo.y * lo.y - h.x * h.x;
+            Self {
+                m: p.local_from_map,
+                a: Vec3A::new(lo.x, lo.y, c),
+                b: Vec3A::new(
+                    -h.z - lo.z,
+                    h.z - lo.z,
+                    if lo.z.abs() > h.z { 1.0 } else { 0.0 },
+                ),
+                is_cylinder: true,
+            }
+        } else {
+            Self {
+                m: p.local_from_map,
+                a: -h - lo,
+                b: h - lo,
+                is_cylinder: false,
+            }
+        }
+    }
+
+    /// The same test as [`Primitive::intersect`] (bit for bit) for a ray from the origin.
+    #[inline(always)]
+    fn intersect(&self, d: Vec3A, t_max: f32) -> Option<f32> {
+        let ld = self.m * d;
+        if !self.is_cylinder {
+            let inv = ld.recip();
+            let t1 = self.a * inv;
+            let t2 = self.b * inv;
+            let t_near = t1.min(t2).max_element();
+            let t_far = t1.max(t2).min_element();
+            return (t_near <= t_far && t_near > T_EPSILON && t_near < t_max).then_some(t_near);
+        }
+        let (lx, ly, c) = (self.a.x, self.a.y, self.a.z);
+        let a = ld.x * ld.x + ld.y * ld.y;
+        let b = lx * ld.x + ly * ld.y;
+        let (mut t_near, mut t_far) = if a > 1e-12 {
+            let disc = b * b - a * c;
+            if disc < 0.0 {
+                return None;
+            }
+            let s = disc.sqrt();
+            ((-b - s) / a, (-b + s) / a)
+        } else if c <= 0.0 {
+            (f32::NEG_INFINITY, f32::INFINITY)
+        } else {
+            return None;
+        };
+        if ld.z.abs() > 1e-12 {
+            let inv = 1.0 / ld.z;
+            let z1 = self.b.x * inv;
+            let z2 = self.b.y * inv;
+            t_near = t_near.max(z1.min(z2));
+            t_far = t_far.min(z1.max(z2));
+        } else if self.b.z > 0.0 {
+            return None;
+        }
+        (t_near <= t_far && t_near > T_EPSILON && t_near < t_max).then_some(t_near)
+    }
+}
+
+/// The hierarchy seen from one ray origin (a camera centre): node boxes and primitives
+/// shifted so that the origin is zero. Built per frame in O(primitives), it takes the
+/// per-ray subtractions and the primitives' origin transforms out of the hot loop.
+pub(crate) struct OriginBvh {
+    nodes: Vec<Node>,
+    prims: Vec<RelPrim>,
+}
+
+impl Bvh {
+    /// The hierarchy relative to the origin `o` for casting many rays from it.
+    pub fn seen_from(&self, o: Vec3A) -> OriginBvh {
+        OriginBvh {
+            nodes: self
+                .nodes
+                .iter()
+                .map(|n| Node {
+                    min: n.min - o,
+                    max: n.max - o,
+                    ..*n
+                })
+                .collect(),
+            prims: self.prims.iter().map(|p| RelPrim::new(p, o)).collect(),
+        }
+    }
+}
+
+impl OriginBvh {
+    /// Entry distance into a node's (origin-relative) box, or +inf on a miss or beyond
+    /// `t_max`.
+    #[inline(always)]
+    fn enter(node: &Node, inv_d: Vec3A, t_max: f32) -> f32 {
+        let t1 = node.min * inv_d;
+        let t2 = node.max * inv_d;
+        let t_near = t1.min(t2).max_element().max(0.0);
+        let t_far = t1.max(t2).min_element().min(t_max);
+        if t_near <= t_far {
+            t_near
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// The nearest hit along `d` from the origin closer than `t_max`: (t, primitive index
+    /// in leaf order). The same answer as [`Bvh::cast`] from that origin.
+    #[inline]
+    pub fn cast(&self, d: Vec3A, mut t_max: f32) -> Option<(f32, u32)> {
+        if self.prims.is_empty() {
+            return None;
+        }
+        let inv_d = d.recip();
+        let mut stack = [0u32; STACK];
+        let mut top = 0usize;
+        let mut best = None;
+        let mut node = &self.nodes[0];
+        if Self::enter(node, inv_d, t_max) == f32::INFINITY {
+            return None;
+        }
+        loop {
+            if node.count > 0 {
+                let first = node.left_or_first as usize;
+                let last = first + node.count as usize;
+                for (k, p) in self.prims[first..last].iter().enumerate() {
+                    if let Some(t) = p.intersect(d, t_max) {
+                        t_max = t;
+                        best = Some((t, (first + k) as u32));
+                    }
+                }
+            } else {
+                let l = node.left_or_first as usize;
+                let (a, b) = (&self.nodes[l], &self.nodes[l + 1]);
+                let (ta, tb) = (Self::enter(a, inv_d, t_max), Self::enter(b, inv_d, t_max));
+                let (near, far, t_near, t_far) = if ta <= tb {
+                    (l, l + 1, ta, tb)
+                } else {
+                    (l + 1, l, tb, ta)
+                };
+                if t_near != f32::INFINITY {
+                    if t_far != f32::INFINITY && top < STACK {
+                        stack[top] = far as u32;
+                        top += 1;
+                    }
+                    node = &self.nodes[near];
+                    continue;
+                }
+            }
+            loop {
+                if top == 0 {
+                    return best;
+                }
+                top -= 1;
+                let n = &self.nodes[stack[top] as usize];
+                if Self::enter(n, inv_d, t_max) != f32::INFINITY {
+                    node = n;
+                    break;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,6 +421,36 @@ mod tests {
                     assert!((a.0 - b.0).abs() < 1e-5, "ray {k}: {a:?} vs {b:?}");
                 }
                 other => panic!("ray {k}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_origin_view_gives_the_same_hits_bit_for_bit() {
+        let mut prims = Vec::new();
+        for i in 0..80 {
+            let f = i as f32;
+            prims.push(Primitive::new(
+                &RigidTransform::new(
+                    glam::Quat::from_rotation_z(f * 0.37) * glam::Quat::from_rotation_x(f * 0.05),
+                    Vec3::new((f * 1.7) % 9.0, (f * 2.3) % 7.0, (f * 0.31) % 2.0),
+                ),
+                Vec3::new(0.2 + (f % 3.0) * 0.1, 0.15, 0.3),
+                i % 3 == 0,
+            ));
+        }
+        let bvh = Bvh::build(&prims);
+        for o in [Vec3A::new(4.0, 3.0, 1.0), Vec3A::new(0.5, 6.2, 0.31)] {
+            let view = bvh.seen_from(o);
+            for k in 0..2000 {
+                let a = k as f32 * 0.0031 * std::f32::consts::TAU;
+                let d = Vec3A::new(a.cos(), a.sin(), ((k % 11) as f32 - 5.0) * 0.07);
+                let (x, y) = (bvh.cast(o, d, 100.0), view.cast(d, 100.0));
+                assert_eq!(
+                    x.map(|(t, i)| (t.to_bits(), i)),
+                    y.map(|(t, i)| (t.to_bits(), i)),
+                    "ray {k}"
+                );
             }
         }
     }

@@ -26,7 +26,7 @@ mod shading;
 pub use preview::{PreviewError, preview_rgb, save_preview};
 
 use crate::world::{Material, SimWorld, Texture};
-use bvh::Bvh;
+use bvh::{Bvh, OriginBvh};
 use garvey_core::ecs::{CameraIntrinsics, RgbdFrame};
 use garvey_core::frames::CameraFrames;
 use glam::{Mat3A, Vec3, Vec3A};
@@ -242,6 +242,20 @@ impl RayScene {
     /// The nearest hit: (t, surface id).
     #[inline]
     fn trace(&self, o: Vec3A, d: Vec3A, t_max: f32) -> Option<(f32, u32)> {
+        let (t_max, best) = self.planes(o, d, t_max);
+        self.bvh.cast(o, d, t_max).or(best)
+    }
+
+    /// The nearest hit of a ray from the origin of `view` (a frame's camera centre).
+    #[inline]
+    fn trace_from(&self, view: &OriginBvh, o: Vec3A, d: Vec3A) -> Option<(f32, u32)> {
+        let (t_max, best) = self.planes(o, d, f32::INFINITY);
+        view.cast(d, t_max).or(best)
+    }
+
+    /// The floor or ceiling hit, which bounds the search before the BVH is walked.
+    #[inline(always)]
+    fn planes(&self, o: Vec3A, d: Vec3A, t_max: f32) -> (f32, Option<(f32, u32)>) {
         let mut best = None;
         let mut t_max = t_max;
         // The floor and ceiling planes bound the search before the BVH is walked.
@@ -258,7 +272,7 @@ impl RayScene {
                 best = Some((t, CEILING));
             }
         }
-        self.bvh.cast(o, d, t_max).or(best)
+        (t_max, best)
     }
 
     /// Point, facing normal, linear colour and ids of a hit.
@@ -322,6 +336,7 @@ impl RayScene {
         let frame_rng = PixelRng::new(seed, u64::MAX);
         let gain = 1.0 + settings.exposure_jitter * (2.0 * frame_rng.uniform(0) - 1.0);
         let noise = settings.image_noise_std;
+        let view = self.bvh.seen_from(rays.origin);
         rgb.par_chunks_mut(w * 3)
             .zip(clean.par_chunks_mut(w))
             .zip(instance.par_chunks_mut(w))
@@ -330,7 +345,7 @@ impl RayScene {
             .for_each(|(v, (((rgb_row, depth_row), inst_row), class_row))| {
                 for u in 0..w {
                     let d = rays.dir(u, v);
-                    let Some((t, s)) = self.trace(rays.origin, d, f32::INFINITY) else {
+                    let Some((t, s)) = self.trace_from(&view, rays.origin, d) else {
                         continue;
                     };
                     let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
@@ -375,9 +390,10 @@ impl RayScene {
         let w = intrinsics.width as usize;
         let mut mask = vec![0u32; w * intrinsics.height as usize];
         let rays = RayGrid::new(frames, intrinsics);
+        let view = self.bvh.seen_from(rays.origin);
         mask.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
             for (u, out) in row.iter_mut().enumerate() {
-                if let Some((_, s)) = self.trace(rays.origin, rays.dir(u, v), f32::INFINITY)
+                if let Some((_, s)) = self.trace_from(&view, rays.origin, rays.dir(u, v))
                     && s < CEILING
                 {
                     *out = self.surfaces[s as usize].instance;

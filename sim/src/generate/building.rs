@@ -61,8 +61,14 @@ fn snap(rng: &mut ChaCha8Rng, lo: f32, hi: f32) -> f32 {
 }
 
 /// Lays out `scenes` (index 0 becomes the spine). Each room gets a size from its class's
-/// range; `spine_min_len_m` keeps the spine long enough for its own grammar.
-pub fn plan(scenes: &[String], rng: &mut ChaCha8Rng) -> FloorPlan {
+/// range; the spine is at least as long as its own grammar needs. The rooms of
+/// `together` (scene indices) go on one side of the spine, in order, so each is the
+/// next one's neighbour.
+pub fn plan(
+    scenes: &[String],
+    together: std::ops::Range<usize>,
+    rng: &mut ChaCha8Rng,
+) -> FloorPlan {
     let t = WALL_THICKNESS_M;
     let spine = &scenes[0];
     let (sw0, _sw1, sd0, sd1) = size_range(spine);
@@ -75,7 +81,13 @@ pub fn plan(scenes: &[String], rng: &mut ChaCha8Rng) -> FloorPlan {
         let (w0, w1, d0, d1) = size_range(scene);
         let w = snap(rng, w0, w1) + t;
         let d = snap(rng, d0, d1) + t;
-        if len_s <= len_n {
+        let follows = together.contains(&i) && i != together.start;
+        let south_side = if follows {
+            south.last().is_some_and(|r| r.0 == i - 1)
+        } else {
+            len_s <= len_n
+        };
+        if south_side {
             south.push((i, w, d));
             len_s += w;
         } else {
@@ -267,6 +279,31 @@ fn build_walls(rooms: &[PlannedRoom], doorways: &[Doorway], material: Material) 
         }
     }
     walls
+}
+
+/// A shut door: a wooden panel, wall high, across the opening of a doorway of `room`.
+pub fn door_panel(d: &Doorway, room: &PlannedRoom) -> Wall {
+    let (lo, hi) = room.interior();
+    let along = if door_side(lo, hi, d.center).horizontal() {
+        Vec2::X
+    } else {
+        Vec2::Y
+    };
+    // A little longer than the gap so it closes flush with the wall ends.
+    let half = along * (d.width_m * 0.5 + 0.02);
+    Wall {
+        a: d.center - half,
+        b: d.center + half,
+        thickness_m: WALL_THICKNESS_M * 0.6,
+        height_m: WALL_HEIGHT_M,
+        material: Material {
+            albedo: [0.42, 0.28, 0.16],
+            texture: crate::world::Texture::Stripes {
+                period_m: 0.05,
+                contrast: 0.12,
+            },
+        },
+    }
 }
 
 /// Which wall of the room with clear floor `[min, max]` a doorway at `center` is in.

@@ -10,7 +10,9 @@
 //! corridor (or, in a 4–5 room apartment, the living room) every other room opens onto;
 //! exactly one instance of each of the six target classes is placed per building; a room
 //! whose grammar fails is retried with new sub-seeds up to
-//! [`GenerateOptions::max_attempts`] times, each failure logged as a warning.
+//! [`GenerateOptions::max_attempts`] times, and a floor plan whose room still fails is
+//! replaced by another one up to [`GenerateOptions::max_plan_attempts`] times, each
+//! failure logged as a warning.
 
 pub mod building;
 pub mod furniture;
@@ -26,7 +28,7 @@ use crate::world::{RoomPlan, SimObject, SimObjectId, SimWorld, Wall};
 use garvey_core::CoreError;
 use garvey_core::ecs::RoomId;
 use garvey_core::mission::BuildingKind;
-use garvey_core::taxonomy::{ObjectKind, SceneClassId, Taxonomy};
+use garvey_core::taxonomy::{ObjectClassId, ObjectKind, SceneClassId, Taxonomy};
 use glam::Vec2;
 use layouts::{DoorSlot, LayoutError, RoomCtx};
 use rand::seq::SliceRandom;
@@ -43,8 +45,30 @@ pub struct BuildingSpec {
     /// Number of rooms including the corridor; the generator picks within the kind's
     /// range when absent.
     pub rooms: Option<u32>,
-    /// Scene classes that must appear (others are chosen around them).
+    /// Scene classes that must appear (others are chosen around them). When two or more
+    /// are forced they stand side by side on one side of the spine, in this order (a
+    /// conference room next to a classroom).
     pub scenes: Vec<SceneClassId>,
+    /// Put this target class in a room of this scene class (the mission's
+    /// `world.target_scene`); the room is added when the building lacks one.
+    pub target_scene: Option<TargetScene>,
+    /// Rooms of these scene classes get their doorways shut by a door panel (a wall
+    /// across the opening, no doorway record), so nothing can enter them; the rooms are
+    /// added when missing. The spine room (corridor, or a small flat's living room)
+    /// cannot be closed.
+    pub closed_scenes: Vec<SceneClassId>,
+    /// Clutter multiplier: 0 = bare furniture, 1 = typical, 3 = very cluttered. Scales
+    /// the optional small things (on supports and on the floor); furniture stays.
+    pub clutter: f32,
+}
+
+/// A target class pinned to a scene class.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TargetScene {
+    /// The target class (kind `target` in the taxonomy).
+    pub target: ObjectClassId,
+    /// The scene class of the room it must lie in.
+    pub scene: SceneClassId,
 }
 
 impl BuildingSpec {
@@ -55,6 +79,9 @@ impl BuildingSpec {
             seed,
             rooms: None,
             scenes: Vec::new(),
+            target_scene: None,
+            closed_scenes: Vec::new(),
+            clutter: 1.0,
         }
     }
 }
@@ -64,8 +91,11 @@ impl BuildingSpec {
 pub struct GenerateOptions {
     /// Instances of each target class per building.
     pub targets_per_class: u32,
-    /// Layout attempts per room (new sub-seed each) before giving up.
+    /// Layout attempts per room (new sub-seed each) before the floor plan is given up.
     pub max_attempts: u32,
+    /// Floor plans tried (new sub-seed each, a warning for each failure) before the
+    /// building fails with the last room's error.
+    pub max_plan_attempts: u32,
 }
 
 impl Default for GenerateOptions {
@@ -73,6 +103,7 @@ impl Default for GenerateOptions {
         Self {
             targets_per_class: 1,
             max_attempts: 8,
+            max_plan_attempts: 6,
         }
     }
 }
@@ -139,6 +170,25 @@ pub enum GenerateError {
         origin: String,
         /// What is wrong.
         message: String,
+    },
+    /// `world.closed_scenes` names the spine room every other room opens onto.
+    #[error(
+        "world.closed_scenes: `{0}` is the room every other room opens onto in this building; closing it would shut the robot in"
+    )]
+    ClosedSpine(String),
+    /// `world.target_scene` names a class that is not a search target.
+    #[error("world.target_scene: `{0}` is not a target class of the taxonomy")]
+    NotATarget(String),
+    /// A clutter multiplier outside 0..5.
+    #[error("world.clutter must be a number within 0..5, got {0}")]
+    Clutter(f32),
+    /// No support in any room of the pinned scene class could take the target.
+    #[error("world.target_scene: no free support for `{target}` in any {scene} room")]
+    NoSupportInScene {
+        /// Target class.
+        target: String,
+        /// Scene class it was pinned to.
+        scene: String,
     },
     /// A non-finite number where a pose or size belongs.
     #[error("{0} is not a finite number")]
@@ -226,18 +276,79 @@ pub fn generate_with(
     table: &PlacementTable,
     options: &GenerateOptions,
 ) -> Result<SimWorld, GenerateError> {
-    for s in &spec.scenes {
+    let scene_ids = spec
+        .scenes
+        .iter()
+        .chain(&spec.closed_scenes)
+        .chain(spec.target_scene.as_ref().map(|t| &t.scene));
+    for s in scene_ids {
         if s.0 as usize >= taxonomy.num_scenes() {
             return Err(GenerateError::SceneId(s.0, taxonomy.num_scenes()));
         }
     }
+    if let Some(t) = &spec.target_scene
+        && (t.target.0 as usize >= taxonomy.num_objects()
+            || taxonomy.object(t.target).kind != ObjectKind::Target)
+    {
+        let name = if (t.target.0 as usize) < taxonomy.num_objects() {
+            taxonomy.object_name(t.target).to_string()
+        } else {
+            format!("object class id {}", t.target.0)
+        };
+        return Err(GenerateError::NotATarget(name));
+    }
+    if !(spec.clutter.is_finite() && (0.0..=5.0).contains(&spec.clutter)) {
+        return Err(GenerateError::Clutter(spec.clutter));
+    }
+    let attempts = options.max_plan_attempts.max(1);
+    for attempt in 0..attempts {
+        // The first plan uses the seed itself, so a world that generates the first time
+        // stays what it always was; later plans draw from sub-seeds of it.
+        let base = if attempt == 0 {
+            spec.seed
+        } else {
+            sub_seed(spec.seed, 7, attempt as u64)
+        };
+        match generate_plan(spec, base, taxonomy, table, options) {
+            Err(
+                e @ (GenerateError::ImpossibleLayout { .. }
+                | GenerateError::NoSupportInScene { .. }
+                | GenerateError::NoSupportFor(_)),
+            ) if attempt + 1 < attempts => {
+                tracing::warn!(
+                    "{} seed {}: {e}; trying another floor plan (plan {}/{attempts})",
+                    kind_name(spec.kind),
+                    spec.seed,
+                    attempt + 2
+                );
+            }
+            other => return other,
+        }
+    }
+    unreachable!("the last plan attempt returns")
+}
+
+/// One floor plan and its furnishing from the random streams of `base`.
+fn generate_plan(
+    spec: &BuildingSpec,
+    base: u64,
+    taxonomy: &Taxonomy,
+    table: &PlacementTable,
+    options: &GenerateOptions,
+) -> Result<SimWorld, GenerateError> {
     let (min, max) = room_range(spec.kind);
-    let mut rng = ChaCha8Rng::seed_from_u64(sub_seed(spec.seed, 1, 0));
-    let forced: Vec<String> = spec
-        .scenes
-        .iter()
-        .map(|s| taxonomy.scene_name(*s).to_string())
-        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(sub_seed(base, 1, 0));
+    let name_of = |s: &SceneClassId| taxonomy.scene_name(*s).to_string();
+    let listed: Vec<String> = spec.scenes.iter().map(name_of).collect();
+    // The rooms the options need come after the listed ones (each once).
+    let mut forced = listed.clone();
+    let target_scene = spec.target_scene.map(|t| name_of(&t.scene));
+    let closed: Vec<String> = spec.closed_scenes.iter().map(name_of).collect();
+    for extra in target_scene.iter().chain(&closed) {
+        if !forced.contains(extra) {
+            forced.push(extra.clone());
+        }
+    }
     let rooms = match spec.rooms {
         Some(n) if !(min..=max).contains(&n) => {
             return Err(GenerateError::RoomCount {
@@ -252,12 +363,24 @@ pub fn generate_with(
             .random_range(min..=max)
             .max((forced.len() as u32 + 1).min(max)),
     };
-    let scenes = choose_scenes(spec.kind, rooms, &forced, &mut rng)?;
-    let plan = building::plan(&scenes, &mut rng);
+    let (scenes, together) = choose_scenes(spec.kind, rooms, &forced, listed.len(), &mut rng)?;
+    if let Some(c) = closed.iter().find(|c| **c == scenes[0]) {
+        return Err(GenerateError::ClosedSpine(c.clone()));
+    }
+    let mut plan = building::plan(&scenes, together.clone(), &mut rng);
     let start = plan.start;
     let entrance = (spec.kind == BuildingKind::Apartment).then(|| Vec2::new(start.x, start.y));
-    let mut ctxs = Vec::with_capacity(plan.rooms.len());
-    for (i, room) in plan.rooms.iter().enumerate() {
+    // A classroom next to a forced conference room gets about its number of seats, so
+    // only the arrangement tells the two apart.
+    let mut order: Vec<usize> = (0..plan.rooms.len()).collect();
+    let pair = matched_pair(&scenes, &together);
+    if let Some((conference, _)) = pair {
+        order.retain(|&i| i != conference);
+        order.insert(0, conference);
+    }
+    let mut ctxs: Vec<Option<RoomCtx>> = (0..plan.rooms.len()).map(|_| None).collect();
+    for &i in &order {
+        let room = &plan.rooms[i];
         let (lo, hi) = room.interior();
         let doors: Vec<DoorSlot> = plan
             .doorways
@@ -271,21 +394,34 @@ pub fn generate_with(
             .collect();
         let entrance = if i == 0 { entrance } else { None };
         let start_zone = (i == 0).then_some(Vec2::new(start.x, start.y));
+        let seats_hint = match pair {
+            Some((conference, classroom)) if classroom == i => ctxs[conference]
+                .as_ref()
+                .map(|c: &RoomCtx| c.of_class("chair").len()),
+            _ => None,
+        };
         let ctx = lay_out_room(
             i as u32,
             &room.scene,
-            lo,
-            hi,
-            doors,
+            RoomShape { lo, hi, doors },
             entrance,
             start_zone,
             spec.kind,
-            spec.seed,
+            base,
             options.max_attempts,
+            RoomExtras {
+                clutter: spec.clutter,
+                seats_hint,
+            },
         )?;
-        ctxs.push(ctx);
+        ctxs[i] = Some(ctx);
     }
-    let mut target_rng = ChaCha8Rng::seed_from_u64(sub_seed(spec.seed, 3, 0));
+    let mut ctxs: Vec<RoomCtx> = ctxs.into_iter().flatten().collect();
+    let mut target_rng = ChaCha8Rng::seed_from_u64(sub_seed(base, 3, 0));
+    let pinned = spec.target_scene.map(|t| placement::PinnedTarget {
+        target: taxonomy.object_name(t.target).to_string(),
+        scene: name_of(&t.scene),
+    });
     placement::place_targets(
         &mut ctxs,
         &scenes,
@@ -293,6 +429,7 @@ pub fn generate_with(
         table,
         options.targets_per_class,
         true,
+        pinned.as_ref(),
         &mut target_rng,
     )?;
     let room_plans: Vec<RoomPlan> = plan
@@ -309,7 +446,18 @@ pub fn generate_with(
             })
         })
         .collect::<Result<_, GenerateError>>()?;
+    // Closed rooms: a door panel across every opening of theirs, and no doorway record,
+    // so neither the physics nor a planner reading the room graph gets in.
+    let is_closed = |r: RoomId| closed.contains(&scenes[r.0 as usize]);
+    let (shut, open): (Vec<_>, Vec<_>) = plan
+        .doorways
+        .drain(..)
+        .partition(|d| is_closed(d.a) || is_closed(d.b));
+    plan.doorways = open;
     let mut walls = plan.walls;
+    for d in &shut {
+        walls.push(building::door_panel(d, &plan.rooms[d.b.0 as usize]));
+    }
     let objects = collect_objects(&ctxs, taxonomy, &mut walls)?;
     let world = SimWorld {
         seed: spec.seed,
@@ -325,25 +473,59 @@ pub fn generate_with(
     Ok(world)
 }
 
+/// In the block of rooms forced side by side, the first conference room and classroom
+/// (room indices): the classroom is then laid out with the conference room's seat count.
+fn matched_pair(scenes: &[String], together: &std::ops::Range<usize>) -> Option<(usize, usize)> {
+    let find = |name: &str| together.clone().find(|&i| scenes[i] == name);
+    Some((find("conference_room")?, find("classroom")?))
+}
+
+/// A room's clear floor and its doorways.
+struct RoomShape {
+    lo: Vec2,
+    hi: Vec2,
+    doors: Vec<DoorSlot>,
+}
+
+/// Per-room knobs from the building spec.
+#[derive(Debug, Clone, Copy)]
+struct RoomExtras {
+    /// Clutter multiplier.
+    clutter: f32,
+    /// Seats a seating grammar should aim for.
+    seats_hint: Option<usize>,
+}
+
+impl Default for RoomExtras {
+    fn default() -> Self {
+        Self {
+            clutter: 1.0,
+            seats_hint: None,
+        }
+    }
+}
+
 /// Runs a room's grammar, retrying with new sub-seeds.
 #[allow(clippy::too_many_arguments)]
 fn lay_out_room(
     index: u32,
     scene: &str,
-    lo: Vec2,
-    hi: Vec2,
-    doors: Vec<DoorSlot>,
+    shape: RoomShape,
     entrance: Option<Vec2>,
     start_zone: Option<Vec2>,
     kind: BuildingKind,
     seed: u64,
     max_attempts: u32,
+    extras: RoomExtras,
 ) -> Result<RoomCtx, GenerateError> {
+    let RoomShape { lo, hi, doors } = shape;
     let mut last = LayoutError(String::new());
     let attempts = max_attempts.max(1);
     for attempt in 0..attempts {
         let rng = ChaCha8Rng::seed_from_u64(sub_seed(seed, 100 + index as u64, attempt as u64));
         let mut ctx = RoomCtx::new(lo, hi, doors.clone(), entrance, kind, rng);
+        ctx.clutter = extras.clutter;
+        ctx.seats_hint = extras.seats_hint;
         if let Some(s) = start_zone {
             // The robot's starting spot stays clear in every building.
             ctx.keep_clear
@@ -382,18 +564,21 @@ fn lay_out_room(
     })
 }
 
-/// The scene classes of a building's rooms, spine first.
+/// The scene classes of a building's rooms, spine first, and the index range of the rooms
+/// that stand side by side: the first `listed` forced classes, when there are two or more.
 fn choose_scenes(
     kind: BuildingKind,
     rooms: u32,
     forced: &[String],
+    listed: usize,
     rng: &mut ChaCha8Rng,
-) -> Result<Vec<String>, GenerateError> {
+) -> Result<(Vec<String>, std::ops::Range<usize>), GenerateError> {
     let (essential, optional) = match kind {
         BuildingKind::Apartment => (APARTMENT_ESSENTIAL, APARTMENT_OPTIONAL),
         BuildingKind::Office => (OFFICE_ESSENTIAL, OFFICE_OPTIONAL),
     };
     let mut forced: Vec<String> = forced.to_vec();
+    let mut listed = listed.min(forced.len());
     let spine =
         if kind == BuildingKind::Apartment && rooms <= 5 && !forced.iter().any(|s| s == "corridor")
         {
@@ -404,6 +589,9 @@ fn choose_scenes(
         };
     if let Some(k) = forced.iter().position(|s| s == spine) {
         forced.remove(k);
+        if k < listed {
+            listed -= 1;
+        }
     }
     let others = rooms as usize - 1;
     if forced.len() > others {
@@ -425,10 +613,20 @@ fn choose_scenes(
         list.push(pool[k % pool.len()].to_string());
         k += 1;
     }
-    list.shuffle(rng);
+    let together = if listed >= 2 {
+        // The listed block stays in order; the rest is shuffled around it.
+        let block: Vec<String> = list.drain(..listed).collect();
+        list.shuffle(rng);
+        let at = rng.random_range(0..=list.len());
+        list.splice(at..at, block);
+        1 + at..1 + at + listed
+    } else {
+        list.shuffle(rng);
+        0..0
+    };
     let mut out = vec![spine.to_string()];
     out.extend(list);
-    Ok(out)
+    Ok((out, together))
 }
 
 /// Turns the rooms' placements into world objects (ids in room order) and their risers
@@ -541,14 +739,17 @@ pub fn try_generate_room(
     let ctx = lay_out_room(
         0,
         &name,
-        lo,
-        hi,
-        vec![slot],
+        RoomShape {
+            lo,
+            hi,
+            doors: vec![slot],
+        },
         None,
         None,
         BuildingKind::Apartment,
         seed,
         GenerateOptions::default().max_attempts,
+        RoomExtras::default(),
     )?;
     let mut ctxs = vec![ctx];
     let table = PlacementTable::embedded(taxonomy)?;
@@ -559,6 +760,7 @@ pub fn try_generate_room(
         &table,
         1,
         false,
+        None,
         &mut rng,
     )?;
     let material = layouts::wall_material(&mut rng);

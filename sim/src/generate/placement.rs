@@ -156,9 +156,22 @@ impl PlacementTable {
     }
 }
 
+/// A target class that must lie in a room of one scene class (a mission's
+/// `world.target_scene`), whatever the table says.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PinnedTarget {
+    /// Target class name.
+    pub target: String,
+    /// Scene class name of the rooms it may lie in.
+    pub scene: String,
+}
+
 /// Places `per_class` instances of every target class of the taxonomy on the rooms'
 /// supports. `scenes[i]` is room `i`'s scene class name. Unless `strict`, a target no
-/// support can take is left out instead of failing.
+/// support can take is left out instead of failing. A `pinned` target only considers
+/// the rooms of its scene class: the table's weights among their supports, or any of
+/// their supports when the table gives them none.
+#[allow(clippy::too_many_arguments)]
 pub fn place_targets(
     rooms: &mut [RoomCtx],
     scenes: &[String],
@@ -166,15 +179,24 @@ pub fn place_targets(
     table: &PlacementTable,
     per_class: u32,
     strict: bool,
+    pinned: Option<&PinnedTarget>,
     rng: &mut ChaCha8Rng,
 ) -> Result<(), GenerateError> {
-    let targets: Vec<String> = taxonomy
+    let mut targets: Vec<String> = taxonomy
         .objects_of_kind(ObjectKind::Target)
         .map(|id| taxonomy.object_name(id).to_string())
         .collect();
+    if let Some(k) = pinned.and_then(|p| targets.iter().position(|t| *t == p.target)) {
+        // The pinned target first, before the others take its rooms' free surfaces.
+        let t = targets.remove(k);
+        targets.insert(0, t);
+    }
     for target in &targets {
         for _ in 0..per_class {
-            match place_one(rooms, scenes, target, table.rule(target), rng) {
+            let only = pinned
+                .filter(|p| p.target == *target)
+                .map(|p| p.scene.as_str());
+            match place_one(rooms, scenes, target, table.rule(target), only, rng) {
                 // A single small room (a bathroom) may not hold all six targets.
                 Err(GenerateError::NoSupportFor(t)) if !strict => {
                     tracing::debug!("no free support for `{t}` in this room; left out");
@@ -191,11 +213,15 @@ fn place_one(
     scenes: &[String],
     target: &str,
     rule: Option<&TargetRule>,
+    only_scene: Option<&str>,
     rng: &mut ChaCha8Rng,
 ) -> Result<(), GenerateError> {
     // Candidates: (room, object, surface, weight), in a fixed order.
     let mut candidates = Vec::new();
     for (r, ctx) in rooms.iter().enumerate() {
+        if only_scene.is_some_and(|s| s != scenes[r]) {
+            continue;
+        }
         for (i, p) in ctx.placed.iter().enumerate() {
             let n = p.template.surfaces.len();
             if n == 0 || furniture_kind_is_small(p.template.class) {
@@ -209,8 +235,19 @@ fn place_one(
             }
         }
     }
+    if let (Some(scene), true) = (only_scene, candidates.is_empty()) {
+        return Err(GenerateError::NoSupportInScene {
+            target: target.to_string(),
+            scene: scene.to_string(),
+        });
+    }
     let any_positive = candidates.iter().any(|c| c.3 > 0.0);
-    if !any_positive {
+    if !any_positive && only_scene.is_some() {
+        // Pinned against the table's odds: any support of those rooms will do.
+        for c in &mut candidates {
+            c.3 = 1.0;
+        }
+    } else if !any_positive {
         tracing::warn!(
             "no support in this building has a positive weight for `{target}` in the placement table; placing it on any support"
         );
@@ -239,6 +276,44 @@ fn place_one(
             return Ok(());
         }
         candidates.remove(k);
+    }
+    if let Some(scene) = only_scene {
+        // Every surface of the pinned rooms is taken (a bathroom's sink rim under towels
+        // and bottles): clear some clutter off them, last placed first, and try again.
+        for (r, ctx) in rooms.iter_mut().enumerate() {
+            if scenes[r] != scene {
+                continue;
+            }
+            let clutter: Vec<usize> = (0..ctx.placed.len())
+                .rev()
+                .filter(|&i| {
+                    matches!(
+                        ctx.placed[i].template.class,
+                        "bottle" | "books" | "box" | "plant" | "towel"
+                    )
+                })
+                .collect();
+            for i in clutter {
+                let Some(support) = ctx.placed[i].on else {
+                    continue;
+                };
+                if !ctx.remove_small(i) {
+                    continue;
+                }
+                let support = if support > i { support - 1 } else { support };
+                let surfaces = ctx.placed[support].template.surfaces.len();
+                for s in 0..surfaces {
+                    if ctx.place_on(support, s, template.clone(), 24).is_some() {
+                        tracing::debug!("cleared clutter off a {scene} support for `{target}`");
+                        return Ok(());
+                    }
+                }
+            }
+        }
+        return Err(GenerateError::NoSupportInScene {
+            target: target.to_string(),
+            scene: scene.to_string(),
+        });
     }
     Err(GenerateError::NoSupportFor(target.to_string()))
 }

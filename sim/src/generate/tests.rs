@@ -477,3 +477,205 @@ fn grammar_failure_rates() {
         );
     }
 }
+
+fn scene_of(w: &SimWorld, room: RoomId, t: &Taxonomy) -> String {
+    t.scene_name(w.rooms[room.0 as usize].scene).to_string()
+}
+
+#[test]
+fn target_scene_puts_the_target_in_a_room_of_that_class() {
+    let t = tax();
+    let keys = t.object_id("keys").unwrap();
+    for (kind, scene) in [
+        (BuildingKind::Apartment, "kitchen"),
+        (BuildingKind::Apartment, "bathroom"),
+        (BuildingKind::Office, "classroom"),
+        (BuildingKind::Office, "printer_room"),
+    ] {
+        for seed in 0..4 {
+            let spec = BuildingSpec {
+                target_scene: Some(TargetScene {
+                    target: keys,
+                    scene: t.scene_id(scene).unwrap(),
+                }),
+                ..BuildingSpec::new(kind, seed)
+            };
+            let w = generate(&spec, &t).unwrap_or_else(|e| panic!("{scene} {seed}: {e}"));
+            let found: Vec<&SimObject> = w.objects.iter().filter(|o| o.class == keys).collect();
+            assert_eq!(found.len(), 1);
+            assert_eq!(scene_of(&w, found[0].room, &t), scene, "seed {seed}");
+            assert!(found[0].on.is_some(), "the keys lie on a support");
+            assert_eq!(w, generate(&spec, &t).unwrap(), "deterministic");
+        }
+    }
+}
+
+#[test]
+fn closed_scenes_shut_every_door_of_those_rooms() {
+    let t = tax();
+    let bathroom = t.scene_id("bathroom").unwrap();
+    let wallet = t.object_id("wallet").unwrap();
+    for seed in 0..6 {
+        let spec = BuildingSpec {
+            scenes: vec![bathroom],
+            closed_scenes: vec![bathroom],
+            target_scene: Some(TargetScene {
+                target: wallet,
+                scene: bathroom,
+            }),
+            ..BuildingSpec::new(BuildingKind::Apartment, seed)
+        };
+        let w = generate(&spec, &t).unwrap();
+        let closed: Vec<RoomId> = w
+            .rooms
+            .iter()
+            .filter(|r| r.scene == bathroom)
+            .map(|r| r.id)
+            .collect();
+        assert!(!closed.is_empty());
+        // No doorway record into a closed room...
+        assert!(
+            w.doorways
+                .iter()
+                .all(|d| !closed.contains(&d.a) && !closed.contains(&d.b)),
+            "seed {seed}"
+        );
+        // ...and the rooms everyone else reaches do not include it (the reachability of
+        // the floor grid, walls and door panels included).
+        let map = w.floor_map(0.05);
+        let reach = w.reachable_cells(&map, 0.3);
+        let g = &map.grid;
+        for r in &w.rooms {
+            let n = (0..g.height)
+                .flat_map(|y| (0..g.width).map(move |x| (x, y)))
+                .filter(|&(x, y)| reach[y * g.width + x] && r.contains(g.center_of(x, y)))
+                .count();
+            assert_eq!(
+                n > 0,
+                !closed.contains(&r.id),
+                "seed {seed}: room {} ({}) has {n} reachable cells",
+                r.id.0,
+                t.scene_name(r.scene)
+            );
+        }
+        let target = w.objects.iter().find(|o| o.class == wallet).unwrap();
+        assert!(closed.contains(&target.room));
+    }
+    // The spine cannot be closed.
+    let spec = BuildingSpec {
+        closed_scenes: vec![t.scene_id("corridor").unwrap()],
+        ..BuildingSpec::new(BuildingKind::Office, 0)
+    };
+    let err = generate(&spec, &t).unwrap_err().to_string();
+    assert!(
+        err.contains("closed_scenes") && err.contains("corridor"),
+        "{err}"
+    );
+}
+
+#[test]
+fn clutter_scales_the_small_things_and_keeps_the_furniture() {
+    let t = tax();
+    let count = |clutter: f32| -> (usize, usize) {
+        let (mut small, mut furniture) = (0, 0);
+        for seed in 0..6 {
+            let spec = BuildingSpec {
+                clutter,
+                ..BuildingSpec::new(BuildingKind::Apartment, seed)
+            };
+            let w = generate(&spec, &t).unwrap();
+            for o in &w.objects {
+                match t.object_name(o.class) {
+                    "bottle" | "box" | "plant" | "books" | "garbage_bin" | "towel" => small += 1,
+                    "bed" | "sofa" | "toilet" | "fridge" | "stove" => furniture += 1,
+                    _ => {}
+                }
+            }
+        }
+        (small, furniture)
+    };
+    let (none, f0) = count(0.0);
+    let (typical, f1) = count(1.0);
+    let (lots, f3) = count(3.0);
+    assert!(none * 3 < typical, "clutter 0: {none}, 1: {typical}");
+    assert!(
+        lots as f32 > typical as f32 * 1.6,
+        "clutter 1: {typical}, 3: {lots}"
+    );
+    assert_eq!((f0, f1), (f1, f3), "furniture does not depend on clutter");
+    // Default clutter is the plain world.
+    let a = generate(&BuildingSpec::new(BuildingKind::Office, 5), &t).unwrap();
+    let b = generate(
+        &BuildingSpec {
+            clutter: 1.0,
+            ..BuildingSpec::new(BuildingKind::Office, 5)
+        },
+        &t,
+    )
+    .unwrap();
+    assert_eq!(a, b);
+    let bad = BuildingSpec {
+        clutter: f32::NAN,
+        ..BuildingSpec::new(BuildingKind::Office, 5)
+    };
+    assert!(
+        generate(&bad, &t)
+            .unwrap_err()
+            .to_string()
+            .contains("clutter")
+    );
+}
+
+#[test]
+fn listed_scenes_stand_side_by_side_and_a_classroom_matches_its_conference_room() {
+    let t = tax();
+    let scenes = scenes_by_name(&["conference_room", "classroom"], &t).unwrap();
+    let mut seat_gaps = Vec::new();
+    for seed in 0..8 {
+        let spec = BuildingSpec {
+            rooms: Some(6),
+            scenes: scenes.clone(),
+            ..BuildingSpec::new(BuildingKind::Office, seed)
+        };
+        let w = generate(&spec, &t).unwrap();
+        let find = |name: &str| {
+            w.rooms
+                .iter()
+                .find(|r| t.scene_name(r.scene) == name)
+                .unwrap()
+        };
+        let (a, b) = (find("conference_room"), find("classroom"));
+        // Neighbours: their rectangles share a wall line (one wall thickness apart).
+        let gap = (b.min.x - a.max.x).abs().min((a.min.x - b.max.x).abs());
+        let same_side = (a.min.y < 0.0) == (b.min.y < 0.0);
+        assert!(same_side && gap < 0.15, "seed {seed}: not neighbours");
+        let chairs = |r: RoomId| {
+            w.objects
+                .iter()
+                .filter(|o| o.room == r && t.object_name(o.class) == "chair")
+                .count() as i32
+        };
+        seat_gaps.push((chairs(a.id) - chairs(b.id)).abs());
+    }
+    let mean = seat_gaps.iter().sum::<i32>() as f32 / seat_gaps.len() as f32;
+    assert!(mean <= 3.0, "seat counts differ: {seat_gaps:?}");
+}
+
+#[test]
+fn two_hundred_offices_and_apartments_generate() {
+    let t = tax();
+    let mut failures = Vec::new();
+    for kind in [BuildingKind::Apartment, BuildingKind::Office] {
+        for seed in 1000..1200 {
+            if let Err(e) = generate(&BuildingSpec::new(kind, seed), &t) {
+                failures.push(format!("{kind:?} {seed}: {e}"));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failed:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}

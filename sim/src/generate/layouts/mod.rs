@@ -183,6 +183,12 @@ pub struct RoomCtx {
     pub placed: Vec<Placed>,
     /// Raised floor steps (lecture theatre tiers), drawn and collided as low walls.
     pub risers: Vec<Wall>,
+    /// Clutter multiplier (the mission's `world.clutter`): scales the counts of the
+    /// optional small things ([`RoomCtx::clutter_count`]).
+    pub clutter: f32,
+    /// Seats a seating grammar aims for (a classroom matched to its neighbouring
+    /// conference room); `None`: its own choice.
+    pub seats_hint: Option<usize>,
 }
 
 /// Depth of a doorway's approach zone kept clear inside the room, metres.
@@ -222,7 +228,21 @@ impl RoomCtx {
             rng,
             placed: Vec::new(),
             risers: Vec::new(),
+            clutter: 1.0,
+            seats_hint: None,
         }
+    }
+
+    /// `count` optional things scaled by the clutter multiplier, rounded at random so
+    /// that fractions average out. At the default multiplier (1) it is `count` and
+    /// draws nothing, so default worlds stay what they were.
+    pub fn clutter_count(&mut self, count: usize) -> usize {
+        if self.clutter == 1.0 || count == 0 {
+            return count;
+        }
+        let x = count as f32 * self.clutter.max(0.0);
+        let whole = x.floor();
+        whole as usize + usize::from(self.rng.random::<f32>() < x - whole)
     }
 
     /// Room size.
@@ -656,6 +676,7 @@ impl RoomCtx {
 
     /// A few small things on random supports of the room (books, bottles, plants, boxes).
     pub fn clutter_on_supports(&mut self, count: usize, classes: &[&str]) {
+        let count = self.clutter_count(count);
         let supports: Vec<usize> = (0..self.placed.len())
             .filter(|&i| {
                 self.placed[i].on.is_none() && !self.placed[i].template.surfaces.is_empty()
@@ -679,6 +700,25 @@ impl RoomCtx {
         }
     }
 
+    /// Removes the small thing at `index` lying on a support (nothing may lie on it),
+    /// keeping the other placements' `on` references right. Returns false and changes
+    /// nothing otherwise.
+    pub fn remove_small(&mut self, index: usize) -> bool {
+        let carries = self.placed.iter().any(|p| p.on == Some(index));
+        if index >= self.placed.len() || self.placed[index].on.is_none() || carries {
+            return false;
+        }
+        self.placed.remove(index);
+        for p in &mut self.placed {
+            if let Some(on) = p.on.as_mut()
+                && *on > index
+            {
+                *on -= 1;
+            }
+        }
+        true
+    }
+
     /// Pictures on the walls.
     pub fn pictures(&mut self, count: usize) {
         for _ in 0..count {
@@ -690,6 +730,9 @@ impl RoomCtx {
 
     /// Floor clutter: plants, bins, boxes in corners and along walls.
     pub fn floor_clutter(&mut self, plants: usize, bins: usize, boxes: usize) {
+        let plants = self.clutter_count(plants);
+        let bins = self.clutter_count(bins);
+        let boxes = self.clutter_count(boxes);
         for _ in 0..plants {
             let t = self.make("plant", SizeHint::default());
             let _ = self.place_in_corner(t, 10);

@@ -31,6 +31,7 @@ fn shared_extras(ctx: &mut RoomCtx, front: Option<Side>, board_p: f64, podium_p:
     }
     let tables = ctx.of_class("table");
     let n = ctx.n(1, 2 + tables.len() / 2);
+    let n = ctx.clutter_count(n);
     for _ in 0..n {
         if tables.is_empty() {
             break;
@@ -232,6 +233,18 @@ pub fn classroom(ctx: &mut RoomCtx) -> Result<(), LayoutError> {
     let cols = (((width - 1.2) / (tw + 0.8)).floor() as usize).clamp(1, 3);
     let cols = ctx.n(cols.saturating_sub(1).max(1), cols);
     let rows = ctx.n(rows.saturating_sub(1).max(1), rows);
+    // Matched to a neighbouring conference room: about its seats (two per table), in
+    // as many rows as the room allows.
+    let (rows, cols) = match ctx.seats_hint {
+        Some(seats) => {
+            let max_cols = (((width - 1.2) / (tw + 0.8)).floor() as usize).clamp(1, 3);
+            let max_rows = (((depth - 2.2) / pitch).floor() as usize).clamp(1, 4);
+            let tables = seats.div_ceil(2).clamp(2, max_rows * max_cols);
+            let cols = tables.div_ceil(max_rows).clamp(1, max_cols);
+            (tables.div_ceil(cols).clamp(1, max_rows), cols)
+        }
+        None => (rows, cols),
+    };
     let mid = (lo + hi) * 0.5;
     let mut placed = 0;
     // A table's width runs across the room; its local +x (front) points at the board.
