@@ -49,9 +49,9 @@ impl Default for FollowerConfig {
             goal_tolerance_m: 0.15,
             heading_tolerance_rad: 0.12,
             decel_mps2: 0.4,
-            stop_distance_m: 0.15,
-            slow_distance_m: 0.6,
-            front_extent_m: 0.45,
+            stop_distance_m: 0.08,
+            slow_distance_m: 0.5,
+            front_extent_m: 0.55,
             corridor_half_width_m: 0.35,
         }
     }
@@ -92,6 +92,10 @@ pub struct PathFollower {
     final_yaw: Option<f32>,
     /// Index of the segment the robot is on.
     segment: usize,
+    /// Path points where the chair stops and turns square to the next leg (doorways).
+    turn_points: Vec<usize>,
+    /// Turning in place at the turn point that ends the current segment.
+    aligning: bool,
 }
 
 impl PathFollower {
@@ -103,7 +107,16 @@ impl PathFollower {
             path,
             final_yaw,
             segment: 0,
+            turn_points: Vec::new(),
+            aligning: false,
         }
+    }
+
+    /// Marks path points (indices) where the chair must stop and turn to face the next
+    /// leg before driving on, e.g. in front of a doorway.
+    pub fn with_turn_points(mut self, turn_points: Vec<usize>) -> Self {
+        self.turn_points = turn_points;
+        self
     }
 
     /// The path being followed.
@@ -131,10 +144,36 @@ impl PathFollower {
         let Some(&goal) = self.path.last() else {
             return FollowStatus::Arrived;
         };
+        // At a turn point: turn square to the next leg, then go on.
+        if self.aligning {
+            let (a, b) = (self.path[self.segment + 1], self.path[self.segment + 2]);
+            let d = b - a;
+            let err = wrap_angle(d.y.atan2(d.x) - pose.yaw);
+            if err.abs() > c.heading_tolerance_rad {
+                return FollowStatus::Driving(turn_towards(err, c.max_turn_rps));
+            }
+            self.aligning = false;
+            self.segment += 1;
+        }
         // Advance the segment index past points already behind us.
         while self.segment + 1 < self.path.len() {
             let (a, b) = (self.path[self.segment], self.path[self.segment + 1]);
             let ab = b - a;
+            if self.turn_points.contains(&(self.segment + 1)) && self.segment + 2 < self.path.len()
+            {
+                // Do not cut a turn point: reach it, then align.
+                let t = if ab.length_squared() > 1e-9 {
+                    (p - a).dot(ab) / ab.length_squared()
+                } else {
+                    1.0
+                };
+                let d = p.distance(b);
+                if d <= c.goal_tolerance_m.max(0.12) || (t >= 1.0 && d < 0.4) {
+                    self.aligning = true;
+                    return self.step(pose, obstacle_ahead_m);
+                }
+                break;
+            }
             let t = if ab.length_squared() > 1e-9 {
                 (p - a).dot(ab) / ab.length_squared()
             } else {
@@ -172,7 +211,10 @@ impl PathFollower {
         // Pure pursuit curvature: 2 sin(alpha) / L.
         let l = d.length().max(1e-3);
         let curvature = 2.0 * heading_err.sin() / l;
-        let remaining = self.remaining_m(p);
+        let mut remaining = self.remaining_m(p);
+        if self.turn_points.contains(&(self.segment + 1)) {
+            remaining = remaining.min(p.distance(self.path[self.segment + 1]));
+        }
         let mut v = c
             .cruise_mps
             .min((2.0 * c.decel_mps2 * remaining).sqrt().max(0.08));
@@ -216,6 +258,10 @@ impl PathFollower {
             }
             left -= len;
             from = seg[1];
+            if self.turn_points.contains(&(self.segment + i + 1)) {
+                // Aim at the turn point itself, not past it.
+                break;
+            }
         }
         from
     }
@@ -332,7 +378,7 @@ mod tests {
             panic!()
         };
         assert!(slow.linear_mps < free.linear_mps);
-        assert_eq!(f.step(pose, Some(0.1)), FollowStatus::Blocked);
+        assert_eq!(f.step(pose, Some(0.05)), FollowStatus::Blocked);
     }
 
     #[test]

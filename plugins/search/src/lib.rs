@@ -8,6 +8,8 @@
 //! - [`belief`]: the target belief over rooms and surfaces, with negative evidence.
 //! - [`nav_grid`]: clearance-inflated occupancy grid, A*, distance fields.
 //! - [`follower`]: pure-pursuit path following and depth-image obstacle clearance.
+//! - [`footprint_guard`]: rolls every drive command out with the chair's rectangle and
+//!   swaps in the nearest safe one.
 //! - [`planner`]: the indirect planner and the exhaustive / random baselines.
 //!
 //! ECS glue and evaluation:
@@ -22,6 +24,7 @@ pub mod coverage;
 pub mod detection_model;
 pub mod episode;
 pub mod follower;
+pub mod footprint_guard;
 pub mod kinematic_world;
 pub mod nav_grid;
 pub mod planner;

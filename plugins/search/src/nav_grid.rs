@@ -61,8 +61,40 @@ pub struct NavGrid {
     pub clearance_m: f32,
     /// Distance from each cell centre to the nearest obstacle, metres (chamfer estimate).
     obstacle_distance_m: Vec<f32>,
-    /// Doorway centres with the unit direction one passes them in.
-    doorways: Vec<(Vec2, Vec2)>,
+    /// Doorways with the axis one passes them along.
+    doorways: Vec<DoorAxis>,
+}
+
+/// A doorway as paths pass it: straight along its axis, between two approach points.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DoorAxis {
+    /// Centre of the opening.
+    center: Vec2,
+    /// Unit direction through it.
+    dir: Vec2,
+    /// Distance of the approach point on the `+dir` side and on the `-dir` side, metres
+    /// (none where furniture stands in front of the door on that side).
+    reach_m: [Option<f32>; 2],
+}
+
+impl DoorAxis {
+    /// The approach points before and after the door for travel along `travel`, and the
+    /// oriented direction.
+    fn approach(&self, travel: Vec2) -> (Option<Vec2>, Option<Vec2>) {
+        let plus = self.reach_m[0].map(|r| self.center + self.dir * r);
+        let minus = self.reach_m[1].map(|r| self.center - self.dir * r);
+        if travel.dot(self.dir) >= 0.0 {
+            (minus, plus)
+        } else {
+            (plus, minus)
+        }
+    }
+
+    /// Both approach points that exist.
+    fn approach_points(&self) -> impl Iterator<Item = Vec2> + '_ {
+        let (a, b) = self.approach(self.dir);
+        a.into_iter().chain(b)
+    }
 }
 
 /// Paths pass a doorway straight: through points this far before and after its centre.
@@ -153,20 +185,46 @@ impl NavGrid {
 
     /// Registers doorways: paths through them get waypoints before and after the opening
     /// on its axis, so a long wheelchair enters square instead of cutting the jamb.
-    pub fn with_doorways(mut self, doorways: &[garvey_core::ecs::Doorway]) -> Self {
+    /// Approach points are chosen where the chair can turn in place (`turn_clearance_m`
+    /// from everything) when such a point lies on the axis within 1.2 m.
+    pub fn with_doorways(
+        mut self,
+        doorways: &[garvey_core::ecs::Doorway],
+        turn_clearance_m: f32,
+    ) -> Self {
         for d in doorways {
-            let ok = |dir: Vec2| {
-                self.is_drivable_at(d.center + dir * DOOR_APPROACH_M)
-                    && self.is_drivable_at(d.center - dir * DOOR_APPROACH_M)
+            // The axis is the one that leaves the wall on both sides; the other runs
+            // into the jambs.
+            let open = |dir: Vec2| {
+                self.obstacle_distance_at(d.center + dir * 0.6)
+                    .min(self.obstacle_distance_at(d.center - dir * 0.6))
             };
-            let dir = if ok(Vec2::X) {
+            let dir = if open(Vec2::X) >= open(Vec2::Y) {
                 Vec2::X
-            } else if ok(Vec2::Y) {
-                Vec2::Y
             } else {
-                continue;
+                Vec2::Y
             };
-            self.doorways.push((d.center, dir));
+            // Approach points as far out as drivable (furniture may stand near a door).
+            let reach = |dir: Vec2| {
+                let along = [DOOR_APPROACH_M, 0.9, 1.0, 1.1, 1.2, 0.7, 0.6, 0.5];
+                along
+                    .into_iter()
+                    .find(|r| self.obstacle_distance_at(d.center + dir * *r) >= turn_clearance_m)
+                    .or_else(|| {
+                        along
+                            .into_iter()
+                            .find(|r| self.is_drivable_at(d.center + dir * *r))
+                    })
+            };
+            let reach_m = [reach(dir), reach(-dir)];
+            if reach_m == [None, None] {
+                continue;
+            }
+            self.doorways.push(DoorAxis {
+                center: d.center,
+                dir,
+                reach_m,
+            });
         }
         self
     }
@@ -319,28 +377,39 @@ impl NavGrid {
         while i < points.len() {
             let p = points[i];
             pieces.last_mut().unwrap().push(p);
-            let door = self.doorways.iter().find(|(c, _)| c.distance(p) < 0.3);
-            if let (Some(&(c, dir)), true) = (door, i > 0 && i + 1 < points.len()) {
+            let door = self.doorways.iter().find(|d| d.center.distance(p) < 0.3);
+            if let (Some(door), true) = (door, i > 0 && i + 1 < points.len()) {
+                let c = door.center;
                 let travel = points[(i + 1).min(points.len() - 1)] - points[i.saturating_sub(1)];
-                let dir = if travel.dot(dir) >= 0.0 { dir } else { -dir };
-                let (before, after) = (c - dir * DOOR_APPROACH_M, c + dir * DOOR_APPROACH_M);
+                let (before, after) = door.approach(travel);
                 let piece = pieces.last_mut().unwrap();
                 piece.pop();
-                if piece
-                    .last()
-                    .is_some_and(|q| q.distance(c) > DOOR_APPROACH_M)
-                {
-                    piece.push(before);
+                if let Some(before) = before {
+                    // Drop the cells between the approach point and the door, keeping the
+                    // piece's start (the robot may already be nearer than the point).
+                    let near = before.distance(c);
+                    while piece.len() > 1 && piece.last().is_some_and(|q| q.distance(c) <= near) {
+                        piece.pop();
+                    }
+                    if piece.last().is_some_and(|q| q.distance(c) > near) {
+                        piece.push(before);
+                        // Its own piece, so shortcutting cannot drop the point.
+                        pieces.push(vec![before]);
+                    }
                 }
-                piece.push(c);
+                pieces.last_mut().unwrap().push(c);
                 pieces.push(vec![c]);
                 // Skip the cells inside the doorway, then continue from the far side.
+                let far = after.map_or(0.3, |a| a.distance(c));
                 let mut j = i + 1;
-                while j + 1 < points.len() && points[j].distance(c) < DOOR_APPROACH_M {
+                while j + 1 < points.len() && points[j].distance(c) < far {
                     j += 1;
                 }
-                if points[j].distance(c) >= DOOR_APPROACH_M {
+                if let Some(after) = after
+                    && points[j].distance(c) >= far
+                {
                     pieces.last_mut().unwrap().push(after);
+                    pieces.push(vec![after]);
                 }
                 i = j;
                 continue;
@@ -356,6 +425,20 @@ impl NavGrid {
             }
         }
         Ok(out)
+    }
+
+    /// Indices of the points of `path` (not its ends) that are doorway approach points
+    /// before a doorway: a long chair should stop there and turn square to the doorway
+    /// before going on.
+    pub fn door_turn_points(&self, path: &[Vec2]) -> Vec<usize> {
+        (1..path.len().saturating_sub(1))
+            .filter(|&i| {
+                self.doorways.iter().any(|d| {
+                    d.center.distance(path[i + 1]) < 1e-3
+                        && d.approach_points().any(|q| q.distance(path[i]) < 1e-3)
+                })
+            })
+            .collect()
     }
 
     /// Drops intermediate points while the straight segment stays drivable with margin.

@@ -106,6 +106,10 @@ pub struct PlannerConfig {
     pub look_radius_m: f32,
     /// Candidates kept for the horizon search.
     pub beam: usize,
+    /// Where the chair stops to turn in place (vantage, inspection poses), base_link
+    /// keeps this from obstacles when the room allows: the footprint's half diagonal
+    /// (0.65 m for 1.1 × 0.7 m) plus a margin, metres.
+    pub turn_clearance_m: f32,
 }
 
 impl Default for PlannerConfig {
@@ -123,13 +127,20 @@ impl Default for PlannerConfig {
             inspect_standoff_m: 0.25,
             look_radius_m: 4.0,
             beam: 8,
+            turn_clearance_m: 0.72,
         }
     }
 }
 
 /// The vantage pose of a room: a drivable cell inside it, reachable, far from obstacles
-/// and near its middle. Facing the room's centroid.
-pub fn vantage_pose(nav: &NavGrid, reach: &DistanceField, room: &RoomRegion) -> Option<Pose2> {
+/// (with room to turn in place, `turn_clearance_m`, when the room has any) and near its
+/// middle. Facing the room's centroid.
+pub fn vantage_pose(
+    nav: &NavGrid,
+    reach: &DistanceField,
+    room: &RoomRegion,
+    turn_clearance_m: f32,
+) -> Option<Pose2> {
     let centroid = room.centroid();
     let (lo, hi) = room.polygon.iter().fold(
         (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN)),
@@ -148,7 +159,9 @@ pub fn vantage_pose(nav: &NavGrid, reach: &DistanceField, room: &RoomRegion) -> 
             if !room.contains(p) || !nav.is_drivable((x, y)) || reach.to_cell((x, y)).is_none() {
                 continue;
             }
-            let score = nav.obstacle_distance((x, y)).min(1.0) - 1.5 * p.distance(centroid) / size;
+            let free = nav.obstacle_distance((x, y));
+            let cramped = if free < turn_clearance_m { 2.0 } else { 0.0 };
+            let score = free.min(1.0) - 1.5 * p.distance(centroid) / size - cramped;
             if best.is_none_or(|(s, _)| score > s) {
                 best = Some((score, p));
             }
@@ -168,19 +181,31 @@ pub fn vantage_pose(nav: &NavGrid, reach: &DistanceField, room: &RoomRegion) -> 
     })
 }
 
-/// A pose from which to inspect a surface: drivable, reachable, about `standoff_m` from
-/// its footprint, facing it; the one with the shortest travel. Returns the pose and travel.
+/// A pose from which to inspect a surface: drivable, reachable, facing it, with room to
+/// turn in place (`turn_clearance_m` from everything, the surface included) where there is
+/// any, else about `standoff_m` beyond the clearance from its footprint; the one with the
+/// shortest travel. Returns the pose and travel.
 pub fn inspect_pose(
     nav: &NavGrid,
     field: &DistanceField,
     surface: &SurfaceHypothesis,
     standoff_m: f32,
+    turn_clearance_m: f32,
 ) -> Option<(Pose2, f32)> {
     let c = Vec2::new(surface.bbox.center.x, surface.bbox.center.y);
     let (ax, ay) = surface.bbox.axes_2d();
     let h = surface.bbox.half_extents;
     let mut best: Option<(f32, Pose2, f32)> = None;
-    for extra in [0.0f32, 0.25, 0.5, 0.8] {
+    let near = nav.clearance_m + standoff_m;
+    let turn = turn_clearance_m.max(near);
+    for (ring, extra) in [
+        (turn, 0.0f32),
+        (turn, 0.25),
+        (turn, 0.5),
+        (turn, 0.8),
+        (near, 0.0),
+        (near, 0.25),
+    ] {
         for i in 0..24 {
             let a = i as f32 / 24.0 * std::f32::consts::TAU;
             let dir = Vec2::new(a.cos(), a.sin());
@@ -188,7 +213,7 @@ pub fn inspect_pose(
             let lx = dir.dot(ax).abs() / h.x.max(1e-3);
             let ly = dir.dot(ay).abs() / h.y.max(1e-3);
             let edge = 1.0 / lx.max(ly).max(1e-3);
-            let r = edge + nav.clearance_m + standoff_m + extra;
+            let r = edge + ring + extra;
             let p = c + dir * r;
             let Some(cell) = nav.cell_of(p) else { continue };
             if !nav.is_drivable(cell) {
@@ -197,8 +222,14 @@ pub fn inspect_pose(
             let Some(travel) = field.to_cell(cell) else {
                 continue;
             };
-            // Prefer close views: each metre further counts like 3 m of travel.
-            let score = travel + 3.0 * extra;
+            // Prefer close views (each metre further counts like 3 m of travel) where the
+            // chair can turn (a cramped pose counts like 4 m more).
+            let cramped = if nav.obstacle_distance(cell) < turn_clearance_m {
+                4.0
+            } else {
+                0.0
+            };
+            let score = travel + 3.0 * extra + cramped;
             if best.is_none_or(|(s, _, _)| score < s) {
                 let yaw = (-dir).y.atan2((-dir).x);
                 best = Some((score, Pose2::new(p.x, p.y, yaw), travel));
@@ -345,8 +376,13 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
         if done >= limit || !inp.vantages.contains_key(&s.room) {
             continue;
         }
-        let Some((pose, travel_m)) = inspect_pose(inp.nav, inp.field, s, cfg.inspect_standoff_m)
-        else {
+        let Some((pose, travel_m)) = inspect_pose(
+            inp.nav,
+            inp.field,
+            s,
+            cfg.inspect_standoff_m,
+            cfg.turn_clearance_m,
+        ) else {
             continue;
         };
         let gain = match kind {

@@ -15,6 +15,7 @@ use crate::detection_model::{CameraView, DetectionModel};
 use crate::follower::{
     FollowStatus, FollowerConfig, PathFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
 };
+use crate::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
 use crate::nav_grid::{NavError, NavGrid};
 use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig, PlannerKind};
 use crate::priors::{PriorsOverride, ScenePriors};
@@ -28,7 +29,7 @@ use garvey_core::ecs::{
 use garvey_core::frames::Pose2;
 use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
-use garvey_core::safety::DriveRequest;
+use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, Stage};
 use glam::{Vec2, Vec3};
@@ -61,11 +62,9 @@ pub struct SearchConfig {
     pub blocked_timeout_s: f64,
     /// Seed of the random planner (mixed with the mission seed).
     pub seed: u64,
-    /// The base's footprint, length × width, metres: commands that would sweep it into an
-    /// obstacle within `guard_horizon_s` are replaced by a safer one.
-    pub footprint_m: [f32; 2],
-    /// Look-ahead of the footprint guard, seconds.
-    pub guard_horizon_s: f32,
+    /// The footprint guard: every command is rolled out with the chair's rectangle
+    /// before it is sent (see [`crate::footprint_guard`]).
+    pub guard: GuardConfig,
     /// Candidate scoring and dwell times.
     pub planning: PlannerConfig,
     /// Path following.
@@ -80,14 +79,13 @@ impl Default for SearchConfig {
             priors_file: None,
             priors: None,
             horizon: None,
-            clearance_m: 0.3,
+            clearance_m: 0.4,
             replan_every_s: 2.0,
             switch_factor: 1.3,
             reach_m: 1.2,
             blocked_timeout_s: 4.0,
             seed: 0,
-            footprint_m: [1.1, 0.7],
-            guard_horizon_s: 0.6,
+            guard: GuardConfig::default(),
             planning: PlannerConfig::default(),
             follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
@@ -182,6 +180,13 @@ pub struct SearchRuntime {
     pub last_replan_s: f64,
     /// Actions chosen so far, with the time (for reports).
     pub decisions: Vec<(f64, String)>,
+    /// Since when the chair has made no progress (moved 0.15 m or turned 0.3 rad) while
+    /// it should be driving, mission seconds; the pose it is measured from.
+    pub stalled_since_s: Option<f64>,
+    /// The pose progress is measured from.
+    progress_anchor: Option<Pose2>,
+    /// Actions given up because the chair found no safe way on, and how often.
+    pub stall_failures: BTreeMap<ActionKind, u32>,
     rng: ChaCha8Rng,
 }
 
@@ -296,7 +301,8 @@ pub fn init_runtime(
         "[plugins.planner] priors",
     )
     .map_err(|e| e.to_string())?;
-    let nav = NavGrid::new(&map.grid, config.clearance_m, false).with_doorways(&map.rooms.doorways);
+    let nav = NavGrid::new(&map.grid, config.clearance_m, false)
+        .with_doorways(&map.rooms.doorways, config.planning.turn_clearance_m);
     let start_xy = Vec2::new(start.x, start.y);
     let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
         NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
@@ -305,7 +311,7 @@ pub fn init_runtime(
     let mut vantages = BTreeMap::new();
     let mut unreachable_rooms = Vec::new();
     for room in &map.rooms.rooms {
-        match planner::vantage_pose(&nav, &field, room) {
+        match planner::vantage_pose(&nav, &field, room, config.planning.turn_clearance_m) {
             Some(p) => {
                 vantages.insert(room.id, p);
             }
@@ -335,6 +341,9 @@ pub fn init_runtime(
         last_frame_s: None,
         last_replan_s: f64::MIN,
         decisions: Vec::new(),
+        stalled_since_s: None,
+        progress_anchor: None,
+        stall_failures: BTreeMap::new(),
         rng: ChaCha8Rng::seed_from_u64(config.seed ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
         config,
     })
@@ -500,13 +509,25 @@ fn plan_and_drive(
     mut ended: MessageWriter<MissionEnded>,
     mut found_out: MessageWriter<TargetFound>,
     mut goals: MessageWriter<NavigationGoal>,
+    last_command: Option<Res<SafeDriveCommand>>,
+    limits: Option<Res<SafetyLimits>>,
 ) {
     let now = clock.time_s;
     let mut twist = Twist::default();
     let guard_pose = robots.iter().next().map(|(_, p, _)| p.0);
-    let guard = |rt: &SearchRuntime, t: Twist| -> Twist {
+    // The rollout starts from what the governor last commanded and obeys its limits.
+    let current = last_command.map_or(Twist::default(), |c| Twist {
+        linear_mps: c.linear_mps(),
+        angular_rps: c.angular_rps(),
+    });
+    let rollout_limits = limits.map_or(RolloutLimits::default(), |l| RolloutLimits {
+        linear_accel_mps2: l.max_linear_accel_mps2,
+        angular_accel_rps2: l.max_angular_accel_rps2,
+        max_reverse_mps: l.max_reverse_mps,
+    });
+    let guard = |rt: &mut SearchRuntime, t: Twist| -> Twist {
         let Some(pose) = guard_pose else { return t };
-        footprint_guard(rt, pose, t)
+        guard_twist(&rt.nav, &rt.config.guard, &rollout_limits, pose, current, t).twist
     };
     let stop = |commands: &mut Commands, t: Twist| {
         commands.insert_resource(DriveRequest {
@@ -529,6 +550,20 @@ fn plan_and_drive(
     };
     let pose = pose.0;
     let rt = &mut *runtime;
+    // Progress watch: standing still on purpose (dwelling) does not count.
+    let dwelling = rt.found.is_none()
+        && matches!(
+            rt.current.as_ref().map(|a| &a.phase),
+            Some(Phase::Dwell { .. }) | None
+        );
+    let moved = rt.progress_anchor.is_none_or(|a| {
+        Vec2::new(a.x, a.y).distance(Vec2::new(pose.x, pose.y)) > 0.15
+            || wrap_angle(a.yaw - pose.yaw).abs() > 0.3
+    });
+    if dwelling || moved || rt.stalled_since_s.is_none() {
+        rt.progress_anchor = Some(pose);
+        rt.stalled_since_s = Some(now);
+    }
     if rt.snapshot.rooms.is_empty() {
         // The belief is computed in `Understand` from the tick after start-up.
         stop(&mut commands, twist);
@@ -588,34 +623,49 @@ fn plan_and_drive(
             }
         }
         let f = rt.approach.as_mut().unwrap();
-        match f.step(pose, obstacle) {
-            FollowStatus::Driving(tw) => twist = guard(rt, tw),
-            FollowStatus::Blocked => {}
-            FollowStatus::Arrived => {
-                let dist = p.distance(t);
-                if dist <= rt.config.reach_m + 0.1 {
-                    found_out.write(TargetFound {
-                        stamp_s: now,
-                        position: found.position,
-                        confidence: found.confidence,
-                    });
-                    end_mission(
-                        &mut status,
-                        &mut ended,
-                        MissionOutcome::Found { time_s: now },
-                    );
-                } else {
-                    end_mission(
-                        &mut status,
-                        &mut ended,
-                        MissionOutcome::NotFound {
-                            reason: format!(
-                                "target unreachable: seen at ({:.2}, {:.2}) but the nearest drivable pose is {dist:.2} m away",
-                                t.x, t.y
-                            ),
-                        },
-                    );
-                }
+        let step = f.step(pose, obstacle);
+        let stalled_long = rt
+            .stalled_since_s
+            .is_some_and(|s| now - s > 2.0 * rt.config.blocked_timeout_s);
+        let arrived = match step {
+            FollowStatus::Arrived => true,
+            _ if stalled_long => {
+                // No safe way on to the planned pose (or to turn there): accept where the
+                // chair is when the target is within reach, else plan another approach.
+                rt.stalled_since_s = None;
+                rt.approach = None;
+                p.distance(t) <= rt.config.reach_m
+            }
+            FollowStatus::Driving(tw) => {
+                twist = guard(rt, tw);
+                false
+            }
+            FollowStatus::Blocked => false,
+        };
+        if arrived {
+            let dist = p.distance(t);
+            if dist <= rt.config.reach_m + 0.1 {
+                found_out.write(TargetFound {
+                    stamp_s: now,
+                    position: found.position,
+                    confidence: found.confidence,
+                });
+                end_mission(
+                    &mut status,
+                    &mut ended,
+                    MissionOutcome::Found { time_s: now },
+                );
+            } else {
+                end_mission(
+                    &mut status,
+                    &mut ended,
+                    MissionOutcome::NotFound {
+                        reason: format!(
+                            "target unreachable: seen at ({:.2}, {:.2}) but the nearest drivable pose is {dist:.2} m away",
+                            t.x, t.y
+                        ),
+                    },
+                );
             }
         }
         stop(&mut commands, twist);
@@ -687,11 +737,11 @@ fn plan_and_drive(
                             });
                             rt.current = Some(ActiveAction {
                                 candidate: new,
-                                follower: PathFollower::new(
-                                    rt.config.follower,
-                                    path,
-                                    Some(new.pose.yaw),
-                                ),
+                                follower: {
+                                    let turns = rt.nav.door_turn_points(&path);
+                                    PathFollower::new(rt.config.follower, path, Some(new.pose.yaw))
+                                        .with_turn_points(turns)
+                                },
                                 phase: Phase::Travel,
                                 blocked_since_s: None,
                                 started_s: now,
@@ -710,6 +760,7 @@ fn plan_and_drive(
     let blocked_timeout = rt.config.blocked_timeout_s;
     let max_turn = rt.config.follower.max_turn_rps;
     let mut finished = None;
+    let mut abandoned = None;
     if let Some(action) = rt.current.as_mut() {
         match action.phase.clone() {
             Phase::Travel => match action.follower.step(pose, obstacle) {
@@ -720,7 +771,7 @@ fn plan_and_drive(
                 FollowStatus::Blocked => {
                     let since = *action.blocked_since_s.get_or_insert(now);
                     if now - since > blocked_timeout {
-                        finished = Some(action.candidate.kind);
+                        abandoned = Some(action.candidate.kind);
                     }
                 }
                 FollowStatus::Arrived => {
@@ -777,52 +828,32 @@ fn plan_and_drive(
         mark_done(rt, &kind, 1);
         rt.current = None;
     }
+    if let Some(kind) = abandoned {
+        abandon(rt, kind);
+    }
     let twist = guard(rt, twist);
-    stop(&mut commands, twist);
-}
-
-/// Replaces a command whose predicted footprint would touch an obstacle: first the turn
-/// alone, then a slow reverse, else standing still. The disc inflation of the map keeps
-/// base_link clear; this keeps the long chair's corners clear while it turns.
-fn footprint_guard(rt: &SearchRuntime, pose: Pose2, t: Twist) -> Twist {
-    let [len, wid] = rt.config.footprint_m;
-    let h = rt.config.guard_horizon_s;
-    let predict = |t: Twist| {
-        let yaw = pose.yaw + t.angular_rps * h;
-        let mid = pose.yaw + t.angular_rps * h * 0.5;
-        Pose2::new(
-            pose.x + t.linear_mps * h * mid.cos(),
-            pose.y + t.linear_mps * h * mid.sin(),
-            yaw,
-        )
-    };
-    let clear = |t: Twist| rt.nav.footprint_clear(predict(t), len, wid, 0.03);
-    if t == Twist::default() || clear(t) {
-        return t;
-    }
-    // Already touching: whatever reduces contact is allowed, so do not freeze.
-    if !rt.nav.footprint_clear(pose, len, wid, 0.03) {
-        return t;
-    }
-    for alt in [
-        Twist {
-            linear_mps: 0.0,
-            angular_rps: t.angular_rps,
-        },
-        Twist {
-            linear_mps: t.linear_mps * 0.3,
-            angular_rps: t.angular_rps * 0.3,
-        },
-        Twist {
-            linear_mps: -0.15,
-            angular_rps: 0.0,
-        },
-    ] {
-        if clear(alt) {
-            return alt;
+    // The guard found no safe way on for a while: near the goal, look from here; else
+    // give the action up (the next one plans from where the chair is).
+    if rt
+        .stalled_since_s
+        .is_some_and(|s| now - s > rt.config.blocked_timeout_s)
+    {
+        rt.stalled_since_s = Some(now);
+        if let Some(action) = rt.current.as_mut() {
+            let near_goal = action.follower.remaining_m(p) < 0.8;
+            if matches!(action.phase, Phase::Travel) && near_goal {
+                action.phase = Phase::Dwell {
+                    since_s: now,
+                    turned_rad: 0.0,
+                    last_yaw: pose.yaw,
+                };
+            } else {
+                let kind = action.candidate.kind;
+                abandon(rt, kind);
+            }
         }
     }
-    Twist::default()
+    stop(&mut commands, twist);
 }
 
 fn describe(c: &Candidate) -> String {
@@ -832,6 +863,18 @@ fn describe(c: &Candidate) -> String {
             format!("inspect surface {} in room {}", surface.0, room.0)
         }
     }
+}
+
+/// Gives up the current action because the way on is blocked: not done, but it counts as
+/// done on the second time.
+fn abandon(rt: &mut SearchRuntime, kind: ActionKind) {
+    let n = rt.stall_failures.entry(kind).or_default();
+    *n += 1;
+    if *n >= 2 {
+        mark_done(rt, &kind, 1);
+    }
+    rt.current = None;
+    rt.stalled_since_s = None;
 }
 
 /// Counts an action as done (`by` = 1) or as impossible (`u32::MAX`).
@@ -860,8 +903,9 @@ fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollowe
         ));
     }
     let field = rt.nav.distance_field(p, 0.8).map_err(|e| e.to_string())?;
+    let turn = rt.config.planning.turn_clearance_m;
     let mut best: Option<(f32, Vec2)> = None;
-    for r in [0.6f32, 0.8, 1.0, rt.config.reach_m] {
+    for r in [0.6f32, 0.8, 0.9, 1.0, 1.1, rt.config.reach_m] {
         for i in 0..24 {
             let a = i as f32 / 24.0 * std::f32::consts::TAU;
             let q = t + Vec2::new(a.cos(), a.sin()) * r.min(rt.config.reach_m);
@@ -869,7 +913,13 @@ fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollowe
             if !rt.nav.is_drivable(c) {
                 continue;
             }
-            if let Some(d) = field.to_cell(c)
+            // The chair turns to face the target there: prefer room to turn.
+            let cramped = if rt.nav.obstacle_distance(c) < turn {
+                4.0
+            } else {
+                0.0
+            };
+            if let Some(d) = field.to_cell(c).map(|d| d + cramped)
                 && best.is_none_or(|(bd, _)| d < bd)
             {
                 best = Some((d, q));
@@ -886,5 +936,6 @@ fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollowe
         .nav
         .plan(p, q, 0.8)
         .map_err(|e| format!("target unreachable: {e}"))?;
-    Ok(PathFollower::new(rt.config.follower, path, Some(face(q))))
+    let turns = rt.nav.door_turn_points(&path);
+    Ok(PathFollower::new(rt.config.follower, path, Some(face(q))).with_turn_points(turns))
 }

@@ -52,7 +52,7 @@ fn app(seed: u64, kind: PlannerKind, nbv: bool, budget_s: f64) -> App {
 }
 
 #[test]
-#[ignore = "known broken: on seeds 2 and 3 the chair gets stuck near furniture after a contact (footprint guard vs. disc inflation); run with --ignored"]
+#[ignore = "known broken: collisions are gone (footprint rollout guard) but in cramped poses the chair cannot turn round, abandons actions and ends with nothing found (0 of 3); run with --ignored"]
 fn indirect_search_finds_the_keys_in_a_few_apartments() {
     let mut found = 0;
     for seed in [1u64, 2, 3] {

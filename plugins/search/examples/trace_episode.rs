@@ -1,0 +1,160 @@
+//! Prints one episode tick by tick: pose, the request and the governed command, counted
+//! collisions (with what, on the simulator) and the planner's decisions. For debugging the
+//! follower and the planner:
+//!
+//! `cargo run -p garvey-search --example trace_episode -- SEED [PLANNER] [EVERY_N] [WORLD] [BUILDING] [TARGET] [VIEWPOINT]`
+//!
+//! WORLD is `kinematic` (default) or `sim`; perception and scene are the oracles.
+
+use garvey_core::ecs::{MissionStatus, Robot, RobotPose};
+use garvey_core::mission::{BuildingKind, Mission};
+use garvey_core::safety::{DriveRequest, SafeDriveCommand};
+use garvey_core::taxonomy::Taxonomy;
+use garvey_search::SearchRuntime;
+use garvey_search::episode::EpisodeSpec;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let arg = |i: usize, d: &str| args.get(i).cloned().unwrap_or_else(|| d.to_string());
+    let seed: u64 = arg(1, "2").parse().unwrap();
+    let every: usize = arg(3, "5").parse().unwrap();
+    let building = if arg(5, "apartment") == "office" {
+        BuildingKind::Office
+    } else {
+        BuildingKind::Apartment
+    };
+    let spec = EpisodeSpec {
+        building,
+        seed,
+        target: arg(6, "keys"),
+        budget_s: 600.0,
+        planner: arg(2, "indirect"),
+        perception: "oracle".into(),
+        viewpoint: arg(7, "nbv"),
+        scene: "oracle".into(),
+        world: arg(4, "kinematic"),
+    };
+    let mut registry = garvey_core::PluginRegistry::new();
+    garvey_sim::register(&mut registry);
+    garvey_perception::register(&mut registry);
+    garvey_search::register(&mut registry);
+    garvey_viewpoint::register(&mut registry);
+    let tax = Taxonomy::embedded();
+    let m = Mission::from_toml_str(&spec.mission_toml(), "trace").unwrap();
+    m.validate(&tax, &registry).unwrap();
+    let mut app = m.build_app(tax, &registry, seed).unwrap();
+    if std::env::var("TRACE_DOORS").is_ok() {
+        app.update();
+        app.update();
+        let map = app.world.resource::<garvey_core::ecs::FloorMap>().clone();
+        let rt = app.world.resource::<SearchRuntime>();
+        for d in &map.rooms.doorways {
+            let c = d.center;
+            let f = |dx: f32, dy: f32| rt.nav.obstacle_distance_at(c + glam::Vec2::new(dx, dy));
+            println!(
+                "door {:?} w {} +x {:.2} -x {:.2} +y {:.2} -y {:.2} | 0.8: +y {:.2} -y {:.2}",
+                c,
+                d.width_m,
+                f(0.6, 0.0),
+                f(-0.6, 0.0),
+                f(0.0, 0.6),
+                f(0.0, -0.6),
+                f(0.0, 0.8),
+                f(0.0, -0.8)
+            );
+        }
+        return;
+    }
+    let mut decisions = 0;
+    let mut events = 0;
+    let mut collisions = 0;
+    let t0 = std::time::Instant::now();
+    for tick in 0.. {
+        app.update();
+        let pose = {
+            let mut q = app
+                .world
+                .query_filtered::<&RobotPose, bevy_ecs::prelude::With<Robot>>();
+            q.iter(&app.world).next().map(|p| p.0)
+        };
+        let req = app.world.get_resource::<DriveRequest>().copied();
+        let cmd = app.world.get_resource::<SafeDriveCommand>().copied();
+        let status = app.world.resource::<MissionStatus>().clone();
+        if let Some(rt) = app.world.get_resource::<SearchRuntime>() {
+            if rt.stalled_since_s.is_some()
+                && tick % every == 0
+                && let Some(p) = pose
+            {
+                use garvey_search::follower::Twist;
+                use garvey_search::footprint_guard::*;
+                let cfg = GuardConfig::default();
+                let lim = RolloutLimits::default();
+                let here = footprint_clearance_m(&rt.nav, p, 1.1, 0.7);
+                let mut line = format!("        STALL here {here:.3}");
+                for (v, w) in [(-0.2, 0.0), (0.2, 0.0), (0.0, 0.5), (0.0, -0.5)] {
+                    let t = Twist {
+                        linear_mps: v,
+                        angular_rps: w,
+                    };
+                    let c = rollout_clearance_m(&rt.nav, &cfg, &lim, p, Twist::default(), t);
+                    line += &format!(" ({v},{w})->{c:.3}");
+                }
+                println!("{line}");
+            }
+            while decisions < rt.decisions.len() {
+                let (t, d) = &rt.decisions[decisions];
+                println!("{t:7.1} DECIDE {d}");
+                if let Some(a) = &rt.current {
+                    let path: Vec<String> = a
+                        .follower
+                        .path()
+                        .iter()
+                        .map(|q| format!("({:.2},{:.2})", q.x, q.y))
+                        .collect();
+                    println!(
+                        "        path {} turns {:?}",
+                        path.join(" "),
+                        rt.nav.door_turn_points(a.follower.path())
+                    );
+                }
+                decisions += 1;
+            }
+        }
+        if let Some(state) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
+            let ev = state.physics.collision_events();
+            while events < ev.len() {
+                println!("{:7.2} HIT {:?}", ev[events].time_s, ev[events].object);
+                events += 1;
+            }
+        }
+        if status.collisions != collisions {
+            collisions = status.collisions;
+            println!("{:7.1} COLLISION #{collisions}", app.time_s());
+        }
+        if tick % every == 0
+            && let (Some(p), Some(r), Some(c)) = (pose, req, cmd)
+        {
+            println!(
+                "{:7.1} pose ({:6.2},{:6.2},{:5.2}) req ({:5.2},{:5.2}) cmd ({:5.2},{:5.2})",
+                app.time_s(),
+                p.x,
+                p.y,
+                p.yaw,
+                r.linear_mps,
+                r.angular_rps,
+                c.linear_mps(),
+                c.angular_rps()
+            );
+        }
+        if status.outcome.is_some() || app.time_s() > spec.budget_s + 1.0 {
+            println!(
+                "END {:?} collisions {} at {:.1} s, wall {:.1} s",
+                status.outcome,
+                status.collisions,
+                app.time_s(),
+                t0.elapsed().as_secs_f64()
+            );
+            break;
+        }
+    }
+}
