@@ -316,7 +316,13 @@ def train_model(torch, name, model, make_train, make_val, args, work):
             break
         model.train()
         t0, total, nb = time.time(), 0.0, 0
+        budget_s = 60.0 * args.max_minutes - state["seconds"] if args.max_minutes else None
         for _, x, lens, y in make_train(state["epoch"]):
+            if budget_s is not None and time.time() - t0 > budget_s:
+                # A slow model (the words layout: 1,200 steps) may not finish an epoch
+                # inside the budget: stop mid-epoch, still validate and keep the best.
+                log("%s: time budget reached after %d batches of epoch %d" % (name, nb, state["epoch"] + 1))
+                break
             opt.zero_grad()
             logits = model(x, lens) if lens is not None else model(x)
             loss = loss_fn(logits, y)
@@ -491,6 +497,10 @@ def main():
     for m in wanted:
         if m not in ALL_MODELS:
             raise SystemExit("unknown model %s (have %s)" % (m, ", ".join(ALL_MODELS)))
+    seen = {o[0] for s in splits["train"] for o in s["objects"]}
+    unseen = [n for k, n in enumerate(object_names) if k not in seen]
+    if unseen:
+        log("object classes the training split never shows (their embeddings stay untrained; inference ignores them): %s" % ", ".join(unseen))
     results = {}
     rpath = os.path.join(args.work, "results.json")
     if os.path.exists(rpath) and not args.restart:
@@ -516,7 +526,7 @@ def main():
             write_sidecar(onnx_path.replace(".onnx", ".toml"), "scene-bag-of-objects", "bag_of_objects",
                           "Bag of objects: per-class object counts -> multinomial logistic regression.",
                           [("counts", "float32", ["batch", n_obj])], [("logits", "float32", ["batch", n_cls])],
-                          scene_names, None, {"object_classes": object_names},
+                          scene_names, None, {"object_classes": object_names, "unseen_object_classes": unseen},
                           {"description": description, "command": command, "epochs": state["epoch"], "val_top1": round(state["best"], 4),
                            "train_seconds": round(state["seconds"]), **augmentation},
                           flat_metrics(met, args.test_drop))
@@ -590,7 +600,8 @@ def main():
                       {"size_m3": [float(x) for x in cfg["size_m3"]], "center_m": float(cfg["center_m"]), "min_m": float(cfg["min_m"]), "max_m": float(cfg["max_m"])},
                       {"layout": layout, "restriction": "co_occurrence" if restriction == "cooccurrence" else "full",
                        "space": "soor2d" if name == "soor2d" else "soor3d", "max_pairs": enc.MAX_PAIRS,
-                       "vocab_size": enc.vocab_size(n_obj), "embedding": 32, "hidden": args.hidden, "object_classes": object_names},
+                       "vocab_size": enc.vocab_size(n_obj), "embedding": 32, "hidden": args.hidden, "object_classes": object_names,
+                       "unseen_object_classes": unseen},
                       {"description": description, "command": command, "epochs": state["epoch"], "val_top1": round(state["best"], 4),
                        "train_seconds": round(state["seconds"]), "train_scenes": len(tr), "min_per_class_after_rebalancing": min_after,
                        **augmentation,

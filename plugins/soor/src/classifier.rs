@@ -57,11 +57,15 @@ struct SequenceConfig {
     #[serde(default = "max_pairs")]
     max_pairs: usize,
     object_classes: Vec<String>,
+    #[serde(default)]
+    unseen_object_classes: Vec<String>,
 }
 
 #[derive(Debug, Deserialize)]
 struct BagConfig {
     object_classes: Vec<String>,
+    #[serde(default)]
+    unseen_object_classes: Vec<String>,
 }
 
 fn max_pairs() -> usize {
@@ -76,6 +80,10 @@ pub struct SceneClassifier {
     encoder: EncoderConfig,
     vocab: Vocabulary,
     num_scenes: usize,
+    /// Per object class: true when the training data never showed it (sidecar
+    /// `config.unseen_object_classes`). Its embedding is untrained noise, so such objects
+    /// are left out before encoding.
+    unseen: Vec<bool>,
     /// Scratch buffers reused across calls.
     pairs: Vec<PairWords>,
 }
@@ -94,7 +102,7 @@ impl SceneClassifier {
         check_names("classes", &sidecar.classes, taxonomy.scenes(), &bad)?;
         let object_names: Vec<String> = taxonomy.objects().iter().map(|o| o.name.clone()).collect();
         let config_value = toml::Value::Table(sidecar.config.clone());
-        let (kind, encoder) = match sidecar.model.kind.as_str() {
+        let (kind, encoder, unseen_names) = match sidecar.model.kind.as_str() {
             "soor_gru" => {
                 let c: SequenceConfig = config_value
                     .try_into()
@@ -113,6 +121,7 @@ impl SceneClassifier {
                         space: c.space,
                     },
                     encoder,
+                    c.unseen_object_classes,
                 )
             }
             "bag_of_objects" => {
@@ -125,7 +134,11 @@ impl SceneClassifier {
                     &object_names,
                     &bad,
                 )?;
-                (ModelKind::BagOfObjects, placeholder_encoder())
+                (
+                    ModelKind::BagOfObjects,
+                    placeholder_encoder(),
+                    c.unseen_object_classes,
+                )
             }
             other => {
                 return Err(bad(format!(
@@ -145,7 +158,19 @@ impl SceneClassifier {
         if sidecar.output("logits").is_none() {
             return Err(bad("the model needs an output `logits`".into()));
         }
+        let mut unseen = vec![false; object_names.len()];
+        for name in &unseen_names {
+            match object_names.iter().position(|n| n == name) {
+                Some(k) => unseen[k] = true,
+                None => {
+                    return Err(bad(format!(
+                        "config.unseen_object_classes: `{name}` is not an object class of the taxonomy"
+                    )));
+                }
+            }
+        }
         Ok(Self {
+            unseen,
             num_scenes: taxonomy.num_scenes(),
             vocab: Vocabulary {
                 num_objects: taxonomy.num_objects() as u16,
@@ -188,12 +213,41 @@ impl SceneClassifier {
         )
     }
 
+    /// Whether the model's training data never showed object class `class`; such
+    /// objects are ignored.
+    pub fn is_unseen(&self, class: u16) -> bool {
+        self.unseen
+            .get(usize::from(class))
+            .copied()
+            .unwrap_or(false)
+    }
+
     /// Probabilities over scene classes for each scene (taxonomy order), one batched run.
-    /// A scene with no objects gets `None`: no sequence, no evidence.
+    /// Objects of classes the model never saw in training are left out first; a scene
+    /// with no (remaining) objects gets `None`: no sequence, no evidence.
     pub fn classify_batch(
         &mut self,
         scenes: &[&[SceneObject]],
     ) -> Result<Vec<Option<Vec<f32>>>, SoorError> {
+        let filtered: Vec<Vec<SceneObject>>;
+        let scenes: Vec<&[SceneObject]> = if scenes
+            .iter()
+            .any(|s| s.iter().any(|o| self.is_unseen(o.class)))
+        {
+            filtered = scenes
+                .iter()
+                .map(|s| {
+                    s.iter()
+                        .filter(|o| !self.is_unseen(o.class))
+                        .copied()
+                        .collect()
+                })
+                .collect();
+            filtered.iter().map(Vec::as_slice).collect()
+        } else {
+            scenes.to_vec()
+        };
+        let scenes = scenes.as_slice();
         let live: Vec<usize> = (0..scenes.len())
             .filter(|&i| !scenes[i].is_empty())
             .collect();

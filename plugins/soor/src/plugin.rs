@@ -2,17 +2,26 @@
 //! per-room scene beliefs. Registered as role `scene`, name `soor`.
 //!
 //! Per tick: spawn `Room` entities from the `FloorMap` if there are none; then, for every
-//! `ObjectsObserved` message, group the detections by the room their centre stands in,
-//! express each group's boxes in the encoding frame (the current camera's upright frame
-//! from `LatestFrame`, or the room frame), classify all groups in one batch, write one
-//! `SceneObserved` per room and fuse it into that room's `SceneBelief`.
+//! `ObjectsObserved` message, find the rooms its detections stand in (by box centre) and
+//! classify each of them, all in one batch, from
+//! - `belief = "object_memory"` (default): every persistent object perception has fused
+//!   into that room so far (`DetectedObject`, over frames and viewpoints); the room's
+//!   `SceneBelief` becomes that distribution. A room seen piecewise (through a doorway,
+//!   from a few viewpoints) is classified on the union of its pieces, the way the model is
+//!   trained, instead of multiplying many small-view guesses into a confident wrong one.
+//!   Rooms without persistent objects (no perception plugin spawning them) fall back to:
+//! - `belief = "frames"`: the frame's own detections in that room, fused into the belief
+//!   by log-linear pooling (`fusion.rs`).
+//!
+//! Boxes are expressed in the encoding frame (the current camera's upright frame from
+//! `LatestFrame`, or the room frame). One `SceneObserved` is written per classified room.
 
 use crate::classifier::SceneClassifier;
 use crate::encoding::SceneObject;
 use crate::fusion::FusionRule;
 use garvey_core::ecs::{
-    FloorMap, InspectionState, LatestFrame, ObjectsObserved, Room, RoomId, SceneBelief,
-    SceneObserved,
+    DetectedObject, FloorMap, InspectionState, LatestFrame, ObjectsObserved, Room, RoomId,
+    SceneBelief, SceneObserved,
 };
 use garvey_core::frames::RigidTransform;
 use garvey_core::geometry::OrientedBox;
@@ -38,6 +47,18 @@ pub enum EncodingFrame {
     Room,
 }
 
+/// What a room's belief is computed from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BeliefSource {
+    /// The classification of all persistent objects fused into the room so far
+    /// (`DetectedObject`); falls back to `Frames` for a room that has none.
+    #[default]
+    ObjectMemory,
+    /// Log-linear pooling of the per-frame classifications of the frame's detections.
+    Frames,
+}
+
 /// Settings of `scene = "soor"` in a mission file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -47,9 +68,12 @@ pub struct SoorConfig {
     pub model: PathBuf,
     /// The encoding frame.
     pub frame: EncodingFrame,
-    /// Detections below this score are ignored.
+    /// Detections (and persistent objects, by their confidence) below this score are
+    /// ignored.
     pub min_score: f32,
-    /// The belief fusion rule.
+    /// What a room's belief is computed from.
+    pub belief: BeliefSource,
+    /// The belief fusion rule of `belief = "frames"`.
     pub fusion: FusionRule,
 }
 
@@ -59,6 +83,7 @@ impl Default for SoorConfig {
             model: PathBuf::from("assets/models/soor_gru_pairs.onnx"),
             frame: EncodingFrame::UprightCamera,
             min_score: 0.3,
+            belief: BeliefSource::default(),
             fusion: FusionRule::default(),
         }
     }
@@ -143,7 +168,8 @@ impl SoorPlugin {
         }
     }
 
-    /// Classifies each frame's detections per room and fuses them into the beliefs.
+    /// Classifies, for each frame, the rooms it saw objects in (see the module header)
+    /// and updates their beliefs.
     pub fn classify_frames(
         runtime: Res<SoorRuntime>,
         map: Option<Res<FloorMap>>,
@@ -151,29 +177,42 @@ impl SoorPlugin {
         mut observed: MessageReader<ObjectsObserved>,
         mut scenes: MessageWriter<SceneObserved>,
         mut rooms: Query<(&Room, &mut SceneBelief)>,
+        memory: Query<&DetectedObject>,
     ) {
         let Some(map) = map else {
             observed.clear();
             return;
         };
+        let config = &runtime.config;
         let mut classifier = runtime.classifier.lock().unwrap_or_else(|e| e.into_inner());
         for msg in observed.read() {
-            let mut groups: BTreeMap<RoomId, Vec<&OrientedBox>> = BTreeMap::new();
-            let mut classes: BTreeMap<RoomId, Vec<u16>> = BTreeMap::new();
+            let mut groups: BTreeMap<RoomId, Vec<(u16, OrientedBox)>> = BTreeMap::new();
             for d in &msg.detections {
-                if d.score < runtime.config.min_score || !d.bbox_map.is_valid() {
+                if d.score < config.min_score || !d.bbox_map.is_valid() {
                     continue;
                 }
                 let c = d.bbox_map.center;
                 if let Some(room) = map.rooms.room_at(Vec2::new(c.x, c.y)) {
-                    groups.entry(room).or_default().push(&d.bbox_map);
-                    classes.entry(room).or_default().push(d.class.0);
+                    groups
+                        .entry(room)
+                        .or_default()
+                        .push((d.class.0, d.bbox_map));
+                }
+            }
+            let mut remembered = Vec::new();
+            if config.belief == BeliefSource::ObjectMemory {
+                for (room, boxes) in groups.iter_mut() {
+                    let objects = room_memory(&memory, *room, config.min_score);
+                    if !objects.is_empty() {
+                        *boxes = objects;
+                        remembered.push(*room);
+                    }
                 }
             }
             let mut ids = Vec::new();
             let mut objects: Vec<Vec<SceneObject>> = Vec::new();
             for (room, boxes) in &groups {
-                let encoding_from_map = match (runtime.config.frame, &latest.0) {
+                let encoding_from_map = match (config.frame, &latest.0) {
                     (EncodingFrame::UprightCamera, Some(frame)) => {
                         frame.frames.map_from_upright_depth().inverse()
                     }
@@ -186,8 +225,7 @@ impl SoorPlugin {
                 objects.push(
                     boxes
                         .iter()
-                        .zip(&classes[room])
-                        .map(|(b, c)| scene_object(*c, b, &encoding_from_map))
+                        .map(|(c, b)| scene_object(*c, b, &encoding_from_map))
                         .collect(),
                 );
             }
@@ -202,8 +240,13 @@ impl SoorPlugin {
             for ((room, probs), objs) in ids.iter().zip(results).zip(&objects) {
                 let Some(probs) = probs else { continue };
                 for (r, mut belief) in &mut rooms {
-                    if r.id == *room {
-                        runtime.config.fusion.fuse(&mut belief, &probs, objs.len());
+                    if r.id != *room {
+                        continue;
+                    }
+                    if remembered.contains(room) {
+                        set_belief(&mut belief, &probs, objs.len());
+                    } else {
+                        config.fusion.fuse(&mut belief, &probs, objs.len());
                     }
                 }
                 scenes.write(SceneObserved {
@@ -215,6 +258,32 @@ impl SoorPlugin {
             }
         }
     }
+}
+
+/// The persistent objects fused into `room` with at least `min_confidence`, in id order
+/// (so the classifier sees the same input for the same memory).
+pub fn room_memory(
+    memory: &Query<&DetectedObject>,
+    room: RoomId,
+    min_confidence: f32,
+) -> Vec<(u16, OrientedBox)> {
+    let mut v: Vec<&DetectedObject> = memory
+        .iter()
+        .filter(|o| o.room == Some(room) && o.confidence >= min_confidence && o.bbox.is_valid())
+        .collect();
+    v.sort_by_key(|o| o.id);
+    v.into_iter().map(|o| (o.class.0, o.bbox)).collect()
+}
+
+/// `belief = "object_memory"`: the belief is the classification of everything seen in
+/// the room; `evidence` is the number of objects it rests on.
+pub fn set_belief(belief: &mut SceneBelief, probs: &[f32], objects: usize) {
+    if objects == 0 || probs.len() != belief.probabilities.len() {
+        return;
+    }
+    belief.probabilities.copy_from_slice(probs);
+    belief.evidence = objects as f32;
+    belief.frames += 1;
 }
 
 /// A map-frame box as an encoder object in the frame `encoding_from_map` maps into.

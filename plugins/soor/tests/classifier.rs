@@ -181,3 +181,100 @@ fn the_plugin_classifies_rooms_and_fuses_beliefs() {
     let mut q = app.world.query::<&SceneBelief>();
     assert!(q.iter(&app.world).all(|b| b.frames == 1));
 }
+
+#[test]
+fn object_memory_beliefs_classify_everything_seen_in_the_room() {
+    use garvey_core::ecs::{DetectedObject, ObjectId};
+    use garvey_soor::plugin::{room_frame, scene_object};
+    let t = Taxonomy::embedded();
+    let polygon = vec![
+        Vec2::new(0.0, 0.0),
+        Vec2::new(5.0, 0.0),
+        Vec2::new(5.0, 4.0),
+        Vec2::new(0.0, 4.0),
+    ];
+    let mut app = App::new();
+    app.insert_resource(FloorMap {
+        grid: OccupancyGrid::filled(Vec2::ZERO, 0.1, 50, 40, CellState::Free),
+        rooms: RoomGraph {
+            rooms: vec![RoomRegion {
+                id: RoomId(0),
+                polygon: polygon.clone(),
+            }],
+            doorways: vec![],
+        },
+    });
+    let config = SoorConfig {
+        model: fixture(),
+        ..Default::default()
+    };
+    app.add_plugin(SoorPlugin::new(config, &t).unwrap())
+        .unwrap();
+    app.update();
+    let bx = |x: f32, y: f32| OrientedBox::new(Vec3::new(x, y, 0.4), Vec3::new(0.8, 0.6, 0.8), 0.3);
+    let class = |name: &str| ObjectClassId(t.object_id(name).unwrap().0);
+    // What perception remembers of the room: three objects seen from earlier viewpoints
+    // (one too unsure to count).
+    let remembered = [
+        ("bed", 1.0, 1.0, 0.9),
+        ("night_stand", 2.0, 1.0, 0.8),
+        ("dresser", 4.0, 3.0, 0.7),
+        ("lamp", 3.0, 3.0, 0.1),
+    ];
+    for (k, (name, x, y, confidence)) in remembered.iter().enumerate() {
+        app.world.spawn(DetectedObject {
+            id: ObjectId(k as u32),
+            class: class(name),
+            bbox: bx(*x, *y),
+            confidence: *confidence,
+            observations: 3,
+            last_seen_s: 0.5,
+            room: Some(RoomId(0)),
+        });
+    }
+    // This frame sees only the bed.
+    app.world.write_message(ObjectsObserved {
+        stamp_s: 1.0,
+        detections: vec![Detection {
+            class: class("bed"),
+            score: 0.9,
+            bbox_map: bx(1.0, 1.0),
+            bbox_2d: None,
+        }],
+    });
+    app.update();
+    let mut q = app.world.query::<&SceneBelief>();
+    let belief = q.single(&app.world).unwrap().clone();
+    // The belief is the classification of the three confident remembered objects, in
+    // the room frame (no camera frame yet).
+    let encoding_from_map = room_frame(&polygon).inverse();
+    let union: Vec<SceneObject> = remembered[..3]
+        .iter()
+        .map(|(name, x, y, _)| scene_object(class(name).0, &bx(*x, *y), &encoding_from_map))
+        .collect();
+    let mut c = SceneClassifier::load(&fixture(), &t).unwrap();
+    let want = c.classify(&union).unwrap().unwrap();
+    assert_eq!((belief.frames, belief.evidence), (1, 3.0));
+    for (a, b) in belief.probabilities.iter().zip(&want) {
+        assert!(
+            (a - b).abs() < 1e-6,
+            "{:?} vs {want:?}",
+            belief.probabilities
+        );
+    }
+    // Seeing the room again with the same memory gives the same belief (no sharpening
+    // from re-counting the same objects).
+    app.world.write_message(ObjectsObserved {
+        stamp_s: 2.0,
+        detections: vec![Detection {
+            class: class("bed"),
+            score: 0.9,
+            bbox_map: bx(1.0, 1.0),
+            bbox_2d: None,
+        }],
+    });
+    app.update();
+    let again = q.single(&app.world).unwrap().clone();
+    assert_eq!(again.frames, 2);
+    assert_eq!(again.probabilities, belief.probabilities);
+}
