@@ -365,7 +365,8 @@ impl RayScene {
                         } else {
                             byte
                         };
-                        rgb_row[u * 3 + c] = noisy.round().clamp(0.0, 255.0) as u8;
+                        // Round half up; `f32::round` is a libm call on the x86-64 baseline.
+                        rgb_row[u * 3 + c] = (noisy + 0.5).clamp(0.0, 255.0) as u8;
                     }
                 }
             });

@@ -62,12 +62,20 @@ fn lattice(x: i32, y: i32, z: i32) -> f32 {
     (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
 }
 
+/// `floor(x)` as an integer without a libm call (the x86-64 baseline has no SSE4.1
+/// rounding instruction, so `f32::floor` is a function call per component).
+#[inline(always)]
+fn floor_i32(x: f32) -> i32 {
+    let i = x as i32;
+    i - i32::from((i as f32) > x)
+}
+
 /// Trilinear value noise with smoothstep weights, in [0, 1).
+#[inline]
 pub(crate) fn value_noise(p: Vec3A) -> f32 {
-    let f = p.floor();
-    let t = p - f;
+    let (x, y, z) = (floor_i32(p.x), floor_i32(p.y), floor_i32(p.z));
+    let t = p - Vec3A::new(x as f32, y as f32, z as f32);
     let w = t * t * (Vec3A::splat(3.0) - 2.0 * t);
-    let (x, y, z) = (f.x as i32, f.y as i32, f.z as i32);
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
     let c = |dx, dy, dz| lattice(x + dx, y + dy, z + dz);
     let x00 = lerp(c(0, 0, 0), c(1, 0, 0), w.x);
