@@ -121,6 +121,10 @@ impl SimWorld {
             }
         }
         for o in &self.objects {
+            // The class first: the messages below name it.
+            if o.class.0 as usize >= taxonomy.num_objects() {
+                return Err(format!("object {} class id {}", o.id.0, o.class.0));
+            }
             let b = &o.bbox;
             if !(b.center.is_finite() && b.half_extents.is_finite() && b.yaw.is_finite()) {
                 return Err(format!(

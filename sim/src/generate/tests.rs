@@ -377,6 +377,24 @@ fn bad_input_is_refused_with_names() {
     assert!(w.validate(&t).is_ok());
     w.start.yaw = f32::NAN;
     assert!(w.validate(&t).unwrap_err().contains("start pose"));
+    // Unknown classes in a world description.
+    let mut w = generate_room(SceneClassId(0), 0, &t);
+    w.objects[0].class = garvey_core::taxonomy::ObjectClassId(999);
+    w.objects[0].bbox.yaw = f32::NAN;
+    assert!(w.validate(&t).unwrap_err().contains("class id 999"));
+    let mut w = generate_room(SceneClassId(0), 0, &t);
+    w.rooms[0].scene = SceneClassId(500);
+    assert!(w.validate(&t).unwrap_err().contains("scene class id 500"));
+    // world.target_scene with a class that is not a target.
+    let spec = BuildingSpec {
+        target_scene: Some(TargetScene {
+            target: t.object_id("chair").unwrap(),
+            scene: t.scene_id("kitchen").unwrap(),
+        }),
+        ..BuildingSpec::new(BuildingKind::Apartment, 0)
+    };
+    let err = generate(&spec, &t).unwrap_err().to_string();
+    assert!(err.contains("`chair` is not a target"), "{err}");
     let bad_table = "version = 1\n[targets.keys]\nsupports = { key_bowl = 1.0 }\n";
     let err = PlacementTable::from_toml_str(bad_table, "p.toml", &t)
         .unwrap_err()
