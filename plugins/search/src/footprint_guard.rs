@@ -194,9 +194,13 @@ pub fn guard(
         };
     }
     let (v0, w0) = (wanted.linear_mps, wanted.angular_rps);
+    // Slower versions of the wanted speed, creeping forward (an arc can get out of a
+    // pocket a turn in place cannot), standing, reversing.
     let mut vs = vec![v0 * 0.6, v0 * 0.3, 0.0, -0.1, -limits.max_reverse_mps];
-    if v0 > 0.12 {
-        vs.push(0.12);
+    for creep in [0.1f32, 0.2] {
+        if !vs.contains(&creep) {
+            vs.push(creep);
+        }
     }
     let mut ws = vec![w0, 0.0, 0.25, -0.25, 0.5, -0.5, 0.8, -0.8];
     ws.push(w0 * 0.5);

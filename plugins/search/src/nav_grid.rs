@@ -61,6 +61,8 @@ pub struct NavGrid {
     pub clearance_m: f32,
     /// Distance from each cell centre to the nearest obstacle, metres (chamfer estimate).
     obstacle_distance_m: Vec<f32>,
+    /// Obstacle cells: the map's, plus any the robot has seen since.
+    blocked: Vec<bool>,
     /// Doorways with the axis one passes them along.
     doorways: Vec<DoorAxis>,
 }
@@ -110,20 +112,59 @@ impl NavGrid {
     /// `unknown_is_free`.
     pub fn new(grid: &OccupancyGrid, clearance_m: f32, unknown_is_free: bool) -> Self {
         let (w, h) = (grid.width, grid.height);
-        let big = f32::MAX / 4.0;
-        let mut d = vec![big; w * h];
+        let mut blocked = vec![false; w * h];
         for y in 0..h {
             for x in 0..w {
-                let blocked = match grid.get(x, y) {
+                blocked[y * w + x] = match grid.get(x, y) {
                     CellState::Free => false,
                     CellState::Occupied => true,
                     CellState::Unknown => !unknown_is_free,
                 };
-                if blocked {
-                    d[y * w + x] = 0.0;
+            }
+        }
+        let mut nav = Self {
+            origin: grid.origin,
+            resolution_m: grid.resolution_m,
+            width: w,
+            height: h,
+            clearance_m,
+            obstacle_distance_m: Vec::new(),
+            blocked,
+            doorways: Vec::new(),
+        };
+        nav.update_distances();
+        nav
+    }
+
+    /// Marks obstacles seen by the robot (map points, e.g. from the depth image) that the
+    /// map lacks; returns how many cells were new. The distances are recomputed when any
+    /// was.
+    pub fn add_obstacles(&mut self, points: impl IntoIterator<Item = Vec2>) -> usize {
+        let mut added = 0;
+        for p in points {
+            if let Some((x, y)) = self.cell_of(p) {
+                let slot = &mut self.blocked[y * self.width + x];
+                if !*slot {
+                    *slot = true;
+                    added += 1;
                 }
             }
         }
+        if added > 0 {
+            self.update_distances();
+        }
+        added
+    }
+
+    /// Recomputes the obstacle distances from `blocked`.
+    fn update_distances(&mut self) {
+        let (w, h) = (self.width, self.height);
+        let big = f32::MAX / 4.0;
+        let mut d: Vec<f32> = self
+            .blocked
+            .iter()
+            .map(|&b| if b { 0.0 } else { big })
+            .collect();
         // Two-pass 3x3 chamfer distance transform (in cells), then to metres. The grid
         // border counts as an obstacle one cell outside.
         let (a, b) = (1.0f32, std::f32::consts::SQRT_2);
@@ -168,19 +209,8 @@ impl NavGrid {
             }
         }
         // Cell centres to the nearest obstacle cell's edge: subtract half a cell.
-        let obstacle_distance_m = d
-            .into_iter()
-            .map(|c| ((c - 0.5).max(0.0)) * grid.resolution_m)
-            .collect();
-        Self {
-            origin: grid.origin,
-            resolution_m: grid.resolution_m,
-            width: w,
-            height: h,
-            clearance_m,
-            obstacle_distance_m,
-            doorways: Vec::new(),
-        }
+        let res = self.resolution_m;
+        self.obstacle_distance_m = d.into_iter().map(|c| ((c - 0.5).max(0.0)) * res).collect();
     }
 
     /// Registers doorways: paths through them get waypoints before and after the opening

@@ -448,6 +448,14 @@ fn update_target_belief(
         let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
             .then_some(f.depth_m.as_slice());
         rt.coverage.observe(&cam, depth, &rt.config.detection);
+        if depth.is_some() {
+            // Obstacles the map lacks; never under the chair itself.
+            let me = Vec2::new(pose.0.x, pose.0.y);
+            let seen = crate::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
+                .into_iter()
+                .filter(|q| q.distance(me) > 0.75);
+            rt.nav.add_obstacles(seen);
+        }
         if rt.found.is_none() {
             rt.belief
                 .observe_without_target(&cam, depth, &rt.config.detection);
