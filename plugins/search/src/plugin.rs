@@ -65,6 +65,10 @@ pub struct SearchConfig {
     /// The footprint guard: every command is rolled out with the chair's rectangle
     /// before it is sent (see [`crate::footprint_guard`]).
     pub guard: GuardConfig,
+    /// Add obstacles seen in the depth image (0.12-1.35 m high, within 3 m) that the map
+    /// lacks to the navigation grid. Off by default: on the simulator it currently
+    /// blocks more paths than it saves (see the search issue's notes).
+    pub depth_obstacles: bool,
     /// Candidate scoring and dwell times.
     pub planning: PlannerConfig,
     /// Path following.
@@ -86,6 +90,7 @@ impl Default for SearchConfig {
             blocked_timeout_s: 4.0,
             seed: 0,
             guard: GuardConfig::default(),
+            depth_obstacles: false,
             planning: PlannerConfig::default(),
             follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
@@ -448,7 +453,7 @@ fn update_target_belief(
         let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
             .then_some(f.depth_m.as_slice());
         rt.coverage.observe(&cam, depth, &rt.config.detection);
-        if depth.is_some() {
+        if depth.is_some() && rt.config.depth_obstacles {
             // Obstacles the map lacks; never under the chair itself.
             let me = Vec2::new(pose.0.x, pose.0.y);
             let seen = crate::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
