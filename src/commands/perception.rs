@@ -7,6 +7,7 @@ use anyhow::Context;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_dataset::{DatasetReader, Split};
 use garvey_perception::detector::{Detector, FrameInput};
+use garvey_perception::evaluation::{EvalOptions, ProposalSource};
 use garvey_perception::pipeline::{OnnxPipeline, OnnxPipelineConfig};
 use std::path::PathBuf;
 
@@ -59,6 +60,18 @@ pub enum PerceptionCommand {
         /// Evaluate at most this many frames.
         #[arg(long)]
         limit: Option<usize>,
+        /// Where the 3D stage's 2D boxes come from: `detector` (the deployed pipeline) or
+        /// `ground-truth` (the labelled boxes: the box network alone).
+        #[arg(long, default_value = "detector", value_parser = ["detector", "ground-truth"])]
+        proposals: String,
+        /// Also write the 3D detections as a labels-only dataset here (calib, scene, meta
+        /// copied), e.g. for `garvey soor eval --data DIR` on detected boxes.
+        #[arg(long, value_name = "DIR")]
+        write_labels: Option<PathBuf>,
+        /// With --write-labels: only detections scoring at least this become labels (0.3
+        /// gave the best scene classification with the committed models).
+        #[arg(long, default_value_t = 0.3)]
+        labels_min_score: f32,
         #[command(flatten)]
         models: ModelArgs,
     },
@@ -96,16 +109,30 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
             data,
             split,
             limit,
+            proposals,
+            write_labels,
+            labels_min_score,
             models,
         } => {
             let split = parse_split(split)?;
+            let source = if proposals == "ground-truth" {
+                ProposalSource::GroundTruth
+            } else {
+                ProposalSource::Detector
+            };
             let mut pipeline = models.load(&taxonomy)?;
-            let report = garvey_perception::evaluation::evaluate(
+            let options = EvalOptions {
+                split,
+                limit: *limit,
+                source,
+                write_labels: write_labels.clone(),
+                labels_min_score: *labels_min_score,
+            };
+            let report = garvey_perception::evaluation::evaluate_pipeline(
                 &mut pipeline,
                 data,
-                split,
-                *limit,
                 &taxonomy,
+                &options,
             )
             .map_err(anyhow::Error::from)?;
             if cli.json {
@@ -115,8 +142,11 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
                 );
             } else {
                 println!(
-                    "{} frames of {} ({})",
-                    report.frames, report.data, report.split
+                    "{} frames of {} ({}), 2D boxes from the {}",
+                    report.frames,
+                    report.data,
+                    report.split,
+                    report.proposals.replace('_', " ")
                 );
                 println!(
                     "{:<16} {:>7} {:>8} {:>7} {:>6}",
@@ -142,7 +172,19 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
                     .iter()
                     .map(|(k, v)| format!("{k} {v:.1}"))
                     .collect();
+                let kinds: Vec<String> = report
+                    .recall2d_by_kind
+                    .iter()
+                    .map(|(k, v)| format!("{k} {:.1}%", 100.0 * v))
+                    .collect();
+                println!("2D recall by kind: {}", kinds.join(", "));
                 println!("latency ms/frame: {}", lat.join(", "));
+                println!(
+                    "{:.1} proposals per frame; rate {:.1} Hz; Rust overhead {:.1}% of the ONNX Runtime session time",
+                    report.proposals_per_frame,
+                    report.rate_hz,
+                    100.0 * report.rust_overhead_ratio
+                );
                 println!("warnings: {:?}", report.warnings);
             }
             Ok(())

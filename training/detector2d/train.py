@@ -5,9 +5,10 @@ A torchvision Faster R-CNN with a tiny 5-layer backbone (stride 16, 128 channels
 feature map, 15 anchors per cell and a 256-wide RoI head, at a fixed 320x240 input.
 No pretrained weights: everything is learnt from `garvey sim export` frames.
 
-One command reproduces the committed model (data made on the first run, then reused):
+One command reproduces the committed model (data made on the first run, then reused;
+the committed one ran on a shared 2-core CPU, see its sidecar's [training] note):
 
-    python training/detector2d/train.py --sim-frames 4000
+    nice -n 15 python training/detector2d/train.py --sim-frames 1500 --steps 6000 --time-budget-h 1.56 --threads 1
 
 Runs in the background-friendly way: checkpoints every --ckpt-every steps into
 --work-dir and resumes from the last one; `--export-only` evaluates and exports the

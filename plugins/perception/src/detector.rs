@@ -70,7 +70,7 @@ pub struct StageLatency {
     pub detector_ms: f64,
     /// Score threshold, NMS, rescaling.
     pub proposals_ms: f64,
-    /// Frustum extraction.
+    /// Frustum extraction and packing the box network's input batch.
     pub frustum_ms: f64,
     /// Frustum PointNet session.
     pub box_net_ms: f64,

@@ -3,19 +3,35 @@
 //! class (VOC all-point), mAP over the 10 Frustum PointNets classes, mean 3D IoU (for each
 //! labelled object of those classes, the best IoU of a same-class detection in its frame,
 //! 0 when none), and mean per-frame latency split by stage.
+//!
+//! Also reported: 2D recall pooled by taxonomy kind (the "furniture-sized" goal is the
+//! `furniture` kind), the detection rate the per-frame latency allows, and the Rust
+//! overhead (everything outside the two ONNX Runtime `Session::run` calls) as a fraction of
+//! the session time, measured in the same process on the same frames.
+//!
+//! With [`EvalOptions::write_labels`], the detections (3D boxes at the score threshold)
+//! are also written as a labels-only SUN RGB-D-layout dataset (calib, scene, meta and the
+//! split list copied), so any label reader — `garvey soor eval` — can run on detected
+//! boxes instead of ground truth.
+//!
+//! [`ProposalSource::GroundTruth`] feeds the labelled 2D boxes to the 3D stage instead of
+//! the detector's proposals: the box network's own quality (what the training script's
+//! `miou3d` measures), separated from the detector's misses.
 
 use crate::dataset_frames::{LabelledFrame, read_labelled_frame};
-use crate::detector::{Detector, FrameInput, FrameWarnings, StageLatency};
+use crate::detector::{Detector, FrameDetections, FrameInput, FrameWarnings, StageLatency};
 use crate::error::PerceptionError;
 use crate::metrics::{ScoredBox, class_ap};
 use crate::pipeline::OnnxPipeline;
-use crate::proposals::iou_2d;
+use crate::proposals::{Proposal2d, iou_2d};
 use garvey_core::geometry::OrientedBox;
-use garvey_core::taxonomy::Taxonomy;
+use garvey_core::taxonomy::{ObjectKind, Taxonomy};
+use garvey_dataset::ObjectLabel;
+use garvey_dataset::label::labels_to_text;
 use garvey_dataset::{DatasetReader, Split};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The 10 classes Frustum PointNets evaluates on SUN RGB-D.
 pub const FPN_CLASSES: [&str; 10] = [
@@ -56,6 +72,205 @@ pub struct EvalReport {
     pub positives: BTreeMap<String, usize>,
     /// Warnings summed over frames.
     pub warnings: FrameWarnings,
+    /// Where the 3D stage's 2D boxes came from: `detector` or `ground_truth`.
+    pub proposals: String,
+    /// 2D recall pooled over all labelled objects of each taxonomy kind (`furniture`,
+    /// `fixture`, `appliance`, `clutter`, `target`), at the score threshold.
+    pub recall2d_by_kind: BTreeMap<String, f32>,
+    /// Frames per second the mean total latency allows (`1000 / latency_ms.total`).
+    pub rate_hz: f64,
+    /// Rust time (pre- and post-processing, frustums, decoding) over ONNX Runtime session
+    /// time, both per frame in this process; the goal is at most 0.10.
+    pub rust_overhead_ratio: f64,
+    /// Mean 2D proposals per frame that went on to the 3D stage.
+    pub proposals_per_frame: f64,
+}
+
+/// Which 2D boxes the 3D stage is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ProposalSource {
+    /// The 2D detector's proposals (the deployed pipeline).
+    #[default]
+    Detector,
+    /// The labelled 2D boxes, score 1 (isolates the box network).
+    GroundTruth,
+}
+
+impl ProposalSource {
+    /// The name used on the command line and in the report.
+    pub fn name(self) -> &'static str {
+        match self {
+            ProposalSource::Detector => "detector",
+            ProposalSource::GroundTruth => "ground_truth",
+        }
+    }
+}
+
+fn kind_name(kind: ObjectKind) -> &'static str {
+    match kind {
+        ObjectKind::Furniture => "furniture",
+        ObjectKind::Fixture => "fixture",
+        ObjectKind::Appliance => "appliance",
+        ObjectKind::Clutter => "clutter",
+        ObjectKind::Target => "target",
+    }
+}
+
+/// What `evaluate_pipeline` evaluates and writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalOptions {
+    /// Which split.
+    pub split: Split,
+    /// At most this many frames (in split order).
+    pub limit: Option<usize>,
+    /// Where the 3D stage's 2D boxes come from.
+    pub source: ProposalSource,
+    /// Also write the 3D detections as a labels-only dataset in this folder.
+    pub write_labels: Option<PathBuf>,
+    /// Only detections scoring at least this are written as labels (the proposal
+    /// threshold is tuned for recall; a scene classifier wants fewer false positives).
+    pub labels_min_score: f32,
+}
+
+/// Evaluates the ONNX pipeline as `options` say.
+pub fn evaluate_pipeline(
+    pipeline: &mut OnnxPipeline,
+    data: &Path,
+    taxonomy: &Taxonomy,
+    options: &EvalOptions,
+) -> Result<EvalReport, PerceptionError> {
+    let mut writer = match &options.write_labels {
+        Some(dir) => Some(LabelWriter::create(dir, data, options.labels_min_score)?),
+        None => None,
+    };
+    let (split, limit) = (options.split, options.limit);
+    let mut report = match options.source {
+        ProposalSource::Detector => {
+            evaluate_frames(data, split, limit, taxonomy, writer.as_mut(), |lf| {
+                pipeline.detect(&FrameInput {
+                    frame: &lf.frame,
+                    truth: None,
+                })
+            })?
+        }
+        ProposalSource::GroundTruth => {
+            evaluate_frames(data, split, limit, taxonomy, writer.as_mut(), |lf| {
+                let proposals: Vec<Proposal2d> = lf
+                    .labels
+                    .iter()
+                    .filter_map(|(name, b2, _)| {
+                        let class = taxonomy.object_id(name).ok()?;
+                        pipeline.box_class_index(class)?;
+                        Some(Proposal2d {
+                            bbox: *b2,
+                            class,
+                            score: 1.0,
+                        })
+                    })
+                    .collect();
+                let mut out = FrameDetections::default();
+                pipeline.lift(&lf.frame, &proposals, &mut out)?;
+                out.proposals = proposals;
+                Ok(out)
+            })?
+        }
+    };
+    if let Some(w) = writer {
+        w.finish(split)?;
+    }
+    report.proposals = options.source.name().into();
+    Ok(report)
+}
+
+/// Writes detections as a labels-only SUN RGB-D-layout dataset beside the scoring loop.
+struct LabelWriter {
+    out: PathBuf,
+    data: PathBuf,
+    ids: Vec<u32>,
+    min_score: f32,
+}
+
+impl LabelWriter {
+    fn create(out: &Path, data: &Path, min_score: f32) -> Result<Self, PerceptionError> {
+        if out
+            .canonicalize()
+            .ok()
+            .is_some_and(|o| data.canonicalize().ok() == Some(o))
+        {
+            return Err(PerceptionError::Config {
+                origin: "--write-labels".into(),
+                message: format!("{} is the evaluated dataset itself", out.display()),
+            });
+        }
+        for sub in ["label_dimension", "calib", "scene", "meta"] {
+            let d = out.join(sub);
+            std::fs::create_dir_all(&d).map_err(|e| PerceptionError::io(&d, e))?;
+        }
+        Ok(Self {
+            out: out.to_path_buf(),
+            data: data.to_path_buf(),
+            ids: Vec::new(),
+            min_score,
+        })
+    }
+
+    fn frame(
+        &mut self,
+        id: u32,
+        out: &FrameDetections,
+        taxonomy: &Taxonomy,
+    ) -> Result<(), PerceptionError> {
+        let labels: Vec<ObjectLabel> = out
+            .detections
+            .iter()
+            .filter(|d| d.score >= self.min_score)
+            .map(|d| {
+                ObjectLabel::from_oriented_box(
+                    taxonomy.object_name(d.class),
+                    d.bbox_2d.map_or([1.0, 1.0, 1.0, 1.0], |b| {
+                        // 0-based pixel edges -> the file's 1-based x y w h.
+                        [b[0] + 1.0, b[1] + 1.0, b[2] - b[0], b[3] - b[1]]
+                    }),
+                    &d.box_upright_depth,
+                )
+            })
+            .collect();
+        let name = format!("{id:06}.txt");
+        let path = self.out.join("label_dimension").join(&name);
+        std::fs::write(&path, labels_to_text(&labels))
+            .map_err(|e| PerceptionError::io(&path, e))?;
+        for sub in ["calib", "scene", "meta"] {
+            let from = self.data.join(sub).join(&name);
+            if from.exists() {
+                let to = self.out.join(sub).join(&name);
+                std::fs::copy(&from, &to).map_err(|e| PerceptionError::io(&from, e))?;
+            }
+        }
+        self.ids.push(id);
+        Ok(())
+    }
+
+    fn finish(self, split: Split) -> Result<(), PerceptionError> {
+        for s in Split::ALL {
+            let path = self.out.join(format!("{}.txt", s.name()));
+            let text: String = if s == split {
+                self.ids.iter().map(|i| format!("{i}\n")).collect()
+            } else {
+                String::new()
+            };
+            std::fs::write(&path, text).map_err(|e| PerceptionError::io(&path, e))?;
+        }
+        let readme = self.out.join("README.txt");
+        let text = format!(
+            "Labels-only dataset written by `garvey perception eval --write-labels`: the 3D \
+             detections of the perception pipeline on {} frames of the {} split of {}, one \
+             label line per box (calib, scene and meta copied from there).\n",
+            self.ids.len(),
+            split.name(),
+            self.data.display()
+        );
+        std::fs::write(&readme, text).map_err(|e| PerceptionError::io(&readme, e))
+    }
 }
 
 /// Evaluates a detector on up to `limit` frames of `split`.
@@ -65,6 +280,25 @@ pub fn evaluate(
     split: Split,
     limit: Option<usize>,
     taxonomy: &Taxonomy,
+) -> Result<EvalReport, PerceptionError> {
+    let mut report = evaluate_frames(data, split, limit, taxonomy, None, |lf| {
+        detector.detect(&FrameInput {
+            frame: &lf.frame,
+            truth: None,
+        })
+    })?;
+    report.proposals = ProposalSource::Detector.name().into();
+    Ok(report)
+}
+
+/// The scoring loop: `detect` runs on each labelled frame.
+fn evaluate_frames(
+    data: &Path,
+    split: Split,
+    limit: Option<usize>,
+    taxonomy: &Taxonomy,
+    mut writer: Option<&mut LabelWriter>,
+    mut detect: impl FnMut(&LabelledFrame) -> Result<FrameDetections, PerceptionError>,
 ) -> Result<EvalReport, PerceptionError> {
     let reader = DatasetReader::open(data).map_err(|e| PerceptionError::Config {
         origin: data.display().to_string(),
@@ -84,15 +318,18 @@ pub fn evaluate(
     let mut latency = StageLatency::default();
     let mut warnings = FrameWarnings::default();
     let mut ious = Vec::new();
+    let mut proposals = 0usize;
     for id in &ids {
-        let LabelledFrame { frame, labels, .. } = read_labelled_frame(&reader, *id)?;
-        let out = detector.detect(&FrameInput {
-            frame: &frame,
-            truth: None,
-        })?;
+        let lf = read_labelled_frame(&reader, *id)?;
+        let out = detect(&lf)?;
+        proposals += out.proposals.len();
+        if let Some(w) = writer.as_deref_mut() {
+            w.frame(*id, &out, taxonomy)?;
+        }
+        let labels = &lf.labels;
         latency.accumulate(&out.latency);
         warnings.accumulate(&out.warnings);
-        for (name, b2, b3) in &labels {
+        for (name, b2, b3) in labels {
             gt2.entry(name.clone())
                 .or_default()
                 .entry(*id)
@@ -139,6 +376,7 @@ pub fn evaluate(
         warnings,
         ..Default::default()
     };
+    let mut by_kind: BTreeMap<String, (f64, usize)> = BTreeMap::new();
     for (name, truth) in &gt2 {
         let s = class_ap(
             det2.get(name).map_or(&[][..], Vec::as_slice),
@@ -149,6 +387,20 @@ pub fn evaluate(
         report.ap2d.insert(name.clone(), s.ap);
         report.recall2d.insert(name.clone(), s.recall);
         report.positives.insert(name.clone(), s.positives);
+        if let Ok(id) = taxonomy.object_id(name) {
+            let e = by_kind
+                .entry(kind_name(taxonomy.object(id).kind).to_string())
+                .or_default();
+            e.0 += f64::from(s.recall) * s.positives as f64;
+            e.1 += s.positives;
+        }
+    }
+    for (kind, (matched, n)) in by_kind {
+        if n > 0 {
+            report
+                .recall2d_by_kind
+                .insert(kind, (matched / n as f64) as f32);
+        }
     }
     let mut fpn = Vec::new();
     for (name, truth) in &gt3 {
@@ -185,6 +437,17 @@ pub fn evaluate(
     ] {
         report.latency_ms.insert(k.to_string(), v);
     }
+    report.proposals_per_frame = proposals as f64 / ids.len().max(1) as f64;
+    report.rate_hz = if l.total_ms() > 0.0 {
+        1e3 / l.total_ms()
+    } else {
+        0.0
+    };
+    report.rust_overhead_ratio = if l.session_ms() > 0.0 {
+        (l.total_ms() - l.session_ms()) / l.session_ms()
+    } else {
+        0.0
+    };
     Ok(report)
 }
 

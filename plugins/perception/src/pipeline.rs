@@ -14,9 +14,10 @@ use crate::frustum::{
     FrustumCamera, FrustumCloud, FrustumConfig, FrustumExtractor, FrustumScratch, POINT_CHANNELS,
 };
 use crate::image_prep::{InputSize, resize_to_chw, validate_frame};
+use crate::oracle::{OracleConfig, OracleDetector};
 use crate::proposals::{Proposal2d, ProposalFilter};
 use garvey_core::ecs::RgbdFrame;
-use garvey_core::taxonomy::{ObjectClassId, Taxonomy};
+use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
 use garvey_onnx::ort::value::Tensor;
 use garvey_onnx::session::SessionOptions;
 use garvey_onnx::{ModelSession, ModelSidecar};
@@ -47,6 +48,13 @@ pub struct OnnxPipelineConfig {
     pub frustum_seed: u64,
     /// Threads inside one ONNX operator.
     pub intra_threads: usize,
+    /// Search targets (keys, phone, mug, ...) are a few pixels at the detector's input
+    /// size, too rare in the training renders to learn, and not among the detector's
+    /// classes. When this table is given (simulation only), the oracle with these settings
+    /// adds the detections of target classes from the simulator's truth, so a mission can
+    /// run the networks for the room layout and still find its target:
+    /// `perception = { use = "onnx", target_oracle = { miss_rate = 0.2 } }`.
+    pub target_oracle: Option<OracleConfig>,
 }
 
 impl Default for OnnxPipelineConfig {
@@ -60,6 +68,7 @@ impl Default for OnnxPipelineConfig {
             max_depth_m: 8.0,
             frustum_seed: 0,
             intra_threads: 2,
+            target_oracle: None,
         }
     }
 }
@@ -131,6 +140,8 @@ pub struct OnnxPipeline {
     det: Detector2d,
     boxnet: BoxNet,
     scratch: FrustumScratch,
+    /// The oracle for search targets and the target classes, when configured.
+    target_oracle: Option<(OracleDetector, Vec<ObjectClassId>)>,
 }
 
 impl OnnxPipeline {
@@ -215,7 +226,15 @@ impl OnnxPipeline {
             ));
         }
         let min_points = boxm.sidecar.threshold_f64("min_points").unwrap_or(8.0) as usize;
+        let target_oracle = match &config.target_oracle {
+            Some(c) => Some((
+                OracleDetector::new(c.clone(), taxonomy)?,
+                taxonomy.objects_of_kind(ObjectKind::Target).collect(),
+            )),
+            None => None,
+        };
         Ok(Self {
+            target_oracle,
             det: Detector2d {
                 model: det,
                 input,
@@ -386,6 +405,8 @@ impl OnnxPipeline {
         let pt = Tensor::from_array(([b, np, POINT_CHANNELS], points))
             .map_err(|e| model_error(&path, e))?;
         let oh = Tensor::from_array(([b, nc], one_hot)).map_err(|e| model_error(&path, e))?;
+        // Packing the batch is Rust work: it counts with the frustums, not the session.
+        let t_packed = Instant::now();
         let outputs = self
             .boxnet
             .model
@@ -434,7 +455,8 @@ impl OnnxPipeline {
             }
         }
         let t2 = Instant::now();
-        out.latency.box_net_ms += (t1 - t0).as_secs_f64() * 1e3;
+        out.latency.frustum_ms += (t_packed - t0).as_secs_f64() * 1e3;
+        out.latency.box_net_ms += (t1 - t_packed).as_secs_f64() * 1e3;
         out.latency.decode_ms += (t2 - t1).as_secs_f64() * 1e3;
         Ok(())
     }
@@ -465,6 +487,27 @@ impl Detector for OnnxPipeline {
         out.latency.proposals_ms = prop;
         self.lift(frame, &proposals, &mut out)?;
         out.proposals = proposals;
+        if let (Some((oracle, targets)), Some(truth)) = (&mut self.target_oracle, input.truth) {
+            let only_targets: Vec<_> = truth
+                .iter()
+                .filter(|t| targets.contains(&t.class))
+                .cloned()
+                .collect();
+            let o = oracle.detect(&FrameInput {
+                frame,
+                truth: Some(&only_targets),
+            })?;
+            out.detections.extend(
+                o.detections
+                    .into_iter()
+                    .filter(|d| targets.contains(&d.class)),
+            );
+            out.proposals.extend(
+                o.proposals
+                    .into_iter()
+                    .filter(|p| targets.contains(&p.class)),
+            );
+        }
         Ok(out)
     }
 }
