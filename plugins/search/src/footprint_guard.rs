@@ -39,7 +39,7 @@ impl Default for GuardConfig {
     fn default() -> Self {
         Self {
             footprint_m: [1.1, 0.7],
-            margin_m: 0.06,
+            margin_m: 0.1,
             react_s: 0.4,
             step_s: 0.1,
         }
@@ -184,7 +184,7 @@ pub fn guard(
     let ahead = |t: Twist| rollout_ahead_m(nav, cfg, limits, pose, current, t);
     // Inside the margin already (the chair was pushed, or the map is coarse): any motion
     // that gets no closer than now is allowed, so the chair can work its way out.
-    let need = cfg.margin_m.min(here - 0.005);
+    let need = cfg.margin_m.min(here);
     let wanted_clear = ahead(wanted).0;
     if wanted_clear >= need {
         return GuardDecision {
