@@ -201,7 +201,9 @@ pub struct Ros2Config {
     pub frame_queue: usize,
     /// Where the pan-tilt unit holds the camera on base_link, metres.
     pub camera_mount_m: [f32; 3],
-    /// Without a floor map from elsewhere, one open room of this half size is assumed.
+    /// Without a floor map from elsewhere, one open room of this half size is assumed,
+    /// metres (20 covers a 40 x 40 m floor; every grid the planner keeps grows with its
+    /// square).
     pub map_half_size_m: f32,
 }
 
@@ -227,7 +229,7 @@ impl Default for Ros2Config {
             warn_interval_s: 5.0,
             frame_queue: 4,
             camera_mount_m: [0.3, 0.0, 1.2],
-            map_half_size_m: 50.0,
+            map_half_size_m: 20.0,
         }
     }
 }

@@ -98,6 +98,10 @@ pub struct ViewChoice {
     pub slew_s: f32,
 }
 
+/// Floor cells farther than this from the robot are out of view for every candidate,
+/// metres (the ZED2's depth is unreliable beyond about 10 m).
+pub const VIEW_RANGE_M: f32 = 10.0;
+
 /// Utility of one view.
 pub fn evaluate(ctx: &ViewContext, cfg: &NbvConfig, pan: f32, tilt: f32) -> ViewChoice {
     let cam = CameraView {
@@ -110,8 +114,15 @@ pub fn evaluate(ctx: &ViewContext, cfg: &NbvConfig, pan: f32, tilt: f32) -> View
         let (mut n, mut new) = (0usize, 0.0f32);
         let p_else = ctx.elsewhere.get(&room).copied().unwrap_or(0.0);
         let mut cells_target = 0.0f32;
+        let eye = glam::Vec2::new(ctx.pose.x, ctx.pose.y);
         for (p, best) in ctx.coverage.room_cells(room) {
             n += 1;
+            // Beyond the camera's useful range a cell adds nothing to either part; skipping
+            // it before projecting keeps a large open room (the ROS bridge's default map)
+            // from costing seconds per tick.
+            if p.distance_squared(eye) > VIEW_RANGE_M * VIEW_RANGE_M {
+                continue;
+            }
             let pd = ctx.model.probability(&cam, p.extend(0.03), Vec3::Z, 1.0);
             if pd <= 0.0 {
                 // Not in view at a usable size; still counts for the scene if in the image.

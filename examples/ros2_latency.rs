@@ -1,0 +1,114 @@
+//! End-to-end latency of `garvey ros2` over loopback: image in, scene belief out.
+//!
+//! A Python Cyclone DDS peer (`plugins/ros2/tests/cyclone_peer.py`) plays a ZED2 at W x H
+//! (bgra8 RGB, 32FC1 depth, camera_info, odometry) at R Hz. garvey runs the robot's
+//! mission file exactly as `garvey ros2` builds it (bridge, perception, SOOR, planner,
+//! viewpoint), on a private DDS domain on 127.0.0.1. Reported: frames sent, paired, taken,
+//! dropped, and the latency from an image's header stamp to the end of the tick that
+//! consumed it (after Perceive and Understand), p50 / p95 / max, plus the tick time.
+//!
+//! `cargo run --release --example ros2_latency -- [seconds] [width] [height] [rate_hz] [perception]`
+//! (defaults: 20 640 480 15 onnx; the mission is `scenarios/robot.toml`).
+
+#[path = "../src/registry.rs"]
+mod registry;
+
+use garvey_core::mission::Mission;
+use garvey_core::prelude::*;
+use garvey_core::taxonomy::Taxonomy;
+use garvey_ros2::plugin::BridgeLink;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const CYCLONE_LOOPBACK: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address="127.0.0.1"/></Peers><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>"#;
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, d: f64| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
+    let (seconds, width, height, rate) = (arg(0, 20.0), arg(1, 640.0), arg(2, 480.0), arg(3, 15.0));
+    let perception = args.get(4).cloned().unwrap_or_else(|| "onnx".into());
+    let domain = 150 + (std::process::id() % 50) as u16;
+    // The robot's own file, moved to a private domain on loopback and to the peer's size.
+    let text = std::fs::read_to_string("scenarios/robot.toml")?
+        .replace("domain_id = 0 ", &format!("domain_id = {domain} "))
+        .replace("networks = []", "networks = [\"127.0.0.1\"]")
+        .replace("width = 640 ", &format!("width = {} ", width as u32))
+        .replace("height = 480\n", &format!("height = {}\n", height as u32))
+        .replace("rate_hz = 15\n", &format!("rate_hz = {rate}\n"));
+    let mut mission = Mission::from_toml_str(&text, "scenarios/robot.toml (loopback)")?;
+    mission.set_plugin("perception", &perception);
+    let taxonomy = Taxonomy::embedded();
+    let registry = registry::plugins();
+    mission.validate(&taxonomy, &registry)?;
+    let mut app = mission.build_app(taxonomy, &registry, 1)?;
+
+    let py = garvey_record::interop::python_or_skip("the ROS 2 latency benchmark")
+        .ok_or_else(|| anyhow::anyhow!("the benchmark needs the interop Python"))?;
+    let mut child = Command::new(py)
+        .arg("plugins/ros2/tests/cyclone_peer.py")
+        .args(["--domain", &domain.to_string()])
+        .args(["--publish-s", &seconds.to_string(), "--silent-s", "1.0"])
+        .args(["--width", &(width as u32).to_string()])
+        .args(["--height", &(height as u32).to_string()])
+        .args(["--rate", &rate.to_string()])
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .env("ROS_DISTRO", "jazzy")
+        .stdout(Stdio::piped())
+        .spawn()?;
+    let deadline = Instant::now() + Duration::from_secs_f64(seconds + 20.0);
+    let (mut latencies_ms, mut tick_ms) = (Vec::new(), Vec::new());
+    while Instant::now() < deadline {
+        let ready = app
+            .world
+            .resource::<BridgeLink>()
+            .wait_for_frame(Duration::from_millis(100));
+        let t0 = Instant::now();
+        app.update();
+        if ready {
+            tick_ms.push(t0.elapsed().as_secs_f64() * 1e3);
+            let link = app.world.resource::<BridgeLink>();
+            let now_s = link.mission_s(Instant::now());
+            if let Some(f) = &app.world.resource::<LatestFrame>().0 {
+                latencies_ms.push((now_s - f.stamp_s) * 1e3);
+            }
+        }
+        if child.try_wait()?.is_some() {
+            break;
+        }
+    }
+    let out = child.wait_with_output()?;
+    let peer: serde_json::Value =
+        serde_json::from_slice(&out.stdout).unwrap_or(serde_json::json!({ "sent_frames": -1 }));
+    let counters = app
+        .world
+        .resource::<BridgeLink>()
+        .shared
+        .inbox
+        .lock()
+        .map_err(|_| anyhow::anyhow!("bridge inbox poisoned"))?
+        .counters
+        .clone();
+    latencies_ms.sort_by(f64::total_cmp);
+    tick_ms.sort_by(f64::total_cmp);
+    let pct = |v: &[f64], p: f64| {
+        v.get(((v.len() as f64 - 1.0) * p).round() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
+    };
+    println!(
+        "{}",
+        serde_json::json!({
+            "image": format!("{}x{} bgra8 + 32FC1 at {rate} Hz for {seconds} s", width as u32, height as u32),
+            "sent": peer["sent_frames"],
+            "paired_by_bridge": counters.frames,
+            "taken_by_app": latencies_ms.len(),
+            "dropped_queue": counters.frames_dropped_queue,
+            "unpaired_images": counters.images_unpaired,
+            "bad_input": counters.bad_input,
+            "latency_ms": { "p50": pct(&latencies_ms, 0.5), "p95": pct(&latencies_ms, 0.95), "max": latencies_ms.last() },
+            "tick_ms": { "p50": pct(&tick_ms, 0.5), "p95": pct(&tick_ms, 0.95) },
+            "plugins": app.plugin_names(),
+        })
+    );
+    Ok(())
+}
