@@ -17,10 +17,11 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ChunkCompression {
-    /// zstd (what `ros2 bag` uses; smaller files).
-    #[default]
+    /// zstd: files about 17% smaller than lz4's on camera frames, but recording cost the
+    /// office_phone mission 17% of its wall time against lz4's 10%.
     Zstd,
-    /// lz4 (faster).
+    /// lz4, the default: the cheapest compression to run beside a mission.
+    #[default]
     Lz4,
     /// None.
     None,
@@ -42,7 +43,7 @@ pub struct RecorderOptions {
 impl Default for RecorderOptions {
     fn default() -> Self {
         Self {
-            compression: ChunkCompression::Zstd,
+            compression: ChunkCompression::Lz4,
             chunk_size_bytes: 4 * 1024 * 1024,
             zstd_level: 1,
         }
