@@ -42,7 +42,44 @@ fn main() {
     let tax = Taxonomy::embedded();
     let m = Mission::from_toml_str(&spec.mission_toml(), "trace").unwrap();
     m.validate(&tax, &registry).unwrap();
-    let mut app = m.build_app(tax, &registry, seed).unwrap();
+    let mut app = m.build_app(tax.clone(), &registry, seed).unwrap();
+    if let Ok(id) = std::env::var("TRACE_OBJ") {
+        let active = app.world.resource::<garvey_core::mission::ActiveMission>().clone();
+        let world = garvey_search::episode::generate_world(&active, &tax).unwrap();
+        let id: usize = id.parse().unwrap();
+        if let Some(o) = world.objects.get(id) {
+            println!("{} {:?} on {:?}", tax.object_name(o.class), o.bbox, o.on);
+        }
+        return;
+    }
+    if let Ok(at) = std::env::var("TRACE_MAP") {
+        app.update();
+        app.update();
+        let v: Vec<f32> = at.split(',').map(|t| t.parse().unwrap()).collect();
+        let rt = app.world.resource::<SearchRuntime>();
+        for j in (0..40).rev() {
+            let mut line = String::new();
+            for i in 0..60 {
+                let q = glam::Vec2::new(v[0] - 1.5 + i as f32 * 0.05, v[1] - 1.0 + j as f32 * 0.05);
+                let d = rt.nav.obstacle_distance_at(q);
+                line.push(if d <= 0.0 { '#' } else if d < 0.4 { '+' } else if d < 0.72 { '.' } else { ' ' });
+            }
+            println!("{line}");
+        }
+        if v.len() >= 3 {
+            for i in -6..=6 {
+                let q = glam::Vec2::new(v[0] + i as f32 * 0.025, v[1]);
+                let c = garvey_search::footprint_guard::footprint_clearance_m(
+                    &rt.nav,
+                    garvey_core::frames::Pose2::new(q.x, q.y, v[2]),
+                    1.1,
+                    0.7,
+                );
+                println!("x {:.3} clearance {c:.3} centre {:.3}", q.x, rt.nav.obstacle_distance_at(q));
+            }
+        }
+        return;
+    }
     if std::env::var("TRACE_DOORS").is_ok() {
         app.update();
         app.update();
@@ -111,11 +148,7 @@ fn main() {
                         .iter()
                         .map(|q| format!("({:.2},{:.2})", q.x, q.y))
                         .collect();
-                    println!(
-                        "        path {} turns {:?}",
-                        path.join(" "),
-                        rt.nav.door_turn_points(a.follower.path())
-                    );
+                    println!("        path {} legs {:?}", path.join(" "), a.follower.route().legs);
                 }
                 decisions += 1;
             }
@@ -147,6 +180,34 @@ fn main() {
             );
         }
         if status.outcome.is_some() || app.time_s() > spec.budget_s + 1.0 {
+            if let Some(rt) = app.world.get_resource::<SearchRuntime>() {
+                println!("looks {:?} unreachable {:?}", rt.looks, rt.unreachable_rooms);
+                println!("inspections {:?}", rt.inspections);
+                println!("P(room) {:?}", rt.snapshot.rooms);
+                println!("P(elsewhere) {:?}", rt.snapshot.elsewhere);
+                for (id, h) in &rt.belief.surfaces {
+                    println!(
+                        "surface {} {} room {} at ({:.2},{:.2}) best_pd {:.3} P {:.4}",
+                        id.0,
+                        tax.object_name(h.class),
+                        h.room.0,
+                        h.bbox.center.x,
+                        h.bbox.center.y,
+                        h.best_pd,
+                        rt.snapshot.surfaces.get(id).copied().unwrap_or(0.0)
+                    );
+                }
+                let map = app.world.resource::<garvey_core::ecs::FloorMap>();
+                let active = app.world.resource::<garvey_core::mission::ActiveMission>().clone();
+                if let Ok(world) = garvey_search::episode::generate_world(&active, &tax) {
+                    let tc = tax.object_id(&spec.target).unwrap();
+                    for o in world.objects.iter().filter(|o| o.class == tc) {
+                        let c = glam::Vec2::new(o.bbox.center.x, o.bbox.center.y);
+                        let room = map.rooms.rooms.iter().find(|r| r.contains(c)).map(|r| r.id);
+                        println!("TARGET at ({:.2}, {:.2}, {:.2}) in room {room:?}", c.x, c.y, o.bbox.center.z);
+                    }
+                }
+            }
             println!(
                 "END {:?} collisions {} at {:.1} s, wall {:.1} s",
                 status.outcome,

@@ -6,6 +6,7 @@
 //! plans speeds the governor will not have to cut hard (it slows before the goal and in
 //! tight turns), so the executed path stays close to the planned one.
 
+use crate::route::{Leg, Route};
 use garvey_core::ecs::RgbdFrame;
 use garvey_core::frames::Pose2;
 use glam::{Vec2, Vec3};
@@ -264,6 +265,168 @@ impl PathFollower {
             }
         }
         from
+    }
+}
+
+/// Drives a [`Route`] leg by leg: turns in place to each heading, then follows each
+/// straight leg by pure pursuit on the leg's line (forward, or in reverse with the same
+/// law applied to the chair turned round), slowing to a stop where a turn or a change of
+/// direction follows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RouteFollower {
+    /// Settings.
+    pub config: FollowerConfig,
+    route: Route,
+    leg: usize,
+    /// Where the current leg starts (the previous drive's end).
+    leg_start: Vec2,
+}
+
+/// A drive leg ends when the chair is this close to its end, or past it, metres.
+const LEG_END_TOLERANCE_M: f32 = 0.05;
+/// A turn leg ends within this heading error, radians.
+const TURN_TOLERANCE_RAD: f32 = 0.05;
+
+impl RouteFollower {
+    /// A follower for `route`, which starts where the chair is.
+    pub fn new(config: FollowerConfig, route: Route) -> Self {
+        let leg_start = Vec2::new(route.start.x, route.start.y);
+        Self {
+            config,
+            route,
+            leg: 0,
+            leg_start,
+        }
+    }
+
+    /// The route.
+    pub fn route(&self) -> &Route {
+        &self.route
+    }
+
+    /// The positions the route visits, start first.
+    pub fn path(&self) -> Vec<Vec2> {
+        self.route.points()
+    }
+
+    /// Whether every leg is done.
+    pub fn finished(&self) -> bool {
+        self.leg >= self.route.legs.len()
+    }
+
+    /// Metres still to drive from `p`.
+    pub fn remaining_m(&self, p: Vec2) -> f32 {
+        let mut from = p;
+        let mut total = 0.0;
+        for l in &self.route.legs[self.leg.min(self.route.legs.len())..] {
+            if let Leg::Drive { to, .. } = *l {
+                total += from.distance(to);
+                from = to;
+            }
+        }
+        total
+    }
+
+    /// How far `p` is off the current drive leg's line, metres (0 while turning).
+    pub fn off_route_m(&self, p: Vec2) -> f32 {
+        match self.route.legs.get(self.leg) {
+            Some(Leg::Drive { to, .. }) => {
+                let (a, b) = (self.leg_start, *to);
+                let ab = b - a;
+                let t = if ab.length_squared() > 1e-9 {
+                    ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                p.distance(a + ab * t)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// One control step. `obstacle_ahead_m` (from the depth image) can stop forward legs.
+    pub fn step(&mut self, pose: Pose2, obstacle_ahead_m: Option<f32>) -> FollowStatus {
+        let c = self.config;
+        let p = Vec2::new(pose.x, pose.y);
+        loop {
+            let Some(&leg) = self.route.legs.get(self.leg) else {
+                return FollowStatus::Arrived;
+            };
+            match leg {
+                Leg::Turn { yaw } => {
+                    let err = wrap_angle(yaw - pose.yaw);
+                    if err.abs() <= TURN_TOLERANCE_RAD {
+                        self.leg += 1;
+                        continue;
+                    }
+                    return FollowStatus::Driving(turn_towards(err, c.max_turn_rps));
+                }
+                Leg::Drive { to, reverse } => {
+                    let (a, b) = (self.leg_start, to);
+                    let ab = b - a;
+                    let len = ab.length();
+                    let t = if len > 1e-6 {
+                        (p - a).dot(ab) / (len * len)
+                    } else {
+                        1.0
+                    };
+                    if t >= 1.0 || p.distance(b) <= LEG_END_TOLERANCE_M {
+                        self.leg += 1;
+                        self.leg_start = b;
+                        continue;
+                    }
+                    // Pure pursuit on the leg's line, for the chair facing the way it
+                    // moves (turned round when reversing: the same turn rate).
+                    let facing = if reverse {
+                        wrap_angle(pose.yaw + std::f32::consts::PI)
+                    } else {
+                        pose.yaw
+                    };
+                    let ahead = (t.max(0.0) + c.lookahead_m / len.max(1e-3)).min(1.0);
+                    let target = a + ab * ahead;
+                    let d = target - p;
+                    let err = wrap_angle(d.y.atan2(d.x) - facing);
+                    if err.abs() > c.turn_in_place_rad {
+                        return FollowStatus::Driving(turn_towards(
+                            err,
+                            c.max_turn_rps,
+                        ));
+                    }
+                    let l = d.length().max(0.05);
+                    let curvature = 2.0 * err.sin() / l;
+                    let remaining = p.distance(b);
+                    // Stop at the leg's end unless the next leg drives on the same way.
+                    let carries_on = matches!(
+                        self.route.legs.get(self.leg + 1),
+                        Some(Leg::Drive { reverse: r, .. }) if *r == reverse
+                    );
+                    let top = if reverse { 0.15 } else { c.cruise_mps };
+                    let mut v = if carries_on {
+                        top
+                    } else {
+                        top.min((2.0 * c.decel_mps2 * remaining).sqrt().max(0.05))
+                    };
+                    if curvature.abs() > 1e-3 {
+                        v = v.min(c.max_turn_rps / curvature.abs());
+                    }
+                    v *= (1.0 - err.abs() / c.turn_in_place_rad).clamp(0.2, 1.0);
+                    if !reverse && let Some(free) = obstacle_ahead_m {
+                        if free <= c.stop_distance_m {
+                            return FollowStatus::Blocked;
+                        }
+                        let scale = ((free - c.stop_distance_m)
+                            / (c.slow_distance_m - c.stop_distance_m))
+                            .clamp(0.0, 1.0);
+                        v *= scale.max(0.15);
+                    }
+                    let w = (v * curvature).clamp(-c.max_turn_rps, c.max_turn_rps);
+                    return FollowStatus::Driving(Twist {
+                        linear_mps: if reverse { -v } else { v },
+                        angular_rps: w,
+                    });
+                }
+            }
+        }
     }
 }
 

@@ -39,7 +39,7 @@ impl Default for GuardConfig {
     fn default() -> Self {
         Self {
             footprint_m: [1.1, 0.7],
-            margin_m: 0.1,
+            margin_m: 0.06,
             react_s: 0.4,
             step_s: 0.1,
         }
@@ -82,17 +82,14 @@ pub struct GuardDecision {
 /// metres; negative never, zero when touching or outside the map.
 pub fn footprint_clearance_m(nav: &NavGrid, pose: Pose2, length_m: f32, width_m: f32) -> f32 {
     let (c, s) = (pose.yaw.cos(), pose.yaw.sin());
-    // Perimeter samples every ~5 cm; the distance field is exact to a cell.
+    // Perimeter samples every ~5 cm on the interpolated distance field.
     let step = 0.05f32;
     let nx = (length_m / step).ceil() as i32;
     let ny = (width_m / step).ceil() as i32;
     let mut min = f32::MAX;
     let mut sample = |lx: f32, ly: f32| {
         let p = Vec2::new(pose.x + c * lx - s * ly, pose.y + s * lx + c * ly);
-        let d = nav
-            .cell_of(p)
-            .map_or(0.0, |cell| nav.obstacle_distance(cell));
-        min = min.min(d);
+        min = min.min(nav.obstacle_distance_smooth(p).max(0.0));
     };
     let (hl, hw) = (length_m * 0.5, width_m * 0.5);
     for i in 0..=nx {

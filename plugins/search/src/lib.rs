@@ -10,6 +10,8 @@
 //! - [`follower`]: pure-pursuit path following and depth-image obstacle clearance.
 //! - [`footprint_guard`]: rolls every drive command out with the chair's rectangle and
 //!   swaps in the nearest safe one.
+//! - [`route`]: routes the chair's rectangle can drive: A* over cell and heading, with
+//!   turns in place and reversing.
 //! - [`planner`]: the indirect planner and the exhaustive / random baselines.
 //!
 //! ECS glue and evaluation:
@@ -30,6 +32,7 @@ pub mod nav_grid;
 pub mod planner;
 pub mod plugin;
 pub mod priors;
+pub mod route;
 pub mod scene_oracle;
 pub mod suite;
 

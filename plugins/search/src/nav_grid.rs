@@ -285,6 +285,32 @@ impl NavGrid {
         self.cell_of(p).map_or(0.0, |c| self.obstacle_distance(c))
     }
 
+    /// Distance from a map point to the nearest obstacle, metres, interpolated between
+    /// cell centres (obstacle cells count half a cell inside), so it is exact to about a
+    /// centimetre for walls along the grid instead of stepping by a whole cell. Negative
+    /// inside obstacles; 0 outside the grid.
+    pub fn obstacle_distance_smooth(&self, p: Vec2) -> f32 {
+        let q = (p - self.origin) / self.resolution_m - Vec2::splat(0.5);
+        let (x0, y0) = (q.x.floor(), q.y.floor());
+        let (fx, fy) = (q.x - x0, q.y - y0);
+        let half = -0.5 * self.resolution_m;
+        let at = |x: f32, y: f32| -> f32 {
+            if x < 0.0 || y < 0.0 || x as usize >= self.width || y as usize >= self.height {
+                return half;
+            }
+            let i = y as usize * self.width + x as usize;
+            if self.blocked[i] {
+                half
+            } else {
+                self.obstacle_distance_m[i]
+            }
+        };
+        let (a, b) = (at(x0, y0), at(x0 + 1.0, y0));
+        let (c, d) = (at(x0, y0 + 1.0), at(x0 + 1.0, y0 + 1.0));
+        let v = (a * (1.0 - fx) + b * fx) * (1.0 - fy) + (c * (1.0 - fx) + d * fx) * fy;
+        if self.cell_of(p).is_none() { 0.0 } else { v }
+    }
+
     /// Whether the robot disc fits at a cell.
     pub fn is_drivable(&self, c: Cell) -> bool {
         self.obstacle_distance(c) >= self.clearance_m

@@ -3,9 +3,11 @@
 //! - `Stage::Understand`: folds detected support surfaces, the new frame's negative
 //!   evidence and the rooms' scene beliefs into the target belief (core's
 //!   [`TargetBelief`] resource, plus the detail in [`SearchRuntime`]).
-//! - `Stage::Decide`: picks the next action, plans an A* path, follows it, dwells to look
-//!   around or inspect, replans on new evidence, and ends the mission: found (stopped
-//!   within reach, facing the target) or not found with a reason.
+//! - `Stage::Decide`: picks the next action, plans a route the chair's footprint can
+//!   drive ([`crate::route`]), follows it, dwells to look around or inspect, replans on
+//!   new evidence (and from where the chair is when it leaves the route or stalls), and
+//!   ends the mission: found (stopped within reach, facing the target) or not found with
+//!   a reason.
 //!
 //! The follower writes a `DriveRequest` only; the safety governor in `Act` does the rest.
 
@@ -13,8 +15,9 @@ use crate::belief::{BeliefSnapshot, TargetBeliefModel};
 use crate::coverage::CoverageGrid;
 use crate::detection_model::{CameraView, DetectionModel};
 use crate::follower::{
-    FollowStatus, FollowerConfig, PathFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
+    FollowStatus, FollowerConfig, RouteFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
 };
+use crate::route::{RouteConfig, RouteGoal, RoutePlanner};
 use crate::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
 use crate::nav_grid::{NavError, NavGrid};
 use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig, PlannerKind};
@@ -71,6 +74,8 @@ pub struct SearchConfig {
     pub depth_obstacles: bool,
     /// Candidate scoring and dwell times.
     pub planning: PlannerConfig,
+    /// Footprint-aware route planning.
+    pub route: RouteConfig,
     /// Path following.
     pub follower: FollowerConfig,
     /// The detection-probability model.
@@ -92,6 +97,7 @@ impl Default for SearchConfig {
             guard: GuardConfig::default(),
             depth_obstacles: false,
             planning: PlannerConfig::default(),
+            route: RouteConfig::default(),
             follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
         }
@@ -138,8 +144,10 @@ pub enum Phase {
 pub struct ActiveAction {
     /// The chosen candidate.
     pub candidate: Candidate,
-    /// Its path follower.
-    pub follower: PathFollower,
+    /// Its route follower.
+    pub follower: RouteFollower,
+    /// Routes re-planned from where the chair was (off the route or stalled).
+    pub replans: u32,
     /// Phase.
     pub phase: Phase,
     /// Since when the follower has been blocked, mission seconds.
@@ -176,7 +184,9 @@ pub struct SearchRuntime {
     /// The current action.
     pub current: Option<ActiveAction>,
     /// Approach to the found target.
-    pub approach: Option<PathFollower>,
+    pub approach: Option<RouteFollower>,
+    /// Routes the footprint can drive.
+    pub routes: RoutePlanner,
     /// The target, once confirmed.
     pub found: Option<FoundTarget>,
     /// Stamp of the last frame folded in.
@@ -329,7 +339,9 @@ pub fn init_runtime(
             start.x, start.y, config.clearance_m
         ));
     }
+    let routes = RoutePlanner::new(&nav, config.guard.footprint_m, config.route);
     Ok(SearchRuntime {
+        routes,
         kind,
         priors,
         coverage: CoverageGrid::new(map, 0.2),
@@ -459,7 +471,9 @@ fn update_target_belief(
             let seen = crate::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
                 .into_iter()
                 .filter(|q| q.distance(me) > 0.75);
-            rt.nav.add_obstacles(seen);
+            if rt.nav.add_obstacles(seen) > 0 {
+                rt.routes.invalidate();
+            }
         }
         if rt.found.is_none() {
             rt.belief
@@ -636,12 +650,18 @@ fn plan_and_drive(
             }
         }
         let f = rt.approach.as_mut().unwrap();
+        let off_route = f.off_route_m(p) > OFF_ROUTE_M;
         let step = f.step(pose, obstacle);
         let stalled_long = rt
             .stalled_since_s
             .is_some_and(|s| now - s > 2.0 * rt.config.blocked_timeout_s);
         let arrived = match step {
             FollowStatus::Arrived => true,
+            _ if off_route => {
+                // Pushed off the route: plan the approach again from here.
+                rt.approach = None;
+                false
+            }
             _ if stalled_long => {
                 // No safe way on to the planned pose (or to turn there): accept where the
                 // chair is when the target is within reach, else plan another approach.
@@ -740,8 +760,9 @@ fn plan_and_drive(
                     }
                 };
                 if switch {
-                    match rt.nav.plan(p, Vec2::new(new.pose.x, new.pose.y), 0.8) {
-                        Ok(path) => {
+                    let goal = Vec2::new(new.pose.x, new.pose.y);
+                    match plan_route(rt, pose, goal, Some(new.pose.yaw)) {
+                        Ok(follower) => {
                             let why = describe(&new);
                             rt.decisions.push((now, why.clone()));
                             goals.write(NavigationGoal {
@@ -750,11 +771,8 @@ fn plan_and_drive(
                             });
                             rt.current = Some(ActiveAction {
                                 candidate: new,
-                                follower: {
-                                    let turns = rt.nav.door_turn_points(&path);
-                                    PathFollower::new(rt.config.follower, path, Some(new.pose.yaw))
-                                        .with_turn_points(turns)
-                                },
+                                follower,
+                                replans: 0,
                                 phase: Phase::Travel,
                                 blocked_since_s: None,
                                 started_s: now,
@@ -774,8 +792,12 @@ fn plan_and_drive(
     let max_turn = rt.config.follower.max_turn_rps;
     let mut finished = None;
     let mut abandoned = None;
+    let mut replan = false;
     if let Some(action) = rt.current.as_mut() {
         match action.phase.clone() {
+            Phase::Travel if action.follower.off_route_m(p) > OFF_ROUTE_M => {
+                replan = true;
+            }
             Phase::Travel => match action.follower.step(pose, obstacle) {
                 FollowStatus::Driving(tw) => {
                     twist = tw;
@@ -861,12 +883,62 @@ fn plan_and_drive(
                     last_yaw: pose.yaw,
                 };
             } else {
-                let kind = action.candidate.kind;
-                abandon(rt, kind);
+                replan = true;
+            }
+        }
+    }
+    if replan {
+        // Off the route or stalled on it: a new route from where the chair is, a few
+        // times, then give the action up.
+        let fresh = rt.current.as_ref().and_then(|a| {
+            (a.replans < MAX_REPLANS).then_some((a.candidate, a.replans))
+        });
+        match fresh.map(|(c, n)| (c, n, plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)))) {
+            Some((_, n, Ok(follower))) => {
+                let a = rt.current.as_mut().unwrap();
+                a.follower = follower;
+                a.replans = n + 1;
+                a.blocked_since_s = None;
+                rt.stalled_since_s = Some(now);
+            }
+            Some((c, _, Err(_))) => abandon(rt, c.kind),
+            None => {
+                if let Some(kind) = rt.current.as_ref().map(|a| a.candidate.kind) {
+                    abandon(rt, kind);
+                }
             }
         }
     }
     stop(&mut commands, twist);
+}
+
+/// Re-plan the route when the chair is this far off it, metres.
+const OFF_ROUTE_M: f32 = 0.3;
+/// Routes re-planned for one action before it is given up.
+const MAX_REPLANS: u32 = 3;
+
+/// A route to `goal` (within 0.15 m, then 0.5 m; facing `yaw` if the footprint can turn
+/// there, else any heading).
+fn plan_route(
+    rt: &mut SearchRuntime,
+    pose: Pose2,
+    goal: Vec2,
+    yaw: Option<f32>,
+) -> Result<RouteFollower, NavError> {
+    let mut last = None;
+    let tries = [(0.15, yaw), (0.5, yaw), (0.5, None)];
+    for (tolerance_m, yaw_wanted) in tries.into_iter().take(if yaw.is_some() { 3 } else { 2 }) {
+        let g = RouteGoal {
+            position: goal,
+            tolerance_m,
+            yaw: yaw_wanted,
+        };
+        match rt.routes.plan(&rt.nav, pose, g) {
+            Ok(r) => return Ok(RouteFollower::new(rt.config.follower, r)),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.expect("tried at least once"))
 }
 
 fn describe(c: &Candidate) -> String {
@@ -904,20 +976,22 @@ fn mark_done(rt: &mut SearchRuntime, kind: &ActionKind, by: u32) {
     }
 }
 
-/// A path to a drivable pose within reach of the target, ending facing it.
-fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollower, String> {
+/// A route to a drivable pose within reach of the target, ending facing it: the cheapest
+/// of the poses around it the footprint can get to.
+fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFollower, String> {
     let p = Vec2::new(pose.x, pose.y);
     let face = |from: Vec2| (t - from).y.atan2((t - from).x);
     if p.distance(t) <= rt.config.reach_m {
-        return Ok(PathFollower::new(
-            rt.config.follower,
-            vec![p],
-            Some(face(p)),
-        ));
+        let route = crate::route::Route {
+            start: pose,
+            legs: vec![crate::route::Leg::Turn { yaw: face(p) }],
+            cost_s: 0.0,
+        };
+        return Ok(RouteFollower::new(rt.config.follower, route));
     }
     let field = rt.nav.distance_field(p, 0.8).map_err(|e| e.to_string())?;
     let turn = rt.config.planning.turn_clearance_m;
-    let mut best: Option<(f32, Vec2)> = None;
+    let mut options: Vec<(f32, Vec2)> = Vec::new();
     for r in [0.6f32, 0.8, 0.9, 1.0, 1.1, rt.config.reach_m] {
         for i in 0..24 {
             let a = i as f32 / 24.0 * std::f32::consts::TAU;
@@ -932,23 +1006,24 @@ fn approach_path(rt: &SearchRuntime, pose: Pose2, t: Vec2) -> Result<PathFollowe
             } else {
                 0.0
             };
-            if let Some(d) = field.to_cell(c).map(|d| d + cramped)
-                && best.is_none_or(|(bd, _)| d < bd)
-            {
-                best = Some((d, q));
+            if let Some(d) = field.to_cell(c) {
+                options.push((d + cramped, q));
             }
         }
     }
-    let Some((_, q)) = best else {
-        return Err(format!(
+    options.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut last = None;
+    for &(_, q) in options.iter().take(4) {
+        match plan_route(rt, pose, q, Some(face(q))) {
+            Ok(f) => return Ok(f),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(match last {
+        Some(e) => format!("target unreachable: {e}"),
+        None => format!(
             "target unreachable: seen at ({:.2}, {:.2}) but no drivable pose lies within {} m of it",
             t.x, t.y, rt.config.reach_m
-        ));
-    };
-    let path = rt
-        .nav
-        .plan(p, q, 0.8)
-        .map_err(|e| format!("target unreachable: {e}"))?;
-    let turns = rt.nav.door_turn_points(&path);
-    Ok(PathFollower::new(rt.config.follower, path, Some(face(q))).with_turn_points(turns))
+        ),
+    })
 }

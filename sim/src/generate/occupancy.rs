@@ -8,9 +8,11 @@ use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::Taxonomy;
 use glam::{Vec2, Vec3};
 
-/// Objects whose bottom is above this are wall-mounted (pictures, mirrors, boards) and do
-/// not block the floor.
-const FLOOR_OBJECT_MAX_BOTTOM_M: f32 = 0.5;
+/// Objects whose bottom is above this are out of the chair's reach (pictures, mirrors and
+/// boards hung high) and do not block the floor. It is the wheelchair's collision height
+/// with its occupant (`WheelchairConfig::height_m`): a towel hung at 0.8 m is in the map,
+/// or the map would lead the chair into it.
+const FLOOR_OBJECT_MAX_BOTTOM_M: f32 = 1.3;
 
 impl SimWorld {
     /// The map a robot would have after SLAM: walls and furniture footprints occupied,

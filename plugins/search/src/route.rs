@@ -1,0 +1,926 @@
+//! Routes the wheelchair can actually drive: A* over (cell, heading) with the chair's
+//! rectangle checked at every state, turning in place and reversing allowed.
+//!
+//! [`crate::nav_grid`] plans for a disc, which keeps base_link clear but says nothing
+//! about where a 1.1 m × 0.7 m chair can turn round: a disc path happily leads into a
+//! pocket the chair can enter forwards and never turn in. Here a state is a grid cell and
+//! one of 16 headings (the directions of the 16-neighbourhood, so every straight move ends
+//! exactly on a cell centre). Moves are one step forward or back along the heading, or a
+//! turn in place to the next heading; a state is allowed when the footprint keeps
+//! `margin_m` from every obstacle (the same perimeter measure the footprint guard uses,
+//! so planned motion is not vetoed). Costs are seconds: reversing is slow and penalised,
+//! turning costs its time, and driving near obstacles costs extra so routes keep to the
+//! middle of doorways.
+//!
+//! The lattice path is then shortened: runs of small steps become straight legs wherever
+//! the footprint swept along the straight line, and the turns in place at both its ends,
+//! stay clear. The result is a [`Route`]: turn to a heading, drive straight (forward or in
+//! reverse) to a point, and so on; [`crate::follower::RouteFollower`] drives it.
+
+use crate::footprint_guard::footprint_clearance_m;
+use crate::nav_grid::{NavError, NavGrid};
+use garvey_core::frames::Pose2;
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// The 16 headings: directions of the 16-neighbourhood, counter-clockwise from +x.
+const STEPS: [(i32, i32); 16] = [
+    (1, 0),
+    (2, 1),
+    (1, 1),
+    (1, 2),
+    (0, 1),
+    (-1, 2),
+    (-1, 1),
+    (-2, 1),
+    (-1, 0),
+    (-2, -1),
+    (-1, -1),
+    (-1, -2),
+    (0, -1),
+    (1, -2),
+    (1, -1),
+    (2, -1),
+];
+const HEADINGS: usize = STEPS.len();
+/// Cached footprint clearances: each heading and the midpoint to the next one.
+const ANGLES: usize = 2 * HEADINGS;
+/// Lattice states are checked at their ends only (and turns at their middle): they keep
+/// this much more than the margin, so the motion between keeps the margin.
+const LATTICE_SLACK_M: f32 = 0.015;
+/// A cache slot not computed yet.
+const UNKNOWN: u8 = u8::MAX;
+
+fn heading_angle(k: usize) -> f32 {
+    let (x, y) = STEPS[k % HEADINGS];
+    (y as f32).atan2(x as f32)
+}
+
+/// Angle `a` of the cache: heading `a / 2`, or the midpoint between it and the next.
+fn cache_angle(a: usize) -> f32 {
+    let k = a / 2;
+    if a % 2 == 0 {
+        heading_angle(k)
+    } else {
+        let (p, q) = (heading_angle(k), heading_angle(k + 1));
+        p + crate::follower::wrap_angle(q - p) * 0.5
+    }
+}
+
+/// The heading nearest to a yaw.
+fn nearest_heading(yaw: f32) -> usize {
+    (0..HEADINGS)
+        .min_by(|&a, &b| {
+            let da = crate::follower::wrap_angle(heading_angle(a) - yaw).abs();
+            let db = crate::follower::wrap_angle(heading_angle(b) - yaw).abs();
+            da.total_cmp(&db)
+        })
+        .unwrap_or(0)
+}
+
+/// Route planner settings (`[plugins.planner.route]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RouteConfig {
+    /// Clearance the footprint keeps from obstacles along a planned route, metres (at
+    /// least the guard's margin, or the guard would veto the route).
+    pub margin_m: f32,
+    /// Speed assumed driving forward, m/s.
+    pub forward_mps: f32,
+    /// Speed assumed reversing, m/s.
+    pub reverse_mps: f32,
+    /// Reversing costs this many times its time (the camera does not see behind).
+    pub reverse_penalty: f32,
+    /// Turn rate assumed turning in place, rad/s.
+    pub turn_rps: f32,
+    /// Extra cost per turn step, seconds (stopping and starting).
+    pub turn_overhead_s: f32,
+    /// Extra cost factor for driving with no spare clearance; fades out over 0.3 m.
+    pub near_obstacle_penalty: f32,
+    /// Heuristic weight (1 = optimal A*, more = faster and a little longer).
+    pub heuristic_weight: f32,
+    /// States expanded at most before the goal counts as unreachable.
+    pub max_expansions: usize,
+    /// Lattice cell edge, metres (finer than the map's 0.1 m cells: a 0.7 m chair in a
+    /// 1.0 m doorway has 0.15 m to spare each side, less than a map cell).
+    pub resolution_m: f32,
+}
+
+impl Default for RouteConfig {
+    fn default() -> Self {
+        Self {
+            margin_m: 0.1,
+            forward_mps: 0.5,
+            reverse_mps: 0.15,
+            reverse_penalty: 3.0,
+            turn_rps: 0.6,
+            turn_overhead_s: 0.15,
+            near_obstacle_penalty: 1.0,
+            heuristic_weight: 1.3,
+            max_expansions: 400_000,
+            resolution_m: 0.05,
+        }
+    }
+}
+
+/// Where a route should end.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RouteGoal {
+    /// Base_link position wanted, map metres.
+    pub position: Vec2,
+    /// Any position this close counts, metres.
+    pub tolerance_m: f32,
+    /// Heading wanted at the end, if any.
+    pub yaw: Option<f32>,
+}
+
+/// One leg of a route.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Leg {
+    /// Turn in place to this heading.
+    Turn {
+        /// Map yaw, radians.
+        yaw: f32,
+    },
+    /// Drive straight to this point, facing along the leg (or away from it, reversing).
+    Drive {
+        /// End point, map metres.
+        to: Vec2,
+        /// Backwards.
+        reverse: bool,
+    },
+}
+
+/// A drivable route.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    /// Where it starts.
+    pub start: Pose2,
+    /// What to do, in order.
+    pub legs: Vec<Leg>,
+    /// Estimated time, seconds.
+    pub cost_s: f32,
+}
+
+impl Route {
+    /// The positions visited: the start and the end of every drive.
+    pub fn points(&self) -> Vec<Vec2> {
+        let mut out = vec![Vec2::new(self.start.x, self.start.y)];
+        out.extend(self.legs.iter().filter_map(|l| match l {
+            Leg::Drive { to, .. } => Some(*to),
+            Leg::Turn { .. } => None,
+        }));
+        out
+    }
+
+    /// Where it ends: the last position, and the heading after the last leg.
+    pub fn end(&self) -> Pose2 {
+        let mut pose = self.start;
+        let mut from = Vec2::new(pose.x, pose.y);
+        for l in &self.legs {
+            match *l {
+                Leg::Turn { yaw } => pose.yaw = yaw,
+                Leg::Drive { to, reverse } => {
+                    let d = to - from;
+                    if d.length() > 1e-4 {
+                        pose.yaw = d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
+                        pose.yaw = crate::follower::wrap_angle(pose.yaw);
+                    }
+                    (pose.x, pose.y) = (to.x, to.y);
+                    from = to;
+                }
+            }
+        }
+        pose
+    }
+
+    /// Distance driven, metres.
+    pub fn length_m(&self) -> f32 {
+        self.points().windows(2).map(|w| w[0].distance(w[1])).sum()
+    }
+
+    /// Metres driven in reverse.
+    pub fn reverse_m(&self) -> f32 {
+        let mut from = Vec2::new(self.start.x, self.start.y);
+        let mut total = 0.0;
+        for l in &self.legs {
+            if let Leg::Drive { to, reverse } = *l {
+                if reverse {
+                    total += from.distance(to);
+                }
+                from = to;
+            }
+        }
+        total
+    }
+}
+
+/// The planner, with its cache of footprint clearances per cell and heading (valid while
+/// the grid it was built for does not change: call [`RoutePlanner::invalidate`] after
+/// adding obstacles).
+#[derive(Debug, Clone)]
+pub struct RoutePlanner {
+    /// Settings.
+    pub config: RouteConfig,
+    /// Footprint, length × width, metres, centred on base_link.
+    pub footprint_m: [f32; 2],
+    origin: Vec2,
+    res: f32,
+    width: usize,
+    height: usize,
+    /// Clearance in centimetres (254 = 2.54 m or more), `UNKNOWN` when not computed.
+    cache: Vec<u8>,
+    /// Search state, kept between plans (only the touched entries are reset).
+    g: Vec<f32>,
+    parent: Vec<(u32, Move)>,
+    closed: Vec<bool>,
+    touched: Vec<u32>,
+}
+
+/// How a lattice state was reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Move {
+    Start,
+    Forward,
+    Backward,
+    Turn,
+}
+
+impl RoutePlanner {
+    /// A planner for `nav`'s grid.
+    pub fn new(nav: &NavGrid, footprint_m: [f32; 2], config: RouteConfig) -> Self {
+        let res = if config.resolution_m.is_finite() && config.resolution_m > 0.0 {
+            config.resolution_m.min(nav.resolution_m)
+        } else {
+            nav.resolution_m
+        };
+        let width = (nav.width as f32 * nav.resolution_m / res).ceil() as usize;
+        let height = (nav.height as f32 * nav.resolution_m / res).ceil() as usize;
+        let n = width * height * HEADINGS;
+        Self {
+            config,
+            footprint_m,
+            origin: nav.origin,
+            res,
+            width,
+            height,
+            cache: vec![UNKNOWN; width * height * ANGLES],
+            g: vec![f32::INFINITY; n],
+            parent: vec![(u32::MAX, Move::Start); n],
+            closed: vec![false; n],
+            touched: Vec::new(),
+        }
+    }
+
+    /// The centre of lattice cell `c` (an index).
+    fn center(&self, c: usize) -> Vec2 {
+        self.origin
+            + (Vec2::new((c % self.width) as f32, (c / self.width) as f32) + 0.5) * self.res
+    }
+
+    /// The lattice cell holding `p`.
+    fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
+        let q = (p - self.origin) / self.res;
+        (q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.width && (q.y as usize) < self.height)
+            .then_some((q.x as usize, q.y as usize))
+    }
+
+    /// Forgets cached clearances (the grid changed).
+    pub fn invalidate(&mut self) {
+        self.cache.fill(UNKNOWN);
+    }
+
+    /// Footprint clearance of the chair at the centre of cell `c` facing cache angle `a`.
+    fn clearance(&mut self, nav: &NavGrid, c: usize, a: usize) -> f32 {
+        let slot = c * ANGLES + a;
+        let v = self.cache[slot];
+        if v != UNKNOWN {
+            return v as f32 * 0.01;
+        }
+        let p = self.center(c);
+        let [len, wid] = self.footprint_m;
+        let d = footprint_clearance_m(nav, Pose2::new(p.x, p.y, cache_angle(a)), len, wid);
+        let q = (d * 100.0).floor().clamp(0.0, 254.0) as u8;
+        self.cache[slot] = q;
+        q as f32 * 0.01
+    }
+
+    fn pose_clearance(&self, nav: &NavGrid, p: Vec2, yaw: f32) -> f32 {
+        let [len, wid] = self.footprint_m;
+        footprint_clearance_m(nav, Pose2::new(p.x, p.y, yaw), len, wid)
+    }
+
+    /// Whether turning in place at `p` from `from` to `to` (the short way) keeps `need`.
+    fn turn_clear(&self, nav: &NavGrid, p: Vec2, from: f32, to: f32, need: f32) -> bool {
+        let delta = crate::follower::wrap_angle(to - from);
+        let n = (delta.abs() / 0.08).ceil().max(1.0) as usize;
+        (0..=n).all(|i| self.pose_clearance(nav, p, from + delta * i as f32 / n as f32) >= need)
+    }
+
+    /// Whether driving straight from `a` to `b` facing `yaw` keeps `need_at` everywhere.
+    fn drive_clear(
+        &self,
+        nav: &NavGrid,
+        a: Vec2,
+        b: Vec2,
+        yaw: f32,
+        need_at: &dyn Fn(Vec2) -> f32,
+    ) -> bool {
+        let n = (a.distance(b) / 0.04).ceil().max(1.0) as usize;
+        (0..=n).all(|i| {
+            let q = a.lerp(b, i as f32 / n as f32);
+            self.pose_clearance(nav, q, yaw) >= need_at(q)
+        })
+    }
+
+    /// Travel seconds to the goal region for a disc of radius `radius_m` (an admissible
+    /// heuristic: every footprint-clear state's centre is at least that far from
+    /// obstacles), per cell; `f32::INFINITY` where unreachable.
+    fn heuristic(&self, nav: &NavGrid, goal: &RouteGoal, radius_m: f32) -> Vec<f32> {
+        let (w, h) = (self.width, self.height);
+        let mut d = vec![f32::INFINITY; w * h];
+        let mut heap = BinaryHeap::new();
+        let r = (goal.tolerance_m / self.res).ceil() as i64 + 1;
+        if let Some(g) = self.cell_of(goal.position) {
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let (x, y) = (g.0 as i64 + dx, g.1 as i64 + dy);
+                    if x < 0 || y < 0 || x as usize >= w || y as usize >= h {
+                        continue;
+                    }
+                    let i = y as usize * w + x as usize;
+                    let c = self.center(i);
+                    if c.distance(goal.position) <= goal.tolerance_m
+                        && nav.obstacle_distance_smooth(c) >= radius_m
+                    {
+                        d[i] = 0.0;
+                        heap.push(Reverse((0u32, i)));
+                    }
+                }
+            }
+        }
+        let step_s = self.res / self.config.forward_mps;
+        // Which cells a disc of `radius_m` fits in, computed once.
+        let open: Vec<bool> = (0..w * h)
+            .map(|i| nav.obstacle_distance_smooth(self.center(i)) >= radius_m)
+            .collect();
+        while let Some(Reverse((dm, i))) = heap.pop() {
+            let di = dm as f32 * 1e-3;
+            if di > d[i] + 1e-6 {
+                continue;
+            }
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for (dx, dy, len) in [
+                (1, 0, 1.0),
+                (-1, 0, 1.0),
+                (0, 1, 1.0),
+                (0, -1, 1.0),
+                (1, 1, std::f32::consts::SQRT_2),
+                (1, -1, std::f32::consts::SQRT_2),
+                (-1, 1, std::f32::consts::SQRT_2),
+                (-1, -1, std::f32::consts::SQRT_2),
+            ] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    continue;
+                }
+                let n = ny as usize * w + nx as usize;
+                if !open[n] {
+                    continue;
+                }
+                let nd = di + len * step_s;
+                if nd + 1e-6 < d[n] {
+                    d[n] = nd;
+                    heap.push(Reverse(((nd * 1e3) as u32, n)));
+                }
+            }
+        }
+        d
+    }
+
+    /// Plans a route from `start` to `goal`. Near the start (0.5 m) the footprint may be
+    /// as close to obstacles as it already is, so a chair parked tight can still leave.
+    pub fn plan(
+        &mut self,
+        nav: &NavGrid,
+        start: Pose2,
+        goal: RouteGoal,
+    ) -> Result<Route, NavError> {
+        let cfg = self.config;
+        let (w, h) = (self.width, self.height);
+        let unreachable = || NavError::Unreachable {
+            sx: start.x,
+            sy: start.y,
+            gx: goal.position.x,
+            gy: goal.position.y,
+            clearance_m: cfg.margin_m,
+        };
+        let start_p = Vec2::new(start.x, start.y);
+        let Some(c0) = self.cell_of(start_p) else {
+            return Err(NavError::StartBlocked {
+                x: start.x,
+                y: start.y,
+                radius_m: 0.0,
+                clearance_m: cfg.margin_m,
+            });
+        };
+        let [len, wid] = self.footprint_m;
+        let start_clear = footprint_clearance_m(nav, start, len, wid);
+        let relaxed = cfg.margin_m.min(start_clear - 0.02).max(0.0);
+        let need_at = |p: Vec2| {
+            if p.distance(start_p) < 0.5 {
+                relaxed
+            } else {
+                cfg.margin_m
+            }
+        };
+        // Every clear state's centre keeps half the width plus the margin, less a cell of
+        // quantisation; the start's neighbourhood may be tighter.
+        let radius = (wid * 0.5 + relaxed - self.res).max(0.0);
+        let hfield = self.heuristic(nav, &goal, radius);
+        let reach = (0.5 / self.res).ceil() as i64;
+        let start_reaches = (-reach..=reach).any(|dy| {
+            (-reach..=reach).any(|dx| {
+                let (x, y) = (c0.0 as i64 + dx, c0.1 as i64 + dy);
+                x >= 0
+                    && y >= 0
+                    && (x as usize) < w
+                    && (y as usize) < h
+                    && hfield[y as usize * w + x as usize].is_finite()
+            })
+        });
+        if !start_reaches {
+            return Err(unreachable());
+        }
+        let (origin, res) = (self.origin, self.res);
+        let hval = |c: usize| {
+            let v = hfield[c];
+            if v.is_finite() {
+                v * cfg.heuristic_weight
+            } else {
+                // Only the start's tight neighbourhood: straight-line time.
+                let p = origin + (Vec2::new((c % w) as f32, (c / w) as f32) + 0.5) * res;
+                p.distance(goal.position) / cfg.forward_mps * cfg.heuristic_weight
+            }
+        };
+        let yaw_ok = |k: usize| {
+            goal.yaw
+                .is_none_or(|y| crate::follower::wrap_angle(heading_angle(k) - y).abs() <= 0.3)
+        };
+        let center = |c: usize| origin + (Vec2::new((c % w) as f32, (c / w) as f32) + 0.5) * res;
+        let goal_cell_ok = |c: usize| center(c).distance(goal.position) <= goal.tolerance_m;
+        // Reset what the last plan touched.
+        for &t in &self.touched {
+            let t = t as usize;
+            self.g[t] = f32::INFINITY;
+            self.parent[t] = (u32::MAX, Move::Start);
+            self.closed[t] = false;
+        }
+        self.touched.clear();
+        let mut g = std::mem::take(&mut self.g);
+        let mut parent = std::mem::take(&mut self.parent);
+        let mut closed = std::mem::take(&mut self.closed);
+        let mut touched = std::mem::take(&mut self.touched);
+        let mut heap: BinaryHeap<Reverse<(u32, u32)>> = BinaryHeap::new();
+        let k0 = nearest_heading(start.yaw);
+        let s0 = (c0.1 * w + c0.0) * HEADINGS + k0;
+        g[s0] = 0.0;
+        touched.push(s0 as u32);
+        heap.push(Reverse(((hval(c0.1 * w + c0.0) * 1e3) as u32, s0 as u32)));
+        let turn_s = |k: usize, k2: usize| {
+            crate::follower::wrap_angle(heading_angle(k2) - heading_angle(k)).abs() / cfg.turn_rps
+                + cfg.turn_overhead_s
+        };
+        let mut found = None;
+        let mut expansions = 0usize;
+        while let Some(Reverse((_, s))) = heap.pop() {
+            let s = s as usize;
+            let (c, k) = (s / HEADINGS, s % HEADINGS);
+            if closed[s] {
+                continue;
+            }
+            closed[s] = true;
+            let gs = g[s];
+            expansions += 1;
+            if expansions > cfg.max_expansions {
+                break;
+            }
+            if goal_cell_ok(c) && yaw_ok(k) {
+                found = Some(s);
+                break;
+            }
+            let (x, y) = ((c % w) as i64, (c / w) as i64);
+            let mut push = |s2: usize, cost: f32, mv: Move, heap: &mut BinaryHeap<_>| {
+                let ng = gs + cost;
+                if !closed[s2] && ng + 1e-6 < g[s2] {
+                    if g[s2].is_infinite() {
+                        touched.push(s2 as u32);
+                    }
+                    g[s2] = ng;
+                    parent[s2] = (s as u32, mv);
+                    let f = ng + hval(s2 / HEADINGS);
+                    heap.push(Reverse(((f * 1e3) as u32, s2 as u32)));
+                }
+            };
+            // Straight moves, forward and back.
+            let (dx, dy) = STEPS[k];
+            let step_m = ((dx * dx + dy * dy) as f32).sqrt() * res;
+            for (sign, mv) in [(1i64, Move::Forward), (-1, Move::Backward)] {
+                let (nx, ny) = (x + sign * dx as i64, y + sign * dy as i64);
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    continue;
+                }
+                let n = ny as usize * w + nx as usize;
+                let clear = self.clearance(nav, n, 2 * k);
+                let need = need_at(center(n)) + LATTICE_SLACK_M;
+                if clear < need {
+                    continue;
+                }
+                let spare = ((clear - cfg.margin_m) / 0.3).clamp(0.0, 1.0);
+                let slow = 1.0 + cfg.near_obstacle_penalty * (1.0 - spare);
+                let cost = match mv {
+                    Move::Forward => step_m / cfg.forward_mps * slow,
+                    _ => step_m / cfg.reverse_mps * cfg.reverse_penalty * slow,
+                };
+                push(n * HEADINGS + k, cost, mv, &mut heap);
+            }
+            // Turns in place to the neighbouring headings.
+            let need = need_at(center(c)) + LATTICE_SLACK_M;
+            for k2 in [(k + 1) % HEADINGS, (k + HEADINGS - 1) % HEADINGS] {
+                let mid = if k2 == (k + 1) % HEADINGS {
+                    2 * k + 1
+                } else {
+                    (2 * k + ANGLES - 1) % ANGLES
+                };
+                if self.clearance(nav, c, 2 * k2) < need || self.clearance(nav, c, mid) < need {
+                    continue;
+                }
+                push(c * HEADINGS + k2, turn_s(k, k2), Move::Turn, &mut heap);
+            }
+        }
+        let result = found.map(|end| {
+            let mut states = vec![(end, parent[end].1)];
+            let mut s = end;
+            while s != s0 {
+                let (p, _) = parent[s];
+                s = p as usize;
+                states.push((s, parent[s].1));
+            }
+            states.reverse();
+            (states, g[end])
+        });
+        (self.g, self.parent, self.closed, self.touched) = (g, parent, closed, touched);
+        let Some((states, cost_s)) = result else {
+            return Err(unreachable());
+        };
+        let legs = self.shorten(nav, start, &states, goal.yaw, &need_at);
+        Ok(Route {
+            start,
+            legs,
+            cost_s,
+        })
+    }
+
+    /// Turns the lattice path into few legs (see the module doc).
+    fn shorten(
+        &self,
+        nav: &NavGrid,
+        start: Pose2,
+        states: &[(usize, Move)],
+        goal_yaw: Option<f32>,
+        need_at: &dyn Fn(Vec2) -> f32,
+    ) -> Vec<Leg> {
+        // Positions where the chair drives from, with the heading it leaves with and
+        // whether it reverses to the next one.
+        struct Node {
+            p: Vec2,
+            leave_yaw: f32,
+            reverse: bool,
+        }
+        let mut nodes: Vec<Node> = Vec::new();
+        let mut last_heading = states[0].0 % HEADINGS;
+        for (i, &(s, mv)) in states.iter().enumerate() {
+            let (c, k) = (s / HEADINGS, s % HEADINGS);
+            let p = self.center(c);
+            if i == 0 {
+                nodes.push(Node {
+                    p: Vec2::new(start.x, start.y),
+                    leave_yaw: heading_angle(k),
+                    reverse: false,
+                });
+                continue;
+            }
+            match mv {
+                Move::Turn | Move::Start => {
+                    if let Some(n) = nodes.last_mut() {
+                        n.leave_yaw = heading_angle(k);
+                    }
+                }
+                Move::Forward | Move::Backward => {
+                    if let Some(n) = nodes.last_mut() {
+                        n.reverse = mv == Move::Backward;
+                        n.leave_yaw = heading_angle(k);
+                    }
+                    nodes.push(Node {
+                        p,
+                        leave_yaw: heading_angle(k),
+                        reverse: false,
+                    });
+                }
+            }
+            last_heading = k;
+        }
+        let final_lattice_yaw = heading_angle(last_heading);
+        let mut legs = Vec::new();
+        let mut yaw = start.yaw;
+        let facing = |a: Vec2, b: Vec2, reverse: bool| {
+            let d = b - a;
+            crate::follower::wrap_angle(
+                d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 },
+            )
+        };
+        let mut i = 0;
+        let n = nodes.len();
+        while i + 1 < n {
+            let reverse = nodes[i].reverse;
+            // The run of moves in the same direction.
+            let mut run_end = i + 1;
+            while run_end + 1 < n && nodes[run_end].reverse == reverse {
+                run_end += 1;
+            }
+            let mut chosen = i + 1;
+            let mut chosen_yaw = nodes[i].leave_yaw;
+            for j in (i + 2..=run_end.min(i + 80)).rev() {
+                let (a, b) = (nodes[i].p, nodes[j].p);
+                let ty = facing(a, b, reverse);
+                let next_yaw = if j + 1 < n {
+                    nodes[j].leave_yaw
+                } else {
+                    goal_yaw.unwrap_or(ty)
+                };
+                if self.turn_clear(nav, a, yaw, ty, need_at(a))
+                    && self.drive_clear(nav, a, b, ty, need_at)
+                    && (j + 1 == n && goal_yaw.is_none()
+                        || self.turn_clear(nav, b, ty, next_yaw, need_at(b)))
+                {
+                    chosen = j;
+                    chosen_yaw = ty;
+                    break;
+                }
+            }
+            if crate::follower::wrap_angle(chosen_yaw - yaw).abs() > 0.02 {
+                legs.push(Leg::Turn { yaw: chosen_yaw });
+            }
+            legs.push(Leg::Drive {
+                to: nodes[chosen].p,
+                reverse,
+            });
+            yaw = chosen_yaw;
+            // Where the next leg's turn is not clear from here, turn as the lattice did.
+            if chosen + 1 < n {
+                let next = nodes[chosen].leave_yaw;
+                let p = nodes[chosen].p;
+                if !self.turn_clear(nav, p, yaw, next, need_at(p)) {
+                    legs.push(Leg::Turn { yaw: next });
+                    yaw = next;
+                }
+            }
+            i = chosen;
+        }
+        let end_p = nodes.last().map_or(Vec2::new(start.x, start.y), |n| n.p);
+        let end_yaw = match goal_yaw {
+            Some(gy) if self.turn_clear(nav, end_p, yaw, gy, need_at(end_p)) => Some(gy),
+            Some(_) => Some(final_lattice_yaw),
+            None if legs.is_empty() => Some(final_lattice_yaw),
+            None => None,
+        };
+        if let Some(ey) = end_yaw
+            && crate::follower::wrap_angle(ey - yaw).abs() > 0.02
+        {
+            legs.push(Leg::Turn { yaw: ey });
+        }
+        self.merge(nav, start, legs, need_at)
+    }
+
+    /// Joins collinear drives in the same direction, and turns that follow each other
+    /// where the direct turn is clear.
+    fn merge(
+        &self,
+        nav: &NavGrid,
+        start: Pose2,
+        legs: Vec<Leg>,
+        need_at: &dyn Fn(Vec2) -> f32,
+    ) -> Vec<Leg> {
+        let mut out: Vec<Leg> = Vec::new();
+        let mut at = Vec2::new(start.x, start.y);
+        // Position and heading before the last leg pushed.
+        let mut before: Vec<(Vec2, f32)> = Vec::new();
+        let mut yaw = start.yaw;
+        for leg in legs {
+            match (out.last().copied(), leg) {
+                (Some(Leg::Turn { .. }), Leg::Turn { yaw: y2 }) => {
+                    let (p, y0) = *before.last().unwrap();
+                    if self.turn_clear(nav, p, y0, y2, need_at(p)) {
+                        *out.last_mut().unwrap() = Leg::Turn { yaw: y2 };
+                        yaw = y2;
+                        continue;
+                    }
+                }
+                (
+                    Some(Leg::Drive { to: t1, reverse: r1 }),
+                    Leg::Drive { to: t2, reverse: r2 },
+                ) if r1 == r2 => {
+                    let (p, _) = *before.last().unwrap();
+                    let (d1, d2) = ((t1 - p).normalize_or_zero(), (t2 - t1).normalize_or_zero());
+                    if d1.dot(d2) > 0.9995 {
+                        *out.last_mut().unwrap() = Leg::Drive { to: t2, reverse: r2 };
+                        at = t2;
+                        continue;
+                    }
+                }
+                _ => {}
+            }
+            before.push((at, yaw));
+            match leg {
+                Leg::Turn { yaw: y } => yaw = y,
+                Leg::Drive { to, reverse } => {
+                    let d = to - at;
+                    if d.length() > 1e-4 {
+                        yaw = crate::follower::wrap_angle(
+                            d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 },
+                        );
+                    }
+                    at = to;
+                }
+            }
+            out.push(leg);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav_grid::tests::two_rooms;
+    use garvey_core::ecs::{CellState, OccupancyGrid};
+
+    fn planner(nav: &NavGrid) -> RoutePlanner {
+        RoutePlanner::new(nav, [1.1, 0.7], RouteConfig::default())
+    }
+
+    /// Samples the route's motion (turns and straight drives) and returns the smallest
+    /// footprint clearance met.
+    fn min_clearance(nav: &NavGrid, route: &Route) -> f32 {
+        let mut pose = route.start;
+        let mut min = f32::MAX;
+        for leg in &route.legs {
+            match *leg {
+                Leg::Turn { yaw } => {
+                    let d = crate::follower::wrap_angle(yaw - pose.yaw);
+                    for i in 0..=20 {
+                        let p = Pose2::new(pose.x, pose.y, pose.yaw + d * i as f32 / 20.0);
+                        min = min.min(footprint_clearance_m(nav, p, 1.1, 0.7));
+                    }
+                    pose.yaw = yaw;
+                }
+                Leg::Drive { to, reverse } => {
+                    let a = Vec2::new(pose.x, pose.y);
+                    let d = to - a;
+                    if d.length() > 1e-4 {
+                        pose.yaw = d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
+                    }
+                    for i in 0..=40 {
+                        let q = a.lerp(to, i as f32 / 40.0);
+                        min = min.min(footprint_clearance_m(
+                            nav,
+                            Pose2::new(q.x, q.y, pose.yaw),
+                            1.1,
+                            0.7,
+                        ));
+                    }
+                    (pose.x, pose.y) = (to.x, to.y);
+                }
+            }
+        }
+        min
+    }
+
+    #[test]
+    fn passes_a_doorway_square_and_keeps_the_margin() {
+        // The test map's doorway is 0.9 m: open it to a 1.0 m door like the generator's.
+        let mut g = two_rooms();
+        for y in 0..g.height {
+            for x in 0..g.width {
+                let p = g.center_of(x, y);
+                if (p.x - 4.0).abs() < 0.1 && (1.45..2.45).contains(&p.y) {
+                    g.set(x, y, CellState::Free);
+                }
+            }
+        }
+        let nav = NavGrid::new(&g, 0.35, false);
+        let mut rp = planner(&nav);
+        let start = Pose2::new(1.5, 1.0, 0.0);
+        let route = rp
+            .plan(
+                &nav,
+                start,
+                RouteGoal {
+                    position: Vec2::new(6.5, 1.0),
+                    tolerance_m: 0.15,
+                    yaw: Some(std::f32::consts::FRAC_PI_2),
+                },
+            )
+            .unwrap();
+        let end = route.end();
+        assert!(Vec2::new(end.x, end.y).distance(Vec2::new(6.5, 1.0)) <= 0.16);
+        assert!((end.yaw - std::f32::consts::FRAC_PI_2).abs() < 0.05, "{route:?}");
+        // The margin, less a centimetre of sampling.
+        let m = min_clearance(&nav, &route);
+        assert!(m >= RouteConfig::default().margin_m - 0.01, "{m} {route:?}");
+        assert_eq!(route.reverse_m(), 0.0, "{route:?}");
+        // A handful of legs, not a staircase of cells.
+        assert!(route.legs.len() <= 10, "{route:?}");
+    }
+
+    #[test]
+    fn backs_out_of_a_dead_end_it_cannot_turn_in() {
+        // A 1.0 m wide corridor, closed at its east end, off a 3 x 3 m room.
+        let mut g = OccupancyGrid::filled(Vec2::ZERO, 0.05, 160, 80, CellState::Free);
+        for y in 0..g.height {
+            for x in 0..g.width {
+                let p = g.center_of(x, y);
+                let room = p.x > 0.1 && p.x < 3.0 && p.y > 0.1 && p.y < 3.9;
+                let corridor = p.x >= 3.0 && p.x < 7.0 && (p.y - 2.0).abs() < 0.5;
+                if !(room || corridor) {
+                    g.set(x, y, CellState::Occupied);
+                }
+            }
+        }
+        let nav = NavGrid::new(&g, 0.35, false);
+        let mut rp = planner(&nav);
+        // Deep in the corridor facing its closed end; the goal is back in the room.
+        let start = Pose2::new(6.0, 2.0, 0.0);
+        let route = rp
+            .plan(
+                &nav,
+                start,
+                RouteGoal {
+                    position: Vec2::new(1.5, 2.0),
+                    tolerance_m: 0.2,
+                    yaw: None,
+                },
+            )
+            .unwrap();
+        assert!(route.reverse_m() > 2.5, "{route:?}");
+        // The margin, less a centimetre of sampling.
+        let m = min_clearance(&nav, &route);
+        assert!(m >= RouteConfig::default().margin_m - 0.01, "{m} {route:?}");
+        let end = route.end();
+        assert!(Vec2::new(end.x, end.y).distance(Vec2::new(1.5, 2.0)) <= 0.21);
+    }
+
+    #[test]
+    fn a_door_too_narrow_for_the_chair_is_unreachable() {
+        // The 0.9 m doorway of the test map leaves under 0.1 m each side of a 0.7 m chair.
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let mut rp = planner(&nav);
+        let err = rp
+            .plan(
+                &nav,
+                Pose2::new(1.5, 1.0, 0.0),
+                RouteGoal {
+                    position: Vec2::new(6.5, 1.0),
+                    tolerance_m: 0.15,
+                    yaw: None,
+                },
+            )
+            .unwrap_err();
+        assert!(matches!(err, NavError::Unreachable { .. }), "{err}");
+    }
+
+    #[test]
+    fn a_chair_parked_tight_can_still_leave() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let mut rp = planner(&nav);
+        // Nose 5 cm from the south wall: it must back off before it can turn.
+        let start = Pose2::new(2.0, 0.6, -std::f32::consts::FRAC_PI_2);
+        assert!(footprint_clearance_m(&nav, start, 1.1, 0.7) < 0.1);
+        let route = rp
+            .plan(
+                &nav,
+                start,
+                RouteGoal {
+                    position: Vec2::new(2.0, 2.5),
+                    tolerance_m: 0.15,
+                    yaw: None,
+                },
+            )
+            .unwrap();
+        let end = route.end();
+        assert!(Vec2::new(end.x, end.y).distance(Vec2::new(2.0, 2.5)) <= 0.16);
+        assert!(matches!(route.legs[0], Leg::Drive { reverse: true, .. }), "{route:?}");
+    }
+}
