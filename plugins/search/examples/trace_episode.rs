@@ -153,6 +153,23 @@ fn main() {
                 decisions += 1;
             }
         }
+        if let (Some(t), Some(p)) = (app.world.get_resource::<garvey_sim::plugin::SimTruth>(), pose)
+            && let Some(latest) = t.latest.as_ref()
+        {
+            let tc = tax.object_id(&spec.target).unwrap();
+            for o in latest.objects.iter().filter(|o| o.class == tc) {
+                let c = o.box_map.center;
+                println!(
+                    "{:7.1} SEE target px {} vis {:.2} from ({:.2},{:.2}) horiz {:.2} m",
+                    app.time_s(),
+                    o.pixels,
+                    o.visibility,
+                    p.x,
+                    p.y,
+                    glam::Vec2::new(c.x - p.x, c.y - p.y).length()
+                );
+            }
+        }
         if let Some(state) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
             let ev = state.physics.collision_events();
             while events < ev.len() {

@@ -4,7 +4,7 @@
 //!
 //! P(detect) = base rate × f(image size) × f(viewing angle) × f(range) × visible fraction.
 //! The image size is the target's apparent area in pixels, fx·fy × area × cos(incidence)
-//! / depth² (a detector needs so many pixels; the oracle detector's default is 30); the
+//! / depth² (a detector needs so many pixels; the oracle detector's default for search targets is 10); the
 //! viewing angle is between the line of sight and the surface normal (a table top seen
 //! edge-on hides what lies on it, which the cosine already shrinks, and beyond
 //! `max_incidence_deg` nothing is seen); the visible fraction comes from the depth image
@@ -19,7 +19,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DetectionModel {
-    /// Area of the target seen face-on, m² (a bunch of keys about 0.1 × 0.06 m).
+    /// Area of the target seen face-on, m² (a bunch of keys: a ring and 2-4 blades of
+    /// 4.5 × 1.6 cm, about 0.004 m²).
     pub target_area_m2: f32,
     /// Below this apparent area the detector never fires, pixels.
     pub min_pixels: f32,
@@ -38,9 +39,9 @@ pub struct DetectionModel {
 impl Default for DetectionModel {
     fn default() -> Self {
         Self {
-            target_area_m2: 0.006,
-            min_pixels: 30.0,
-            full_pixels: 60.0,
+            target_area_m2: 0.004,
+            min_pixels: 10.0,
+            full_pixels: 30.0,
             max_range_m: 6.0,
             max_incidence_deg: 85.0,
             base_rate: 0.9,

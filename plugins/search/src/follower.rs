@@ -432,13 +432,11 @@ impl RouteFollower {
 
 /// A turn in place towards a heading error.
 pub fn turn_towards(err_rad: f32, max_turn_rps: f32) -> Twist {
-    // Proportional with a floor, so the last few degrees do not take forever.
-    let w = (1.5 * err_rad).clamp(-max_turn_rps, max_turn_rps);
-    let w = if w.abs() < 0.15 {
-        0.15 * err_rad.signum()
-    } else {
-        w
-    };
+    // The rate from which the turn still stops in time at half the governor's angular
+    // deceleration (1.2 rad/s²), with a floor so the last few degrees do not take
+    // forever: a proportional law overshoots against the ramp and swings back and forth.
+    let w = (2.0 * 0.6 * err_rad.abs()).sqrt().min(max_turn_rps).max(0.12);
+    let w = w * err_rad.signum();
     Twist {
         linear_mps: 0.0,
         angular_rps: w,

@@ -185,6 +185,8 @@ pub struct SearchRuntime {
     pub current: Option<ActiveAction>,
     /// Approach to the found target.
     pub approach: Option<RouteFollower>,
+    /// Approaches planned so far.
+    pub approach_attempts: u32,
     /// Routes the footprint can drive.
     pub routes: RoutePlanner,
     /// The target, once confirmed.
@@ -354,6 +356,7 @@ pub fn init_runtime(
         inspections: BTreeMap::new(),
         current: None,
         approach: None,
+        approach_attempts: 0,
         found: None,
         last_frame_s: None,
         last_replan_s: f64::MIN,
@@ -630,6 +633,7 @@ fn plan_and_drive(
     if let Some(found) = rt.found {
         let t = Vec2::new(found.position.x, found.position.y);
         if rt.approach.is_none() {
+            rt.approach_attempts += 1;
             match approach_path(rt, pose, t) {
                 Ok(f) => {
                     goals.write(NavigationGoal {
@@ -675,8 +679,11 @@ fn plan_and_drive(
             }
             FollowStatus::Blocked => false,
         };
-        if arrived {
-            let dist = p.distance(t);
+        let dist = p.distance(t);
+        if arrived && dist > rt.config.reach_m + 0.1 && rt.approach_attempts < MAX_APPROACHES {
+            // Ended short of reach (a route's tolerance, a stall): try again from here.
+            rt.approach = None;
+        } else if arrived {
             if dist <= rt.config.reach_m + 0.1 {
                 found_out.write(TargetFound {
                     stamp_s: now,
@@ -916,6 +923,8 @@ fn plan_and_drive(
 const OFF_ROUTE_M: f32 = 0.3;
 /// Routes re-planned for one action before it is given up.
 const MAX_REPLANS: u32 = 3;
+/// Approaches to a found target planned before it counts as unreachable.
+const MAX_APPROACHES: u32 = 4;
 
 /// A route to `goal` (within 0.15 m, then 0.5 m; facing `yaw` if the footprint can turn
 /// there, else any heading).
@@ -925,9 +934,26 @@ fn plan_route(
     goal: Vec2,
     yaw: Option<f32>,
 ) -> Result<RouteFollower, NavError> {
+    plan_route_within(rt, pose, goal, yaw, &[0.15, 0.5])
+}
+
+/// [`plan_route`] with the goal tolerances to try, in order (each first facing `yaw`,
+/// then, after the last, facing anywhere).
+fn plan_route_within(
+    rt: &mut SearchRuntime,
+    pose: Pose2,
+    goal: Vec2,
+    yaw: Option<f32>,
+    tolerances_m: &[f32],
+) -> Result<RouteFollower, NavError> {
     let mut last = None;
-    let tries = [(0.15, yaw), (0.5, yaw), (0.5, None)];
-    for (tolerance_m, yaw_wanted) in tries.into_iter().take(if yaw.is_some() { 3 } else { 2 }) {
+    let mut tries: Vec<(f32, Option<f32>)> = tolerances_m.iter().map(|&t| (t, yaw)).collect();
+    if yaw.is_some()
+        && let Some(&t) = tolerances_m.last()
+    {
+        tries.push((t, None));
+    }
+    for (tolerance_m, yaw_wanted) in tries {
         let g = RouteGoal {
             position: goal,
             tolerance_m,
@@ -1014,7 +1040,8 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     options.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut last = None;
     for &(_, q) in options.iter().take(4) {
-        match plan_route(rt, pose, q, Some(face(q))) {
+        // Tight tolerance: the poses are at most `reach_m` from the target already.
+        match plan_route_within(rt, pose, q, Some(face(q)), &[0.08]) {
             Ok(f) => return Ok(f),
             Err(e) => last = Some(e),
         }

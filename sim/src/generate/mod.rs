@@ -208,6 +208,11 @@ pub fn scenes_by_name<S: AsRef<str>>(
 }
 
 /// Scene classes of apartments every apartment has (when there is room).
+/// Height of the wheelchair with its occupant (`WheelchairConfig::height_m`): anything
+/// lower than this, even hung on a wall, is something the chair can hit, so it is in the
+/// floor map and kept out of doorway approaches.
+pub const CHAIR_HEIGHT_M: f32 = 1.3;
+
 const APARTMENT_ESSENTIAL: &[&str] = &["living_room", "kitchen", "bathroom", "bedroom"];
 /// What else an apartment may have.
 const APARTMENT_OPTIONAL: &[&str] = &[

@@ -47,7 +47,7 @@ impl Default for WheelchairConfig {
             mass_kg: 120.0,
             length_m: 1.1,
             width_m: 0.7,
-            height_m: 1.3,
+            height_m: crate::generate::CHAIR_HEIGHT_M,
             clearance_m: 0.05,
             wheel_track_m: 0.56,
             max_wheel_speed_mps: 1.8,

@@ -321,8 +321,9 @@ impl RoomCtx {
         }) {
             return false;
         }
-        // Only what reaches down to where a wheelchair drives blocks a doorway approach.
-        if base_z < 0.8 {
+        // Only what reaches down to the chair and its occupant blocks a doorway approach
+        // (a picture hung at 1.25 m beside a door would catch them).
+        if base_z < super::CHAIR_HEIGHT_M {
             for (lo, hi) in &self.keep_clear {
                 let q = [*lo, Vec2::new(hi.x, lo.y), *hi, Vec2::new(lo.x, hi.y)];
                 if quads_overlap(&fp, &q, 0.0) {
