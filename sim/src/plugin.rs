@@ -28,6 +28,9 @@ use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+/// Cell edge of the floor map the simulator hands the robot, metres.
+pub const MAP_RESOLUTION_M: f32 = 0.05;
+
 /// Settings of the `world = "sim"` plugin (`[plugins.world]` in a mission file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -242,7 +245,9 @@ impl Plugin for SimPlugin {
                 PanTiltState::default(),
             ))
             .id();
-        app.insert_resource(world.floor_map(0.1));
+        // 5 cm cells: a 0.7 m chair in a 1.0 m doorway has 15 cm to spare each side,
+        // which 10 cm cells quantise away.
+        app.insert_resource(world.floor_map(MAP_RESOLUTION_M));
         let state = SimState {
             physics,
             pan_tilt,

@@ -14,7 +14,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 /// How imperfect the oracle is. The defaults are a perfect detector of objects with at
-/// least 30 visible pixels (search targets: 10) and a tenth of their area visible.
+/// least 10 visible pixels and a tenth of their area visible.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OracleConfig {
@@ -34,13 +34,11 @@ pub struct OracleConfig {
     pub yaw_noise_rad: f32,
     /// Standard deviation of the 2D box corner error, pixels.
     pub box_2d_noise_px: f32,
-    /// Objects with fewer visible pixels are not detected.
+    /// Objects with fewer visible pixels are not detected. 10 is the cut-off of the
+    /// simulator's labels (`TruthSettings`), so the oracle sees what the SOOR models were
+    /// trained on; at 320 × 240 a bunch of keys in a key dish shows 10-20 pixels from a
+    /// metre away, and a key dish 20-40.
     pub min_pixels: u32,
-    /// The same for small search targets (keys, phone, ...). Lower, because at the
-    /// simulator's 320 × 240 a bunch of keys in a key dish shows 10-20 pixels from a metre
-    /// away: a 30-pixel rule would need the chair's camera over the dish. 10 pixels here
-    /// are 40 at the ZED2's VGA mode, which a small-object detector does see.
-    pub target_min_pixels: u32,
     /// Objects with less of their area visible are not detected, 0..1.
     pub min_visibility: f32,
     /// Objects farther than this from the camera are not detected, metres.
@@ -64,8 +62,7 @@ impl Default for OracleConfig {
             size_noise: 0.0,
             yaw_noise_rad: 0.0,
             box_2d_noise_px: 0.0,
-            min_pixels: 30,
-            target_min_pixels: 10,
+            min_pixels: 10,
             min_visibility: 0.1,
             max_range_m: 8.0,
             score: 0.9,
@@ -234,12 +231,7 @@ impl OracleDetector {
             let noisy = self.noisy_box(&t.box_map, &mut rng);
             let d2: [f32; 4] = std::array::from_fn(|_| gaussian(&mut rng) * c.box_2d_noise_px);
             let kind = self.kinds.get(t.class.0 as usize).copied();
-            let min_pixels = if kind == Some(ObjectKind::Target) {
-                c.target_min_pixels
-            } else {
-                c.min_pixels
-            };
-            let visible = t.pixels >= min_pixels
+            let visible = t.pixels >= c.min_pixels
                 && t.visibility >= c.min_visibility
                 && t.box_map.center.distance(camera) <= c.max_range_m
                 && (c.detect_targets || kind != Some(ObjectKind::Target));

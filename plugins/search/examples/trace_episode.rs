@@ -52,6 +52,22 @@ fn main() {
         }
         return;
     }
+    if let Ok(r) = std::env::var("TRACE_ROUTE") {
+        app.update();
+        app.update();
+        let v: Vec<f32> = r.split(',').map(|t| t.parse().unwrap()).collect();
+        let mut rt = app.world.resource_mut::<SearchRuntime>();
+        let rt = &mut *rt;
+        let goal = garvey_search::route::RouteGoal {
+            position: glam::Vec2::new(v[3], v[4]),
+            tolerance_m: 0.15,
+            yaw: None,
+        };
+        let t = std::time::Instant::now();
+        let res = rt.routes.plan(&rt.nav, garvey_core::frames::Pose2::new(v[0], v[1], v[2]), goal);
+        println!("{:?} in {:.1} ms", res, t.elapsed().as_secs_f64() * 1e3);
+        return;
+    }
     if let Ok(at) = std::env::var("TRACE_MAP") {
         app.update();
         app.update();

@@ -785,7 +785,10 @@ fn plan_and_drive(
                                 started_s: now,
                             });
                         }
-                        Err(_) => mark_done(rt, &new.kind, u32::MAX),
+                        Err(e) => {
+                            rt.decisions.push((now, format!("cannot {}: {e}", describe(&new))));
+                            mark_done(rt, &new.kind, u32::MAX);
+                        }
                     }
                 }
             }
