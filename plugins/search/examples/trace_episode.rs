@@ -118,6 +118,17 @@ fn main() {
         }
         return;
     }
+    let target_xy = {
+        let active = app.world.resource::<garvey_core::mission::ActiveMission>().clone();
+        let world = garvey_search::episode::generate_world(&active, &tax).unwrap();
+        let tc = tax.object_id(&spec.target).unwrap();
+        world
+            .objects
+            .iter()
+            .find(|o| o.class == tc)
+            .map(|o| glam::Vec2::new(o.bbox.center.x, o.bbox.center.y))
+    };
+    let mut last_pd = 0.0f32;
     let mut decisions = 0;
     let mut events = 0;
     let mut collisions = 0;
@@ -153,6 +164,47 @@ fn main() {
                     line += &format!(" ({v},{w})->{c:.3}");
                 }
                 println!("{line}");
+            }
+            if let (Some(t), Some(p)) = (target_xy, pose) {
+                let best = rt
+                    .belief
+                    .surfaces
+                    .values()
+                    .filter(|h| glam::Vec2::new(h.bbox.center.x, h.bbox.center.y).distance(t) < 0.25)
+                    .map(|h| h.best_pd)
+                    .fold(0.0f32, f32::max);
+                if best > last_pd + 0.05
+                    && let Some(f) = app.world.resource::<garvey_core::ecs::LatestFrame>().0.as_ref()
+                {
+                    let cam = garvey_search::detection_model::CameraView {
+                        intrinsics: f.intrinsics,
+                        map_from_optical: f.frames.map_from_optical(),
+                    };
+                    for h in rt.belief.surfaces.values().filter(|h| {
+                        glam::Vec2::new(h.bbox.center.x, h.bbox.center.y).distance(t) < 0.25
+                    }) {
+                        let c = cam.position();
+                        let pts = h.top_points();
+                        let q = pts[4];
+                        let d = (c - q).length();
+                        let cos = (c - q).normalize().z;
+                        println!(
+                            "        cam ({:.2},{:.2},{:.2}) top ({:.2},{:.2},{:.2}) d {d:.2} cos {cos:.2} f {:.0} px {:.1} pd {:.2} box {:?}",
+                            c.x, c.y, c.z, q.x, q.y, q.z, f.intrinsics.fy,
+                            f.intrinsics.fy * f.intrinsics.fy * rt.config.detection.target_area_m2 * cos / (d * d),
+                            h.detection_probability(&cam, Some(&f.depth_m), &rt.config.detection),
+                            h.bbox.half_extents
+                        );
+                    }
+                    println!(
+                        "{:7.1} PD target surface best_pd {last_pd:.2} -> {best:.2} from ({:.2},{:.2},{:.2})",
+                        app.time_s(),
+                        p.x,
+                        p.y,
+                        p.yaw
+                    );
+                    last_pd = best;
+                }
             }
             while decisions < rt.decisions.len() {
                 let (t, d) = &rt.decisions[decisions];
@@ -237,7 +289,8 @@ fn main() {
                     for o in world.objects.iter().filter(|o| o.class == tc) {
                         let c = glam::Vec2::new(o.bbox.center.x, o.bbox.center.y);
                         let room = map.rooms.rooms.iter().find(|r| r.contains(c)).map(|r| r.id);
-                        println!("TARGET at ({:.2}, {:.2}, {:.2}) in room {room:?}", c.x, c.y, o.bbox.center.z);
+                        let on = o.on.map(|s| tax.object_name(world.object(s).class).to_string());
+                        println!("TARGET at ({:.2}, {:.2}, {:.2}) in room {room:?} on {on:?}", c.x, c.y, o.bbox.center.z);
                     }
                 }
             }

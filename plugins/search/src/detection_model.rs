@@ -3,8 +3,9 @@
 //! the expected gain of a view.
 //!
 //! P(detect) = base rate × f(image size) × f(viewing angle) × f(range) × visible fraction.
-//! The image size is the target's apparent area in pixels, fx·fy × area × cos(incidence)
-//! / depth² (a detector needs so many pixels; the oracle detector's default for search targets is 10); the
+//! The image size is the target's apparent area in pixels, fx·fy × area ×
+//! cos(incidence)^k / depth² (k = 1.5, see `incidence_exponent`; a detector needs so many
+//! pixels, the oracle detector's default is 10); the
 //! viewing angle is between the line of sight and the surface normal (a table top seen
 //! edge-on hides what lies on it, which the cosine already shrinks, and beyond
 //! `max_incidence_deg` nothing is seen); the visible fraction comes from the depth image
@@ -32,6 +33,12 @@ pub struct DetectionModel {
     pub max_incidence_deg: f32,
     /// Detection probability in ideal conditions.
     pub base_rate: f32,
+    /// The apparent area goes with cos(incidence) to this power: 1 is pure
+    /// foreshortening; more also counts what a rim, the surface's clutter and the
+    /// target's own flatness hide at grazing views. The simulator's keys in a key dish
+    /// seen at 70-80° from the normal show 12-28 % of their unoccluded pixels (about
+    /// cos²); 1.5 stays a little optimistic, so the planner still goes for such views.
+    pub incidence_exponent: f32,
     /// A depth pixel nearer than expected by more than this occludes the point, metres.
     pub occlusion_tolerance_m: f32,
 }
@@ -45,6 +52,7 @@ impl Default for DetectionModel {
             max_range_m: 6.0,
             max_incidence_deg: 85.0,
             base_rate: 0.9,
+            incidence_exponent: 1.5,
             occlusion_tolerance_m: 0.12,
         }
     }
@@ -129,7 +137,8 @@ impl DetectionModel {
             return 0.0;
         }
         let d = depth_m.max(1e-3);
-        let pixels = focal_px * focal_px * self.target_area_m2 * cos / (d * d);
+        let pixels =
+            focal_px * focal_px * self.target_area_m2 * cos.powf(self.incidence_exponent) / (d * d);
         let size = smoothstep(self.min_pixels, self.full_pixels, pixels);
         let angle = smoothstep(cos_max, (cos_max + 0.1).min(1.0), cos);
         let range = 1.0 - smoothstep(self.max_range_m * 0.8, self.max_range_m, depth_m);

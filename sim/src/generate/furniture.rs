@@ -1022,8 +1022,10 @@ pub fn build(class: &str, rng: &mut ChaCha8Rng, hint: &SizeHint) -> Option<Templ
                 BRIGHT
             };
             let m = material(rng, pal1, Finish::Glossy);
-            k.cylinder([0.0, 0.0, 0.008], r, 0.016, m);
-            k.cylinder([0.0, 0.0, 0.02], r * 1.05, 0.01, m);
+            // A dish with a foot: the foot is the wider, lower disc, so nothing covers the
+            // top the keys lie on (a wider disc above the top buried them).
+            k.cylinder([0.0, 0.0, 0.004], r * 1.05, 0.008, m);
+            k.cylinder([0.0, 0.0, 0.012], r, 0.008, m);
             k.surface(0.016, r * 1.7, r * 1.7, 0.2);
         }
         "sink" => {
