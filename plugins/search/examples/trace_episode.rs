@@ -44,7 +44,10 @@ fn main() {
     m.validate(&tax, &registry).unwrap();
     let mut app = m.build_app(tax.clone(), &registry, seed).unwrap();
     if let Ok(id) = std::env::var("TRACE_OBJ") {
-        let active = app.world.resource::<garvey_core::mission::ActiveMission>().clone();
+        let active = app
+            .world
+            .resource::<garvey_core::mission::ActiveMission>()
+            .clone();
         let world = garvey_search::episode::generate_world(&active, &tax).unwrap();
         let id: usize = id.parse().unwrap();
         if let Some(o) = world.objects.get(id) {
@@ -64,7 +67,11 @@ fn main() {
             yaw: None,
         };
         let t = std::time::Instant::now();
-        let res = rt.routes.plan(&rt.nav, garvey_core::frames::Pose2::new(v[0], v[1], v[2]), goal);
+        let res = rt.routes.plan(
+            &rt.nav,
+            garvey_core::frames::Pose2::new(v[0], v[1], v[2]),
+            goal,
+        );
         println!("{:?} in {:.1} ms", res, t.elapsed().as_secs_f64() * 1e3);
         return;
     }
@@ -78,7 +85,15 @@ fn main() {
             for i in 0..60 {
                 let q = glam::Vec2::new(v[0] - 1.5 + i as f32 * 0.05, v[1] - 1.0 + j as f32 * 0.05);
                 let d = rt.nav.obstacle_distance_at(q);
-                line.push(if d <= 0.0 { '#' } else if d < 0.4 { '+' } else if d < 0.72 { '.' } else { ' ' });
+                line.push(if d <= 0.0 {
+                    '#'
+                } else if d < 0.4 {
+                    '+'
+                } else if d < 0.72 {
+                    '.'
+                } else {
+                    ' '
+                });
             }
             println!("{line}");
         }
@@ -91,7 +106,11 @@ fn main() {
                     1.1,
                     0.7,
                 );
-                println!("x {:.3} clearance {c:.3} centre {:.3}", q.x, rt.nav.obstacle_distance_at(q));
+                println!(
+                    "x {:.3} clearance {c:.3} centre {:.3}",
+                    q.x,
+                    rt.nav.obstacle_distance_at(q)
+                );
             }
         }
         return;
@@ -119,7 +138,10 @@ fn main() {
         return;
     }
     let target_xy = {
-        let active = app.world.resource::<garvey_core::mission::ActiveMission>().clone();
+        let active = app
+            .world
+            .resource::<garvey_core::mission::ActiveMission>()
+            .clone();
         let world = garvey_search::episode::generate_world(&active, &tax).unwrap();
         let tc = tax.object_id(&spec.target).unwrap();
         world
@@ -170,11 +192,17 @@ fn main() {
                     .belief
                     .surfaces
                     .values()
-                    .filter(|h| glam::Vec2::new(h.bbox.center.x, h.bbox.center.y).distance(t) < 0.25)
+                    .filter(|h| {
+                        glam::Vec2::new(h.bbox.center.x, h.bbox.center.y).distance(t) < 0.25
+                    })
                     .map(|h| h.best_pd)
                     .fold(0.0f32, f32::max);
                 if best > last_pd + 0.05
-                    && let Some(f) = app.world.resource::<garvey_core::ecs::LatestFrame>().0.as_ref()
+                    && let Some(f) = app
+                        .world
+                        .resource::<garvey_core::ecs::LatestFrame>()
+                        .0
+                        .as_ref()
                 {
                     let cam = garvey_search::detection_model::CameraView {
                         intrinsics: f.intrinsics,
@@ -190,8 +218,18 @@ fn main() {
                         let cos = (c - q).normalize().z;
                         println!(
                             "        cam ({:.2},{:.2},{:.2}) top ({:.2},{:.2},{:.2}) d {d:.2} cos {cos:.2} f {:.0} px {:.1} pd {:.2} box {:?}",
-                            c.x, c.y, c.z, q.x, q.y, q.z, f.intrinsics.fy,
-                            f.intrinsics.fy * f.intrinsics.fy * rt.config.detection.target_area_m2 * cos / (d * d),
+                            c.x,
+                            c.y,
+                            c.z,
+                            q.x,
+                            q.y,
+                            q.z,
+                            f.intrinsics.fy,
+                            f.intrinsics.fy
+                                * f.intrinsics.fy
+                                * rt.config.detection.target_area_m2
+                                * cos
+                                / (d * d),
                             h.detection_probability(&cam, Some(&f.depth_m), &rt.config.detection),
                             h.bbox.half_extents
                         );
@@ -216,13 +254,19 @@ fn main() {
                         .iter()
                         .map(|q| format!("({:.2},{:.2})", q.x, q.y))
                         .collect();
-                    println!("        path {} legs {:?}", path.join(" "), a.follower.route().legs);
+                    println!(
+                        "        path {} legs {:?}",
+                        path.join(" "),
+                        a.follower.route().legs
+                    );
                 }
                 decisions += 1;
             }
         }
-        if let (Some(t), Some(p)) = (app.world.get_resource::<garvey_sim::plugin::SimTruth>(), pose)
-            && let Some(latest) = t.latest.as_ref()
+        if let (Some(t), Some(p)) = (
+            app.world.get_resource::<garvey_sim::plugin::SimTruth>(),
+            pose,
+        ) && let Some(latest) = t.latest.as_ref()
         {
             let tc = tax.object_id(&spec.target).unwrap();
             for o in latest.objects.iter().filter(|o| o.class == tc) {
@@ -266,7 +310,10 @@ fn main() {
         }
         if status.outcome.is_some() || app.time_s() > spec.budget_s + 1.0 {
             if let Some(rt) = app.world.get_resource::<SearchRuntime>() {
-                println!("looks {:?} unreachable {:?}", rt.looks, rt.unreachable_rooms);
+                println!(
+                    "looks {:?} unreachable {:?}",
+                    rt.looks, rt.unreachable_rooms
+                );
                 println!("inspections {:?}", rt.inspections);
                 println!("P(room) {:?}", rt.snapshot.rooms);
                 println!("P(elsewhere) {:?}", rt.snapshot.elsewhere);
@@ -283,14 +330,21 @@ fn main() {
                     );
                 }
                 let map = app.world.resource::<garvey_core::ecs::FloorMap>();
-                let active = app.world.resource::<garvey_core::mission::ActiveMission>().clone();
+                let active = app
+                    .world
+                    .resource::<garvey_core::mission::ActiveMission>()
+                    .clone();
                 if let Ok(world) = garvey_search::episode::generate_world(&active, &tax) {
                     let tc = tax.object_id(&spec.target).unwrap();
                     for o in world.objects.iter().filter(|o| o.class == tc) {
                         let c = glam::Vec2::new(o.bbox.center.x, o.bbox.center.y);
                         let room = map.rooms.rooms.iter().find(|r| r.contains(c)).map(|r| r.id);
-                        let on = o.on.map(|s| tax.object_name(world.object(s).class).to_string());
-                        println!("TARGET at ({:.2}, {:.2}, {:.2}) in room {room:?} on {on:?}", c.x, c.y, o.bbox.center.z);
+                        let on =
+                            o.on.map(|s| tax.object_name(world.object(s).class).to_string());
+                        println!(
+                            "TARGET at ({:.2}, {:.2}, {:.2}) in room {room:?} on {on:?}",
+                            c.x, c.y, o.bbox.center.z
+                        );
                     }
                 }
             }

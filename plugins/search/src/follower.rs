@@ -387,10 +387,7 @@ impl RouteFollower {
                     let d = target - p;
                     let err = wrap_angle(d.y.atan2(d.x) - facing);
                     if err.abs() > c.turn_in_place_rad {
-                        return FollowStatus::Driving(turn_towards(
-                            err,
-                            c.max_turn_rps,
-                        ));
+                        return FollowStatus::Driving(turn_towards(err, c.max_turn_rps));
                     }
                     let l = d.length().max(0.05);
                     let curvature = 2.0 * err.sin() / l;
@@ -435,7 +432,10 @@ pub fn turn_towards(err_rad: f32, max_turn_rps: f32) -> Twist {
     // The rate from which the turn still stops in time at half the governor's angular
     // deceleration (1.2 rad/s²), with a floor so the last few degrees do not take
     // forever: a proportional law overshoots against the ramp and swings back and forth.
-    let w = (2.0 * 0.6 * err_rad.abs()).sqrt().min(max_turn_rps).max(0.12);
+    let w = (2.0 * 0.6 * err_rad.abs())
+        .sqrt()
+        .min(max_turn_rps)
+        .max(0.12);
     let w = w * err_rad.signum();
     Twist {
         linear_mps: 0.0,
@@ -550,6 +550,65 @@ mod tests {
             "{pose:?}"
         );
         assert!(wrap_angle(pose.yaw - std::f32::consts::PI).abs() < 0.15);
+    }
+
+    #[test]
+    fn drives_a_route_with_a_reverse_leg_and_a_final_turn() {
+        use crate::route::{Leg, Route};
+        let route = Route {
+            start: Pose2::new(0.0, 0.0, 0.0),
+            legs: vec![
+                Leg::Drive {
+                    to: Vec2::new(2.0, 0.0),
+                    reverse: false,
+                },
+                Leg::Drive {
+                    to: Vec2::new(1.0, 0.0),
+                    reverse: true,
+                },
+                Leg::Turn {
+                    yaw: std::f32::consts::FRAC_PI_2,
+                },
+                Leg::Drive {
+                    to: Vec2::new(1.0, 1.5),
+                    reverse: false,
+                },
+            ],
+            cost_s: 0.0,
+        };
+        let mut f = RouteFollower::new(FollowerConfig::default(), route);
+        let mut pose = Pose2::new(0.0, 0.0, 0.0);
+        let dt = 0.1;
+        let mut reversed = false;
+        let mut worst_off = 0.0f32;
+        let mut arrived = false;
+        for _ in 0..600 {
+            worst_off = worst_off.max(f.off_route_m(Vec2::new(pose.x, pose.y)));
+            match f.step(pose, None) {
+                FollowStatus::Arrived => {
+                    arrived = true;
+                    break;
+                }
+                FollowStatus::Blocked => panic!("blocked with no obstacle"),
+                FollowStatus::Driving(t) => {
+                    reversed |= t.linear_mps < 0.0;
+                    pose.yaw = wrap_angle(pose.yaw + t.angular_rps * dt);
+                    pose.x += t.linear_mps * pose.yaw.cos() * dt;
+                    pose.y += t.linear_mps * pose.yaw.sin() * dt;
+                }
+            }
+        }
+        assert!(arrived && f.finished());
+        assert!(reversed, "the second leg is driven backwards");
+        assert!(
+            Vec2::new(pose.x, pose.y).distance(Vec2::new(1.0, 1.5)) < 0.1,
+            "{pose:?}"
+        );
+        assert!(
+            (pose.yaw - std::f32::consts::FRAC_PI_2).abs() < 0.15,
+            "{pose:?}"
+        );
+        assert!(worst_off < 0.1, "{worst_off}");
     }
 
     #[test]

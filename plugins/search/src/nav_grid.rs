@@ -696,6 +696,17 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn smooth_distance_is_exact_along_a_wall_between_cell_centres() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        // The south wall's cells end at y = 0.0 (their centres are below it).
+        for y in [0.3f32, 0.312, 0.337, 0.5] {
+            let d = nav.obstacle_distance_smooth(Vec2::new(2.0, y));
+            assert!((d - y).abs() < 0.015, "at y = {y}: {d}");
+        }
+        assert!(nav.obstacle_distance_smooth(Vec2::new(2.0, -0.1)) < 0.0);
+    }
+
+    #[test]
     fn start_near_a_wall_escapes() {
         let nav = NavGrid::new(&two_rooms(), 0.35, false);
         let path = nav

@@ -17,11 +17,11 @@ use crate::detection_model::{CameraView, DetectionModel};
 use crate::follower::{
     FollowStatus, FollowerConfig, RouteFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
 };
-use crate::route::{RouteConfig, RouteGoal, RoutePlanner};
 use crate::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
 use crate::nav_grid::{NavError, NavGrid};
 use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig, PlannerKind};
 use crate::priors::{PriorsOverride, ScenePriors};
+use crate::route::{RouteConfig, RouteGoal, RoutePlanner};
 use bevy_ecs::prelude::*;
 use garvey_core::CoreError;
 use garvey_core::ecs::{
@@ -786,7 +786,8 @@ fn plan_and_drive(
                             });
                         }
                         Err(e) => {
-                            rt.decisions.push((now, format!("cannot {}: {e}", describe(&new))));
+                            rt.decisions
+                                .push((now, format!("cannot {}: {e}", describe(&new))));
                             mark_done(rt, &new.kind, u32::MAX);
                         }
                     }
@@ -900,10 +901,17 @@ fn plan_and_drive(
     if replan {
         // Off the route or stalled on it: a new route from where the chair is, a few
         // times, then give the action up.
-        let fresh = rt.current.as_ref().and_then(|a| {
-            (a.replans < MAX_REPLANS).then_some((a.candidate, a.replans))
-        });
-        match fresh.map(|(c, n)| (c, n, plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)))) {
+        let fresh = rt
+            .current
+            .as_ref()
+            .and_then(|a| (a.replans < MAX_REPLANS).then_some((a.candidate, a.replans)));
+        match fresh.map(|(c, n)| {
+            (
+                c,
+                n,
+                plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)),
+            )
+        }) {
             Some((_, n, Ok(follower))) => {
                 let a = rt.current.as_mut().unwrap();
                 a.follower = follower;

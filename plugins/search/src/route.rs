@@ -185,7 +185,8 @@ impl Route {
                 Leg::Drive { to, reverse } => {
                     let d = to - from;
                     if d.length() > 1e-4 {
-                        pose.yaw = d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
+                        pose.yaw =
+                            d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
                         pose.yaw = crate::follower::wrap_angle(pose.yaw);
                     }
                     (pose.x, pose.y) = (to.x, to.y);
@@ -276,8 +277,7 @@ impl RoutePlanner {
 
     /// The centre of lattice cell `c` (an index).
     fn center(&self, c: usize) -> Vec2 {
-        self.origin
-            + (Vec2::new((c % self.width) as f32, (c / self.width) as f32) + 0.5) * self.res
+        self.origin + (Vec2::new((c % self.width) as f32, (c / self.width) as f32) + 0.5) * self.res
     }
 
     /// The lattice cell holding `p`.
@@ -729,13 +729,22 @@ impl RoutePlanner {
                     }
                 }
                 (
-                    Some(Leg::Drive { to: t1, reverse: r1 }),
-                    Leg::Drive { to: t2, reverse: r2 },
+                    Some(Leg::Drive {
+                        to: t1,
+                        reverse: r1,
+                    }),
+                    Leg::Drive {
+                        to: t2,
+                        reverse: r2,
+                    },
                 ) if r1 == r2 => {
                     let (p, _) = *before.last().unwrap();
                     let (d1, d2) = ((t1 - p).normalize_or_zero(), (t2 - t1).normalize_or_zero());
                     if d1.dot(d2) > 0.9995 {
-                        *out.last_mut().unwrap() = Leg::Drive { to: t2, reverse: r2 };
+                        *out.last_mut().unwrap() = Leg::Drive {
+                            to: t2,
+                            reverse: r2,
+                        };
                         at = t2;
                         continue;
                     }
@@ -790,7 +799,8 @@ mod tests {
                     let a = Vec2::new(pose.x, pose.y);
                     let d = to - a;
                     if d.length() > 1e-4 {
-                        pose.yaw = d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
+                        pose.yaw =
+                            d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
                     }
                     for i in 0..=40 {
                         let q = a.lerp(to, i as f32 / 40.0);
@@ -836,7 +846,10 @@ mod tests {
             .unwrap();
         let end = route.end();
         assert!(Vec2::new(end.x, end.y).distance(Vec2::new(6.5, 1.0)) <= 0.16);
-        assert!((end.yaw - std::f32::consts::FRAC_PI_2).abs() < 0.05, "{route:?}");
+        assert!(
+            (end.yaw - std::f32::consts::FRAC_PI_2).abs() < 0.05,
+            "{route:?}"
+        );
         // The margin, less a centimetre of sampling.
         let m = min_clearance(&nav, &route);
         assert!(m >= RouteConfig::default().margin_m - 0.01, "{m} {route:?}");
@@ -921,6 +934,9 @@ mod tests {
             .unwrap();
         let end = route.end();
         assert!(Vec2::new(end.x, end.y).distance(Vec2::new(2.0, 2.5)) <= 0.16);
-        assert!(matches!(route.legs[0], Leg::Drive { reverse: true, .. }), "{route:?}");
+        assert!(
+            matches!(route.legs[0], Leg::Drive { reverse: true, .. }),
+            "{route:?}"
+        );
     }
 }
