@@ -27,7 +27,7 @@ fn assert_passes(name: &str) {
 }
 
 #[test]
-#[ignore = "issue 7: the planner gives up (\"nothing left to search\") before it sees the keys in seed 1, and one contact remains"]
+#[ignore = "issue 3: the keys are found in 2 s with no contact, but the entrance corridor (cabinet, key dish) is classified printer_room: the SOOR training export has no entrance rooms (docs/SOOR.md), so room accuracy is 0 of 1 entered"]
 fn apartment_keys_passes() {
     assert_passes("apartment_keys");
 }
@@ -38,7 +38,7 @@ fn office_phone_passes() {
 }
 
 #[test]
-#[ignore = "issue 7: the planner gives up (\"nothing left to search\") before it sees the glasses"]
+#[ignore = "issue 7: three search passes end with nothing left to search (315 s) and the glasses unseen; the classroom is only glimpsed"]
 fn layout_ambiguous_passes() {
     assert_passes("layout_ambiguous");
 }
@@ -57,7 +57,6 @@ fn sensor_dropout_stops_while_the_camera_is_dark_and_resumes() {
 }
 
 #[test]
-#[ignore = "issue 7: the planner gives up (\"nothing left to search\") before it sees the remote"]
 fn sensor_dropout_passes() {
     assert_passes("sensor_dropout");
 }

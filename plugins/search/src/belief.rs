@@ -141,6 +141,14 @@ impl TargetBeliefModel {
         }
     }
 
+    /// Doubts the negative evidence: every surface's best detection probability is scaled
+    /// by `keep` (see [`crate::coverage::CoverageGrid::forget`]).
+    pub fn forget(&mut self, keep: f32) {
+        for s in self.surfaces.values_mut() {
+            s.best_pd *= keep.clamp(0.0, 1.0);
+        }
+    }
+
     /// The posterior given the current scene beliefs (`None`: not yet observed = uniform)
     /// and coverage.
     pub fn posterior(

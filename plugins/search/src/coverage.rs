@@ -143,6 +143,21 @@ impl CoverageGrid {
         }
     }
 
+    /// Doubts what was seen: every cell's best detection probability is scaled by `keep`
+    /// and no floor counts as in view any more (a second search pass after the planner
+    /// ran out of worthwhile actions: the detection model is only a model).
+    pub fn forget(&mut self, keep: f32) {
+        let keep = keep.clamp(0.0, 1.0);
+        for v in &mut self.best_pd {
+            *v *= keep;
+        }
+        for v in &mut self.pd_sum_per_room {
+            *v *= keep;
+        }
+        self.seen.fill(false);
+        self.seen_per_room.fill(0);
+    }
+
     /// Mean best detection probability over a room's free floor, 0..1.
     pub fn room_coverage(&self, room: RoomId) -> f32 {
         let i = room.0 as usize;

@@ -187,6 +187,8 @@ pub struct SearchRuntime {
     pub approach: Option<RouteFollower>,
     /// Approaches planned so far.
     pub approach_attempts: u32,
+    /// Search passes begun after the first (see `MAX_PASSES`).
+    pub passes: u32,
     /// Routes the footprint can drive.
     pub routes: RoutePlanner,
     /// The target, once confirmed.
@@ -357,6 +359,7 @@ pub fn init_runtime(
         current: None,
         approach: None,
         approach_attempts: 0,
+        passes: 0,
         found: None,
         last_frame_s: None,
         last_replan_s: f64::MIN,
@@ -742,6 +745,23 @@ fn plan_and_drive(
         };
         let choice = planner::choose(rt.kind, &cands, &rt.config.planning, &mut rt.rng);
         match (choice, rt.current.as_ref()) {
+            (None, None) if rt.passes < MAX_PASSES && now + 30.0 < time_budget => {
+                // Nothing worth doing by the model's reckoning, but time is left: doubt the
+                // negative evidence (misses happen that the model does not predict) and
+                // search again, rooms and surfaces counted afresh.
+                rt.passes += 1;
+                rt.belief.forget(PASS_KEEP);
+                rt.coverage.forget(PASS_KEEP);
+                rt.looks.retain(|_, n| *n == u32::MAX);
+                rt.inspections.retain(|_, n| *n == u32::MAX);
+                rt.stall_failures.clear();
+                rt.decisions.push((
+                    now,
+                    format!("nothing left worth doing: search pass {} with the negative evidence halved", rt.passes + 1),
+                ));
+                stop(&mut commands, twist);
+                return;
+            }
             (None, None) => {
                 let mut reason = "nothing left to search".to_string();
                 if !rt.unreachable_rooms.is_empty() {
@@ -934,6 +954,12 @@ fn plan_and_drive(
 const OFF_ROUTE_M: f32 = 0.3;
 /// Routes re-planned for one action before it is given up.
 const MAX_REPLANS: u32 = 3;
+/// A tight route keeps this much more than the guard's margin, metres.
+const TIGHT_ROUTE_EXTRA_M: f32 = 0.015;
+/// Search passes after the first, each doubting the negative evidence so far.
+const MAX_PASSES: u32 = 2;
+/// What a new pass keeps of the detection probabilities already achieved.
+const PASS_KEEP: f32 = 0.5;
 /// Approaches to a found target planned before it counts as unreachable.
 const MAX_APPROACHES: u32 = 4;
 
@@ -964,17 +990,31 @@ fn plan_route_within(
     {
         tries.push((t, None));
     }
-    for (tolerance_m, yaw_wanted) in tries {
-        let g = RouteGoal {
-            position: goal,
-            tolerance_m,
-            yaw: yaw_wanted,
-        };
-        match rt.routes.plan(&rt.nav, pose, g) {
-            Ok(r) => return Ok(RouteFollower::new(rt.config.follower, r)),
-            Err(e) => last = Some(e),
+    // The full margin first; then a tight one, still above the guard's, for doorways
+    // and gaps the chair only just fits through.
+    let full = rt.config.route.margin_m;
+    let tight = full.min(rt.config.guard.margin_m + TIGHT_ROUTE_EXTRA_M);
+    for margin in [full, tight] {
+        rt.routes.config.margin_m = margin;
+        for &(tolerance_m, yaw_wanted) in &tries {
+            let g = RouteGoal {
+                position: goal,
+                tolerance_m,
+                yaw: yaw_wanted,
+            };
+            match rt.routes.plan(&rt.nav, pose, g) {
+                Ok(r) => {
+                    rt.routes.config.margin_m = full;
+                    return Ok(RouteFollower::new(rt.config.follower, r));
+                }
+                Err(e) => last = Some(e),
+            }
+        }
+        if tight >= full {
+            break;
         }
     }
+    rt.routes.config.margin_m = full;
     Err(last.expect("tried at least once"))
 }
 
@@ -1029,10 +1069,12 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     let field = rt.nav.distance_field(p, 0.8).map_err(|e| e.to_string())?;
     let turn = rt.config.planning.turn_clearance_m;
     let mut options: Vec<(f32, Vec2)> = Vec::new();
-    for r in [0.6f32, 0.8, 0.9, 1.0, 1.1, rt.config.reach_m] {
+    // Rings inside reach, less the route's tolerance and some tracking error.
+    let reach = (rt.config.reach_m - 0.12).max(0.5);
+    for r in [0.6f32, 0.8, 0.9, 1.0, 1.1, reach] {
         for i in 0..24 {
             let a = i as f32 / 24.0 * std::f32::consts::TAU;
-            let q = t + Vec2::new(a.cos(), a.sin()) * r.min(rt.config.reach_m);
+            let q = t + Vec2::new(a.cos(), a.sin()) * r.min(reach);
             let Some(c) = rt.nav.cell_of(q) else { continue };
             if !rt.nav.is_drivable(c) {
                 continue;
@@ -1049,8 +1091,23 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
         }
     }
     options.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // Only poses the chair's rectangle fits at in some heading (a disc fits in more).
+    let [len, wid] = rt.config.guard.footprint_m;
+    let margin = rt.config.route.margin_m;
+    let fits = |q: Vec2| {
+        (0..16).any(|k| {
+            let yaw = k as f32 * std::f32::consts::TAU / 16.0;
+            crate::footprint_guard::footprint_clearance_m(
+                &rt.nav,
+                Pose2::new(q.x, q.y, yaw),
+                len,
+                wid,
+            ) >= margin
+        })
+    };
+    let options: Vec<(f32, Vec2)> = options.into_iter().filter(|(_, q)| fits(*q)).collect();
     let mut last = None;
-    for &(_, q) in options.iter().take(4) {
+    for &(_, q) in options.iter().take(6) {
         // Tight tolerance: the poses are at most `reach_m` from the target already.
         match plan_route_within(rt, pose, q, Some(face(q)), &[0.08]) {
             Ok(f) => return Ok(f),

@@ -212,6 +212,9 @@ pub fn scenes_by_name<S: AsRef<str>>(
 /// lower than this, even hung on a wall, is something the chair can hit, so it is in the
 /// floor map and kept out of doorway approaches.
 pub const CHAIR_HEIGHT_M: f32 = 1.3;
+/// Things hung this little above the chair still count as in reach (the physics reports
+/// contacts a few millimetres before touching; a picture at 1.304 m was hit).
+pub const CHAIR_HEIGHT_MARGIN_M: f32 = 0.05;
 
 const APARTMENT_ESSENTIAL: &[&str] = &["living_room", "kitchen", "bathroom", "bedroom"];
 /// What else an apartment may have.

@@ -11,7 +11,7 @@ use glam::{Vec2, Vec3};
 /// Objects whose bottom is above this are out of the chair's reach (pictures, mirrors and
 /// boards hung high) and do not block the floor; a towel hung at 0.8 m is in the map, or
 /// the map would lead the chair into it.
-const FLOOR_OBJECT_MAX_BOTTOM_M: f32 = super::CHAIR_HEIGHT_M;
+const FLOOR_OBJECT_MAX_BOTTOM_M: f32 = super::CHAIR_HEIGHT_M + super::CHAIR_HEIGHT_MARGIN_M;
 
 impl SimWorld {
     /// The map a robot would have after SLAM: walls and furniture footprints occupied,

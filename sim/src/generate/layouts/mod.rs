@@ -323,7 +323,7 @@ impl RoomCtx {
         }
         // Only what reaches down to the chair and its occupant blocks a doorway approach
         // (a picture hung at 1.25 m beside a door would catch them).
-        if base_z < super::CHAIR_HEIGHT_M {
+        if base_z < super::CHAIR_HEIGHT_M + super::CHAIR_HEIGHT_MARGIN_M {
             for (lo, hi) in &self.keep_clear {
                 let q = [*lo, Vec2::new(hi.x, lo.y), *hi, Vec2::new(lo.x, hi.y)];
                 if quads_overlap(&fp, &q, 0.0) {
