@@ -61,7 +61,7 @@ fn heading_angle(k: usize) -> f32 {
 /// Angle `a` of the cache: heading `a / 2`, or the midpoint between it and the next.
 fn cache_angle(a: usize) -> f32 {
     let k = a / 2;
-    if a % 2 == 0 {
+    if a.is_multiple_of(2) {
         heading_angle(k)
     } else {
         let (p, q) = (heading_angle(k), heading_angle(k + 1));
