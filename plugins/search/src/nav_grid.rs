@@ -99,6 +99,18 @@ impl DoorAxis {
     }
 }
 
+/// The 8-neighbourhood: cell steps and their lengths in cells.
+pub(crate) const NEIGHBOURS_8: [(i64, i64, f32); 8] = [
+    (1, 0, 1.0),
+    (-1, 0, 1.0),
+    (0, 1, 1.0),
+    (0, -1, 1.0),
+    (1, 1, std::f32::consts::SQRT_2),
+    (1, -1, std::f32::consts::SQRT_2),
+    (-1, 1, std::f32::consts::SQRT_2),
+    (-1, -1, std::f32::consts::SQRT_2),
+];
+
 /// Paths pass a doorway straight: through points this far before and after its centre.
 const DOOR_APPROACH_M: f32 = 0.8;
 
@@ -354,17 +366,7 @@ impl NavGrid {
 
     /// Neighbours of a drivable cell with their step cost (millimetre-ish integer units).
     fn successors(&self, c: Cell) -> impl Iterator<Item = (Cell, u32)> + '_ {
-        const STEPS: [(i64, i64, f32); 8] = [
-            (1, 0, 1.0),
-            (-1, 0, 1.0),
-            (0, 1, 1.0),
-            (0, -1, 1.0),
-            (1, 1, std::f32::consts::SQRT_2),
-            (1, -1, std::f32::consts::SQRT_2),
-            (-1, 1, std::f32::consts::SQRT_2),
-            (-1, -1, std::f32::consts::SQRT_2),
-        ];
-        STEPS.iter().filter_map(move |&(dx, dy, len)| {
+        NEIGHBOURS_8.iter().filter_map(move |&(dx, dy, len)| {
             let (x, y) = (c.0 as i64 + dx, c.1 as i64 + dy);
             if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
                 return None;

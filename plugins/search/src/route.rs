@@ -372,16 +372,7 @@ impl RoutePlanner {
                 continue;
             }
             let (x, y) = ((i % w) as i64, (i / w) as i64);
-            for (dx, dy, len) in [
-                (1, 0, 1.0),
-                (-1, 0, 1.0),
-                (0, 1, 1.0),
-                (0, -1, 1.0),
-                (1, 1, std::f32::consts::SQRT_2),
-                (1, -1, std::f32::consts::SQRT_2),
-                (-1, 1, std::f32::consts::SQRT_2),
-                (-1, -1, std::f32::consts::SQRT_2),
-            ] {
+            for (dx, dy, len) in crate::nav_grid::NEIGHBOURS_8 {
                 let (nx, ny) = (x + dx, y + dy);
                 if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
                     continue;
