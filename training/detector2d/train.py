@@ -213,6 +213,14 @@ def export(model, classes, args, metrics, root: Path, torch):
         dynamic_axes={"boxes": {0: "detections"}, "labels": {0: "detections"}, "scores": {0: "detections"}},
         opset_version=17, dynamo=False,
     )
+    # float16 weights (cast back to float32 in the graph): half the file, same arithmetic.
+    sys.path.insert(0, str(REPO / "training"))
+    import onnx
+    from onnx_fp16_weights import compress
+
+    m = onnx.load(str(args.out))
+    compress(m)
+    onnx.save(m, str(args.out))
     import onnxruntime as ort
 
     sess = ort.InferenceSession(str(args.out), providers=["CPUExecutionProvider"])
