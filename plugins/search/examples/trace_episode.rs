@@ -4,7 +4,15 @@
 //!
 //! `cargo run -p garvey-search --example trace_episode -- SEED [PLANNER] [EVERY_N] [WORLD] [BUILDING] [TARGET] [VIEWPOINT]`
 //!
-//! WORLD is `kinematic` (default) or `sim`; perception and scene are the oracles.
+//! WORLD is `kinematic` (default) or `sim`; perception and scene are the oracles. Lines
+//! `SEE` give the target's visible pixels, `PD` the belief's detection probability of the
+//! surface under it; at the end, the belief and where the target really was. Instead of
+//! an episode, with the world built:
+//! - `TRACE_DOORS=1`: obstacle distances around each doorway;
+//! - `TRACE_MAP=x,y[,yaw]`: a 3 × 2 m map of obstacle distances around (x, y), and the
+//!   footprint's clearance across x at that yaw;
+//! - `TRACE_ROUTE=x0,y0,yaw0,x1,y1`: the footprint route between two poses and its time;
+//! - `TRACE_OBJ=i`: object i of the world.
 
 use garvey_core::ecs::{MissionStatus, Robot, RobotPose};
 use garvey_core::mission::{BuildingKind, Mission};

@@ -1,5 +1,5 @@
-//! A differential-drive path follower (pure pursuit with turn-in-place), and the obstacle
-//! clearance ahead measured from the depth image.
+//! A differential-drive route follower (turns in place, pure pursuit on each straight leg,
+//! forward or reversing), and the obstacle clearance ahead measured from the depth image.
 //!
 //! The follower only *asks*: its output becomes a `DriveRequest`, and the safety governor
 //! in `Act` clamps speeds and accelerations and runs the watchdog. The follower still
@@ -82,190 +82,6 @@ pub enum FollowStatus {
 pub fn wrap_angle(a: f32) -> f32 {
     let t = (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU);
     t - std::f32::consts::PI
-}
-
-/// Pure pursuit along a polyline.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PathFollower {
-    /// Settings.
-    pub config: FollowerConfig,
-    path: Vec<Vec2>,
-    final_yaw: Option<f32>,
-    /// Index of the segment the robot is on.
-    segment: usize,
-    /// Path points where the chair stops and turns square to the next leg (doorways).
-    turn_points: Vec<usize>,
-    /// Turning in place at the turn point that ends the current segment.
-    aligning: bool,
-}
-
-impl PathFollower {
-    /// A follower for `path` (first point = where the robot is), ending facing
-    /// `final_yaw` when given.
-    pub fn new(config: FollowerConfig, path: Vec<Vec2>, final_yaw: Option<f32>) -> Self {
-        Self {
-            config,
-            path,
-            final_yaw,
-            segment: 0,
-            turn_points: Vec::new(),
-            aligning: false,
-        }
-    }
-
-    /// Marks path points (indices) where the chair must stop and turn to face the next
-    /// leg before driving on, e.g. in front of a doorway.
-    pub fn with_turn_points(mut self, turn_points: Vec<usize>) -> Self {
-        self.turn_points = turn_points;
-        self
-    }
-
-    /// The path being followed.
-    pub fn path(&self) -> &[Vec2] {
-        &self.path
-    }
-
-    /// Length of the path still ahead of `p`, metres.
-    pub fn remaining_m(&self, p: Vec2) -> f32 {
-        let Some(next) = self.path.get(self.segment + 1) else {
-            return 0.0;
-        };
-        p.distance(*next)
-            + self.path[self.segment + 1..]
-                .windows(2)
-                .map(|w| w[0].distance(w[1]))
-                .sum::<f32>()
-    }
-
-    /// One control step from the current pose. `obstacle_ahead_m` is the free distance
-    /// ahead of the base's front from the depth image, when known.
-    pub fn step(&mut self, pose: Pose2, obstacle_ahead_m: Option<f32>) -> FollowStatus {
-        let c = self.config;
-        let p = Vec2::new(pose.x, pose.y);
-        let Some(&goal) = self.path.last() else {
-            return FollowStatus::Arrived;
-        };
-        // At a turn point: turn square to the next leg, then go on.
-        if self.aligning {
-            let (a, b) = (self.path[self.segment + 1], self.path[self.segment + 2]);
-            let d = b - a;
-            let err = wrap_angle(d.y.atan2(d.x) - pose.yaw);
-            if err.abs() > c.heading_tolerance_rad {
-                return FollowStatus::Driving(turn_towards(err, c.max_turn_rps));
-            }
-            self.aligning = false;
-            self.segment += 1;
-        }
-        // Advance the segment index past points already behind us.
-        while self.segment + 1 < self.path.len() {
-            let (a, b) = (self.path[self.segment], self.path[self.segment + 1]);
-            let ab = b - a;
-            if self.turn_points.contains(&(self.segment + 1)) && self.segment + 2 < self.path.len()
-            {
-                // Do not cut a turn point: reach it, then align.
-                let t = if ab.length_squared() > 1e-9 {
-                    (p - a).dot(ab) / ab.length_squared()
-                } else {
-                    1.0
-                };
-                let d = p.distance(b);
-                if d <= c.goal_tolerance_m.max(0.12) || (t >= 1.0 && d < 0.4) {
-                    self.aligning = true;
-                    return self.step(pose, obstacle_ahead_m);
-                }
-                break;
-            }
-            let t = if ab.length_squared() > 1e-9 {
-                (p - a).dot(ab) / ab.length_squared()
-            } else {
-                1.0
-            };
-            if t >= 1.0
-                || p.distance(b) < c.goal_tolerance_m.max(c.lookahead_m * 0.5)
-                    && self.segment + 2 < self.path.len()
-            {
-                self.segment += 1;
-            } else {
-                break;
-            }
-        }
-        let to_goal = p.distance(goal);
-        if to_goal <= c.goal_tolerance_m || self.segment + 1 >= self.path.len() {
-            return match self.final_yaw {
-                Some(yaw) => {
-                    let err = wrap_angle(yaw - pose.yaw);
-                    if err.abs() <= c.heading_tolerance_rad {
-                        FollowStatus::Arrived
-                    } else {
-                        FollowStatus::Driving(turn_towards(err, c.max_turn_rps))
-                    }
-                }
-                None => FollowStatus::Arrived,
-            };
-        }
-        let target = self.lookahead_point(p);
-        let d = target - p;
-        let heading_err = wrap_angle(d.y.atan2(d.x) - pose.yaw);
-        if heading_err.abs() > c.turn_in_place_rad {
-            return FollowStatus::Driving(turn_towards(heading_err, c.max_turn_rps));
-        }
-        // Pure pursuit curvature: 2 sin(alpha) / L.
-        let l = d.length().max(1e-3);
-        let curvature = 2.0 * heading_err.sin() / l;
-        let mut remaining = self.remaining_m(p);
-        if self.turn_points.contains(&(self.segment + 1)) {
-            remaining = remaining.min(p.distance(self.path[self.segment + 1]));
-        }
-        let mut v = c
-            .cruise_mps
-            .min((2.0 * c.decel_mps2 * remaining).sqrt().max(0.08));
-        // Slow in tight turns so the angular limit is not what bends the path.
-        if curvature.abs() > 1e-3 {
-            v = v.min(c.max_turn_rps / curvature.abs());
-        }
-        // Slow for heading error, so a turn finishes before the speed builds.
-        v *= (1.0 - heading_err.abs() / c.turn_in_place_rad).clamp(0.2, 1.0);
-        if let Some(free) = obstacle_ahead_m {
-            if free <= c.stop_distance_m {
-                return FollowStatus::Blocked;
-            }
-            let scale = ((free - c.stop_distance_m) / (c.slow_distance_m - c.stop_distance_m))
-                .clamp(0.0, 1.0);
-            v *= scale.max(0.15);
-        }
-        FollowStatus::Driving(Twist {
-            linear_mps: v,
-            angular_rps: (v * curvature).clamp(-c.max_turn_rps, c.max_turn_rps),
-        })
-    }
-
-    fn lookahead_point(&self, p: Vec2) -> Vec2 {
-        // Walk from the projection on the current segment forward by the look-ahead.
-        let (a, b) = (self.path[self.segment], self.path[self.segment + 1]);
-        let ab = b - a;
-        let t = if ab.length_squared() > 1e-9 {
-            ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-        } else {
-            1.0
-        };
-        let mut left = self.config.lookahead_m;
-        let mut from = a + ab * t;
-        for w in self.path[self.segment..].windows(2).enumerate() {
-            let (i, seg) = w;
-            let start = if i == 0 { from } else { seg[0] };
-            let len = start.distance(seg[1]);
-            if len >= left {
-                return start + (seg[1] - start).normalize_or_zero() * left;
-            }
-            left -= len;
-            from = seg[1];
-            if self.turn_points.contains(&(self.segment + i + 1)) {
-                // Aim at the turn point itself, not past it.
-                break;
-            }
-        }
-        from
-    }
 }
 
 /// Drives a [`Route`] leg by leg: turns in place to each heading, then follows each
@@ -523,8 +339,27 @@ mod tests {
     use garvey_core::ecs::CameraIntrinsics;
     use garvey_core::frames::{CameraFrames, CameraMount};
 
+    /// A route through `points` (the first is the start, facing +x), then a turn to
+    /// `final_yaw` if given.
+    fn route(points: &[Vec2], final_yaw: Option<f32>) -> RouteFollower {
+        let mut legs: Vec<Leg> = points[1..]
+            .iter()
+            .map(|&to| Leg::Drive { to, reverse: false })
+            .collect();
+        legs.extend(final_yaw.map(|yaw| Leg::Turn { yaw }));
+        let start = Pose2::new(points[0].x, points[0].y, 0.0);
+        RouteFollower::new(
+            FollowerConfig::default(),
+            Route {
+                start,
+                legs,
+                cost_s: 0.0,
+            },
+        )
+    }
+
     /// Integrates a unicycle with the follower for `steps` ticks of `dt`.
-    fn drive(f: &mut PathFollower, mut pose: Pose2, steps: usize, dt: f32) -> (Pose2, bool) {
+    fn drive(f: &mut RouteFollower, mut pose: Pose2, steps: usize, dt: f32) -> (Pose2, bool) {
         for _ in 0..steps {
             match f.step(pose, None) {
                 FollowStatus::Arrived => return (pose, true),
@@ -541,8 +376,8 @@ mod tests {
 
     #[test]
     fn follows_an_l_shaped_path_and_ends_facing_the_goal_heading() {
-        let path = vec![Vec2::ZERO, Vec2::new(3.0, 0.0), Vec2::new(3.0, 3.0)];
-        let mut f = PathFollower::new(FollowerConfig::default(), path, Some(std::f32::consts::PI));
+        let path = [Vec2::ZERO, Vec2::new(3.0, 0.0), Vec2::new(3.0, 3.0)];
+        let mut f = route(&path, Some(std::f32::consts::PI));
         let (pose, arrived) = drive(&mut f, Pose2::new(0.0, 0.0, 0.0), 400, 0.1);
         assert!(arrived);
         assert!(
@@ -554,7 +389,6 @@ mod tests {
 
     #[test]
     fn drives_a_route_with_a_reverse_leg_and_a_final_turn() {
-        use crate::route::{Leg, Route};
         let route = Route {
             start: Pose2::new(0.0, 0.0, 0.0),
             legs: vec![
@@ -613,8 +447,7 @@ mod tests {
 
     #[test]
     fn turns_in_place_when_the_path_is_behind() {
-        let path = vec![Vec2::ZERO, Vec2::new(-2.0, 0.0)];
-        let mut f = PathFollower::new(FollowerConfig::default(), path, None);
+        let mut f = route(&[Vec2::ZERO, Vec2::new(-2.0, 0.0)], None);
         let FollowStatus::Driving(t) = f.step(Pose2::new(0.0, 0.0, 0.0), None) else {
             panic!()
         };
@@ -624,8 +457,7 @@ mod tests {
 
     #[test]
     fn obstacle_slows_then_blocks() {
-        let path = vec![Vec2::ZERO, Vec2::new(5.0, 0.0)];
-        let mut f = PathFollower::new(FollowerConfig::default(), path, None);
+        let mut f = route(&[Vec2::ZERO, Vec2::new(5.0, 0.0)], None);
         let pose = Pose2::new(1.0, 0.0, 0.0);
         let FollowStatus::Driving(free) = f.step(pose, None) else {
             panic!()

@@ -1,11 +1,12 @@
 //! Where the wheelchair can drive: the occupancy grid inflated by a clearance radius,
-//! A* paths on it (the `pathfinding` crate), distance fields for travel-cost estimates,
-//! and line-of-sight shortcuts that turn a staircase of cells into a few straight legs.
+//! obstacle distances (per cell, and interpolated for the footprint), and Dijkstra
+//! distance fields for travel-cost estimates. Routes the chair drives are planned with
+//! its real shape in [`crate::route`].
 //!
 //! The robot is treated as a disc of radius `clearance_m` around base_link: a cell is
 //! drivable when it is free and no occupied (or unknown, if asked) cell is nearer than
-//! that. Costs also carry a small penalty near obstacles so paths keep to the middle of
-//! corridors and doorways rather than brushing the walls.
+//! that. Costs also carry a small penalty near obstacles so travel estimates prefer the
+//! middle of corridors and doorways.
 
 use garvey_core::ecs::{CellState, OccupancyGrid};
 use glam::Vec2;
@@ -63,40 +64,6 @@ pub struct NavGrid {
     obstacle_distance_m: Vec<f32>,
     /// Obstacle cells: the map's, plus any the robot has seen since.
     blocked: Vec<bool>,
-    /// Doorways with the axis one passes them along.
-    doorways: Vec<DoorAxis>,
-}
-
-/// A doorway as paths pass it: straight along its axis, between two approach points.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct DoorAxis {
-    /// Centre of the opening.
-    center: Vec2,
-    /// Unit direction through it.
-    dir: Vec2,
-    /// Distance of the approach point on the `+dir` side and on the `-dir` side, metres
-    /// (none where furniture stands in front of the door on that side).
-    reach_m: [Option<f32>; 2],
-}
-
-impl DoorAxis {
-    /// The approach points before and after the door for travel along `travel`, and the
-    /// oriented direction.
-    fn approach(&self, travel: Vec2) -> (Option<Vec2>, Option<Vec2>) {
-        let plus = self.reach_m[0].map(|r| self.center + self.dir * r);
-        let minus = self.reach_m[1].map(|r| self.center - self.dir * r);
-        if travel.dot(self.dir) >= 0.0 {
-            (minus, plus)
-        } else {
-            (plus, minus)
-        }
-    }
-
-    /// Both approach points that exist.
-    fn approach_points(&self) -> impl Iterator<Item = Vec2> + '_ {
-        let (a, b) = self.approach(self.dir);
-        a.into_iter().chain(b)
-    }
 }
 
 /// The 8-neighbourhood: cell steps and their lengths in cells.
@@ -110,9 +77,6 @@ pub(crate) const NEIGHBOURS_8: [(i64, i64, f32); 8] = [
     (-1, 1, std::f32::consts::SQRT_2),
     (-1, -1, std::f32::consts::SQRT_2),
 ];
-
-/// Paths pass a doorway straight: through points this far before and after its centre.
-const DOOR_APPROACH_M: f32 = 0.8;
 
 /// Extra cost per metre for driving at zero obstacle margin; fades out over `MARGIN_M`.
 const NEAR_OBSTACLE_PENALTY: f32 = 3.0;
@@ -142,7 +106,6 @@ impl NavGrid {
             clearance_m,
             obstacle_distance_m: Vec::new(),
             blocked,
-            doorways: Vec::new(),
         };
         nav.update_distances();
         nav
@@ -223,52 +186,6 @@ impl NavGrid {
         // Cell centres to the nearest obstacle cell's edge: subtract half a cell.
         let res = self.resolution_m;
         self.obstacle_distance_m = d.into_iter().map(|c| ((c - 0.5).max(0.0)) * res).collect();
-    }
-
-    /// Registers doorways: paths through them get waypoints before and after the opening
-    /// on its axis, so a long wheelchair enters square instead of cutting the jamb.
-    /// Approach points are chosen where the chair can turn in place (`turn_clearance_m`
-    /// from everything) when such a point lies on the axis within 1.2 m.
-    pub fn with_doorways(
-        mut self,
-        doorways: &[garvey_core::ecs::Doorway],
-        turn_clearance_m: f32,
-    ) -> Self {
-        for d in doorways {
-            // The axis is the one that leaves the wall on both sides; the other runs
-            // into the jambs.
-            let open = |dir: Vec2| {
-                self.obstacle_distance_at(d.center + dir * 0.6)
-                    .min(self.obstacle_distance_at(d.center - dir * 0.6))
-            };
-            let dir = if open(Vec2::X) >= open(Vec2::Y) {
-                Vec2::X
-            } else {
-                Vec2::Y
-            };
-            // Approach points as far out as drivable (furniture may stand near a door).
-            let reach = |dir: Vec2| {
-                let along = [DOOR_APPROACH_M, 0.9, 1.0, 1.1, 1.2, 0.7, 0.6, 0.5];
-                along
-                    .into_iter()
-                    .find(|r| self.obstacle_distance_at(d.center + dir * *r) >= turn_clearance_m)
-                    .or_else(|| {
-                        along
-                            .into_iter()
-                            .find(|r| self.is_drivable_at(d.center + dir * *r))
-                    })
-            };
-            let reach_m = [reach(dir), reach(-dir)];
-            if reach_m == [None, None] {
-                continue;
-            }
-            self.doorways.push(DoorAxis {
-                center: d.center,
-                dir,
-                reach_m,
-            });
-        }
-        self
     }
 
     /// The cell holding a map point, if inside.
@@ -385,182 +302,6 @@ impl NavGrid {
         (len_cells * self.resolution_m * (1.0 + penalty) * 1000.0) as u32
     }
 
-    /// An A* path from `start` to `goal` (map points), smoothed by line-of-sight
-    /// shortcuts. A start inside an inflated obstacle escapes to the nearest drivable cell
-    /// within `escape_radius_m`; a goal in one snaps to the nearest drivable cell within
-    /// the same radius. The first point is `start`, the last the (snapped) goal.
-    pub fn plan(
-        &self,
-        start: Vec2,
-        goal: Vec2,
-        escape_radius_m: f32,
-    ) -> Result<Vec<Vec2>, NavError> {
-        let s = self
-            .nearest_drivable(start, escape_radius_m)
-            .ok_or(NavError::StartBlocked {
-                x: start.x,
-                y: start.y,
-                radius_m: escape_radius_m,
-                clearance_m: self.clearance_m,
-            })?;
-        let unreachable = || NavError::Unreachable {
-            sx: start.x,
-            sy: start.y,
-            gx: goal.x,
-            gy: goal.y,
-            clearance_m: self.clearance_m,
-        };
-        let g = self
-            .nearest_drivable(goal, escape_radius_m)
-            .ok_or_else(unreachable)?;
-        let gc = self.center_of(g);
-        let heuristic = |c: &Cell| (self.center_of(*c).distance(gc) * 1000.0) as u32;
-        let (cells, _cost) = pathfinding::directed::astar::astar(
-            &s,
-            |c| self.successors(*c).collect::<Vec<_>>(),
-            heuristic,
-            |c| *c == g,
-        )
-        .ok_or_else(unreachable)?;
-        let mut points: Vec<Vec2> = cells.iter().map(|c| self.center_of(*c)).collect();
-        if self.is_drivable_at(start) {
-            points[0] = start;
-        } else {
-            // Escaping an inflated obstacle: drive out to the nearest drivable cell first.
-            points.insert(0, start);
-        }
-        // Split at doorway crossings, forcing the approach points, and shortcut each piece.
-        let mut pieces: Vec<Vec<Vec2>> = vec![Vec::new()];
-        let mut i = 0;
-        while i < points.len() {
-            let p = points[i];
-            pieces.last_mut().unwrap().push(p);
-            let door = self.doorways.iter().find(|d| d.center.distance(p) < 0.3);
-            if let (Some(door), true) = (door, i > 0 && i + 1 < points.len()) {
-                let c = door.center;
-                let travel = points[(i + 1).min(points.len() - 1)] - points[i.saturating_sub(1)];
-                let (before, after) = door.approach(travel);
-                let piece = pieces.last_mut().unwrap();
-                piece.pop();
-                if let Some(before) = before {
-                    // Drop the cells between the approach point and the door, keeping the
-                    // piece's start (the robot may already be nearer than the point).
-                    let near = before.distance(c);
-                    while piece.len() > 1 && piece.last().is_some_and(|q| q.distance(c) <= near) {
-                        piece.pop();
-                    }
-                    if piece.last().is_some_and(|q| q.distance(c) > near) {
-                        piece.push(before);
-                        // Its own piece, so shortcutting cannot drop the point.
-                        pieces.push(vec![before]);
-                    }
-                }
-                pieces.last_mut().unwrap().push(c);
-                pieces.push(vec![c]);
-                // Skip the cells inside the doorway, then continue from the far side.
-                let far = after.map_or(0.3, |a| a.distance(c));
-                let mut j = i + 1;
-                while j + 1 < points.len() && points[j].distance(c) < far {
-                    j += 1;
-                }
-                if let Some(after) = after
-                    && points[j].distance(c) >= far
-                {
-                    pieces.last_mut().unwrap().push(after);
-                    pieces.push(vec![after]);
-                }
-                i = j;
-                continue;
-            }
-            i += 1;
-        }
-        let mut out: Vec<Vec2> = Vec::new();
-        for piece in pieces {
-            for q in self.shortcut(&piece) {
-                if out.last().is_none_or(|l: &Vec2| l.distance(q) > 1e-4) {
-                    out.push(q);
-                }
-            }
-        }
-        Ok(out)
-    }
-
-    /// Indices of the points of `path` (not its ends) that are doorway approach points
-    /// before a doorway: a long chair should stop there and turn square to the doorway
-    /// before going on.
-    pub fn door_turn_points(&self, path: &[Vec2]) -> Vec<usize> {
-        (1..path.len().saturating_sub(1))
-            .filter(|&i| {
-                self.doorways.iter().any(|d| {
-                    d.center.distance(path[i + 1]) < 1e-3
-                        && d.approach_points().any(|q| q.distance(path[i]) < 1e-3)
-                })
-            })
-            .collect()
-    }
-
-    /// Drops intermediate points while the straight segment stays drivable with margin.
-    fn shortcut(&self, points: &[Vec2]) -> Vec<Vec2> {
-        if points.len() <= 2 {
-            return points.to_vec();
-        }
-        let mut out = vec![points[0]];
-        let mut i = 0;
-        while i + 1 < points.len() {
-            let mut j = points.len() - 1;
-            while j > i + 1 && !self.segment_clear(points[i], points[j], self.clearance_m + 0.05) {
-                j -= 1;
-            }
-            out.push(points[j]);
-            i = j;
-        }
-        out
-    }
-
-    /// Whether every point of a segment keeps at least `margin_m` from obstacles.
-    pub fn segment_clear(&self, a: Vec2, b: Vec2, margin_m: f32) -> bool {
-        let n = ((a.distance(b) / (self.resolution_m * 0.5)).ceil() as usize).max(1);
-        (0..=n).all(|i| {
-            let p = a.lerp(b, i as f32 / n as f32);
-            self.cell_of(p)
-                .is_some_and(|c| self.obstacle_distance(c) >= margin_m.min(self.clearance_m + 0.05))
-        })
-    }
-
-    /// Whether a rectangular footprint (`length_m` × `width_m`, centred on base_link) at
-    /// `pose` keeps `margin_m` from every obstacle along its perimeter.
-    pub fn footprint_clear(
-        &self,
-        pose: garvey_core::frames::Pose2,
-        length_m: f32,
-        width_m: f32,
-        margin_m: f32,
-    ) -> bool {
-        let (c, s) = (pose.yaw.cos(), pose.yaw.sin());
-        let step = self.resolution_m * 0.5;
-        let (nx, ny) = (
-            (length_m / step).ceil() as i32,
-            (width_m / step).ceil() as i32,
-        );
-        for i in 0..=nx {
-            for j in 0..=ny {
-                if i != 0 && i != nx && j != 0 && j != ny {
-                    continue;
-                }
-                let lx = -length_m * 0.5 + length_m * i as f32 / nx as f32;
-                let ly = -width_m * 0.5 + width_m * j as f32 / ny as f32;
-                let p = Vec2::new(pose.x + c * lx - s * ly, pose.y + s * lx + c * ly);
-                if self
-                    .cell_of(p)
-                    .is_none_or(|cell| self.obstacle_distance(cell) < margin_m)
-                {
-                    return false;
-                }
-            }
-        }
-        true
-    }
-
     /// Travel distances (metres, with the near-obstacle penalty) from `start` to every
     /// reachable cell: a Dijkstra flood for costing many goals at once.
     pub fn distance_field(
@@ -642,42 +383,6 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn a_star_goes_through_the_doorway_and_keeps_clearance() {
-        let nav = NavGrid::new(&two_rooms(), 0.35, false);
-        let path = nav
-            .plan(Vec2::new(1.0, 1.0), Vec2::new(7.0, 1.0), 0.5)
-            .unwrap();
-        assert_eq!(path[0], Vec2::new(1.0, 1.0));
-        assert!(path.last().unwrap().distance(Vec2::new(7.0, 1.0)) < 0.1);
-        // Crosses the wall line inside the doorway.
-        let crossing = path
-            .windows(2)
-            .find(|w| (w[0].x - 4.0) * (w[1].x - 4.0) <= 0.0)
-            .unwrap();
-        let t = (4.0 - crossing[0].x) / (crossing[1].x - crossing[0].x);
-        let y = crossing[0].y + t * (crossing[1].y - crossing[0].y);
-        assert!((1.5 + 0.3..2.4 - 0.3).contains(&y), "crosses at y = {y}");
-        // Smoothed to a few legs.
-        assert!(path.len() <= 6, "{path:?}");
-        for w in path.windows(2) {
-            assert!(nav.segment_clear(w[0], w[1], 0.34));
-        }
-    }
-
-    #[test]
-    fn too_wide_a_robot_cannot_pass_and_says_so() {
-        let nav = NavGrid::new(&two_rooms(), 0.5, false);
-        let err = nav
-            .plan(Vec2::new(1.0, 1.0), Vec2::new(7.0, 1.0), 0.5)
-            .unwrap_err();
-        assert!(matches!(err, NavError::Unreachable { .. }));
-        let err = nav
-            .plan(Vec2::new(-5.0, -5.0), Vec2::new(7.0, 1.0), 0.3)
-            .unwrap_err();
-        assert!(matches!(err, NavError::StartBlocked { .. }), "{err}");
-    }
-
-    #[test]
     fn distance_field_agrees_with_geometry() {
         let nav = NavGrid::new(&two_rooms(), 0.35, false);
         let f = nav.distance_field(Vec2::new(1.0, 2.0), 0.5).unwrap();
@@ -709,12 +414,14 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn start_near_a_wall_escapes() {
+    fn a_start_near_a_wall_escapes_to_the_nearest_drivable_cell() {
         let nav = NavGrid::new(&two_rooms(), 0.35, false);
-        let path = nav
-            .plan(Vec2::new(0.15, 0.15), Vec2::new(2.0, 2.0), 0.6)
-            .unwrap();
-        assert_eq!(path[0], Vec2::new(0.15, 0.15));
-        assert!(nav.is_drivable_at(path[1]));
+        let start = Vec2::new(0.15, 0.15);
+        assert!(!nav.is_drivable_at(start));
+        let f = nav.distance_field(start, 0.6).unwrap();
+        assert!(nav.is_drivable(f.start));
+        assert!(nav.center_of(f.start).distance(start) <= 0.6);
+        let err = nav.distance_field(Vec2::new(-5.0, -5.0), 0.3).unwrap_err();
+        assert!(matches!(err, NavError::StartBlocked { .. }), "{err}");
     }
 }

@@ -320,8 +320,7 @@ pub fn init_runtime(
         "[plugins.planner] priors",
     )
     .map_err(|e| e.to_string())?;
-    let nav = NavGrid::new(&map.grid, config.clearance_m, false)
-        .with_doorways(&map.rooms.doorways, config.planning.turn_clearance_m);
+    let nav = NavGrid::new(&map.grid, config.clearance_m, false);
     let start_xy = Vec2::new(start.x, start.y);
     let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
         NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
