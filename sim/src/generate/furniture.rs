@@ -711,7 +711,8 @@ pub fn build(class: &str, rng: &mut ChaCha8Rng, hint: &SizeHint) -> Option<Templ
                 seat_h,
                 Vec2::new(-d * 0.5 + back_d, -inner_w * 0.5),
                 Vec2::new(d * 0.5, inner_w * 0.5),
-                0.3,
+                // Room for a pillow standing against the back (up to 0.45 m).
+                0.5,
             );
         }
         "ottoman" => {

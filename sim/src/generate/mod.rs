@@ -704,6 +704,22 @@ pub fn generate_room(scene: SceneClassId, seed: u64, taxonomy: &Taxonomy) -> Sim
     )
 }
 
+/// The kind of building a lone room of `scene` is furnished for: office scenes as in an
+/// office, home scenes as in an apartment, and corridors (and the scenes both have) as
+/// either, so lockers and the key dish both reach the exported data.
+fn single_room_kind(scene: &str, rng: &mut ChaCha8Rng) -> BuildingKind {
+    let home = scene == "living_room"
+        || APARTMENT_ESSENTIAL.contains(&scene)
+        || APARTMENT_OPTIONAL.contains(&scene);
+    let office = OFFICE_ESSENTIAL.contains(&scene) || OFFICE_OPTIONAL.contains(&scene);
+    match (home, office) {
+        (true, false) => BuildingKind::Apartment,
+        (false, true) => BuildingKind::Office,
+        _ if rng.random_bool(0.5) => BuildingKind::Apartment,
+        _ => BuildingKind::Office,
+    }
+}
+
 /// A single furnished room of `scene`, of clear size `size_m` (or a size from the class's
 /// range), with walls and an opening in the south wall (no doorway record: there is no
 /// second room). Targets are placed as in a building (one of each class), except those
@@ -744,6 +760,18 @@ pub fn try_generate_room(
         center: Vec2::new(door_x, 0.0),
         width_m: building::DOOR_WIDTH_M,
     };
+    let kind = single_room_kind(&name, &mut rng);
+    // An apartment's entrance is in its spine (a corridor, or the living room of a small
+    // flat), 0.8 m inside the west wall as in `building::plan`; without it the exported
+    // rooms would never hold the key dish that every real hall has.
+    let entrance_chance = match (kind, name.as_str()) {
+        (BuildingKind::Apartment, "corridor") => 0.7,
+        (BuildingKind::Apartment, "living_room") => 0.4,
+        _ => 0.0,
+    };
+    let entrance = rng
+        .random_bool(entrance_chance)
+        .then(|| Vec2::new(lo.x + 0.8, (lo.y + hi.y) * 0.5));
     let ctx = lay_out_room(
         0,
         &name,
@@ -752,9 +780,9 @@ pub fn try_generate_room(
             hi,
             doors: vec![slot],
         },
+        entrance,
         None,
-        None,
-        BuildingKind::Apartment,
+        kind,
         seed,
         GenerateOptions::default().max_attempts,
         RoomExtras::default(),
@@ -793,7 +821,7 @@ pub fn try_generate_room(
     let start = garvey_core::frames::Pose2::new(door_x, 0.6, std::f32::consts::FRAC_PI_2);
     Ok(SimWorld {
         seed,
-        kind: BuildingKind::Apartment,
+        kind,
         rooms: vec![RoomPlan {
             id: RoomId(0),
             scene,

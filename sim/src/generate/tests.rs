@@ -697,3 +697,41 @@ fn two_hundred_offices_and_apartments_generate() {
         failures.join("\n")
     );
 }
+
+#[test]
+fn lone_rooms_hold_the_entrance_key_dish_office_lockers_and_pillows() {
+    // The single-room export feeds the scene classifier; it must see what the halls of
+    // whole buildings hold, or it will not know a corridor by its key dish.
+    let t = tax();
+    let count = |scene: &str, class: &str| {
+        let id = t.scene_id(scene).unwrap();
+        let want = t.object_id(class).unwrap();
+        (0..40u64)
+            .filter(|&s| {
+                generate_room(id, s, &t)
+                    .objects
+                    .iter()
+                    .any(|o| o.class == want)
+            })
+            .count()
+    };
+    let corridor_dish = count("corridor", "key_dish");
+    let living_dish = count("living_room", "key_dish");
+    let corridor_locker = count("corridor", "locker");
+    assert!(
+        (12..=30).contains(&corridor_dish),
+        "key dish in {corridor_dish}/40 corridors"
+    );
+    assert!(
+        (6..=26).contains(&living_dish),
+        "key dish in {living_dish}/40 living rooms"
+    );
+    assert!(
+        corridor_locker >= 6,
+        "lockers in {corridor_locker}/40 corridors"
+    );
+    assert_eq!(count("bedroom", "key_dish"), 0);
+    // Pillows stand on sofa seats (they were once taller than the seat's clearance).
+    let pillows = count("living_room", "pillow");
+    assert!(pillows >= 10, "pillows in {pillows}/40 living rooms");
+}
