@@ -288,6 +288,47 @@ impl RelPrim {
 pub(crate) struct OriginBvh {
     nodes: Vec<Node>,
     prims: Vec<RelPrim>,
+    /// Each primitive's map-aligned bounds, origin-relative (for [`OriginBvh::gather`]).
+    bounds: Vec<(Vec3A, Vec3A)>,
+}
+
+/// The cone of directions spanned by a bundle of rays from the origin (a tile of pixels),
+/// as four inward plane normals through the origin: a direction is inside when it is on
+/// the inner side of all four.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RayCone {
+    normals: [Vec3A; 4],
+}
+
+impl RayCone {
+    /// The cone through four corner directions given in order around it (a convex
+    /// quadrilateral seen from the origin, narrower than a half-space).
+    pub fn new(corners: [Vec3A; 4]) -> Self {
+        let centre = corners[0] + corners[1] + corners[2] + corners[3];
+        let normals = std::array::from_fn(|i| {
+            let n = corners[i].cross(corners[(i + 1) % 4]);
+            if n.dot(centre) < 0.0 { -n } else { n }
+        });
+        Self { normals }
+    }
+
+    /// Whether the box `[min, max]` (origin-relative) may hold points inside the cone:
+    /// false only when the whole box is outside one of the planes.
+    #[inline(always)]
+    fn meets(&self, min: Vec3A, max: Vec3A) -> bool {
+        self.normals.iter().all(|&n| {
+            // The box corner furthest along n.
+            let p = Vec3A::select(n.cmpge(Vec3A::ZERO), max, min);
+            n.dot(p) >= 0.0
+        })
+    }
+}
+
+/// Squared distance from the origin to the box `[min, max]` (0 inside it).
+#[inline(always)]
+fn squared_distance(min: Vec3A, max: Vec3A) -> f32 {
+    let gap = min.max(-max).max(Vec3A::ZERO);
+    gap.length_squared()
 }
 
 impl Bvh {
@@ -304,10 +345,21 @@ impl Bvh {
                 })
                 .collect(),
             prims: self.prims.iter().map(|p| RelPrim::new(p, o)).collect(),
+            bounds: self
+                .prims
+                .iter()
+                .map(|p| {
+                    let (lo, hi) = p.bounds();
+                    (lo - o, hi - o)
+                })
+                .collect(),
         }
     }
 }
 
+// The per-ray walk: rendering casts through tile candidates instead; this is the
+// reference they are tested against.
+#[cfg(test)]
 impl OriginBvh {
     /// Entry distance into a node's (origin-relative) box, or +inf on a miss or beyond
     /// `t_max`.
@@ -382,6 +434,77 @@ impl OriginBvh {
     }
 }
 
+/// The primitives that rays inside one [`RayCone`] can hit, nearest box first, as
+/// (squared distance to the primitive's box, primitive index in leaf order). Gathered once
+/// per tile of pixels, it replaces the hierarchy walk of every ray in the tile by a short
+/// list that each ray leaves as soon as the next box is beyond its hit.
+#[derive(Debug, Default)]
+pub(crate) struct Candidates(Vec<(f32, u32)>);
+
+impl OriginBvh {
+    /// Fills `out` with the primitives whose boxes meet `cone`.
+    pub fn gather(&self, cone: &RayCone, out: &mut Candidates) {
+        out.0.clear();
+        if self.prims.is_empty() {
+            return;
+        }
+        let mut stack = [0u32; STACK];
+        let mut top = 0usize;
+        let mut node = 0u32;
+        loop {
+            let n = &self.nodes[node as usize];
+            if cone.meets(n.min, n.max) {
+                if n.count > 0 {
+                    let first = n.left_or_first as usize;
+                    for i in first..first + n.count as usize {
+                        let (lo, hi) = self.bounds[i];
+                        if cone.meets(lo, hi) {
+                            out.0.push((squared_distance(lo, hi), i as u32));
+                        }
+                    }
+                } else {
+                    if top < STACK {
+                        stack[top] = n.left_or_first + 1;
+                        top += 1;
+                    }
+                    node = n.left_or_first;
+                    continue;
+                }
+            }
+            if top == 0 {
+                break;
+            }
+            top -= 1;
+            node = stack[top];
+        }
+        out.0.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    }
+
+    /// The nearest hit along `d` (a direction inside the cone `candidates` were gathered
+    /// for) closer than `t_max`: the same answer as [`OriginBvh::cast`].
+    #[inline]
+    pub fn cast_among(
+        &self,
+        candidates: &Candidates,
+        d: Vec3A,
+        mut t_max: f32,
+    ) -> Option<(f32, u32)> {
+        let dd = d.length_squared();
+        let mut best = None;
+        for &(d2, i) in &candidates.0 {
+            // Hits are at distance t |d|; boxes are sorted by their distance.
+            if d2 > t_max * t_max * dd {
+                break;
+            }
+            if let Some(t) = self.prims[i as usize].intersect(d, t_max) {
+                t_max = t;
+                best = Some((t, i));
+            }
+        }
+        best
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -421,6 +544,52 @@ mod tests {
                     assert!((a.0 - b.0).abs() < 1e-5, "ray {k}: {a:?} vs {b:?}");
                 }
                 other => panic!("ray {k}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn tile_candidates_give_the_same_hits_as_the_walk() {
+        let mut prims = Vec::new();
+        for i in 0..120 {
+            let f = i as f32;
+            prims.push(Primitive::new(
+                &RigidTransform::new(
+                    glam::Quat::from_rotation_z(f * 0.37) * glam::Quat::from_rotation_x(f * 0.05),
+                    Vec3::new((f * 1.7) % 9.0, (f * 2.3) % 7.0, (f * 0.31) % 2.0),
+                ),
+                Vec3::new(0.2 + (f % 3.0) * 0.1, 0.15, 0.3),
+                i % 3 == 0,
+            ));
+        }
+        let bvh = Bvh::build(&prims);
+        let mut cands = Candidates::default();
+        for o in [Vec3A::new(4.0, 3.0, 1.0), Vec3A::new(0.5, 6.2, 0.31)] {
+            let view = bvh.seen_from(o);
+            // Tiles of a 24-pixel-square image plane at z = 1 in a rotated camera frame.
+            for yaw in [0.0f32, 1.3, 2.9, 4.4] {
+                let rot = glam::Mat3A::from_rotation_z(yaw) * glam::Mat3A::from_rotation_x(-1.4);
+                let dir =
+                    |u: f32, v: f32| rot * Vec3A::new((u - 12.0) * 0.06, (v - 12.0) * 0.06, 1.0);
+                for (tu, tv) in [(0.0, 0.0), (8.0, 0.0), (16.0, 8.0), (8.0, 16.0)] {
+                    let cone = RayCone::new([
+                        dir(tu - 0.5, tv - 0.5),
+                        dir(tu + 7.5, tv - 0.5),
+                        dir(tu + 7.5, tv + 7.5),
+                        dir(tu - 0.5, tv + 7.5),
+                    ]);
+                    view.gather(&cone, &mut cands);
+                    assert!(cands.0.len() < prims.len(), "the cone culls something");
+                    for k in 0..64 {
+                        let d = dir(tu + (k % 8) as f32, tv + (k / 8) as f32);
+                        let (x, y) = (view.cast(d, 100.0), view.cast_among(&cands, d, 100.0));
+                        assert_eq!(
+                            x.map(|(t, i)| (t.to_bits(), i)),
+                            y.map(|(t, i)| (t.to_bits(), i)),
+                            "yaw {yaw} tile {tu},{tv} ray {k}"
+                        );
+                    }
+                }
             }
         }
     }

@@ -26,14 +26,14 @@ mod shading;
 pub use preview::{PreviewError, preview_rgb, save_preview};
 
 use crate::world::{Material, SimWorld, Texture};
-use bvh::{Bvh, OriginBvh};
+use bvh::{Bvh, Candidates, OriginBvh, RayCone};
 use garvey_core::ecs::{CameraIntrinsics, RgbdFrame};
 use garvey_core::frames::CameraFrames;
 use glam::{Mat3A, Vec3, Vec3A};
 use primitive::Primitive;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use shading::{PixelRng, SrgbTable, mix64, surface_colour};
+use shading::{PixelRng, SrgbTable, mix64, normal3, pixel_bits, round_bytes, surface_colour};
 
 /// Noise, dropout and lighting of the simulated sensor. The defaults are a ZED2-like
 /// stereo camera indoors.
@@ -161,6 +161,8 @@ struct Surface {
 }
 
 const FLOOR: u32 = u32::MAX - 1;
+/// Side of the square pixel tiles that share one gathered candidate list.
+const TILE: usize = 16;
 const CEILING: u32 = u32::MAX - 2;
 
 /// The acceleration structure of a world for ray casting. Build once per world; render
@@ -246,11 +248,41 @@ impl RayScene {
         self.bvh.cast(o, d, t_max).or(best)
     }
 
-    /// The nearest hit of a ray from the origin of `view` (a frame's camera centre).
-    #[inline]
-    fn trace_from(&self, view: &OriginBvh, o: Vec3A, d: Vec3A) -> Option<(f32, u32)> {
-        let (t_max, best) = self.planes(o, d, f32::INFINITY);
-        view.cast(d, t_max).or(best)
+    /// Casts every pixel of the `rows` image rows from `v0` (`w` wide), tile by tile, and
+    /// calls `f(u, v, direction, hit)` for each. Each tile gathers the primitives its
+    /// cone of rays can meet once, so a ray tests a short sorted list instead of walking
+    /// the hierarchy (most of a frame's cost before).
+    fn for_each_hit(
+        &self,
+        view: &OriginBvh,
+        rays: &RayGrid,
+        w: usize,
+        v0: usize,
+        rows: usize,
+        mut f: impl FnMut(usize, usize, Vec3A, Option<(f32, u32)>),
+    ) {
+        let mut candidates = Candidates::default();
+        for u0 in (0..w).step_by(TILE) {
+            let u1 = (u0 + TILE).min(w);
+            let v1 = v0 + rows;
+            // Pixel edges, half a pixel outside the outer rays' centres.
+            let (ul, ur) = (u0 as f32 - 0.5, u1 as f32 - 0.5);
+            let (vt, vb) = (v0 as f32 - 0.5, v1 as f32 - 0.5);
+            let cone = RayCone::new([
+                rays.dir_at(ul, vt),
+                rays.dir_at(ur, vt),
+                rays.dir_at(ur, vb),
+                rays.dir_at(ul, vb),
+            ]);
+            view.gather(&cone, &mut candidates);
+            for v in v0..v1 {
+                for u in u0..u1 {
+                    let d = rays.dir(u, v);
+                    let (t_max, plane) = self.planes(rays.origin, d, f32::INFINITY);
+                    f(u, v, d, view.cast_among(&candidates, d, t_max).or(plane));
+                }
+            }
+        }
     }
 
     /// The floor or ceiling hit, which bounds the search before the BVH is walked.
@@ -337,38 +369,39 @@ impl RayScene {
         let gain = 1.0 + settings.exposure_jitter * (2.0 * frame_rng.uniform(0) - 1.0);
         let noise = settings.image_noise_std;
         let view = self.bvh.seen_from(rays.origin);
-        rgb.par_chunks_mut(w * 3)
-            .zip(clean.par_chunks_mut(w))
-            .zip(instance.par_chunks_mut(w))
-            .zip(class.par_chunks_mut(w))
+        let band = TILE * w;
+        rgb.par_chunks_mut(band * 3)
+            .zip(clean.par_chunks_mut(band))
+            .zip(instance.par_chunks_mut(band))
+            .zip(class.par_chunks_mut(band))
             .enumerate()
-            .for_each(|(v, (((rgb_row, depth_row), inst_row), class_row))| {
-                for u in 0..w {
-                    let d = rays.dir(u, v);
-                    let Some((t, s)) = self.trace_from(&view, rays.origin, d) else {
-                        continue;
+            .for_each(|(b, (((rgb_band, depth_band), inst_band), class_band))| {
+                let rows = depth_band.len() / w;
+                self.for_each_hit(&view, &rays, w, b * TILE, rows, |u, v, d, hit| {
+                    let Some((t, s)) = hit else {
+                        return;
                     };
+                    let i = (v - b * TILE) * w + u;
                     let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
-                    depth_row[u] = t;
-                    inst_row[u] = inst;
-                    class_row[u] = cls;
+                    depth_band[i] = t;
+                    inst_band[i] = inst;
+                    class_band[i] = cls;
                     let view = d.normalize();
                     let shade = settings.ambient
                         + settings.diffuse * normal.dot(light).max(0.0)
                         + settings.headlight * (-normal.dot(view)).max(0.0);
                     let lin = colour * (shade * gain);
-                    let rng = PixelRng::new(seed, (v * w + u) as u64);
-                    for c in 0..3 {
-                        let byte = self.srgb.encode(lin[c]) as f32;
-                        let noisy = if noise > 0.0 {
-                            byte + noise * rng.normal(c as u64)
-                        } else {
-                            byte
-                        };
-                        // Round half up; `f32::round` is a libm call on the x86-64 baseline.
-                        rgb_row[u * 3 + c] = (noisy + 0.5).clamp(0.0, 255.0) as u8;
-                    }
-                }
+                    let normals = if noise > 0.0 {
+                        normal3(pixel_bits(seed, (v * w + u) as u64))
+                    } else {
+                        [0.0; 3]
+                    };
+                    let noisy = self.srgb.encode3(lin) + noise * Vec3A::from_array(normals);
+                    // Round half up; `f32::round` is a libm call on the x86-64 baseline.
+                    rgb_band[i * 3..i * 3 + 3].copy_from_slice(&round_bytes(
+                        noisy.clamp(Vec3A::ZERO, Vec3A::splat(255.0)),
+                    ));
+                });
             });
         let mut depth_m = vec![f32::NAN; n];
         depth_m.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
@@ -392,15 +425,18 @@ impl RayScene {
         let mut mask = vec![0u32; w * intrinsics.height as usize];
         let rays = RayGrid::new(frames, intrinsics);
         let view = self.bvh.seen_from(rays.origin);
-        mask.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-            for (u, out) in row.iter_mut().enumerate() {
-                if let Some((_, s)) = self.trace_from(&view, rays.origin, rays.dir(u, v))
-                    && s < CEILING
-                {
-                    *out = self.surfaces[s as usize].instance;
-                }
-            }
-        });
+        mask.par_chunks_mut(TILE * w)
+            .enumerate()
+            .for_each(|(b, band)| {
+                let rows = band.len() / w;
+                self.for_each_hit(&view, &rays, w, b * TILE, rows, |u, v, _, hit| {
+                    if let Some((_, s)) = hit
+                        && s < CEILING
+                    {
+                        band[(v - b * TILE) * w + u] = self.surfaces[s as usize].instance;
+                    }
+                });
+            });
         mask
     }
 }
@@ -431,6 +467,17 @@ impl RayGrid {
         }
     }
 
+    /// Map-frame direction through the image point (u, v) in pixel coordinates.
+    #[inline(always)]
+    pub fn dir_at(&self, u: f32, v: f32) -> Vec3A {
+        self.map_from_optical
+            * Vec3A::new(
+                (u - self.cx) * self.fx_inv,
+                (v - self.cy) * self.fy_inv,
+                1.0,
+            )
+    }
+
     /// Map-frame direction through pixel centre (u, v).
     #[inline(always)]
     pub fn dir(&self, u: usize, v: usize) -> Vec3A {
@@ -459,8 +506,11 @@ fn sensor_depth(
     if !(z >= s.min_range_m && z <= s.max_range_m) {
         return f32::NAN;
     }
-    let rng = PixelRng::new(seed ^ 0xDE97_0000, i as u64);
-    if s.random_dropout > 0.0 && rng.uniform(0) < s.random_dropout {
+    // One draw per pixel: 24 bits decide dropout, 16 the edge dropout, 21 the noise.
+    let r = pixel_bits(seed ^ 0xDE97_0000, i as u64);
+    let uniform24 = (r >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+    let uniform16 = ((r >> 24) & 0xFFFF) as f32 * (1.0 / 65536.0);
+    if s.random_dropout > 0.0 && uniform24 < s.random_dropout {
         return f32::NAN;
     }
     if s.edge_dropout > 0.0 {
@@ -472,11 +522,11 @@ fn sensor_depth(
             || (u + 1 < w && jump(i + 1))
             || (v > 0 && jump(i - w))
             || (v + 1 < h && jump(i + w));
-        if edge && rng.uniform(1) < s.edge_dropout {
+        if edge && uniform16 < s.edge_dropout {
             return f32::NAN;
         }
     }
-    let noisy = z + s.depth_noise_m_per_m2 * z * z * rng.normal(2);
+    let noisy = z + s.depth_noise_m_per_m2 * z * z * normal3(r)[0];
     noisy.max(s.min_range_m)
 }
 

@@ -14,6 +14,13 @@ pub(crate) fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// 64 random bits for pixel `index` of the frame of `seed`: one mix, since this runs twice
+/// per pixel (image noise, depth noise) and a chained second mix showed in frame times.
+#[inline(always)]
+pub(crate) fn pixel_bits(seed: u64, index: u64) -> u64 {
+    mix64(seed.wrapping_mul(0xA076_1D64_78BD_642F) ^ index.wrapping_mul(0xD1B5_4A32_D192_ED03))
+}
+
 /// The random stream of one pixel: `draw(k)` is the k-th 64-bit number of that pixel.
 #[derive(Clone, Copy)]
 pub(crate) struct PixelRng(u64);
@@ -22,13 +29,12 @@ impl PixelRng {
     /// The stream of pixel `index` in the frame of `seed`.
     #[inline(always)]
     pub fn new(seed: u64, index: u64) -> Self {
-        Self(mix64(
-            seed ^ mix64(index.wrapping_mul(0xD1B5_4A32_D192_ED03)),
-        ))
+        Self(pixel_bits(seed, index))
     }
 
+    /// The k-th 64-bit number of the stream.
     #[inline(always)]
-    fn draw(&self, k: u64) -> u64 {
+    pub fn draw(&self, k: u64) -> u64 {
         mix64(self.0.wrapping_add(k.wrapping_mul(0x9E37_79B9_7F4A_7C15)))
     }
 
@@ -37,29 +43,42 @@ impl PixelRng {
     pub fn uniform(&self, k: u64) -> f32 {
         (self.draw(k) >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
     }
-
-    /// Approximately standard normal: the Irwin–Hall sum of four 16-bit uniforms, scaled
-    /// to unit variance. Bounded at ±3.46 sigma, which suits sensor noise.
-    #[inline(always)]
-    pub fn normal(&self, k: u64) -> f32 {
-        let r = self.draw(k);
-        let s = (r & 0xFFFF) + ((r >> 16) & 0xFFFF) + ((r >> 32) & 0xFFFF) + (r >> 48);
-        // Mean 2 * 65535, variance 4 / 12 (in units of 65536²).
-        (s as f32 * (1.0 / 65536.0) - 2.0) * 1.732_050_8
-    }
 }
 
-/// A lattice hash in [0, 1) for value noise: a cheap 32-bit integer mix (value noise
-/// needs eight per sample, and a full SplitMix64 each was the renderer's largest cost).
+/// Three approximately standard normal numbers from one 64-bit draw: each the Irwin–Hall
+/// sum of three 7-bit uniforms, scaled to unit variance (bounded at ±3 sigma). One draw
+/// instead of three is what makes per-channel image noise cheap.
 #[inline(always)]
-fn lattice(x: i32, y: i32, z: i32) -> f32 {
-    let mut h = (x as u32).wrapping_mul(0x8DA6_B343)
-        ^ (y as u32).wrapping_mul(0xD816_3841)
-        ^ (z as u32).wrapping_mul(0xCB1A_B31F);
-    h ^= h >> 15;
-    h = h.wrapping_mul(0x2C1B_3C6D);
-    h ^= h >> 12;
-    (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+pub(crate) fn normal3(r: u64) -> [f32; 3] {
+    let one = |r: u64| {
+        let s = (r & 0x7F) + ((r >> 7) & 0x7F) + ((r >> 14) & 0x7F);
+        // Mean 3 * 127 / 2, variance 3 * (128² - 1) / 12.
+        (s as f32 - 190.5) * (1.0 / 63.996_09)
+    };
+    [one(r), one(r >> 21), one(r >> 42)]
+}
+
+/// Value-noise lattice values in [0, 1), a 16 x 16 x 16 tile (16 KB, so it stays in L1):
+/// a table read per lattice corner instead of a hash was a third of the shading cost.
+/// The tile repeats every 16 noise cells; the two octaves of `Texture::Noise` (2.7 apart
+/// and offset) never line their repeats up, so no pattern shows.
+const LATTICE_SIDE: usize = 16;
+static LATTICE: [f32; LATTICE_SIDE * LATTICE_SIDE * LATTICE_SIDE] = lattice_table();
+
+const fn lattice_table() -> [f32; LATTICE_SIDE * LATTICE_SIDE * LATTICE_SIDE] {
+    let mut t = [0.0f32; LATTICE_SIDE * LATTICE_SIDE * LATTICE_SIDE];
+    let mut i = 0;
+    while i < t.len() {
+        let mut h = (i as u32).wrapping_mul(0x8DA6_B343) ^ 0xCB1A_B31F;
+        h ^= h >> 15;
+        h = h.wrapping_mul(0x2C1B_3C6D);
+        h ^= h >> 12;
+        h = h.wrapping_mul(0x297A_2D39);
+        h ^= h >> 15;
+        t[i] = (h >> 8) as f32 * (1.0 / (1u32 << 24) as f32);
+        i += 1;
+    }
+    t
 }
 
 /// `floor(x)` as an integer without a libm call (the x86-64 baseline has no SSE4.1
@@ -70,19 +89,67 @@ fn floor_i32(x: f32) -> i32 {
     i - i32::from((i as f32) > x)
 }
 
+/// `floor` of each component of `p`, as integers and as floats. One SSE2 conversion for
+/// all three lanes: the saturating `as i32` per component was a tenth of the shading.
+/// Components beyond ±2³¹ give garbage lattice cells, which only texture looks at.
+#[inline(always)]
+fn floor3(p: Vec3A) -> ([i32; 3], Vec3A) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            __m128, __m128i, _mm_add_epi32, _mm_castps_si128, _mm_cmpgt_ps, _mm_cvtepi32_ps,
+            _mm_cvttps_epi32,
+        };
+        let v: __m128 = p.into();
+        // SAFETY: SSE2 is part of the x86-64 baseline, so these intrinsics are available;
+        // __m128i and [i32; 4] have the same size and every bit pattern is valid.
+        unsafe {
+            let t = _mm_cvttps_epi32(v);
+            // Truncation rounds negative non-integers up: subtract one there (mask = -1).
+            let fl = _mm_add_epi32(t, _mm_castps_si128(_mm_cmpgt_ps(_mm_cvtepi32_ps(t), v)));
+            let lanes = std::mem::transmute::<__m128i, [i32; 4]>(fl);
+            (
+                [lanes[0], lanes[1], lanes[2]],
+                Vec3A::from(_mm_cvtepi32_ps(fl)),
+            )
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let i = [floor_i32(p.x), floor_i32(p.y), floor_i32(p.z)];
+        (i, Vec3A::new(i[0] as f32, i[1] as f32, i[2] as f32))
+    }
+}
+
 /// Trilinear value noise with smoothstep weights, in [0, 1).
 #[inline]
 pub(crate) fn value_noise(p: Vec3A) -> f32 {
-    let (x, y, z) = (floor_i32(p.x), floor_i32(p.y), floor_i32(p.z));
-    let t = p - Vec3A::new(x as f32, y as f32, z as f32);
+    const M: i32 = LATTICE_SIDE as i32 - 1;
+    let ([x, y, z], cell) = floor3(p);
+    let t = p - cell;
     let w = t * t * (Vec3A::splat(3.0) - 2.0 * t);
     let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let c = |dx, dy, dz| lattice(x + dx, y + dy, z + dz);
-    let x00 = lerp(c(0, 0, 0), c(1, 0, 0), w.x);
-    let x10 = lerp(c(0, 1, 0), c(1, 1, 0), w.x);
-    let x01 = lerp(c(0, 0, 1), c(1, 0, 1), w.x);
-    let x11 = lerp(c(0, 1, 1), c(1, 1, 1), w.x);
+    // Row offsets of the two lattice planes on each axis (wrapping in the tile).
+    let (x0, x1) = ((x & M) as usize, ((x + 1) & M) as usize);
+    let (y0, y1) = (((y & M) as usize) << 4, (((y + 1) & M) as usize) << 4);
+    let (z0, z1) = (((z & M) as usize) << 8, (((z + 1) & M) as usize) << 8);
+    let c = |x: usize, y: usize, z: usize| LATTICE[x | y | z];
+    let x00 = lerp(c(x0, y0, z0), c(x1, y0, z0), w.x);
+    let x10 = lerp(c(x0, y1, z0), c(x1, y1, z0), w.x);
+    let x01 = lerp(c(x0, y0, z1), c(x1, y0, z1), w.x);
+    let x11 = lerp(c(x0, y1, z1), c(x1, y1, z1), w.x);
     lerp(lerp(x00, x10, w.y), lerp(x01, x11, w.y), w.z)
+}
+
+/// `sin(2 pi x)` to about 0.001: a parabola refined once (`f32::sin` is a libm call per
+/// pixel, and wood grain does not need more).
+#[inline(always)]
+pub(crate) fn sin_turns(x: f32) -> f32 {
+    // t in [-1, 1): sin(2 pi x) = -sin(pi t) with t = 2 frac(x) - 1.
+    let f = x - floor_i32(x) as f32;
+    let t = 2.0 * f - 1.0;
+    let y = 4.0 * t * (1.0 - t.abs());
+    -(0.225 * (y * y.abs() - y) + y)
 }
 
 /// The brightness factor of a texture at a point in the part's own frame (about 1).
@@ -93,12 +160,11 @@ pub(crate) fn texture_factor(texture: &Texture, p: Vec3A) -> f32 {
             // Wood-like: bands across x, bent a little by noise so they are not ruler lines.
             let period = period_m.max(1e-3);
             let bend = value_noise(p * (2.0 / period)) * 0.6;
-            let phase = (p.x / period + bend) * std::f32::consts::TAU;
-            1.0 + 0.5 * contrast * phase.sin()
+            1.0 + 0.5 * contrast * sin_turns(p.x / period + bend)
         }
         Texture::Checker { cell_m, contrast } => {
-            let c = (p / cell_m.max(1e-3)).floor();
-            let parity = (c.x as i32 + c.y as i32 + c.z as i32) & 1;
+            let ([x, y, z], _) = floor3(p / cell_m.max(1e-3));
+            let parity = (x + y + z) & 1;
             1.0 + 0.5 * contrast * if parity == 0 { 1.0 } else { -1.0 }
         }
         Texture::Noise { scale_m, contrast } => {
@@ -135,11 +201,21 @@ impl SrgbTable {
         Self(t)
     }
 
-    /// The sRGB byte of a linear value (clamped to [0, 1]).
+    /// The sRGB bytes of a linear colour (clamped to [0, 1]), as floats.
     #[inline(always)]
-    pub fn encode(&self, linear: f32) -> u8 {
-        self.0[(linear.clamp(0.0, 1.0) * 4095.0) as usize]
+    pub fn encode3(&self, linear: Vec3A) -> Vec3A {
+        let ([r, g, b], _) = floor3(linear.clamp(Vec3A::ZERO, Vec3A::ONE) * 4095.0);
+        // The clamp keeps every index in 0..=4095; `& 4095` lets the bounds checks go.
+        let at = |i: i32| self.0[i as usize & 4095] as f32;
+        Vec3A::new(at(r), at(g), at(b))
     }
+}
+
+/// Rounds each component of `v` (already within [0, 255]) half up to a byte.
+#[inline(always)]
+pub(crate) fn round_bytes(v: Vec3A) -> [u8; 3] {
+    let ([r, g, b], _) = floor3(v + 0.5);
+    [r as u8, g as u8, b as u8]
 }
 
 #[cfg(test)]
@@ -147,20 +223,56 @@ mod tests {
     use super::*;
 
     #[test]
-    fn normal_draws_have_unit_variance() {
-        let n = 20_000;
-        let (mut sum, mut sq) = (0.0f64, 0.0f64);
+    fn three_normals_per_draw_have_unit_variance_and_are_independent() {
+        let n = 30_000;
+        let mut sum = [0.0f64; 3];
+        let mut sq = [0.0f64; 3];
+        let mut cross = 0.0f64;
         for i in 0..n {
-            let x = PixelRng::new(3, i).normal(0) as f64;
-            sum += x;
-            sq += x * x;
+            let v = normal3(pixel_bits(5, i));
+            for c in 0..3 {
+                sum[c] += v[c] as f64;
+                sq[c] += (v[c] * v[c]) as f64;
+            }
+            cross += (v[0] * v[2]) as f64;
         }
-        let mean = sum / n as f64;
-        let var = sq / n as f64 - mean * mean;
-        assert!(
-            mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
-            "{mean} {var}"
-        );
+        for c in 0..3 {
+            let mean = sum[c] / n as f64;
+            let var = sq[c] / n as f64 - mean * mean;
+            assert!(
+                mean.abs() < 0.03 && (var - 1.0).abs() < 0.05,
+                "{c}: {mean} {var}"
+            );
+        }
+        assert!((cross / n as f64).abs() < 0.03, "{cross}");
+    }
+
+    #[test]
+    fn fast_sine_matches_libm() {
+        for i in -2000..2000 {
+            let x = i as f32 * 0.00137;
+            let want = (x * std::f32::consts::TAU).sin();
+            assert!(
+                (sin_turns(x) - want).abs() < 2e-3,
+                "{x}: {} vs {want}",
+                sin_turns(x)
+            );
+        }
+    }
+
+    #[test]
+    fn value_noise_is_continuous_across_the_tile() {
+        // Across a lattice plane and across the tile's wrap the noise moves smoothly.
+        for k in [0.999f32, 15.999, 16.0, 31.999] {
+            let a = value_noise(Vec3A::new(k, 3.3, 7.1));
+            let b = value_noise(Vec3A::new(k + 0.002, 3.3, 7.1));
+            assert!((a - b).abs() < 0.01, "{k}: {a} {b}");
+        }
+        let v: Vec<f32> = (0..4000)
+            .map(|i| value_noise(Vec3A::new(i as f32 * 0.37, i as f32 * 0.11, 0.5)))
+            .collect();
+        let mean = v.iter().sum::<f32>() / v.len() as f32;
+        assert!((0.4..0.6).contains(&mean) && v.iter().all(|x| (0.0..1.0).contains(x)));
     }
 
     #[test]
@@ -176,7 +288,11 @@ mod tests {
             .iter()
             .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         assert!(lo >= 0.7 && hi <= 1.3 && hi - lo > 0.1, "{lo} {hi}");
-        assert_eq!(SrgbTable::new().encode(1.0), 255);
-        assert_eq!(SrgbTable::new().encode(-1.0), 0);
+        let srgb = SrgbTable::new();
+        assert_eq!(
+            srgb.encode3(Vec3A::new(1.0, -1.0, 2.0)),
+            Vec3A::new(255.0, 0.0, 255.0)
+        );
+        assert_eq!(round_bytes(Vec3A::new(0.49, 0.5, 254.6)), [0, 1, 255]);
     }
 }
