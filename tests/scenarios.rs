@@ -27,7 +27,6 @@ fn assert_passes(name: &str) {
 }
 
 #[test]
-#[ignore = "issue 3: the keys are found in 2 s with no contact, but the entrance corridor (cabinet, key dish) is classified printer_room: the SOOR training export has no entrance rooms (docs/SOOR.md), so room accuracy is 0 of 1 entered"]
 fn apartment_keys_passes() {
     assert_passes("apartment_keys");
 }
@@ -38,7 +37,7 @@ fn office_phone_passes() {
 }
 
 #[test]
-#[ignore = "issue 7: three search passes end with nothing left to search (315 s) and the glasses unseen; the classroom is only glimpsed"]
+#[ignore = "issue 7: seed 3's classroom has its desk column 1.1 m in from the doorway, so the 1.1 x 0.7 m chair cannot turn there: it looks around from the doorway, sees the glasses and recognises the classroom, but no pose within reach of the glasses can be driven to (the generator keeps a 0.64 m passage, not a turning circle)"]
 fn layout_ambiguous_passes() {
     assert_passes("layout_ambiguous");
 }

@@ -13,6 +13,9 @@
 //!   footprint's clearance across x at that yaw;
 //! - `TRACE_ROUTE=x0,y0,yaw0,x1,y1`: the footprint route between two poses and its time;
 //! - `TRACE_OBJ=i`: object i of the world.
+//!
+//! `TRACE_MISSION=scenarios/X.toml` takes the world and plugins from a mission file
+//! instead of the arguments (with the scene oracle for SOOR).
 
 use garvey_core::ecs::{MissionStatus, Robot, RobotPose};
 use garvey_core::mission::{BuildingKind, Mission};
@@ -48,7 +51,19 @@ fn main() {
     garvey_search::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let tax = Taxonomy::embedded();
-    let m = Mission::from_toml_str(&spec.mission_toml(), "trace").unwrap();
+    let m = match std::env::var("TRACE_MISSION") {
+        Ok(path) => {
+            // The scene oracle stands in for SOOR (this crate does not depend on it).
+            let mut v: toml::Table = std::fs::read_to_string(&path).unwrap().parse().unwrap();
+            let plugins = v.entry("plugins").or_insert(toml::Table::new().into());
+            plugins
+                .as_table_mut()
+                .unwrap()
+                .insert("scene".into(), "oracle".into());
+            Mission::from_toml_str(&toml::to_string(&v).unwrap(), &path).unwrap()
+        }
+        Err(_) => Mission::from_toml_str(&spec.mission_toml(), "trace").unwrap(),
+    };
     m.validate(&tax, &registry).unwrap();
     let mut app = m.build_app(tax.clone(), &registry, seed).unwrap();
     if let Ok(id) = std::env::var("TRACE_OBJ") {

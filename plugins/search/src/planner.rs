@@ -16,7 +16,7 @@ use crate::belief::{BeliefSnapshot, SurfaceHypothesis, TargetBeliefModel};
 use crate::coverage::CoverageGrid;
 use crate::detection_model::DetectionModel;
 use crate::nav_grid::{DistanceField, NavGrid};
-use garvey_core::ecs::{ObjectId, RoomId, RoomRegion};
+use garvey_core::ecs::{Doorway, ObjectId, RoomId, RoomRegion};
 use garvey_core::frames::{CameraMount, Pose2};
 use glam::{Vec2, Vec3};
 use rand::Rng;
@@ -179,6 +179,30 @@ pub fn vantage_pose(
             },
         )
     })
+}
+
+/// Fallback vantage poses of a room for a chair that cannot reach its vantage pose (a
+/// room packed with desks): just inside each of its doorways, facing in, deepest first
+/// (from there the pan-tilt still sweeps most of the room). Only drivable cells.
+pub fn door_entry_poses(nav: &NavGrid, room: &RoomRegion, doorways: &[Doorway]) -> Vec<Pose2> {
+    let mut out = Vec::new();
+    for d in doorways.iter().filter(|d| d.a == room.id || d.b == room.id) {
+        // Which way is in: the axis direction whose point a little past the door is in
+        // the room.
+        let Some(inward) = [Vec2::X, -Vec2::X, Vec2::Y, -Vec2::Y]
+            .into_iter()
+            .find(|n| room.contains(d.center + *n * 0.4))
+        else {
+            continue;
+        };
+        for depth in [1.0f32, 0.75] {
+            let p = d.center + inward * depth;
+            if nav.cell_of(p).is_some_and(|c| nav.is_drivable(c)) {
+                out.push(Pose2::new(p.x, p.y, inward.y.atan2(inward.x)));
+            }
+        }
+    }
+    out
 }
 
 /// A pose from which to inspect a surface: drivable, reachable, facing it, with room to
@@ -514,6 +538,41 @@ mod tests {
             travel_m,
             dwell_s: 5.0,
         }
+    }
+
+    #[test]
+    fn door_entry_poses_stand_inside_the_room_facing_in() {
+        let nav = NavGrid::new(&crate::nav_grid::tests::two_rooms(), 0.35, false);
+        let east = RoomRegion {
+            id: RoomId(1),
+            polygon: vec![
+                Vec2::new(4.0, 0.0),
+                Vec2::new(8.0, 0.0),
+                Vec2::new(8.0, 4.0),
+                Vec2::new(4.0, 4.0),
+            ],
+        };
+        let door = Doorway {
+            a: RoomId(0),
+            b: RoomId(1),
+            center: Vec2::new(4.0, 1.95),
+            width_m: 0.9,
+        };
+        let poses = door_entry_poses(&nav, &east, std::slice::from_ref(&door));
+        assert_eq!(poses.len(), 2, "{poses:?}");
+        // Deepest first, facing +x (into the east room).
+        assert!(
+            (poses[0].x - 5.0).abs() < 1e-4 && poses[0].yaw.abs() < 1e-4,
+            "{poses:?}"
+        );
+        assert!((poses[1].x - 4.75).abs() < 1e-4, "{poses:?}");
+        // Doorways of other rooms give nothing.
+        let other = Doorway {
+            a: RoomId(0),
+            b: RoomId(2),
+            ..door
+        };
+        assert!(door_entry_poses(&nav, &east, &[other]).is_empty());
     }
 
     #[test]

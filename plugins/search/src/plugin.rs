@@ -177,6 +177,9 @@ pub struct SearchRuntime {
     pub vantages: BTreeMap<RoomId, Pose2>,
     /// Rooms no vantage pose could be reached in.
     pub unreachable_rooms: Vec<RoomId>,
+    /// Fallback vantage poses per room (inside its doorways), tried from the back when
+    /// no route reaches the current one.
+    pub entries: BTreeMap<RoomId, Vec<Pose2>>,
     /// Look-arounds done per room.
     pub looks: BTreeMap<RoomId, u32>,
     /// Inspections done per surface.
@@ -328,7 +331,11 @@ pub fn init_runtime(
     })?;
     let mut vantages = BTreeMap::new();
     let mut unreachable_rooms = Vec::new();
+    let mut entries = BTreeMap::new();
     for room in &map.rooms.rooms {
+        let mut poses = planner::door_entry_poses(&nav, room, &map.rooms.doorways);
+        poses.reverse();
+        entries.insert(room.id, poses);
         match planner::vantage_pose(&nav, &field, room, config.planning.turn_clearance_m) {
             Some(p) => {
                 vantages.insert(room.id, p);
@@ -353,6 +360,7 @@ pub fn init_runtime(
         snapshot: BeliefSnapshot::default(),
         vantages,
         unreachable_rooms,
+        entries,
         looks: BTreeMap::new(),
         inspections: BTreeMap::new(),
         current: None,
@@ -787,7 +795,25 @@ fn plan_and_drive(
                 };
                 if switch {
                     let goal = Vec2::new(new.pose.x, new.pose.y);
-                    match plan_route(rt, pose, goal, Some(new.pose.yaw)) {
+                    let mut new = new;
+                    let planned = plan_route(rt, pose, goal, Some(new.pose.yaw)).or_else(|e| {
+                        // A surface whose inspection pose the chair cannot reach (between
+                        // desks) is looked at from the nearest pose it can reach, facing it.
+                        let ActionKind::Inspect { surface, .. } = new.kind else {
+                            return Err(e);
+                        };
+                        let Some(s) = rt.belief.surfaces.get(&surface) else {
+                            return Err(e);
+                        };
+                        let c = Vec2::new(s.bbox.center.x, s.bbox.center.y);
+                        let reach = s.bbox.half_extents.truncate().length() + INSPECT_FALLBACK_M;
+                        let f = plan_route_within(rt, pose, c, None, &[reach])?;
+                        let end = f.route().end();
+                        let d = c - Vec2::new(end.x, end.y);
+                        new.pose = Pose2::new(end.x, end.y, d.y.atan2(d.x));
+                        Ok(f)
+                    });
+                    match planned {
                         Ok(follower) => {
                             let why = describe(&new);
                             rt.decisions.push((now, why.clone()));
@@ -805,9 +831,31 @@ fn plan_and_drive(
                             });
                         }
                         Err(e) => {
-                            rt.decisions
-                                .push((now, format!("cannot {}: {e}", describe(&new))));
-                            mark_done(rt, &new.kind, u32::MAX);
+                            let fallback = match new.kind {
+                                ActionKind::LookAround { room } => rt
+                                    .entries
+                                    .get_mut(&room)
+                                    .and_then(Vec::pop)
+                                    .map(|p| (room, p)),
+                                ActionKind::Inspect { .. } => None,
+                            };
+                            if let Some((room, entry)) = fallback {
+                                // Look around from inside a doorway instead.
+                                rt.decisions.push((
+                                    now,
+                                    format!(
+                                        "cannot {}: {e}; trying from ({:.2}, {:.2}) inside a doorway",
+                                        describe(&new),
+                                        entry.x,
+                                        entry.y
+                                    ),
+                                ));
+                                rt.vantages.insert(room, entry);
+                            } else {
+                                rt.decisions
+                                    .push((now, format!("cannot {}: {e}", describe(&new))));
+                                mark_done(rt, &new.kind, u32::MAX);
+                            }
                         }
                     }
                 }
@@ -959,6 +1007,10 @@ const TIGHT_ROUTE_EXTRA_M: f32 = 0.015;
 const MAX_PASSES: u32 = 2;
 /// What a new pass keeps of the detection probabilities already achieved.
 const PASS_KEEP: f32 = 0.5;
+/// How far beyond its footprint's half-diagonal a surface may be inspected from when its
+/// inspection pose is out of the chair's reach.
+const INSPECT_FALLBACK_M: f32 = 1.3;
+
 /// Approaches to a found target planned before it counts as unreachable.
 const MAX_APPROACHES: u32 = 4;
 
