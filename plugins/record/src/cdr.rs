@@ -11,10 +11,17 @@ pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 /// Serialises a message into a little-endian CDR payload with its header.
 pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, RecordError> {
     let mut out = Vec::with_capacity(256);
-    out.extend_from_slice(&CDR_LE_HEADER);
-    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut out, msg)
-        .map_err(|e| RecordError::Cdr(e.to_string()))?;
+    encode_into(msg, &mut out)?;
     Ok(out)
+}
+
+/// [`encode`] into `out` (cleared first), reusing its allocation: a recorder writing
+/// camera frames would otherwise grow a fresh megabyte buffer by doubling per message.
+pub fn encode_into<T: Serialize>(msg: &T, out: &mut Vec<u8>) -> Result<(), RecordError> {
+    out.clear();
+    out.extend_from_slice(&CDR_LE_HEADER);
+    cdr_encoding::to_writer::<T, LittleEndian, _>(&mut *out, msg)
+        .map_err(|e| RecordError::Cdr(e.to_string()))
 }
 
 /// Deserialises a CDR payload (either byte order, as the header says).

@@ -265,9 +265,11 @@ pub fn rgb_image(header: Header, width: u32, height: u32, rgb: &[u8]) -> Image {
 
 /// A `32FC1` Image of a depth buffer in metres.
 pub fn depth_image(header: Header, width: u32, height: u32, depth_m: &[f32]) -> Image {
-    let mut data = Vec::with_capacity(depth_m.len() * 4);
-    for d in depth_m {
-        data.extend_from_slice(&d.to_le_bytes());
+    // One pass over a pre-sized buffer (pushing 4 bytes at a time was a measurable part
+    // of recording a frame).
+    let mut data = vec![0u8; depth_m.len() * 4];
+    for (out, d) in data.chunks_exact_mut(4).zip(depth_m) {
+        out.copy_from_slice(&d.to_le_bytes());
     }
     Image {
         header,

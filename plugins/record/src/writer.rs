@@ -57,6 +57,8 @@ pub struct McapRecorder {
     channels: HashMap<String, u16>,
     sequence: u32,
     messages: u64,
+    /// Reused CDR encoding buffer.
+    scratch: Vec<u8>,
 }
 
 impl McapRecorder {
@@ -85,6 +87,7 @@ impl McapRecorder {
             channels: HashMap::new(),
             sequence: 0,
             messages: 0,
+            scratch: Vec::new(),
         })
     }
 
@@ -149,14 +152,22 @@ impl McapRecorder {
         log_time_ns: u64,
         msg: &T,
     ) -> Result<(), RecordError> {
-        let payload = crate::cdr::encode(msg)?;
-        self.write_cdr(
-            topic,
-            T::TYPE_NAME,
-            &T::schema_text(),
-            log_time_ns,
-            &payload,
-        )
+        let mut payload = std::mem::take(&mut self.scratch);
+        let written = crate::cdr::encode_into(msg, &mut payload).and_then(|()| {
+            // The schema text is only built for a topic's first message.
+            match self.channels.get(topic) {
+                Some(&id) => self.write_raw(id, log_time_ns, &payload),
+                None => self.write_cdr(
+                    topic,
+                    T::TYPE_NAME,
+                    &T::schema_text(),
+                    log_time_ns,
+                    &payload,
+                ),
+            }
+        });
+        self.scratch = payload;
+        written
     }
 
     /// Writes an already encoded CDR payload (replay's `--record` passes messages through).
