@@ -735,3 +735,72 @@ fn lone_rooms_hold_the_entrance_key_dish_office_lockers_and_pillows() {
     let pillows = count("living_room", "pillow");
     assert!(pillows >= 10, "pillows in {pillows}/40 living rooms");
 }
+
+#[test]
+fn most_rooms_leave_the_chair_room_to_turn_inside_their_doorways() {
+    // Asked of every layout attempt but the last, so it never fails a building: it holds
+    // in about 83% of rooms (61% before buildings asked for it; crowded kitchens, study
+    // spaces and offices are the rest).
+    let t = tax();
+    let (mut rooms, mut cramped) = (0usize, Vec::new());
+    for kind in [BuildingKind::Apartment, BuildingKind::Office] {
+        for seed in 2000..2040 {
+            let w = generate(&BuildingSpec::new(kind, seed), &t).unwrap();
+            for r in &w.rooms {
+                rooms += 1;
+                if !turning_space_in(&w, r.id, &t) {
+                    cramped.push(format!("{kind:?} {seed} room {}", r.id.0));
+                }
+            }
+        }
+    }
+    assert!(
+        cramped.len() * 5 <= rooms,
+        "{} of {rooms} rooms without turning space: {cramped:?}",
+        cramped.len()
+    );
+}
+
+/// Whether a 0.75 m circle fits, clear of furniture (not floor clutter) and walls,
+/// somewhere straight in from each doorway of `room`, within 2 m.
+fn turning_space_in(w: &SimWorld, room: garvey_core::ecs::RoomId, t: &Taxonomy) -> bool {
+    let plan = w.rooms.iter().find(|r| r.id == room).unwrap();
+    let clear = |p: Vec2, r: f32| {
+        let inside = p.x - r >= plan.min.x
+            && p.y - r >= plan.min.y
+            && p.x + r <= plan.max.x
+            && p.y + r <= plan.max.y;
+        inside
+            && w.objects.iter().filter(|o| o.on.is_none()).all(|o| {
+                if ["plant", "garbage_bin", "box"].contains(&t.object_name(o.class)) {
+                    return true;
+                }
+                let b = &o.bbox;
+                let (ax, ay) = b.axes_2d();
+                let d = p - Vec2::new(b.center.x, b.center.y);
+                let q = Vec2::new(
+                    (d.dot(ax).abs() - b.half_extents.x).max(0.0),
+                    (d.dot(ay).abs() - b.half_extents.y).max(0.0),
+                );
+                b.center.z - b.half_extents.z >= 1.2 || q.length() >= r
+            })
+    };
+    w.doorways
+        .iter()
+        .filter(|d| d.a == room || d.b == room)
+        .all(|d| {
+            let n = [Vec2::X, -Vec2::X, Vec2::Y, -Vec2::Y]
+                .into_iter()
+                .find(|n| {
+                    let p = d.center + *n * 0.5;
+                    p.x > plan.min.x && p.y > plan.min.y && p.x < plan.max.x && p.y < plan.max.y
+                })
+                .unwrap();
+            (9..=40).any(|k| {
+                clear(
+                    d.center + n * (k as f32 * 0.05),
+                    super::layouts::TURNING_RADIUS_M,
+                )
+            })
+        })
+}
