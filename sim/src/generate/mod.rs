@@ -420,7 +420,6 @@ fn generate_plan(
             RoomExtras {
                 clutter: spec.clutter,
                 seats_hint,
-                turning_space: true,
             },
         )?;
         ctxs[i] = Some(ctx);
@@ -503,9 +502,6 @@ struct RoomExtras {
     clutter: f32,
     /// Seats a seating grammar should aim for.
     seats_hint: Option<usize>,
-    /// Whether the chair must find room to turn round just inside every doorway (rooms
-    /// of buildings the robot drives; lone rooms for datasets are only looked at).
-    turning_space: bool,
 }
 
 impl Default for RoomExtras {
@@ -513,7 +509,6 @@ impl Default for RoomExtras {
         Self {
             clutter: 1.0,
             seats_hint: None,
-            turning_space: false,
         }
     }
 }
@@ -545,14 +540,6 @@ fn lay_out_room(
                 .push((s - Vec2::splat(0.8), s + Vec2::splat(0.8)));
         }
         match layouts::lay_out(scene, &mut ctx) {
-            Ok(()) if extras.turning_space && attempt + 1 < attempts => {
-                // Room to turn round inside the doorways is asked of every attempt but the
-                // last, so it never makes a building fail.
-                match ctx.check_turning_space() {
-                    Ok(()) => return Ok(ctx),
-                    Err(e) => tracing::debug!("layout of room {index} ({scene}): {e}; retrying"),
-                }
-            }
             Ok(()) => return Ok(ctx),
             Err(e) => {
                 let size = hi - lo;

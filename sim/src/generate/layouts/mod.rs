@@ -195,13 +195,6 @@ pub struct RoomCtx {
 pub const DOOR_APPROACH_M: f32 = 0.9;
 /// Half the width a wheelchair needs to pass, metres (the chair is about 0.7 m wide).
 pub const PASSAGE_HALF_WIDTH_M: f32 = 0.32;
-/// Clearance around the centre of a spot where the chair turns in place: its half-diagonal
-/// (0.65 m for 1.1 x 0.7 m) plus 0.1 m, a 1.5 m circle (what accessibility codes ask for).
-pub const TURNING_RADIUS_M: f32 = 0.75;
-/// What [`RoomCtx::floor_clutter`] puts on the floor.
-const FLOOR_CLUTTER: [&str; 3] = ["plant", "garbage_bin", "box"];
-/// How far straight in from a doorway the turning spot may be.
-pub const TURNING_SEARCH_M: f32 = 2.0;
 
 impl RoomCtx {
     /// A context for the room `[min, max]` with these doorways.
@@ -774,97 +767,25 @@ impl RoomCtx {
         sides
     }
 
-    /// Checks that the chair can turn round in place somewhere straight in from every
-    /// doorway, within [`TURNING_SEARCH_M`] (a 1 m opening leaves no room to drive in at a
-    /// slant): else it can drive in but never out facing forwards, nor on to the room's
-    /// vantage. Buildings ask for this on all but a room's last layout attempt.
-    pub fn check_turning_space(&self) -> Result<(), LayoutError> {
+    /// Checks that a wheelchair can still move between the room's doorways (and its
+    /// entrance) and that enough floor stays reachable to look around from.
+    pub fn check_circulation(&self) -> Result<(), LayoutError> {
         let res = 0.05;
         let size = self.size();
         let (w, h) = (
             (size.x / res).ceil() as usize,
             (size.y / res).ceil() as usize,
         );
-        // Furniture only: floor clutter (its amount is a world option) must not change
-        // which furniture layout a room gets.
-        let blockers: Vec<OrientedBox> = self
+        let mut free = vec![true; w * h];
+        let inflate = PASSAGE_HALF_WIDTH_M;
+        let mut blockers: Vec<OrientedBox> = self
             .placed
             .iter()
             .filter(|p| p.on.is_none() && p.base.z < 1.2)
-            .filter(|p| !FLOOR_CLUTTER.contains(&p.template.class))
             .map(|p| p.bbox)
-            .chain(self.risers.iter().map(|r| r.as_box()))
             .collect();
-        let lane = self.free_cells(&blockers, PASSAGE_HALF_WIDTH_M, res, w, h);
-        let turn = self.free_cells(&blockers, TURNING_RADIUS_M, res, w, h);
-        let index = |p: Vec2| {
-            let c = ((p - self.min) / res).floor();
-            let (x, y) = (
-                (c.x.max(0.0) as usize).min(w - 1),
-                (c.y.max(0.0) as usize).min(h - 1),
-            );
-            y * w + x
-        };
-        for d in &self.doors {
-            let n = d.side.inward();
-            // From where the chair's centre clears the wall.
-            let first = ((PASSAGE_HALF_WIDTH_M + 0.1) / res).ceil() as usize;
-            let steps = (TURNING_SEARCH_M / res) as usize;
-            let ok = (first..=steps)
-                .map(|k| index(d.center + n * (k as f32 * res)))
-                .take_while(|&i| lane[i])
-                .any(|i| turn[i]);
-            if !ok {
-                return Err(LayoutError(
-                    "no room for the chair to turn near a doorway".into(),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// Takes the floor clutter (and anything on it) out of the room.
-    fn drop_floor_clutter(&mut self) -> usize {
-        let n = self.placed.len();
-        let mut keep = vec![true; n];
-        for i in 0..n {
-            let p = &self.placed[i];
-            keep[i] = !(p.on.is_none() && FLOOR_CLUTTER.contains(&p.template.class))
-                && p.on.is_none_or(|s| s < i && keep[s]);
-        }
-        let mut new_index = vec![usize::MAX; n];
-        let mut k = 0;
-        for i in 0..n {
-            if keep[i] {
-                new_index[i] = k;
-                k += 1;
-            }
-        }
-        let old = std::mem::take(&mut self.placed);
-        self.placed = old
-            .into_iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(mut p, _)| {
-                p.on = p.on.map(|s| new_index[s]);
-                p
-            })
-            .collect();
-        n - k
-    }
-
-    /// Cells (`res` square, `w` x `h` from `min`) whose centre keeps `inflate` from every
-    /// blocker and wall.
-    fn free_cells(
-        &self,
-        blockers: &[OrientedBox],
-        inflate: f32,
-        res: f32,
-        w: usize,
-        h: usize,
-    ) -> Vec<bool> {
-        let mut free = vec![true; w * h];
-        for b in blockers {
+        blockers.extend(self.risers.iter().map(|r| r.as_box()));
+        for b in &blockers {
             let grown = OrientedBox {
                 half_extents: b.half_extents + Vec3::new(inflate, inflate, 0.0),
                 ..*b
@@ -883,7 +804,7 @@ impl RoomCtx {
                 }
             }
         }
-        // Walls: the chair's centre stays `inflate` away from them.
+        // Walls: the chair's centre stays a half-width away from them.
         for y in 0..h {
             for x in 0..w {
                 let p = self.min + (Vec2::new(x as f32, y as f32) + 0.5) * res;
@@ -893,27 +814,6 @@ impl RoomCtx {
                 }
             }
         }
-        free
-    }
-
-    /// Checks that a wheelchair can still move between the room's doorways (and its
-    /// entrance) and that enough floor stays reachable to look around from.
-    pub fn check_circulation(&self) -> Result<(), LayoutError> {
-        let res = 0.05;
-        let size = self.size();
-        let (w, h) = (
-            (size.x / res).ceil() as usize,
-            (size.y / res).ceil() as usize,
-        );
-        let blockers: Vec<OrientedBox> = self
-            .placed
-            .iter()
-            .filter(|p| p.on.is_none() && p.base.z < 1.2)
-            .map(|p| p.bbox)
-            .chain(self.risers.iter().map(|r| r.as_box()))
-            .collect();
-        let inflate = PASSAGE_HALF_WIDTH_M;
-        let free = self.free_cells(&blockers, inflate, res, w, h);
         let cell = |p: Vec2| -> (usize, usize) {
             let c = ((p - self.min) / res).floor();
             (
@@ -1012,12 +912,7 @@ pub fn lay_out(scene: &str, ctx: &mut RoomCtx) -> Result<(), LayoutError> {
             Ok(())
         }
     }?;
-    match ctx.check_circulation() {
-        // Floor clutter (its amount is a world option) never fails a layout, nor changes
-        // its furniture: without it the furniture alone decides.
-        Err(_) if ctx.drop_floor_clutter() > 0 => ctx.check_circulation(),
-        other => other,
-    }
+    ctx.check_circulation()
 }
 
 /// Room size ranges per scene class: (min width, max width, min depth, max depth), metres
