@@ -152,6 +152,10 @@ pub(crate) fn sin_turns(x: f32) -> f32 {
     -(0.225 * (y * y.abs() - y) + y)
 }
 
+/// Below this noise contrast the fine octave (at most 0.35 x contrast of brightness: 2%
+/// on walls) is left out.
+const SUBTLE_CONTRAST: f32 = 0.1;
+
 /// The brightness factor of a texture at a point in the part's own frame (about 1).
 pub(crate) fn texture_factor(texture: &Texture, p: Vec3A) -> f32 {
     match *texture {
@@ -169,8 +173,14 @@ pub(crate) fn texture_factor(texture: &Texture, p: Vec3A) -> f32 {
         }
         Texture::Noise { scale_m, contrast } => {
             let q = p / scale_m.max(1e-3);
-            // Two octaves: blotches plus finer grain.
-            let n = 0.65 * value_noise(q) + 0.35 * value_noise(q * 2.7 + Vec3A::splat(17.0));
+            // Two octaves: blotches plus finer grain. Subtle textures (walls, most of a
+            // frame, are at 0.06) take the grain's mean instead: half the shading cost.
+            let grain = if contrast >= SUBTLE_CONTRAST {
+                value_noise(q * 2.7 + Vec3A::splat(17.0))
+            } else {
+                0.5
+            };
+            let n = 0.65 * value_noise(q) + 0.35 * grain;
             1.0 + contrast * (n - 0.5) * 2.0
         }
     }
