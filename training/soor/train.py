@@ -310,13 +310,17 @@ def train_model(torch, name, model, make_train, make_val, args, work):
         state.setdefault("seconds", 0.0)
         log("%s: resumed at epoch %d (best val top-1 %.4f)" % (name, state["epoch"], state["best"]))
     loss_fn = torch.nn.CrossEntropyLoss()
-    while state["epoch"] < args.epochs and state["bad"] < args.patience:
-        if args.max_minutes and state["seconds"] > 60.0 * args.max_minutes:
-            log("%s: time budget of %s min spent after %d epochs" % (name, args.max_minutes, state["epoch"]))
+    # The words layout runs 6 GRU steps per pair: its epochs take about 6x as long.
+    words = name == "soor3d_words"
+    max_minutes = args.words_max_minutes if words else args.max_minutes
+    max_epochs = args.words_epochs if words else args.epochs
+    while state["epoch"] < max_epochs and state["bad"] < args.patience:
+        if max_minutes and state["seconds"] > 60.0 * max_minutes:
+            log("%s: time budget of %s min spent after %d epochs" % (name, max_minutes, state["epoch"]))
             break
         model.train()
         t0, total, nb = time.time(), 0.0, 0
-        budget_s = 60.0 * args.max_minutes - state["seconds"] if args.max_minutes else None
+        budget_s = 60.0 * max_minutes - state["seconds"] if max_minutes else None
         for _, x, lens, y in make_train(state["epoch"]):
             if budget_s is not None and time.time() - t0 > budget_s:
                 # A slow model (the words layout: 1,200 steps) may not finish an epoch
@@ -448,6 +452,9 @@ def main():
     ap.add_argument("--test-drop", type=float, default=0.5,
                     help="the partial-view test metric drops each test object with this probability")
     ap.add_argument("--max-minutes", type=float, default=35.0, help="training time budget per model (0 = none)")
+    ap.add_argument("--words-max-minutes", type=float, default=70.0,
+                    help="time budget of the words-layout model, whose epochs take ~6x as long (0 = none)")
+    ap.add_argument("--words-epochs", type=int, default=60, help="epoch limit of the words-layout model")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--limit", type=int, default=0, help="frames per split (0 = all), for smoke tests")
     ap.add_argument("--tune-distances", action="store_true", help="pick distance thresholds on validation among quantiles 0.33/0.5/0.67 (three short trainings)")
@@ -549,7 +556,7 @@ def main():
                 w = tr[0][0].shape[2]
                 m = SoorGru(enc.vocab_size(n_obj), n_cls, layout, w, hidden=args.hidden)
                 sub = argparse.Namespace(**vars(args))
-                sub.epochs, sub.patience, sub.restart, sub.max_minutes = 2, 99, True, 0
+                sub.epochs, sub.patience, sub.restart, sub.max_minutes, sub.words_max_minutes = 2, 99, True, 0, 0
                 st = train_model(torch, "%s_tune_q%.2f" % (name, q), m,
                                  lambda epoch: batches_seq(torch, epoch_items(tr, n_cls, args.min_per_class, args.partial, enc.MAX_PAIRS, args.seed, epoch), w, layout, args.batch, True, rng),
                                  lambda *_: batches_seq(torch, va, w, layout, args.batch, False, rng), sub, args.work)
