@@ -548,20 +548,27 @@ mod tests {
         }
     }
 
+    /// `n` boxes and upright-or-tilted cylinders scattered over a 9 x 7 m floor.
+    fn tilted_boxes_and_cylinders(n: usize) -> Vec<Primitive> {
+        (0..n)
+            .map(|i| {
+                let f = i as f32;
+                Primitive::new(
+                    &RigidTransform::new(
+                        glam::Quat::from_rotation_z(f * 0.37)
+                            * glam::Quat::from_rotation_x(f * 0.05),
+                        Vec3::new((f * 1.7) % 9.0, (f * 2.3) % 7.0, (f * 0.31) % 2.0),
+                    ),
+                    Vec3::new(0.2 + (f % 3.0) * 0.1, 0.15, 0.3),
+                    i % 3 == 0,
+                )
+            })
+            .collect()
+    }
+
     #[test]
     fn tile_candidates_give_the_same_hits_as_the_walk() {
-        let mut prims = Vec::new();
-        for i in 0..120 {
-            let f = i as f32;
-            prims.push(Primitive::new(
-                &RigidTransform::new(
-                    glam::Quat::from_rotation_z(f * 0.37) * glam::Quat::from_rotation_x(f * 0.05),
-                    Vec3::new((f * 1.7) % 9.0, (f * 2.3) % 7.0, (f * 0.31) % 2.0),
-                ),
-                Vec3::new(0.2 + (f % 3.0) * 0.1, 0.15, 0.3),
-                i % 3 == 0,
-            ));
-        }
+        let prims = tilted_boxes_and_cylinders(120);
         let bvh = Bvh::build(&prims);
         let mut cands = Candidates::default();
         for o in [Vec3A::new(4.0, 3.0, 1.0), Vec3A::new(0.5, 6.2, 0.31)] {
@@ -596,18 +603,7 @@ mod tests {
 
     #[test]
     fn the_origin_view_gives_the_same_hits_bit_for_bit() {
-        let mut prims = Vec::new();
-        for i in 0..80 {
-            let f = i as f32;
-            prims.push(Primitive::new(
-                &RigidTransform::new(
-                    glam::Quat::from_rotation_z(f * 0.37) * glam::Quat::from_rotation_x(f * 0.05),
-                    Vec3::new((f * 1.7) % 9.0, (f * 2.3) % 7.0, (f * 0.31) % 2.0),
-                ),
-                Vec3::new(0.2 + (f % 3.0) * 0.1, 0.15, 0.3),
-                i % 3 == 0,
-            ));
-        }
+        let prims = tilted_boxes_and_cylinders(80);
         let bvh = Bvh::build(&prims);
         for o in [Vec3A::new(4.0, 3.0, 1.0), Vec3A::new(0.5, 6.2, 0.31)] {
             let view = bvh.seen_from(o);
