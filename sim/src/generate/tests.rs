@@ -314,14 +314,6 @@ fn the_two_groups_share_classes_and_counts_but_not_arrangements() {
 }
 
 #[test]
-#[ignore]
-fn debug_office_7() {
-    let t = tax();
-    let r = generate(&BuildingSpec::new(BuildingKind::Office, 7), &t);
-    println!("{:?}", r.err());
-}
-
-#[test]
 fn a_room_too_small_fails_after_bounded_retries_with_a_clear_error() {
     let t = tax();
     let err = try_generate_room(
