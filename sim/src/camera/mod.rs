@@ -481,12 +481,7 @@ impl RayGrid {
     /// Map-frame direction through pixel centre (u, v).
     #[inline(always)]
     pub fn dir(&self, u: usize, v: usize) -> Vec3A {
-        self.map_from_optical
-            * Vec3A::new(
-                (u as f32 - self.cx) * self.fx_inv,
-                (v as f32 - self.cy) * self.fy_inv,
-                1.0,
-            )
+        self.dir_at(u as f32, v as f32)
     }
 }
 
