@@ -1,6 +1,7 @@
 //! Ray-casting throughput of the simulated RGB-D camera: full frames (RGB, depth with
 //! noise and dropout, masks) at 640x480 and 320x240 in a furnished room, plus ground
-//! truth and the cheap instance mask. Throughput is reported in rays (pixels) per second.
+//! truth and the cheap instance mask. `render_*` renders into reused buffers, as the
+//! simulator does; `render_new_buffers_*` allocates a fresh frame each time. Throughput is reported in rays (pixels) per second.
 //!
 //! `cargo bench -p garvey-sim --bench camera`
 
@@ -8,7 +9,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use garvey_core::ecs::CameraIntrinsics;
 use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
 use garvey_core::taxonomy::Taxonomy;
-use garvey_sim::camera::{RayScene, RenderSettings};
+use garvey_sim::camera::{RayScene, RenderSettings, RenderedFrame};
 use garvey_sim::ground_truth::frame_truth;
 use garvey_sim::testing::{furnished_room, part_count};
 use garvey_sim::world::SimWorld;
@@ -41,8 +42,10 @@ fn cpu_time_report(name: &str, scene: &RayScene, frames: &CameraFrames) {
     let (Some(cpu0), wall0) = (cpu_seconds(), std::time::Instant::now()) else {
         return;
     };
+    let mut frame = RenderedFrame::default();
     for i in 0..n {
-        black_box(scene.render(frames, &k, &RenderSettings::default(), i));
+        scene.render_into(frames, &k, &RenderSettings::default(), i, &mut frame);
+        black_box(&frame);
     }
     let cpu = cpu_seconds().unwrap_or(cpu0) - cpu0;
     let wall = wall0.elapsed().as_secs_f64();
@@ -54,7 +57,8 @@ fn cpu_time_report(name: &str, scene: &RayScene, frames: &CameraFrames) {
     let mask_cpu = cpu_seconds().unwrap_or(cpu1) - cpu1;
     let cpu2 = cpu_seconds().unwrap_or(cpu1);
     for i in 0..n {
-        black_box(scene.render(frames, &k, &RenderSettings::noiseless(), i));
+        scene.render_into(frames, &k, &RenderSettings::noiseless(), i, &mut frame);
+        black_box(&frame);
     }
     let clean_cpu = cpu_seconds().unwrap_or(cpu2) - cpu2;
     eprintln!(
@@ -97,7 +101,16 @@ fn bench(c: &mut Criterion) {
         for (w, h) in [(640u32, 480u32), (320, 240)] {
             let k = CameraIntrinsics::zed2_like(w, h);
             g.throughput(Throughput::Elements((w * h) as u64));
+            // As the simulator renders: frame after frame into the same buffers.
+            let mut frame = RenderedFrame::default();
             g.bench_function(format!("{name}/render_{w}x{h}"), |b| {
+                b.iter(|| {
+                    scene.render_into(&frames, &k, &RenderSettings::default(), 1, &mut frame);
+                    black_box(&frame);
+                })
+            });
+            // Fresh buffers every frame: the page faults of 5 MB per 640x480 frame.
+            g.bench_function(format!("{name}/render_new_buffers_{w}x{h}"), |b| {
                 b.iter(|| black_box(scene.render(&frames, &k, &RenderSettings::default(), 1)))
             });
             g.bench_function(format!("{name}/instance_mask_{w}x{h}"), |b| {

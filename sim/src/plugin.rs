@@ -10,7 +10,7 @@
 //! watchdog then stops the base), an `emergency_stop` latches [`EmergencyStop`] while
 //! active and releases it afterwards.
 
-use crate::camera::{RayScene, RenderSettings};
+use crate::camera::{RayScene, RenderSettings, RenderedFrame};
 use crate::generate::{BuildingSpec, TargetScene, generate};
 use crate::ground_truth::{FrameTruth, TruthSettings, frame_truth_with};
 use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
@@ -130,6 +130,8 @@ pub struct SimState {
     pub config: SimPluginConfig,
     /// Whether the simulator latched the e-stop (so it releases only its own).
     pub estop_latched: bool,
+    /// The newest rendered frame; each frame is rendered into the same buffers.
+    pub frame: RenderedFrame,
 }
 
 /// The robot entity the simulator drives.
@@ -264,6 +266,7 @@ impl Plugin for SimPlugin {
             seed: mission.as_ref().map_or(0, |m| m.seed),
             config,
             estop_latched: false,
+            frame: RenderedFrame::default(),
         };
         app.insert_resource(SimTruth {
             world,
@@ -329,18 +332,22 @@ impl SimPlugin {
         let frames = CameraFrames::new(pose.0, &robot.mount, pan_tilt.pan_rad, pan_tilt.tilt_rad);
         let k = state.intrinsics;
         let seed = state.seed ^ state.frames_delivered.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let frame = state.scene.render(&frames, &k, &state.config.render, seed);
+        let state = &mut *state;
+        state
+            .scene
+            .render_into(&frames, &k, &state.config.render, seed, &mut state.frame);
         if state.config.ground_truth {
             truth.latest = Some(frame_truth_with(
                 &truth.world,
-                &frame,
+                &state.frame,
                 &frames,
                 &k,
                 &state.config.truth,
             ));
             truth.latest_stamp_s = Some(now);
         }
-        latest.0 = Some(frame.to_rgbd(now, &k, &frames));
+        let previous = latest.0.take();
+        latest.0 = Some(state.frame.to_rgbd_reusing(now, &k, &frames, previous));
         captured.write(FrameCaptured { stamp_s: now });
         heartbeat.camera_s = Some(now);
         state.frames_delivered += 1;

@@ -101,7 +101,7 @@ impl RenderSettings {
 }
 
 /// One rendered RGB-D frame with its masks; all images row-major, `width * height` pixels.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct RenderedFrame {
     /// Image width, pixels.
     pub width: u32,
@@ -131,6 +131,30 @@ impl RenderedFrame {
             frames: *frames,
             rgb: self.rgb.clone(),
             depth_m: self.depth_m.clone(),
+        }
+    }
+
+    /// [`RenderedFrame::to_rgbd`] into the buffers of a frame that is no longer needed,
+    /// such as the one it replaces: copying into pages already mapped is cheaper than
+    /// faulting in fresh ones.
+    pub fn to_rgbd_reusing(
+        &self,
+        stamp_s: f64,
+        intrinsics: &CameraIntrinsics,
+        frames: &CameraFrames,
+        old: Option<RgbdFrame>,
+    ) -> RgbdFrame {
+        let (mut rgb, mut depth_m) = old.map(|f| (f.rgb, f.depth_m)).unwrap_or_default();
+        rgb.clear();
+        rgb.extend_from_slice(&self.rgb);
+        depth_m.clear();
+        depth_m.extend_from_slice(&self.depth_m);
+        RgbdFrame {
+            stamp_s,
+            intrinsics: *intrinsics,
+            frames: *frames,
+            rgb,
+            depth_m,
         }
     }
 }
@@ -164,6 +188,12 @@ const FLOOR: u32 = u32::MAX - 1;
 /// Side of the square pixel tiles that share one gathered candidate list.
 const TILE: usize = 16;
 const CEILING: u32 = u32::MAX - 2;
+
+thread_local! {
+    /// The noiseless depth a frame's sensor depth is made from, kept between frames
+    /// rendered on the same thread (see [`RayScene::render_into`]).
+    static CLEAN_DEPTH: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
 
 /// The acceleration structure of a world for ray casting. Build once per world; render
 /// any number of frames from it (it is `Sync`).
@@ -357,12 +387,32 @@ impl RayScene {
         settings: &RenderSettings,
         seed: u64,
     ) -> RenderedFrame {
+        let mut out = RenderedFrame::default();
+        self.render_into(frames, intrinsics, settings, seed, &mut out);
+        out
+    }
+
+    /// [`RayScene::render`] into `out`'s buffers, resized as needed: the same pixels. A
+    /// simulator renders frame after frame into one `RenderedFrame`, because fresh
+    /// buffers (5 MB at 640x480) are fresh pages, and faulting them in cost about a
+    /// fifth of a frame here.
+    pub fn render_into(
+        &self,
+        frames: &CameraFrames,
+        intrinsics: &CameraIntrinsics,
+        settings: &RenderSettings,
+        seed: u64,
+        out: &mut RenderedFrame,
+    ) {
         let (w, h) = (intrinsics.width as usize, intrinsics.height as usize);
         let n = w * h;
-        let mut rgb = vec![0u8; n * 3];
-        let mut clean = vec![f32::NAN; n];
-        let mut instance = vec![0u32; n];
-        let mut class = vec![0u16; n];
+        out.width = w as u32;
+        out.height = h as u32;
+        // Every pixel is written below; resizing only fills when the frame grows.
+        out.rgb.resize(n * 3, 0);
+        out.depth_m.resize(n, f32::NAN);
+        out.instance.resize(n, 0);
+        out.class.resize(n, 0);
         let rays = RayGrid::new(frames, intrinsics);
         let light = Vec3A::from_array(settings.light_dir).normalize_or(Vec3A::Z);
         let frame_rng = PixelRng::new(seed, u64::MAX);
@@ -370,53 +420,53 @@ impl RayScene {
         let noise = settings.image_noise_std;
         let view = self.bvh.seen_from(rays.origin);
         let band = TILE * w;
-        rgb.par_chunks_mut(band * 3)
-            .zip(clean.par_chunks_mut(band))
-            .zip(instance.par_chunks_mut(band))
-            .zip(class.par_chunks_mut(band))
-            .enumerate()
-            .for_each(|(b, (((rgb_band, depth_band), inst_band), class_band))| {
-                let rows = depth_band.len() / w;
-                self.for_each_hit(&view, &rays, w, b * TILE, rows, |u, v, d, hit| {
-                    let Some((t, s)) = hit else {
-                        return;
-                    };
-                    let i = (v - b * TILE) * w + u;
-                    let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
-                    depth_band[i] = t;
-                    inst_band[i] = inst;
-                    class_band[i] = cls;
-                    let view = d.normalize();
-                    let shade = settings.ambient
-                        + settings.diffuse * normal.dot(light).max(0.0)
-                        + settings.headlight * (-normal.dot(view)).max(0.0);
-                    let lin = colour * (shade * gain);
-                    let normals = if noise > 0.0 {
-                        normal3(pixel_bits(seed, (v * w + u) as u64))
-                    } else {
-                        [0.0; 3]
-                    };
-                    let noisy = self.srgb.encode3(lin) + noise * Vec3A::from_array(normals);
-                    // Round half up; `f32::round` is a libm call on the x86-64 baseline.
-                    rgb_band[i * 3..i * 3 + 3].copy_from_slice(&round_bytes(
-                        noisy.clamp(Vec3A::ZERO, Vec3A::splat(255.0)),
-                    ));
+        CLEAN_DEPTH.with_borrow_mut(|clean| {
+            clean.resize(n, f32::NAN);
+            let clean = &mut clean[..n];
+            out.rgb
+                .par_chunks_mut(band * 3)
+                .zip(clean.par_chunks_mut(band))
+                .zip(out.instance.par_chunks_mut(band))
+                .zip(out.class.par_chunks_mut(band))
+                .enumerate()
+                .for_each(|(b, (((rgb_band, depth_band), inst_band), class_band))| {
+                    let rows = depth_band.len() / w;
+                    self.for_each_hit(&view, &rays, w, b * TILE, rows, |u, v, d, hit| {
+                        let i = (v - b * TILE) * w + u;
+                        let Some((t, s)) = hit else {
+                            depth_band[i] = f32::NAN;
+                            inst_band[i] = 0;
+                            class_band[i] = 0;
+                            rgb_band[i * 3..i * 3 + 3].fill(0);
+                            return;
+                        };
+                        let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
+                        depth_band[i] = t;
+                        inst_band[i] = inst;
+                        class_band[i] = cls;
+                        let view = d.normalize();
+                        let shade = settings.ambient
+                            + settings.diffuse * normal.dot(light).max(0.0)
+                            + settings.headlight * (-normal.dot(view)).max(0.0);
+                        let lin = colour * (shade * gain);
+                        let normals = if noise > 0.0 {
+                            normal3(pixel_bits(seed, (v * w + u) as u64))
+                        } else {
+                            [0.0; 3]
+                        };
+                        let noisy = self.srgb.encode3(lin) + noise * Vec3A::from_array(normals);
+                        // Round half up; `f32::round` is a libm call on the x86-64 baseline.
+                        rgb_band[i * 3..i * 3 + 3].copy_from_slice(&round_bytes(
+                            noisy.clamp(Vec3A::ZERO, Vec3A::splat(255.0)),
+                        ));
+                    });
                 });
-            });
-        let mut depth_m = vec![f32::NAN; n];
-        depth_m.par_chunks_mut(w).enumerate().for_each(|(v, row)| {
-            for (u, out) in row.iter_mut().enumerate() {
-                *out = sensor_depth(&clean, w, h, u, v, settings, seed);
-            }
+            let clean = &*clean;
+            out.depth_m
+                .par_chunks_mut(w)
+                .enumerate()
+                .for_each(|(v, row)| sensor_depth_row(clean, w, h, v, settings, seed, row));
         });
-        RenderedFrame {
-            width: w as u32,
-            height: h as u32,
-            rgb,
-            depth_m,
-            instance,
-            class,
-        }
     }
 
     /// Only the instance mask (`SimObjectId.0 + 1`, 0 = none): no shading, no noise.
@@ -485,44 +535,53 @@ impl RayGrid {
     }
 }
 
-/// The sensor's reading at (u, v) from the clean depth image.
-#[inline]
-fn sensor_depth(
+/// The sensor's readings of image row `v` from the clean depth image, into `out`.
+///
+/// Row slices and `|` instead of `||`: the per-pixel version, with its bounds checks and
+/// early returns, was a fifth of a frame.
+fn sensor_depth_row(
     clean: &[f32],
     w: usize,
     h: usize,
-    u: usize,
     v: usize,
     s: &RenderSettings,
     seed: u64,
-) -> f32 {
-    let i = v * w + u;
-    let z = clean[i];
-    if !(z >= s.min_range_m && z <= s.max_range_m) {
-        return f32::NAN;
-    }
-    // One draw per pixel: 24 bits decide dropout, 16 the edge dropout, 21 the noise.
-    let r = pixel_bits(seed ^ 0xDE97_0000, i as u64);
-    let uniform24 = (r >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
-    let uniform16 = ((r >> 24) & 0xFFFF) as f32 * (1.0 / 65536.0);
-    if s.random_dropout > 0.0 && uniform24 < s.random_dropout {
-        return f32::NAN;
-    }
-    if s.edge_dropout > 0.0 {
-        let jump = |j: usize| {
-            let zn = clean[j];
-            !(zn.is_finite() && (zn - z).abs() <= s.edge_jump * z)
+    out: &mut [f32],
+) {
+    let row = &clean[v * w..(v + 1) * w];
+    // A missing neighbour is the pixel itself, which never makes a jump.
+    let up = if v > 0 {
+        &clean[(v - 1) * w..v * w]
+    } else {
+        row
+    };
+    let down = if v + 1 < h {
+        &clean[(v + 1) * w..(v + 2) * w]
+    } else {
+        row
+    };
+    let (up, down, out) = (&up[..w], &down[..w], &mut out[..w]);
+    for u in 0..w {
+        let z = row[u];
+        // One draw per pixel: 24 bits decide dropout, 16 the edge dropout, 21 the noise.
+        let r = pixel_bits(seed ^ 0xDE97_0000, (v * w + u) as u64);
+        let uniform24 = (r >> 40) as f32 * (1.0 / (1u64 << 24) as f32);
+        let uniform16 = ((r >> 24) & 0xFFFF) as f32 * (1.0 / 65536.0);
+        // A NaN neighbour (nothing seen) counts as a jump.
+        let limit = s.edge_jump * z;
+        let jump = |zn: f32| {
+            let step = (zn - z).abs();
+            step.is_nan() | (step > limit)
         };
-        let edge = (u > 0 && jump(i - 1))
-            || (u + 1 < w && jump(i + 1))
-            || (v > 0 && jump(i - w))
-            || (v + 1 < h && jump(i + w));
-        if edge && uniform16 < s.edge_dropout {
-            return f32::NAN;
-        }
+        let edge = jump(row[u.saturating_sub(1)])
+            | jump(row[(u + 1).min(w - 1)])
+            | jump(up[u])
+            | jump(down[u]);
+        let valid = (z >= s.min_range_m) & (z <= s.max_range_m);
+        let dropped = (uniform24 < s.random_dropout) | (edge & (uniform16 < s.edge_dropout));
+        let noisy = (z + s.depth_noise_m_per_m2 * z * z * normal3(r)[0]).max(s.min_range_m);
+        out[u] = if valid & !dropped { noisy } else { f32::NAN };
     }
-    let noisy = z + s.depth_noise_m_per_m2 * z * z * normal3(r)[0];
-    noisy.max(s.min_range_m)
 }
 
 #[cfg(test)]

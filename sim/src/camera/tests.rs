@@ -157,3 +157,35 @@ fn preview_png_has_three_panels() {
     let (a, b) = (img.get_pixel(100, 150), img.get_pixel(420, 150));
     assert_ne!(a, b);
 }
+
+#[test]
+fn rendering_into_used_buffers_gives_the_fresh_frame() {
+    let w = furnished_room();
+    let scene = RayScene::new(&w);
+    let s = RenderSettings::default();
+    let near = CameraFrames::new(w.start, &CameraMount::default(), 0.3, -0.2);
+    let away = CameraFrames::new(w.start, &CameraMount::default(), 2.5, 0.4);
+    let small = CameraIntrinsics::zed2_like(96, 72);
+    let large = CameraIntrinsics::zed2_like(160, 120);
+    // NaN != NaN: depth is compared bit for bit.
+    let bits = |d: &[f32]| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+    let same = |a: &RenderedFrame, b: &RenderedFrame| {
+        assert_eq!((a.width, a.height), (b.width, b.height));
+        assert_eq!(a.rgb, b.rgb);
+        assert_eq!(a.instance, b.instance);
+        assert_eq!(a.class, b.class);
+        assert_eq!(bits(&a.depth_m), bits(&b.depth_m));
+    };
+    // Buffers holding another view, first larger and then smaller than the frame.
+    let mut reused = scene.render(&away, &large, &s, 3);
+    scene.render_into(&near, &small, &s, 11, &mut reused);
+    same(&reused, &scene.render(&near, &small, &s, 11));
+    scene.render_into(&away, &large, &s, 4, &mut reused);
+    let fresh = scene.render(&away, &large, &s, 4);
+    same(&reused, &fresh);
+    let rgbd = fresh.to_rgbd(1.0, &large, &away);
+    let recycled =
+        fresh.to_rgbd_reusing(1.0, &large, &away, Some(reused.to_rgbd(0.0, &small, &near)));
+    assert_eq!(rgbd.rgb, recycled.rgb);
+    assert_eq!(bits(&rgbd.depth_m), bits(&recycled.depth_m));
+}
