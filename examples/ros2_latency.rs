@@ -7,8 +7,13 @@
 //! dropped, and the latency from an image's header stamp to the end of the tick that
 //! consumed it (after Perceive and Understand), p50 / p95 / max, plus the tick time.
 //!
-//! `cargo run --release --example ros2_latency -- [seconds] [width] [height] [rate_hz] [perception]`
-//! (defaults: 20 640 480 15 onnx; the mission is `scenarios/robot.toml`).
+//! The peer's images are frames garvey's simulator rendered in five furnished rooms
+//! (`rendered`, the default), so the detector meets as many proposals as it would in a
+//! real room, or one flat colour at 2 m (`uniform`, nearly no proposals). The peer's
+//! odometry does not match the rendered views: this measures time, not maps.
+//!
+//! `cargo run --release --example ros2_latency -- [seconds] [width] [height] [rate_hz] [perception] [images]`
+//! (defaults: 20 640 480 15 onnx rendered; the mission is `scenarios/robot.toml`).
 
 #[path = "../src/registry.rs"]
 mod registry;
@@ -27,6 +32,12 @@ fn main() -> anyhow::Result<()> {
     let arg = |i: usize, d: f64| args.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
     let (seconds, width, height, rate) = (arg(0, 20.0), arg(1, 640.0), arg(2, 480.0), arg(3, 15.0));
     let perception = args.get(4).cloned().unwrap_or_else(|| "onnx".into());
+    let images = args.get(5).cloned().unwrap_or_else(|| "rendered".into());
+    let frames_dir = match images.as_str() {
+        "rendered" => Some(render_peer_frames(width as u32, height as u32)?),
+        "uniform" => None,
+        other => anyhow::bail!("images must be `rendered` or `uniform`, not `{other}`"),
+    };
     let domain = 150 + (std::process::id() % 50) as u16;
     // The robot's own file, moved to a private domain on loopback and to the peer's size.
     let text = std::fs::read_to_string("scenarios/robot.toml")?
@@ -36,7 +47,10 @@ fn main() -> anyhow::Result<()> {
         .replace("height = 480\n", &format!("height = {}\n", height as u32))
         .replace("rate_hz = 15\n", &format!("rate_hz = {rate}\n"));
     let mut mission = Mission::from_toml_str(&text, "scenarios/robot.toml (loopback)")?;
-    mission.set_plugin("perception", &perception);
+    // `onnx` keeps the file's perception settings (its proposal cap).
+    if perception != "onnx" {
+        mission.set_plugin("perception", &perception);
+    }
     let taxonomy = Taxonomy::embedded();
     let registry = registry::plugins();
     mission.validate(&taxonomy, &registry)?;
@@ -44,8 +58,15 @@ fn main() -> anyhow::Result<()> {
 
     let py = garvey_record::interop::python_or_skip("the ROS 2 latency benchmark")
         .ok_or_else(|| anyhow::anyhow!("the benchmark needs the interop Python"))?;
-    let mut child = Command::new(py)
-        .arg("plugins/ros2/tests/cyclone_peer.py")
+    let mut peer = Command::new(py);
+    if let Some(dir) = &frames_dir {
+        peer.arg("plugins/ros2/tests/cyclone_peer.py")
+            .arg("--frames")
+            .arg(dir);
+    } else {
+        peer.arg("plugins/ros2/tests/cyclone_peer.py");
+    }
+    let mut child = peer
         .args(["--domain", &domain.to_string()])
         .args(["--publish-s", &seconds.to_string(), "--silent-s", "1.0"])
         .args(["--width", &(width as u32).to_string()])
@@ -77,6 +98,14 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let out = child.wait_with_output()?;
+    if let Some(dir) = &frames_dir {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    let stats = app
+        .world
+        .get_resource::<garvey_perception::plugin::PerceptionStats>()
+        .cloned()
+        .unwrap_or_default();
     let peer: serde_json::Value =
         serde_json::from_slice(&out.stdout).unwrap_or(serde_json::json!({ "sent_frames": -1 }));
     let counters = app
@@ -98,7 +127,9 @@ fn main() -> anyhow::Result<()> {
     println!(
         "{}",
         serde_json::json!({
-            "image": format!("{}x{} bgra8 + 32FC1 at {rate} Hz for {seconds} s", width as u32, height as u32),
+            "image": format!("{}x{} bgra8 + 32FC1 at {rate} Hz for {seconds} s, {images}", width as u32, height as u32),
+            "perception_frames": stats.frames,
+            "detections_per_frame": stats.detections as f64 / stats.frames.max(1) as f64,
             "sent": peer["sent_frames"],
             "paired_by_bridge": counters.frames,
             "taken_by_app": latencies_ms.len(),
@@ -111,4 +142,42 @@ fn main() -> anyhow::Result<()> {
         })
     );
     Ok(())
+}
+
+/// Renders the peer's frames (bgra8 and little-endian 32FC1, `rgb_N.bgra`, `depth_N.f32`)
+/// in five furnished rooms, three pan angles each, into a fresh temporary folder.
+fn render_peer_frames(width: u32, height: u32) -> anyhow::Result<std::path::PathBuf> {
+    use garvey_core::ecs::CameraIntrinsics;
+    use garvey_core::frames::{CameraFrames, CameraMount};
+    use garvey_sim::camera::{RayScene, RenderSettings};
+    let taxonomy = Taxonomy::embedded();
+    let dir = std::env::temp_dir().join(format!("garvey_ros2_latency_{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let k = CameraIntrinsics::zed2_like(width, height);
+    let mut n = 0;
+    for (scene, seed) in [
+        ("living_room", 7),
+        ("kitchen", 3),
+        ("office", 5),
+        ("bedroom", 2),
+        ("conference_room", 4),
+    ] {
+        let id = taxonomy.scene_id(scene)?;
+        let world = garvey_sim::generate::generate_room(id, seed, &taxonomy);
+        let rays = RayScene::new(&world);
+        for pan in [-0.6f32, 0.0, 0.6] {
+            let frames = CameraFrames::new(world.start, &CameraMount::default(), pan, -0.2);
+            let f = rays.render(&frames, &k, &RenderSettings::default(), n);
+            let bgra: Vec<u8> = f
+                .rgb
+                .chunks_exact(3)
+                .flat_map(|p| [p[2], p[1], p[0], 255])
+                .collect();
+            let depth: Vec<u8> = f.depth_m.iter().flat_map(|d| d.to_le_bytes()).collect();
+            std::fs::write(dir.join(format!("rgb_{n}.bgra")), bgra)?;
+            std::fs::write(dir.join(format!("depth_{n}.f32")), depth)?;
+            n += 1;
+        }
+    }
+    Ok(dir)
 }

@@ -150,11 +150,19 @@ fn join_dims(dims: &[Dim]) -> String {
 pub struct SessionOptions {
     /// Threads inside one operator. Small recurrent models run fastest on one.
     pub intra_threads: usize,
+    /// Whether the operator threads busy-wait for work between runs (ONNX Runtime's
+    /// default). Off: every session has its own threads, so one session's spinning
+    /// threads took the cores the next one needed. On 2 cores, turning it off made a
+    /// perception frame 1.7x faster (45 to 27 ms, `garvey perception eval`).
+    pub spin: bool,
 }
 
 impl Default for SessionOptions {
     fn default() -> Self {
-        Self { intra_threads: 1 }
+        Self {
+            intra_threads: 1,
+            spin: false,
+        }
     }
 }
 
@@ -212,6 +220,8 @@ impl ModelSession {
         let session = Session::builder(env)
             .map_err(|e| model_error(&e))?
             .with_intra_threads(options.intra_threads)
+            .map_err(|e| model_error(&e))?
+            .with_intra_op_spinning(options.spin)
             .map_err(|e| model_error(&e))?
             .commit_from_file(model)
             .map_err(|e| model_error(&e))?;

@@ -149,6 +149,7 @@ impl OnnxPipeline {
     pub fn load(config: &OnnxPipelineConfig, taxonomy: &Taxonomy) -> Result<Self, PerceptionError> {
         let options = SessionOptions {
             intra_threads: config.intra_threads.max(1),
+            ..SessionOptions::default()
         };
         let det_path = resolve_model_path(&config.detector_model);
         let det = ModelSession::load_with(&det_path, &ModelSidecar::path_for(&det_path), options)

@@ -160,6 +160,9 @@ def main():
     ap.add_argument("--old-names", action="store_true", help="pre-5.1 ZED topic names")
     ap.add_argument("--match-timeout-s", type=float, default=10.0)
     ap.add_argument("--bad-every", type=int, default=0, help="every n-th RGB gets a wrong encoding")
+    ap.add_argument("--frames", default=None,
+                    help="folder of rgb_N.bgra and depth_N.f32 frames (width x height) to send in turn, "
+                         "instead of one flat colour at 2 m")
     args = ap.parse_args()
 
     dp = DomainParticipant(args.domain)
@@ -180,10 +183,22 @@ def main():
     w, h = args.width, args.height
     fx = w * 0.5 / 1.428  # about 110 degrees horizontal field of view
     k = [fx, 0.0, (w - 1) / 2, 0.0, fx, (h - 1) / 2, 0.0, 0.0, 1.0]
-    bgra = bytes([40, 80, 160, 255]) * (w * h)
     import struct
 
-    depth = struct.pack("<f", 2.0) * (w * h)
+    frames = [(bytes([40, 80, 160, 255]) * (w * h), struct.pack("<f", 2.0) * (w * h))]
+    if args.frames:
+        import pathlib
+
+        folder = pathlib.Path(args.frames)
+        frames = []
+        while (folder / f"rgb_{len(frames)}.bgra").exists():
+            i = len(frames)
+            rgb, depth = (folder / f"rgb_{i}.bgra").read_bytes(), (folder / f"depth_{i}.f32").read_bytes()
+            if len(rgb) != w * h * 4 or len(depth) != w * h * 4:
+                sys.exit(f"{folder}: frame {i} is not {w}x{h} bgra8 and 32FC1")
+            frames.append((rgb, depth))
+        if not frames:
+            sys.exit(f"{folder}: no rgb_0.bgra")
     received = []
     sent = 0
 
@@ -218,6 +233,7 @@ def main():
         w_info.write(CameraInfo(hdr, h, w, "plumb_bob", [0.0] * 5, k, [1, 0, 0, 0, 1, 0, 0, 0, 1],
                                 k[:3] + [0.0] + k[3:6] + [0.0] + k[6:] + [0.0], 0, 0,
                                 RegionOfInterest(0, 0, 0, 0, False)))
+        bgra, depth = frames[sent % len(frames)]
         w_rgb.write(Image(hdr, h, w, enc, 0, w * 4, bgra))
         w_depth.write(Image(hdr, h, w, "32FC1", 0, w * 4, depth))
         odom_hdr = Header(stamp=stamp, frame_id="odom")
