@@ -21,7 +21,7 @@ use crate::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
 use crate::nav_grid::{NavError, NavGrid};
 use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig, PlannerKind};
 use crate::priors::{PriorsOverride, ScenePriors};
-use crate::route::{RouteConfig, RouteGoal, RoutePlanner};
+use crate::route::{Leg, Route, RouteConfig, RouteGoal, RoutePlanner};
 use bevy_ecs::prelude::*;
 use garvey_core::CoreError;
 use garvey_core::ecs::{
@@ -209,6 +209,9 @@ pub struct SearchRuntime {
     progress_anchor: Option<Pose2>,
     /// Actions given up because the chair found no safe way on, and how often.
     pub stall_failures: BTreeMap<ActionKind, u32>,
+    /// Poses the chair has driven through, oldest first, about `TRAIL_STEP_M` apart:
+    /// the way back out of a gap no new route leaves (see `retrace_then_plan`).
+    pub trail: std::collections::VecDeque<Pose2>,
     rng: ChaCha8Rng,
 }
 
@@ -374,6 +377,7 @@ pub fn init_runtime(
         stalled_since_s: None,
         progress_anchor: None,
         stall_failures: BTreeMap::new(),
+        trail: std::collections::VecDeque::new(),
         rng: ChaCha8Rng::seed_from_u64(config.seed ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
         config,
     })
@@ -603,6 +607,16 @@ fn plan_and_drive(
     if dwelling || moved || rt.stalled_since_s.is_none() {
         rt.progress_anchor = Some(pose);
         rt.stalled_since_s = Some(now);
+    }
+    if rt
+        .trail
+        .back()
+        .is_none_or(|q| Vec2::new(q.x, q.y).distance(Vec2::new(pose.x, pose.y)) >= TRAIL_STEP_M)
+    {
+        if rt.trail.len() == TRAIL_LEN {
+            rt.trail.pop_front();
+        }
+        rt.trail.push_back(pose);
     }
     if rt.snapshot.rooms.is_empty() {
         // The belief is computed in `Understand` from the tick after start-up.
@@ -1066,7 +1080,104 @@ fn plan_route_within(
         }
     }
     rt.routes.config.margin_m = full;
+    if let Some(f) = retrace_then_plan(rt, pose, goal, &tries, [full, tight]) {
+        return Ok(f);
+    }
     Err(last.expect("tried at least once"))
+}
+
+/// Trail points are kept this far apart, metres, and this many (the last 12 m).
+const TRAIL_STEP_M: f32 = 0.2;
+const TRAIL_LEN: usize = 60;
+/// How far back along its trail the chair may back out, metres.
+const RETRACE_MAX_M: f32 = 2.5;
+
+/// The chair is trapped when no route leaves where it stands: it followed a route (or
+/// was pushed by the guard) into a gap narrower than the planner's margins. The poses it
+/// drove through were clear, so back out along them, in reverse, to the first one from
+/// which a route reaches `goal`, and go on from there.
+fn retrace_then_plan(
+    rt: &mut SearchRuntime,
+    pose: Pose2,
+    goal: Vec2,
+    tries: &[(f32, Option<f32>)],
+    margins: [f32; 2],
+) -> Option<RouteFollower> {
+    let here = Vec2::new(pose.x, pose.y);
+    // Trapped only if even the trail point a metre back cannot be reached by a route;
+    // otherwise the goal is out of reach from there too, and backing out would not help.
+    let mut back_m = 0.0;
+    let mut from = here;
+    let mut points = Vec::new();
+    for q in rt.trail.iter().rev() {
+        let qp = Vec2::new(q.x, q.y);
+        let step = from.distance(qp);
+        if step < 0.5 * TRAIL_STEP_M {
+            continue;
+        }
+        back_m += step;
+        if back_m > RETRACE_MAX_M {
+            break;
+        }
+        // Backing along the leg leaves the chair facing from `qp` towards `from`.
+        let yaw = (from - qp).to_angle();
+        points.push((Pose2::new(qp.x, qp.y, yaw), back_m));
+        from = qp;
+    }
+    let probe = points.iter().find(|(_, d)| *d >= 1.0)?.0;
+    let tight = margins[1];
+    rt.routes.config.margin_m = tight;
+    let probe_goal = RouteGoal {
+        position: Vec2::new(probe.x, probe.y),
+        tolerance_m: 0.3,
+        yaw: None,
+    };
+    let trapped = rt.routes.plan(&rt.nav, pose, probe_goal).is_err();
+    let mut found = None;
+    if trapped {
+        'points: for (i, &(start, back)) in points.iter().enumerate() {
+            if back < 0.4 {
+                continue;
+            }
+            for margin in margins {
+                rt.routes.config.margin_m = margin;
+                for &(tolerance_m, yaw) in tries {
+                    let g = RouteGoal {
+                        position: goal,
+                        tolerance_m,
+                        yaw,
+                    };
+                    if let Ok(r) = rt.routes.plan(&rt.nav, start, g) {
+                        found = Some((i, back, r));
+                        break 'points;
+                    }
+                }
+            }
+        }
+    }
+    rt.routes.config.margin_m = margins[0];
+    let (last, back, onward) = found?;
+    let mut legs: Vec<Leg> = points[..=last]
+        .iter()
+        .map(|(q, _)| Leg::Drive {
+            to: Vec2::new(q.x, q.y),
+            reverse: true,
+        })
+        .collect();
+    legs.extend(onward.legs);
+    let route = Route {
+        start: pose,
+        legs,
+        cost_s: back / rt.config.route.reverse_mps + onward.cost_s,
+    };
+    rt.decisions.push((
+        rt.last_replan_s,
+        format!(
+            "trapped at ({:.2}, {:.2}): backing out {back:.1} m along the way in",
+            pose.x, pose.y
+        ),
+    ));
+    Some(RouteFollower::new(rt.config.follower, route))
 }
 
 fn describe(c: &Candidate) -> String {
