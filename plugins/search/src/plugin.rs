@@ -1255,7 +1255,12 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     options.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Only poses the chair's rectangle fits at in some heading (a disc fits in more).
     let [len, wid] = rt.config.guard.footprint_m;
-    let margin = rt.config.route.margin_m;
+    // The tight margin: routes may end there with it too (see `plan_route_within`).
+    let margin = rt
+        .config
+        .route
+        .margin_m
+        .min(rt.config.guard.margin_m + TIGHT_ROUTE_EXTRA_M);
     let fits = |q: Vec2| {
         (0..16).any(|k| {
             let yaw = k as f32 * std::f32::consts::TAU / 16.0;
