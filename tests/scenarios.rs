@@ -37,7 +37,7 @@ fn office_phone_passes() {
 }
 
 #[test]
-#[ignore = "issue 7: seed 3's classroom has its desk column 1.1 m in from the doorway, so the 1.1 x 0.7 m chair cannot turn there: it looks around from the doorway, sees the glasses and recognises the classroom, but no pose within reach of the glasses can be driven to (the generator keeps a 0.64 m passage, not a turning circle)"]
+#[ignore = "issue 7: seed 3 recognises the conference room and the classroom (p 0.94, 0.97) and sees the glasses, but no route reaches a pose within reach of them (not found after 224 s: no path to the last approach pose; the generator keeps a 0.84 m passage, not a turning circle)"]
 fn layout_ambiguous_passes() {
     assert_passes("layout_ambiguous");
 }

@@ -190,6 +190,8 @@ pub struct SearchRuntime {
     pub approach: Option<RouteFollower>,
     /// Approaches planned so far.
     pub approach_attempts: u32,
+    /// Approach poses the chair stalled on the way to (no safe way on): not tried again.
+    pub approach_blocked: Vec<Vec2>,
     /// Search passes begun after the first (see `MAX_PASSES`).
     pub passes: u32,
     /// Routes the footprint can drive.
@@ -369,6 +371,7 @@ pub fn init_runtime(
         current: None,
         approach: None,
         approach_attempts: 0,
+        approach_blocked: Vec::new(),
         passes: 0,
         found: None,
         last_frame_s: None,
@@ -692,8 +695,12 @@ fn plan_and_drive(
             }
             _ if stalled_long => {
                 // No safe way on to the planned pose (or to turn there): accept where the
-                // chair is when the target is within reach, else plan another approach.
+                // chair is when the target is within reach, else plan an approach to
+                // another pose (the same one stalled the same way, for the whole budget).
                 rt.stalled_since_s = None;
+                if let Some(end) = f.path().last() {
+                    rt.approach_blocked.push(*end);
+                }
                 rt.approach = None;
                 p.distance(t) <= rt.config.reach_m
             }
@@ -1272,7 +1279,11 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
             ) >= margin
         })
     };
-    let options: Vec<(f32, Vec2)> = options.into_iter().filter(|(_, q)| fits(*q)).collect();
+    let blocked = |q: Vec2| rt.approach_blocked.iter().any(|b| b.distance(q) < 0.3);
+    let options: Vec<(f32, Vec2)> = options
+        .into_iter()
+        .filter(|(_, q)| fits(*q) && !blocked(*q))
+        .collect();
     let mut last = None;
     for &(_, q) in options.iter().take(6) {
         // Tight tolerance: the poses are at most `reach_m` from the target already.
@@ -1283,6 +1294,14 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     }
     Err(match last {
         Some(e) => format!("target unreachable: {e}"),
+        None if !rt.approach_blocked.is_empty() => format!(
+            "target unreachable: seen at ({:.2}, {:.2}), but the chair stalled on the way to \
+             each of the {} poses within {} m of it it could plan to",
+            t.x,
+            t.y,
+            rt.approach_blocked.len(),
+            rt.config.reach_m
+        ),
         None => format!(
             "target unreachable: seen at ({:.2}, {:.2}) but no drivable pose lies within {} m of it",
             t.x, t.y, rt.config.reach_m

@@ -193,8 +193,10 @@ pub struct RoomCtx {
 
 /// Depth of a doorway's approach zone kept clear inside the room, metres.
 pub const DOOR_APPROACH_M: f32 = 0.9;
-/// Half the width a wheelchair needs to pass, metres (the chair is about 0.7 m wide).
-pub const PASSAGE_HALF_WIDTH_M: f32 = 0.32;
+/// Half the width a wheelchair needs to pass, metres: half the chair's 0.7 m width plus
+/// the route planner's tight margin (0.075 m). At 0.32 (a 0.64 m passage, narrower than
+/// the chair) rooms were laid out that no route could enter (apartment seed 55).
+pub const PASSAGE_HALF_WIDTH_M: f32 = 0.42;
 
 impl RoomCtx {
     /// A context for the room `[min, max]` with these doorways.

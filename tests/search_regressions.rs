@@ -1,0 +1,42 @@
+//! Apartments of the `apartments_keys` suite the planner once lost, run as `garvey batch`
+//! runs them (oracle perception, SOOR scene models, the simulator).
+
+use std::process::Command;
+
+fn batch(seeds: &[u64]) -> serde_json::Value {
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("suite.toml");
+    let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+    std::fs::write(
+        &suite,
+        format!(
+            "[suite]\nbuilding = \"apartment\"\ntarget = \"keys\"\nbudget_s = 600\nseeds = [{}]\nperception = \"oracle\"\n",
+            list.join(", ")
+        ),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args(["batch", "--jobs", "2", "--json", "--suite"])
+        .arg(&suite)
+        .output()
+        .expect("run garvey batch");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("batch JSON")
+}
+
+/// Seed 94: the first approach pose beside the kitchen counter stalled the chair (no safe
+/// way on) and the same pose was planned again every 8 s until the budget ran out. A pose
+/// the chair stalled on is no longer tried. Seed 55: its bedroom door was only reachable
+/// through a 0.64 m passage, narrower than the chair, before the generator kept 0.84 m.
+#[test]
+fn stalled_approaches_and_narrow_passages_no_longer_lose_the_keys() {
+    let summary = batch(&[55, 94]);
+    for r in summary["results"].as_array().unwrap() {
+        assert_eq!(r["success"], true, "seed {}: {}", r["seed"], r["outcome"]);
+        assert_eq!(r["collisions"], 0, "seed {}", r["seed"]);
+    }
+}
