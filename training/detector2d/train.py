@@ -8,7 +8,11 @@ No pretrained weights: everything is learnt from `garvey sim export` frames.
 One command reproduces the committed model (data made on the first run, then reused;
 the committed one ran on a shared 2-core CPU, see its sidecar's [training] note):
 
-    nice -n 15 python training/detector2d/train.py --sim-frames 1500 --steps 6000 --time-budget-h 1.56 --threads 1
+    nice -n 15 python training/detector2d/train.py --sim-frames 1500 --steps 10000 --threads 1 --fp32-weights
+
+(the committed model: 10,000 steps of batch 4, resumed several times over sessions 2-5 with
+changing step targets, which restart the cosine schedule; `--fp32-weights` because
+float16 weights lost confident detections in the export check)
 
 Runs in the background-friendly way: checkpoints every --ckpt-every steps into
 --work-dir and resumes from the last one; `--export-only` evaluates and exports the
@@ -52,6 +56,8 @@ def parse_args():
     p.add_argument("--min-class-count", type=int, default=30, help="classes with fewer train labels are not detected")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--export-only", action="store_true")
+    p.add_argument("--fp32-weights", action="store_true",
+                   help="keep float32 weights in the ONNX file (twice the size; exactly torch's numbers)")
     p.add_argument("--eval-frames", type=int, default=300)
     p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "detector2d.onnx")
     return p.parse_args()
@@ -213,14 +219,16 @@ def export(model, classes, args, metrics, root: Path, torch):
         dynamic_axes={"boxes": {0: "detections"}, "labels": {0: "detections"}, "scores": {0: "detections"}},
         opset_version=17, dynamo=False,
     )
-    # float16 weights (cast back to float32 in the graph): half the file, same arithmetic.
+    # float16 weights (cast back to float32 in the graph): half the file; the arithmetic
+    # stays float32, but the rounded weights move scores and boxes slightly.
     sys.path.insert(0, str(REPO / "training"))
     import onnx
     from onnx_fp16_weights import compress
 
-    m = onnx.load(str(args.out))
-    compress(m)
-    onnx.save(m, str(args.out))
+    if not args.fp32_weights:
+        m = onnx.load(str(args.out))
+        compress(m)
+        onnx.save(m, str(args.out))
     import onnxruntime as ort
 
     sess = ort.InferenceSession(str(args.out), providers=["CPUExecutionProvider"])
@@ -230,8 +238,14 @@ def export(model, classes, args, metrics, root: Path, torch):
         b, l, s = sess.run(None, {"image": img.numpy()})
         with torch.no_grad():
             tb, tl, ts = w(img)
-        n = min(len(s), len(ts), 10)
-        assert np.allclose(b[:n], tb.numpy()[:n], atol=1e-2), "ONNX and torch boxes differ"
+        # Rounded weights can reorder near-equal scores, so match detections instead of
+        # comparing in order: every confident torch detection needs an ONNX one of its
+        # class on (nearly) the same box.
+        tb, tl, ts = tb.numpy(), tl.numpy(), ts.numpy()
+        for box, label in zip(tb[ts >= 0.3], tl[ts >= 0.3]):
+            same = b[l == label]
+            assert len(same) and iou(box, same).max() >= 0.9, \
+                f"frame {i}: the ONNX model lost the torch detection {label} {box}"
     write_sidecar(args, classes, metrics, root)
     print(f"exported {args.out} ({args.out.stat().st_size / 1e6:.1f} MB)", flush=True)
 
@@ -305,7 +319,7 @@ def write_sidecar(args, classes, metrics, root: Path):
         "",
         "[training]",
         f"description = {toml_value(description)}",
-        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames} --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else ''))}",
+        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames} --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else '') + (' --fp32-weights' if args.fp32_weights else ''))}",
         f"steps = {metrics.get('steps', 0)}",
         "",
         "[metrics]",

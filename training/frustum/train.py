@@ -13,7 +13,9 @@ camera axes, points with 0-based pixel centre in [x1, x2) x [y1, y2), rotation b
 pi/2 + frustum angle, resampled with replacement, channels x y z r g b. Training frustums
 come from ground-truth 2D boxes jittered by up to 10% (the thesis's augmentation).
 
-    nice -n 15 python training/frustum/train.py --sim-frames 1500 --steps 12000 --time-budget-h 1.3 --threads 1
+    nice -n 15 python training/frustum/train.py --sim-frames 1500 --steps 14000 --threads 1
+
+(the committed model: 14,000 steps of batch 32, resumed over sessions 2 and 5)
 
 makes the data on first use (via training/detector2d's export helper, the same export
 the detector uses), caches frustums in --work-dir, checkpoints and resumes, evaluates on
