@@ -1055,7 +1055,6 @@ fn plan_route_within(
     yaw: Option<f32>,
     tolerances_m: &[f32],
 ) -> Result<RouteFollower, NavError> {
-    let mut last = None;
     let mut tries: Vec<(f32, Option<f32>)> = tolerances_m.iter().map(|&t| (t, yaw)).collect();
     if yaw.is_some()
         && let Some(&t) = tolerances_m.last()
@@ -1066,31 +1065,50 @@ fn plan_route_within(
     // and gaps the chair only just fits through.
     let full = rt.config.route.margin_m;
     let tight = full.min(rt.config.guard.margin_m + TIGHT_ROUTE_EXTRA_M);
-    for margin in [full, tight] {
+    let margins = [full, tight];
+    let last = match plan_with(rt, pose, goal, &tries, &margins) {
+        Ok(r) => return Ok(RouteFollower::new(rt.config.follower, r)),
+        Err(e) => e,
+    };
+    if let Some(f) = retrace_then_plan(rt, pose, goal, &tries, &margins) {
+        return Ok(f);
+    }
+    Err(last)
+}
+
+/// The first route from `start` to `goal` over `margins` (outer) and the (tolerance, yaw)
+/// `tries` (inner), or the last failure. Leaves the planner at the first margin.
+fn plan_with(
+    rt: &mut SearchRuntime,
+    start: Pose2,
+    goal: Vec2,
+    tries: &[(f32, Option<f32>)],
+    margins: &[f32; 2],
+) -> Result<Route, NavError> {
+    let mut last = None;
+    let mut result = None;
+    'margins: for (k, &margin) in margins.iter().enumerate() {
+        if k > 0 && margin >= margins[0] {
+            break;
+        }
         rt.routes.config.margin_m = margin;
-        for &(tolerance_m, yaw_wanted) in &tries {
+        for &(tolerance_m, yaw) in tries {
             let g = RouteGoal {
                 position: goal,
                 tolerance_m,
-                yaw: yaw_wanted,
+                yaw,
             };
-            match rt.routes.plan(&rt.nav, pose, g) {
+            match rt.routes.plan(&rt.nav, start, g) {
                 Ok(r) => {
-                    rt.routes.config.margin_m = full;
-                    return Ok(RouteFollower::new(rt.config.follower, r));
+                    result = Some(r);
+                    break 'margins;
                 }
                 Err(e) => last = Some(e),
             }
         }
-        if tight >= full {
-            break;
-        }
     }
-    rt.routes.config.margin_m = full;
-    if let Some(f) = retrace_then_plan(rt, pose, goal, &tries, [full, tight]) {
-        return Ok(f);
-    }
-    Err(last.expect("tried at least once"))
+    rt.routes.config.margin_m = margins[0];
+    result.ok_or_else(|| last.expect("tried at least once"))
 }
 
 /// Trail points are kept this far apart, metres, and this many (the last 12 m).
@@ -1108,7 +1126,7 @@ fn retrace_then_plan(
     pose: Pose2,
     goal: Vec2,
     tries: &[(f32, Option<f32>)],
-    margins: [f32; 2],
+    margins: &[f32; 2],
 ) -> Option<RouteFollower> {
     let here = Vec2::new(pose.x, pose.y);
     // Trapped only if even the trail point a metre back cannot be reached by a route;
@@ -1140,29 +1158,20 @@ fn retrace_then_plan(
         yaw: None,
     };
     let trapped = rt.routes.plan(&rt.nav, pose, probe_goal).is_err();
-    let mut found = None;
-    if trapped {
-        'points: for (i, &(start, back)) in points.iter().enumerate() {
-            if back < 0.4 {
-                continue;
-            }
-            for margin in margins {
-                rt.routes.config.margin_m = margin;
-                for &(tolerance_m, yaw) in tries {
-                    let g = RouteGoal {
-                        position: goal,
-                        tolerance_m,
-                        yaw,
-                    };
-                    if let Ok(r) = rt.routes.plan(&rt.nav, start, g) {
-                        found = Some((i, back, r));
-                        break 'points;
-                    }
-                }
-            }
-        }
-    }
     rt.routes.config.margin_m = margins[0];
+    let found = if trapped {
+        points
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, back))| *back >= 0.4)
+            .find_map(|(i, &(start, back))| {
+                plan_with(rt, start, goal, tries, margins)
+                    .ok()
+                    .map(|r| (i, back, r))
+            })
+    } else {
+        None
+    };
     let (last, back, onward) = found?;
     let mut legs: Vec<Leg> = points[..=last]
         .iter()

@@ -22,8 +22,8 @@ pub struct ViewpointConfig {
     /// Tilt of the fixed camera, radians (negative looks down).
     pub fixed_tilt_rad: f32,
     /// While the base drives, keep |pan| below this so the depth image still sees ahead
-    /// (the follower's obstacle check reads it), radians. 0.3: with 0.9 the
-    /// `apartments_keys` suite found 94% and took 37.5 s to find, against 95% and 36.7 s.
+    /// (the follower's obstacle check reads it), radians. 0.3 raised the `apartments_keys`
+    /// suite from 94% to 95% but lost the remote of `sensor_dropout`, so it stays 0.9.
     pub max_pan_while_driving_rad: f32,
     /// Next-best-view weights and candidates.
     pub nbv: NbvConfig,
@@ -33,7 +33,7 @@ impl Default for ViewpointConfig {
     fn default() -> Self {
         Self {
             fixed_tilt_rad: -0.45,
-            max_pan_while_driving_rad: 0.3,
+            max_pan_while_driving_rad: 0.9,
             nbv: NbvConfig::default(),
         }
     }
