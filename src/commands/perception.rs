@@ -178,6 +178,14 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
                     .map(|(k, v)| format!("{k} {:.1}%", 100.0 * v))
                     .collect();
                 println!("2D recall by kind: {}", kinds.join(", "));
+                for (kind, levels) in &report.recall2d_by_difficulty {
+                    let text: Vec<String> = ["easy", "moderate", "hard", "all"]
+                        .iter()
+                        .filter_map(|l| levels.get(*l).map(|r| (l, r)))
+                        .map(|(l, r)| format!("{l} {:.1}% of {}", 100.0 * r.recall, r.positives))
+                        .collect();
+                    println!("  {kind} by difficulty: {}", text.join(", "));
+                }
                 println!("latency ms/frame: {}", lat.join(", "));
                 println!(
                     "{:.1} proposals per frame; rate {:.1} Hz; Rust overhead {:.1}% of the ONNX Runtime session time",

@@ -319,7 +319,7 @@ def write_sidecar(args, classes, metrics, root: Path):
         "",
         "[training]",
         f"description = {toml_value(description)}",
-        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames} --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else '') + (' --fp32-weights' if args.fp32_weights else ''))}",
+        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames}' + (f' --sim-seed {args.sim_seed}' if args.sim_seed != 1000 else '') + f' --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else '') + (' --fp32-weights' if args.fp32_weights else ''))}",
         f"steps = {metrics.get('steps', 0)}",
         "",
         "[metrics]",

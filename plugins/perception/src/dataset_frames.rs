@@ -24,6 +24,9 @@ pub struct LabelledFrame {
     pub frame: RgbdFrame,
     /// Labels: class name, 0-based pixel-edge 2D box x1 y1 x2 y2, 3D box (upright depth).
     pub labels: Vec<(String, [f32; 4], OrientedBox)>,
+    /// Visible fraction of each label, same order, when the dataset's `meta/` has it
+    /// (garvey exports do; real SUN RGB-D does not).
+    pub visibility: Option<Vec<f32>>,
 }
 
 /// CameraFrames whose map is the upright depth frame of a SUN RGB-D calib.
@@ -55,6 +58,12 @@ pub fn read_labelled_frame(
     let image = reader.read_image(id).map_err(ds)?;
     let points = reader.read_depth(id).map_err(ds)?;
     let labels = reader.read_labels(id).map_err(ds)?;
+    // The reader checks the count matches the labels.
+    let visibility = reader
+        .read_meta(id)
+        .map_err(ds)?
+        .map(|m| m.label_visibility)
+        .filter(|v| v.len() == labels.len());
     let (w, h) = image.dimensions();
     let intrinsics = CameraIntrinsics {
         fx: calib.fx(),
@@ -85,6 +94,7 @@ pub fn read_labelled_frame(
             .iter()
             .map(|l| (l.classname.clone(), label_box_2d(l), l.to_oriented_box()))
             .collect(),
+        visibility,
     })
 }
 

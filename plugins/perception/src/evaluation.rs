@@ -5,7 +5,9 @@
 //! 0 when none), and mean per-frame latency split by stage.
 //!
 //! Also reported: 2D recall pooled by taxonomy kind (the "furniture-sized" goal is the
-//! `furniture` kind), the detection rate the per-frame latency allows, and the Rust
+//! `furniture` kind), the same split by KITTI-style difficulty ([`DIFFICULTIES`]: how tall
+//! and how visible a labelled object is; a 5-pixel sliver of a chair behind a desk counts
+//! in `all` but not in `moderate`), the detection rate the per-frame latency allows, and the Rust
 //! overhead (everything outside the two ONNX Runtime `Session::run` calls) as a fraction of
 //! the session time, measured in the same process on the same frames.
 //!
@@ -21,7 +23,7 @@
 use crate::dataset_frames::{LabelledFrame, read_labelled_frame};
 use crate::detector::{Detector, FrameDetections, FrameInput, FrameWarnings, StageLatency};
 use crate::error::PerceptionError;
-use crate::metrics::{ScoredBox, class_ap};
+use crate::metrics::{ScoredBox, class_ap, class_ap_matched};
 use crate::pipeline::OnnxPipeline;
 use crate::proposals::{Proposal2d, iou_2d};
 use garvey_core::geometry::OrientedBox;
@@ -46,6 +48,26 @@ pub const FPN_CLASSES: [&str; 10] = [
     "table",
     "toilet",
 ];
+
+/// Difficulty levels for 2D recall, after KITTI's (easy, moderate, hard: minimum box
+/// heights 40, 25 and 25 px of 375 rows; fully, partly and largely occluded allowed):
+/// name, minimum box height as a fraction of the image height, minimum visible fraction
+/// (the exporter's `label_visibility`: occlusion and truncation together). Each level
+/// includes the easier ones. Labels without visibility (real SUN RGB-D) count as visible.
+pub const DIFFICULTIES: [(&str, f32, f32); 3] = [
+    ("easy", 40.0 / 375.0, 0.7),
+    ("moderate", 25.0 / 375.0, 0.4),
+    ("hard", 25.0 / 375.0, 0.1),
+];
+
+/// Recall over the labelled objects of one difficulty level.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct LevelRecall {
+    /// Fraction matched, 0..1.
+    pub recall: f32,
+    /// Labelled objects at this level.
+    pub positives: usize,
+}
 
 /// The evaluation report (`--json` prints it).
 #[derive(Debug, Clone, Default, Serialize)]
@@ -77,6 +99,8 @@ pub struct EvalReport {
     /// 2D recall pooled over all labelled objects of each taxonomy kind (`furniture`,
     /// `fixture`, `appliance`, `clutter`, `target`), at the score threshold.
     pub recall2d_by_kind: BTreeMap<String, f32>,
+    /// `recall2d_by_kind` by difficulty: kind -> level ([`DIFFICULTIES`], plus `all`).
+    pub recall2d_by_difficulty: BTreeMap<String, BTreeMap<String, LevelRecall>>,
     /// Frames per second the mean total latency allows (`1000 / latency_ms.total`).
     pub rate_hz: f64,
     /// Rust time (pre- and post-processing, frustums, decoding) over ONNX Runtime session
@@ -314,6 +338,8 @@ fn evaluate_frames(
     let mut det2: BTreeMap<String, Vec<ScoredBox<[f32; 4]>>> = BTreeMap::new();
     let mut det3: BTreeMap<String, Vec<ScoredBox<OrientedBox>>> = BTreeMap::new();
     let mut gt2: BTreeMap<String, BTreeMap<u32, Vec<[f32; 4]>>> = BTreeMap::new();
+    // Per 2D label, in gt2's order: (box height / image height, visible fraction).
+    let mut gt2_size: BTreeMap<String, BTreeMap<u32, Vec<(f32, f32)>>> = BTreeMap::new();
     let mut gt3: BTreeMap<String, BTreeMap<u32, Vec<OrientedBox>>> = BTreeMap::new();
     let mut latency = StageLatency::default();
     let mut warnings = FrameWarnings::default();
@@ -329,12 +355,20 @@ fn evaluate_frames(
         let labels = &lf.labels;
         latency.accumulate(&out.latency);
         warnings.accumulate(&out.warnings);
-        for (name, b2, b3) in labels {
+        let image_h = lf.frame.intrinsics.height.max(1) as f32;
+        for (k, (name, b2, b3)) in labels.iter().enumerate() {
             gt2.entry(name.clone())
                 .or_default()
                 .entry(*id)
                 .or_default()
                 .push(*b2);
+            let visible = lf.visibility.as_ref().map_or(1.0, |v| v[k]);
+            gt2_size
+                .entry(name.clone())
+                .or_default()
+                .entry(*id)
+                .or_default()
+                .push(((b2[3] - b2[1]) / image_h, visible));
             gt3.entry(name.clone())
                 .or_default()
                 .entry(*id)
@@ -377,13 +411,35 @@ fn evaluate_frames(
         ..Default::default()
     };
     let mut by_kind: BTreeMap<String, (f64, usize)> = BTreeMap::new();
+    // kind -> level -> (matched, positives)
+    let mut by_level: BTreeMap<String, BTreeMap<String, (usize, usize)>> = BTreeMap::new();
     for (name, truth) in &gt2 {
-        let s = class_ap(
+        let (s, matched) = class_ap_matched(
             det2.get(name).map_or(&[][..], Vec::as_slice),
             truth,
             0.5,
             iou_2d,
         );
+        if let Ok(id) = taxonomy.object_id(name) {
+            let levels = by_level
+                .entry(kind_name(taxonomy.object(id).kind).to_string())
+                .or_default();
+            for (frame, flags) in &matched {
+                let sizes = &gt2_size[name][frame];
+                for (hit, &(height, visible)) in flags.iter().zip(sizes) {
+                    let all = levels.entry("all".into()).or_default();
+                    all.0 += usize::from(*hit);
+                    all.1 += 1;
+                    for (level, min_h, min_v) in DIFFICULTIES {
+                        if height >= min_h && visible >= min_v {
+                            let e = levels.entry(level.into()).or_default();
+                            e.0 += usize::from(*hit);
+                            e.1 += 1;
+                        }
+                    }
+                }
+            }
+        }
         report.ap2d.insert(name.clone(), s.ap);
         report.recall2d.insert(name.clone(), s.recall);
         report.positives.insert(name.clone(), s.positives);
@@ -394,6 +450,24 @@ fn evaluate_frames(
             e.0 += f64::from(s.recall) * s.positives as f64;
             e.1 += s.positives;
         }
+    }
+    for (kind, levels) in by_level {
+        report.recall2d_by_difficulty.insert(
+            kind,
+            levels
+                .into_iter()
+                .map(|(level, (hit, n))| {
+                    let recall = if n > 0 { hit as f32 / n as f32 } else { 0.0 };
+                    (
+                        level,
+                        LevelRecall {
+                            recall,
+                            positives: n,
+                        },
+                    )
+                })
+                .collect(),
+        );
     }
     for (kind, (matched, n)) in by_kind {
         if n > 0 {

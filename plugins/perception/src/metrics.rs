@@ -52,6 +52,17 @@ pub fn class_ap<B>(
     threshold: f32,
     iou: impl Fn(&B, &B) -> f32,
 ) -> ClassScore {
+    class_ap_matched(detections, truth, threshold, iou).0
+}
+
+/// [`class_ap`], also returning which ground-truth boxes were matched (frame -> one flag
+/// per box, in `truth`'s order), for recall over a subset of the truth.
+pub fn class_ap_matched<B>(
+    detections: &[ScoredBox<B>],
+    truth: &BTreeMap<u32, Vec<B>>,
+    threshold: f32,
+    iou: impl Fn(&B, &B) -> f32,
+) -> (ClassScore, BTreeMap<u32, Vec<bool>>) {
     let positives: usize = truth.values().map(Vec::len).sum();
     let mut order: Vec<&ScoredBox<B>> = detections.iter().collect();
     order.sort_by(|a, b| b.score.total_cmp(&a.score).then(a.frame.cmp(&b.frame)));
@@ -85,7 +96,7 @@ pub fn class_ap<B>(
         });
         prec.push(tp as f32 / (tp + fp) as f32);
     }
-    ClassScore {
+    let score = ClassScore {
         ap: if positives > 0 {
             voc_ap(&rec, &prec)
         } else {
@@ -94,7 +105,8 @@ pub fn class_ap<B>(
         recall: rec.last().copied().unwrap_or(0.0),
         positives,
         detections: detections.len(),
-    }
+    };
+    (score, used)
 }
 
 #[cfg(test)]

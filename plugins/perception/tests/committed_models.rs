@@ -170,6 +170,24 @@ fn eval_on_ground_truth_boxes_writes_a_dataset_of_detected_labels() {
     }
     assert!(report.miou3d > 0.0 && report.miou3d <= 1.0, "{report:?}");
     assert!(report.latency_ms["box_net"] > 0.0);
+    // Difficulty levels nest (easy within moderate within hard within all), and `all`
+    // is the kind's pooled recall over all its labels.
+    let furniture = &report.recall2d_by_difficulty["furniture"];
+    let n = |l: &str| furniture.get(l).map_or(0, |r| r.positives);
+    assert!(n("easy") <= n("moderate") && n("moderate") <= n("hard") && n("hard") <= n("all"));
+    assert!(n("easy") > 0, "{furniture:?}");
+    let all_furniture: usize = report
+        .positives
+        .iter()
+        .filter(|(name, _)| {
+            taxonomy
+                .object_id(name)
+                .is_ok_and(|c| taxonomy.object(c).kind == ObjectKind::Furniture)
+        })
+        .map(|(_, n)| n)
+        .sum();
+    assert_eq!(n("all"), all_furniture);
+    assert!((furniture["all"].recall - report.recall2d_by_kind["furniture"]).abs() < 1e-4);
     // The written labels read back as a dataset: same ids, calib and scenes, one line
     // per 3D detection.
     let written = DatasetReader::open(&out).unwrap();
