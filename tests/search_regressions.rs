@@ -40,3 +40,15 @@ fn stalled_approaches_and_narrow_passages_no_longer_lose_the_keys() {
         assert_eq!(r["collisions"], 0, "seed {}", r["seed"]);
     }
 }
+
+/// Seed 30: the chair starts in the hall with the keys on the key dish a metre behind it.
+/// It drove off down the hall and found them after 167 s and 52 m; looking around from
+/// where it starts finds them in seconds.
+#[test]
+fn keys_behind_the_start_are_found_by_looking_around_first() {
+    let summary = batch(&[30]);
+    let r = &summary["results"][0];
+    assert_eq!(r["success"], true, "{}", r["outcome"]);
+    assert!(r["time_s"].as_f64().unwrap() < 20.0, "{r}");
+    assert!(r["path_m"].as_f64().unwrap() < 2.0, "{r}");
+}

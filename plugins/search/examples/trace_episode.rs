@@ -14,6 +14,8 @@
 //! - `TRACE_ROUTE=x0,y0,yaw0,x1,y1`: the footprint route between two poses and its time;
 //! - `TRACE_OBJ=i`: object i of the world.
 //!
+//! `TRACE_SURFACES=1` also lists the known surfaces at each decision.
+//!
 //! `TRACE_MISSION=scenarios/X.toml` takes the world and plugins from a mission file
 //! instead of the arguments (with the scene oracle for SOOR).
 
@@ -270,6 +272,20 @@ fn main() {
             while decisions < rt.decisions.len() {
                 let (t, d) = &rt.decisions[decisions];
                 println!("{t:7.1} DECIDE {d}");
+                if std::env::var("TRACE_SURFACES").is_ok() {
+                    for (id, sf) in &rt.belief.surfaces {
+                        println!(
+                            "        surface {} room {} at ({:.2},{:.2}) best_pd {:.3} P {:.4} inspections {:?}",
+                            id.0,
+                            sf.room.0,
+                            sf.bbox.center.x,
+                            sf.bbox.center.y,
+                            sf.best_pd,
+                            rt.snapshot.surfaces.get(id).copied().unwrap_or(0.0),
+                            rt.inspections.get(id)
+                        );
+                    }
+                }
                 if let Some(a) = &rt.current {
                     let path: Vec<String> = a
                         .follower
@@ -292,10 +308,26 @@ fn main() {
         ) && let Some(latest) = t.latest.as_ref()
         {
             let tc = tax.object_id(&spec.target).unwrap();
+            let camera = app
+                .world
+                .resource::<garvey_core::ecs::LatestFrame>()
+                .0
+                .as_ref()
+                .map(|f| {
+                    f.frames
+                        .map_from_optical()
+                        .transform_point(glam::Vec3::ZERO)
+                });
             for o in latest.objects.iter().filter(|o| o.class == tc) {
                 let c = o.box_map.center;
+                // Distance from the camera and cos of the angle to the vertical (the
+                // detection model's incidence on a horizontal surface).
+                let (d, cos) = camera.map_or((f32::NAN, f32::NAN), |e| {
+                    let v = e - c;
+                    (v.length(), v.z / v.length().max(1e-6))
+                });
                 println!(
-                    "{:7.1} SEE target px {} vis {:.2} from ({:.2},{:.2}) horiz {:.2} m",
+                    "{:7.1} SEE target px {} vis {:.2} from ({:.2},{:.2}) horiz {:.2} m depth {d:.2} m cos {cos:.3}",
                     app.time_s(),
                     o.pixels,
                     o.visibility,

@@ -23,7 +23,11 @@ pub struct DetectionModel {
     /// Area of the target seen face-on, m² (a bunch of keys: a ring and 2-4 blades of
     /// 4.5 × 1.6 cm, about 0.004 m²).
     pub target_area_m2: f32,
-    /// Below this apparent area the detector never fires, pixels.
+    /// Below this apparent area the detector never fires, pixels. The oracle detector's
+    /// cut-off is 10 pixels, but the estimate is rough (how the keys lie, the dish's rim,
+    /// half a pixel of edge): keys the model put at 5-9 pixels, on a key dish seen from
+    /// the nearest pose the chair fits, the oracle counted 10-14. From 6, such a view
+    /// still promises a little, so a likely surface there is inspected, not written off.
     pub min_pixels: f32,
     /// At or above this apparent area the size factor is 1, pixels.
     pub full_pixels: f32,
@@ -47,7 +51,7 @@ impl Default for DetectionModel {
     fn default() -> Self {
         Self {
             target_area_m2: 0.004,
-            min_pixels: 10.0,
+            min_pixels: 6.0,
             full_pixels: 30.0,
             max_range_m: 6.0,
             max_incidence_deg: 85.0,

@@ -1,6 +1,10 @@
 //! The search planners: which action next — go to a room's vantage pose and look around,
 //! or go to a surface and inspect it.
 //!
+//! Every planner also looks around from where the chair stands (`LookHere`): all of them
+//! first, at the start; `indirect` again wherever it has not looked from yet, when the
+//! gain per second says so.
+//!
 //! - `indirect` (Garvey's indirect search): each action's gain is the probability of
 //!   finding the target by doing it, from the target belief and the detection model; its
 //!   cost is travel time plus dwell (pan-tilt or turning) time. It picks the first action
@@ -61,6 +65,11 @@ pub enum ActionKind {
         /// Its room.
         room: RoomId,
     },
+    /// Look around from where the chair stands: no travel.
+    LookHere {
+        /// The room it stands in.
+        room: RoomId,
+    },
 }
 
 /// A candidate action with its expected gain and cost.
@@ -94,6 +103,9 @@ pub struct PlannerConfig {
     pub look_around_fixed_s: f32,
     /// Dwell of a surface inspection, seconds.
     pub inspect_s: f32,
+    /// Look around from where the chair stands (`LookHere`): first, and for `indirect`
+    /// later where the gain says so. Off, only vantage poses are looked around from.
+    pub look_here: bool,
     /// Actions with less gain than this are not worth doing (indirect).
     pub min_gain: f32,
     /// At most this many look-arounds per room.
@@ -121,6 +133,7 @@ impl Default for PlannerConfig {
             look_around_s: 5.0,
             look_around_fixed_s: 11.0,
             inspect_s: 1.5,
+            look_here: true,
             min_gain: 0.0005,
             max_looks_per_room: 2,
             max_inspections: 3,
@@ -309,6 +322,51 @@ pub struct CandidateInputs<'a> {
     pub focal_px: f32,
     /// Whether the camera can pan (else the base turns to look around).
     pub pan_tilt: bool,
+    /// Offer a look-around from here: the room the chair stands in and its pose.
+    pub here: Option<(RoomId, Pose2)>,
+}
+
+/// Probability of finding the target by looking around `room` from `pose`: targets on
+/// the floor near the pose may be detected; surfaces there will be discovered (and are
+/// then worth inspecting: counted at half value); known surfaces are seen better.
+fn look_gain(inp: &CandidateInputs, cfg: &PlannerConfig, room: RoomId, pose: Pose2) -> f32 {
+    let v = Vec2::new(pose.x, pose.y);
+    let (mut n, mut new_seen) = (0usize, 0usize);
+    for (p, seen) in inp.coverage.room_cells_seen(room) {
+        n += 1;
+        if !seen && p.distance(v) < cfg.look_radius_m {
+            new_seen += 1;
+        }
+    }
+    let seen_now = inp.coverage.room_seen_fraction(room);
+    let seen_gain = if n > 0 {
+        new_seen as f32 / n as f32 / (1.0 - seen_now).max(0.05)
+    } else {
+        0.0
+    };
+    let undiscovered = inp.snapshot.undiscovered.get(&room).copied().unwrap_or(0.0);
+    let floor = inp.snapshot.elsewhere.get(&room).copied().unwrap_or(0.0) - undiscovered;
+    let (mut m, mut cov_gain) = (0usize, 0.0f32);
+    for (p, best) in inp.coverage.room_cells(room) {
+        m += 1;
+        let d = p.distance(v);
+        let expect = if d < 0.8 { 0.5 } else { 0.0 };
+        cov_gain += (expect - best).max(0.0);
+    }
+    let cov = inp.coverage.room_coverage(room);
+    let cov_gain = if m > 0 {
+        cov_gain / m as f32 / (1.0 - cov).max(0.05)
+    } else {
+        0.0
+    };
+    let mut g =
+        0.5 * undiscovered * seen_gain.clamp(0.0, 1.0) + floor.max(0.0) * cov_gain.clamp(0.0, 1.0);
+    for (id, s) in inp.belief.surfaces.iter().filter(|(_, s)| s.room == room) {
+        let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px) * 0.7;
+        let p = inp.snapshot.surfaces.get(id).copied().unwrap_or(0.0);
+        g += p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05));
+    }
+    g
 }
 
 /// Lists candidate actions with gains and costs. For the baselines, every room not yet
@@ -337,49 +395,7 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
             continue;
         };
         let gain = match kind {
-            PlannerKind::Indirect => {
-                // What a look-around would show: the room's floor near the vantage pose.
-                // Targets on the floor there may be detected; surfaces there will be
-                // discovered (and are then worth inspecting: counted at half value).
-                let v = Vec2::new(pose.x, pose.y);
-                let (mut n, mut new_seen) = (0usize, 0usize);
-                for (p, seen) in inp.coverage.room_cells_seen(room) {
-                    n += 1;
-                    if !seen && p.distance(v) < cfg.look_radius_m {
-                        new_seen += 1;
-                    }
-                }
-                let seen_now = inp.coverage.room_seen_fraction(room);
-                let seen_gain = if n > 0 {
-                    new_seen as f32 / n as f32 / (1.0 - seen_now).max(0.05)
-                } else {
-                    0.0
-                };
-                let undiscovered = inp.snapshot.undiscovered.get(&room).copied().unwrap_or(0.0);
-                let floor =
-                    inp.snapshot.elsewhere.get(&room).copied().unwrap_or(0.0) - undiscovered;
-                let (mut m, mut cov_gain) = (0usize, 0.0f32);
-                for (p, best) in inp.coverage.room_cells(room) {
-                    m += 1;
-                    let d = p.distance(v);
-                    let expect = if d < 0.8 { 0.5 } else { 0.0 };
-                    cov_gain += (expect - best).max(0.0);
-                }
-                let cov = inp.coverage.room_coverage(room);
-                let cov_gain = if m > 0 {
-                    cov_gain / m as f32 / (1.0 - cov).max(0.05)
-                } else {
-                    0.0
-                };
-                let mut g = 0.5 * undiscovered * seen_gain.clamp(0.0, 1.0)
-                    + floor.max(0.0) * cov_gain.clamp(0.0, 1.0);
-                for (id, s) in inp.belief.surfaces.iter().filter(|(_, s)| s.room == room) {
-                    let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px) * 0.7;
-                    let p = inp.snapshot.surfaces.get(id).copied().unwrap_or(0.0);
-                    g += p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05));
-                }
-                g
-            }
+            PlannerKind::Indirect => look_gain(inp, cfg, room, pose),
             _ => 1.0,
         };
         out.push(Candidate {
@@ -426,6 +442,18 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
             gain,
             travel_m,
             dwell_s: cfg.inspect_s,
+        });
+    }
+    if let Some((room, pose)) = inp.here {
+        out.push(Candidate {
+            kind: ActionKind::LookHere { room },
+            pose,
+            gain: match kind {
+                PlannerKind::Indirect => look_gain(inp, cfg, room, pose),
+                _ => 1.0,
+            },
+            travel_m: 0.0,
+            dwell_s: look_s,
         });
     }
     if kind == PlannerKind::Indirect {
@@ -595,6 +623,29 @@ mod tests {
         assert_eq!(choose(PlannerKind::Indirect, &[], &cfg, &mut rng), None);
         let r = choose(PlannerKind::Random, &cands, &cfg, &mut rng).unwrap();
         assert!(r < 2);
+    }
+
+    #[test]
+    fn a_look_around_from_here_costs_no_travel_and_is_nearest_for_the_baselines() {
+        let cfg = PlannerConfig::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let vantage = cand(0, 3.0, 1.0, 3.0);
+        let here = Candidate {
+            kind: ActionKind::LookHere { room: RoomId(0) },
+            travel_m: 0.0,
+            ..cand(0, 0.0, 1.0, 0.0)
+        };
+        let cands = [vantage, here];
+        assert_eq!(
+            choose(PlannerKind::Exhaustive, &cands, &cfg, &mut rng),
+            Some(1)
+        );
+        // Same gain, no travel: indirect looks from here first too.
+        assert_eq!(
+            choose(PlannerKind::Indirect, &cands, &cfg, &mut rng),
+            Some(1)
+        );
+        assert!(cost_s(&here, &cfg) < cost_s(&vantage, &cfg));
     }
 
     #[test]

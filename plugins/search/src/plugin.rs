@@ -211,6 +211,14 @@ pub struct SearchRuntime {
     progress_anchor: Option<Pose2>,
     /// Actions given up because the chair found no safe way on, and how often.
     pub stall_failures: BTreeMap<ActionKind, u32>,
+    /// Where the chair looked around from (vantage poses and `LookHere`s, chosen or
+    /// done): no `LookHere` is offered within `LOOK_HERE_SPACING_M` of them.
+    pub looked_from: Vec<Vec2>,
+    /// The floor plan's rooms and doorways.
+    pub rooms: garvey_core::ecs::RoomGraph,
+    /// Actions left for another while travelling, and when: not switched back to for
+    /// `SWITCH_BACK_AFTER_S`.
+    pub left_actions: Vec<(ActionKind, f64)>,
     /// Poses the chair has driven through, oldest first, about `TRAIL_STEP_M` apart:
     /// the way back out of a gap no new route leaves (see `retrace_then_plan`).
     pub trail: std::collections::VecDeque<Pose2>,
@@ -381,6 +389,9 @@ pub fn init_runtime(
         progress_anchor: None,
         stall_failures: BTreeMap::new(),
         trail: std::collections::VecDeque::new(),
+        looked_from: Vec::new(),
+        rooms: map.rooms.clone(),
+        left_actions: Vec::new(),
         rng: ChaCha8Rng::seed_from_u64(config.seed ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
         config,
     })
@@ -754,6 +765,31 @@ fn plan_and_drive(
             stop(&mut commands, twist);
             return;
         };
+        // A look-around from here: every planner's first action (nothing is known of
+        // the surroundings yet, and the start is where a thing is often dropped); for
+        // `indirect` also at any later decision point away from where it looked before,
+        // when the gain says so. With a fixed camera the base turns, so only where it has
+        // room to.
+        let first = rt.decisions.is_empty() && rt.looked_from.is_empty();
+        let here = rt
+            .rooms
+            .room_at(p)
+            .filter(|_| rt.current.is_none() && rt.config.planning.look_here)
+            .filter(|_| {
+                first
+                    || (rt.kind == PlannerKind::Indirect
+                        && rt
+                            .looked_from
+                            .iter()
+                            .all(|q| q.distance(p) >= LOOK_HERE_SPACING_M))
+            })
+            .filter(|_| {
+                camera.pan_tilt
+                    || rt.nav.cell_of(p).is_some_and(|c| {
+                        rt.nav.obstacle_distance(c) >= rt.config.planning.turn_clearance_m
+                    })
+            })
+            .map(|room| (room, pose));
         let cands = {
             let inp = CandidateInputs {
                 nav: &rt.nav,
@@ -768,10 +804,19 @@ fn plan_and_drive(
                 mount: &mount,
                 focal_px: focal,
                 pan_tilt: camera.pan_tilt,
+                here,
             };
             planner::candidates(rt.kind, &inp, &rt.config.planning)
         };
-        let choice = planner::choose(rt.kind, &cands, &rt.config.planning, &mut rt.rng);
+        let choice = if first
+            && let Some(i) = cands
+                .iter()
+                .position(|c| matches!(c.kind, ActionKind::LookHere { .. }))
+        {
+            Some(i)
+        } else {
+            planner::choose(rt.kind, &cands, &rt.config.planning, &mut rt.rng)
+        };
         match (choice, rt.current.as_ref()) {
             (None, None) if rt.passes < MAX_PASSES && now + 30.0 < time_budget => {
                 // Nothing worth doing by the model's reckoning, but time is left: doubt the
@@ -801,8 +846,16 @@ fn plan_and_drive(
             }
             (Some(i), current) => {
                 let new = cands[i];
+                let left_lately = rt
+                    .left_actions
+                    .iter()
+                    .any(|(k, t)| *k == new.kind && now - t < SWITCH_BACK_AFTER_S);
                 let switch = match current {
                     None => true,
+                    // Not back to an action just left for another on the way: two surfaces
+                    // either side of a doorway, whose rooms' scene beliefs swing as the
+                    // chair passes it, had it shuttle for 500 s.
+                    Some(_) if left_lately => false,
                     Some(cur) => {
                         let same = cur.candidate.kind == new.kind;
                         let cur_now = cands.iter().find(|c| c.kind == cur.candidate.kind);
@@ -815,9 +868,32 @@ fn plan_and_drive(
                     }
                 };
                 if switch {
+                    if let Some(cur) = current {
+                        let left = cur.candidate.kind;
+                        rt.left_actions
+                            .retain(|(_, t)| now - t < SWITCH_BACK_AFTER_S);
+                        rt.left_actions.push((left, now));
+                    }
                     let goal = Vec2::new(new.pose.x, new.pose.y);
                     let mut new = new;
-                    let planned = plan_route(rt, pose, goal, Some(new.pose.yaw)).or_else(|e| {
+                    if matches!(
+                        new.kind,
+                        ActionKind::LookAround { .. } | ActionKind::LookHere { .. }
+                    ) {
+                        rt.looked_from.push(goal);
+                    }
+                    let planned = if matches!(new.kind, ActionKind::LookHere { .. }) {
+                        // Nowhere to drive: the dwell starts on the next step.
+                        let stay = crate::route::Route {
+                            start: pose,
+                            legs: Vec::new(),
+                            cost_s: 0.0,
+                        };
+                        Ok(RouteFollower::new(rt.config.follower, stay))
+                    } else {
+                        plan_route(rt, pose, goal, Some(new.pose.yaw))
+                    };
+                    let planned = planned.or_else(|e| {
                         // A surface whose inspection pose the chair cannot reach (between
                         // desks) is looked at from the nearest pose it can reach, facing it.
                         let ActionKind::Inspect { surface, .. } = new.kind else {
@@ -858,7 +934,7 @@ fn plan_and_drive(
                                     .get_mut(&room)
                                     .and_then(Vec::pop)
                                     .map(|p| (room, p)),
-                                ActionKind::Inspect { .. } => None,
+                                ActionKind::Inspect { .. } | ActionKind::LookHere { .. } => None,
                             };
                             if let Some((room, entry)) = fallback {
                                 // Look around from inside a doorway instead.
@@ -921,7 +997,7 @@ fn plan_and_drive(
                 turned_rad,
                 last_yaw,
             } => match action.candidate.kind {
-                ActionKind::LookAround { .. } if !pan_tilt => {
+                ActionKind::LookAround { .. } | ActionKind::LookHere { .. } if !pan_tilt => {
                     let turned = turned_rad + wrap_angle(pose.yaw - last_yaw).abs();
                     action.phase = Phase::Dwell {
                         since_s,
@@ -937,7 +1013,7 @@ fn plan_and_drive(
                         };
                     }
                 }
-                ActionKind::LookAround { .. } => {
+                ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
                     if now - since_s >= cfg.look_around_s as f64 {
                         finished = Some(action.candidate.kind);
                     }
@@ -1018,6 +1094,12 @@ fn plan_and_drive(
     stop(&mut commands, twist);
 }
 
+/// An action left for another while travelling is not switched back to for this long,
+/// mission seconds.
+const SWITCH_BACK_AFTER_S: f64 = 30.0;
+/// `indirect` offers no look-around from here within this distance of a pose it looked
+/// around from before, metres.
+const LOOK_HERE_SPACING_M: f32 = 1.5;
 /// Re-plan the route when the chair is this far off it, metres.
 const OFF_ROUTE_M: f32 = 0.3;
 /// Routes re-planned for one action before it is given up.
@@ -1199,6 +1281,10 @@ fn retrace_then_plan(
 fn describe(c: &Candidate) -> String {
     match c.kind {
         ActionKind::LookAround { room } => format!("look around room {}", room.0),
+        ActionKind::LookHere { room } => format!(
+            "look around room {} from here ({:.2}, {:.2})",
+            room.0, c.pose.x, c.pose.y
+        ),
         ActionKind::Inspect { surface, room } => {
             format!("inspect surface {} in room {}", surface.0, room.0)
         }
@@ -1228,6 +1314,8 @@ fn mark_done(rt: &mut SearchRuntime, kind: &ActionKind, by: u32) {
             let e = rt.inspections.entry(*surface).or_default();
             *e = e.saturating_add(by);
         }
+        // Counted in `looked_from` when chosen.
+        ActionKind::LookHere { .. } => {}
     }
 }
 

@@ -5,6 +5,11 @@
 //! route planner's margins fit nowhere. Without backing out, every action was
 //! unreachable and the episode ended "nothing left to search"; the keys were on the key
 //! dish by the entrance.
+//!
+//! Since then the planner looks around from the start first and finds those keys at once,
+//! so the test runs the planner and viewpoint as they were when the chair got trapped: no
+//! look-around from where it stands, no pan sweep during look-arounds, and the detection
+//! model's old 10-pixel floor.
 
 use garvey_core::ecs::MissionOutcome;
 use garvey_core::mission::{BuildingKind, Mission};
@@ -31,7 +36,18 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
     garvey_search::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let tax = Taxonomy::embedded();
-    let m = Mission::from_toml_str(&spec.mission_toml(), "seed 17").unwrap();
+    let text = spec
+        .mission_toml()
+        .replace(
+            "planner = \"indirect\"",
+            "planner = { use = \"indirect\", planning = { look_here = false }, detection = { min_pixels = 10.0 } }",
+        )
+        .replace(
+            "viewpoint = \"nbv\"",
+            "viewpoint = { use = \"nbv\", sweep_look_arounds = false }",
+        );
+    assert!(text.contains("look_here = false") && text.contains("sweep_look_arounds"));
+    let m = Mission::from_toml_str(&text, "seed 17").unwrap();
     m.validate(&tax, &registry).unwrap();
     let mut app = m.build_app(tax, &registry, spec.seed).unwrap();
     let run = run_app(&mut app, spec.budget_s).unwrap();

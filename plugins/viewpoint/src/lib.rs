@@ -2,10 +2,12 @@
 //!
 //! - [`nbv`]: the pure next-best-view selection (expected scene information gain while the
 //!   room class is uncertain, expected target detection while searching, minus slew cost).
+//! - [`sweep`]: the pan sweep of a look-around (nearer end of the range, then across).
 //! - [`ViewpointPlugin`]: the `viewpoint` slot, `nbv` or the `fixed` ablation; it writes
 //!   [`garvey_core::ecs::ViewRequest`] messages in `Stage::Decide`.
 
 pub mod nbv;
 mod plugin;
+pub mod sweep;
 
 pub use plugin::{ViewpointConfig, ViewpointPlugin, register};

@@ -1,9 +1,11 @@
 //! [`ViewpointPlugin`]: the `viewpoint` slot. `nbv` re-decides the pan-tilt view a few
 //! times a second from the search's coverage and target belief and the current room's
-//! scene belief; `fixed` holds the camera straight ahead at a fixed tilt (the ablation:
+//! scene belief, and sweeps the pan across its range while the planner dwells to look
+//! around; `fixed` holds the camera straight ahead at a fixed tilt (the ablation:
 //! the planner then turns the base to look around).
 
 use crate::nbv::{NbvConfig, ViewContext, select_view};
+use crate::sweep::PanSweep;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
     BaseVelocity, CameraIntrinsics, FloorMap, LatestFrame, MissionClock, PanTiltState, Robot,
@@ -11,6 +13,8 @@ use garvey_core::ecs::{
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::{App, CoreError, Stage};
+use garvey_search::planner::ActionKind;
+use garvey_search::plugin::Phase;
 use garvey_search::{CameraControl, SearchRuntime};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -25,6 +29,10 @@ pub struct ViewpointConfig {
     /// (the follower's obstacle check reads it), radians. 0.3 raised the `apartments_keys`
     /// suite from 94% to 95% but lost the remote of `sensor_dropout`, so it stays 0.9.
     pub max_pan_while_driving_rad: f32,
+    /// Tilt held while sweeping the pan during a look-around, radians.
+    pub sweep_tilt_rad: f32,
+    /// Sweep the pan during look-arounds (else the next-best view decides then too).
+    pub sweep_look_arounds: bool,
     /// Next-best-view weights and candidates.
     pub nbv: NbvConfig,
 }
@@ -34,6 +42,8 @@ impl Default for ViewpointConfig {
         Self {
             fixed_tilt_rad: -0.45,
             max_pan_while_driving_rad: 0.9,
+            sweep_tilt_rad: -0.3,
+            sweep_look_arounds: true,
             nbv: NbvConfig::default(),
         }
     }
@@ -69,6 +79,7 @@ pub fn register(registry: &mut PluginRegistry) {
 struct ViewState {
     last_decision_s: Option<f64>,
     config: ViewpointConfig,
+    sweep: Option<PanSweep>,
 }
 
 impl Plugin for ViewpointPlugin {
@@ -83,6 +94,7 @@ impl Plugin for ViewpointPlugin {
         app.insert_resource(ViewState {
             last_decision_s: None,
             config: self.config,
+            sweep: None,
         });
         if self.active {
             app.add_systems(Stage::Decide, choose_view);
@@ -134,6 +146,34 @@ fn choose_view(
             tilt_rad: tilt,
         });
         return;
+    }
+    // Looking around: sweep the pan once across the range, then choose views again.
+    let looking = search.current.as_ref().filter(|a| {
+        matches!(a.phase, Phase::Dwell { .. })
+            && matches!(
+                a.candidate.kind,
+                ActionKind::LookAround { .. } | ActionKind::LookHere { .. }
+            )
+    });
+    if let Some(action) = looking.filter(|_| cfg.sweep_look_arounds) {
+        let fov = frame.0.as_ref().map_or(1.9, |f| {
+            2.0 * (0.5 * f.intrinsics.width as f32).atan2(f.intrinsics.fx)
+        });
+        let reach = PanSweep::reach_rad(robot.pan_tilt_limits.pan_max_rad, fov);
+        let mut sweep = state
+            .sweep
+            .filter(|s| s.key == action.started_s)
+            .unwrap_or_else(|| PanSweep::new(action.started_s, current.0, reach));
+        let request = sweep.request(current.0);
+        state.sweep = Some(sweep);
+        if let Some(pan) = request {
+            let (pan, tilt) = robot.pan_tilt_limits.clamp(pan, cfg.sweep_tilt_rad);
+            out.write(ViewRequest {
+                pan_rad: pan,
+                tilt_rad: tilt,
+            });
+            return;
+        }
     }
     if state
         .last_decision_s
