@@ -1,10 +1,17 @@
 //! Fusion of per-frame detections into persistent objects: class-gated association on
-//! 3D IoU or centre distance, confidence accumulated as a noisy-or of detection scores,
-//! score-weighted box averaging, and removal of objects that were never confirmed and
-//! have not been seen for a while (false positives and label flips fade out; confirmed
-//! objects stay, since furniture does not walk away).
+//! 3D IoU or centre distance (a different class only at a large IoU: a label flip of the
+//! same object, whose class is then the one with the most score), confidence accumulated
+//! as a noisy-or of detection scores, score-weighted box averaging, and removal of
+//! objects that were never confirmed and have not been seen for a while.
+//!
+//! With a view model ([`ObjectFusion::update_in_view`]: would this box have been seen in
+//! this frame?) fusion also counts misses, and removes any object, confirmed or not, that
+//! the camera saw well without detecting it too often for its detections: a detector
+//! that fires on the same wrong spot twice confirms a false positive, and over hundreds
+//! of frames a room filled with them (200 objects in one living room).
 
-use garvey_core::ecs::ObjectId;
+use garvey_core::ecs::{ObjectId, RgbdFrame};
+use garvey_core::frames::RigidTransform;
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::ObjectClassId;
 use serde::{Deserialize, Serialize};
@@ -27,6 +34,20 @@ pub struct FusionConfig {
     /// Weight of a new observation's box against the running average, 0..1 (at most;
     /// early observations weigh more, so the box settles quickly).
     pub max_box_update: f32,
+    /// Detections scoring less are not fused at all: the proposal threshold is set low
+    /// for recall (a proposal missed is a 3D box lost), and the 3D boxes the detector is
+    /// unsure of are mostly false positives that, fused over hundreds of frames, fill a
+    /// room with furniture it does not have (the SOOR classifier uses the same 0.3).
+    pub min_score: f32,
+    /// A detection of another class goes into an object at this 3D IoU or more (the same
+    /// thing labelled differently); else it makes an object of its own.
+    pub cross_class_iou: f32,
+    /// With a view model: an object expected in view this many times or more...
+    pub min_expected_views: u32,
+    /// ...is removed when detected in less than this share of those views (the 2D
+    /// detector finds about half of the furniture it sees; a false positive comes back
+    /// far less often).
+    pub min_hit_ratio: f32,
 }
 
 impl Default for FusionConfig {
@@ -38,6 +59,10 @@ impl Default for FusionConfig {
             confirm_confidence: 0.6,
             stale_after_s: 5.0,
             max_box_update: 0.5,
+            min_score: 0.3,
+            cross_class_iou: 0.45,
+            min_expected_views: 4,
+            min_hit_ratio: 0.25,
         }
     }
 }
@@ -72,6 +97,31 @@ pub struct TrackedObject {
     pub last_seen_s: f64,
     /// Confirmed objects are never removed as stale.
     pub confirmed: bool,
+    /// Frames in which the view model expected it and it was not detected.
+    pub misses: u32,
+    /// Summed detection score per class; `class` is the one with the most.
+    pub class_votes: Vec<(ObjectClassId, f32)>,
+}
+
+impl TrackedObject {
+    /// Share of the frames it was expected in (or detected in) that detected it.
+    pub fn hit_ratio(&self) -> f32 {
+        self.observations as f32 / (self.observations + self.misses).max(1) as f32
+    }
+
+    fn vote(&mut self, class: ObjectClassId, score: f32) {
+        match self.class_votes.iter_mut().find(|(c, _)| *c == class) {
+            Some((_, v)) => *v += score,
+            None => self.class_votes.push((class, score)),
+        }
+        if let Some((c, _)) = self
+            .class_votes
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+        {
+            self.class = *c;
+        }
+    }
 }
 
 /// What one update changed.
@@ -124,10 +174,11 @@ impl ObjectFusion {
     }
 
     fn gate(&self, o: &TrackedObject, d: &FusionInput) -> Option<f32> {
-        if o.class != d.class {
-            return None;
-        }
         let iou = o.bbox.iou(&d.bbox);
+        if o.class != d.class {
+            // Another label for the same thing, ranked below every same-class match.
+            return (iou >= self.config.cross_class_iou).then_some(iou - 2.0);
+        }
         let dist = o.bbox.center_distance(&d.bbox);
         // Big objects get a proportionally wider gate: half their footprint diagonal.
         let reach = self
@@ -143,15 +194,32 @@ impl ObjectFusion {
     }
 
     /// Fuses one frame's detections at `stamp_s`, then removes stale unconfirmed objects.
+    /// Without a view model no miss is counted.
     pub fn update(&mut self, stamp_s: f64, detections: &[FusionInput]) -> FusionUpdate {
+        self.update_in_view(stamp_s, detections, |_| false)
+    }
+
+    /// [`update`](Self::update), with `in_view` saying whether the frame should have shown
+    /// an object with this box (in the image, near enough, not hidden): an object it
+    /// shows but no detection matched counts a miss, and objects detected in too few of
+    /// the frames that should have shown them are removed.
+    pub fn update_in_view(
+        &mut self,
+        stamp_s: f64,
+        detections: &[FusionInput],
+        in_view: impl Fn(&OrientedBox) -> bool,
+    ) -> FusionUpdate {
         let mut result = FusionUpdate {
             assignment: vec![ObjectId(u32::MAX); detections.len()],
             ..Default::default()
         };
         // Candidate pairs, best first; greedy one-to-one matching.
         let mut pairs: Vec<(f32, usize, usize)> = Vec::new();
+        let usable = |d: &FusionInput| {
+            d.bbox.is_valid() && d.score.is_finite() && d.score >= self.config.min_score
+        };
         for (di, d) in detections.iter().enumerate() {
-            if !d.bbox.is_valid() || !d.score.is_finite() {
+            if !usable(d) {
                 continue;
             }
             for (oi, o) in self.objects.iter().enumerate() {
@@ -192,6 +260,7 @@ impl ObjectFusion {
             o.bbox.half_extents = o.bbox.half_extents.lerp(he, w);
             o.bbox.yaw += (yaw - o.bbox.yaw) * w;
             o.confidence = 1.0 - (1.0 - o.confidence) * (1.0 - d.score.clamp(0.0, 1.0));
+            o.vote(d.class, d.score.clamp(0.0, 1.0));
             o.observations += 1;
             o.last_seen_s = stamp_s;
             o.confirmed |= o.observations >= cfg.confirm_observations
@@ -200,7 +269,7 @@ impl ObjectFusion {
             result.assignment[di] = o.id;
         }
         for (di, d) in detections.iter().enumerate() {
-            if det_used[di] || !d.bbox.is_valid() || !d.score.is_finite() {
+            if det_used[di] || !usable(d) {
                 continue;
             }
             let id = ObjectId(self.next_id);
@@ -216,19 +285,89 @@ impl ObjectFusion {
                 last_seen_s: stamp_s,
                 confirmed: 1 >= self.config.confirm_observations
                     && confidence >= self.config.confirm_confidence,
+                misses: 0,
+                class_votes: vec![(d.class, confidence)],
             });
             result.created.push(id);
             result.assignment[di] = id;
         }
+        for (o, used) in self.objects.iter_mut().zip(&obj_used) {
+            if !used && in_view(&o.bbox) {
+                o.misses += 1;
+            }
+        }
         let stale = self.config.stale_after_s;
+        let cfg = self.config;
         self.objects.retain(|o| {
-            let keep = o.confirmed || stamp_s - o.last_seen_s <= stale;
+            let unlikely = o.observations + o.misses >= cfg.min_expected_views
+                && o.hit_ratio() < cfg.min_hit_ratio;
+            let keep = !unlikely && (o.confirmed || stamp_s - o.last_seen_s <= stale);
             if !keep {
                 result.removed.push(o.id);
             }
             keep
         });
         result
+    }
+}
+
+/// Whether a frame should have shown an object: the view model behind fusion's misses.
+/// Conservative, so only clear misses count: the box's centre projects well inside the
+/// image, between `min_depth_m` and `max_depth_m` ahead, at least `min_size_px` across,
+/// and the depth image there is not nearer than the box's front (nothing hides it; an
+/// invalid depth pixel says nothing, so it is not expected).
+#[derive(Debug, Clone, Copy)]
+pub struct FrameView<'a> {
+    frame: &'a RgbdFrame,
+    optical_from_map: RigidTransform,
+    /// Nearest and farthest centre depth, metres.
+    pub min_depth_m: f32,
+    /// See `min_depth_m`.
+    pub max_depth_m: f32,
+    /// Smallest apparent size (footprint diagonal), pixels.
+    pub min_size_px: f32,
+    /// Margin kept from the image border, as a fraction of its width and height.
+    pub margin: f32,
+}
+
+impl<'a> FrameView<'a> {
+    /// The view of `frame`, with defaults that suit the 2D detector at 320 x 240.
+    pub fn new(frame: &'a RgbdFrame) -> Self {
+        Self {
+            frame,
+            optical_from_map: frame.frames.map_from_optical().inverse(),
+            min_depth_m: 0.5,
+            max_depth_m: 5.0,
+            min_size_px: 24.0,
+            margin: 0.08,
+        }
+    }
+
+    /// Whether `b` (map frame) should have been detected in this frame.
+    pub fn shows(&self, b: &OrientedBox) -> bool {
+        let k = self.frame.intrinsics;
+        let c = self.optical_from_map.transform_point(b.center);
+        if !(self.min_depth_m..=self.max_depth_m).contains(&c.z) {
+            return false;
+        }
+        let (u, v) = (k.fx * c.x / c.z + k.cx, k.fy * c.y / c.z + k.cy);
+        let (w, h) = (k.width as f32, k.height as f32);
+        if u < self.margin * w
+            || u > (1.0 - self.margin) * w
+            || v < self.margin * h
+            || v > (1.0 - self.margin) * h
+        {
+            return false;
+        }
+        let radius = b.half_extents.truncate().length();
+        if 2.0 * radius * k.fx / c.z < self.min_size_px {
+            return false;
+        }
+        let i = v as usize * k.width as usize + u as usize;
+        match self.frame.depth_m.get(i) {
+            Some(d) if d.is_finite() => *d >= c.z - radius - 0.3,
+            _ => false,
+        }
     }
 }
 
@@ -305,6 +444,48 @@ mod tests {
         let o = &f.objects()[0];
         assert!((o.bbox.yaw - 0.1).abs() < 1e-4, "{o:?}");
         assert!((o.bbox.half_extents - Vec3::new(0.5, 0.3, 0.4)).length() < 1e-4);
+    }
+
+    #[test]
+    fn a_label_flip_joins_the_object_and_the_class_follows_the_votes() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        f.update(0.0, &[det(1, 2.0, 0.6)]);
+        // The same box as class 2: one object, still class 1 (0.6 against 0.3)...
+        let u = f.update(0.1, &[det(2, 2.0, 0.3)]);
+        assert!(u.created.is_empty(), "{u:?}");
+        assert_eq!(f.objects().len(), 1);
+        assert_eq!(f.objects()[0].class, ObjectClassId(1));
+        // ...until class 2 has more score.
+        f.update(0.2, &[det(2, 2.0, 0.5)]);
+        assert_eq!(f.objects()[0].class, ObjectClassId(2));
+        // A box of another class beside it (IoU below the cross-class gate) stays apart.
+        let u = f.update(0.3, &[det(3, 2.7, 0.9)]);
+        assert_eq!(u.created.len(), 1);
+    }
+
+    #[test]
+    fn objects_seen_often_but_rarely_detected_are_removed_even_when_confirmed() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        // A false positive detected twice (confirmed), then in view and not detected.
+        f.update_in_view(0.0, &[det(1, 2.0, 0.9)], |_| true);
+        f.update_in_view(0.1, &[det(1, 2.0, 0.9)], |_| true);
+        assert!(f.objects()[0].confirmed);
+        // A real object detected every other frame it is in view.
+        let real = |t: f64, hit: bool| if hit { vec![det(1, 6.0, 0.9)] } else { vec![] };
+        let mut removed = Vec::new();
+        for k in 0..12 {
+            let dets = real(0.2 + k as f64 * 0.1, k % 2 == 0);
+            let u = f.update_in_view(0.2 + k as f64 * 0.1, &dets, |_| true);
+            removed.extend(u.removed);
+        }
+        assert_eq!(removed, vec![ObjectId(0)], "{:?}", f.objects());
+        let left: Vec<_> = f.objects().iter().map(|o| o.id).collect();
+        assert_eq!(left, vec![ObjectId(1)]);
+        assert!((f.objects()[0].hit_ratio() - 0.5).abs() < 0.1);
+        // Out of view nothing is missed.
+        let before = f.objects()[0].misses;
+        f.update_in_view(5.0, &[], |_| false);
+        assert_eq!(f.objects()[0].misses, before);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! both take a `fusion` table ([`FusionConfig`]).
 
 use crate::detector::{Detector, FrameInput, FrameWarnings, StageLatency, TruthObject};
-use crate::fusion::{FusionConfig, FusionInput, ObjectFusion};
+use crate::fusion::{FrameView, FusionConfig, FusionInput, ObjectFusion};
 use crate::oracle::{OracleConfig, OracleDetector};
 use crate::pipeline::{OnnxPipeline, OnnxPipelineConfig};
 use bevy_ecs::prelude::*;
@@ -187,7 +187,10 @@ impl PerceptionPlugin {
                 bbox: d.box_map,
             })
             .collect();
-        let update = state.fusion.update(frame.stamp_s, &inputs);
+        let view = FrameView::new(frame);
+        let update = state
+            .fusion
+            .update_in_view(frame.stamp_s, &inputs, |b| view.shows(b));
         for id in &update.removed {
             if let Some(e) = state.entities.remove(id) {
                 commands.entity(e).despawn();
