@@ -5,14 +5,17 @@ A torchvision Faster R-CNN with a tiny 5-layer backbone (stride 16, 128 channels
 feature map, 15 anchors per cell and a 256-wide RoI head, at a fixed 320x240 input.
 No pretrained weights: everything is learnt from `garvey sim export` frames.
 
-One command reproduces the committed model (data made on the first run, then reused;
-the committed one ran on a shared 2-core CPU, see its sidecar's [training] note):
+Two commands reproduce the committed model (data made on the first run of each, then
+reused; the committed one ran on a shared 2-core CPU, see its sidecar's [training] notes):
 
     nice -n 15 python training/detector2d/train.py --sim-frames 1500 --steps 10000 --threads 1 --fp32-weights
+    nice -n 15 python training/detector2d/train.py --sim-frames 4000 --sim-seed 5000 --steps 14000 --threads 1 --fp32-weights
 
-(the committed model: 10,000 steps of batch 4, resumed several times over sessions 2-5 with
-changing step targets, which restart the cosine schedule; `--fp32-weights` because
-float16 weights lost confident detections in the export check)
+(the committed model: 10,000 steps of batch 4 on 1,500 frames, resumed several times over
+sessions 2-5 with changing step targets, which restart the cosine schedule; then 4,000
+more on 4,000 frames of today's generator, a different seed, in session 6. The second
+command resumes the first's checkpoint. `--fp32-weights` because float16 weights lost
+confident detections in the export check)
 
 Runs in the background-friendly way: checkpoints every --ckpt-every steps into
 --work-dir and resumes from the last one; `--export-only` evaluates and exports the

@@ -420,9 +420,13 @@ impl RayScene {
         let noise = settings.image_noise_std;
         let view = self.bvh.seen_from(rays.origin);
         let band = TILE * w;
-        CLEAN_DEPTH.with_borrow_mut(|clean| {
-            clean.resize(n, f32::NAN);
-            let clean = &mut clean[..n];
+        // Taken out, not borrowed: while it waits in the parallel loops below, this
+        // thread may run other rayon jobs, among them another frame's render (two
+        // callers rendering in parallel); a borrow held across them panicked.
+        let mut scratch = CLEAN_DEPTH.take();
+        {
+            scratch.resize(n, f32::NAN);
+            let clean = &mut scratch[..n];
             out.rgb
                 .par_chunks_mut(band * 3)
                 .zip(clean.par_chunks_mut(band))
@@ -466,7 +470,8 @@ impl RayScene {
                 .par_chunks_mut(w)
                 .enumerate()
                 .for_each(|(v, row)| sensor_depth_row(clean, w, h, v, settings, seed, row));
-        });
+        }
+        CLEAN_DEPTH.set(scratch);
     }
 
     /// Only the instance mask (`SimObjectId.0 + 1`, 0 = none): no shading, no noise.

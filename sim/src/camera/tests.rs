@@ -189,3 +189,44 @@ fn rendering_into_used_buffers_gives_the_fresh_frame() {
     assert_eq!(rgbd.rgb, recycled.rgb);
     assert_eq!(bits(&rgbd.depth_m), bits(&recycled.depth_m));
 }
+
+/// Frames rendered in parallel rayon tasks by two callers at once (two tests exporting
+/// frames): a pool thread waiting in one frame's parallel loop runs another frame's
+/// render, so the per-thread depth scratch buffer must not stay borrowed across those
+/// loops ("RefCell already borrowed" panicked, now and then, in `committed_models`).
+#[test]
+fn frames_rendered_in_parallel_tasks_match_their_sequential_renders() {
+    use rayon::prelude::*;
+    let w = furnished_room();
+    let scene = RayScene::new(&w);
+    let s = RenderSettings::default();
+    let k = CameraIntrinsics::zed2_like(160, 240);
+    let pans: Vec<f32> = (0..24).map(|i| -2.3 + 0.2 * i as f32).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let render_all = || -> Vec<RenderedFrame> {
+        pool.install(|| {
+            pans.par_iter()
+                .map(|&pan| {
+                    let f = CameraFrames::new(w.start, &CameraMount::default(), pan, -0.2);
+                    scene.render(&f, &k, &s, 7)
+                })
+                .collect()
+        })
+    };
+    // Two callers at once, as two tests exporting frames at the same time.
+    let (parallel, again) = std::thread::scope(|t| {
+        let a = t.spawn(render_all);
+        let b = t.spawn(render_all);
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    assert!(parallel.iter().zip(&again).all(|(a, b)| a.rgb == b.rgb));
+    for (pan, frame) in pans.iter().zip(&parallel) {
+        let f = CameraFrames::new(w.start, &CameraMount::default(), *pan, -0.2);
+        let alone = scene.render(&f, &k, &s, 7);
+        assert_eq!(frame.rgb, alone.rgb, "pan {pan}");
+        assert_eq!(frame.instance, alone.instance, "pan {pan}");
+    }
+}
