@@ -471,10 +471,10 @@ mod tests {
         f.update_in_view(0.1, &[det(1, 2.0, 0.9)], |_| true);
         assert!(f.objects()[0].confirmed);
         // A real object detected every other frame it is in view.
-        let real = |t: f64, hit: bool| if hit { vec![det(1, 6.0, 0.9)] } else { vec![] };
+        let real = |hit: bool| if hit { vec![det(1, 6.0, 0.9)] } else { vec![] };
         let mut removed = Vec::new();
         for k in 0..12 {
-            let dets = real(0.2 + k as f64 * 0.1, k % 2 == 0);
+            let dets = real(k % 2 == 0);
             let u = f.update_in_view(0.2 + k as f64 * 0.1, &dets, |_| true);
             removed.extend(u.removed);
         }
