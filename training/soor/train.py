@@ -459,6 +459,10 @@ def main():
     ap.add_argument("--limit", type=int, default=0, help="frames per split (0 = all), for smoke tests")
     ap.add_argument("--tune-distances", action="store_true", help="pick distance thresholds on validation among quantiles 0.33/0.5/0.67 (three short trainings)")
     ap.add_argument("--skip-unknown", action="store_true")
+    ap.add_argument("--extra", action="append", default=[], metavar="DIR",
+                    help="another SUN RGB-D-layout folder (repeatable), e.g. detections written by "
+                         "`garvey perception eval --write-labels`: its train and val scenes join --data's, "
+                         "its test split is scored apart (metrics.extra_*); thresholds stay --data's")
     ap.add_argument("--restart", action="store_true", help="ignore checkpoints")
     args = ap.parse_args()
 
@@ -482,7 +486,17 @@ def main():
     for s in ("train", "val", "test"):
         if s not in splits:
             raise SystemExit("%s has no %s.txt" % (args.data, s))
+    extras = {}
+    for d in args.extra:
+        ex = ds.read_dataset(d, object_names, scene_names, args.skip_unknown, args.limit)
+        for s in ("train", "val", "test"):
+            ex.setdefault(s, [])
+        extras[os.path.basename(os.path.normpath(d))] = ex
+        log("extra %s: %s scenes" % (d, {s: len(v) for s, v in ex.items()}))
     bsets = {s: {x["building"] for x in splits[s] if x["building"] is not None} for s in splits}
+    for ex in extras.values():
+        for s in bsets:
+            bsets[s] |= {x["building"] for x in ex[s] if x["building"] is not None}
     for a, b in (("train", "val"), ("train", "test"), ("val", "test")):
         shared = bsets[a] & bsets[b]
         if shared:
@@ -492,6 +506,10 @@ def main():
         os.path.relpath(args.data, ROOT), len(splits["train"]), len(splits["val"]), len(splits["test"]),
         len(bsets["train"]), len(bsets["val"]), len(bsets["test"]))
 
+    for d in args.extra:
+        ex = extras[os.path.basename(os.path.normpath(d))]
+        description += "; with %s: %d train / %d val scenes (its %d test scenes scored apart)" % (
+            os.path.relpath(d, ROOT) if os.path.abspath(d).startswith(ROOT) else d, len(ex["train"]), len(ex["val"]), len(ex["test"]))
     dtoml = os.path.join(args.data, "dataset.toml")
     if os.path.exists(dtoml):
         import tomllib
@@ -513,12 +531,20 @@ def main():
     if os.path.exists(rpath) and not args.restart:
         with open(rpath) as f:
             results = json.load(f)
+    def scenes_of(split):
+        """--data's scenes of a split, with the --extra folders' for train and val."""
+        out = list(splits[split])
+        if split != "test":
+            for ex in extras.values():
+                out += ex[split]
+        return out
+
     augmentation = {"partial_views": args.partial, "rebalance": "copies with permuted pair order up to %d per class" % args.min_per_class}
     for name in wanted:
         rng = random.Random(args.seed)
         torch.manual_seed(args.seed)
         if name == "bag":
-            tr, va, te = ([(None, s["label"], [o[0] for o in s["objects"]]) for s in splits[k] if s["objects"]] for k in ("train", "val", "test"))
+            tr, va, te = ([(None, s["label"], [o[0] for o in s["objects"]]) for s in scenes_of(k) if s["objects"]] for k in ("train", "val", "test"))
             model = Bag(n_obj, n_cls)
             train_b = lambda epoch: batches_bag(torch, counts_items(tr, n_obj, n_cls, args.min_per_class, args.partial, args.seed, epoch), args.batch, True, rng)  # noqa: E731
             evals = {k: counts_items(v, n_obj, n_cls, 0, 0.0, args.seed, None) for k, v in (("val", va), ("test", te))}
@@ -568,8 +594,10 @@ def main():
         t0 = time.time()
         tr = table_split(splits["train"], key, cfg, restriction, n_obj)
         check_tables(splits["train"], key, tr, cfg, restriction, n_obj)
+        for ex in extras.values():
+            tr += table_split(ex["train"], key, cfg, restriction, n_obj)
         te_tables = table_split(splits["test"], key, cfg, restriction, n_obj)
-        va = eval_items(table_split(splits["val"], key, cfg, restriction, n_obj), enc.MAX_PAIRS)
+        va = eval_items(table_split(scenes_of("val"), key, cfg, restriction, n_obj), enc.MAX_PAIRS)
         te = eval_items(te_tables, enc.MAX_PAIRS)
         te_partial = eval_items(te_tables, enc.MAX_PAIRS, drop=args.test_drop)
         width = tr[0][0].shape[2]
@@ -587,6 +615,11 @@ def main():
         met["torch_eval_s"] = round(time.time() - t0, 2)
         _, _, _, p, y = evaluate(torch, model, lambda *_: batches_seq(torch, te_partial, width, layout, args.batch, False, rng), n_cls)
         met["partial"] = metrics(torch, p, y, scene_names)
+        for ename, ex in extras.items():
+            ete = eval_items(table_split(ex["test"], key, cfg, restriction, n_obj), enc.MAX_PAIRS)
+            if ete:
+                _, _, _, p, y = evaluate(torch, model, lambda *_: batches_seq(torch, ete, width, layout, args.batch, False, rng), n_cls)
+                met.setdefault("extra", {})[ename] = metrics(torch, p, y, scene_names)
         file = {"soor3d_pairs": "soor_gru_pairs", "soor3d_words": "soor_gru_words", "cooccurrence": "soor_cooccurrence", "soor2d": "soor2d_gru"}[name]
         onnx_path = os.path.join(args.out, file + ".onnx")
         _, t, lens, _ = next(batches_seq(torch, te[:2], width, layout, 2, False, rng))
@@ -633,6 +666,10 @@ def flat_metrics(met, drop):
         out["partial_views_drop"] = drop
         out["partial_top1"] = met["partial"]["top1"]
         out["partial_top3"] = met["partial"]["top3"]
+    for ename, m in met.get("extra", {}).items():
+        out["extra_%s_n" % ename] = m["n"]
+        out["extra_%s_top1" % ename] = m["top1"]
+        out["extra_%s_top3" % ename] = m["top3"]
     out["per_class_top1"] = met["per_class"]
     return out
 

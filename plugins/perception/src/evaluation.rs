@@ -275,24 +275,39 @@ impl LabelWriter {
     }
 
     fn finish(self, split: Split) -> Result<(), PerceptionError> {
+        // The other splits' lists are kept when present, so one folder can collect the
+        // detections of every split (one `--split` run each), as scene-classifier
+        // training on detected boxes needs.
         for s in Split::ALL {
             let path = self.out.join(format!("{}.txt", s.name()));
-            let text: String = if s == split {
-                self.ids.iter().map(|i| format!("{i}\n")).collect()
-            } else {
-                String::new()
-            };
-            std::fs::write(&path, text).map_err(|e| PerceptionError::io(&path, e))?;
+            if s == split {
+                let text: String = self.ids.iter().map(|i| format!("{i}\n")).collect();
+                std::fs::write(&path, text).map_err(|e| PerceptionError::io(&path, e))?;
+            } else if !path.exists() {
+                std::fs::write(&path, "").map_err(|e| PerceptionError::io(&path, e))?;
+            }
         }
         let readme = self.out.join("README.txt");
-        let text = format!(
-            "Labels-only dataset written by `garvey perception eval --write-labels`: the 3D \
-             detections of the perception pipeline on {} frames of the {} split of {}, one \
-             label line per box (calib, scene and meta copied from there).\n",
-            self.ids.len(),
+        let line = format!(
+            "{} split: the 3D detections of the perception pipeline on its {} frames in {}, \
+             one label line per box scoring {} or more (calib, scene and meta copied from \
+             there).\n",
             split.name(),
-            self.data.display()
+            self.ids.len(),
+            self.data.display(),
+            self.min_score
         );
+        let mut text = std::fs::read_to_string(&readme).unwrap_or_else(|_| {
+            "Labels-only dataset written by `garvey perception eval --write-labels`.\n".into()
+        });
+        // One line per split, the latest run's.
+        let prefix = format!("{} split:", split.name());
+        text = text
+            .lines()
+            .filter(|l| !l.starts_with(&prefix))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        text.push_str(&line);
         std::fs::write(&readme, text).map_err(|e| PerceptionError::io(&readme, e))
     }
 }

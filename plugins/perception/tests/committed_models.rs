@@ -203,6 +203,23 @@ fn eval_on_ground_truth_boxes_writes_a_dataset_of_detected_labels() {
         boxes += written.read_labels(id).unwrap().len();
     }
     assert!(boxes > 0);
+    // A second split written into the same folder keeps the first one's list.
+    let val = EvalOptions {
+        split: Split::Val,
+        ..options
+    };
+    evaluate_pipeline(&mut pipeline, &dir, &taxonomy, &val).unwrap();
+    let written = DatasetReader::open(&out).unwrap();
+    assert_eq!(written.ids(Split::Test).unwrap().len(), test_frames);
+    assert_eq!(
+        written.ids(Split::Val).unwrap(),
+        original.ids(Split::Val).unwrap()
+    );
+    let readme = std::fs::read_to_string(out.join("README.txt")).unwrap();
+    assert!(
+        readme.contains("test split:") && readme.contains("val split:"),
+        "{readme}"
+    );
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&out).ok();
 }
