@@ -62,11 +62,17 @@ def parse_args():
     p.add_argument("--fp32-weights", action="store_true",
                    help="keep float32 weights in the ONNX file (twice the size; exactly torch's numbers)")
     p.add_argument("--eval-frames", type=int, default=300)
+    p.add_argument("--rpn-pre-nms-test", type=int, default=300,
+                   help="RPN proposals kept before NMS at inference (baked into the export; the weights do not depend on it)")
+    p.add_argument("--rpn-post-nms-test", type=int, default=100,
+                   help="RPN proposals passed to the box head at inference (baked into the export)")
+    p.add_argument("--detections-per-img", type=int, default=50, help="most detections per image (baked into the export)")
     p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "detector2d.onnx")
     return p.parse_args()
 
 
-def build_model(num_classes: int, width: int, height: int):
+def build_model(num_classes: int, width: int, height: int, pre_nms_test: int = 300, post_nms_test: int = 100,
+                detections: int = 50):
     import torch.nn as nn
     from torchvision.models.detection import FasterRCNN
     from torchvision.models.detection.anchor_utils import AnchorGenerator
@@ -91,9 +97,9 @@ def build_model(num_classes: int, width: int, height: int):
         min_size=min(width, height), max_size=max(width, height),
         rpn_anchor_generator=anchors, box_roi_pool=roi, box_head=head,
         rpn_pre_nms_top_n_train=600, rpn_post_nms_top_n_train=300,
-        rpn_pre_nms_top_n_test=300, rpn_post_nms_top_n_test=100,
+        rpn_pre_nms_top_n_test=pre_nms_test, rpn_post_nms_top_n_test=post_nms_test,
         rpn_batch_size_per_image=128, box_batch_size_per_image=128,
-        box_score_thresh=0.01, box_nms_thresh=0.5, box_detections_per_img=50,
+        box_score_thresh=0.01, box_nms_thresh=0.5, box_detections_per_img=detections,
     )
     # TwoMLPHead's output width is 256; the default predictor assumed 1024.
     from torchvision.models.detection.faster_rcnn import FastRCNNPredictor
@@ -319,6 +325,9 @@ def write_sidecar(args, classes, metrics, root: Path):
         "label_offset = 1",
         f"input_width = {args.width}",
         f"input_height = {args.height}",
+        f"rpn_pre_nms_top_n = {args.rpn_pre_nms_test}",
+        f"rpn_post_nms_top_n = {args.rpn_post_nms_test}",
+        f"detections_per_image = {args.detections_per_img}",
         "",
         "[training]",
         f"description = {toml_value(description)}",
@@ -352,7 +361,8 @@ def main():
     ckpt = torch.load(ckpt_path, map_location="cpu") if ckpt_path.exists() else None
     classes = ckpt["classes"] if ckpt else choose_classes(root, args.min_class_count)
     print(f"{len(classes)} classes: {classes}", flush=True)
-    model = build_model(len(classes), args.width, args.height)
+    model = build_model(len(classes), args.width, args.height, args.rpn_pre_nms_test, args.rpn_post_nms_test,
+                        args.detections_per_img)
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     step = 0
     trained_s = 0.0

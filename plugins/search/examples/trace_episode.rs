@@ -46,6 +46,7 @@ fn main() {
         viewpoint: arg(7, "nbv"),
         scene: "oracle".into(),
         world: arg(4, "kinematic"),
+        camera: None,
     };
     let mut registry = garvey_core::PluginRegistry::new();
     garvey_sim::register(&mut registry);
@@ -271,7 +272,7 @@ fn main() {
             }
             while decisions < rt.decisions.len() {
                 let (t, d) = &rt.decisions[decisions];
-                println!("{t:7.1} DECIDE {d}");
+                println!("{t:7.1} DECIDE {d} [evidence {:.4}]", rt.snapshot.evidence);
                 if std::env::var("TRACE_SURFACES").is_ok() {
                     for (id, sf) in &rt.belief.surfaces {
                         println!(

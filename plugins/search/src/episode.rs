@@ -9,7 +9,7 @@
 use crate::nav_grid::NavGrid;
 use garvey_core::App;
 use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose};
-use garvey_core::mission::{ActiveMission, BuildingKind, Mission};
+use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_sim::world::SimWorld;
@@ -38,11 +38,19 @@ pub struct EpisodeSpec {
     pub scene: String,
     /// World plugin.
     pub world: String,
+    /// The camera, when not the mission default (`[robot.camera]`).
+    pub camera: Option<CameraSection>,
 }
 
 impl EpisodeSpec {
     /// The mission file this episode runs, as TOML.
     pub fn mission_toml(&self) -> String {
+        let camera = self.camera.map_or(String::new(), |c| {
+            format!(
+                "\n[robot.camera]\nwidth = {}\nheight = {}\nrate_hz = {:?}\nmax_range_m = {:?}\n",
+                c.width, c.height, c.rate_hz, c.max_range_m
+            )
+        });
         let b = match self.building {
             BuildingKind::Apartment => "apartment",
             BuildingKind::Office => "office",
@@ -50,7 +58,7 @@ impl EpisodeSpec {
         format!(
             "[mission]\nname = \"batch-{b}-{target}\"\nseed = {seed}\n\n[world]\nbuilding = \"{b}\"\n\n\
              [target]\nclass = \"{target}\"\n\n[plugins]\nworld = \"{world}\"\nperception = \"{perception}\"\n\
-             scene = \"{scene}\"\nplanner = \"{planner}\"\nviewpoint = \"{viewpoint}\"\n\n[budget]\ntime_s = {budget:?}\n",
+             scene = \"{scene}\"\nplanner = \"{planner}\"\nviewpoint = \"{viewpoint}\"\n\n[budget]\ntime_s = {budget:?}\n{camera}",
             target = self.target,
             seed = self.seed,
             world = self.world,
@@ -307,9 +315,22 @@ mod tests {
             viewpoint: "nbv".into(),
             scene: "oracle".into(),
             world: "sim".into(),
+            camera: None,
         };
         let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
         assert_eq!(m.file.mission.seed, 3);
         assert_eq!(m.plugin_settings("planner", "x").name, "indirect");
+        assert_eq!(m.file.robot.camera, CameraSection::default());
+        let camera = CameraSection {
+            width: 640,
+            height: 480,
+            ..CameraSection::default()
+        };
+        let spec = EpisodeSpec {
+            camera: Some(camera),
+            ..spec
+        };
+        let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
+        assert_eq!(m.file.robot.camera, camera);
     }
 }

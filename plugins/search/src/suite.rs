@@ -13,7 +13,7 @@
 
 use crate::episode::{EpisodeResult, EpisodeSpec, run_episode};
 use garvey_core::CoreError;
-use garvey_core::mission::BuildingKind;
+use garvey_core::mission::{BuildingKind, CameraSection};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::toml_error::{config_error, config_error_at};
@@ -68,6 +68,10 @@ pub struct SuiteSection {
     /// World plugin (default `sim`).
     #[serde(default = "d_world")]
     pub world: String,
+    /// The camera (`[suite.camera]`, the fields of a mission's `[robot.camera]`); the
+    /// mission default when absent.
+    #[serde(default)]
+    pub camera: Option<CameraSection>,
 }
 
 fn d_planner() -> String {
@@ -187,6 +191,7 @@ impl Suite {
             viewpoint: choice.viewpoint.clone().unwrap_or(s.viewpoint.clone()),
             scene,
             world: s.world.clone(),
+            camera: s.camera,
         }
     }
 }
@@ -361,6 +366,22 @@ mod tests {
         assert_eq!(s.seeds, vec![3, 4, 5]);
         assert_eq!(s.section.planner, "indirect");
         assert_eq!(s.name, "s");
+        assert_eq!(s.section.camera, None);
+    }
+
+    #[test]
+    fn a_suite_camera_reaches_every_episode_and_a_misspelt_field_is_refused() {
+        let text = "[suite]\nbuilding = \"apartment\"\ntarget = \"keys\"\nbudget_s = 300\nseeds = [1]\n\n\
+                    [suite.camera]\nwidth = 640\nheight = 480\n";
+        let s = Suite::from_toml_str(text, "s.toml", "s").unwrap();
+        let spec = s.episode(1, &PluginChoices::default(), &PluginRegistry::new());
+        let camera = spec.camera.unwrap();
+        assert_eq!((camera.width, camera.height), (640, 480));
+        assert_eq!(camera.rate_hz, CameraSection::default().rate_hz);
+        let err = Suite::from_toml_str(&text.replace("height", "heigth"), "s.toml", "s")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("s.toml:9:") && err.contains("heigth"), "{err}");
     }
 
     #[test]

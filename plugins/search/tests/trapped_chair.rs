@@ -29,6 +29,7 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
         viewpoint: "nbv".into(),
         scene: "oracle".into(),
         world: "sim".into(),
+        camera: None,
     };
     let mut registry = garvey_core::PluginRegistry::new();
     garvey_sim::register(&mut registry);
