@@ -331,14 +331,16 @@ pub struct FrameView<'a> {
 }
 
 impl<'a> FrameView<'a> {
-    /// The view of `frame`, with defaults that suit the 2D detector at 320 x 240.
+    /// The view of `frame`, with defaults that suit the committed 2D detector: its input
+    /// is 320 pixels wide, so the smallest size is 24 px of that width (48 px of a
+    /// 640-pixel frame, which the detector sees halved).
     pub fn new(frame: &'a RgbdFrame) -> Self {
         Self {
             frame,
             optical_from_map: frame.frames.map_from_optical().inverse(),
             min_depth_m: 0.5,
             max_depth_m: 5.0,
-            min_size_px: 24.0,
+            min_size_px: 24.0 * frame.intrinsics.width as f32 / 320.0,
             margin: 0.08,
         }
     }
