@@ -4,15 +4,15 @@
 use std::process::Command;
 
 fn run_mission(report: &std::path::Path) -> (Option<i32>, serde_json::Value) {
+    run_mission_with(report, &["--perception", "oracle"])
+}
+
+/// The main mission with extra arguments (none: as the file says, on the ONNX models).
+fn run_mission_with(report: &std::path::Path, extra: &[&str]) -> (Option<i32>, serde_json::Value) {
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
-        .args([
-            "--json",
-            "mission",
-            "scenarios/apartment_keys.toml",
-            "--perception",
-            "oracle",
-            "--report",
-        ])
+        .args(["--json", "mission", "scenarios/apartment_keys.toml"])
+        .args(extra)
+        .arg("--report")
         .arg(report)
         .output()
         .expect("run garvey");
@@ -57,6 +57,24 @@ fn same_scenario_and_seed_give_the_same_report() {
         serde_json::from_slice(&std::fs::read(d.path().join("report.json")).unwrap()).unwrap()
     };
     assert_eq!(without_wall_clock(read(&a)), without_wall_clock(read(&b)));
+}
+
+#[test]
+fn same_seed_gives_the_same_report_on_the_onnx_models() {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let args = ["--seed", "3", "--no-plots"];
+    let (code, summary) = run_mission_with(a.path(), &args);
+    assert!(
+        matches!(code, Some(0) | Some(1)),
+        "exit {code:?}: {summary}"
+    );
+    run_mission_with(b.path(), &args);
+    let read = |d: &tempfile::TempDir| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(d.path().join("report.json")).unwrap()).unwrap()
+    };
+    let first = read(&a);
+    assert!(!first["objects"].as_array().unwrap().is_empty());
+    assert_eq!(without_wall_clock(first), without_wall_clock(read(&b)));
 }
 
 #[test]

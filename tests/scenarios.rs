@@ -72,18 +72,19 @@ fn unreachable_target_ends_cleanly_with_not_found() {
     assert_eq!(code, Some(0), "unreachable_target did not pass:\n{text}");
 }
 
-/// The main mission on the committed ONNX models (2D detector, Frustum PointNet, SOOR GRU)
-/// instead of the oracle, cut to 20 s of mission time so it stays a quick test: the whole
-/// pipeline must run in the mission loop and fuse real detections into rooms. It does not
-/// have to find the keys (the detector does not detect search targets; see issue 4).
+/// The main mission as its file says: the committed ONNX models (2D detector, Frustum
+/// PointNet, SOOR GRU), with the simulator standing in only for the keys (the detector has
+/// no target classes), cut to 20 s of mission time so it stays a quick test. It must
+/// fuse real detections into rooms and meet every pass criterion of the file: on seed 1
+/// the keys lie in the key dish by the entrance and the corridor must be recognised.
 #[test]
 fn apartment_keys_runs_on_the_onnx_models() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string("scenarios/apartment_keys.toml")
         .unwrap()
-        .replace("perception = \"oracle\"", "perception = \"onnx\"")
-        .replace("time_s = 600", "time_s = 20");
-    assert!(text.contains("perception = \"onnx\"") && text.contains("time_s = 20"));
+        .replace("time_s = 600", "time_s = 20")
+        .replace("find_within_s = 600", "find_within_s = 20");
+    assert!(text.contains("use = \"onnx\"") && text.contains("time_s = 20"));
     let file = dir.path().join("apartment_keys_onnx.toml");
     std::fs::write(&file, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
@@ -95,10 +96,10 @@ fn apartment_keys_runs_on_the_onnx_models() {
         .expect("run garvey");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        matches!(out.status.code(), Some(0) | Some(1)),
-        "exit {:?}:\n{stdout}\n{stderr}",
-        out.status.code()
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "the ONNX mission did not pass:\n{stdout}\n{stderr}"
     );
     let report: serde_json::Value = serde_json::from_slice(
         &std::fs::read(dir.path().join("report/report.json")).expect("report.json"),
