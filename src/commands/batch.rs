@@ -10,7 +10,9 @@ use std::path::PathBuf;
 /// Arguments of `garvey batch`.
 #[derive(clap::Args, Debug)]
 pub struct BatchArgs {
-    /// The suite file (`[suite]` with building, target, budget_s and seeds or seed_range).
+    /// The suite file (`[suite]` with building, target, budget_s and seeds or seed_range;
+    /// optionally planner, perception, viewpoint, scene, world, and a `[suite.camera]`
+    /// table with a mission's `[robot.camera]` fields).
     #[arg(long)]
     pub suite: PathBuf,
     /// Planner: indirect, exhaustive or random (default: the suite's, else indirect).
