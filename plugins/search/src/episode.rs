@@ -45,11 +45,10 @@ pub struct EpisodeSpec {
 impl EpisodeSpec {
     /// The mission file this episode runs, as TOML.
     pub fn mission_toml(&self) -> String {
+        // Every field, by its own serialiser, so a field added later is not dropped.
         let camera = self.camera.map_or(String::new(), |c| {
-            format!(
-                "\n[robot.camera]\nwidth = {}\nheight = {}\nrate_hz = {:?}\nmax_range_m = {:?}\n",
-                c.width, c.height, c.rate_hz, c.max_range_m
-            )
+            let fields = toml::to_string(&c).expect("a camera section serialises");
+            format!("\n[robot.camera]\n{fields}")
         });
         let b = match self.building {
             BuildingKind::Apartment => "apartment",
