@@ -52,3 +52,29 @@ fn keys_behind_the_start_are_found_by_looking_around_first() {
     assert!(r["time_s"].as_f64().unwrap() < 20.0, "{r}");
     assert!(r["path_m"].as_f64().unwrap() < 2.0, "{r}");
 }
+
+/// Seed 78: the keys lie on a coffee table in a cramped living room; no pose within reach
+/// of them is drivable for the chair's rectangle. Every planner used to drive ~35 m there
+/// and fail; as in ObjectNav, such an episode is not valid: it is not run and counts in no
+/// figure, and the batch names it.
+#[test]
+fn an_episode_whose_keys_no_drivable_pose_reaches_is_reported_apart() {
+    let summary = batch(&[30, 78]);
+    assert_eq!(summary["episodes"], 1, "{summary}");
+    assert_eq!(summary["success_rate"], 1.0, "{summary}");
+    let invalid = summary["invalid"].as_array().unwrap();
+    assert_eq!(invalid.len(), 1, "{summary}");
+    assert_eq!(invalid[0][0], 78);
+    assert!(
+        invalid[0][1].as_str().unwrap().contains("no pose within"),
+        "{summary}"
+    );
+    let r78 = summary["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["seed"] == 78)
+        .unwrap();
+    assert_eq!(r78["valid"], false);
+    assert_eq!(r78["path_m"], 0.0);
+}

@@ -68,6 +68,9 @@ fn run_one(
         if r.success {
             found.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         }
+        if !r.valid {
+            bar.println(format!("seed {} not run: {}", r.seed, r.outcome));
+        }
         if let Some(e) = &r.error {
             bar.println(format!("seed {} failed: {e}", r.seed));
         }
@@ -85,7 +88,7 @@ fn run_one(
 
 fn print_summary(s: &BatchSummary) {
     println!(
-        "{} — planner {}, viewpoint {}, perception {}: {} episodes in {:.1} s",
+        "{} — planner {}, viewpoint {}, perception {}: {} valid episodes in {:.1} s",
         s.suite, s.planner, s.viewpoint, s.perception, s.episodes, s.wall_s
     );
     println!("  success rate   {:>8.1} %", 100.0 * s.success_rate);
@@ -96,6 +99,14 @@ fn print_summary(s: &BatchSummary) {
         s.mean_time_s
     );
     println!("  collisions     {:>8}", s.collisions);
+    if !s.invalid.is_empty() {
+        let seeds: Vec<String> = s.invalid.iter().map(|(seed, _)| seed.to_string()).collect();
+        println!(
+            "  not run        {:>8} episodes whose target no drivable pose is within reach of (seeds {})",
+            s.invalid.len(),
+            seeds.join(", ")
+        );
+    }
     for (seed, e) in &s.failed {
         println!("  seed {seed} failed: {e}");
     }
@@ -145,6 +156,7 @@ pub fn run(args: &BatchArgs, cli: &Cli) -> Result<(), CliError> {
             "mean_path_m": main.mean_path_m,
             "mean_time_s": main.mean_time_s,
             "collisions": main.collisions,
+            "invalid": main.invalid,
             "wall_s": main.wall_s,
             "failed": main.failed,
             "results": main.results,

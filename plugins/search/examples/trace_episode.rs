@@ -14,6 +14,8 @@
 //! - `TRACE_ROUTE=x0,y0,yaw0,x1,y1`: the footprint route between two poses and its time;
 //! - `TRACE_OBJ=i`: object i of the world.
 //!
+//! `TRACE_CAMERA=640x480` sets the camera (a suite's `[suite.camera]`).
+//!
 //! `TRACE_SURFACES=1` also lists the known surfaces at each decision.
 //!
 //! `TRACE_MISSION=scenarios/X.toml` takes the world and plugins from a mission file
@@ -46,7 +48,14 @@ fn main() {
         viewpoint: arg(7, "nbv"),
         scene: "oracle".into(),
         world: arg(4, "kinematic"),
-        camera: None,
+        camera: std::env::var("TRACE_CAMERA").ok().map(|wh| {
+            let (w, h) = wh.split_once('x').expect("TRACE_CAMERA=WIDTHxHEIGHT");
+            garvey_core::mission::CameraSection {
+                width: w.parse().expect("camera width"),
+                height: h.parse().expect("camera height"),
+                ..Default::default()
+            }
+        }),
     };
     let mut registry = garvey_core::PluginRegistry::new();
     garvey_sim::register(&mut registry);

@@ -5,8 +5,17 @@
 //! SPL follows Habitat's ObjectNav: for each episode S·l / max(p, l), with S success, p the
 //! path driven, and l the shortest drivable path from the start to the nearest *target
 //! viewpoint*, a drivable pose within reach of the target (same clearance as the planner).
+//!
+//! Like ObjectNav's episode sets, an episode is *valid* only when the target has a
+//! viewpoint: some pose within reach of one of its instances that the chair's rectangle
+//! can drive to from the start (the planner's own footprint routes on the floor map). A
+//! generated world can put the keys on a table in a cramped corner no chair gets near;
+//! no planner can succeed there, so such an episode is not run, and batches report it
+//! apart instead of counting it against every planner alike.
 
 use crate::nav_grid::NavGrid;
+use crate::route::{RouteGoal, RoutePlanner};
+use garvey_core::frames::Pose2;
 use garvey_core::App;
 use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose};
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
@@ -89,6 +98,10 @@ pub struct EpisodeResult {
     pub shortest_path_m: Option<f64>,
     /// This episode's SPL term.
     pub spl: f64,
+    /// The target has a viewpoint the chair can drive to (see the module doc); an invalid
+    /// episode is not run and counts in no batch figure.
+    #[serde(default = "valid_by_default")]
+    pub valid: bool,
     /// Wall-clock seconds the episode took.
     pub wall_s: f64,
     /// Set when the episode crashed or could not start.
@@ -107,10 +120,25 @@ impl EpisodeResult {
             collisions: 0,
             shortest_path_m: None,
             spl: 0.0,
+            valid: true,
             wall_s,
             error: Some(error),
         }
     }
+
+    /// An episode whose target has no drivable viewpoint: not run.
+    pub fn invalid(seed: u64, reason: String, wall_s: f64) -> Self {
+        Self {
+            outcome: format!("invalid: {reason}"),
+            valid: false,
+            error: None,
+            ..Self::failed(seed, String::new(), wall_s)
+        }
+    }
+}
+
+fn valid_by_default() -> bool {
+    true
 }
 
 /// SPL of one episode: S·l / max(p, l).
@@ -169,6 +197,36 @@ pub fn shortest_path_to_target(
     best.map(f64::from)
 }
 
+/// Length of the shortest route the chair's rectangle can drive (the planner's own
+/// [`RoutePlanner`], on the floor map) from `start` to a pose within `config.reach_m` of
+/// any of `targets`, metres; `None` when there is none: the targets have no viewpoint.
+pub fn target_viewpoint_route_m(
+    map: &FloorMap,
+    start: Pose2,
+    targets: &[Vec2],
+    config: &crate::SearchConfig,
+) -> Option<f64> {
+    let nav = NavGrid::new(&map.grid, config.clearance_m, false);
+    let mut routes = RoutePlanner::new(&nav, config.guard.footprint_m, config.route);
+    targets
+        .iter()
+        .filter_map(|&t| {
+            routes
+                .plan(
+                    &nav,
+                    start,
+                    RouteGoal {
+                        position: t,
+                        tolerance_m: config.reach_m,
+                        yaw: None,
+                    },
+                )
+                .ok()
+                .map(|r| f64::from(r.length_m()))
+        })
+        .min_by(f64::total_cmp)
+}
+
 /// Runs one episode with the plugins of `registry`. Errors are setup problems (bad
 /// target class, unknown plugin, unreachable start); a crash inside is the caller's to
 /// catch.
@@ -192,23 +250,54 @@ pub fn run_episode(
     let target_class = taxonomy
         .object_id(&spec.target)
         .map_err(|e| e.to_string())?;
-    let target = world
+    let targets: Vec<Vec2> = world
         .objects
         .iter()
-        .find(|o| o.class == target_class)
+        .filter(|o| o.class == target_class)
         .map(|o| Vec2::new(o.bbox.center.x, o.bbox.center.y))
-        .ok_or_else(|| format!("the world of seed {} holds no `{}`", spec.seed, spec.target))?;
+        .collect();
+    if targets.is_empty() {
+        return Err(format!(
+            "the world of seed {} holds no `{}`",
+            spec.seed, spec.target
+        ));
+    }
+    let cfg = crate::SearchConfig::default();
+    let start = Pose2::new(world.start.x, world.start.y, world.start.yaw);
+    let map = app
+        .world
+        .get_resource::<FloorMap>()
+        .cloned()
+        .ok_or_else(|| format!("episode seed {}: the world plugin made no floor map", spec.seed))?;
+    // Only the instances the chair can get within reach of: l is the path to the nearest
+    // viewpoint.
+    let reachable: Vec<Vec2> = targets
+        .iter()
+        .copied()
+        .filter(|&t| target_viewpoint_route_m(&map, start, &[t], &cfg).is_some())
+        .collect();
+    if reachable.is_empty() {
+        return Ok(EpisodeResult::invalid(
+            spec.seed,
+            format!(
+                "no pose within {} m of any `{}` ({} in the world) is drivable from the start",
+                cfg.reach_m,
+                spec.target,
+                targets.len()
+            ),
+            t0.elapsed().as_secs_f64(),
+        ));
+    }
     let result = run_app(&mut app, spec.budget_s)?;
-    let shortest = app.world.get_resource::<FloorMap>().and_then(|map| {
-        let cfg = crate::SearchConfig::default();
+    let shortest = {
         let nav = NavGrid::new(&map.grid, cfg.clearance_m, false);
-        shortest_path_to_target(
-            &nav,
-            Vec2::new(world.start.x, world.start.y),
-            target,
-            cfg.reach_m,
-        )
-    });
+        reachable
+            .iter()
+            .filter_map(|&t| {
+                shortest_path_to_target(&nav, Vec2::new(start.x, start.y), t, cfg.reach_m)
+            })
+            .min_by(f64::total_cmp)
+    };
     let success = matches!(result.outcome, MissionOutcome::Found { .. });
     let outcome = match &result.outcome {
         MissionOutcome::Found { .. } => "found".to_string(),
@@ -228,6 +317,7 @@ pub fn run_episode(
         collisions: result.collisions,
         shortest_path_m: shortest,
         spl: spl_term(success, shortest.unwrap_or(0.0), result.path_m),
+        valid: true,
         wall_s: t0.elapsed().as_secs_f64(),
         error,
     })
@@ -300,6 +390,46 @@ mod tests {
         assert_eq!(spl_term(false, 5.0, 5.0), 0.0);
         assert_eq!(spl_term(true, 5.0, 10.0), 0.5);
         assert_eq!(spl_term(true, 5.0, 4.0), 1.0);
+    }
+
+    /// An 8 m × 6 m room, walled by the grid's edge, with a 4 m × 3 m table in the middle.
+    fn room_with_a_big_table() -> FloorMap {
+        use garvey_core::ecs::{CellState, OccupancyGrid, RoomGraph};
+        let mut grid = OccupancyGrid::filled(Vec2::ZERO, 0.1, 80, 60, CellState::Free);
+        for y in 0..60 {
+            for x in 0..80 {
+                let edge = x == 0 || y == 0 || x == 79 || y == 59;
+                let table = (20..60).contains(&x) && (15..45).contains(&y);
+                if edge || table {
+                    grid.set(x, y, CellState::Occupied);
+                }
+            }
+        }
+        FloorMap {
+            grid,
+            rooms: RoomGraph::default(),
+        }
+    }
+
+    #[test]
+    fn a_target_no_drivable_pose_reaches_has_no_viewpoint() {
+        let map = room_with_a_big_table();
+        let cfg = crate::SearchConfig::default();
+        let start = Pose2::new(1.0, 1.0, 0.0);
+        // The table's centre is 1.5 m from its long edges: out of reach from the floor.
+        let centre = Vec2::new(4.0, 3.0);
+        assert_eq!(target_viewpoint_route_m(&map, start, &[centre], &cfg), None);
+        // Near its edge it is in reach; the route is at least the straight-line distance
+        // to the reach circle.
+        let edge = Vec2::new(4.0, 1.8);
+        let l = target_viewpoint_route_m(&map, start, &[edge], &cfg).expect("a viewpoint");
+        let direct = f64::from(Vec2::new(1.0, 1.0).distance(edge) - cfg.reach_m);
+        assert!(l >= direct - 0.05 && l < 6.0, "{l} vs {direct}");
+        // Of several instances, the reachable one counts.
+        assert_eq!(
+            target_viewpoint_route_m(&map, start, &[centre, edge], &cfg),
+            Some(l)
+        );
     }
 
     #[test]

@@ -220,13 +220,17 @@ pub struct BatchSummary {
     pub viewpoint: String,
     /// Perception used.
     pub perception: String,
-    /// Episodes run.
+    /// Valid episodes run (every figure below is over these).
     pub episodes: usize,
+    /// Episodes whose target has no drivable viewpoint, not run (ObjectNav's validity
+    /// rule, [`crate::episode`]): seed and why.
+    #[serde(default)]
+    pub invalid: Vec<(u64, String)>,
     /// Fraction found within budget.
     pub success_rate: f64,
-    /// Mean SPL over all episodes.
+    /// Mean SPL over the valid episodes.
     pub spl: f64,
-    /// Mean path driven over all episodes, metres.
+    /// Mean path driven over the valid episodes, metres.
     pub mean_path_m: f64,
     /// Mean time to find over successful episodes, seconds.
     pub mean_time_s: f64,
@@ -236,7 +240,7 @@ pub struct BatchSummary {
     pub failed: Vec<(u64, String)>,
     /// Wall-clock seconds for the whole batch.
     pub wall_s: f64,
-    /// Every episode.
+    /// Every episode, the invalid ones included.
     pub results: Vec<EpisodeResult>,
 }
 
@@ -248,23 +252,29 @@ impl BatchSummary {
         results: Vec<EpisodeResult>,
         wall_s: f64,
     ) -> Self {
-        let n = results.len().max(1) as f64;
-        let found: Vec<&EpisodeResult> = results.iter().filter(|r| r.success).collect();
+        let valid: Vec<&EpisodeResult> = results.iter().filter(|r| r.valid).collect();
+        let n = valid.len().max(1) as f64;
+        let found: Vec<&EpisodeResult> = valid.iter().copied().filter(|r| r.success).collect();
         Self {
             suite: suite.into(),
             planner: spec.planner.clone(),
             viewpoint: spec.viewpoint.clone(),
             perception: spec.perception.clone(),
-            episodes: results.len(),
+            episodes: valid.len(),
+            invalid: results
+                .iter()
+                .filter(|r| !r.valid)
+                .map(|r| (r.seed, r.outcome.clone()))
+                .collect(),
             success_rate: found.len() as f64 / n,
-            spl: results.iter().map(|r| r.spl).sum::<f64>() / n,
-            mean_path_m: results.iter().map(|r| r.path_m).sum::<f64>() / n,
+            spl: valid.iter().map(|r| r.spl).sum::<f64>() / n,
+            mean_path_m: valid.iter().map(|r| r.path_m).sum::<f64>() / n,
             mean_time_s: if found.is_empty() {
                 f64::NAN
             } else {
                 found.iter().map(|r| r.time_s).sum::<f64>() / found.len() as f64
             },
-            collisions: results.iter().map(|r| r.collisions).sum(),
+            collisions: valid.iter().map(|r| r.collisions).sum(),
             failed: results
                 .iter()
                 .filter_map(|r| r.error.as_ref().map(|e| (r.seed, e.clone())))
@@ -424,6 +434,46 @@ mod tests {
             err.contains("s.toml:4:1") && err.contains("budget_s"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn invalid_episodes_count_in_no_figure() {
+        let ok = |seed, success, path_m| EpisodeResult {
+            seed,
+            success,
+            outcome: if success { "found" } else { "not found: budget" }.into(),
+            time_s: 10.0,
+            path_m,
+            collisions: 1,
+            shortest_path_m: Some(2.0),
+            spl: if success { 0.5 } else { 0.0 },
+            valid: true,
+            wall_s: 1.0,
+            error: None,
+        };
+        let results = vec![
+            ok(1, true, 4.0),
+            ok(2, false, 8.0),
+            EpisodeResult::invalid(3, "no pose within reach".into(), 0.1),
+        ];
+        let spec = Suite::from_toml_str(
+            "[suite]\nbuilding = \"apartment\"\ntarget = \"keys\"\nbudget_s = 300\nseeds = [1, 2, 3]\n",
+            "s.toml",
+            "s",
+        )
+        .unwrap()
+        .episode(1, &PluginChoices::default(), &PluginRegistry::new());
+        let s = BatchSummary::from_results("s", &spec, results, 1.0);
+        assert_eq!(s.episodes, 2);
+        assert_eq!(s.success_rate, 0.5);
+        assert_eq!(s.mean_path_m, 6.0);
+        assert_eq!(s.spl, 0.25);
+        assert_eq!(s.collisions, 2);
+        assert!(s.failed.is_empty());
+        assert_eq!(s.invalid.len(), 1);
+        assert_eq!(s.invalid[0].0, 3);
+        assert!(s.invalid[0].1.starts_with("invalid: no pose"), "{:?}", s.invalid);
+        assert_eq!(s.results.len(), 3);
     }
 
     #[test]

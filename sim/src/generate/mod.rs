@@ -544,7 +544,8 @@ fn lay_out_room(
             Err(e) => {
                 let size = hi - lo;
                 if attempt + 1 < attempts {
-                    tracing::warn!(
+                    // Routine: most buildings retry a room or two; only giving up is news.
+                    tracing::debug!(
                         "layout of room {index} ({scene}, {:.1} x {:.1} m) failed: {e}; retrying with another sub-seed (attempt {}/{attempts})",
                         size.x,
                         size.y,
