@@ -37,7 +37,6 @@ fn office_phone_passes() {
 }
 
 #[test]
-#[ignore = "issue 7: seed 3 recognises the conference room and the classroom (p 0.94, 0.97) and sees the glasses, but no route reaches a pose within reach of them (not found after 224 s: no path to the last approach pose; the generator keeps a 0.84 m passage, not a turning circle)"]
 fn layout_ambiguous_passes() {
     assert_passes("layout_ambiguous");
 }
