@@ -36,7 +36,9 @@ pub enum Command {
     /// recognise rooms, search; print a summary and write a report folder.
     Mission(commands::mission::MissionArgs),
     /// Run a suite of seeded search episodes in parallel and print success rate, SPL, path
-    /// length, time to find and collisions (optionally against a baseline planner).
+    /// length, time to find and collisions (optionally against a baseline planner). As in
+    /// ObjectNav, an episode whose target no drivable pose is within reach of is not run:
+    /// it is listed apart and counts in no figure.
     Batch(commands::batch::BatchArgs),
     /// The simulator: render a camera frame, draw a floor plan, export a dataset.
     Sim(commands::sim::SimArgs),

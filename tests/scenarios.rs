@@ -68,6 +68,13 @@ fn cluttered_kitchen_passes() {
 fn unreachable_target_ends_cleanly_with_not_found() {
     let (code, text) = run_scenario("unreachable_target");
     assert!(text.contains("NOT FOUND"), "{text}");
+    // The summary says why no search could have ended otherwise.
+    assert!(
+        text.contains(
+            "simulator's truth: no pose the chair can drive to is within reach of the wallet"
+        ),
+        "{text}"
+    );
     assert_eq!(code, Some(0), "unreachable_target did not pass:\n{text}");
 }
 

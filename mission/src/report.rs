@@ -19,6 +19,11 @@ pub struct GroundTruth {
     pub room_classes: BTreeMap<u16, String>,
     /// True target position, map frame.
     pub target_position: Option<[f32; 3]>,
+    /// Whether some pose within reach of a target instance is drivable from the start
+    /// (the search planner's own route check, filled in by whoever knows the planner);
+    /// `Some(false)` means no planner can finish the search.
+    #[serde(default)]
+    pub target_reachable: Option<bool>,
 }
 
 /// One room in the summary.
@@ -111,6 +116,10 @@ pub struct MissionReport {
     pub objects: Vec<ObjectSummary>,
     /// True target position (simulation).
     pub target_position: Option<[f32; 3]>,
+    /// Whether the chair can drive within reach of the target (simulation; see
+    /// [`GroundTruth::target_reachable`]).
+    #[serde(default)]
+    pub target_reachable: Option<bool>,
     /// Where it was found.
     pub found_at: Option<FoundAt>,
     /// The scenario's pass criteria, evaluated.
@@ -224,6 +233,7 @@ impl MissionReport {
             room_accuracy_seen,
             objects,
             target_position: truth.target_position,
+            target_reachable: truth.target_reachable,
             found_at: trace.found,
             pass: Vec::new(),
             passed: false,
@@ -267,6 +277,13 @@ impl MissionReport {
                 s,
                 "  found at ({:.2}, {:.2}, {:.2}), {:.2} m from the true position",
                 f.position[0], f.position[1], f.position[2], d
+            );
+        }
+        if self.target_reachable == Some(false) && !self.found {
+            let _ = writeln!(
+                s,
+                "  simulator's truth: no pose the chair can drive to is within reach of the {}",
+                self.target
             );
         }
         let _ = writeln!(s, "  rooms (true -> believed):");

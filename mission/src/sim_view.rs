@@ -29,6 +29,7 @@ pub fn ground_truth(world: &World) -> GroundTruth {
         target_position: target
             .and_then(|t| truth.world.objects.iter().find(|o| o.class == t))
             .map(|o| o.bbox.center.to_array()),
+        target_reachable: None,
     }
 }
 

@@ -85,7 +85,8 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
 
     let mut app = mission.build_app(taxonomy.clone(), &registry, seed)?;
     app.add_plugin(TracePlugin)?;
-    let truth = garvey_mission::sim_view::ground_truth(&app.world);
+    let mut truth = garvey_mission::sim_view::ground_truth(&app.world);
+    truth.target_reachable = target_reachable(&app.world);
     tracing::info!(scenario = %name, seed, plugins = ?app.plugin_names(), "mission starting");
 
     let bar = progress_bar(cli.json);
@@ -162,6 +163,26 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
         )));
     }
     Ok(())
+}
+
+/// In simulation: whether a pose within the planner's reach of some instance of the
+/// target is drivable from the start, by the planner's own route check; a search that
+/// cannot end in "found" is then named as such in the summary.
+fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
+    let truth = world.get_resource::<garvey_sim::plugin::SimTruth>()?;
+    let goal = world.get_resource::<garvey_core::ecs::SearchGoal>()?;
+    let map = world.get_resource::<garvey_core::ecs::FloorMap>()?;
+    let targets: Vec<glam::Vec2> = truth
+        .world
+        .objects
+        .iter()
+        .filter(|o| o.class == goal.target)
+        .map(|o| glam::Vec2::new(o.bbox.center.x, o.bbox.center.y))
+        .collect();
+    let s = truth.world.start;
+    let start = garvey_core::frames::Pose2::new(s.x, s.y, s.yaw);
+    let config = garvey_search::SearchConfig::default();
+    Some(garvey_search::episode::target_viewpoint_route_m(map, start, &targets, &config).is_some())
 }
 
 fn progress_bar(json: bool) -> Option<ProgressBar> {

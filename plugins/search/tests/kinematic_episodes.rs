@@ -52,7 +52,6 @@ fn app(seed: u64, kind: PlannerKind, nbv: bool, budget_s: f64) -> App {
 }
 
 #[test]
-#[ignore = "known broken: 1 of 3 found; the chair now routes with its footprint, but the kinematic stand-in's detector (30 px of the target's box, nothing seen from below the support top) disagrees with the detection model calibrated to the simulator's oracle; run with --ignored"]
 fn indirect_search_finds_the_keys_in_a_few_apartments() {
     let mut found = 0;
     for seed in [1u64, 2, 3] {
