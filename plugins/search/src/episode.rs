@@ -15,9 +15,9 @@
 
 use crate::nav_grid::NavGrid;
 use crate::route::{RouteGoal, RoutePlanner};
-use garvey_core::frames::Pose2;
 use garvey_core::App;
 use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose};
+use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
@@ -268,7 +268,12 @@ pub fn run_episode(
         .world
         .get_resource::<FloorMap>()
         .cloned()
-        .ok_or_else(|| format!("episode seed {}: the world plugin made no floor map", spec.seed))?;
+        .ok_or_else(|| {
+            format!(
+                "episode seed {}: the world plugin made no floor map",
+                spec.seed
+            )
+        })?;
     // Only the instances the chair can get within reach of: l is the path to the nearest
     // viewpoint.
     let reachable: Vec<Vec2> = targets

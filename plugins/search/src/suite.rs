@@ -441,7 +441,12 @@ mod tests {
         let ok = |seed, success, path_m| EpisodeResult {
             seed,
             success,
-            outcome: if success { "found" } else { "not found: budget" }.into(),
+            outcome: if success {
+                "found"
+            } else {
+                "not found: budget"
+            }
+            .into(),
             time_s: 10.0,
             path_m,
             collisions: 1,
@@ -472,7 +477,11 @@ mod tests {
         assert!(s.failed.is_empty());
         assert_eq!(s.invalid.len(), 1);
         assert_eq!(s.invalid[0].0, 3);
-        assert!(s.invalid[0].1.starts_with("invalid: no pose"), "{:?}", s.invalid);
+        assert!(
+            s.invalid[0].1.starts_with("invalid: no pose"),
+            "{:?}",
+            s.invalid
+        );
         assert_eq!(s.results.len(), 3);
     }
 
