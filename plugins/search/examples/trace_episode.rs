@@ -394,6 +394,12 @@ fn main() {
                         rt.snapshot.surfaces.get(id).copied().unwrap_or(0.0)
                     );
                 }
+                let end = {
+                    let mut q = app
+                        .world
+                        .query_filtered::<&RobotPose, bevy_ecs::prelude::With<Robot>>();
+                    q.iter(&app.world).next().map(|p| p.0)
+                };
                 let map = app.world.resource::<garvey_core::ecs::FloorMap>();
                 let active = app
                     .world
@@ -409,6 +415,18 @@ fn main() {
                         println!(
                             "TARGET at ({:.2}, {:.2}, {:.2}) in room {room:?} on {on:?}",
                             c.x, c.y, o.bbox.center.z
+                        );
+                        // Viewpoint routes on the floor map: from the start (episode
+                        // validity) and from where the chair ended.
+                        let cfg = garvey_search::SearchConfig::default();
+                        let s0 = world.start;
+                        let from_start =
+                            garvey_search::episode::target_viewpoint_route_m(map, s0, &[c], &cfg);
+                        let from_end = end.and_then(|e| {
+                            garvey_search::episode::target_viewpoint_route_m(map, e, &[c], &cfg)
+                        });
+                        println!(
+                            "VIEWPOINT route from the start {from_start:?} m, from the end pose {end:?} {from_end:?} m"
                         );
                     }
                 }

@@ -1389,6 +1389,22 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
             Err(e) => last = Some(e),
         }
     }
+    // None of those poses: any pose within reach, in any heading, that the route planner
+    // finds itself (what makes an episode valid, `episode::target_viewpoint_route_m`).
+    // Ends a hair inside reach so the follower's tolerance still counts as arrived.
+    if last.is_some() || options.is_empty() {
+        let within = (rt.config.reach_m - 0.05).max(0.3);
+        match plan_route_within(rt, pose, t, None, &[within]) {
+            Ok(f) => {
+                let end = f.route().end();
+                let end = Vec2::new(end.x, end.y);
+                if !rt.approach_blocked.iter().any(|b| b.distance(end) < 0.3) {
+                    return Ok(f);
+                }
+            }
+            Err(e) => last = Some(e),
+        }
+    }
     Err(match last {
         Some(e) => format!("target unreachable: {e}"),
         None if !rt.approach_blocked.is_empty() => format!(
