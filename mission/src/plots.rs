@@ -301,6 +301,7 @@ mod tests {
             room_accuracy_seen: Some(1.0),
             objects: vec![],
             target_position: Some([1.0, 2.0, 0.8]),
+            target_reachable: Some(true),
             found_at: trace.found,
             pass: vec![],
             passed: true,
