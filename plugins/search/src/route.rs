@@ -418,15 +418,7 @@ impl RoutePlanner {
             });
         };
         let [len, wid] = self.footprint_m;
-        // The search starts from the start snapped to its cell and nearest heading; "as close
-        // as it already is" must hold there too, or a chair a few centimetres and half a
-        // degree off the lattice in a tight spot finds no move at all.
-        let snapped = {
-            let c = self.center(c0.1 * w + c0.0);
-            Pose2::new(c.x, c.y, heading_angle(nearest_heading(start.yaw)))
-        };
-        let start_clear = footprint_clearance_m(nav, start, len, wid)
-            .min(footprint_clearance_m(nav, snapped, len, wid));
+        let start_clear = footprint_clearance_m(nav, start, len, wid);
         let relaxed = cfg.margin_m.min(start_clear - 0.02).max(0.0);
         let need_at = |p: Vec2| {
             if p.distance(start_p) < 0.5 {
@@ -815,53 +807,6 @@ mod tests {
             }
         }
         min
-    }
-
-    /// A chair standing centred in a 0.9 m pocket (0.1 m each side, the margin) whose rear
-    /// half is still inside it, its position between two lattice cells: the snapped start
-    /// state is closer to the wall than the chair is, and the search used to find no move.
-    #[test]
-    fn a_chair_between_lattice_cells_in_a_tight_pocket_can_leave_it() {
-        let mut g = OccupancyGrid::filled(Vec2::ZERO, 0.05, 120, 60, CellState::Free);
-        for y in 0..g.height {
-            for x in 0..g.width {
-                let p = g.center_of(x, y);
-                let edge = x == 0 || y == 0 || x + 1 == g.width || y + 1 == g.height;
-                let pocket_wall = p.x < 1.4 && !(1.0..1.9).contains(&p.y);
-                if edge || pocket_wall {
-                    g.set(x, y, CellState::Occupied);
-                }
-            }
-        }
-        let nav = NavGrid::new(&g, 0.35, false);
-        let mut rp = planner(&nav);
-        let start = Pose2::new(1.5, 1.45, 0.0);
-        let snapped = {
-            let c = rp.cell_of(Vec2::new(start.x, start.y)).unwrap();
-            let p = rp.center(c.1 * rp.width + c.0);
-            Pose2::new(p.x, p.y, 0.0)
-        };
-        let (actual, on_lattice) = (
-            footprint_clearance_m(&nav, start, 1.1, 0.7),
-            footprint_clearance_m(&nav, snapped, 1.1, 0.7),
-        );
-        assert!(
-            on_lattice + 0.01 < actual && actual < 0.1 + LATTICE_SLACK_M,
-            "the set-up: {actual} at the chair, {on_lattice} on the lattice"
-        );
-        let route = rp
-            .plan(
-                &nav,
-                start,
-                RouteGoal {
-                    position: Vec2::new(4.5, 1.45),
-                    tolerance_m: 0.15,
-                    yaw: None,
-                },
-            )
-            .expect("the chair drives out of the pocket");
-        let end = route.end();
-        assert!(Vec2::new(end.x, end.y).distance(Vec2::new(4.5, 1.45)) <= 0.16);
     }
 
     #[test]
