@@ -314,6 +314,9 @@ pub struct CandidateInputs<'a> {
     pub looks: &'a BTreeMap<RoomId, u32>,
     /// Inspections done per surface.
     pub inspections: &'a BTreeMap<ObjectId, u32>,
+    /// Per inspected surface, how well it was seen against the model's expectation (see
+    /// `SearchRuntime::seen_as_expected`); expected detection probabilities are scaled by it.
+    pub seen_as_expected: &'a BTreeMap<ObjectId, f32>,
     /// The detection model.
     pub model: &'a DetectionModel,
     /// Camera mount.
@@ -362,11 +365,19 @@ fn look_gain(inp: &CandidateInputs, cfg: &PlannerConfig, room: RoomId, pose: Pos
     let mut g =
         0.5 * undiscovered * seen_gain.clamp(0.0, 1.0) + floor.max(0.0) * cov_gain.clamp(0.0, 1.0);
     for (id, s) in inp.belief.surfaces.iter().filter(|(_, s)| s.room == room) {
-        let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px) * 0.7;
+        let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px)
+            * 0.7
+            * seen_factor(inp, *id);
         let p = inp.snapshot.surfaces.get(id).copied().unwrap_or(0.0);
         g += p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05));
     }
     g
+}
+
+/// How much of the model's expected detection probability a surface gave when it was
+/// last inspected (1 before its first inspection).
+fn seen_factor(inp: &CandidateInputs, id: ObjectId) -> f32 {
+    inp.seen_as_expected.get(&id).copied().unwrap_or(1.0)
 }
 
 /// Lists candidate actions with gains and costs. For the baselines, every room not yet
@@ -427,7 +438,8 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
         };
         let gain = match kind {
             PlannerKind::Indirect => {
-                let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px);
+                let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px)
+                    * seen_factor(inp, id);
                 let p = inp.snapshot.surfaces.get(&id).copied().unwrap_or(0.0);
                 p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05))
             }
@@ -676,5 +688,63 @@ mod tests {
             choose(PlannerKind::Indirect, &cands, &h2, &mut rng),
             Some(1)
         );
+    }
+    #[test]
+    fn a_surface_seen_worse_than_expected_is_not_worth_the_same_look_again() {
+        use crate::belief::TargetBeliefModel;
+        use crate::coverage::tests_support::two_room_map;
+        use garvey_core::geometry::OrientedBox;
+        use garvey_core::taxonomy::Taxonomy;
+
+        let map = two_room_map();
+        let nav = NavGrid::new(&map.grid, 0.35, false);
+        let field = nav.distance_field(Vec2::new(1.0, 1.0), 0.5).unwrap();
+        let coverage = CoverageGrid::new(&map, 0.2);
+        let counter = Taxonomy::embedded().object_id("counter").unwrap();
+        let mut belief = TargetBeliefModel::default();
+        belief.upsert_surface(
+            ObjectId(1),
+            RoomId(0),
+            counter,
+            OrientedBox::new(Vec3::new(3.0, 2.0, 0.375), Vec3::new(0.8, 0.8, 0.75), 0.0),
+        );
+        // Inspected once: the view gave 0.3 where the model promised about twice that.
+        belief.surfaces.get_mut(&ObjectId(1)).unwrap().best_pd = 0.3;
+        let snapshot = BeliefSnapshot {
+            surfaces: [(ObjectId(1), 0.4)].into(),
+            ..Default::default()
+        };
+        let vantages: BTreeMap<_, _> = [(RoomId(0), Pose2::new(2.0, 2.0, 0.0))].into();
+        let (looks, inspections) = (BTreeMap::new(), [(ObjectId(1), 1)].into());
+        let model = DetectionModel::default();
+        let mount = CameraMount::default();
+        let gain = |seen: BTreeMap<ObjectId, f32>| {
+            let inp = CandidateInputs {
+                nav: &nav,
+                field: &field,
+                snapshot: &snapshot,
+                belief: &belief,
+                coverage: &coverage,
+                vantages: &vantages,
+                looks: &looks,
+                inspections: &inspections,
+                seen_as_expected: &seen,
+                model: &model,
+                mount: &mount,
+                focal_px: 260.0,
+                pan_tilt: true,
+                here: None,
+            };
+            candidates(PlannerKind::Indirect, &inp, &PlannerConfig::default())
+                .iter()
+                .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
+                .map_or(0.0, |c| c.gain)
+        };
+        // Taking the model at its word, another look is worth a good part of the 0.4.
+        let trusting = gain(BTreeMap::new());
+        assert!(trusting > 0.1, "{trusting}");
+        // Knowing the surface gives half what the model expects (occluded), it is not.
+        let knowing = gain([(ObjectId(1), 0.5)].into());
+        assert!(knowing < 0.25 * trusting, "{knowing} vs {trusting}");
     }
 }

@@ -184,6 +184,12 @@ pub struct SearchRuntime {
     pub looks: BTreeMap<RoomId, u32>,
     /// Inspections done per surface.
     pub inspections: BTreeMap<ObjectId, u32>,
+    /// How well each inspected surface was seen against what the detection model expected
+    /// from the inspection pose (achieved / expected detection probability, at most 1):
+    /// occlusion the model cannot know of. The planner scales that surface's expected
+    /// detection probabilities by it, so a surface half hidden behind a chair is not driven
+    /// back to for the view the model keeps promising.
+    pub seen_as_expected: BTreeMap<ObjectId, f32>,
     /// The current action.
     pub current: Option<ActiveAction>,
     /// Approach to the found target.
@@ -376,6 +382,7 @@ pub fn init_runtime(
         entries,
         looks: BTreeMap::new(),
         inspections: BTreeMap::new(),
+        seen_as_expected: BTreeMap::new(),
         current: None,
         approach: None,
         approach_attempts: 0,
@@ -800,6 +807,7 @@ fn plan_and_drive(
                 vantages: &rt.vantages,
                 looks: &rt.looks,
                 inspections: &rt.inspections,
+                seen_as_expected: &rt.seen_as_expected,
                 model: &rt.config.detection,
                 mount: &mount,
                 focal_px: focal,
@@ -827,6 +835,7 @@ fn plan_and_drive(
                 rt.coverage.forget(PASS_KEEP);
                 rt.looks.retain(|_, n| *n == u32::MAX);
                 rt.inspections.retain(|_, n| *n == u32::MAX);
+                rt.seen_as_expected.clear();
                 rt.stall_failures.clear();
                 rt.decisions.push((
                     now,
@@ -1035,6 +1044,19 @@ fn plan_and_drive(
         }
     }
     if let Some(kind) = finished {
+        // Measured from where the chair stands: an inspection given up on far from its
+        // pose is compared with what could be seen from there.
+        if let ActionKind::Inspect { surface, .. } = kind
+            && let Some(s) = rt.belief.surfaces.get(&surface)
+        {
+            let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+            let expected =
+                planner::expected_pd_from(pose, &robot.mount, s, &rt.config.detection, focal);
+            if expected > MIN_EXPECTED_PD {
+                rt.seen_as_expected
+                    .insert(surface, (s.best_pd / expected).clamp(0.0, 1.0));
+            }
+        }
         mark_done(rt, &kind, 1);
         rt.current = None;
     }
@@ -1113,6 +1135,10 @@ const PASS_KEEP: f32 = 0.5;
 /// How far beyond its footprint's half-diagonal a surface may be inspected from when its
 /// inspection pose is out of the chair's reach.
 const INSPECT_FALLBACK_M: f32 = 1.3;
+
+/// An inspection whose pose the model expected less detection probability from than this
+/// says nothing of how well the surface can be seen.
+const MIN_EXPECTED_PD: f32 = 0.05;
 
 /// Approaches to a found target planned before it counts as unreachable.
 const MAX_APPROACHES: u32 = 4;
