@@ -17,6 +17,11 @@ more on 4,000 frames of today's generator, a different seed, in session 6. The s
 command resumes the first's checkpoint. `--fp32-weights` because float16 weights lost
 confident detections in the export check)
 
+A fresh machine has no checkpoint, only the committed export: `--init-onnx
+assets/models/detector2d.onnx` starts from its weights (batch norms folded at export come
+back as fixed affines), and a larger `--width/--height` widens the anchors (512 px from
+640x480 on) with the new sizes copied from the largest trained one.
+
 Runs in the background-friendly way: checkpoints every --ckpt-every steps into
 --work-dir and resumes from the last one; `--export-only` evaluates and exports the
 last checkpoint. Uses CUDA when present, else CPU. Writes
@@ -59,6 +64,10 @@ def parse_args():
     p.add_argument("--min-class-count", type=int, default=30, help="classes with fewer train labels are not detected")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--export-only", action="store_true")
+    p.add_argument("--init-onnx", type=Path, default=None,
+                   help="with no checkpoint in --work-dir, start from the weights of an exported detector (the "
+                        "committed assets/models/detector2d.onnx: its batch norms were folded into the convolutions "
+                        "at export, so they restart as identities carrying the folded bias) instead of from scratch")
     p.add_argument("--fp32-weights", action="store_true",
                    help="keep float32 weights in the ONNX file (twice the size; exactly torch's numbers)")
     p.add_argument("--eval-frames", type=int, default=300)
@@ -69,6 +78,12 @@ def parse_args():
     p.add_argument("--detections-per-img", type=int, default=50, help="most detections per image (baked into the export)")
     p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "detector2d.onnx")
     return p.parse_args()
+
+
+def anchor_sizes(width: int, height: int) -> tuple[int, ...]:
+    """Anchor sizes, pixels: 16 to 256 at 320x240, and 512 too from 640x480 on, where the
+    nearest furniture fills the image."""
+    return (16, 32, 64, 128, 256) + ((512,) if min(width, height) >= 480 else ())
 
 
 def build_model(num_classes: int, width: int, height: int, pre_nms_test: int = 300, post_nms_test: int = 100,
@@ -88,7 +103,7 @@ def build_model(num_classes: int, width: int, height: int, pre_nms_test: int = 3
         block(3, 16, 2), block(16, 32, 2), block(32, 64, 2), block(64, 96, 2), block(96, 128, 1),
     )
     backbone.out_channels = 128
-    anchors = AnchorGenerator(sizes=((16, 32, 64, 128, 256),), aspect_ratios=((0.5, 1.0, 2.0),))
+    anchors = AnchorGenerator(sizes=(anchor_sizes(width, height),), aspect_ratios=((0.5, 1.0, 2.0),))
     roi = MultiScaleRoIAlign(featmap_names=["0"], output_size=7, sampling_ratio=2)
     head = TwoMLPHead(128 * 7 * 7, 256)
     model = FasterRCNN(
@@ -106,6 +121,53 @@ def build_model(num_classes: int, width: int, height: int, pre_nms_test: int = 3
 
     model.roi_heads.box_predictor = FastRCNNPredictor(256, num_classes + 1)
     return model
+
+
+def remap_anchors(v: np.ndarray, sizes: int, per: int) -> np.ndarray:
+    """An RPN output layer trained with fewer anchor sizes, widened to `sizes` per aspect
+    ratio (torchvision orders anchors ratio-major, size-minor); each added, larger size
+    starts as a copy of the largest trained one."""
+    old = v.shape[0] // per // 3
+    v = v.reshape(3, old, per, *v.shape[1:])
+    v = np.concatenate([v] + [v[:, -1:]] * (sizes - old), axis=1)
+    return v.reshape(3 * sizes * per, *v.shape[3:])
+
+
+def load_onnx_weights(model, path: Path, torch):
+    """Copies an exported detector's weights into `model` (same architecture and classes).
+
+    Export folds each backbone BatchNorm into its convolution, so the convolution takes the
+    folded weight and the BatchNorm becomes the identity (scale 1, mean 0, variance 1 - eps)
+    carrying the folded bias: the same function in eval mode."""
+    import onnx
+    from onnx import numpy_helper
+
+    m = onnx.load(str(path))
+    named = {t.name: numpy_helper.to_array(t).astype(np.float32) for t in m.graph.initializer}
+    state = model.state_dict()
+    per_anchor = {"rpn.head.cls_logits": 1, "rpn.head.bbox_pred": 4}
+    for k, v in named.items():
+        if not (k.startswith("m.") and k[2:] in state):
+            continue
+        want = tuple(state[k[2:]].shape)
+        head = k[2:].rsplit(".", 1)[0]
+        if want != v.shape and head in per_anchor:
+            v = remap_anchors(v, want[0] // per_anchor[head] // 3, per_anchor[head])
+        assert want == v.shape, f"{path}: {k} has shape {v.shape}, the model {want}"
+        state[k[2:]] = torch.from_numpy(np.ascontiguousarray(v))
+    # Backbone convolutions in graph order: (weight, bias) pairs the exporter renamed.
+    folded = [n.input[1:3] for n in m.graph.node if n.op_type == "Conv" and n.input[1] in named
+              and not n.input[1].startswith("m.")]
+    blocks = [b for b in model.backbone]
+    assert len(folded) == len(blocks), f"{path}: {len(folded)} folded convolutions, the backbone has {len(blocks)}"
+    for i, ((w, b), block) in enumerate(zip(folded, blocks)):
+        bn = block[1]
+        state[f"backbone.{i}.0.weight"] = torch.from_numpy(named[w])
+        state[f"backbone.{i}.1.weight"] = torch.ones_like(bn.weight)
+        state[f"backbone.{i}.1.bias"] = torch.from_numpy(named[b])
+        state[f"backbone.{i}.1.running_mean"] = torch.zeros_like(bn.running_mean)
+        state[f"backbone.{i}.1.running_var"] = torch.full_like(bn.running_var, 1.0 - bn.eps)
+    model.load_state_dict(state)
 
 
 def choose_classes(root: Path, min_count: int) -> list[str]:
@@ -137,6 +199,17 @@ class Frames:
                         labels.append(self.index[l.classname])
             self.cache[i] = (img, np.array(boxes, np.float32).reshape(-1, 4), np.array(labels, np.int64))
         return self.cache[i]
+
+
+def train_mode(model):
+    """Training mode, with the backbone's batch norms kept as fixed affines when the model
+    started from an export (`frozen_bn`): their statistics were folded away, and batch-4
+    statistics would not bring them back."""
+    model.train()
+    if getattr(model, "frozen_bn", False):
+        for mod in model.backbone.modules():
+            if mod.__class__.__name__ == "BatchNorm2d":
+                mod.eval()
 
 
 def to_tensor(img, torch):
@@ -202,7 +275,7 @@ def evaluate(model, frames: Frames, classes, torch, limit: int, score_threshold:
         name = classes[c - 1]
         ap[name] = voc_ap(rec, prec) if len(d) else 0.0
         recall[name] = float(rec[-1]) if len(d) else 0.0
-    model.train()
+    train_mode(model)
     return {"ap2d": ap, "recall2d": recall, "npos": {classes[c - 1]: n for c, n in npos.items() if n},
             "map2d": float(np.mean(list(ap.values()))) if ap else 0.0, "torch_ms_per_frame": ms, "frames": len(ids)}
 
@@ -359,7 +432,10 @@ def main():
     args.work_dir.mkdir(parents=True, exist_ok=True)
     ckpt_path = args.work_dir / "ckpt.pt"
     ckpt = torch.load(ckpt_path, map_location="cpu") if ckpt_path.exists() else None
-    classes = ckpt["classes"] if ckpt else choose_classes(root, args.min_class_count)
+    init = None
+    if not ckpt and args.init_onnx:
+        init = sunrgbd.tomllib.loads(args.init_onnx.with_suffix(".toml").read_text())
+    classes = ckpt["classes"] if ckpt else init["classes"] if init else choose_classes(root, args.min_class_count)
     print(f"{len(classes)} classes: {classes}", flush=True)
     model = build_model(len(classes), args.width, args.height, args.rpn_pre_nms_test, args.rpn_post_nms_test,
                         args.detections_per_img)
@@ -371,14 +447,19 @@ def main():
         opt.load_state_dict(ckpt["opt"])
         step = ckpt["step"]
         trained_s = ckpt.get("trained_s", 0.0)
+        model.frozen_bn = ckpt.get("frozen_bn", False)
         print(f"resumed at step {step} after {trained_s / 3600:.2f} h", flush=True)
+    elif init:
+        load_onnx_weights(model, args.init_onnx, torch)
+        model.frozen_bn = True
+        print(f"started from the weights of {args.init_onnx}", flush=True)
     model.to(device)
     train = Frames(root, "train", classes)
     test = Frames(root, "test", classes)
     if not args.export_only:
         rng = random.Random(step)
         ids = [i for i in train.ids if len(train.get(i)[2]) > 0] if len(train.ids) < 3000 else train.ids
-        model.train()
+        train_mode(model)
         t0, avg = time.time(), None
 
         def progress():
@@ -419,7 +500,7 @@ def main():
                 t0 = time.time()
             if step % args.ckpt_every == 0 or progress() >= 1.0:
                 torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "classes": classes,
-                            "trained_s": trained_s},
+                            "trained_s": trained_s, "frozen_bn": getattr(model, "frozen_bn", False)},
                            str(ckpt_path) + ".tmp")
                 Path(str(ckpt_path) + ".tmp").replace(ckpt_path)
             if step % (args.ckpt_every * 10) == 0:
