@@ -179,10 +179,19 @@ fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
         .filter(|o| o.class == goal.target)
         .map(|o| glam::Vec2::new(o.bbox.center.x, o.bbox.center.y))
         .collect();
-    let s = truth.world.start;
-    let start = garvey_core::frames::Pose2::new(s.x, s.y, s.yaw);
-    let config = garvey_search::SearchConfig::default();
-    Some(garvey_search::episode::target_viewpoint_route_m(map, start, &targets, &config).is_some())
+    // The mission's own planner settings (its reach, clearance and footprint) where a
+    // search planner runs, else the defaults.
+    let config = world
+        .get_resource::<garvey_search::SearchRuntime>()
+        .map(|rt| rt.config.clone())
+        .unwrap_or_default();
+    let route = garvey_search::episode::target_viewpoint_route_m(
+        map,
+        truth.world.start,
+        &targets,
+        &config,
+    );
+    Some(route.is_some())
 }
 
 fn progress_bar(json: bool) -> Option<ProgressBar> {
