@@ -185,12 +185,8 @@ fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
         .get_resource::<garvey_search::SearchRuntime>()
         .map(|rt| rt.config.clone())
         .unwrap_or_default();
-    let route = garvey_search::episode::target_viewpoint_route_m(
-        map,
-        truth.world.start,
-        &targets,
-        &config,
-    );
+    let route =
+        garvey_search::episode::target_viewpoint_route_m(map, truth.world.start, &targets, &config);
     Some(route.is_some())
 }
 
