@@ -380,6 +380,32 @@ fn seen_factor(inp: &CandidateInputs, id: ObjectId) -> f32 {
     inp.seen_as_expected.get(&id).copied().unwrap_or(1.0)
 }
 
+/// What an inspection gave against what the model expected of it, for
+/// `CandidateInputs::seen_as_expected`: the surface's best detection probability so far
+/// over the expectation from where the chair stood (`expected_here`: what a hidden
+/// surface gave) or, where the chair could not get near the pose the action was valued
+/// from, over the expectation from that pose (`expected_promised`: what the same action
+/// will give again). `None` where neither expected anything.
+pub fn seen_as_expected_after_inspection(
+    best_pd: f32,
+    expected_here: f32,
+    expected_promised: f32,
+) -> Option<f32> {
+    let expected = if expected_here > MIN_EXPECTED_PD {
+        expected_here
+    } else {
+        expected_promised
+    };
+    (expected > MIN_EXPECTED_PD).then(|| (best_pd / expected).clamp(0.0, 1.0))
+}
+
+/// An inspection the model expected less detection probability from than this says
+/// nothing of how well the surface can be seen. Small: when nothing else is left, a view
+/// promising 0.01-0.05 is the best action there is, and unless what it gave is recorded
+/// it stays the best (seed 221 of apartments 201-300 inspected the same counter from the
+/// same pose three times per pass).
+const MIN_EXPECTED_PD: f32 = 0.005;
+
 /// Lists candidate actions with gains and costs. For the baselines, every room not yet
 /// looked around and every surface not yet inspected is a candidate with gain 1.
 pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig) -> Vec<Candidate> {
@@ -505,28 +531,55 @@ pub fn choose(
 /// per total second. Travel between later actions is estimated from straight-line
 /// distance. Only the `beam` best single actions are expanded.
 fn best_sequence_start(cands: &[Candidate], cfg: &PlannerConfig) -> usize {
-    let mut order: Vec<usize> = (0..cands.len()).collect();
-    let rate = |i: usize| cands[i].gain / cost_s(&cands[i], cfg);
-    order.sort_by(|&a, &b| rate(b).total_cmp(&rate(a)).then(a.cmp(&b)));
-    order.truncate(cfg.beam.max(1));
-    let horizon = cfg.horizon.clamp(1, 4);
+    let order = beam_order(cands, cfg);
     let mut best = (f32::MIN, order[0]);
     for &first in &order {
-        let mut used = vec![first];
-        let v = extend(
-            cands,
-            cfg,
-            &order,
-            &mut used,
-            cands[first].gain,
-            cost_s(&cands[first], cfg),
-            horizon,
-        );
+        let v = rate_from(cands, cfg, &order, first);
         if v > best.0 + 1e-9 {
             best = (v, first);
         }
     }
     best.1
+}
+
+/// What doing `cands[i]` first is worth, gain per second: for `indirect`, of the best
+/// sequence (up to `horizon` actions) that starts with it, the measure it chooses by;
+/// for the baselines, of the action alone. The search compares the action under way with
+/// a new choice by this, so a surface whose room's probability was just split with two
+/// newly found neighbours is still worth as much as the three inspections together.
+pub fn value_of_starting_with(
+    kind: PlannerKind,
+    cands: &[Candidate],
+    cfg: &PlannerConfig,
+    i: usize,
+) -> f32 {
+    match kind {
+        PlannerKind::Indirect => rate_from(cands, cfg, &beam_order(cands, cfg), i),
+        _ => cands[i].gain / cost_s(&cands[i], cfg),
+    }
+}
+
+/// The `beam` best single actions by gain per second, best first.
+fn beam_order(cands: &[Candidate], cfg: &PlannerConfig) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..cands.len()).collect();
+    let rate = |i: usize| cands[i].gain / cost_s(&cands[i], cfg);
+    order.sort_by(|&a, &b| rate(b).total_cmp(&rate(a)).then(a.cmp(&b)));
+    order.truncate(cfg.beam.max(1));
+    order
+}
+
+/// The best gain per second of sequences that start with `first`, continued from `order`.
+fn rate_from(cands: &[Candidate], cfg: &PlannerConfig, order: &[usize], first: usize) -> f32 {
+    let mut used = vec![first];
+    extend(
+        cands,
+        cfg,
+        order,
+        &mut used,
+        cands[first].gain,
+        cost_s(&cands[first], cfg),
+        cfg.horizon.clamp(1, 4),
+    )
 }
 
 fn extend(
@@ -689,6 +742,62 @@ mod tests {
             Some(1)
         );
     }
+    #[test]
+    fn an_action_is_worth_the_best_sequence_it_starts_for_indirect_and_itself_for_the_baselines() {
+        // Three counters close together, the room's probability split between them, and
+        // a far room: one counter alone is worth less per second than the far room, the
+        // counter with its neighbours more.
+        let counter = |id: u32, x: f32| Candidate {
+            kind: ActionKind::Inspect {
+                surface: ObjectId(id),
+                room: RoomId(0),
+            },
+            dwell_s: 1.5,
+            ..cand(0, x, 0.07, 1.3 + x)
+        };
+        let cands = [
+            counter(1, 0.0),
+            counter(2, 0.4),
+            counter(3, 0.8),
+            cand(1, 9.0, 0.3, 9.0),
+        ];
+        let cfg = PlannerConfig {
+            horizon: 3,
+            ..Default::default()
+        };
+        let alone = |i: usize| cands[i].gain / cost_s(&cands[i], &cfg);
+        assert!(alone(0) < alone(3), "{} vs {}", alone(0), alone(3));
+        let v = |i| value_of_starting_with(PlannerKind::Indirect, &cands, &cfg, i);
+        assert!(v(0) > v(3), "{} vs {}", v(0), v(3));
+        assert!(v(0) > alone(0));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        assert_eq!(
+            choose(PlannerKind::Indirect, &cands, &cfg, &mut rng),
+            Some(0)
+        );
+        let b = |i| value_of_starting_with(PlannerKind::Exhaustive, &cands, &cfg, i);
+        assert_eq!(b(0), alone(0));
+        assert_eq!(b(3), alone(3));
+    }
+
+    #[test]
+    fn an_inspection_is_judged_from_where_the_chair_stood_else_from_where_it_was_promised() {
+        // Reached its pose, the surface half hidden: half of what was expected there.
+        assert_eq!(seen_as_expected_after_inspection(0.3, 0.6, 0.6), Some(0.5));
+        // Stopped short, where little could be seen: against the promise it will make again.
+        assert_eq!(
+            seen_as_expected_after_inspection(0.0, 0.001, 0.4),
+            Some(0.0)
+        );
+        // A small promise kept counts too, and never above 1.
+        assert_eq!(
+            seen_as_expected_after_inspection(0.05, 0.02, 0.02),
+            Some(1.0)
+        );
+        // Nothing expected from anywhere: nothing learnt.
+        assert_eq!(seen_as_expected_after_inspection(0.0, 0.001, 0.002), None);
+    }
+
     #[test]
     fn a_surface_seen_worse_than_expected_is_not_worth_the_same_look_again() {
         use crate::belief::TargetBeliefModel;

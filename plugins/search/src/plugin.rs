@@ -142,8 +142,12 @@ pub enum Phase {
 /// The action being carried out.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ActiveAction {
-    /// The chosen candidate.
+    /// The chosen candidate (its pose where the chair is really going: for a surface
+    /// whose inspection pose it cannot reach, the nearest it can).
     pub candidate: Candidate,
+    /// The pose the planner valued the action from: where it will promise the same
+    /// view from next time.
+    pub promised_pose: Pose2,
     /// Its route follower.
     pub follower: RouteFollower,
     /// Routes re-planned from where the chair was (off the route or stalled).
@@ -188,7 +192,8 @@ pub struct SearchRuntime {
     /// from the inspection pose (achieved / expected detection probability, at most 1):
     /// occlusion the model cannot know of. The planner scales that surface's expected
     /// detection probabilities by it, so a surface half hidden behind a chair is not driven
-    /// back to for the view the model keeps promising.
+    /// back to for the view the model keeps promising (see
+    /// `planner::seen_as_expected_after_inspection`).
     pub seen_as_expected: BTreeMap<ObjectId, f32>,
     /// The current action.
     pub current: Option<ActiveAction>,
@@ -867,11 +872,13 @@ fn plan_and_drive(
                     Some(_) if left_lately => false,
                     Some(cur) => {
                         let same = cur.candidate.kind == new.kind;
-                        let cur_now = cands.iter().find(|c| c.kind == cur.candidate.kind);
-                        let rate = |c: &Candidate| c.gain / planner::cost_s(c, &rt.config.planning);
+                        let cur_now = cands.iter().position(|c| c.kind == cur.candidate.kind);
+                        let value = |j: usize| {
+                            planner::value_of_starting_with(rt.kind, &cands, &rt.config.planning, j)
+                        };
                         !same
                             && match cur_now {
-                                Some(c) => rate(&new) > rate(c) * rt.config.switch_factor,
+                                Some(j) => value(i) > value(j) * rt.config.switch_factor,
                                 None => true,
                             }
                     }
@@ -884,6 +891,7 @@ fn plan_and_drive(
                         rt.left_actions.push((left, now));
                     }
                     let goal = Vec2::new(new.pose.x, new.pose.y);
+                    let promised_pose = new.pose;
                     let mut new = new;
                     if matches!(
                         new.kind,
@@ -929,6 +937,7 @@ fn plan_and_drive(
                             });
                             rt.current = Some(ActiveAction {
                                 candidate: new,
+                                promised_pose,
                                 follower,
                                 replans: 0,
                                 phase: Phase::Travel,
@@ -1014,7 +1023,7 @@ fn plan_and_drive(
                         last_yaw: pose.yaw,
                     };
                     if turned >= std::f32::consts::TAU - 0.2 {
-                        finished = Some(action.candidate.kind);
+                        finished = Some((action.candidate.kind, action.promised_pose));
                     } else {
                         twist = Twist {
                             linear_mps: 0.0,
@@ -1024,7 +1033,7 @@ fn plan_and_drive(
                 }
                 ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
                     if now - since_s >= cfg.look_around_s as f64 {
-                        finished = Some(action.candidate.kind);
+                        finished = Some((action.candidate.kind, action.promised_pose));
                     }
                 }
                 ActionKind::Inspect { .. } => {
@@ -1032,7 +1041,7 @@ fn plan_and_drive(
                     if err.abs() > 0.15 {
                         twist = turn_towards(err, max_turn);
                     } else if now - since_s >= cfg.inspect_s as f64 {
-                        finished = Some(action.candidate.kind);
+                        finished = Some((action.candidate.kind, action.promised_pose));
                     }
                 }
             },
@@ -1040,21 +1049,29 @@ fn plan_and_drive(
         // Give up on actions that take far longer than planned (stuck in a corner).
         let planned = planner::cost_s(&action.candidate, &cfg) as f64;
         if finished.is_none() && now - action.started_s > 3.0 * planned + 30.0 {
-            finished = Some(action.candidate.kind);
+            finished = Some((action.candidate.kind, action.promised_pose));
         }
     }
-    if let Some(kind) = finished {
-        // Measured from where the chair stands: an inspection given up on far from its
-        // pose is compared with what could be seen from there.
+    if let Some((kind, promised_pose)) = finished {
+        // What the view gave against what the planner expected of it, measured from
+        // where the chair stands (what a hidden surface gave) or, where the chair could
+        // not get near the pose it was valued from, from that pose (what the same action
+        // will give again: a surface in the next room seen from a doorway, whose
+        // inspection kept promising a view it never got, was inspected three times in a
+        // row per pass; apartments seed 221 of 201-300).
         if let ActionKind::Inspect { surface, .. } = kind
             && let Some(s) = rt.belief.surfaces.get(&surface)
         {
             let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
-            let expected =
-                planner::expected_pd_from(pose, &robot.mount, s, &rt.config.detection, focal);
-            if expected > MIN_EXPECTED_PD {
-                rt.seen_as_expected
-                    .insert(surface, (s.best_pd / expected).clamp(0.0, 1.0));
+            let expected_at = |p: Pose2| {
+                planner::expected_pd_from(p, &robot.mount, s, &rt.config.detection, focal)
+            };
+            if let Some(f) = planner::seen_as_expected_after_inspection(
+                s.best_pd,
+                expected_at(pose),
+                expected_at(promised_pose),
+            ) {
+                rt.seen_as_expected.insert(surface, f);
             }
         }
         mark_done(rt, &kind, 1);
@@ -1135,10 +1152,6 @@ const PASS_KEEP: f32 = 0.5;
 /// How far beyond its footprint's half-diagonal a surface may be inspected from when its
 /// inspection pose is out of the chair's reach.
 const INSPECT_FALLBACK_M: f32 = 1.3;
-
-/// An inspection whose pose the model expected less detection probability from than this
-/// says nothing of how well the surface can be seen.
-const MIN_EXPECTED_PD: f32 = 0.05;
 
 /// Approaches to a found target planned before it counts as unreachable.
 const MAX_APPROACHES: u32 = 4;
