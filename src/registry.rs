@@ -16,3 +16,49 @@ pub fn plugins() -> PluginRegistry {
     garvey_viewpoint::register(&mut registry);
     registry
 }
+
+#[cfg(test)]
+mod tests {
+    use garvey_core::mission::Mission;
+    use garvey_core::taxonomy::Taxonomy;
+
+    /// Systems that touch the same data with no order between them run in whatever order
+    /// the schedule's sort gives, which any added plugin may flip (the trace recorder did:
+    /// the same seed's run changed between `garvey batch` and `garvey mission`). Every
+    /// scenario, with each planner and viewpoint and the recorder `garvey mission` adds,
+    /// must have none.
+    #[test]
+    fn every_scenario_schedule_orders_every_pair_of_conflicting_systems() {
+        let registry = super::plugins();
+        let taxonomy = Taxonomy::embedded();
+        let mut checked = 0;
+        for entry in std::fs::read_dir("scenarios").unwrap() {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            // robot.toml is the real robot's (ROS 2 world), not a simulated mission.
+            if !name.ends_with(".toml") || name == "robot.toml" {
+                continue;
+            }
+            for (planner, viewpoint) in [
+                ("indirect", "nbv"),
+                ("exhaustive", "nbv"),
+                ("random", "fixed"),
+            ] {
+                let mut mission = Mission::load(&path).unwrap();
+                mission.set_plugin("perception", "oracle");
+                mission.set_plugin("planner", planner);
+                mission.set_plugin("viewpoint", viewpoint);
+                mission.validate(&taxonomy, &registry).unwrap();
+                let mut app = mission.build_app(taxonomy.clone(), &registry, 1).unwrap();
+                app.add_plugin(garvey_mission::trace::TracePlugin).unwrap();
+                let pairs = app.ambiguous_system_pairs().unwrap();
+                assert_eq!(
+                    pairs, 0,
+                    "{name} with {planner} and {viewpoint}: {pairs} unordered pairs"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked >= 15, "only {checked} apps checked");
+    }
+}

@@ -54,6 +54,17 @@ pub struct SafetyGovernorSet;
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ActuatorSet;
 
+/// Inside `Decide`: search planners (the next action and the drive towards it).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PlannerSet;
+
+/// Inside `Decide`, after the planners: viewpoint selection, which reads the action just
+/// chosen. Unordered, the two ran in whichever order the schedule's sort gave them, and
+/// adding a read-only recording system elsewhere flipped it: the same seed found the keys
+/// after 145 s in a batch and 440 s in `garvey mission`.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ViewpointSet;
+
 /// Runs before `Sense`: message buffer rotation.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct Housekeeping;
@@ -97,6 +108,7 @@ impl App {
                 .chain(),
         );
         schedule.configure_sets((SafetyGovernorSet, ActuatorSet).chain().in_set(Stage::Act));
+        schedule.configure_sets((PlannerSet, ViewpointSet).chain().in_set(Stage::Decide));
         schedule.add_systems(message_update_system.in_set(Housekeeping));
         world.insert_resource(Taxonomy::embedded());
         world.init_resource::<MissionClock>();
@@ -156,6 +168,21 @@ impl App {
         self
     }
 
+    /// Pairs of systems that touch the same data with no order between them, after
+    /// building the schedule. The single-threaded executor runs such a pair in the order
+    /// of a topological sort of the whole schedule, so a plugin added anywhere may flip it
+    /// and change a run: a complete app should have none (order them with sets such as
+    /// [`PlannerSet`] and [`ViewpointSet`], or `before`/`after` within a plugin).
+    pub fn ambiguous_system_pairs(&mut self) -> Result<usize, CoreError> {
+        self.schedule
+            .initialize(&mut self.world)
+            .map_err(|e| CoreError::Plugin {
+                plugin: "app".into(),
+                message: format!("the schedule does not build: {e}"),
+            })?;
+        Ok(self.schedule.graph().conflicting_systems().0.len())
+    }
+
     /// Configures system sets inside the schedule (for ordering a plugin's own sets).
     pub fn configure_sets<M>(
         &mut self,
@@ -213,6 +240,35 @@ mod tests {
 
     #[derive(Resource, Default)]
     struct Trace(Vec<&'static str>);
+
+    #[test]
+    fn conflicting_systems_of_one_stage_are_ambiguous_until_ordered_by_the_decide_sets() {
+        let mut app = App::new();
+        app.init_resource::<Trace>();
+        app.add_systems(Stage::Decide, |mut t: ResMut<Trace>| t.0.push("view"));
+        app.add_systems(Stage::Decide, |mut t: ResMut<Trace>| t.0.push("plan"));
+        assert_eq!(app.ambiguous_system_pairs().unwrap(), 1);
+        // Readers only: no conflict.
+        let mut app = App::new();
+        app.init_resource::<Trace>();
+        app.add_systems(Stage::Decide, |_t: Res<Trace>| {});
+        app.add_systems(Stage::Decide, |_t: Res<Trace>| {});
+        assert_eq!(app.ambiguous_system_pairs().unwrap(), 0);
+        // A planner and a viewpoint selector: the planner first, whatever the insertion order.
+        let mut app = App::new();
+        app.init_resource::<Trace>();
+        app.add_systems(
+            Stage::Decide,
+            (|mut t: ResMut<Trace>| t.0.push("view")).in_set(ViewpointSet),
+        );
+        app.add_systems(
+            Stage::Decide,
+            (|mut t: ResMut<Trace>| t.0.push("plan")).in_set(PlannerSet),
+        );
+        assert_eq!(app.ambiguous_system_pairs().unwrap(), 0);
+        app.update();
+        assert_eq!(app.world.resource::<Trace>().0, ["plan", "view"]);
+    }
 
     #[test]
     fn stages_run_in_order_whatever_the_insertion_order() {

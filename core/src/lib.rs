@@ -21,13 +21,13 @@ pub mod safety;
 pub mod taxonomy;
 pub mod toml_error;
 
-pub use app::{App, Stage};
+pub use app::{App, PlannerSet, Stage, ViewpointSet};
 pub use error::CoreError;
 pub use plugin::{Plugin, PluginRegistry};
 
 /// Everything a plugin author usually needs, in one `use`.
 pub mod prelude {
-    pub use crate::app::{App, Stage};
+    pub use crate::app::{App, PlannerSet, Stage, ViewpointSet};
     pub use crate::ecs::*;
     pub use crate::error::CoreError;
     pub use crate::frames::RigidTransform;

@@ -34,7 +34,7 @@ use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
 use garvey_core::taxonomy::Taxonomy;
-use garvey_core::{App, Stage};
+use garvey_core::{App, PlannerSet, Stage};
 use glam::{Vec2, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -315,7 +315,7 @@ impl Plugin for SearchPlugin {
         app.init_resource::<TargetBelief>();
         app.init_resource::<CameraControl>();
         app.add_systems(Stage::Understand, update_target_belief);
-        app.add_systems(Stage::Decide, plan_and_drive);
+        app.add_systems(Stage::Decide, plan_and_drive.in_set(PlannerSet));
         Ok(())
     }
 }

@@ -12,7 +12,7 @@ use garvey_core::ecs::{
     RobotPose, Room, SceneBelief, ViewRequest,
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
-use garvey_core::{App, CoreError, Stage};
+use garvey_core::{App, CoreError, Stage, ViewpointSet};
 use garvey_search::planner::ActionKind;
 use garvey_search::plugin::Phase;
 use garvey_search::{CameraControl, SearchRuntime};
@@ -97,9 +97,9 @@ impl Plugin for ViewpointPlugin {
             sweep: None,
         });
         if self.active {
-            app.add_systems(Stage::Decide, choose_view);
+            app.add_systems(Stage::Decide, choose_view.in_set(ViewpointSet));
         } else {
-            app.add_systems(Stage::Decide, hold_fixed_view);
+            app.add_systems(Stage::Decide, hold_fixed_view.in_set(ViewpointSet));
         }
         Ok(())
     }
