@@ -54,16 +54,19 @@ pub struct SafetyGovernorSet;
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ActuatorSet;
 
-/// Inside `Decide`: search planners (the next action and the drive towards it).
-#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct PlannerSet;
-
-/// Inside `Decide`, after the planners: viewpoint selection, which reads the action just
-/// chosen. Unordered, the two ran in whichever order the schedule's sort gave them, and
-/// adding a read-only recording system elsewhere flipped it: the same seed found the keys
-/// after 145 s in a batch and 440 s in `garvey mission`.
+/// Inside `Decide`, first: viewpoint selection, which points the camera for the action
+/// the planner left under way on the last tick.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ViewpointSet;
+
+/// Inside `Decide`, after the viewpoint selector: search planners (the next action and
+/// the drive towards it). Unordered, the two ran in whichever order the schedule's sort
+/// gave them, and adding a read-only recording system elsewhere flipped it: the same seed
+/// found the keys after 145 s in `garvey batch` and 440 s in `garvey mission`. This is
+/// the order the batch ran and the planner was tuned in; the other measured worse
+/// (apartments 1-100, mean path 3.82 m against 2.52 m).
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PlannerSet;
 
 /// Runs before `Sense`: message buffer rotation.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -108,7 +111,7 @@ impl App {
                 .chain(),
         );
         schedule.configure_sets((SafetyGovernorSet, ActuatorSet).chain().in_set(Stage::Act));
-        schedule.configure_sets((PlannerSet, ViewpointSet).chain().in_set(Stage::Decide));
+        schedule.configure_sets((ViewpointSet, PlannerSet).chain().in_set(Stage::Decide));
         schedule.add_systems(message_update_system.in_set(Housekeeping));
         world.insert_resource(Taxonomy::embedded());
         world.init_resource::<MissionClock>();
@@ -254,20 +257,20 @@ mod tests {
         app.add_systems(Stage::Decide, |_t: Res<Trace>| {});
         app.add_systems(Stage::Decide, |_t: Res<Trace>| {});
         assert_eq!(app.ambiguous_system_pairs().unwrap(), 0);
-        // A planner and a viewpoint selector: the planner first, whatever the insertion order.
+        // A viewpoint selector and a planner: the selector first, whatever the insertion order.
         let mut app = App::new();
         app.init_resource::<Trace>();
         app.add_systems(
             Stage::Decide,
-            (|mut t: ResMut<Trace>| t.0.push("view")).in_set(ViewpointSet),
+            (|mut t: ResMut<Trace>| t.0.push("plan")).in_set(PlannerSet),
         );
         app.add_systems(
             Stage::Decide,
-            (|mut t: ResMut<Trace>| t.0.push("plan")).in_set(PlannerSet),
+            (|mut t: ResMut<Trace>| t.0.push("view")).in_set(ViewpointSet),
         );
         assert_eq!(app.ambiguous_system_pairs().unwrap(), 0);
         app.update();
-        assert_eq!(app.world.resource::<Trace>().0, ["plan", "view"]);
+        assert_eq!(app.world.resource::<Trace>().0, ["view", "plan"]);
     }
 
     #[test]
