@@ -1023,7 +1023,7 @@ fn plan_and_drive(
                         last_yaw: pose.yaw,
                     };
                     if turned >= std::f32::consts::TAU - 0.2 {
-                        finished = Some((action.candidate.kind, action.promised_pose));
+                        finished = Some(action.candidate.kind);
                     } else {
                         twist = Twist {
                             linear_mps: 0.0,
@@ -1033,7 +1033,7 @@ fn plan_and_drive(
                 }
                 ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
                     if now - since_s >= cfg.look_around_s as f64 {
-                        finished = Some((action.candidate.kind, action.promised_pose));
+                        finished = Some(action.candidate.kind);
                     }
                 }
                 ActionKind::Inspect { .. } => {
@@ -1041,7 +1041,7 @@ fn plan_and_drive(
                     if err.abs() > 0.15 {
                         twist = turn_towards(err, max_turn);
                     } else if now - since_s >= cfg.inspect_s as f64 {
-                        finished = Some((action.candidate.kind, action.promised_pose));
+                        finished = Some(action.candidate.kind);
                     }
                 }
             },
@@ -1049,16 +1049,13 @@ fn plan_and_drive(
         // Give up on actions that take far longer than planned (stuck in a corner).
         let planned = planner::cost_s(&action.candidate, &cfg) as f64;
         if finished.is_none() && now - action.started_s > 3.0 * planned + 30.0 {
-            finished = Some((action.candidate.kind, action.promised_pose));
+            finished = Some(action.candidate.kind);
         }
     }
-    if let Some((kind, promised_pose)) = finished {
-        // What the view gave against what the planner expected of it, measured from
-        // where the chair stands (what a hidden surface gave) or, where the chair could
-        // not get near the pose it was valued from, from that pose (what the same action
-        // will give again: a surface in the next room seen from a doorway, whose
-        // inspection kept promising a view it never got, was inspected three times in a
-        // row per pass; apartments seed 221 of 201-300).
+    if let Some(kind) = finished {
+        // Judged from where the chair stands, or from the pose the action was valued from
+        // where it stopped short (`planner::seen_as_expected_after_inspection`).
+        let promised_pose = rt.current.as_ref().map_or(pose, |a| a.promised_pose);
         if let ActionKind::Inspect { surface, .. } = kind
             && let Some(s) = rt.belief.surfaces.get(&surface)
         {
