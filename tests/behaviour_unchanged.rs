@@ -1,0 +1,127 @@
+//! Restructuring must not change what garvey does: the first 20 seeds of the apartment and
+//! office suites (oracle perception, as `garvey batch` runs them) give the same outcome,
+//! time, path, collisions and SPL, episode by episode, as the stored runs in
+//! `tests/fixtures/behaviour/`, taken before the architecture change (#19). Wall time is
+//! not compared.
+//!
+//! Office seeds 1, 6 and 9 search for 380-900 s of mission time (5-10 minutes of wall time
+//! each here): the default test leaves them out to keep CI short, and
+//! `cargo test --test behaviour_unchanged -- --ignored` runs them too.
+//!
+//! A change that is meant to alter behaviour regenerates the fixtures in its own commit,
+//! with the figures: `target/release/garvey batch --suite scenarios/suites/NAME.toml
+//! --limit 20 --jobs 2 --json > tests/fixtures/behaviour/NAME_20.json`.
+
+use std::process::Command;
+
+/// The per-episode fields that must not change.
+const FIELDS: [&str; 9] = [
+    "seed",
+    "success",
+    "outcome",
+    "time_s",
+    "path_m",
+    "collisions",
+    "shortest_path_m",
+    "spl",
+    "valid",
+];
+
+/// Runs `seeds` of the suite as `garvey batch` does: the suite file with its seed range
+/// replaced by the list.
+fn batch(suite: &str, seeds: &[u64]) -> serde_json::Value {
+    let path = format!("scenarios/suites/{suite}.toml");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let list: Vec<String> = seeds.iter().map(u64::to_string).collect();
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| match l.starts_with("seed_range") {
+            true => format!("seeds = [{}]", list.join(", ")),
+            false => l.to_string(),
+        })
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join(format!("{suite}.toml"));
+    std::fs::write(&copy, lines.join("\n")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args(["batch", "--jobs", "2", "--json", "--suite"])
+        .arg(&copy)
+        .output()
+        .expect("run garvey batch");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("batch JSON")
+}
+
+/// The stored episodes of `seeds`.
+fn stored(suite: &str, seeds: &[u64]) -> serde_json::Value {
+    let path = format!("tests/fixtures/behaviour/{suite}_20.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut all: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let kept: Vec<serde_json::Value> = all["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| seeds.contains(&r["seed"].as_u64().unwrap()))
+        .cloned()
+        .collect();
+    assert_eq!(kept.len(), seeds.len(), "{path} lacks some of {seeds:?}");
+    all["results"] = serde_json::Value::Array(kept);
+    all
+}
+
+/// Every difference, one line each, so a failure shows all changed episodes at once.
+fn differences(before: &serde_json::Value, after: &serde_json::Value) -> Vec<String> {
+    let episodes = |v: &serde_json::Value| v["results"].as_array().cloned().unwrap_or_default();
+    let (before, after) = (episodes(before), episodes(after));
+    let mut out = Vec::new();
+    if before.len() != after.len() {
+        out.push(format!(
+            "{} episodes before, {} after",
+            before.len(),
+            after.len()
+        ));
+    }
+    for (b, a) in before.iter().zip(&after) {
+        for field in FIELDS {
+            if b[field] != a[field] {
+                out.push(format!(
+                    "seed {}: {field} was {}, is {}",
+                    b["seed"], b[field], a[field]
+                ));
+            }
+        }
+    }
+    out
+}
+
+fn check(suite: &str, seeds: &[u64]) {
+    let diff = differences(&stored(suite, seeds), &batch(suite, seeds));
+    assert!(diff.is_empty(), "{suite}:\n{}", diff.join("\n"));
+}
+
+/// The long office searches, run with `--ignored`.
+const LONG_OFFICE_SEEDS: [u64; 3] = [1, 6, 9];
+
+#[test]
+fn apartment_episodes_are_unchanged() {
+    check("apartments_keys", &(1..=20).collect::<Vec<_>>());
+}
+
+#[test]
+fn office_episodes_are_unchanged() {
+    let seeds: Vec<u64> = (1..=20)
+        .filter(|s| !LONG_OFFICE_SEEDS.contains(s))
+        .collect();
+    check("offices_phone", &seeds);
+}
+
+#[test]
+#[ignore = "5-10 minutes of wall time per episode; run by hand with --ignored"]
+fn long_office_episodes_are_unchanged() {
+    check("offices_phone", &LONG_OFFICE_SEEDS);
+}
