@@ -7,23 +7,31 @@
 //! - [`frames`]: rigid transforms between upright-depth, upright-camera, optical, base_link, map.
 //! - [`taxonomy`]: object and scene classes, loaded from `assets/taxonomy.toml`.
 //! - [`mission`]: mission files (TOML) with errors that name file, line and column.
+//! - [`policy`]: the [`SearchPolicy`] contract a search planner implements.
+//! - [`detection_model`], [`coverage`]: the detection-probability model and the floor
+//!   coverage grid, shared by the search planner and the viewpoint selector.
 //!
 //! Nothing here depends on the simulator, ONNX Runtime or ROS: those live in their own crates.
 
 pub mod app;
+pub mod coverage;
+pub mod detection_model;
 pub mod ecs;
 pub mod error;
 pub mod frames;
 pub mod geometry;
 pub mod mission;
 pub mod plugin;
+pub mod policy;
 pub mod safety;
 pub mod taxonomy;
+pub mod testing;
 pub mod toml_error;
 
 pub use app::{App, PlannerSet, Stage, ViewpointSet};
 pub use error::CoreError;
 pub use plugin::{Plugin, PluginRegistry};
+pub use policy::{ActionOffer, PolicyView, SearchPolicy};
 
 /// Everything a plugin author usually needs, in one `use`.
 pub mod prelude {
@@ -33,6 +41,7 @@ pub mod prelude {
     pub use crate::frames::RigidTransform;
     pub use crate::geometry::{Aabb, OrientedBox};
     pub use crate::plugin::{Plugin, PluginRegistry, PluginSettings};
+    pub use crate::policy::{ActionOffer, PolicyView, SearchPolicy};
     pub use crate::taxonomy::{ObjectClassId, SceneClassId, Taxonomy};
     pub use bevy_ecs::prelude::*;
     pub use glam::{Vec2, Vec3};

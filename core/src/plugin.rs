@@ -5,6 +5,7 @@
 
 use crate::app::App;
 use crate::error::CoreError;
+use crate::policy::SearchPolicy;
 use serde::de::DeserializeOwned;
 use std::collections::BTreeMap;
 
@@ -41,6 +42,21 @@ impl PluginSettings {
         }
     }
 
+    /// The sub-table `key` as settings of their own (empty when absent), e.g. a search
+    /// policy's own keys under `[plugins.planner.policy]`.
+    pub fn section(&self, key: &str) -> Self {
+        let table = match self.table.get(key) {
+            Some(toml::Value::Table(t)) => t.clone(),
+            _ => toml::Table::new(),
+        };
+        Self {
+            role: format!("{}.{key}", self.role),
+            name: self.name.clone(),
+            table,
+            origin: self.origin.clone(),
+        }
+    }
+
     /// Deserialises the settings into the plugin's config type. Use
     /// `#[serde(deny_unknown_fields, default)]` on it so typos are refused.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, CoreError> {
@@ -57,11 +73,28 @@ impl PluginSettings {
 pub type PluginFactory =
     Box<dyn Fn(&PluginSettings) -> Result<Box<dyn Plugin>, CoreError> + Send + Sync>;
 
+/// Builds a search policy from the settings of the `planner` slot.
+pub type PolicyFactory =
+    Box<dyn Fn(&PluginSettings) -> Result<Box<dyn SearchPolicy>, CoreError> + Send + Sync>;
+
+/// Builds the plugin that runs a search policy (the search runner: target belief,
+/// candidate actions, navigation goals) from the policy and the `planner` slot's settings.
+pub type PolicyRunnerFactory = Box<
+    dyn Fn(Box<dyn SearchPolicy>, &PluginSettings) -> Result<Box<dyn Plugin>, CoreError>
+        + Send
+        + Sync,
+>;
+
 /// Maps (role, name) to a plugin constructor.
 #[derive(Default)]
 pub struct PluginRegistry {
     factories: BTreeMap<String, BTreeMap<String, PluginFactory>>,
+    policies: BTreeMap<String, PolicyFactory>,
+    policy_runner: Option<PolicyRunnerFactory>,
 }
+
+/// The slot search policies fill.
+pub const PLANNER_ROLE: &str = "planner";
 
 impl PluginRegistry {
     /// An empty registry.
@@ -81,8 +114,45 @@ impl PluginRegistry {
         self
     }
 
+    /// Registers a search policy: `[plugins] planner = "name"` then runs the search
+    /// runner (see [`Self::set_policy_runner`]) with it. The one line a planner crate needs.
+    pub fn register_policy<F>(&mut self, name: &str, factory: F) -> &mut Self
+    where
+        F: Fn(&PluginSettings) -> Result<Box<dyn SearchPolicy>, CoreError> + Send + Sync + 'static,
+    {
+        self.policies.insert(name.to_string(), Box::new(factory));
+        self
+    }
+
+    /// Sets the plugin that runs every registered search policy (garvey-search's runner).
+    pub fn set_policy_runner<F>(&mut self, factory: F) -> &mut Self
+    where
+        F: Fn(Box<dyn SearchPolicy>, &PluginSettings) -> Result<Box<dyn Plugin>, CoreError>
+            + Send
+            + Sync
+            + 'static,
+    {
+        self.policy_runner = Some(Box::new(factory));
+        self
+    }
+
     /// Builds the plugin `settings.name` for `settings.role`; unknown names list the known ones.
     pub fn build(&self, settings: &PluginSettings) -> Result<Box<dyn Plugin>, CoreError> {
+        if settings.role == PLANNER_ROLE
+            && let Some(policy) = self.policies.get(&settings.name)
+        {
+            let runner = self
+                .policy_runner
+                .as_ref()
+                .ok_or_else(|| CoreError::Plugin {
+                    plugin: settings.name.clone(),
+                    message:
+                        "a search policy needs the search runner (garvey-search's `register`), \
+                          and none is registered"
+                            .into(),
+                })?;
+            return runner(policy(settings)?, settings);
+        }
         let factory = self
             .factories
             .get(&settings.role)
@@ -100,19 +170,32 @@ impl PluginRegistry {
         self.factories
             .get(role)
             .is_some_and(|m| m.contains_key(name))
+            || (role == PLANNER_ROLE && self.policies.contains_key(name))
     }
 
-    /// Names registered for a role, sorted.
+    /// Names registered for a role (search policies included for `planner`), sorted.
     pub fn known(&self, role: &str) -> Vec<String> {
-        self.factories
+        let mut names: Vec<String> = self
+            .factories
             .get(role)
             .map(|m| m.keys().cloned().collect())
-            .unwrap_or_default()
+            .unwrap_or_default();
+        if role == PLANNER_ROLE {
+            names.extend(self.policies.keys().cloned());
+            names.sort();
+            names.dedup();
+        }
+        names
     }
 
     /// Every role with at least one plugin, sorted.
     pub fn roles(&self) -> Vec<String> {
-        self.factories.keys().cloned().collect()
+        let mut roles: Vec<String> = self.factories.keys().cloned().collect();
+        if !self.policies.is_empty() && !roles.iter().any(|r| r == PLANNER_ROLE) {
+            roles.push(PLANNER_ROLE.to_string());
+            roles.sort();
+        }
+        roles
     }
 }
 

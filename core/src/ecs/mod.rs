@@ -23,5 +23,8 @@ pub use mission_state::{MissionOutcome, MissionStatus};
 pub use objects::{DetectedObject, ObjectId};
 pub use robot::{BaseVelocity, PanTiltLimits, PanTiltState, Robot, RobotPose};
 pub use rooms::{InspectionState, Room, RoomId, SceneBelief};
-pub use search::{SearchGoal, SurfaceBelief, TargetBelief};
+pub use search::{
+    ActionKind, CameraControl, Candidate, FoundTarget, IntendedAction, SearchGoal, SearchIntent,
+    SearchPhase, SearchView, SurfaceBelief, SurfaceHypothesis, TargetBelief,
+};
 pub use sensing::{CameraIntrinsics, LatestFrame, RgbdFrame};

@@ -1,9 +1,16 @@
-//! What the robot is looking for and where it believes the target is.
+//! What the robot is looking for, where it believes the target is, and what the search
+//! is doing: the contracts between the search planner and the plugins that read it (the
+//! viewpoint selector, reports). The planner writes them; everyone else only reads.
 
 use super::objects::ObjectId;
 use super::rooms::RoomId;
+use crate::coverage::CoverageGrid;
+use crate::detection_model::{CameraView, DetectionModel};
+use crate::frames::Pose2;
+use crate::geometry::OrientedBox;
 use crate::taxonomy::ObjectClassId;
 use bevy_ecs::prelude::Resource;
+use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -44,4 +51,165 @@ impl TargetBelief {
             .map(|(r, p)| (*r, *p))
             .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
     }
+}
+
+/// A support surface the target might lie on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SurfaceHypothesis {
+    /// Its room.
+    pub room: RoomId,
+    /// Its class.
+    pub class: ObjectClassId,
+    /// Its box, map frame.
+    pub bbox: OrientedBox,
+    /// Best detection probability any look at its top achieved.
+    pub best_pd: f32,
+}
+
+impl SurfaceHypothesis {
+    /// Points on the top face where a target would lie (a 3 x 3 grid, slightly inset).
+    pub fn top_points(&self) -> [Vec3; 9] {
+        let (ax, ay) = self.bbox.axes_2d();
+        let h = self.bbox.half_extents;
+        let z = self.bbox.center.z + h.z + 0.03;
+        let c = Vec2::new(self.bbox.center.x, self.bbox.center.y);
+        let mut out = [Vec3::ZERO; 9];
+        let mut i = 0;
+        for sx in [-0.6f32, 0.0, 0.6] {
+            for sy in [-0.6f32, 0.0, 0.6] {
+                out[i] = (c + ax * h.x * sx + ay * h.y * sy).extend(z);
+                i += 1;
+            }
+        }
+        out
+    }
+
+    /// Detection probability of a target on the top from `camera`, averaged over the top
+    /// (the target is equally likely anywhere on it), with occlusion from `depth_m`.
+    pub fn detection_probability(
+        &self,
+        camera: &CameraView,
+        depth_m: Option<&[f32]>,
+        model: &DetectionModel,
+    ) -> f32 {
+        let pts = self.top_points();
+        pts.iter()
+            .map(|p| {
+                let visible = depth_m.map_or(1.0, |d| model.visible_fraction(camera, d, &[*p]));
+                model.probability(camera, *p, Vec3::Z, visible)
+            })
+            .sum::<f32>()
+            / pts.len() as f32
+    }
+}
+
+/// Whether the camera can pan (a viewpoint plugin inserts it); without one, a
+/// look-around turns the base.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Resource, Default)]
+pub struct CameraControl {
+    /// True when a pan-tilt view selector is running.
+    pub pan_tilt: bool,
+}
+
+/// The target once seen with confidence.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FoundTarget {
+    /// Where, map frame.
+    pub position: Vec3,
+    /// Detection confidence.
+    pub confidence: f32,
+    /// When it was first confirmed, mission seconds.
+    pub seen_s: f64,
+}
+
+/// What an action does once the robot is there.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum ActionKind {
+    /// Look around a room from its vantage pose.
+    LookAround {
+        /// The room.
+        room: RoomId,
+    },
+    /// Look at one surface from close by.
+    Inspect {
+        /// The surface.
+        surface: ObjectId,
+        /// Its room.
+        room: RoomId,
+    },
+    /// Look around from where the chair stands: no travel.
+    LookHere {
+        /// The room it stands in.
+        room: RoomId,
+    },
+}
+
+impl ActionKind {
+    /// A look-around (from a vantage pose or from here), as opposed to an inspection.
+    pub fn is_look_around(&self) -> bool {
+        matches!(self, Self::LookAround { .. } | Self::LookHere { .. })
+    }
+}
+
+/// A candidate action with its expected gain and cost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Candidate {
+    /// What it is.
+    pub kind: ActionKind,
+    /// Where the base goes.
+    pub pose: Pose2,
+    /// Probability of finding the target by doing it (1 where the policy asked for no
+    /// estimate, [`ActionOffer::expected_gains`]).
+    pub gain: f32,
+    /// Travel distance from the robot, metres.
+    pub travel_m: f32,
+    /// Time spent there, seconds.
+    pub dwell_s: f32,
+}
+
+/// Where the current action is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchPhase {
+    /// Driving to the action's pose.
+    Travel,
+    /// There: looking around or inspecting.
+    Dwell,
+}
+
+/// The action under way, as others may read it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntendedAction {
+    /// What it is, and the pose the base goes to.
+    pub candidate: Candidate,
+    /// Travelling or dwelling.
+    pub phase: SearchPhase,
+    /// When it was chosen, mission seconds (a new action has a new start).
+    pub started_s: f64,
+}
+
+/// What the search is doing: its current action and the target once confirmed. Written by
+/// the planner at the end of `Decide` (the action) and in `Understand` (the target), so a
+/// viewpoint selector in `ViewpointSet` reads the action left under way on the last tick.
+#[derive(Debug, Clone, Default, PartialEq, Resource)]
+pub struct SearchIntent {
+    /// The action under way.
+    pub action: Option<IntendedAction>,
+    /// The target, once confirmed.
+    pub found: Option<FoundTarget>,
+}
+
+/// What the search knows that a view selector scores views by: the floor coverage, the
+/// known surfaces with the probability the target is on each, the probability it lies
+/// elsewhere in each room, and the detection model. Written by the planner in
+/// `Understand`; read-only for everyone else.
+#[derive(Debug, Clone, Resource)]
+pub struct SearchView {
+    /// How well each part of each room's floor has been seen.
+    pub coverage: CoverageGrid,
+    /// Known support surfaces and P(target on it), in surface id order.
+    pub surfaces: Vec<(ObjectId, SurfaceHypothesis, f32)>,
+    /// P(target elsewhere in room: floor or undiscovered surfaces).
+    pub elsewhere: BTreeMap<RoomId, f32>,
+    /// The detection model the planner uses.
+    pub detection: DetectionModel,
 }

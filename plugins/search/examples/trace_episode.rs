@@ -239,7 +239,7 @@ fn main() {
                         .0
                         .as_ref()
                 {
-                    let cam = garvey_search::detection_model::CameraView {
+                    let cam = garvey_core::detection_model::CameraView {
                         intrinsics: f.intrinsics,
                         map_from_optical: f.frames.map_from_optical(),
                     };

@@ -14,64 +14,15 @@
 //! recomputed from scratch whenever a scene belief changes, so room priors and negative
 //! evidence never double count.
 
-use crate::coverage::CoverageGrid;
-use crate::detection_model::{CameraView, DetectionModel};
 use crate::priors::ScenePriors;
+use garvey_core::coverage::CoverageGrid;
+use garvey_core::detection_model::{CameraView, DetectionModel};
+pub use garvey_core::ecs::SurfaceHypothesis;
 use garvey_core::ecs::{ObjectId, RoomId};
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::ObjectClassId;
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 use std::collections::BTreeMap;
-
-/// A support surface the target might lie on.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SurfaceHypothesis {
-    /// Its room.
-    pub room: RoomId,
-    /// Its class.
-    pub class: ObjectClassId,
-    /// Its box, map frame.
-    pub bbox: OrientedBox,
-    /// Best detection probability any look at its top achieved.
-    pub best_pd: f32,
-}
-
-impl SurfaceHypothesis {
-    /// Points on the top face where a target would lie (a 3 x 3 grid, slightly inset).
-    pub fn top_points(&self) -> [Vec3; 9] {
-        let (ax, ay) = self.bbox.axes_2d();
-        let h = self.bbox.half_extents;
-        let z = self.bbox.center.z + h.z + 0.03;
-        let c = Vec2::new(self.bbox.center.x, self.bbox.center.y);
-        let mut out = [Vec3::ZERO; 9];
-        let mut i = 0;
-        for sx in [-0.6f32, 0.0, 0.6] {
-            for sy in [-0.6f32, 0.0, 0.6] {
-                out[i] = (c + ax * h.x * sx + ay * h.y * sy).extend(z);
-                i += 1;
-            }
-        }
-        out
-    }
-
-    /// Detection probability of a target on the top from `camera`, averaged over the top
-    /// (the target is equally likely anywhere on it), with occlusion from `depth_m`.
-    pub fn detection_probability(
-        &self,
-        camera: &CameraView,
-        depth_m: Option<&[f32]>,
-        model: &DetectionModel,
-    ) -> f32 {
-        let pts = self.top_points();
-        pts.iter()
-            .map(|p| {
-                let visible = depth_m.map_or(1.0, |d| model.visible_fraction(camera, d, &[*p]));
-                model.probability(camera, *p, Vec3::Z, visible)
-            })
-            .sum::<f32>()
-            / pts.len() as f32
-    }
-}
 
 /// The posterior at one moment.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -142,7 +93,7 @@ impl TargetBeliefModel {
     }
 
     /// Doubts the negative evidence: every surface's best detection probability is scaled
-    /// by `keep` (see [`crate::coverage::CoverageGrid::forget`]).
+    /// by `keep` (see [`garvey_core::coverage::CoverageGrid::forget`]).
     pub fn forget(&mut self, keep: f32) {
         for s in self.surfaces.values_mut() {
             s.best_pd *= keep.clamp(0.0, 1.0);
@@ -242,6 +193,7 @@ mod tests {
     use garvey_core::ecs::CameraIntrinsics;
     use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
     use garvey_core::taxonomy::Taxonomy;
+    use glam::Vec3;
 
     fn priors(tax: &Taxonomy) -> ScenePriors {
         // Hand-made: keys are in kitchens (on counters) much more than in bedrooms.
@@ -274,7 +226,7 @@ mod tests {
     fn scene_beliefs_shift_room_probabilities() {
         let tax = Taxonomy::embedded();
         let p = priors(&tax);
-        let map = crate::coverage::tests_support::two_room_map();
+        let map = garvey_core::testing::two_room_map();
         let cov = CoverageGrid::new(&map, 0.2);
         let model = TargetBeliefModel::default();
         let rooms = [RoomId(0), RoomId(1)];
@@ -296,7 +248,7 @@ mod tests {
     fn a_surface_seen_well_without_a_detection_loses_mass() {
         let tax = Taxonomy::embedded();
         let p = priors(&tax);
-        let map = crate::coverage::tests_support::two_room_map();
+        let map = garvey_core::testing::two_room_map();
         let cov = CoverageGrid::new(&map, 0.2);
         let mut model = TargetBeliefModel::default();
         let counter = tax.object_id("counter").unwrap();

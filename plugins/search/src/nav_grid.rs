@@ -362,25 +362,10 @@ impl DistanceField {
 }
 
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
 
-    /// Two 4 x 4 m rooms side by side, a wall at x = 4 with a 0.9 m doorway at y 1.5..2.4,
-    /// a 0.05 m grid with walls of 0.1 m.
-    pub(crate) fn two_rooms() -> OccupancyGrid {
-        let mut g = OccupancyGrid::filled(Vec2::new(-0.2, -0.2), 0.05, 168, 88, CellState::Free);
-        for y in 0..g.height {
-            for x in 0..g.width {
-                let p = g.center_of(x, y);
-                let outer = p.x < 0.0 || p.y < 0.0 || p.x > 8.0 || p.y > 4.0;
-                let mid = (p.x - 4.0).abs() < 0.05 && !(1.5..2.4).contains(&p.y);
-                if outer || mid {
-                    g.set(x, y, CellState::Occupied);
-                }
-            }
-        }
-        g
-    }
+    use garvey_core::testing::two_rooms;
 
     #[test]
     fn distance_field_agrees_with_geometry() {

@@ -1,91 +1,25 @@
-//! The search planners: which action next — go to a room's vantage pose and look around,
-//! or go to a surface and inspect it.
+//! What every search policy is offered: the candidate actions (go to a room's vantage
+//! pose and look around, go to a surface and inspect it, look around from here), each
+//! with its pose, travel distance, dwell and, when the policy asks for it, its expected
+//! gain from the target belief and the detection model. The policies that choose among
+//! them are in [`crate::policies`].
 //!
-//! Every planner also looks around from where the chair stands (`LookHere`): all of them
-//! first, at the start; `indirect` again wherever it has not looked from yet, when the
-//! gain per second says so.
-//!
-//! - `indirect` (Garvey's indirect search): each action's gain is the probability of
-//!   finding the target by doing it, from the target belief and the detection model; its
-//!   cost is travel time plus dwell (pan-tilt or turning) time. It picks the first action
-//!   of the short sequence (up to `horizon` actions) with the best gain per second, and is
-//!   asked again whenever evidence changes.
-//! - `exhaustive`: nearest first, every room and every discovered surface once.
-//! - `random`: a random remaining room or surface.
-//!
-//! All three share candidates, navigation and perception, so comparisons measure the
-//! choice alone.
+//! Every policy is first offered a look around from where the chair stands (`LookHere`);
+//! a policy whose [`ActionOffer::look_here_again`] is set is offered one again wherever it
+//! has not looked from yet.
 
 use crate::belief::{BeliefSnapshot, SurfaceHypothesis, TargetBeliefModel};
-use crate::coverage::CoverageGrid;
-use crate::detection_model::DetectionModel;
 use crate::nav_grid::{DistanceField, NavGrid};
+use garvey_core::ActionOffer;
+use garvey_core::coverage::CoverageGrid;
+use garvey_core::detection_model::DetectionModel;
 use garvey_core::ecs::{Doorway, ObjectId, RoomId, RoomRegion};
 use garvey_core::frames::{CameraMount, Pose2};
 use glam::{Vec2, Vec3};
-use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// Which planner.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PlannerKind {
-    /// Probability of finding per unit cost, with scene priors.
-    Indirect,
-    /// Nearest first, everything once.
-    Exhaustive,
-    /// Random order.
-    Random,
-}
-
-impl PlannerKind {
-    /// The registered plugin name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Self::Indirect => "indirect",
-            Self::Exhaustive => "exhaustive",
-            Self::Random => "random",
-        }
-    }
-}
-
-/// What an action does once the robot is there.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum ActionKind {
-    /// Look around a room from its vantage pose.
-    LookAround {
-        /// The room.
-        room: RoomId,
-    },
-    /// Look at one surface from close by.
-    Inspect {
-        /// The surface.
-        surface: ObjectId,
-        /// Its room.
-        room: RoomId,
-    },
-    /// Look around from where the chair stands: no travel.
-    LookHere {
-        /// The room it stands in.
-        room: RoomId,
-    },
-}
-
-/// A candidate action with its expected gain and cost.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Candidate {
-    /// What it is.
-    pub kind: ActionKind,
-    /// Where the base goes.
-    pub pose: Pose2,
-    /// Probability of finding the target by doing it.
-    pub gain: f32,
-    /// Travel distance from the robot, metres.
-    pub travel_m: f32,
-    /// Time spent there, seconds.
-    pub dwell_s: f32,
-}
+pub use garvey_core::ecs::{ActionKind, Candidate};
 
 /// Planner settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -406,9 +340,14 @@ pub fn seen_as_expected_after_inspection(
 /// same pose three times per pass).
 const MIN_EXPECTED_PD: f32 = 0.005;
 
-/// Lists candidate actions with gains and costs. For the baselines, every room not yet
-/// looked around and every surface not yet inspected is a candidate with gain 1.
-pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig) -> Vec<Candidate> {
+/// Lists candidate actions with costs, and gains where `offer.expected_gains` (else every
+/// gain is 1): every room looked around fewer than `offer.looks_per_room` times and
+/// every surface inspected fewer than `offer.inspections_per_surface` times.
+pub fn candidates(
+    offer: &ActionOffer,
+    inp: &CandidateInputs,
+    cfg: &PlannerConfig,
+) -> Vec<Candidate> {
     let mut out = Vec::new();
     let look_s = if inp.pan_tilt {
         cfg.look_around_s
@@ -417,12 +356,7 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
     };
     for (&room, &pose) in inp.vantages {
         let looks = inp.looks.get(&room).copied().unwrap_or(0);
-        let limit = if kind == PlannerKind::Indirect {
-            cfg.max_looks_per_room
-        } else {
-            1
-        };
-        if looks >= limit {
+        if looks >= offer.looks_per_room {
             continue;
         }
         let Some(cell) = inp.nav.cell_of(Vec2::new(pose.x, pose.y)) else {
@@ -431,9 +365,10 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
         let Some(travel_m) = inp.field.to_cell(cell) else {
             continue;
         };
-        let gain = match kind {
-            PlannerKind::Indirect => look_gain(inp, cfg, room, pose),
-            _ => 1.0,
+        let gain = if offer.expected_gains {
+            look_gain(inp, cfg, room, pose)
+        } else {
+            1.0
         };
         out.push(Candidate {
             kind: ActionKind::LookAround { room },
@@ -445,12 +380,7 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
     }
     for (&id, s) in &inp.belief.surfaces {
         let done = inp.inspections.get(&id).copied().unwrap_or(0);
-        let limit = if kind == PlannerKind::Indirect {
-            cfg.max_inspections
-        } else {
-            1
-        };
-        if done >= limit || !inp.vantages.contains_key(&s.room) {
+        if done >= offer.inspections_per_surface || !inp.vantages.contains_key(&s.room) {
             continue;
         }
         let Some((pose, travel_m)) = inspect_pose(
@@ -462,14 +392,13 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
         ) else {
             continue;
         };
-        let gain = match kind {
-            PlannerKind::Indirect => {
-                let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px)
-                    * seen_factor(inp, id);
-                let p = inp.snapshot.surfaces.get(&id).copied().unwrap_or(0.0);
-                p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05))
-            }
-            _ => 1.0,
+        let gain = if offer.expected_gains {
+            let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px)
+                * seen_factor(inp, id);
+            let p = inp.snapshot.surfaces.get(&id).copied().unwrap_or(0.0);
+            p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05))
+        } else {
+            1.0
         };
         out.push(Candidate {
             kind: ActionKind::Inspect {
@@ -486,16 +415,17 @@ pub fn candidates(kind: PlannerKind, inp: &CandidateInputs, cfg: &PlannerConfig)
         out.push(Candidate {
             kind: ActionKind::LookHere { room },
             pose,
-            gain: match kind {
-                PlannerKind::Indirect => look_gain(inp, cfg, room, pose),
-                _ => 1.0,
+            gain: if offer.expected_gains {
+                look_gain(inp, cfg, room, pose)
+            } else {
+                1.0
             },
             travel_m: 0.0,
             dwell_s: look_s,
         });
     }
-    if kind == PlannerKind::Indirect {
-        out.retain(|c| c.gain >= cfg.min_gain);
+    if offer.expected_gains {
+        out.retain(|c| c.gain >= offer.min_gain);
     }
     out
 }
@@ -505,137 +435,13 @@ pub fn cost_s(c: &Candidate, cfg: &PlannerConfig) -> f32 {
     c.travel_m / cfg.travel_mps + c.dwell_s + cfg.overhead_s
 }
 
-/// Picks the next action: the index into `cands`, or `None` when nothing is left.
-pub fn choose(
-    kind: PlannerKind,
-    cands: &[Candidate],
-    cfg: &PlannerConfig,
-    rng: &mut impl Rng,
-) -> Option<usize> {
-    if cands.is_empty() {
-        return None;
-    }
-    match kind {
-        PlannerKind::Exhaustive => (0..cands.len()).min_by(|&a, &b| {
-            cands[a]
-                .travel_m
-                .total_cmp(&cands[b].travel_m)
-                .then(cands[a].kind.cmp(&cands[b].kind))
-        }),
-        PlannerKind::Random => Some(rng.random_range(0..cands.len())),
-        PlannerKind::Indirect => Some(best_sequence_start(cands, cfg)),
-    }
-}
-
-/// The first action of the sequence of up to `horizon` actions with the best total gain
-/// per total second. Travel between later actions is estimated from straight-line
-/// distance. Only the `beam` best single actions are expanded.
-fn best_sequence_start(cands: &[Candidate], cfg: &PlannerConfig) -> usize {
-    let order = beam_order(cands, cfg);
-    let mut best = (f32::MIN, order[0]);
-    for &first in &order {
-        let v = rate_from(cands, cfg, &order, first);
-        if v > best.0 + 1e-9 {
-            best = (v, first);
-        }
-    }
-    best.1
-}
-
-/// What doing `cands[i]` first is worth, gain per second: for `indirect`, of the best
-/// sequence (up to `horizon` actions) that starts with it, the measure it chooses by;
-/// for the baselines, of the action alone. The search compares the action under way with
-/// a new choice by this, so a surface whose room's probability was just split with two
-/// newly found neighbours is still worth as much as the three inspections together.
-pub fn value_of_starting_with(
-    kind: PlannerKind,
-    cands: &[Candidate],
-    cfg: &PlannerConfig,
-    i: usize,
-) -> f32 {
-    match kind {
-        PlannerKind::Indirect => rate_from(cands, cfg, &beam_order(cands, cfg), i),
-        _ => cands[i].gain / cost_s(&cands[i], cfg),
-    }
-}
-
-/// The `beam` best single actions by gain per second, best first.
-fn beam_order(cands: &[Candidate], cfg: &PlannerConfig) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..cands.len()).collect();
-    let rate = |i: usize| cands[i].gain / cost_s(&cands[i], cfg);
-    order.sort_by(|&a, &b| rate(b).total_cmp(&rate(a)).then(a.cmp(&b)));
-    order.truncate(cfg.beam.max(1));
-    order
-}
-
-/// The best gain per second of sequences that start with `first`, continued from `order`.
-fn rate_from(cands: &[Candidate], cfg: &PlannerConfig, order: &[usize], first: usize) -> f32 {
-    let mut used = vec![first];
-    extend(
-        cands,
-        cfg,
-        order,
-        &mut used,
-        cands[first].gain,
-        cost_s(&cands[first], cfg),
-        cfg.horizon.clamp(1, 4),
-    )
-}
-
-fn extend(
-    cands: &[Candidate],
-    cfg: &PlannerConfig,
-    order: &[usize],
-    used: &mut Vec<usize>,
-    gain: f32,
-    time: f32,
-    horizon: usize,
-) -> f32 {
-    let mut best = gain / time;
-    if used.len() >= horizon {
-        return best;
-    }
-    let last = cands[*used.last().unwrap()].pose;
-    for &next in order {
-        if used.contains(&next) {
-            continue;
-        }
-        let c = &cands[next];
-        let hop = Vec2::new(last.x, last.y).distance(Vec2::new(c.pose.x, c.pose.y)) * 1.3;
-        let t = hop / cfg.travel_mps + c.dwell_s + cfg.overhead_s;
-        used.push(next);
-        best = best.max(extend(
-            cands,
-            cfg,
-            order,
-            used,
-            gain + c.gain,
-            time + t,
-            horizon,
-        ));
-        used.pop();
-    }
-    best
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::SeedableRng;
-
-    fn cand(room: u16, x: f32, gain: f32, travel_m: f32) -> Candidate {
-        Candidate {
-            kind: ActionKind::LookAround { room: RoomId(room) },
-            pose: Pose2::new(x, 0.0, 0.0),
-            gain,
-            travel_m,
-            dwell_s: 5.0,
-        }
-    }
 
     #[test]
     fn door_entry_poses_stand_inside_the_room_facing_in() {
-        let nav = NavGrid::new(&crate::nav_grid::tests::two_rooms(), 0.35, false);
+        let nav = NavGrid::new(&garvey_core::testing::two_rooms(), 0.35, false);
         let east = RoomRegion {
             id: RoomId(1),
             polygon: vec![
@@ -669,118 +475,6 @@ mod tests {
     }
 
     #[test]
-    fn indirect_prefers_probability_per_second_and_exhaustive_the_nearest() {
-        let cfg = PlannerConfig {
-            horizon: 1,
-            ..Default::default()
-        };
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        // Near but unlikely, far but very likely.
-        let cands = [cand(0, 1.0, 0.05, 1.0), cand(1, 8.0, 0.8, 8.0)];
-        assert_eq!(
-            choose(PlannerKind::Indirect, &cands, &cfg, &mut rng),
-            Some(1)
-        );
-        assert_eq!(
-            choose(PlannerKind::Exhaustive, &cands, &cfg, &mut rng),
-            Some(0)
-        );
-        assert_eq!(choose(PlannerKind::Indirect, &[], &cfg, &mut rng), None);
-        let r = choose(PlannerKind::Random, &cands, &cfg, &mut rng).unwrap();
-        assert!(r < 2);
-    }
-
-    #[test]
-    fn a_look_around_from_here_costs_no_travel_and_is_nearest_for_the_baselines() {
-        let cfg = PlannerConfig::default();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let vantage = cand(0, 3.0, 1.0, 3.0);
-        let here = Candidate {
-            kind: ActionKind::LookHere { room: RoomId(0) },
-            travel_m: 0.0,
-            ..cand(0, 0.0, 1.0, 0.0)
-        };
-        let cands = [vantage, here];
-        assert_eq!(
-            choose(PlannerKind::Exhaustive, &cands, &cfg, &mut rng),
-            Some(1)
-        );
-        // Same gain, no travel: indirect looks from here first too.
-        assert_eq!(
-            choose(PlannerKind::Indirect, &cands, &cfg, &mut rng),
-            Some(1)
-        );
-        assert!(cost_s(&here, &cfg) < cost_s(&vantage, &cfg));
-    }
-
-    #[test]
-    fn horizon_prefers_a_pair_of_nearby_rooms_over_the_best_single_one() {
-        // A alone has the best gain per second; B and C together, close to each other,
-        // beat it, so a horizon of 2 starts with B.
-        let a = Candidate {
-            pose: Pose2::new(-2.0, 0.0, 0.0),
-            ..cand(0, -2.0, 0.25, 2.0)
-        };
-        let b = cand(1, 3.0, 0.26, 3.0);
-        let c = cand(2, 4.0, 0.28, 4.0);
-        let cands = [a, b, c];
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let greedy = PlannerConfig {
-            horizon: 1,
-            ..Default::default()
-        };
-        assert_eq!(
-            choose(PlannerKind::Indirect, &cands, &greedy, &mut rng),
-            Some(0)
-        );
-        let h2 = PlannerConfig {
-            horizon: 2,
-            ..Default::default()
-        };
-        assert_eq!(
-            choose(PlannerKind::Indirect, &cands, &h2, &mut rng),
-            Some(1)
-        );
-    }
-    #[test]
-    fn an_action_is_worth_the_best_sequence_it_starts_for_indirect_and_itself_for_the_baselines() {
-        // Three counters close together, the room's probability split between them, and
-        // a far room: one counter alone is worth less per second than the far room, the
-        // counter with its neighbours more.
-        let counter = |id: u32, x: f32| Candidate {
-            kind: ActionKind::Inspect {
-                surface: ObjectId(id),
-                room: RoomId(0),
-            },
-            dwell_s: 1.5,
-            ..cand(0, x, 0.07, 1.3 + x)
-        };
-        let cands = [
-            counter(1, 0.0),
-            counter(2, 0.4),
-            counter(3, 0.8),
-            cand(1, 9.0, 0.3, 9.0),
-        ];
-        let cfg = PlannerConfig {
-            horizon: 3,
-            ..Default::default()
-        };
-        let alone = |i: usize| cands[i].gain / cost_s(&cands[i], &cfg);
-        assert!(alone(0) < alone(3), "{} vs {}", alone(0), alone(3));
-        let v = |i| value_of_starting_with(PlannerKind::Indirect, &cands, &cfg, i);
-        assert!(v(0) > v(3), "{} vs {}", v(0), v(3));
-        assert!(v(0) > alone(0));
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        assert_eq!(
-            choose(PlannerKind::Indirect, &cands, &cfg, &mut rng),
-            Some(0)
-        );
-        let b = |i| value_of_starting_with(PlannerKind::Exhaustive, &cands, &cfg, i);
-        assert_eq!(b(0), alone(0));
-        assert_eq!(b(3), alone(3));
-    }
-
-    #[test]
     fn an_inspection_is_judged_from_where_the_chair_stood_else_from_where_it_was_promised() {
         // Reached its pose, the surface half hidden: half of what was expected there.
         assert_eq!(seen_as_expected_after_inspection(0.3, 0.6, 0.6), Some(0.5));
@@ -801,9 +495,9 @@ mod tests {
     #[test]
     fn a_surface_seen_worse_than_expected_is_not_worth_the_same_look_again() {
         use crate::belief::TargetBeliefModel;
-        use crate::coverage::tests_support::two_room_map;
         use garvey_core::geometry::OrientedBox;
         use garvey_core::taxonomy::Taxonomy;
+        use garvey_core::testing::two_room_map;
 
         let map = two_room_map();
         let nav = NavGrid::new(&map.grid, 0.35, false);
@@ -844,10 +538,15 @@ mod tests {
                 pan_tilt: true,
                 here: None,
             };
-            candidates(PlannerKind::Indirect, &inp, &PlannerConfig::default())
-                .iter()
-                .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
-                .map_or(0.0, |c| c.gain)
+            let offer = crate::policies::IndirectPolicy::new(PlannerConfig::default());
+            candidates(
+                &garvey_core::SearchPolicy::offer(&offer),
+                &inp,
+                &PlannerConfig::default(),
+            )
+            .iter()
+            .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
+            .map_or(0.0, |c| c.gain)
         };
         // Taking the model at its word, another look is worth a good part of the 0.4.
         let trusting = gain(BTreeMap::new());

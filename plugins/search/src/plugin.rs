@@ -1,4 +1,6 @@
-//! [`SearchPlugin`]: the planner slot (`planner = "indirect" | "exhaustive" | "random"`).
+//! [`SearchPlugin`]: the search runner behind the planner slot. It runs whichever
+//! [`SearchPolicy`] the slot names (`planner = "indirect" | "exhaustive" | "random"`, or one
+//! registered by another crate with `PluginRegistry::register_policy`).
 //!
 //! - `Stage::Understand`: folds detected support surfaces, the new frame's negative
 //!   evidence and the rooms' scene beliefs into the target belief (core's
@@ -10,34 +12,36 @@
 //!   a reason.
 //!
 //! The follower writes a `DriveRequest` only; the safety governor in `Act` does the rest.
+//! What the viewpoint selector and reports read is published in core's contracts:
+//! [`SearchIntent`] (the action under way, the target once found) and [`SearchView`]
+//! (coverage, surfaces, the detection model).
 
 use crate::belief::{BeliefSnapshot, TargetBeliefModel};
-use crate::coverage::CoverageGrid;
-use crate::detection_model::{CameraView, DetectionModel};
 use crate::follower::{
     FollowStatus, FollowerConfig, RouteFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
 };
 use crate::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
 use crate::nav_grid::{NavError, NavGrid};
-use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig, PlannerKind};
+use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig};
 use crate::priors::{PriorsOverride, ScenePriors};
 use crate::route::{Leg, Route, RouteConfig, RouteGoal, RoutePlanner};
 use bevy_ecs::prelude::*;
 use garvey_core::CoreError;
+use garvey_core::coverage::CoverageGrid;
+use garvey_core::detection_model::{CameraView, DetectionModel};
 use garvey_core::ecs::{
-    DetectedObject, FloorMap, LatestFrame, MissionClock, MissionEnded, MissionOutcome,
-    MissionStatus, NavigationGoal, ObjectId, PanTiltState, Robot, RobotPose, Room, RoomId,
-    SceneBelief, SearchGoal, SurfaceBelief, TargetBelief, TargetFound,
+    CameraControl, DetectedObject, FloorMap, FoundTarget, IntendedAction, LatestFrame,
+    MissionClock, MissionEnded, MissionOutcome, MissionStatus, NavigationGoal, ObjectId,
+    PanTiltState, Robot, RobotPose, Room, RoomId, SceneBelief, SearchGoal, SearchIntent,
+    SearchPhase, SearchView, SurfaceBelief, TargetBelief, TargetFound,
 };
 use garvey_core::frames::Pose2;
 use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
 use garvey_core::taxonomy::Taxonomy;
-use garvey_core::{App, PlannerSet, Stage};
-use glam::{Vec2, Vec3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use garvey_core::{App, PlannerSet, PolicyView, SearchPolicy, Stage};
+use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -80,6 +84,9 @@ pub struct SearchConfig {
     pub follower: FollowerConfig,
     /// The detection-probability model.
     pub detection: DetectionModel,
+    /// A search policy's own settings (`[plugins.planner.policy]`), read by the policy
+    /// (`PluginSettings::section("policy")`); the built-in ones need none.
+    pub policy: Option<toml::Table>,
 }
 
 impl Default for SearchConfig {
@@ -100,27 +107,35 @@ impl Default for SearchConfig {
             route: RouteConfig::default(),
             follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
+            policy: None,
         }
     }
 }
 
-/// Whether the camera can pan (a viewpoint plugin inserts it); without one, a
-/// look-around turns the base.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Resource, Default)]
-pub struct CameraControl {
-    /// True when a pan-tilt view selector is running.
-    pub pan_tilt: bool,
-}
-
-/// The target once seen with confidence.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FoundTarget {
-    /// Where, map frame.
-    pub position: Vec3,
-    /// Detection confidence.
-    pub confidence: f32,
-    /// When it was first confirmed, mission seconds.
-    pub seen_s: f64,
+impl SearchConfig {
+    /// The planner slot's settings, checked.
+    pub fn from_settings(settings: &PluginSettings) -> Result<Self, CoreError> {
+        let mut config: SearchConfig = settings.parse()?;
+        if let Some(h) = config.horizon {
+            if !(1..=4).contains(&h) {
+                return Err(CoreError::Invalid {
+                    origin: format!("{} [plugins.planner]", settings.origin),
+                    message: format!("horizon must be 1..=4, got {h}"),
+                });
+            }
+            config.planning.horizon = h;
+        }
+        if !(config.clearance_m > 0.0 && config.clearance_m < 1.0) {
+            return Err(CoreError::Invalid {
+                origin: format!("{} [plugins.planner]", settings.origin),
+                message: format!(
+                    "clearance_m must be within 0..1 m, got {}",
+                    config.clearance_m
+                ),
+            });
+        }
+        Ok(config)
+    }
 }
 
 /// What the robot is doing for the current action.
@@ -160,19 +175,18 @@ pub struct ActiveAction {
     pub started_s: f64,
 }
 
-/// The planner's state, public so the viewpoint selector and reports can read it.
+/// The search runner's state, public so reports and evaluation can read it (plugins read
+/// the contracts, [`SearchIntent`] and [`SearchView`], instead).
 #[derive(Resource)]
 pub struct SearchRuntime {
     /// Which planner.
-    pub kind: PlannerKind,
+    pub policy: Box<dyn SearchPolicy>,
     /// Settings.
     pub config: SearchConfig,
     /// The target's priors.
     pub priors: ScenePriors,
     /// Drivable space.
     pub nav: NavGrid,
-    /// Floor coverage.
-    pub coverage: CoverageGrid,
     /// Surfaces and their evidence.
     pub belief: TargetBeliefModel,
     /// The current posterior.
@@ -233,62 +247,52 @@ pub struct SearchRuntime {
     /// Poses the chair has driven through, oldest first, about `TRAIL_STEP_M` apart:
     /// the way back out of a gap no new route leaves (see `retrace_then_plan`).
     pub trail: std::collections::VecDeque<Pose2>,
-    rng: ChaCha8Rng,
 }
 
-/// The planner plugin.
+/// The search runner, with the policy it runs.
 pub struct SearchPlugin {
-    /// Which planner.
-    pub kind: PlannerKind,
+    /// The policy, until `build` hands it to the world.
+    policy: std::sync::Mutex<Option<Box<dyn SearchPolicy>>>,
+    /// Its name.
+    name: String,
     /// Settings.
     pub config: SearchConfig,
 }
 
 impl SearchPlugin {
     /// The role this plugin fills.
-    pub const ROLE: &'static str = "planner";
+    pub const ROLE: &'static str = garvey_core::plugin::PLANNER_ROLE;
 
-    /// A plugin from mission settings.
-    pub fn from_settings(kind: PlannerKind, settings: &PluginSettings) -> Result<Self, CoreError> {
-        let mut config: SearchConfig = settings.parse()?;
-        if let Some(h) = config.horizon {
-            if !(1..=4).contains(&h) {
-                return Err(CoreError::Invalid {
-                    origin: format!("{} [plugins.planner]", settings.origin),
-                    message: format!("horizon must be 1..=4, got {h}"),
-                });
-            }
-            config.planning.horizon = h;
+    /// The runner for `policy`, from the planner slot's settings.
+    pub fn from_settings(
+        policy: Box<dyn SearchPolicy>,
+        settings: &PluginSettings,
+    ) -> Result<Self, CoreError> {
+        Ok(Self::new(policy, SearchConfig::from_settings(settings)?))
+    }
+
+    /// The runner for `policy` with these settings.
+    pub fn new(policy: Box<dyn SearchPolicy>, config: SearchConfig) -> Self {
+        Self {
+            name: policy.name().to_string(),
+            policy: std::sync::Mutex::new(Some(policy)),
+            config,
         }
-        if !(config.clearance_m > 0.0 && config.clearance_m < 1.0) {
-            return Err(CoreError::Invalid {
-                origin: format!("{} [plugins.planner]", settings.origin),
-                message: format!(
-                    "clearance_m must be within 0..1 m, got {}",
-                    config.clearance_m
-                ),
-            });
-        }
-        Ok(Self { kind, config })
     }
 }
 
-/// Registers `indirect`, `exhaustive` and `random` under the role `planner`.
+/// Registers the search runner and the built-in policies (`indirect`, `exhaustive`,
+/// `random`) under the role `planner`.
 pub fn register(registry: &mut PluginRegistry) {
-    for kind in [
-        PlannerKind::Indirect,
-        PlannerKind::Exhaustive,
-        PlannerKind::Random,
-    ] {
-        registry.register(SearchPlugin::ROLE, kind.name(), move |s| {
-            Ok(Box::new(SearchPlugin::from_settings(kind, s)?) as Box<dyn Plugin>)
-        });
-    }
+    registry.set_policy_runner(|policy, s| {
+        Ok(Box::new(SearchPlugin::from_settings(policy, s)?) as Box<dyn Plugin>)
+    });
+    crate::policies::register(registry);
 }
 
 impl Plugin for SearchPlugin {
     fn name(&self) -> &str {
-        self.kind.name()
+        &self.name
     }
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
@@ -304,40 +308,56 @@ impl Plugin for SearchPlugin {
                 "[plugins.planner] priors",
             )
             .map_err(|e| CoreError::Plugin {
-                plugin: self.kind.name().into(),
+                plugin: self.name.clone(),
                 message: e.to_string(),
             })?;
         }
+        let policy = self
+            .policy
+            .lock()
+            .map_err(|_| CoreError::Plugin {
+                plugin: self.name.clone(),
+                message: "the policy's lock was poisoned".into(),
+            })?
+            .take()
+            .ok_or_else(|| CoreError::Plugin {
+                plugin: self.name.clone(),
+                message: "built twice: a search runner runs its policy in one app".into(),
+            })?;
         app.insert_resource(PendingSearch {
-            kind: self.kind,
+            policy: Some(policy),
             config: self.config.clone(),
         });
         app.init_resource::<TargetBelief>();
         app.init_resource::<CameraControl>();
+        app.init_resource::<SearchIntent>();
         app.add_systems(Stage::Understand, update_target_belief);
-        app.add_systems(Stage::Decide, plan_and_drive.in_set(PlannerSet));
+        app.add_systems(
+            Stage::Decide,
+            (plan_and_drive, publish_intent).chain().in_set(PlannerSet),
+        );
         Ok(())
     }
 }
 
 /// The plugin's settings until the map and robot exist.
-#[derive(Resource, Clone)]
+#[derive(Resource)]
 struct PendingSearch {
-    kind: PlannerKind,
+    policy: Option<Box<dyn SearchPolicy>>,
     config: SearchConfig,
 }
 
-/// Builds the runtime once the map, the goal and the robot are there. Errors are the
-/// mission's clear "cannot start" reasons.
+/// Builds the runtime and the view it publishes once the map, the goal and the robot are
+/// there. Errors are the mission's clear "cannot start" reasons.
 pub fn init_runtime(
-    kind: PlannerKind,
+    mut policy: Box<dyn SearchPolicy>,
     config: SearchConfig,
     taxonomy: &Taxonomy,
     goal: &SearchGoal,
     map: &FloorMap,
     start: Pose2,
     seed: u64,
-) -> Result<SearchRuntime, String> {
+) -> Result<(SearchRuntime, SearchView), String> {
     let target = taxonomy.object_name(goal.target).to_string();
     let priors = ScenePriors::load(
         taxonomy,
@@ -374,11 +394,17 @@ pub fn init_runtime(
         ));
     }
     let routes = RoutePlanner::new(&nav, config.guard.footprint_m, config.route);
-    Ok(SearchRuntime {
-        routes,
-        kind,
-        priors,
+    policy.start(seed);
+    let view = SearchView {
         coverage: CoverageGrid::new(map, 0.2),
+        surfaces: Vec::new(),
+        elsewhere: BTreeMap::new(),
+        detection: config.detection,
+    };
+    let runtime = SearchRuntime {
+        routes,
+        policy,
+        priors,
         nav,
         belief: TargetBeliefModel::default(),
         snapshot: BeliefSnapshot::default(),
@@ -404,9 +430,9 @@ pub fn init_runtime(
         looked_from: Vec::new(),
         rooms: map.rooms.clone(),
         left_actions: Vec::new(),
-        rng: ChaCha8Rng::seed_from_u64(config.seed ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)),
         config,
-    })
+    };
+    Ok((runtime, view))
 }
 
 fn end_mission(
@@ -425,8 +451,12 @@ fn end_mission(
 #[allow(clippy::too_many_arguments)]
 fn update_target_belief(
     mut commands: Commands,
-    pending: Option<Res<PendingSearch>>,
-    runtime: Option<ResMut<SearchRuntime>>,
+    pending: Option<ResMut<PendingSearch>>,
+    (runtime, view, mut intent): (
+        Option<ResMut<SearchRuntime>>,
+        Option<ResMut<SearchView>>,
+        ResMut<SearchIntent>,
+    ),
     taxonomy: Res<Taxonomy>,
     goal: Option<Res<SearchGoal>>,
     map: Option<Res<FloorMap>>,
@@ -449,13 +479,16 @@ fn update_target_belief(
     let Some(pose) = robots.iter().next() else {
         return;
     };
-    let mut runtime = match runtime {
-        Some(r) => r,
-        None => {
-            let Some(pending) = pending else { return };
+    let (mut runtime, mut view) = match (runtime, view) {
+        (Some(r), Some(v)) => (r, v),
+        _ => {
+            let Some(mut pending) = pending else { return };
+            let Some(policy) = pending.policy.take() else {
+                return;
+            };
             let seed = mission.as_ref().map_or(0, |m| m.seed);
             match init_runtime(
-                pending.kind,
+                policy,
                 pending.config.clone(),
                 &taxonomy,
                 &goal,
@@ -463,8 +496,9 @@ fn update_target_belief(
                 pose.0,
                 seed,
             ) {
-                Ok(rt) => {
+                Ok((rt, view)) => {
                     commands.insert_resource(rt);
+                    commands.insert_resource(view);
                 }
                 Err(reason) => {
                     end_mission(&mut status, &mut ended, MissionOutcome::Aborted { reason })
@@ -474,6 +508,7 @@ fn update_target_belief(
         }
     };
     let rt = &mut *runtime;
+    let view = &mut *view;
     // Surfaces and the target from the fused objects.
     for o in &objects {
         if o.class == goal.target {
@@ -507,7 +542,7 @@ fn update_target_belief(
         };
         let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
             .then_some(f.depth_m.as_slice());
-        rt.coverage.observe(&cam, depth, &rt.config.detection);
+        view.coverage.observe(&cam, depth, &rt.config.detection);
         if depth.is_some() && rt.config.depth_obstacles {
             // Obstacles the map lacks; never under the chair itself.
             let me = Vec2::new(pose.0.x, pose.0.y);
@@ -531,7 +566,7 @@ fn update_target_belief(
     let room_ids: Vec<RoomId> = map.rooms.rooms.iter().map(|r| r.id).collect();
     rt.snapshot = rt
         .belief
-        .posterior(&rt.priors, &room_ids, &scene, &rt.coverage);
+        .posterior(&rt.priors, &room_ids, &scene, &view.coverage);
     if let Some(found) = rt.found {
         // Positive evidence: the belief collapses onto the detection.
         let room = map
@@ -555,6 +590,42 @@ fn update_target_belief(
             })
             .collect();
     }
+    // What the viewpoint selector reads in `Decide`.
+    intent.found = rt.found;
+    publish_view(rt, view);
+}
+
+/// Copies the surfaces and the posterior into the view (the coverage lives there).
+fn publish_view(rt: &SearchRuntime, view: &mut SearchView) {
+    view.surfaces.clear();
+    view.surfaces
+        .extend(rt.belief.surfaces.iter().map(|(id, s)| {
+            let p = rt.snapshot.surfaces.get(id).copied().unwrap_or(0.0);
+            (*id, s.clone(), p)
+        }));
+    view.elsewhere.clone_from(&rt.snapshot.elsewhere);
+}
+
+/// End of `PlannerSet`: the action left under way and the state of the belief after this
+/// tick's decisions, for the viewpoint selector of the next tick.
+fn publish_intent(
+    runtime: Option<Res<SearchRuntime>>,
+    view: Option<ResMut<SearchView>>,
+    mut intent: ResMut<SearchIntent>,
+) {
+    let (Some(rt), Some(mut view)) = (runtime, view) else {
+        return;
+    };
+    intent.found = rt.found;
+    intent.action = rt.current.as_ref().map(|a| IntendedAction {
+        candidate: a.candidate,
+        phase: match a.phase {
+            Phase::Travel => SearchPhase::Travel,
+            Phase::Dwell { .. } => SearchPhase::Dwell,
+        },
+        started_s: a.started_s,
+    });
+    publish_view(&rt, &mut view);
 }
 
 /// The budget in force: the mission's, or 600 s.
@@ -581,6 +652,7 @@ fn plan_and_drive(
     mut goals: MessageWriter<NavigationGoal>,
     last_command: Option<Res<SafeDriveCommand>>,
     limits: Option<Res<SafetyLimits>>,
+    (view, target_belief): (Option<ResMut<SearchView>>, Res<TargetBelief>),
 ) {
     let now = clock.time_s;
     let mut twist = Twist::default();
@@ -606,10 +678,11 @@ fn plan_and_drive(
             stamp_s: now,
         });
     };
-    let (Some(mut runtime), Some(_goal)) = (runtime, goal) else {
+    let (Some(mut runtime), Some(mut view), Some(_goal)) = (runtime, view, goal) else {
         stop(&mut commands, twist);
         return;
     };
+    let view = &mut *view;
     if status.is_over() {
         stop(&mut commands, twist);
         return;
@@ -769,7 +842,8 @@ fn plan_and_drive(
     // Re-evaluate while travelling.
     let replan_due = now - rt.last_replan_s >= rt.config.replan_every_s;
     let travelling = matches!(rt.current.as_ref().map(|a| &a.phase), Some(Phase::Travel));
-    if rt.current.is_none() || (travelling && replan_due && rt.kind == PlannerKind::Indirect) {
+    let offer = rt.policy.offer();
+    if rt.current.is_none() || (travelling && replan_due && offer.reconsider_while_travelling) {
         rt.last_replan_s = now;
         let mount = robot.mount;
         let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
@@ -789,7 +863,7 @@ fn plan_and_drive(
             .filter(|_| rt.current.is_none() && rt.config.planning.look_here)
             .filter(|_| {
                 first
-                    || (rt.kind == PlannerKind::Indirect
+                    || (offer.look_here_again
                         && rt
                             .looked_from
                             .iter()
@@ -808,7 +882,7 @@ fn plan_and_drive(
                 field: &field,
                 snapshot: &rt.snapshot,
                 belief: &rt.belief,
-                coverage: &rt.coverage,
+                coverage: &view.coverage,
                 vantages: &rt.vantages,
                 looks: &rt.looks,
                 inspections: &rt.inspections,
@@ -819,7 +893,15 @@ fn plan_and_drive(
                 pan_tilt: camera.pan_tilt,
                 here,
             };
-            planner::candidates(rt.kind, &inp, &rt.config.planning)
+            planner::candidates(&offer, &inp, &rt.config.planning)
+        };
+        let policy_view = PolicyView {
+            now_s: now,
+            robot: pose,
+            candidates: &cands,
+            belief: &target_belief,
+            travel_mps: rt.config.planning.travel_mps,
+            overhead_s: rt.config.planning.overhead_s,
         };
         let choice = if first
             && let Some(i) = cands
@@ -827,8 +909,10 @@ fn plan_and_drive(
                 .position(|c| matches!(c.kind, ActionKind::LookHere { .. }))
         {
             Some(i)
+        } else if cands.is_empty() {
+            None
         } else {
-            planner::choose(rt.kind, &cands, &rt.config.planning, &mut rt.rng)
+            rt.policy.choose(&policy_view)
         };
         match (choice, rt.current.as_ref()) {
             (None, None) if rt.passes < MAX_PASSES && now + 30.0 < time_budget => {
@@ -837,7 +921,7 @@ fn plan_and_drive(
                 // search again, rooms and surfaces counted afresh.
                 rt.passes += 1;
                 rt.belief.forget(PASS_KEEP);
-                rt.coverage.forget(PASS_KEEP);
+                view.coverage.forget(PASS_KEEP);
                 rt.looks.retain(|_, n| *n == u32::MAX);
                 rt.inspections.retain(|_, n| *n == u32::MAX);
                 rt.seen_as_expected.clear();
@@ -873,9 +957,7 @@ fn plan_and_drive(
                     Some(cur) => {
                         let same = cur.candidate.kind == new.kind;
                         let cur_now = cands.iter().position(|c| c.kind == cur.candidate.kind);
-                        let value = |j: usize| {
-                            planner::value_of_starting_with(rt.kind, &cands, &rt.config.planning, j)
-                        };
+                        let value = |j: usize| rt.policy.value_of_starting_with(&policy_view, j);
                         !same
                             && match cur_now {
                                 Some(j) => value(i) > value(j) * rt.config.switch_factor,

@@ -764,8 +764,8 @@ impl RoutePlanner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nav_grid::tests::two_rooms;
     use garvey_core::ecs::{CellState, OccupancyGrid};
+    use garvey_core::testing::two_rooms;
 
     fn planner(nav: &NavGrid) -> RoutePlanner {
         RoutePlanner::new(nav, [1.1, 0.7], RouteConfig::default())

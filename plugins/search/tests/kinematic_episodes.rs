@@ -2,18 +2,19 @@
 //! viewpoint selector, the governor and the scene oracle together, a few seconds each.
 
 use garvey_core::App;
+use garvey_core::SearchPolicy;
 use garvey_core::ecs::{MissionClock, MissionOutcome, SearchGoal};
 use garvey_core::mission::{ActiveMission, Mission};
 use garvey_core::plugin::PluginSettings;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_search::episode::run_app;
 use garvey_search::kinematic_world::{KinematicConfig, KinematicWorldPlugin};
-use garvey_search::planner::PlannerKind;
+use garvey_search::policies::{ExhaustivePolicy, IndirectPolicy};
 use garvey_search::scene_oracle::{SceneOracleConfig, SceneOraclePlugin};
 use garvey_search::{SearchConfig, SearchPlugin};
 use garvey_viewpoint::{ViewpointConfig, ViewpointPlugin};
 
-fn app(seed: u64, kind: PlannerKind, nbv: bool, budget_s: f64) -> App {
+fn app(seed: u64, policy: Box<dyn SearchPolicy>, nbv: bool, budget_s: f64) -> App {
     let text = format!(
         "[mission]\nname = \"t\"\nseed = {seed}\n[world]\nbuilding = \"apartment\"\n[target]\nclass = \"keys\"\n[budget]\ntime_s = {budget_s:?}\n"
     );
@@ -39,7 +40,7 @@ fn app(seed: u64, kind: PlannerKind, nbv: bool, budget_s: f64) -> App {
     })
     .unwrap();
     app.add_plugin(
-        SearchPlugin::from_settings(kind, &PluginSettings::empty("planner", kind.name())).unwrap(),
+        SearchPlugin::from_settings(policy, &PluginSettings::empty("planner", "test")).unwrap(),
     )
     .unwrap();
     app.add_plugin(ViewpointPlugin {
@@ -55,7 +56,12 @@ fn app(seed: u64, kind: PlannerKind, nbv: bool, budget_s: f64) -> App {
 fn indirect_search_finds_the_keys_in_a_few_apartments() {
     let mut found = 0;
     for seed in [1u64, 2, 3] {
-        let mut a = app(seed, PlannerKind::Indirect, true, 400.0);
+        let mut a = app(
+            seed,
+            Box::new(IndirectPolicy::new(SearchConfig::default().planning)),
+            true,
+            400.0,
+        );
         let run = run_app(&mut a, 400.0).unwrap();
         eprintln!(
             "seed {seed}: {:?} in {:.0} s, {:.1} m, {} collisions",
@@ -72,7 +78,7 @@ fn indirect_search_finds_the_keys_in_a_few_apartments() {
 
 #[test]
 fn exhaustive_and_fixed_camera_also_run_to_an_outcome() {
-    let mut a = app(4, PlannerKind::Exhaustive, false, 300.0);
+    let mut a = app(4, Box::new(ExhaustivePolicy), false, 300.0);
     let run = run_app(&mut a, 300.0).unwrap();
     assert!(
         !matches!(run.outcome, MissionOutcome::Aborted { .. }),

@@ -9,11 +9,11 @@
 //!   detected), from the search's detection model;
 //! - minus a cost per second of slewing from the current pan and tilt.
 
+use garvey_core::coverage::CoverageGrid;
+use garvey_core::detection_model::{CameraView, DetectionModel};
+use garvey_core::ecs::SurfaceHypothesis;
 use garvey_core::ecs::{CameraIntrinsics, PanTiltLimits, RoomId};
 use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
-use garvey_search::belief::SurfaceHypothesis;
-use garvey_search::coverage::CoverageGrid;
-use garvey_search::detection_model::{CameraView, DetectionModel};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

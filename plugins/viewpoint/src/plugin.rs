@@ -1,6 +1,6 @@
 //! [`ViewpointPlugin`]: the `viewpoint` slot. `nbv` re-decides the pan-tilt view a few
-//! times a second from the search's coverage and target belief and the current room's
-//! scene belief, and sweeps the pan across its range while the planner dwells to look
+//! times a second from the search's coverage and target belief (core's [`SearchView`]),
+//! what the search is doing ([`SearchIntent`]) and the current room's scene belief, and sweeps the pan across its range while the planner dwells to look
 //! around; `fixed` holds the camera straight ahead at a fixed tilt (the ablation:
 //! the planner then turns the base to look around).
 
@@ -8,14 +8,12 @@ use crate::nbv::{NbvConfig, ViewContext, select_view};
 use crate::sweep::PanSweep;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    BaseVelocity, CameraIntrinsics, FloorMap, LatestFrame, MissionClock, PanTiltState, Robot,
-    RobotPose, Room, SceneBelief, ViewRequest,
+    BaseVelocity, CameraControl, CameraIntrinsics, FloorMap, LatestFrame, MissionClock,
+    PanTiltState, Robot, RobotPose, Room, SceneBelief, SearchIntent, SearchPhase, SearchView,
+    ViewRequest,
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::{App, CoreError, Stage, ViewpointSet};
-use garvey_search::planner::ActionKind;
-use garvey_search::plugin::Phase;
-use garvey_search::{CameraControl, SearchRuntime};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
@@ -116,7 +114,7 @@ fn hold_fixed_view(state: Res<ViewState>, mut out: MessageWriter<ViewRequest>) {
 fn choose_view(
     mut state: ResMut<ViewState>,
     clock: Res<MissionClock>,
-    search: Option<Res<SearchRuntime>>,
+    (intent, search): (Option<Res<SearchIntent>>, Option<Res<SearchView>>),
     map: Option<Res<FloorMap>>,
     frame: Res<LatestFrame>,
     robots: Query<(
@@ -133,9 +131,12 @@ fn choose_view(
     };
     let current = pt.map_or((0.0, 0.0), |p| (p.pan_rad, p.tilt_rad));
     let cfg = state.config;
-    let Some(search) = search else { return };
+    // The search publishes its view once it has started.
+    let (Some(intent), Some(search)) = (intent, search) else {
+        return;
+    };
     // The target is found: look at it.
-    if let Some(found) = search.found {
+    if let Some(found) = intent.found {
         let base_from_map = pose.0.to_transform().inverse();
         let t = base_from_map.transform_point(found.position) - robot.mount.position;
         let pan = t.y.atan2(t.x);
@@ -148,13 +149,10 @@ fn choose_view(
         return;
     }
     // Looking around: sweep the pan once across the range, then choose views again.
-    let looking = search.current.as_ref().filter(|a| {
-        matches!(a.phase, Phase::Dwell { .. })
-            && matches!(
-                a.candidate.kind,
-                ActionKind::LookAround { .. } | ActionKind::LookHere { .. }
-            )
-    });
+    let looking = intent
+        .action
+        .as_ref()
+        .filter(|a| a.phase == SearchPhase::Dwell && a.candidate.kind.is_look_around());
     if let Some(action) = looking.filter(|_| cfg.sweep_look_arounds) {
         let fov = frame.0.as_ref().map_or(1.9, |f| {
             2.0 * (0.5 * f.intrinsics.width as f32).atan2(f.intrinsics.fx)
@@ -194,25 +192,19 @@ fn choose_view(
         .and_then(|r| rooms.iter().find(|(rm, _)| rm.id == r))
         .map_or(1.0, |(_, b)| b.entropy() / (n_scenes as f32).ln());
     let driving = vel.is_some_and(|v| v.linear_mps.abs() > 0.05)
-        || search
-            .current
+        || intent
+            .action
             .as_ref()
-            .is_some_and(|a| matches!(a.phase, garvey_search::plugin::Phase::Travel));
+            .is_some_and(|a| a.phase == SearchPhase::Travel);
     let mut limits = robot.pan_tilt_limits;
     if driving {
         limits.pan_max_rad = limits.pan_max_rad.min(cfg.max_pan_while_driving_rad);
     }
     let surfaces: Vec<_> = search
-        .belief
         .surfaces
         .iter()
-        .filter(|(_, s)| Vec2::new(s.bbox.center.x, s.bbox.center.y).distance(p) < 4.0)
-        .map(|(id, s)| {
-            (
-                s.clone(),
-                search.snapshot.surfaces.get(id).copied().unwrap_or(0.0),
-            )
-        })
+        .filter(|(_, s, _)| Vec2::new(s.bbox.center.x, s.bbox.center.y).distance(p) < 4.0)
+        .map(|(_, s, prob)| (s.clone(), *prob))
         .collect();
     let intrinsics = frame
         .0
@@ -227,9 +219,9 @@ fn choose_view(
         room,
         scene_entropy,
         coverage: &search.coverage,
-        elsewhere: &search.snapshot.elsewhere,
+        elsewhere: &search.elsewhere,
         surfaces: &surfaces,
-        model: &search.config.detection,
+        model: &search.detection,
     };
     let v = select_view(&ctx, &cfg.nbv);
     out.write(ViewRequest {

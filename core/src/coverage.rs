@@ -6,7 +6,7 @@
 //! selector which directions still show something new.
 
 use crate::detection_model::{CameraView, DetectionModel};
-use garvey_core::ecs::{CellState, FloorMap, RoomId};
+use crate::ecs::{CellState, FloorMap, RoomId};
 use glam::{Vec2, Vec3};
 
 /// Per-cell best detection probability over a room-labelled floor grid.
@@ -228,38 +228,11 @@ impl CoverageGrid {
 }
 
 #[cfg(test)]
-pub(crate) mod tests_support {
-    use crate::nav_grid::tests::two_rooms;
-    use garvey_core::ecs::{FloorMap, RoomGraph, RoomId, RoomRegion};
-    use glam::Vec2;
-
-    /// The two 4 x 4 m rooms of the nav-grid tests as a floor map.
-    pub(crate) fn two_room_map() -> FloorMap {
-        let square = |id, x: f32| RoomRegion {
-            id: RoomId(id),
-            polygon: vec![
-                Vec2::new(x, 0.0),
-                Vec2::new(x + 4.0, 0.0),
-                Vec2::new(x + 4.0, 4.0),
-                Vec2::new(x, 4.0),
-            ],
-        };
-        FloorMap {
-            grid: two_rooms(),
-            rooms: RoomGraph {
-                rooms: vec![square(0, 0.0), square(1, 4.0)],
-                doorways: vec![],
-            },
-        }
-    }
-}
-
-#[cfg(test)]
 mod tests {
-    use super::tests_support::two_room_map;
     use super::*;
-    use garvey_core::ecs::CameraIntrinsics;
-    use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
+    use crate::ecs::CameraIntrinsics;
+    use crate::frames::{CameraFrames, CameraMount, Pose2};
+    use crate::testing::two_room_map;
 
     #[test]
     fn looking_covers_the_room_in_view_only() {

@@ -11,8 +11,8 @@
 //! `max_incidence_deg` nothing is seen); the visible fraction comes from the depth image
 //! (a point whose pixel shows something nearer is occluded) or, for planning, is assumed.
 
-use garvey_core::ecs::CameraIntrinsics;
-use garvey_core::frames::RigidTransform;
+use crate::ecs::CameraIntrinsics;
+use crate::frames::RigidTransform;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -180,7 +180,7 @@ impl DetectionModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
+    use crate::frames::{CameraFrames, CameraMount, Pose2};
 
     fn camera(pose: Pose2, tilt: f32) -> CameraView {
         CameraView {
