@@ -13,6 +13,21 @@ use std::path::Path;
 /// The taxonomy that ships with garvey, `assets/taxonomy.toml`.
 pub const EMBEDDED_TAXONOMY: &str = include_str!("../../assets/taxonomy.toml");
 
+/// The 10 classes Frustum PointNets evaluates on SUN RGB-D, in its order: what 3D mAP is
+/// averaged over, and the classes with a SUN RGB-D mean size the simulator sizes by.
+pub const FRUSTUM_POINTNET_CLASSES: [&str; 10] = [
+    "bathtub",
+    "bed",
+    "bookshelf",
+    "chair",
+    "desk",
+    "dresser",
+    "night_stand",
+    "sofa",
+    "table",
+    "toilet",
+];
+
 /// Index of an object class in the taxonomy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct ObjectClassId(pub u16);

@@ -27,27 +27,13 @@ use crate::metrics::{ScoredBox, class_ap, class_ap_matched};
 use crate::pipeline::OnnxPipeline;
 use crate::proposals::{Proposal2d, iou_2d};
 use garvey_core::geometry::OrientedBox;
-use garvey_core::taxonomy::{ObjectKind, Taxonomy};
+use garvey_core::taxonomy::{FRUSTUM_POINTNET_CLASSES, ObjectKind, Taxonomy};
 use garvey_dataset::ObjectLabel;
 use garvey_dataset::label::labels_to_text;
 use garvey_dataset::{DatasetReader, Split};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-
-/// The 10 classes Frustum PointNets evaluates on SUN RGB-D.
-pub const FPN_CLASSES: [&str; 10] = [
-    "bathtub",
-    "bed",
-    "bookshelf",
-    "chair",
-    "desk",
-    "dresser",
-    "night_stand",
-    "sofa",
-    "table",
-    "toilet",
-];
 
 /// Difficulty levels for 2D recall, after KITTI's (easy, moderate, hard: minimum box
 /// heights 40, 25 and 25 px of 375 rows; fully, partly and largely occluded allowed):
@@ -389,7 +375,7 @@ fn evaluate_frames(
                 .entry(*id)
                 .or_default()
                 .push(*b3);
-            if FPN_CLASSES.contains(&name.as_str()) {
+            if FRUSTUM_POINTNET_CLASSES.contains(&name.as_str()) {
                 let best = out
                     .detections
                     .iter()
@@ -500,7 +486,7 @@ fn evaluate_frames(
             |a, b| a.iou(b),
         );
         report.ap3d.insert(name.clone(), s.ap);
-        if FPN_CLASSES.contains(&name.as_str()) {
+        if FRUSTUM_POINTNET_CLASSES.contains(&name.as_str()) {
             fpn.push(s.ap);
         }
     }

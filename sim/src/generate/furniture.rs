@@ -12,6 +12,7 @@
 
 use crate::world::{Material, Part, PartShape, Texture};
 use garvey_core::frames::RigidTransform;
+use garvey_core::taxonomy::FRUSTUM_POINTNET_CLASSES;
 use glam::{Quat, Vec2, Vec3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -83,26 +84,26 @@ pub const LIBRARY_CLASSES: &[&str] = &[
 ];
 
 /// SUN RGB-D mean full sizes (depth l, width w, height h; metres) of the ten Frustum
-/// PointNets classes, from `../shared/DATA.md`.
-pub const SUNRGBD_MEAN_SIZE: &[(&str, [f32; 3])] = &[
-    ("bathtub", [0.766, 1.398, 0.473]),
-    ("bed", [2.114, 1.620, 0.927]),
-    ("bookshelf", [0.405, 1.071, 1.689]),
-    ("chair", [0.592, 0.553, 0.827]),
-    ("desk", [0.695, 1.346, 0.736]),
-    ("dresser", [0.529, 1.003, 1.173]),
-    ("night_stand", [0.501, 0.632, 0.683]),
-    ("sofa", [0.924, 1.867, 0.845]),
-    ("table", [0.791, 1.280, 0.718]),
-    ("toilet", [0.699, 0.454, 0.756]),
+/// PointNets classes, in the order of [`FRUSTUM_POINTNET_CLASSES`], from `../shared/DATA.md`.
+pub const SUNRGBD_MEAN_SIZE: [[f32; 3]; 10] = [
+    [0.766, 1.398, 0.473],
+    [2.114, 1.620, 0.927],
+    [0.405, 1.071, 1.689],
+    [0.592, 0.553, 0.827],
+    [0.695, 1.346, 0.736],
+    [0.529, 1.003, 1.173],
+    [0.501, 0.632, 0.683],
+    [0.924, 1.867, 0.845],
+    [0.791, 1.280, 0.718],
+    [0.699, 0.454, 0.756],
 ];
 
 /// The SUN RGB-D mean size of a class, when it has one.
 pub fn sunrgbd_mean_size(class: &str) -> Option<Vec3> {
-    SUNRGBD_MEAN_SIZE
+    FRUSTUM_POINTNET_CLASSES
         .iter()
-        .find(|(c, _)| *c == class)
-        .map(|(_, s)| Vec3::from_array(*s))
+        .position(|c| *c == class)
+        .map(|i| Vec3::from_array(SUNRGBD_MEAN_SIZE[i]))
 }
 
 /// A horizontal area things can lie on, in the template's local frame.
@@ -1564,8 +1565,8 @@ mod tests {
     #[test]
     fn sun_classes_vary_around_their_mean_size() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for (c, mean) in SUNRGBD_MEAN_SIZE {
-            let mean = Vec3::from_array(*mean);
+        for (c, mean) in FRUSTUM_POINTNET_CLASSES.iter().zip(SUNRGBD_MEAN_SIZE) {
+            let mean = Vec3::from_array(mean);
             let n = 200;
             let sizes: Vec<Vec3> = (0..n)
                 .map(|_| build(c, &mut rng, &SizeHint::default()).unwrap().size)
