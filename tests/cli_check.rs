@@ -43,6 +43,57 @@ fn broken_mission_prints_line_and_column_and_exits_2() {
     assert!(err.contains("did you mean `building`?"), "{err}");
 }
 
+/// The generator's options left `[world]` for the simulator's settings: an old file is
+/// told which key, on which line, and where it goes; the new form checks ok.
+#[test]
+fn a_generator_key_in_world_says_where_it_moved() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string("scenarios/apartment_keys.toml").unwrap();
+    let old = good.replace(
+        "building = \"apartment\"",
+        "building = \"apartment\"\nclosed_scenes = [\"bathroom\"]",
+    );
+    let line = old
+        .lines()
+        .position(|l| l.starts_with("closed_scenes"))
+        .unwrap()
+        + 1;
+    let path = write(&dir, "old.toml", &old);
+    let out = garvey(&["check", &path]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(&format!(
+            "old.toml:{line}:1: `closed_scenes` is no longer a `[world]` key"
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains("world = { use = \"sim\", closed_scenes = ... }"),
+        "{err}"
+    );
+    let new = good.replace(
+        "[plugins]\n",
+        "[plugins]\nworld = { use = \"sim\", closed_scenes = [\"bathrom\"] }\n",
+    );
+    assert_ne!(new, good, "the scenario has a [plugins] table");
+    let path = write(&dir, "typo.toml", &new);
+    let out = garvey(&["check", &path]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("typo.toml:") && err.contains("closed_scenes") && err.contains("bathroom"),
+        "{err}"
+    );
+    let path = write(&dir, "new.toml", &new.replace("bathrom", "bathroom"));
+    let out = garvey(&["check", &path]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn json_errors_go_to_stdout_and_logs_to_stderr() {
     let dir = tempfile::tempdir().unwrap();

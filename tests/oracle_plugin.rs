@@ -1,11 +1,12 @@
 //! The oracle perception plugin in a simulated room: frames from `SimPlugin`, truth from
-//! `SimTruth`, fused `DetectedObject` entities with rooms, `ObjectsObserved` messages.
+//! core's `WorldTruth` (which the simulator fills), fused `DetectedObject` entities with
+//! rooms, `ObjectsObserved` messages. Here, not in garvey-perception, because perception
+//! does not depend on the simulator.
 
 use bevy_ecs::message::Messages;
 use garvey_core::App;
 use garvey_core::ecs::{DetectedObject, ObjectsObserved, RoomId};
 use garvey_core::mission::CameraSection;
-use garvey_core::plugin::{PluginRegistry, PluginSettings};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_perception::fusion::FusionConfig;
 use garvey_perception::oracle::OracleConfig;
@@ -113,33 +114,4 @@ fn false_positives_fade_and_real_objects_stay() {
     assert!(spurious.iter().all(|o| o.observations == 1), "{spurious:?}");
     let real = objs.len() - spurious.len();
     assert!(real >= 3, "{real} real objects");
-}
-
-#[test]
-fn the_registry_builds_the_oracle_and_refuses_unknown_keys() {
-    let mut registry = PluginRegistry::new();
-    garvey_perception::register(&mut registry);
-    assert_eq!(registry.known("perception"), ["onnx", "oracle"]);
-    let mut s = PluginSettings::empty("perception", "oracle");
-    s.table.insert("miss_rate".into(), toml::Value::Float(0.1));
-    let mut fusion = toml::Table::new();
-    fusion.insert("stale_after_s".into(), toml::Value::Float(2.0));
-    s.table
-        .insert("fusion".into(), toml::Value::Table(fusion.clone()));
-    assert!(registry.build(&s).is_ok());
-    fusion.insert("stale_afetr_s".into(), toml::Value::Float(2.0));
-    s.table.insert("fusion".into(), toml::Value::Table(fusion));
-    let err = registry.build(&s).err().unwrap().to_string();
-    assert!(err.contains("stale_afetr_s"), "{err}");
-    let mut s = PluginSettings::empty("perception", "oracle");
-    s.table.insert("mis_rate".into(), toml::Value::Float(0.1));
-    let err = registry.build(&s).err().unwrap().to_string();
-    assert!(err.contains("mis_rate"), "{err}");
-    let mut s = PluginSettings::empty("perception", "onnx");
-    s.table.insert(
-        "detector_model".into(),
-        toml::Value::String("/nonexistent/det.onnx".into()),
-    );
-    let err = registry.build(&s).err().unwrap().to_string();
-    assert!(err.contains("/nonexistent/det.onnx"), "{err}");
 }

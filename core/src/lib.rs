@@ -1,11 +1,15 @@
-//! garvey-core: the pieces every other garvey crate stands on.
+//! garvey-core: the pieces every other garvey crate stands on — the App, the plugin
+//! contract and the types plugins exchange (ground truth included). Depends on no other
+//! garvey crate and on nothing heavy (bevy_ecs, glam, serde, toml).
 //!
 //! - [`app`]: the [`App`] around a bevy_ecs `World` and its staged `Schedule`.
 //! - [`plugin`]: the [`Plugin`] contract and the [`PluginRegistry`] that builds plugins by name.
-//! - [`ecs`]: components, resources and messages of the robot's world.
+//! - [`ecs`]: components, resources and messages of the robot's world, and a simulator's
+//!   ground truth ([`ecs::WorldTruth`]).
 //! - [`geometry`]: gravity-aligned oriented boxes, IoU and box-to-box distances.
 //! - [`frames`]: rigid transforms between upright-depth, upright-camera, optical, base_link, map.
-//! - [`taxonomy`]: object and scene classes, loaded from `assets/taxonomy.toml`.
+//! - [`taxonomy`]: object and scene classes, loaded from `assets/taxonomy.toml`, and the
+//!   Frustum PointNets class list.
 //! - [`mission`]: mission files (TOML) with errors that name file, line and column.
 //! - [`policy`]: the [`SearchPolicy`] contract a search planner implements.
 //! - [`detection_model`], [`coverage`]: the detection-probability model and the floor

@@ -101,19 +101,35 @@ pub struct WorldSection {
     /// A taxonomy other than the embedded one.
     #[serde(default)]
     pub taxonomy: Option<PathBuf>,
-    /// Clutter multiplier: 0 = bare furniture, 1 = typical, 3 = very cluttered.
-    #[serde(default = "default_clutter")]
-    pub clutter: f32,
-    /// Put the target in a room of this scene class (instead of by the placement table).
-    #[serde(default)]
-    pub target_scene: Option<Spanned<String>>,
-    /// Wall off the doorways of rooms of these scene classes (for unreachable targets).
-    #[serde(default)]
-    pub closed_scenes: Vec<Spanned<String>>,
 }
 
-fn default_clutter() -> f32 {
-    1.0
+/// Keys `[world]` once had that are a world generator's own settings now (the simulator's:
+/// `world = { use = "sim", clutter = 3.0 }`), so that an old mission file is told exactly
+/// what to change instead of only "unknown field".
+const MOVED_WORLD_KEYS: [&str; 3] = ["clutter", "target_scene", "closed_scenes"];
+
+/// The error for a `[world]` key that moved to the world plugin's settings, when `err`
+/// is one.
+fn moved_world_key(mut err: CoreError) -> CoreError {
+    if let CoreError::Config {
+        message,
+        suggestion,
+        ..
+    } = &mut err
+        && message.contains("expected one of `building`")
+        && let Some(key) = MOVED_WORLD_KEYS
+            .iter()
+            .find(|k| message.starts_with(&format!("unknown field `{k}`")))
+    {
+        *message = format!(
+            "`{key}` is no longer a `[world]` key: it is the simulator's setting now. Move \
+             it into the world plugin's settings: under `[plugins]` write \
+             `world = {{ use = \"sim\", {key} = ... }}` (or `{key} = ...` in a \
+             `[plugins.world]` table with `use = \"sim\"`) and delete it from `[world]`"
+        );
+        *suggestion = None;
+    }
+    err
 }
 
 /// `[robot]`.
@@ -294,7 +310,8 @@ impl Mission {
 
     /// Parses mission text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, CoreError> {
-        let file: MissionFile = toml::from_str(text).map_err(|e| config_error(origin, text, &e))?;
+        let file: MissionFile =
+            toml::from_str(text).map_err(|e| moved_world_key(config_error(origin, text, &e)))?;
         Ok(Self {
             file,
             origin: origin.to_string(),
@@ -317,12 +334,7 @@ impl Mission {
             .object_id(target.get_ref())
             .map_err(|e| at(target.span(), e.to_string()))?;
         let w = &self.file.world;
-        for scene in w
-            .scenes
-            .iter()
-            .chain(&w.closed_scenes)
-            .chain(&w.target_scene)
-        {
+        for scene in &w.scenes {
             taxonomy
                 .scene_id(scene.get_ref())
                 .map_err(|e| at(scene.span(), e.to_string()))?;
@@ -344,12 +356,6 @@ impl Mission {
             return Err(self.invalid(
                 "budget.distance_m",
                 format!("must be a positive number of metres, got {d}"),
-            ));
-        }
-        if !(w.clutter.is_finite() && (0.0..=5.0).contains(&w.clutter)) {
-            return Err(self.invalid(
-                "world.clutter",
-                format!("must be within 0..5, got {}", w.clutter),
             ));
         }
         let c = &self.file.robot.camera;
@@ -600,6 +606,24 @@ duration_s = 2
             "{text}"
         );
         assert!(text.contains("did you mean `seed`?"), "{text}");
+    }
+
+    /// An old file's generator key in `[world]` says where it went, at its line.
+    #[test]
+    fn a_moved_world_key_says_where_it_went() {
+        let old = GOOD.replace("scenes = [\"kitchen\", \"bedroom\"]", "clutter = 3.0");
+        let err = Mission::from_toml_str(&old, "old.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("old.toml:8:1: `clutter` is no longer a `[world]` key"),
+            "{err}"
+        );
+        assert!(
+            err.contains("world = { use = \"sim\", clutter = ... }"),
+            "{err}"
+        );
+        assert!(err.contains("clutter = 3.0"), "{err}");
     }
 
     #[test]

@@ -1,25 +1,23 @@
-//! Draws a world's floor plan as a PNG (`garvey sim map`): rooms tinted and labelled with
-//! their true scene class, walls, doorways, furniture footprints coloured by class kind,
-//! the targets marked and named, the start pose as an arrow, a scale bar and a legend.
-//! The font (DejaVu Sans, `assets/fonts/`) is embedded so drawing needs nothing installed.
+//! The one map drawer: a building's floor plan from its ground truth ([`BuildingTruth`])
+//! as a PNG, for `garvey sim map` ([`draw_map`]) and, with the mission drawn over it, for
+//! a simulated mission's `map.png` ([`draw_mission_map`]).
 //!
-//! [`draw_floor_plan`] draws the plan and hands back a [`MapCanvas`] so other reports
-//! (the mission's `map.png`) can draw paths, beliefs and detections over the same plan.
+//! The plan: rooms tinted and labelled with their true scene class, walls, doorways,
+//! furniture footprints coloured by class kind, the targets marked and named, the start
+//! pose as an arrow, a scale bar and a legend. [`draw_floor_plan`] draws it and hands
+//! back a [`MapCanvas`] for further layers; the mission's map adds the rooms' beliefs,
+//! the path driven, the view cones, the detections and where the target was found.
 
-use crate::world::SimWorld;
-use garvey_core::ecs::RoomId;
+use crate::fonts::{FONT_NAME, register_font_once};
+use crate::report::MissionReport;
+use bevy_ecs::prelude::World;
+use garvey_core::ecs::{BuildingTruth, RoomId, WorldTruth};
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
 use glam::Vec2;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::Once;
-
-/// DejaVu Sans (license in `assets/fonts/DejaVuSans-LICENSE.txt`).
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-const FONT_NAME: &str = "dejavu-sans";
 
 /// Why a map could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -121,14 +119,14 @@ impl MapCanvas<'_> {
     }
 }
 
-/// Draws `world` to a PNG at `path`.
-pub fn draw_map(world: &SimWorld, taxonomy: &Taxonomy, path: &Path) -> Result<(), DrawError> {
+/// Draws the building to a PNG at `path` (`garvey sim map`).
+pub fn draw_map(world: &BuildingTruth, taxonomy: &Taxonomy, path: &Path) -> Result<(), DrawError> {
     draw_floor_plan(world, taxonomy, path, &PlanStyle::default())?.present()
 }
 
 /// Draws the floor plan in `style` and returns the canvas, not yet written.
 pub fn draw_floor_plan<'a>(
-    world: &SimWorld,
+    world: &BuildingTruth,
     taxonomy: &Taxonomy,
     path: &'a Path,
     style: &PlanStyle,
@@ -137,12 +135,7 @@ pub fn draw_floor_plan<'a>(
         path: path.display().to_string(),
         message: m,
     };
-    static REGISTER: Once = Once::new();
-    let mut font_ok = true;
-    REGISTER.call_once(|| {
-        font_ok = register_font(FONT_NAME, FontStyle::Normal, FONT).is_ok();
-    });
-    if !font_ok {
+    if !register_font_once() {
         return Err(err("the embedded font could not be loaded".into()));
     }
     let (mut lo, mut hi) = (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY));
@@ -400,34 +393,237 @@ pub fn draw_floor_plan<'a>(
     })
 }
 
+/// Colour of a scene class: a fixed hue per class so maps of different runs agree.
+fn scene_tint(class_index: usize) -> RGBColor {
+    let hue = (class_index as f64 * 0.618_033_988_75).fract();
+    let (r, g, b) = hsl_to_rgb(hue, 0.55, 0.88);
+    RGBColor(r, g, b)
+}
+
+fn hsl_to_rgb(h: f64, s: f64, l: f64) -> (u8, u8, u8) {
+    let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
+    let x = c * (1.0 - ((h * 6.0) % 2.0 - 1.0).abs());
+    let (r, g, b) = match (h * 6.0) as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = l - c / 2.0;
+    (
+        ((r + m) * 255.0) as u8,
+        ((g + m) * 255.0) as u8,
+        ((b + m) * 255.0) as u8,
+    )
+}
+
+/// Draws `map.png`: rooms coloured by believed class and labelled "believed / true",
+/// walls and furniture, the path driven, the pan-tilt view cones at decision points,
+/// detected objects as boxes, the target's true position and where it was found.
+/// Without a simulated world there is nothing to draw the plan from, and nothing is written.
+pub fn draw_mission_map(
+    world: &World,
+    report: &MissionReport,
+    taxonomy: &Taxonomy,
+    path: &Path,
+) -> Result<(), DrawError> {
+    let Some(truth) = world.get_resource::<WorldTruth>() else {
+        return Ok(());
+    };
+    let building = &truth.building;
+    let mut style = PlanStyle {
+        show_targets: false,
+        ..PlanStyle::default()
+    };
+    style.title = Some(format!(
+        "{} seed {}: {} — {:.0} s, {:.1} m driven",
+        report.scenario,
+        report.seed,
+        if report.found {
+            format!("{} found", report.target)
+        } else {
+            format!("{} not found", report.target)
+        },
+        report.time_s,
+        report.path_m
+    ));
+    for r in &report.rooms {
+        let believed = r.believed_class.as_deref();
+        if let Some(class) = believed.and_then(|b| taxonomy.scene_id(b).ok()) {
+            style
+                .room_tints
+                .insert(RoomId(r.id), scene_tint(class.0 as usize));
+        }
+        let truth = r.true_class.as_deref().unwrap_or("?");
+        let label = match believed {
+            Some(b) if Some(b) == r.true_class.as_deref() => {
+                format!("{}: {b} ({:.2}) ✓", r.id, r.confidence)
+            }
+            Some(b) => format!("{}: {b} ({:.2}) / true {truth}", r.id, r.confidence),
+            None => format!("{}: unseen / true {truth}", r.id),
+        };
+        style.room_labels.insert(RoomId(r.id), label);
+    }
+    let canvas: MapCanvas = draw_floor_plan(building, taxonomy, path, &style)?;
+    let font = |size: f64| (canvas.font_name(), size).into_font();
+    // Detected objects: their boxes, outlined.
+    for o in &report.objects {
+        let b = garvey_core::geometry::OrientedBox::new(o.center.into(), o.size.into(), o.yaw);
+        let mut fp: Vec<(i32, i32)> = b.footprint().iter().map(|c| canvas.px(*c)).collect();
+        fp.push(fp[0]);
+        canvas
+            .root
+            .draw(&PathElement::new(fp, RGBColor(200, 0, 160).stroke_width(2)))
+            .map_err(|e| canvas.error(e))?;
+    }
+    // View cones at decision points: the camera's horizontal field of view, 2.5 m long.
+    let half_fov = 55f32.to_radians();
+    for d in &report.trace.decisions {
+        let o = Vec2::new(d.pose.x, d.pose.y);
+        let heading = d.pose.yaw + d.pan_rad;
+        let a = o + Vec2::from_angle(heading - half_fov) * 2.5;
+        let b = o + Vec2::from_angle(heading + half_fov) * 2.5;
+        let cone = vec![canvas.px(o), canvas.px(a), canvas.px(b)];
+        canvas
+            .root
+            .draw(&Polygon::new(
+                cone,
+                RGBColor(255, 200, 0).mix(0.25).filled(),
+            ))
+            .map_err(|e| canvas.error(e))?;
+    }
+    // The path driven.
+    let points: Vec<(i32, i32)> = report
+        .trace
+        .samples
+        .iter()
+        .map(|s| canvas.px(Vec2::new(s.pose.x, s.pose.y)))
+        .collect();
+    if points.len() > 1 {
+        canvas
+            .root
+            .draw(&PathElement::new(
+                points,
+                RGBColor(0, 90, 200).stroke_width(3),
+            ))
+            .map_err(|e| canvas.error(e))?;
+    }
+    // The target's true position, and where it was found.
+    if let Some(p) = report.target_position {
+        let (x, y) = canvas.px(Vec2::new(p[0], p[1]));
+        canvas
+            .root
+            .draw(&Circle::new((x, y), 8, RGBColor(220, 30, 30).filled()))
+            .map_err(|e| canvas.error(e))?;
+        canvas
+            .root
+            .draw(&Text::new(
+                format!("{} (true)", report.target),
+                (x + 11, y - 8),
+                font(15.0).color(&RGBColor(220, 30, 30)),
+            ))
+            .map_err(|e| canvas.error(e))?;
+    }
+    if let Some(f) = report.found_at {
+        let (x, y) = canvas.px(Vec2::new(f.position[0], f.position[1]));
+        canvas
+            .root
+            .draw(&Cross::new(
+                (x, y),
+                10,
+                ShapeStyle::from(&BLACK).stroke_width(3),
+            ))
+            .map_err(|e| canvas.error(e))?;
+        canvas
+            .root
+            .draw(&Text::new(
+                format!("found at {:.0} s", f.time_s),
+                (x + 11, y + 6),
+                font(15.0).color(&BLACK),
+            ))
+            .map_err(|e| canvas.error(e))?;
+    }
+    canvas.present()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::generate::{BuildingSpec, generate};
+    use garvey_core::ecs::{Doorway, ObjectTruth, RoomPlan, TruthObjectId, WallTruth};
+    use garvey_core::frames::Pose2;
+    use garvey_core::geometry::OrientedBox;
     use garvey_core::mission::BuildingKind;
+    use glam::Vec3;
+
+    /// Two rooms with a doorway, a table with the keys on it.
+    fn building(t: &Taxonomy) -> BuildingTruth {
+        let room = |id: u16, scene: &str, x: f32| RoomPlan {
+            id: RoomId(id),
+            scene: t.scene_id(scene).unwrap(),
+            min: Vec2::new(x, 0.0),
+            max: Vec2::new(x + 4.0, 3.0),
+        };
+        let wall = |a: Vec2, b: Vec2| WallTruth {
+            a,
+            b,
+            thickness_m: 0.1,
+            height_m: 2.7,
+        };
+        let object =
+            |id: u32, class: &str, center: Vec3, size: Vec3, on: Option<u32>| ObjectTruth {
+                id: TruthObjectId(id),
+                class: t.object_id(class).unwrap(),
+                room: RoomId(0),
+                bbox: OrientedBox::new(center, size, 0.0),
+                on: on.map(TruthObjectId),
+            };
+        BuildingTruth {
+            seed: 1,
+            kind: BuildingKind::Apartment,
+            rooms: vec![room(0, "corridor", 0.0), room(1, "kitchen", 4.1)],
+            walls: vec![
+                wall(Vec2::new(0.0, 0.0), Vec2::new(8.1, 0.0)),
+                wall(Vec2::new(0.0, 3.0), Vec2::new(8.1, 3.0)),
+                wall(Vec2::new(4.05, 0.0), Vec2::new(4.05, 1.0)),
+                wall(Vec2::new(4.05, 2.0), Vec2::new(4.05, 3.0)),
+            ],
+            doorways: vec![Doorway {
+                a: RoomId(0),
+                b: RoomId(1),
+                center: Vec2::new(4.05, 1.5),
+                width_m: 1.0,
+            }],
+            objects: vec![
+                object(
+                    0,
+                    "table",
+                    Vec3::new(2.0, 1.5, 0.37),
+                    Vec3::new(1.2, 0.8, 0.74),
+                    None,
+                ),
+                object(
+                    1,
+                    "keys",
+                    Vec3::new(2.0, 1.5, 0.76),
+                    Vec3::new(0.08, 0.05, 0.02),
+                    Some(0),
+                ),
+            ],
+            start: Pose2::new(0.8, 1.5, 0.0),
+        }
+    }
 
     #[test]
-    fn draws_a_png_of_a_building() {
+    fn draws_a_png_of_a_building_and_names_the_file_it_could_not_write() {
         let t = Taxonomy::embedded();
         let dir = tempfile::tempdir().unwrap();
-        for (kind, name) in [
-            (BuildingKind::Apartment, "apartment.png"),
-            (BuildingKind::Office, "office.png"),
-        ] {
-            let w = generate(&BuildingSpec::new(kind, 1), &t).unwrap();
-            let path = std::env::var_os("GARVEY_MAP_OUT")
-                .map(|d| std::path::PathBuf::from(d).join(name))
-                .unwrap_or_else(|| dir.path().join(name));
-            draw_map(&w, &t, &path).unwrap();
-            let bytes = std::fs::read(&path).unwrap();
-            assert_eq!(&bytes[1..4], b"PNG");
-            assert!(bytes.len() > 20_000, "{} bytes", bytes.len());
-        }
-        let err = draw_map(
-            &generate(&BuildingSpec::new(BuildingKind::Apartment, 1), &t).unwrap(),
-            &t,
-            Path::new("/nonexistent/dir/map.png"),
-        );
+        let path = dir.path().join("plan.png");
+        draw_map(&building(&t), &t, &path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        let err = draw_map(&building(&t), &t, Path::new("/nonexistent/dir/map.png"));
         assert!(
             err.unwrap_err()
                 .to_string()

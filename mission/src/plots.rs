@@ -1,17 +1,12 @@
 //! The report's time plots: `beliefs.png` (each visited room's scene belief over time) and
 //! `target.png` (the probability of the target per room over time), drawn with plotters.
 
+use crate::fonts::{FONT_NAME, register_font_once};
 use crate::report::MissionReport;
 use garvey_core::taxonomy::Taxonomy;
 use plotters::prelude::*;
-use plotters::style::{FontStyle, register_font};
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::Once;
-
-/// DejaVu Sans, embedded so plotting needs nothing installed.
-static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
-const FONT_NAME: &str = "sans-serif";
 
 /// Why a plot could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -24,11 +19,8 @@ pub struct PlotError {
 }
 
 fn ensure_font() {
-    static REGISTER: Once = Once::new();
-    REGISTER.call_once(|| {
-        // A font that fails to load leaves plotters' text drawing to report it per call.
-        let _ = register_font(FONT_NAME, FontStyle::Normal, FONT);
-    });
+    // A font that fails to load leaves plotters' text drawing to report it per call.
+    let _ = register_font_once();
 }
 
 /// A palette of distinguishable line colours.

@@ -4,7 +4,9 @@
 
 use crate::trace::{FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
-use garvey_core::ecs::{DetectedObject, MissionOutcome, MissionStatus, Room, SceneBelief};
+use garvey_core::ecs::{
+    DetectedObject, MissionOutcome, MissionStatus, Room, SceneBelief, SearchGoal, WorldTruth,
+};
 use garvey_core::mission::{ActiveMission, ExpectedOutcome, MissionEvent, PassCriteria};
 use garvey_core::taxonomy::Taxonomy;
 use serde::{Deserialize, Serialize};
@@ -12,7 +14,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// What the simulator knows and the robot does not: true room classes and target position.
+/// What the simulator knows and the robot does not: true room classes and target position
+/// (read from core's [`WorldTruth`], which the simulator fills).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct GroundTruth {
     /// True scene class name per room id.
@@ -24,6 +27,30 @@ pub struct GroundTruth {
     /// `Some(false)` means no planner can finish the search.
     #[serde(default)]
     pub target_reachable: Option<bool>,
+}
+
+impl GroundTruth {
+    /// The ground truth for the report, from core's [`WorldTruth`]; empty when the world is
+    /// not simulated.
+    pub fn from_world(world: &World) -> GroundTruth {
+        let Some(truth) = world.get_resource::<WorldTruth>() else {
+            return GroundTruth::default();
+        };
+        let taxonomy = world.resource::<Taxonomy>();
+        let target = world.get_resource::<SearchGoal>().map(|g| g.target);
+        GroundTruth {
+            room_classes: truth
+                .building
+                .rooms
+                .iter()
+                .map(|r| (r.id.0, taxonomy.scene_name(r.scene).to_string()))
+                .collect(),
+            target_position: target
+                .and_then(|t| truth.building.objects.iter().find(|o| o.class == t))
+                .map(|o| o.bbox.center.to_array()),
+            target_reachable: None,
+        }
+    }
 }
 
 /// One room in the summary.

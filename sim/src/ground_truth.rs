@@ -11,11 +11,9 @@
 use crate::camera::RayGrid;
 use crate::camera::RenderedFrame;
 use crate::camera::primitive::Primitive;
-use crate::world::{SimObjectId, SimWorld};
-use garvey_core::ecs::{CameraIntrinsics, RoomId};
+use crate::world::SimWorld;
+use garvey_core::ecs::CameraIntrinsics;
 use garvey_core::frames::CameraFrames;
-use garvey_core::geometry::OrientedBox;
-use garvey_core::taxonomy::ObjectClassId;
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -34,37 +32,9 @@ impl Default for TruthSettings {
     }
 }
 
-/// One object seen in a frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct VisibleObject {
-    /// Which object.
-    pub id: SimObjectId,
-    /// Its class.
-    pub class: ObjectClassId,
-    /// Pixels of it in the instance mask.
-    pub pixels: u32,
-    /// Visible pixels over the pixels it would cover unoccluded, 0..1.
-    pub visibility: f32,
-    /// Tight box around its mask pixels, in pixel-edge coordinates x1 y1 x2 y2: the top-left
-    /// corner of the top-left pixel to the bottom-right corner of the bottom-right pixel, so
-    /// `x2 - x1` is the width in pixels.
-    pub bbox_2d: [f32; 4],
-    /// Amodal 3D box in the map.
-    pub box_map: OrientedBox,
-    /// The same box in upright-depth coordinates (SUN RGB-D's label frame).
-    pub box_upright_depth: OrientedBox,
-    /// The 8 corners of the box in the camera optical frame (order of `OrientedBox::corners`).
-    pub corners_optical: [Vec3; 8],
-}
-
-/// Truth for one frame.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FrameTruth {
-    /// The room the camera is in.
-    pub room: Option<RoomId>,
-    /// Visible objects, by id.
-    pub objects: Vec<VisibleObject>,
-}
+/// The per-frame truth types are core's, so the oracle detector and reports read them
+/// without the simulator.
+pub use garvey_core::ecs::{FrameTruth, VisibleObject};
 
 /// Truth for `frame`, rendered from `world` at `frames` with `intrinsics`, with the
 /// default [`TruthSettings`].
@@ -196,6 +166,7 @@ mod tests {
     use super::*;
     use crate::camera::{RayScene, RenderSettings};
     use crate::testing::furnished_room;
+    use garvey_core::ecs::RoomId;
     use garvey_core::frames::{CameraMount, Pose2};
 
     fn views() -> Vec<CameraFrames> {

@@ -3,8 +3,10 @@
 //! the governor's [`SafeDriveCommand`] (never a raw `DriveRequest`) and the latest
 //! [`ViewRequest`] by stepping the physics in fixed sub-steps.
 //!
-//! Ground truth stays readable as the [`SimTruth`] resource (the world and the truth of
-//! the latest frame) so an oracle detector can be built on it.
+//! Ground truth is core's [`WorldTruth`] resource (the building as it really is and the
+//! truth of the latest frame), so an oracle detector and reports read it without the
+//! simulator. The generator's options (`clutter`, `target_scene`, `closed_scenes`) are this
+//! plugin's settings: `world = { use = "sim", clutter = 3.0 }`.
 //!
 //! Scripted events of the mission: a `camera_dropout` delivers no frames while active (the
 //! watchdog then stops the base), an `emergency_stop` latches [`EmergencyStop`] while
@@ -12,16 +14,17 @@
 
 use crate::camera::{RayScene, RenderSettings, RenderedFrame};
 use crate::generate::{BuildingSpec, TargetScene, generate};
-use crate::ground_truth::{FrameTruth, TruthSettings, frame_truth_with};
+use crate::ground_truth::{TruthSettings, frame_truth_with};
 use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
 use crate::world::SimWorld;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
     BaseVelocity, CameraIntrinsics, FrameCaptured, LatestFrame, MissionClock, MissionStatus,
-    PanTiltState, Robot, RobotPose, ViewRequest,
+    PanTiltState, Robot, RobotPose, ViewRequest, WorldTruth,
 };
 use garvey_core::frames::CameraFrames;
 use garvey_core::mission::{ActiveMission, CameraSection, MissionEvent};
+use garvey_core::plugin::PluginSettings;
 use garvey_core::safety::{EmergencyStop, SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
@@ -47,6 +50,15 @@ pub struct SimPluginConfig {
     pub truth: TruthSettings,
     /// Render and keep ground truth for every frame (an oracle detector needs it).
     pub ground_truth: bool,
+    /// Generator: scales the counts of optional small things (0 none, 1 the default and
+    /// bit-identical to not setting it, 3 very cluttered; within 0..5); furniture stays.
+    pub clutter: f32,
+    /// Generator: puts the mission's target in a room of this scene class (added when
+    /// missing) instead of where the placement table would.
+    pub target_scene: Option<String>,
+    /// Generator: shuts every doorway of rooms of these scene classes (for unreachable
+    /// targets).
+    pub closed_scenes: Vec<String>,
 }
 
 impl Default for SimPluginConfig {
@@ -58,7 +70,56 @@ impl Default for SimPluginConfig {
             wheelchair: WheelchairConfig::default(),
             truth: TruthSettings::default(),
             ground_truth: true,
+            clutter: 1.0,
+            target_scene: None,
+            closed_scenes: Vec::new(),
         }
+    }
+}
+
+impl SimPluginConfig {
+    /// The settings of a mission's `world` slot when the simulator fills it (the
+    /// generator's options are among them), else the defaults: what any plugin that
+    /// generates the mission's building must generate it with.
+    pub fn of_mission(mission: &ActiveMission) -> Result<Self, CoreError> {
+        match mission.file.plugins.get(SimPlugin::ROLE) {
+            Some(choice) if choice.get_ref().name == SimPlugin::NAME => PluginSettings {
+                role: SimPlugin::ROLE.into(),
+                name: SimPlugin::NAME.into(),
+                table: choice.get_ref().settings.clone(),
+                origin: mission.origin.clone(),
+            }
+            .parse(),
+            _ => Ok(Self::default()),
+        }
+    }
+
+    /// Checks what parsing cannot: the clutter range and the generator's scene names
+    /// (against the embedded taxonomy, as other plugins check class names); the error
+    /// names the field.
+    pub fn validate(&self, settings: &PluginSettings) -> Result<(), CoreError> {
+        let err = |field: &str, message: String| CoreError::Invalid {
+            origin: format!("{} [plugins.{}] {field}", settings.origin, settings.role),
+            message,
+        };
+        if !(self.clutter.is_finite() && (0.0..=5.0).contains(&self.clutter)) {
+            return Err(err(
+                "clutter",
+                format!("must be within 0..5, got {}", self.clutter),
+            ));
+        }
+        let taxonomy = Taxonomy::embedded();
+        for (field, scene) in self
+            .closed_scenes
+            .iter()
+            .map(|s| ("closed_scenes", s))
+            .chain(self.target_scene.iter().map(|s| ("target_scene", s)))
+        {
+            taxonomy
+                .scene_id(scene)
+                .map_err(|e| err(field, e.to_string()))?;
+        }
+        Ok(())
     }
 }
 
@@ -92,20 +153,11 @@ impl SimPlugin {
     }
 }
 
-/// Ground truth the simulator knows: the whole world and the truth of the latest frame.
-#[derive(Resource, Clone)]
-pub struct SimTruth {
-    /// The simulated building.
-    pub world: Arc<SimWorld>,
-    /// Truth of the newest delivered frame.
-    pub latest: Option<FrameTruth>,
-    /// Exposure time of that frame, mission seconds.
-    pub latest_stamp_s: Option<f64>,
-}
-
 /// The simulator's running state.
 #[derive(Resource)]
 pub struct SimState {
+    /// The simulated building (its truth is core's [`WorldTruth`]).
+    pub world: Arc<SimWorld>,
     /// The Rapier world with the chair.
     pub physics: SimPhysics,
     /// The pan-tilt unit.
@@ -138,9 +190,19 @@ pub struct SimState {
 #[derive(Resource, Clone, Copy)]
 pub struct SimRobot(pub Entity);
 
-/// Generates the world a mission asks for.
+/// Generates the world a mission asks for, with the generator's options of the
+/// mission's `world = "sim"` settings ([`SimPluginConfig::of_mission`]).
 pub fn world_for_mission(
     mission: &ActiveMission,
+    taxonomy: &Taxonomy,
+) -> Result<SimWorld, CoreError> {
+    world_for_mission_with(mission, &SimPluginConfig::of_mission(mission)?, taxonomy)
+}
+
+/// Generates the world a mission asks for, with the generator's options of `config`.
+pub fn world_for_mission_with(
+    mission: &ActiveMission,
+    config: &SimPluginConfig,
     taxonomy: &Taxonomy,
 ) -> Result<SimWorld, CoreError> {
     let w = &mission.file.world;
@@ -150,15 +212,15 @@ pub fn world_for_mission(
         .iter()
         .map(|s| scene(s.get_ref()))
         .collect::<Result<Vec<_>, _>>()?;
-    let closed_scenes = w
+    let closed_scenes = config
         .closed_scenes
         .iter()
-        .map(|s| scene(s.get_ref()))
+        .map(scene)
         .collect::<Result<Vec<_>, _>>()?;
-    let target_scene = match &w.target_scene {
+    let target_scene = match &config.target_scene {
         Some(s) => Some(TargetScene {
             target: taxonomy.object_id(mission.file.target.class.get_ref())?,
-            scene: scene(s.get_ref())?,
+            scene: scene(s)?,
         }),
         None => None,
     };
@@ -169,7 +231,7 @@ pub fn world_for_mission(
         scenes,
         target_scene,
         closed_scenes,
-        clutter: w.clutter,
+        clutter: config.clutter,
     };
     generate(&spec, taxonomy).map_err(|e| CoreError::Plugin {
         plugin: SimPlugin::NAME.into(),
@@ -192,7 +254,7 @@ impl Plugin for SimPlugin {
             (Some(w), _) => w.clone(),
             (None, Some(m)) => {
                 let taxonomy = app.world.resource::<Taxonomy>().clone();
-                Arc::new(world_for_mission(m, &taxonomy)?)
+                Arc::new(world_for_mission_with(m, &self.config, &taxonomy)?)
             }
             (None, None) => {
                 return Err(err(
@@ -251,6 +313,7 @@ impl Plugin for SimPlugin {
         // which 10 cm cells quantise away.
         app.insert_resource(world.floor_map(MAP_RESOLUTION_M));
         let state = SimState {
+            world: world.clone(),
             physics,
             pan_tilt,
             scene: Arc::new(RayScene::new(&world)),
@@ -268,8 +331,8 @@ impl Plugin for SimPlugin {
             estop_latched: false,
             frame: RenderedFrame::default(),
         };
-        app.insert_resource(SimTruth {
-            world,
+        app.insert_resource(WorldTruth {
+            building: Arc::new(world.truth()),
             latest: None,
             latest_stamp_s: None,
         })
@@ -287,7 +350,7 @@ impl SimPlugin {
     pub fn sense(
         clock: Res<MissionClock>,
         mut state: ResMut<SimState>,
-        mut truth: ResMut<SimTruth>,
+        mut truth: ResMut<WorldTruth>,
         robot: Res<SimRobot>,
         mut robots: Query<(&Robot, &mut RobotPose, &mut BaseVelocity, &mut PanTiltState)>,
         mut latest: ResMut<LatestFrame>,
@@ -338,7 +401,7 @@ impl SimPlugin {
             .render_into(&frames, &k, &state.config.render, seed, &mut state.frame);
         if state.config.ground_truth {
             truth.latest = Some(frame_truth_with(
-                &truth.world,
+                &state.world,
                 &state.frame,
                 &frames,
                 &k,
@@ -385,7 +448,9 @@ impl SimPlugin {
 /// Registers the simulator under role `world`, name `sim`.
 pub fn register(registry: &mut PluginRegistry) {
     registry.register(SimPlugin::ROLE, SimPlugin::NAME, |settings| {
-        Ok(Box::new(SimPlugin::new(settings.parse()?)))
+        let config: SimPluginConfig = settings.parse()?;
+        config.validate(settings)?;
+        Ok(Box::new(SimPlugin::new(config)))
     });
 }
 
@@ -440,7 +505,7 @@ mod tests {
         assert!(pose.x > 5.0 + 0.5 && pose.x < 5.0 + 1.8, "{pose:?}");
         let status = app.world.resource::<MissionStatus>();
         assert!((status.distance_m - (pose.x - 5.0) as f64).abs() < 1e-3);
-        assert!(app.world.resource::<SimTruth>().latest.is_some());
+        assert!(app.world.resource::<WorldTruth>().latest.is_some());
         // Sense runs before Act: the entity shows the pose at the start of the last tick,
         // a little behind the physics.
         let robot = app.world.resource::<SimRobot>().0;
@@ -530,9 +595,9 @@ time_s = 60
             .unwrap();
         assert!(app.world.contains_resource::<garvey_core::ecs::FloorMap>());
         app.update();
-        let truth = app.world.resource::<SimTruth>();
-        let start = truth.world.start;
-        assert!(truth.world.rooms.len() >= 4);
+        let truth = app.world.resource::<WorldTruth>();
+        let start = truth.building.start;
+        assert!(truth.building.rooms.len() >= 4);
         let frame = app.world.resource::<LatestFrame>().0.clone().unwrap();
         assert_eq!((frame.intrinsics.width, frame.intrinsics.height), (96, 72));
         let robot = app.world.resource::<SimRobot>().0;
@@ -572,9 +637,13 @@ time_s = 60
         // A cluttered kitchen has more small things than the same world at clutter 1.
         let m = load("cluttered_kitchen.toml");
         let busy = world_for_mission(&m, &t).unwrap();
-        let mut plain = m.clone();
-        plain.file.world.clutter = 1.0;
-        let plain = world_for_mission(&plain, &t).unwrap();
+        let config = SimPluginConfig::of_mission(&m).unwrap();
+        assert_eq!(config.clutter, 3.0);
+        let plain = SimPluginConfig {
+            clutter: 1.0,
+            ..config
+        };
+        let plain = world_for_mission_with(&m, &plain, &t).unwrap();
         assert!(busy.objects.len() > plain.objects.len() + 5);
     }
 
@@ -588,6 +657,16 @@ time_s = 60
             .insert("physics_dt".into(), toml::Value::Float(0.01));
         let e = r.build(&s).err().unwrap().to_string();
         assert!(e.contains("physics_dt"), "{e}");
+        // The generator's options are checked here, naming the field.
+        let mut s = garvey_core::plugin::PluginSettings::empty("world", "sim");
+        s.table.insert("clutter".into(), toml::Value::Float(9.0));
+        let e = r.build(&s).err().unwrap().to_string();
+        assert!(e.contains("clutter") && e.contains("0..5"), "{e}");
+        let mut s = garvey_core::plugin::PluginSettings::empty("world", "sim");
+        s.table
+            .insert("target_scene".into(), toml::Value::String("bathrom".into()));
+        let e = r.build(&s).err().unwrap().to_string();
+        assert!(e.contains("target_scene") && e.contains("bathroom"), "{e}");
         // Without a mission or a world, building says why.
         let p = r
             .build(&garvey_core::plugin::PluginSettings::empty("world", "sim"))

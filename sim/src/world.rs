@@ -5,17 +5,21 @@
 //! Frames: everything is in the map frame (x, y on the floor, z up, metres). The floor
 //! is the plane z = 0.
 
-use garvey_core::ecs::{Doorway, RoomId};
+use garvey_core::ecs::{BuildingTruth, Doorway, ObjectTruth, RoomId, WallTruth};
 use garvey_core::frames::{Pose2, RigidTransform};
 use garvey_core::geometry::OrientedBox;
 use garvey_core::mission::BuildingKind;
-use garvey_core::taxonomy::{ObjectClassId, SceneClassId};
+use garvey_core::taxonomy::ObjectClassId;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Index of an object in [`SimWorld::objects`]; also its instance id in masks (+1, 0 = none).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-pub struct SimObjectId(pub u32);
+/// The same id as the object's in core's ground truth ([`BuildingTruth`]).
+pub use garvey_core::ecs::TruthObjectId as SimObjectId;
+
+/// One room: an axis-aligned rectangle of floor with its true class (core's type, as the
+/// ground truth reports it).
+pub use garvey_core::ecs::RoomPlan;
 
 /// A whole generated building.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,36 +42,6 @@ pub struct SimWorld {
     pub ceiling_m: f32,
 }
 
-/// One room: an axis-aligned rectangle of floor with its true class.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RoomPlan {
-    /// Index (equal to its position in [`SimWorld::rooms`]).
-    pub id: RoomId,
-    /// True scene class.
-    pub scene: SceneClassId,
-    /// Floor rectangle, min corner.
-    pub min: Vec2,
-    /// Floor rectangle, max corner.
-    pub max: Vec2,
-}
-
-impl RoomPlan {
-    /// Whether a floor point is inside.
-    pub fn contains(&self, p: Vec2) -> bool {
-        p.cmpge(self.min).all() && p.cmple(self.max).all()
-    }
-
-    /// The footprint polygon, counter-clockwise.
-    pub fn polygon(&self) -> Vec<Vec2> {
-        vec![
-            self.min,
-            Vec2::new(self.max.x, self.min.y),
-            self.max,
-            Vec2::new(self.min.x, self.max.y),
-        ]
-    }
-}
-
 /// A straight wall: a box from `a` to `b` on the floor.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Wall {
@@ -86,13 +60,17 @@ pub struct Wall {
 impl Wall {
     /// The wall as a gravity-aligned box.
     pub fn as_box(&self) -> OrientedBox {
-        let d = self.b - self.a;
-        let mid = (self.a + self.b) * 0.5;
-        OrientedBox::new(
-            mid.extend(self.height_m * 0.5),
-            Vec3::new(d.length(), self.thickness_m, self.height_m),
-            d.y.atan2(d.x),
-        )
+        self.truth().as_box()
+    }
+
+    /// The wall as ground truth reports it (no material).
+    pub fn truth(&self) -> WallTruth {
+        WallTruth {
+            a: self.a,
+            b: self.b,
+            thickness_m: self.thickness_m,
+            height_m: self.height_m,
+        }
     }
 }
 
@@ -189,5 +167,30 @@ impl SimWorld {
     /// The object with this id.
     pub fn object(&self, id: SimObjectId) -> &SimObject {
         &self.objects[id.0 as usize]
+    }
+
+    /// The building as core's ground truth reports it: the same rooms, walls, doorways,
+    /// objects (in id order, with their boxes bit for bit) and start, without the parts
+    /// and materials only the simulator draws with.
+    pub fn truth(&self) -> BuildingTruth {
+        BuildingTruth {
+            seed: self.seed,
+            kind: self.kind,
+            rooms: self.rooms.clone(),
+            walls: self.walls.iter().map(Wall::truth).collect(),
+            doorways: self.doorways.clone(),
+            objects: self
+                .objects
+                .iter()
+                .map(|o| ObjectTruth {
+                    id: o.id,
+                    class: o.class,
+                    room: o.room,
+                    bbox: o.bbox,
+                    on: o.on,
+                })
+                .collect(),
+            start: self.start,
+        }
     }
 }

@@ -7,7 +7,7 @@ use garvey_core::ecs::{MissionOutcome, Room, SceneBelief, TargetBelief};
 use garvey_core::mission::Mission;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_mission::plots;
-use garvey_mission::report::{MissionReport, WallClock};
+use garvey_mission::report::{GroundTruth, MissionReport, WallClock};
 use garvey_mission::runner::run_to_outcome;
 use garvey_mission::trace::TracePlugin;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -85,7 +85,7 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
 
     let mut app = mission.build_app(taxonomy.clone(), &registry, seed)?;
     app.add_plugin(TracePlugin)?;
-    let mut truth = garvey_mission::sim_view::ground_truth(&app.world);
+    let mut truth = GroundTruth::from_world(&app.world);
     truth.target_reachable = target_reachable(&app.world);
     tracing::info!(scenario = %name, seed, plugins = ?app.plugin_names(), "mission starting");
 
@@ -130,7 +130,7 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
         plots::draw_beliefs(&report, &taxonomy, &report_dir.join("beliefs.png"))
             .map_err(anyhow::Error::from)?;
         plots::draw_target(&report, &report_dir.join("target.png")).map_err(anyhow::Error::from)?;
-        garvey_mission::sim_view::draw_mission_map(
+        garvey_mission::map_drawing::draw_mission_map(
             &app.world,
             &report,
             &taxonomy,
@@ -169,11 +169,11 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
 /// target is drivable from the start, by the planner's own route check; a search that
 /// cannot end in "found" is then named as such in the summary.
 fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
-    let truth = world.get_resource::<garvey_sim::plugin::SimTruth>()?;
+    let truth = world.get_resource::<garvey_core::ecs::WorldTruth>()?;
     let goal = world.get_resource::<garvey_core::ecs::SearchGoal>()?;
     let map = world.get_resource::<garvey_core::ecs::FloorMap>()?;
     let targets: Vec<glam::Vec2> = truth
-        .world
+        .building
         .objects
         .iter()
         .filter(|o| o.class == goal.target)
@@ -185,8 +185,12 @@ fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
         .get_resource::<garvey_search::SearchRuntime>()
         .map(|rt| rt.config.clone())
         .unwrap_or_default();
-    let route =
-        garvey_search::episode::target_viewpoint_route_m(map, truth.world.start, &targets, &config);
+    let route = garvey_search::episode::target_viewpoint_route_m(
+        map,
+        truth.building.start,
+        &targets,
+        &config,
+    );
     Some(route.is_some())
 }
 

@@ -1,15 +1,15 @@
 //! `garvey sim map`: draws a generated building's floor plan as a PNG — walls, doorways,
 //! furniture footprints coloured by class kind, room labels with their true scene class,
 //! the targets and the start pose. A thin shell over `garvey_sim::generate` and
-//! `garvey_sim::map_drawing`.
+//! `garvey_mission::map_drawing` (the one map drawer, which draws core's ground truth).
 
 use crate::Cli;
 use crate::exit::CliError;
 use anyhow::Context;
 use garvey_core::mission::BuildingKind;
 use garvey_core::taxonomy::Taxonomy;
+use garvey_mission::map_drawing::draw_map;
 use garvey_sim::generate::{BuildingSpec, generate, scenes_by_name};
-use garvey_sim::map_drawing::draw_map;
 use std::path::PathBuf;
 
 /// The building kind to draw.
@@ -38,10 +38,10 @@ pub struct MapArgs {
     #[arg(long, value_delimiter = ',')]
     pub scenes: Vec<String>,
     /// Scene classes whose rooms get their doors shut (as a mission's
-    /// `world.closed_scenes`), comma separated.
+    /// `world = { use = "sim", closed_scenes = [...] }`), comma separated.
     #[arg(long, value_delimiter = ',')]
     pub closed_scenes: Vec<String>,
-    /// Clutter multiplier, 0..5 (as a mission's `world.clutter`).
+    /// Clutter multiplier, 0..5 (as a mission's `world = { use = "sim", clutter = ... }`).
     #[arg(long, default_value_t = 1.0)]
     pub clutter: f32,
     /// Output PNG.
@@ -67,7 +67,7 @@ pub fn run(args: &MapArgs, cli: &Cli) -> Result<(), CliError> {
         ..BuildingSpec::new(kind, args.seed)
     };
     let world = generate(&spec, &taxonomy).context("generating the building")?;
-    draw_map(&world, &taxonomy, &args.out)?;
+    draw_map(&world.truth(), &taxonomy, &args.out)?;
     let rooms: Vec<String> = world
         .rooms
         .iter()
@@ -90,8 +90,8 @@ pub fn run(args: &MapArgs, cli: &Cli) -> Result<(), CliError> {
     Ok(())
 }
 
-impl From<garvey_sim::map_drawing::DrawError> for CliError {
-    fn from(e: garvey_sim::map_drawing::DrawError) -> Self {
+impl From<garvey_mission::map_drawing::DrawError> for CliError {
+    fn from(e: garvey_mission::map_drawing::DrawError) -> Self {
         CliError::BadInput(e.into())
     }
 }

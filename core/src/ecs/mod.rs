@@ -1,5 +1,6 @@
 //! The robot's world as bevy_ecs data: components on entities (the robot, objects, rooms),
-//! resources (clock, map, latest frame, mission), and messages between stages.
+//! resources (clock, map, latest frame, mission, a simulator's ground truth), and messages
+//! between stages.
 //!
 //! These are the only types stages share; a plugin never calls another plugin.
 
@@ -12,6 +13,7 @@ mod robot;
 mod rooms;
 mod search;
 mod sensing;
+mod truth;
 
 pub use clock::MissionClock;
 pub use map::{CellState, Doorway, FloorMap, OccupancyGrid, RoomGraph, RoomRegion};
@@ -28,3 +30,7 @@ pub use search::{
     SearchPhase, SearchView, SurfaceBelief, SurfaceHypothesis, TargetBelief,
 };
 pub use sensing::{CameraIntrinsics, LatestFrame, RgbdFrame};
+pub use truth::{
+    BuildingTruth, FrameTruth, ObjectTruth, RoomPlan, TruthObjectId, VisibleObject, WallTruth,
+    WorldTruth,
+};

@@ -3,35 +3,18 @@
 //! detections with the stage timings and the warnings of that frame.
 
 use crate::error::PerceptionError;
-use garvey_core::ecs::{Detection, RgbdFrame};
+use garvey_core::ecs::{Detection, RgbdFrame, VisibleObject};
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::ObjectClassId;
 use serde::{Deserialize, Serialize};
-
-/// One object of the simulator's truth for a frame, as the oracle needs it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TruthObject {
-    /// Class.
-    pub class: ObjectClassId,
-    /// Pixels of it in the instance mask.
-    pub pixels: u32,
-    /// Visible over unoccluded pixels, 0..1.
-    pub visibility: f32,
-    /// Tight 2D box, pixel-edge coordinates x1 y1 x2 y2.
-    pub bbox_2d: [f32; 4],
-    /// Amodal box in the map.
-    pub box_map: OrientedBox,
-    /// The same box in the camera's upright depth frame.
-    pub box_upright_depth: OrientedBox,
-}
 
 /// What a detector is given for one frame.
 #[derive(Debug, Clone, Copy)]
 pub struct FrameInput<'a> {
     /// The frame.
     pub frame: &'a RgbdFrame,
-    /// The simulator's truth for it, when there is a simulator.
-    pub truth: Option<&'a [TruthObject]>,
+    /// The simulator's truth for it (core's [`VisibleObject`]s), when there is a simulator.
+    pub truth: Option<&'a [VisibleObject]>,
 }
 
 /// One 3D detection in one frame.

@@ -1,9 +1,11 @@
 //! garvey-perception: from an RGB-D frame to persistent objects in the world.
+//! Depends on garvey-core, garvey-onnx and garvey-dataset, never on the simulator: the
+//! oracle detector reads core's ground truth (`WorldTruth`), whoever fills it.
 //!
 //! The pipeline of the thesis: 2D proposals (a Faster R-CNN exported to ONNX) ->
 //! frustum point clouds -> Frustum PointNet v1 amodal 3D boxes -> association across
 //! frames into [`garvey_core::ecs::DetectedObject`] entities. An oracle detector built
-//! from simulator ground truth stands in for the networks in fast scenario tests.
+//! from simulator ground truth (core's `VisibleObject`s) stands in for the networks in fast scenario tests.
 //!
 //! Pure modules (no ECS): [`image_prep`], [`proposals`], [`frustum`], [`box_decode`], [`oracle`],
 //! [`fusion`]. The [`detector::Detector`] trait is what the plugin runs.

@@ -5,6 +5,7 @@
 use crate::detector::{Detection3d, Detector, FrameDetections, FrameInput};
 use crate::error::PerceptionError;
 use crate::proposals::Proposal2d;
+use garvey_core::ecs::VisibleObject;
 use garvey_core::frames::CameraFrames;
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
@@ -214,7 +215,7 @@ impl OracleDetector {
     pub fn detect_truth(
         &self,
         stamp_s: f64,
-        truth: &[TruthObject],
+        truth: &[VisibleObject],
         frames: &CameraFrames,
         image_size: (u32, u32),
     ) -> FrameDetections {
@@ -296,8 +297,6 @@ impl OracleDetector {
     }
 }
 
-use crate::detector::TruthObject;
-
 impl Detector for OracleDetector {
     fn name(&self) -> &str {
         "oracle"
@@ -306,7 +305,7 @@ impl Detector for OracleDetector {
     fn detect(&mut self, input: &FrameInput<'_>) -> Result<FrameDetections, PerceptionError> {
         let truth = input.truth.ok_or_else(|| PerceptionError::Config {
             origin: "perception = \"oracle\"".into(),
-            message: "the oracle detector needs simulator ground truth (SimTruth); use \
+            message: "the oracle detector needs simulator ground truth (WorldTruth); use \
                       perception = \"onnx\" on a real robot"
                 .into(),
         })?;
@@ -325,7 +324,7 @@ mod tests {
     use super::*;
     use garvey_core::frames::{CameraMount, Pose2};
 
-    fn truth(n: usize) -> Vec<TruthObject> {
+    fn truth(n: usize) -> Vec<VisibleObject> {
         (0..n)
             .map(|i| {
                 let b = OrientedBox::new(
@@ -333,13 +332,15 @@ mod tests {
                     Vec3::new(1.0, 0.6, 0.8),
                     0.1,
                 );
-                TruthObject {
+                VisibleObject {
+                    id: garvey_core::ecs::TruthObjectId(i as u32),
                     class: ObjectClassId(1 + (i % 8) as u16),
                     pixels: 500,
                     visibility: 0.8,
                     bbox_2d: [10.0, 10.0, 50.0, 60.0],
                     box_map: b,
                     box_upright_depth: b,
+                    corners_optical: [Vec3::ZERO; 8],
                 }
             })
             .collect()
@@ -466,6 +467,6 @@ mod tests {
             })
             .unwrap_err()
             .to_string();
-        assert!(err.contains("SimTruth"), "{err}");
+        assert!(err.contains("WorldTruth"), "{err}");
     }
 }

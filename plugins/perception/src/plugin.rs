@@ -7,18 +7,17 @@
 //! and `onnx` (the Faster R-CNN + Frustum PointNet pipeline, [`OnnxPipelineConfig`]);
 //! both take a `fusion` table ([`FusionConfig`]).
 
-use crate::detector::{Detector, FrameInput, FrameWarnings, StageLatency, TruthObject};
+use crate::detector::{Detector, FrameInput, FrameWarnings, StageLatency};
 use crate::fusion::{FrameView, FusionConfig, FusionInput, ObjectFusion};
 use crate::oracle::{OracleConfig, OracleDetector};
 use crate::pipeline::{OnnxPipeline, OnnxPipelineConfig};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    DetectedObject, FloorMap, FrameCaptured, LatestFrame, ObjectId, ObjectsObserved,
+    DetectedObject, FloorMap, FrameCaptured, LatestFrame, ObjectId, ObjectsObserved, WorldTruth,
 };
 use garvey_core::plugin::PluginSettings;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
-use garvey_sim::plugin::SimTruth;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::Mutex;
@@ -122,7 +121,7 @@ impl PerceptionPlugin {
         mut stats: ResMut<PerceptionStats>,
         latest: Res<LatestFrame>,
         mut captured: MessageReader<FrameCaptured>,
-        truth: Option<Res<SimTruth>>,
+        truth: Option<Res<WorldTruth>>,
         map: Option<Res<FloorMap>>,
         mut observed: MessageWriter<ObjectsObserved>,
         mut commands: Commands,
@@ -134,26 +133,13 @@ impl PerceptionPlugin {
         let Some(frame) = latest.0.as_ref() else {
             return;
         };
-        let truth_objects: Option<Vec<TruthObject>> = truth.as_ref().and_then(|t| {
-            let latest = t.latest.as_ref()?;
-            (t.latest_stamp_s == Some(frame.stamp_s)).then(|| {
-                latest
-                    .objects
-                    .iter()
-                    .map(|o| TruthObject {
-                        class: o.class,
-                        pixels: o.pixels,
-                        visibility: o.visibility,
-                        bbox_2d: o.bbox_2d,
-                        box_map: o.box_map,
-                        box_upright_depth: o.box_upright_depth,
-                    })
-                    .collect()
-            })
-        });
+        // The simulator's truth of this very frame, when there is a simulator.
         let input = FrameInput {
             frame,
-            truth: truth_objects.as_deref(),
+            truth: truth
+                .as_ref()
+                .and_then(|t| t.frame_at(frame.stamp_s))
+                .map(|f| f.objects.as_slice()),
         };
         let result = {
             let mut detector = state.detector.lock().unwrap_or_else(|e| e.into_inner());

@@ -313,7 +313,7 @@ fn main() {
             }
         }
         if let (Some(t), Some(p)) = (
-            app.world.get_resource::<garvey_sim::plugin::SimTruth>(),
+            app.world.get_resource::<garvey_core::ecs::WorldTruth>(),
             pose,
         ) && let Some(latest) = t.latest.as_ref()
         {
