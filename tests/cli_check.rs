@@ -73,10 +73,10 @@ fn a_generator_key_in_world_says_where_it_moved() {
         "{err}"
     );
     let new = good.replace(
-        "[plugins]\n",
-        "[plugins]\nworld = { use = \"sim\", closed_scenes = [\"bathrom\"] }\n",
+        "world = \"sim\"\n",
+        "world = { use = \"sim\", closed_scenes = [\"bathrom\"] }\n",
     );
-    assert_ne!(new, good, "the scenario has a [plugins] table");
+    assert_ne!(new, good, "the scenario names its world plugin");
     let path = write(&dir, "typo.toml", &new);
     let out = garvey(&["check", &path]);
     assert_eq!(out.status.code(), Some(2));
