@@ -13,6 +13,7 @@ pub fn plugins() -> PluginRegistry {
     garvey_soor::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     // The example planner of examples/nearest_surface, a crate of its own.
     garvey_example_nearest_surface::register(&mut registry);

@@ -4,7 +4,7 @@
 
 use crate::exit::CliError;
 use crate::{Cli, registry};
-use garvey_search::suite::{BatchSummary, PluginChoices, Suite, run_suite};
+use garvey_eval::suite::{BatchSummary, PluginChoices, Suite, run_suite};
 use std::path::PathBuf;
 
 /// Arguments of `garvey batch`.
@@ -64,7 +64,7 @@ fn run_one(
             .unwrap_or_else(|| suite.section.planner.clone()),
     );
     let found = std::sync::atomic::AtomicUsize::new(0);
-    let progress = |n: usize, r: &garvey_search::episode::EpisodeResult| {
+    let progress = |n: usize, r: &garvey_eval::episode::EpisodeResult| {
         if r.success {
             found.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
         }

@@ -185,7 +185,7 @@ fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
         .get_resource::<garvey_search::SearchRuntime>()
         .map(|rt| rt.config.clone())
         .unwrap_or_default();
-    let route = garvey_search::episode::target_viewpoint_route_m(
+    let route = garvey_eval::episode::target_viewpoint_route_m(
         map,
         truth.building.start,
         &targets,

@@ -14,34 +14,26 @@
 //! - [`policies`]: the built-in [`garvey_core::SearchPolicy`]s, `indirect`, `exhaustive`
 //!   and `random`, one module each.
 //!
-//! ECS glue and evaluation:
+//! ECS glue:
 //! - [`plugin`]: [`SearchPlugin`], the search runner behind the role `planner`: it runs
 //!   whichever policy the slot names, and publishes core's `SearchIntent` and `SearchView`.
-//! - [`scene_oracle`]: a ground-truth scene baseline, role `scene`, name `oracle`.
-//! - [`kinematic_world`]: a light kinematic stand-in for the simulator, role `world`,
-//!   name `kinematic`, for fast planner tests.
-//! - [`episode`]: one headless episode with SPL inputs; [`suite`]: suites and batches.
+//!
+//! The crate does not know the simulator: episodes, suites, the kinematic test world, the
+//! ground-truth scene oracle and the counting of the priors live in garvey-eval.
 
 pub mod belief;
-pub mod episode;
 pub mod follower;
 pub mod footprint_guard;
-pub mod kinematic_world;
 pub mod nav_grid;
 pub mod planner;
 pub mod plugin;
 pub mod policies;
 pub mod priors;
 pub mod route;
-pub mod scene_oracle;
-pub mod suite;
 
 pub use plugin::{SearchConfig, SearchPlugin, SearchRuntime};
 
-/// Registers the planners (`indirect`, `exhaustive`, `random`) and the ground-truth scene
-/// oracle (`scene = "oracle"`).
+/// Registers the planners (`indirect`, `exhaustive`, `random`).
 pub fn register(registry: &mut garvey_core::PluginRegistry) {
     plugin::register(registry);
-    scene_oracle::register(registry);
-    kinematic_world::register(registry);
 }

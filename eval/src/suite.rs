@@ -487,7 +487,7 @@ mod tests {
 
     #[test]
     fn the_shipped_suites_parse() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/suites");
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/suites");
         let a = Suite::load(&root.join("apartments_keys.toml")).unwrap();
         assert_eq!(a.seeds.len(), 100);
         let o = Suite::load(&root.join("offices_phone.toml")).unwrap();

@@ -14,8 +14,8 @@
 use garvey_core::ecs::MissionOutcome;
 use garvey_core::mission::{BuildingKind, Mission};
 use garvey_core::taxonomy::Taxonomy;
+use garvey_eval::episode::{EpisodeSpec, run_app};
 use garvey_search::SearchRuntime;
-use garvey_search::episode::{EpisodeSpec, run_app};
 
 #[test]
 fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
@@ -35,6 +35,7 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
     garvey_sim::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let tax = Taxonomy::embedded();
     let text = spec

@@ -2,7 +2,7 @@
 //! collisions (with what, on the simulator) and the planner's decisions. For debugging the
 //! follower and the planner:
 //!
-//! `cargo run -p garvey-search --example trace_episode -- SEED [PLANNER] [EVERY_N] [WORLD] [BUILDING] [TARGET] [VIEWPOINT]`
+//! `cargo run -p garvey-eval --example trace_episode -- SEED [PLANNER] [EVERY_N] [WORLD] [BUILDING] [TARGET] [VIEWPOINT]`
 //!
 //! WORLD is `kinematic` (default) or `sim`; perception and scene are the oracles. Lines
 //! `SEE` give the target's visible pixels, `PD` the belief's detection probability of the
@@ -25,8 +25,8 @@ use garvey_core::ecs::{MissionStatus, Robot, RobotPose};
 use garvey_core::mission::{BuildingKind, Mission};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand};
 use garvey_core::taxonomy::Taxonomy;
+use garvey_eval::episode::EpisodeSpec;
 use garvey_search::SearchRuntime;
-use garvey_search::episode::EpisodeSpec;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -61,6 +61,7 @@ fn main() {
     garvey_sim::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let tax = Taxonomy::embedded();
     let m = match std::env::var("TRACE_MISSION") {
@@ -83,7 +84,7 @@ fn main() {
             .world
             .resource::<garvey_core::mission::ActiveMission>()
             .clone();
-        let world = garvey_search::episode::generate_world(&active, &tax).unwrap();
+        let world = garvey_eval::episode::generate_world(&active, &tax).unwrap();
         let id: usize = id.parse().unwrap();
         if let Some(o) = world.objects.get(id) {
             println!("{} {:?} on {:?}", tax.object_name(o.class), o.bbox, o.on);
@@ -177,7 +178,7 @@ fn main() {
             .world
             .resource::<garvey_core::mission::ActiveMission>()
             .clone();
-        let world = garvey_search::episode::generate_world(&active, &tax).unwrap();
+        let world = garvey_eval::episode::generate_world(&active, &tax).unwrap();
         let tc = tax.object_id(&spec.target).unwrap();
         world
             .objects
@@ -405,7 +406,7 @@ fn main() {
                     .world
                     .resource::<garvey_core::mission::ActiveMission>()
                     .clone();
-                if let Ok(world) = garvey_search::episode::generate_world(&active, &tax) {
+                if let Ok(world) = garvey_eval::episode::generate_world(&active, &tax) {
                     let tc = tax.object_id(&spec.target).unwrap();
                     for o in world.objects.iter().filter(|o| o.class == tc) {
                         let c = glam::Vec2::new(o.bbox.center.x, o.bbox.center.y);
@@ -421,9 +422,9 @@ fn main() {
                         let cfg = garvey_search::SearchConfig::default();
                         let s0 = world.start;
                         let from_start =
-                            garvey_search::episode::target_viewpoint_route_m(map, s0, &[c], &cfg);
+                            garvey_eval::episode::target_viewpoint_route_m(map, s0, &[c], &cfg);
                         let from_end = end.and_then(|e| {
-                            garvey_search::episode::target_viewpoint_route_m(map, e, &[c], &cfg)
+                            garvey_eval::episode::target_viewpoint_route_m(map, e, &[c], &cfg)
                         });
                         println!(
                             "VIEWPOINT route from the start {from_start:?} m, from the end pose {end:?} {from_end:?} m"

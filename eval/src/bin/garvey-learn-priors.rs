@@ -2,7 +2,7 @@
 //! writes the priors asset with its provenance.
 //!
 //! ```text
-//! cargo run --release -p garvey-search --bin garvey-learn-priors -- \
+//! cargo run --release -p garvey-eval --bin garvey-learn-priors -- \
 //!     --first 100000 --count 400 --out assets/priors.toml
 //! ```
 //! Seeds `first .. first + count` of every building kind are the training split; the
@@ -10,7 +10,8 @@
 
 use garvey_core::mission::BuildingKind;
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
-use garvey_search::priors::{PriorCounts, PriorsFile, Provenance, utc_date_today};
+use garvey_eval::prior_learning::{self, utc_date_today};
+use garvey_search::priors::{PriorCounts, PriorsFile, Provenance};
 use garvey_sim::generate::{BuildingSpec, generate};
 use rayon::prelude::*;
 use std::process::ExitCode;
@@ -72,7 +73,7 @@ fn main() -> ExitCode {
             Ok(w) => Some(
                 targets
                     .iter()
-                    .map(|t| PriorCounts::count(std::slice::from_ref(&w), &taxonomy, *t))
+                    .map(|t| prior_learning::count(std::slice::from_ref(&w), &taxonomy, *t))
                     .collect(),
             ),
             Err(e) => {
@@ -88,7 +89,7 @@ fn main() -> ExitCode {
     let mut totals = vec![PriorCounts::default(); targets.len()];
     for w in per_world.iter().flatten() {
         for (t, c) in totals.iter_mut().zip(w) {
-            t.merge(c);
+            prior_learning::merge(t, c);
         }
     }
     let file = PriorsFile {
@@ -102,7 +103,7 @@ fn main() -> ExitCode {
             alpha,
             date: utc_date_today(),
             command: format!(
-                "cargo run --release -p garvey-search --bin garvey-learn-priors -- --first {first} --count {count} --alpha {alpha} --out {out}"
+                "cargo run --release -p garvey-eval --bin garvey-learn-priors -- --first {first} --count {count} --alpha {alpha} --out {out}"
             ),
         },
         targets: targets
@@ -111,7 +112,7 @@ fn main() -> ExitCode {
             .map(|(t, c)| {
                 (
                     taxonomy.object_name(*t).to_string(),
-                    c.to_priors(&taxonomy, alpha),
+                    prior_learning::to_priors(c, &taxonomy, alpha),
                 )
             })
             .collect(),

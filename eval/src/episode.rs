@@ -13,14 +13,14 @@
 //! no planner can succeed there, so such an episode is not run, and batches report it
 //! apart instead of counting it against every planner alike.
 
-use crate::nav_grid::NavGrid;
-use crate::route::{RouteGoal, RoutePlanner};
 use garvey_core::App;
 use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose};
 use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
+use garvey_search::nav_grid::NavGrid;
+use garvey_search::route::{RouteGoal, RoutePlanner};
 use garvey_sim::world::SimWorld;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -204,7 +204,7 @@ pub fn target_viewpoint_route_m(
     map: &FloorMap,
     start: Pose2,
     targets: &[Vec2],
-    config: &crate::SearchConfig,
+    config: &garvey_search::SearchConfig,
 ) -> Option<f64> {
     let nav = NavGrid::new(&map.grid, config.clearance_m, false);
     let mut routes = RoutePlanner::new(&nav, config.guard.footprint_m, config.route);
@@ -262,7 +262,7 @@ pub fn run_episode(
             spec.seed, spec.target
         ));
     }
-    let cfg = crate::SearchConfig::default();
+    let cfg = garvey_search::SearchConfig::default();
     let start = Pose2::new(world.start.x, world.start.y, world.start.yaw);
     let map = app
         .world
@@ -419,7 +419,7 @@ mod tests {
     #[test]
     fn a_target_no_drivable_pose_reaches_has_no_viewpoint() {
         let map = room_with_a_big_table();
-        let cfg = crate::SearchConfig::default();
+        let cfg = garvey_search::SearchConfig::default();
         let start = Pose2::new(1.0, 1.0, 0.0);
         // The table's centre is 1.5 m from its long edges: out of reach from the floor.
         let centre = Vec2::new(4.0, 3.0);

@@ -1,11 +1,11 @@
 //! Runs a suite (or its first N seeds) with the oracle detector and the oracle scene, the
 //! way `garvey batch --scene oracle` does, from this crate alone (no SOOR models needed):
 //!
-//! `cargo run -p garvey-search --example suite_oracle -- SUITE [PLANNER] [JOBS] [LIMIT] [VIEWPOINT]`
+//! `cargo run -p garvey-eval --example suite_oracle -- SUITE [PLANNER] [JOBS] [LIMIT] [VIEWPOINT]`
 //!
 //! Prints the summary as one JSON line and a line per episode on stderr.
 
-use garvey_search::suite::{PluginChoices, Suite, run_suite};
+use garvey_eval::suite::{PluginChoices, Suite, run_suite};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -23,6 +23,7 @@ fn main() {
     garvey_sim::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let choices = PluginChoices {
         planner: Some(arg(2, "indirect")),
@@ -31,7 +32,7 @@ fn main() {
         scene: Some("oracle".into()),
     };
     let jobs: usize = arg(3, "2").parse().unwrap();
-    let progress = |n: usize, r: &garvey_search::episode::EpisodeResult| {
+    let progress = |n: usize, r: &garvey_eval::episode::EpisodeResult| {
         eprintln!(
             "{n:3} seed {:3} {:>5} {:6.1} s {:6.1} m coll {} spl {:.3} wall {:.1} s {}",
             r.seed, r.success, r.time_s, r.path_m, r.collisions, r.spl, r.wall_s, r.outcome

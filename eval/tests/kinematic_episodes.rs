@@ -7,10 +7,10 @@ use garvey_core::ecs::{MissionClock, MissionOutcome, SearchGoal};
 use garvey_core::mission::{ActiveMission, Mission};
 use garvey_core::plugin::PluginSettings;
 use garvey_core::taxonomy::Taxonomy;
-use garvey_search::episode::run_app;
-use garvey_search::kinematic_world::{KinematicConfig, KinematicWorldPlugin};
+use garvey_eval::episode::run_app;
+use garvey_eval::kinematic_world::{KinematicConfig, KinematicWorldPlugin};
+use garvey_eval::scene_oracle::{SceneOracleConfig, SceneOraclePlugin};
 use garvey_search::policies::{ExhaustivePolicy, IndirectPolicy};
-use garvey_search::scene_oracle::{SceneOracleConfig, SceneOraclePlugin};
 use garvey_search::{SearchConfig, SearchPlugin};
 use garvey_viewpoint::{ViewpointConfig, ViewpointPlugin};
 
