@@ -14,11 +14,12 @@
 //! apart instead of counting it against every planner alike.
 
 use garvey_core::App;
-use garvey_core::ecs::{FloorMap, MissionOutcome, MissionStatus, Robot, RobotPose};
+use garvey_core::ecs::{FloorMap, MissionOutcome};
 use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
+use garvey_mission::runner::{Budget, MissionRun, run_measured};
 use garvey_search::nav_grid::NavGrid;
 use garvey_search::route::{RouteGoal, RoutePlanner};
 use garvey_sim::world::SimWorld;
@@ -328,62 +329,18 @@ pub fn run_episode(
     })
 }
 
-/// What ticking an app to its end measured.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AppRun {
-    /// How it ended.
-    pub outcome: MissionOutcome,
-    /// Mission time at the end.
-    pub time_s: f64,
-    /// Path driven (from the robot pose, tick to tick), metres.
-    pub path_m: f64,
-    /// Collisions.
-    pub collisions: u32,
-}
+/// What ticking an app to its end measured: the mission runner's measures.
+pub type AppRun = MissionRun;
 
 /// Ticks `app` until the planner sets an outcome or `budget_s` (plus a grace second) is
-/// over; measures the path from the robot's pose.
+/// over, with the mission runner's loop ([`run_measured`], [`Budget::Episode`]), which
+/// measures the path from the robot's pose.
 pub fn run_app(app: &mut App, budget_s: f64) -> Result<AppRun, String> {
-    let mut last: Option<Vec2> = None;
-    let mut path_m = 0.0f64;
-    loop {
-        app.update();
-        let pose = {
-            let mut q = app
-                .world
-                .query_filtered::<&RobotPose, bevy_ecs::prelude::With<Robot>>();
-            q.iter(&app.world).next().map(|p| Vec2::new(p.0.x, p.0.y))
-        };
-        if let (Some(a), Some(b)) = (last, pose) {
-            path_m += a.distance(b) as f64;
-        }
-        if pose.is_some() {
-            last = pose;
-        }
-        let time_s = app.time_s();
-        let status = app.world.resource::<MissionStatus>();
-        if let Some(outcome) = status.outcome.clone() {
-            return Ok(AppRun {
-                outcome,
-                time_s,
-                path_m,
-                collisions: status.collisions,
-            });
-        }
-        if time_s >= budget_s + 1.0 {
-            let collisions = status.collisions;
-            let outcome = MissionOutcome::NotFound {
-                reason: format!("budget exhausted: {budget_s} s of mission time"),
-            };
-            app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
-            return Ok(AppRun {
-                outcome,
-                time_s,
-                path_m,
-                collisions,
-            });
-        }
-    }
+    Ok(run_measured(
+        app,
+        Budget::Episode { time_s: budget_s },
+        |_| true,
+    ))
 }
 
 #[cfg(test)]

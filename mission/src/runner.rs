@@ -1,45 +1,121 @@
 //! Ticks an App until the mission has an outcome: the planner reports found or not
-//! found, or the time or distance budget runs out.
+//! found, or the time or distance budget runs out. The one loop behind `garvey mission`
+//! and the episodes of `garvey batch`: it measures the time, the path driven and the
+//! collisions of a run, and applies either budget rule ([`Budget`]).
 
+use bevy_ecs::prelude::With;
 use garvey_core::App;
-use garvey_core::ecs::{MissionOutcome, MissionStatus};
+use garvey_core::ecs::{MissionOutcome, MissionStatus, Robot, RobotPose};
 use garvey_core::mission::BudgetSection;
+use glam::Vec2;
 
-/// Runs `app` to an outcome. `each_tick` sees the app after every tick (progress lines,
-/// Ctrl-C checks); returning `false` from it aborts the mission.
+/// When a run is out of budget, and what its outcome then says.
+#[derive(Debug, Clone, Copy)]
+pub enum Budget<'a> {
+    /// A mission file's `[budget]`: mission time, or the distance the world plugin
+    /// counted ([`MissionStatus::distance_m`]).
+    Mission(&'a BudgetSection),
+    /// A batch episode's: `time_s` of mission time and one grace second after it, as
+    /// `garvey batch` has always run (its outcomes and times are compared across
+    /// versions, so neither the grace second nor the wording may change).
+    Episode {
+        /// The suite's `budget_s`.
+        time_s: f64,
+    },
+}
+
+impl Budget<'_> {
+    /// Why the run is over budget at mission time `time_s`, or `None` while it is not.
+    fn exceeded(&self, time_s: f64, status: &MissionStatus) -> Option<String> {
+        match *self {
+            Budget::Mission(budget) => {
+                let over_time = time_s >= budget.time_s;
+                let over_distance = budget.distance_m.is_some_and(|d| status.distance_m >= d);
+                if over_time {
+                    Some(format!("time budget of {} s ran out", budget.time_s))
+                } else if over_distance {
+                    Some(format!(
+                        "distance budget of {} m ran out",
+                        budget.distance_m.unwrap_or_default()
+                    ))
+                } else {
+                    None
+                }
+            }
+            Budget::Episode { time_s: budget_s } => (time_s >= budget_s + 1.0)
+                .then(|| format!("budget exhausted: {budget_s} s of mission time")),
+        }
+    }
+}
+
+/// What running an app to its outcome measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionRun {
+    /// How it ended.
+    pub outcome: MissionOutcome,
+    /// Mission time at the end, seconds.
+    pub time_s: f64,
+    /// Path driven, metres: the robot's pose from tick to tick, the last tick included.
+    pub path_m: f64,
+    /// Collisions the world plugin counted ([`MissionStatus::collisions`]).
+    pub collisions: u32,
+}
+
+/// Runs `app` to an outcome under a mission file's budget. `each_tick` sees the app after
+/// every tick (progress lines, Ctrl-C checks); returning `false` from it aborts the mission.
 pub fn run_to_outcome(
     app: &mut App,
     budget: &BudgetSection,
-    mut each_tick: impl FnMut(&App) -> bool,
+    each_tick: impl FnMut(&App) -> bool,
 ) -> MissionOutcome {
+    run_measured(app, Budget::Mission(budget), each_tick).outcome
+}
+
+/// Runs `app` to an outcome under `budget` and measures the run. Every tick: update,
+/// measure the path, then the planner's outcome wins, then the budget, then `each_tick`
+/// (which is not called on the tick that ends the run; `false` aborts it).
+pub fn run_measured(
+    app: &mut App,
+    budget: Budget<'_>,
+    mut each_tick: impl FnMut(&App) -> bool,
+) -> MissionRun {
+    let mut last: Option<Vec2> = None;
+    let mut path_m = 0.0f64;
     loop {
         app.update();
-        let time_s = app.time_s();
-        let mut status = app.world.resource_mut::<MissionStatus>();
-        if let Some(outcome) = status.outcome.clone() {
-            return outcome;
+        let pose = {
+            let mut q = app.world.query_filtered::<&RobotPose, With<Robot>>();
+            q.iter(&app.world).next().map(|p| Vec2::new(p.0.x, p.0.y))
+        };
+        if let (Some(a), Some(b)) = (last, pose) {
+            path_m += a.distance(b) as f64;
         }
-        let over_time = time_s >= budget.time_s;
-        let over_distance = budget.distance_m.is_some_and(|d| status.distance_m >= d);
-        if over_time || over_distance {
-            let reason = if over_time {
-                format!("time budget of {} s ran out", budget.time_s)
-            } else {
-                format!(
-                    "distance budget of {} m ran out",
-                    budget.distance_m.unwrap_or_default()
-                )
-            };
+        if pose.is_some() {
+            last = pose;
+        }
+        let time_s = app.time_s();
+        let status = app.world.resource::<MissionStatus>();
+        let collisions = status.collisions;
+        let run = |outcome| MissionRun {
+            outcome,
+            time_s,
+            path_m,
+            collisions,
+        };
+        if let Some(outcome) = status.outcome.clone() {
+            return run(outcome);
+        }
+        if let Some(reason) = budget.exceeded(time_s, status) {
             let outcome = MissionOutcome::NotFound { reason };
-            status.outcome = Some(outcome.clone());
-            return outcome;
+            app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
+            return run(outcome);
         }
         if !each_tick(app) {
             let outcome = MissionOutcome::Aborted {
                 reason: "interrupted".into(),
             };
             app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
-            return outcome;
+            return run(outcome);
         }
     }
 }
@@ -65,6 +141,31 @@ mod tests {
             matches!(outcome, MissionOutcome::NotFound { ref reason } if reason.contains("time budget"))
         );
         assert!((app.time_s() - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_episode_budget_runs_a_grace_second_over_and_measures_the_path() {
+        let mut app = App::new();
+        app.insert_resource(MissionClock::with_step(0.5));
+        // A robot that moves 1 m along x every tick.
+        app.world.spawn((Robot::default(), RobotPose::default()));
+        app.add_systems(
+            garvey_core::Stage::Act,
+            |mut q: bevy_ecs::prelude::Query<&mut RobotPose, With<Robot>>| {
+                for mut p in &mut q {
+                    p.0.x += 1.0;
+                }
+            },
+        );
+        let run = run_measured(&mut app, Budget::Episode { time_s: 2.0 }, |_| true);
+        assert!(
+            matches!(run.outcome, MissionOutcome::NotFound { ref reason } if reason == "budget exhausted: 2 s of mission time"),
+            "{:?}",
+            run.outcome
+        );
+        assert!((run.time_s - 3.0).abs() < 1e-9, "{}", run.time_s);
+        // Six ticks, the pose first read after the first: five metres.
+        assert!((run.path_m - 5.0).abs() < 1e-9, "{}", run.path_m);
     }
 
     #[test]
