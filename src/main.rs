@@ -2,6 +2,9 @@
 //! here; every command is a thin shell over a library crate.
 //!
 //! Exit codes: 0 success, 1 a mission or evaluation failed its goal, 2 bad input.
+//!
+//! Features: `sim` (the simulator's commands and plugins) and `ros2` (the bridge), both on
+//! by default; the robot's binary is `--no-default-features --features ros2`.
 
 mod commands;
 mod exit;
@@ -32,16 +35,20 @@ pub struct Cli {
 pub enum Command {
     /// Validate a mission file without running it: syntax, keys, classes, plugin names.
     Check(commands::check::CheckArgs),
+    #[cfg(feature = "sim")]
     /// Run one mission end to end (e.g. scenarios/apartment_keys.toml): drive, perceive,
     /// recognise rooms, search; print a summary and write a report folder.
     Mission(commands::mission::MissionArgs),
+    #[cfg(feature = "sim")]
     /// Run a suite of seeded search episodes in parallel and print success rate, SPL, path
     /// length, time to find and collisions (optionally against a baseline planner). As in
     /// ObjectNav, an episode whose target no drivable pose is within reach of is not run:
     /// it is listed apart and counts in no figure.
     Batch(commands::batch::BatchArgs),
+    #[cfg(feature = "sim")]
     /// The simulator: render a camera frame, draw a floor plan, export a dataset.
     Sim(commands::sim::SimArgs),
+    #[cfg(feature = "ros2")]
     /// Run a mission on the real robot over ROS 2 (the bridge is the Sense/Act provider).
     Ros2(commands::ros2::Ros2Args),
     /// Run perception and scene understanding on a ROS 2 bag (MCAP).
@@ -60,9 +67,13 @@ fn main() -> ExitCode {
     }
     let result = match &cli.command {
         Command::Check(args) => commands::check::run(args, &cli),
+        #[cfg(feature = "sim")]
         Command::Mission(args) => commands::mission::run(args, &cli),
+        #[cfg(feature = "sim")]
         Command::Batch(args) => commands::batch::run(args, &cli),
+        #[cfg(feature = "sim")]
         Command::Sim(args) => commands::sim::run(args, &cli),
+        #[cfg(feature = "ros2")]
         Command::Ros2(args) => commands::ros2::run(args, &cli),
         Command::Replay(args) => commands::replay::run(args, &cli),
         Command::Soor(args) => commands::soor::run(args, &cli),

@@ -1,5 +1,7 @@
 //! The plugin registry of the `garvey` binary: every plugin crate registers its plugins
-//! here under their roles, so mission files can select them by name.
+//! here under their roles, so mission files can select them by name. The simulator's
+//! plugins (and the evaluation plugins that need it) come with the `sim` feature, the ROS 2
+//! bridge with `ros2`.
 
 use garvey_core::PluginRegistry;
 
@@ -8,11 +10,14 @@ pub fn plugins() -> PluginRegistry {
     let mut registry = PluginRegistry::new();
     // Each plugin crate adds one line here: `garvey_<crate>::register(&mut registry);`
     garvey_record::register(&mut registry);
+    #[cfg(feature = "ros2")]
     garvey_ros2::register(&mut registry);
+    #[cfg(feature = "sim")]
     garvey_sim::register(&mut registry);
     garvey_soor::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    #[cfg(feature = "sim")]
     garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     // The example planner of examples/nearest_surface, a crate of its own.
@@ -20,7 +25,7 @@ pub fn plugins() -> PluginRegistry {
     registry
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "sim"))]
 mod tests {
     use garvey_core::mission::Mission;
     use garvey_core::taxonomy::Taxonomy;

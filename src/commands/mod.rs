@@ -1,13 +1,21 @@
-//! One module per subcommand.
+//! One module per subcommand. Those that need the simulator (`sim`, `mission`, `batch`)
+//! exist only with the `sim` feature, `ros2` only with the `ros2` feature.
 
+#[cfg(feature = "sim")]
 pub mod batch;
 pub mod check;
+#[cfg(feature = "sim")]
 pub mod mission;
 pub mod perception;
 pub mod replay;
+#[cfg(feature = "ros2")]
 pub mod ros2;
+#[cfg(feature = "sim")]
 pub mod sim;
+#[cfg(feature = "sim")]
 pub mod sim_export;
+#[cfg(feature = "sim")]
 pub mod sim_map;
+#[cfg(feature = "sim")]
 pub mod sim_render;
 pub mod soor;
