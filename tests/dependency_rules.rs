@@ -85,9 +85,8 @@ fn plugin_to_plugin_edges() -> Vec<String> {
 }
 
 #[test]
-#[ignore = "two plugin-to-plugin edges remain: garvey-viewpoint -> garvey-search (being \
-            removed on another branch) and garvey-ros2 -> garvey-record (the ROS 2 message \
-            types live in garvey-record)"]
+#[ignore = "one plugin-to-plugin edge remains: garvey-ros2 -> garvey-record (the ROS 2 \
+            message types, image decoding and frame pairing both use live in garvey-record)"]
 fn no_plugin_crate_depends_on_another() {
     let edges = plugin_to_plugin_edges();
     assert!(
@@ -99,15 +98,18 @@ fn no_plugin_crate_depends_on_another() {
 /// Until the rule above holds, no edge beyond the known ones may be added.
 #[test]
 fn no_new_plugin_to_plugin_edge() {
-    let known = [
-        "garvey-ros2 -> garvey-record (normal)",
-        "garvey-viewpoint -> garvey-search (normal)",
-    ];
-    let new: Vec<String> = plugin_to_plugin_edges()
-        .into_iter()
+    let known = ["garvey-ros2 -> garvey-record (normal)"];
+    let edges = plugin_to_plugin_edges();
+    let new: Vec<&String> = edges
+        .iter()
         .filter(|e| !known.contains(&e.as_str()))
         .collect();
     assert!(new.is_empty(), "new plugin-to-plugin edges: {new:#?}");
+    // garvey-viewpoint read the search crate's runtime until the contracts moved to core.
+    assert!(
+        !edges.iter().any(|e| e.starts_with("garvey-viewpoint ->")),
+        "{edges:#?}"
+    );
 }
 
 #[test]

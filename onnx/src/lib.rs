@@ -1,4 +1,6 @@
-//! garvey-onnx: everything a garvey crate needs to run an ONNX model.
+//! garvey-onnx: everything a garvey crate needs to run an ONNX model: the runtime, its
+//! one environment, model sidecars and checked sessions. Depends on garvey-core only (and
+//! ort); the perception and scene plugins build on it.
 //!
 //! - [`runtime`]: provisions the ONNX Runtime shared library (pinned to one release,
 //!   sha256-verified, cached per user, overridable with `ORT_DYLIB_PATH`) and holds the one

@@ -2,15 +2,20 @@
 //! yet looked at; when no surface is known, look around the nearest room to find some.
 //! It depends on garvey-core only; the search runner does the rest (target belief,
 //! routes, driving, the pan-tilt view).
-use garvey_core::ecs::ActionKind;
 use garvey_core::prelude::*;
 
 /// Settings from the mission file's `[plugins.planner.policy]` table.
-#[derive(serde::Deserialize, Default, Clone, Copy)]
+#[derive(serde::Deserialize, Clone, Copy)]
 #[serde(deny_unknown_fields, default)]
 pub struct NearestSurfaceConfig {
-    /// Inspect each surface this many times (0 means once).
+    /// Inspect each surface up to this many times.
     pub inspections: u32,
+}
+
+impl Default for NearestSurfaceConfig {
+    fn default() -> Self {
+        Self { inspections: 1 }
+    }
 }
 
 /// Nearest unseen surface first.

@@ -1,4 +1,6 @@
-//! garvey-record: ROS 2 message types, MCAP recording and replay.
+//! garvey-record: ROS 2 message types, MCAP recording and replay. A plugin crate that
+//! depends on garvey-core only (and the mcap/cdr crates); the ROS 2 bridge reads its
+//! message types, which are the one definition of them.
 //!
 //! - [`msgs`], [`msg_defs`], [`cdr`]: ROS 2 messages as serde structs in wire order, their
 //!   `.msg` definitions and CDR payloads. Shared with the DDS bridge in `garvey-ros2`.

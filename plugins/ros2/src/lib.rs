@@ -1,4 +1,6 @@
-//! garvey-ros2: garvey as a ROS 2 node (ros2-client, no ROS installation needed).
+//! garvey-ros2: garvey as a ROS 2 node (ros2-client, no ROS installation needed): it
+//! fills the `world` slot on the real chair. Depends on garvey-core and, for the message
+//! types it shares with recordings, garvey-record; never on the simulator.
 //!
 //! - [`config`]: node, domain, topic names (ZED2 defaults, both name generations), QoS.
 //! - [`bridge`]: the DDS threads: subscriptions, decoding, pairing, the safety timer,

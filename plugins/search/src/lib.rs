@@ -1,4 +1,6 @@
-//! garvey-search: indirect object search.
+//! garvey-search: indirect object search: the target belief, the search runner that
+//! turns any [`garvey_core::SearchPolicy`] into goals and drive requests, and the built-in
+//! policies. Depends on garvey-core only: no plugin crate, no simulator.
 //!
 //! Pure modules (no ECS), each tested alone:
 //! - [`priors`]: P(target | scene) and P(target on support | scene), learned by counting

@@ -1,4 +1,6 @@
 //! garvey-soor: recognise a room's scene class from the 3D layout of the objects in it.
+//! Depends on garvey-core, garvey-onnx and garvey-dataset; no plugin crate, no
+//! simulator. It writes each room's `SceneBelief`, which the planner reads.
 //!
 //! - [`encoding`]: SOOR-3D (`SOOR.md`), a pure function from boxes to tokens, in the
 //!   `words` and `pairs` layouts, with the co-occurrence restriction.

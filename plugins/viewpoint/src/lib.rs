@@ -1,4 +1,6 @@
-//! garvey-viewpoint: where the pan-tilt camera looks next.
+//! garvey-viewpoint: where the pan-tilt camera looks next. Depends on garvey-core only:
+//! what the search is doing and knows it reads from core's `SearchIntent` and `SearchView`,
+//! and it writes `ViewRequest`s and `CameraControl`.
 //!
 //! - [`nbv`]: the pure next-best-view selection (expected scene information gain while the
 //!   room class is uncertain, expected target detection while searching, minus slew cost).
