@@ -171,12 +171,29 @@ impl App {
         self
     }
 
+    /// Adds systems to one of core's sets inside a stage ([`PlannerSet`], [`ViewpointSet`]).
+    /// The set already belongs to its stage, so the systems are not put in the stage
+    /// again (that edge would be redundant, and bevy warns of it on every start).
+    pub fn add_systems_in_set<M>(
+        &mut self,
+        set: impl SystemSet,
+        systems: impl IntoScheduleConfigs<ScheduleSystem, M>,
+    ) -> &mut Self {
+        self.schedule.add_systems(systems.in_set(set));
+        self
+    }
+
     /// Pairs of systems that touch the same data with no order between them, after
     /// building the schedule. The single-threaded executor runs such a pair in the order
     /// of a topological sort of the whole schedule, so a plugin added anywhere may flip it
     /// and change a run: a complete app should have none (order them with sets such as
     /// [`PlannerSet`] and [`ViewpointSet`], or `before`/`after` within a plugin).
+    /// A redundant edge in the set hierarchy (a system put in a stage and in a set of that
+    /// stage) is an error here rather than the warning a run prints.
     pub fn ambiguous_system_pairs(&mut self) -> Result<usize, CoreError> {
+        let mut settings = self.schedule.get_build_settings();
+        settings.hierarchy_detection = bevy_ecs::schedule::LogLevel::Error;
+        self.schedule.set_build_settings(settings);
         self.schedule
             .initialize(&mut self.world)
             .map_err(|e| CoreError::Plugin {
@@ -260,14 +277,8 @@ mod tests {
         // A viewpoint selector and a planner: the selector first, whatever the insertion order.
         let mut app = App::new();
         app.init_resource::<Trace>();
-        app.add_systems(
-            Stage::Decide,
-            (|mut t: ResMut<Trace>| t.0.push("plan")).in_set(PlannerSet),
-        );
-        app.add_systems(
-            Stage::Decide,
-            (|mut t: ResMut<Trace>| t.0.push("view")).in_set(ViewpointSet),
-        );
+        app.add_systems_in_set(PlannerSet, |mut t: ResMut<Trace>| t.0.push("plan"));
+        app.add_systems_in_set(ViewpointSet, |mut t: ResMut<Trace>| t.0.push("view"));
         assert_eq!(app.ambiguous_system_pairs().unwrap(), 0);
         app.update();
         assert_eq!(app.world.resource::<Trace>().0, ["view", "plan"]);

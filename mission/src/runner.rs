@@ -164,8 +164,9 @@ mod tests {
             run.outcome
         );
         assert!((run.time_s - 3.0).abs() < 1e-9, "{}", run.time_s);
-        // Six ticks, the pose first read after the first: five metres.
-        assert!((run.path_m - 5.0).abs() < 1e-9, "{}", run.path_m);
+        // Seven ticks (mission times 0 to 3 s), the pose first read after the first: six
+        // metres.
+        assert!((run.path_m - 6.0).abs() < 1e-9, "{}", run.path_m);
     }
 
     #[test]

@@ -33,7 +33,7 @@ pub mod policies;
 pub mod priors;
 pub mod route;
 
-pub use plugin::{SearchConfig, SearchPlugin, SearchRuntime};
+pub use plugin::{SearchConfig, SearchPlugin, SearchRuntime, SearchTuning};
 
 /// Registers the planners (`indirect`, `exhaustive`, `random`).
 pub fn register(registry: &mut garvey_core::PluginRegistry) {

@@ -84,6 +84,8 @@ pub struct SearchConfig {
     pub follower: FollowerConfig,
     /// The detection-probability model.
     pub detection: DetectionModel,
+    /// The runner's own tuning: replanning, switching, passes, trail, fallbacks.
+    pub tuning: SearchTuning,
     /// A search policy's own settings (`[plugins.planner.policy]`), read by the policy
     /// (`PluginSettings::section("policy")`); the built-in ones need none.
     pub policy: Option<toml::Table>,
@@ -107,7 +109,60 @@ impl Default for SearchConfig {
             route: RouteConfig::default(),
             follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
+            tuning: SearchTuning::default(),
             policy: None,
+        }
+    }
+}
+
+/// The search runner's tuning (`[plugins.planner.tuning]`), the same for every policy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SearchTuning {
+    /// An action left for another while travelling is not switched back to for this long,
+    /// mission seconds (two surfaces either side of a doorway had the chair shuttle).
+    pub switch_back_after_s: f64,
+    /// No look-around from here is offered within this distance of a pose the chair
+    /// looked around from before, metres.
+    pub look_here_spacing_m: f32,
+    /// Re-plan the route when the chair is this far off it, metres.
+    pub off_route_m: f32,
+    /// Routes re-planned for one action before it is given up.
+    pub max_replans: u32,
+    /// A tight route keeps this much more than the footprint guard's margin, metres.
+    pub tight_route_extra_m: f32,
+    /// Search passes after the first, each doubting the negative evidence so far.
+    pub max_passes: u32,
+    /// What a new pass keeps of the detection probabilities already achieved.
+    pub pass_keep: f32,
+    /// How far beyond its footprint's half-diagonal a surface may be inspected from when
+    /// its inspection pose is out of the chair's reach, metres.
+    pub inspect_fallback_m: f32,
+    /// Approaches to a found target planned before it counts as unreachable.
+    pub max_approaches: u32,
+    /// Trail points are kept this far apart, metres.
+    pub trail_step_m: f32,
+    /// Trail points kept (60 at 0.2 m: the last 12 m).
+    pub trail_len: usize,
+    /// How far back along its trail the chair may back out, metres.
+    pub retrace_max_m: f32,
+}
+
+impl Default for SearchTuning {
+    fn default() -> Self {
+        Self {
+            switch_back_after_s: 30.0,
+            look_here_spacing_m: 1.5,
+            off_route_m: 0.3,
+            max_replans: 3,
+            tight_route_extra_m: 0.015,
+            max_passes: 2,
+            pass_keep: 0.5,
+            inspect_fallback_m: 1.3,
+            max_approaches: 4,
+            trail_step_m: 0.2,
+            trail_len: 60,
+            retrace_max_m: 2.5,
         }
     }
 }
@@ -217,7 +272,7 @@ pub struct SearchRuntime {
     pub approach_attempts: u32,
     /// Approach poses the chair stalled on the way to (no safe way on): not tried again.
     pub approach_blocked: Vec<Vec2>,
-    /// Search passes begun after the first (see `MAX_PASSES`).
+    /// Search passes begun after the first (see `SearchTuning::max_passes`).
     pub passes: u32,
     /// Routes the footprint can drive.
     pub routes: RoutePlanner,
@@ -237,14 +292,14 @@ pub struct SearchRuntime {
     /// Actions given up because the chair found no safe way on, and how often.
     pub stall_failures: BTreeMap<ActionKind, u32>,
     /// Where the chair looked around from (vantage poses and `LookHere`s, chosen or
-    /// done): no `LookHere` is offered within `LOOK_HERE_SPACING_M` of them.
+    /// done): no `LookHere` is offered within `SearchTuning::look_here_spacing_m` of them.
     pub looked_from: Vec<Vec2>,
     /// The floor plan's rooms and doorways.
     pub rooms: garvey_core::ecs::RoomGraph,
     /// Actions left for another while travelling, and when: not switched back to for
-    /// `SWITCH_BACK_AFTER_S`.
+    /// `SearchTuning::switch_back_after_s`.
     pub left_actions: Vec<(ActionKind, f64)>,
-    /// Poses the chair has driven through, oldest first, about `TRAIL_STEP_M` apart:
+    /// Poses the chair has driven through, oldest first, about `SearchTuning::trail_step_m` apart:
     /// the way back out of a gap no new route leaves (see `retrace_then_plan`).
     pub trail: std::collections::VecDeque<Pose2>,
 }
@@ -332,10 +387,7 @@ impl Plugin for SearchPlugin {
         app.init_resource::<CameraControl>();
         app.init_resource::<SearchIntent>();
         app.add_systems(Stage::Understand, update_target_belief);
-        app.add_systems(
-            Stage::Decide,
-            (plan_and_drive, publish_intent).chain().in_set(PlannerSet),
-        );
+        app.add_systems_in_set(PlannerSet, (plan_and_drive, publish_intent).chain());
         Ok(())
     }
 }
@@ -707,12 +759,10 @@ fn plan_and_drive(
         rt.progress_anchor = Some(pose);
         rt.stalled_since_s = Some(now);
     }
-    if rt
-        .trail
-        .back()
-        .is_none_or(|q| Vec2::new(q.x, q.y).distance(Vec2::new(pose.x, pose.y)) >= TRAIL_STEP_M)
-    {
-        if rt.trail.len() == TRAIL_LEN {
+    if rt.trail.back().is_none_or(|q| {
+        Vec2::new(q.x, q.y).distance(Vec2::new(pose.x, pose.y)) >= rt.config.tuning.trail_step_m
+    }) {
+        if rt.trail.len() == rt.config.tuning.trail_len {
             rt.trail.pop_front();
         }
         rt.trail.push_back(pose);
@@ -777,7 +827,7 @@ fn plan_and_drive(
             }
         }
         let f = rt.approach.as_mut().unwrap();
-        let off_route = f.off_route_m(p) > OFF_ROUTE_M;
+        let off_route = f.off_route_m(p) > rt.config.tuning.off_route_m;
         let step = f.step(pose, obstacle);
         let stalled_long = rt
             .stalled_since_s
@@ -807,7 +857,10 @@ fn plan_and_drive(
             FollowStatus::Blocked => false,
         };
         let dist = p.distance(t);
-        if arrived && dist > rt.config.reach_m + 0.1 && rt.approach_attempts < MAX_APPROACHES {
+        if arrived
+            && dist > rt.config.reach_m + 0.1
+            && rt.approach_attempts < rt.config.tuning.max_approaches
+        {
             // Ended short of reach (a route's tolerance, a stall): try again from here.
             rt.approach = None;
         } else if arrived {
@@ -867,7 +920,7 @@ fn plan_and_drive(
                         && rt
                             .looked_from
                             .iter()
-                            .all(|q| q.distance(p) >= LOOK_HERE_SPACING_M))
+                            .all(|q| q.distance(p) >= rt.config.tuning.look_here_spacing_m))
             })
             .filter(|_| {
                 camera.pan_tilt
@@ -915,13 +968,13 @@ fn plan_and_drive(
             rt.policy.choose(&policy_view)
         };
         match (choice, rt.current.as_ref()) {
-            (None, None) if rt.passes < MAX_PASSES && now + 30.0 < time_budget => {
+            (None, None) if rt.passes < rt.config.tuning.max_passes && now + 30.0 < time_budget => {
                 // Nothing worth doing by the model's reckoning, but time is left: doubt the
                 // negative evidence (misses happen that the model does not predict) and
                 // search again, rooms and surfaces counted afresh.
                 rt.passes += 1;
-                rt.belief.forget(PASS_KEEP);
-                view.coverage.forget(PASS_KEEP);
+                rt.belief.forget(rt.config.tuning.pass_keep);
+                view.coverage.forget(rt.config.tuning.pass_keep);
                 rt.looks.retain(|_, n| *n == u32::MAX);
                 rt.inspections.retain(|_, n| *n == u32::MAX);
                 rt.seen_as_expected.clear();
@@ -947,7 +1000,7 @@ fn plan_and_drive(
                 let left_lately = rt
                     .left_actions
                     .iter()
-                    .any(|(k, t)| *k == new.kind && now - t < SWITCH_BACK_AFTER_S);
+                    .any(|(k, t)| *k == new.kind && now - t < rt.config.tuning.switch_back_after_s);
                 let switch = match current {
                     None => true,
                     // Not back to an action just left for another on the way: two surfaces
@@ -969,7 +1022,7 @@ fn plan_and_drive(
                     if let Some(cur) = current {
                         let left = cur.candidate.kind;
                         rt.left_actions
-                            .retain(|(_, t)| now - t < SWITCH_BACK_AFTER_S);
+                            .retain(|(_, t)| now - t < rt.config.tuning.switch_back_after_s);
                         rt.left_actions.push((left, now));
                     }
                     let goal = Vec2::new(new.pose.x, new.pose.y);
@@ -1002,7 +1055,8 @@ fn plan_and_drive(
                             return Err(e);
                         };
                         let c = Vec2::new(s.bbox.center.x, s.bbox.center.y);
-                        let reach = s.bbox.half_extents.truncate().length() + INSPECT_FALLBACK_M;
+                        let reach = s.bbox.half_extents.truncate().length()
+                            + rt.config.tuning.inspect_fallback_m;
                         let f = plan_route_within(rt, pose, c, None, &[reach])?;
                         let end = f.route().end();
                         let d = c - Vec2::new(end.x, end.y);
@@ -1070,7 +1124,7 @@ fn plan_and_drive(
     let mut replan = false;
     if let Some(action) = rt.current.as_mut() {
         match action.phase.clone() {
-            Phase::Travel if action.follower.off_route_m(p) > OFF_ROUTE_M => {
+            Phase::Travel if action.follower.off_route_m(p) > rt.config.tuning.off_route_m => {
                 replan = true;
             }
             Phase::Travel => match action.follower.step(pose, obstacle) {
@@ -1183,10 +1237,9 @@ fn plan_and_drive(
     if replan {
         // Off the route or stalled on it: a new route from where the chair is, a few
         // times, then give the action up.
-        let fresh = rt
-            .current
-            .as_ref()
-            .and_then(|a| (a.replans < MAX_REPLANS).then_some((a.candidate, a.replans)));
+        let fresh = rt.current.as_ref().and_then(|a| {
+            (a.replans < rt.config.tuning.max_replans).then_some((a.candidate, a.replans))
+        });
         match fresh.map(|(c, n)| {
             (
                 c,
@@ -1211,29 +1264,6 @@ fn plan_and_drive(
     }
     stop(&mut commands, twist);
 }
-
-/// An action left for another while travelling is not switched back to for this long,
-/// mission seconds.
-const SWITCH_BACK_AFTER_S: f64 = 30.0;
-/// `indirect` offers no look-around from here within this distance of a pose it looked
-/// around from before, metres.
-const LOOK_HERE_SPACING_M: f32 = 1.5;
-/// Re-plan the route when the chair is this far off it, metres.
-const OFF_ROUTE_M: f32 = 0.3;
-/// Routes re-planned for one action before it is given up.
-const MAX_REPLANS: u32 = 3;
-/// A tight route keeps this much more than the guard's margin, metres.
-const TIGHT_ROUTE_EXTRA_M: f32 = 0.015;
-/// Search passes after the first, each doubting the negative evidence so far.
-const MAX_PASSES: u32 = 2;
-/// What a new pass keeps of the detection probabilities already achieved.
-const PASS_KEEP: f32 = 0.5;
-/// How far beyond its footprint's half-diagonal a surface may be inspected from when its
-/// inspection pose is out of the chair's reach.
-const INSPECT_FALLBACK_M: f32 = 1.3;
-
-/// Approaches to a found target planned before it counts as unreachable.
-const MAX_APPROACHES: u32 = 4;
 
 /// A route to `goal` (within 0.15 m, then 0.5 m; facing `yaw` if the footprint can turn
 /// there, else any heading).
@@ -1264,7 +1294,7 @@ fn plan_route_within(
     // The full margin first; then a tight one, still above the guard's, for doorways
     // and gaps the chair only just fits through.
     let full = rt.config.route.margin_m;
-    let tight = full.min(rt.config.guard.margin_m + TIGHT_ROUTE_EXTRA_M);
+    let tight = full.min(rt.config.guard.margin_m + rt.config.tuning.tight_route_extra_m);
     let margins = [full, tight];
     let last = match plan_with(rt, pose, goal, &tries, &margins) {
         Ok(r) => return Ok(RouteFollower::new(rt.config.follower, r)),
@@ -1311,12 +1341,6 @@ fn plan_with(
     result.ok_or_else(|| last.expect("tried at least once"))
 }
 
-/// Trail points are kept this far apart, metres, and this many (the last 12 m).
-const TRAIL_STEP_M: f32 = 0.2;
-const TRAIL_LEN: usize = 60;
-/// How far back along its trail the chair may back out, metres.
-const RETRACE_MAX_M: f32 = 2.5;
-
 /// The chair is trapped when no route leaves where it stands: it followed a route (or
 /// was pushed by the guard) into a gap narrower than the planner's margins. The poses it
 /// drove through were clear, so back out along them, in reverse, to the first one from
@@ -1337,11 +1361,11 @@ fn retrace_then_plan(
     for q in rt.trail.iter().rev() {
         let qp = Vec2::new(q.x, q.y);
         let step = from.distance(qp);
-        if step < 0.5 * TRAIL_STEP_M {
+        if step < 0.5 * rt.config.tuning.trail_step_m {
             continue;
         }
         back_m += step;
-        if back_m > RETRACE_MAX_M {
+        if back_m > rt.config.tuning.retrace_max_m {
             break;
         }
         // Backing along the leg leaves the chair facing from `qp` towards `from`.
@@ -1482,7 +1506,7 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
         .config
         .route
         .margin_m
-        .min(rt.config.guard.margin_m + TIGHT_ROUTE_EXTRA_M);
+        .min(rt.config.guard.margin_m + rt.config.tuning.tight_route_extra_m);
     let fits = |q: Vec2| {
         (0..16).any(|k| {
             let yaw = k as f32 * std::f32::consts::TAU / 16.0;

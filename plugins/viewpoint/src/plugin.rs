@@ -13,7 +13,7 @@ use garvey_core::ecs::{
     ViewRequest,
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
-use garvey_core::{App, CoreError, Stage, ViewpointSet};
+use garvey_core::{App, CoreError, ViewpointSet};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
@@ -95,9 +95,9 @@ impl Plugin for ViewpointPlugin {
             sweep: None,
         });
         if self.active {
-            app.add_systems(Stage::Decide, choose_view.in_set(ViewpointSet));
+            app.add_systems_in_set(ViewpointSet, choose_view);
         } else {
-            app.add_systems(Stage::Decide, hold_fixed_view.in_set(ViewpointSet));
+            app.add_systems_in_set(ViewpointSet, hold_fixed_view);
         }
         Ok(())
     }
