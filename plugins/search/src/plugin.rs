@@ -745,53 +745,15 @@ fn plan_and_drive(
     };
     let pose = pose.0;
     let rt = &mut *runtime;
-    // Progress watch: standing still on purpose (dwelling) does not count.
-    let dwelling = rt.found.is_none()
-        && matches!(
-            rt.current.as_ref().map(|a| &a.phase),
-            Some(Phase::Dwell { .. }) | None
-        );
-    let moved = rt.progress_anchor.is_none_or(|a| {
-        Vec2::new(a.x, a.y).distance(Vec2::new(pose.x, pose.y)) > 0.15
-            || wrap_angle(a.yaw - pose.yaw).abs() > 0.3
-    });
-    if dwelling || moved || rt.stalled_since_s.is_none() {
-        rt.progress_anchor = Some(pose);
-        rt.stalled_since_s = Some(now);
-    }
-    if rt.trail.back().is_none_or(|q| {
-        Vec2::new(q.x, q.y).distance(Vec2::new(pose.x, pose.y)) >= rt.config.tuning.trail_step_m
-    }) {
-        if rt.trail.len() == rt.config.tuning.trail_len {
-            rt.trail.pop_front();
-        }
-        rt.trail.push_back(pose);
-    }
+    watch_progress(rt, pose, now);
     if rt.snapshot.rooms.is_empty() {
         // The belief is computed in `Understand` from the tick after start-up.
         stop(&mut commands, twist);
         return;
     }
-    let (time_budget, distance_budget) = budget(mission.as_deref());
-    if now >= time_budget {
-        end_mission(
-            &mut status,
-            &mut ended,
-            MissionOutcome::NotFound {
-                reason: format!("budget exhausted: {time_budget} s of mission time"),
-            },
-        );
-        stop(&mut commands, twist);
-        return;
-    }
-    if let Some(d) = distance_budget.filter(|d| status.distance_m >= *d) {
-        end_mission(
-            &mut status,
-            &mut ended,
-            MissionOutcome::NotFound {
-                reason: format!("budget exhausted: {d} m driven"),
-            },
-        );
+    let time_budget = budget(mission.as_deref()).0;
+    if let Some(outcome) = budget_exhausted(mission.as_deref(), now, status.distance_m) {
+        end_mission(&mut status, &mut ended, outcome);
         stop(&mut commands, twist);
         return;
     }
@@ -1115,27 +1077,107 @@ fn plan_and_drive(
         }
     }
 
-    let pan_tilt = camera.pan_tilt;
+    let step = step_action(rt, pose, obstacle, now, camera.pan_tilt);
+    twist = step.twist.unwrap_or(twist);
+    let (finished, abandoned, mut replan) = (step.finished, step.abandoned, step.replan);
+    if let Some(kind) = finished {
+        let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+        finish_action(rt, kind, pose, &robot.mount, focal);
+    }
+    if let Some(kind) = abandoned {
+        abandon(rt, kind);
+    }
+    let twist = guard(rt, twist);
+    replan |= after_stall(rt, pose, now);
+    if replan {
+        replan_current(rt, pose, now);
+    }
+    stop(&mut commands, twist);
+}
+
+/// Progress watch and trail: standing still on purpose (dwelling) does not count as a
+/// stall; a trail point every `trail_step_m`, the last `trail_len` kept.
+fn watch_progress(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
+    let dwelling = rt.found.is_none()
+        && matches!(
+            rt.current.as_ref().map(|a| &a.phase),
+            Some(Phase::Dwell { .. }) | None
+        );
+    let moved = rt.progress_anchor.is_none_or(|a| {
+        Vec2::new(a.x, a.y).distance(Vec2::new(pose.x, pose.y)) > 0.15
+            || wrap_angle(a.yaw - pose.yaw).abs() > 0.3
+    });
+    if dwelling || moved || rt.stalled_since_s.is_none() {
+        rt.progress_anchor = Some(pose);
+        rt.stalled_since_s = Some(now);
+    }
+    if rt.trail.back().is_none_or(|q| {
+        Vec2::new(q.x, q.y).distance(Vec2::new(pose.x, pose.y)) >= rt.config.tuning.trail_step_m
+    }) {
+        if rt.trail.len() == rt.config.tuning.trail_len {
+            rt.trail.pop_front();
+        }
+        rt.trail.push_back(pose);
+    }
+}
+
+/// The mission's end when its time or distance budget is spent.
+fn budget_exhausted(
+    mission: Option<&ActiveMission>,
+    now: f64,
+    distance_m: f64,
+) -> Option<MissionOutcome> {
+    let (time_budget, distance_budget) = budget(mission);
+    if now >= time_budget {
+        return Some(MissionOutcome::NotFound {
+            reason: format!("budget exhausted: {time_budget} s of mission time"),
+        });
+    }
+    distance_budget
+        .filter(|d| distance_m >= *d)
+        .map(|d| MissionOutcome::NotFound {
+            reason: format!("budget exhausted: {d} m driven"),
+        })
+}
+
+/// What one tick of the current action did: the twist it asks for (none: keep the
+/// caller's, a stop), and whether the action finished, was abandoned or needs a new route.
+#[derive(Debug, Default)]
+struct ActionStep {
+    twist: Option<Twist>,
+    finished: Option<ActionKind>,
+    abandoned: Option<ActionKind>,
+    replan: bool,
+}
+
+/// One tick of the current action: travel along its route, or dwell there (look around
+/// with the pan-tilt or by turning the base, or face and inspect a surface).
+fn step_action(
+    rt: &mut SearchRuntime,
+    pose: Pose2,
+    obstacle: Option<f32>,
+    now: f64,
+    pan_tilt: bool,
+) -> ActionStep {
     let cfg = rt.config.planning;
     let blocked_timeout = rt.config.blocked_timeout_s;
     let max_turn = rt.config.follower.max_turn_rps;
-    let mut finished = None;
-    let mut abandoned = None;
-    let mut replan = false;
+    let p = Vec2::new(pose.x, pose.y);
+    let mut step = ActionStep::default();
     if let Some(action) = rt.current.as_mut() {
         match action.phase.clone() {
             Phase::Travel if action.follower.off_route_m(p) > rt.config.tuning.off_route_m => {
-                replan = true;
+                step.replan = true;
             }
             Phase::Travel => match action.follower.step(pose, obstacle) {
                 FollowStatus::Driving(tw) => {
-                    twist = tw;
+                    step.twist = Some(tw);
                     action.blocked_since_s = None;
                 }
                 FollowStatus::Blocked => {
                     let since = *action.blocked_since_s.get_or_insert(now);
                     if now - since > blocked_timeout {
-                        abandoned = Some(action.candidate.kind);
+                        step.abandoned = Some(action.candidate.kind);
                     }
                 }
                 FollowStatus::Arrived => {
@@ -1159,63 +1201,71 @@ fn plan_and_drive(
                         last_yaw: pose.yaw,
                     };
                     if turned >= std::f32::consts::TAU - 0.2 {
-                        finished = Some(action.candidate.kind);
+                        step.finished = Some(action.candidate.kind);
                     } else {
-                        twist = Twist {
+                        step.twist = Some(Twist {
                             linear_mps: 0.0,
                             angular_rps: 0.6,
-                        };
+                        });
                     }
                 }
                 ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
                     if now - since_s >= cfg.look_around_s as f64 {
-                        finished = Some(action.candidate.kind);
+                        step.finished = Some(action.candidate.kind);
                     }
                 }
                 ActionKind::Inspect { .. } => {
                     let err = wrap_angle(action.candidate.pose.yaw - pose.yaw);
                     if err.abs() > 0.15 {
-                        twist = turn_towards(err, max_turn);
+                        step.twist = Some(turn_towards(err, max_turn));
                     } else if now - since_s >= cfg.inspect_s as f64 {
-                        finished = Some(action.candidate.kind);
+                        step.finished = Some(action.candidate.kind);
                     }
                 }
             },
         }
         // Give up on actions that take far longer than planned (stuck in a corner).
         let planned = planner::cost_s(&action.candidate, &cfg) as f64;
-        if finished.is_none() && now - action.started_s > 3.0 * planned + 30.0 {
-            finished = Some(action.candidate.kind);
+        if step.finished.is_none() && now - action.started_s > 3.0 * planned + 30.0 {
+            step.finished = Some(action.candidate.kind);
         }
     }
-    if let Some(kind) = finished {
-        // Judged from where the chair stands, or from the pose the action was valued from
-        // where it stopped short (`planner::seen_as_expected_after_inspection`).
-        let promised_pose = rt.current.as_ref().map_or(pose, |a| a.promised_pose);
-        if let ActionKind::Inspect { surface, .. } = kind
-            && let Some(s) = rt.belief.surfaces.get(&surface)
-        {
-            let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
-            let expected_at = |p: Pose2| {
-                planner::expected_pd_from(p, &robot.mount, s, &rt.config.detection, focal)
-            };
-            if let Some(f) = planner::seen_as_expected_after_inspection(
-                s.best_pd,
-                expected_at(pose),
-                expected_at(promised_pose),
-            ) {
-                rt.seen_as_expected.insert(surface, f);
-            }
+    step
+}
+
+/// A finished action: an inspection is judged against what the detection model expected
+/// of it, and the action counts as done.
+fn finish_action(
+    rt: &mut SearchRuntime,
+    kind: ActionKind,
+    pose: Pose2,
+    mount: &garvey_core::frames::CameraMount,
+    focal: f32,
+) {
+    // Judged from where the chair stands, or from the pose the action was valued from
+    // where it stopped short (`planner::seen_as_expected_after_inspection`).
+    let promised_pose = rt.current.as_ref().map_or(pose, |a| a.promised_pose);
+    if let ActionKind::Inspect { surface, .. } = kind
+        && let Some(s) = rt.belief.surfaces.get(&surface)
+    {
+        let expected_at =
+            |p: Pose2| planner::expected_pd_from(p, mount, s, &rt.config.detection, focal);
+        if let Some(f) = planner::seen_as_expected_after_inspection(
+            s.best_pd,
+            expected_at(pose),
+            expected_at(promised_pose),
+        ) {
+            rt.seen_as_expected.insert(surface, f);
         }
-        mark_done(rt, &kind, 1);
-        rt.current = None;
     }
-    if let Some(kind) = abandoned {
-        abandon(rt, kind);
-    }
-    let twist = guard(rt, twist);
-    // The guard found no safe way on for a while: near the goal, look from here; else
-    // give the action up (the next one plans from where the chair is).
+    mark_done(rt, &kind, 1);
+    rt.current = None;
+}
+
+/// The guard found no safe way on for a while: near the goal, dwell from here; else the
+/// current action wants a new route (true).
+fn after_stall(rt: &mut SearchRuntime, pose: Pose2, now: f64) -> bool {
+    let p = Vec2::new(pose.x, pose.y);
     if rt
         .stalled_since_s
         .is_some_and(|s| now - s > rt.config.blocked_timeout_s)
@@ -1230,39 +1280,40 @@ fn plan_and_drive(
                     last_yaw: pose.yaw,
                 };
             } else {
-                replan = true;
+                return true;
             }
         }
     }
-    if replan {
-        // Off the route or stalled on it: a new route from where the chair is, a few
-        // times, then give the action up.
-        let fresh = rt.current.as_ref().and_then(|a| {
-            (a.replans < rt.config.tuning.max_replans).then_some((a.candidate, a.replans))
-        });
-        match fresh.map(|(c, n)| {
-            (
-                c,
-                n,
-                plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)),
-            )
-        }) {
-            Some((_, n, Ok(follower))) => {
-                let a = rt.current.as_mut().unwrap();
-                a.follower = follower;
-                a.replans = n + 1;
-                a.blocked_since_s = None;
-                rt.stalled_since_s = Some(now);
-            }
-            Some((c, _, Err(_))) => abandon(rt, c.kind),
-            None => {
-                if let Some(kind) = rt.current.as_ref().map(|a| a.candidate.kind) {
-                    abandon(rt, kind);
-                }
+    false
+}
+
+/// Off the route or stalled on it: a new route from where the chair is, a few times,
+/// then the action is given up.
+fn replan_current(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
+    let fresh = rt.current.as_ref().and_then(|a| {
+        (a.replans < rt.config.tuning.max_replans).then_some((a.candidate, a.replans))
+    });
+    match fresh.map(|(c, n)| {
+        (
+            c,
+            n,
+            plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)),
+        )
+    }) {
+        Some((_, n, Ok(follower))) => {
+            let a = rt.current.as_mut().unwrap();
+            a.follower = follower;
+            a.replans = n + 1;
+            a.blocked_since_s = None;
+            rt.stalled_since_s = Some(now);
+        }
+        Some((c, _, Err(_))) => abandon(rt, c.kind),
+        None => {
+            if let Some(kind) = rt.current.as_ref().map(|a| a.candidate.kind) {
+                abandon(rt, kind);
             }
         }
     }
-    stop(&mut commands, twist);
 }
 
 /// A route to `goal` (within 0.15 m, then 0.5 m; facing `yaw` if the footprint can turn
