@@ -46,7 +46,7 @@ fn a_mission_file_gives_the_example_planner_its_own_settings() {
     let file = dir.path().join("m.toml");
     let mission = |policy: &str| {
         format!(
-            "[mission]\nname = \"m\"\n[world]\nbuilding = \"apartment\"\n[target]\nclass = \"keys\"\n[plugins]\nperception = \"oracle\"\nplanner = {{ use = \"nearest_surface\", policy = {{ {policy} }} }}\n"
+            "[mission]\nname = \"m\"\n[world]\nbuilding = \"apartment\"\n[target]\nclass = \"keys\"\n[plugins]\nperception = \"oracle\"\nplanner = {{ use = \"nearest_surface\", policy = {{ {policy} }} }}\n[budget]\ntime_s = 60\n"
         )
     };
     std::fs::write(&file, mission("inspections = 2")).unwrap();
