@@ -97,7 +97,7 @@ fn main() {
         let v: Vec<f32> = r.split(',').map(|t| t.parse().unwrap()).collect();
         let mut rt = app.world.resource_mut::<SearchRuntime>();
         let rt = &mut *rt;
-        let goal = garvey_search::route::RouteGoal {
+        let goal = garvey_nav::route::RouteGoal {
             position: glam::Vec2::new(v[3], v[4]),
             tolerance_m: 0.15,
             yaw: None,
@@ -136,7 +136,7 @@ fn main() {
         if v.len() >= 3 {
             for i in -6..=6 {
                 let q = glam::Vec2::new(v[0] + i as f32 * 0.025, v[1]);
-                let c = garvey_search::footprint_guard::footprint_clearance_m(
+                let c = garvey_nav::footprint_guard::footprint_clearance_m(
                     &rt.nav,
                     garvey_core::frames::Pose2::new(q.x, q.y, v[2]),
                     1.1,
@@ -207,8 +207,8 @@ fn main() {
                 && tick % every == 0
                 && let Some(p) = pose
             {
-                use garvey_search::follower::Twist;
-                use garvey_search::footprint_guard::*;
+                use garvey_nav::follower::Twist;
+                use garvey_nav::footprint_guard::*;
                 let cfg = GuardConfig::default();
                 let lim = RolloutLimits::default();
                 let here = footprint_clearance_m(&rt.nav, p, 1.1, 0.7);

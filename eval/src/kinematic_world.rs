@@ -232,7 +232,7 @@ fn act(
     let next = Pose2::new(
         pose.0.x + v * yaw.cos() * dt,
         pose.0.y + v * yaw.sin() * dt,
-        garvey_search::follower::wrap_angle(yaw),
+        garvey_nav::follower::wrap_angle(yaw),
     );
     let (len, wid) = (truth.config.length_m, truth.config.width_m);
     let contact = footprint_hits(&map, next, len, wid);

@@ -1,17 +1,12 @@
 //! garvey-search: indirect object search: the target belief, the search runner that
 //! turns any [`garvey_core::SearchPolicy`] into goals and drive requests, and the built-in
-//! policies. Depends on garvey-core only: no plugin crate, no simulator.
+//! policies. Depends on garvey-core and the navigation library garvey-nav
+//! only: no plugin crate, no simulator.
 //!
 //! Pure modules (no ECS), each tested alone:
 //! - [`priors`]: P(target | scene) and P(target on support | scene), learned by counting
 //!   over generated training worlds, stored with provenance in `assets/priors.toml`.
 //! - [`belief`]: the target belief over rooms and surfaces, with negative evidence.
-//! - [`nav_grid`]: clearance-inflated occupancy grid, A*, distance fields.
-//! - [`follower`]: pure-pursuit path following and depth-image obstacle clearance.
-//! - [`footprint_guard`]: rolls every drive command out with the chair's rectangle and
-//!   swaps in the nearest safe one.
-//! - [`route`]: routes the chair's rectangle can drive: A* over cell and heading, with
-//!   turns in place and reversing.
 //! - [`planner`]: the candidate actions every policy is offered, with gains and costs.
 //! - [`policies`]: the built-in [`garvey_core::SearchPolicy`]s, `indirect`, `exhaustive`
 //!   and `random`, one module each.
@@ -24,14 +19,10 @@
 //! ground-truth scene oracle and the counting of the priors live in garvey-eval.
 
 pub mod belief;
-pub mod follower;
-pub mod footprint_guard;
-pub mod nav_grid;
 pub mod planner;
 pub mod plugin;
 pub mod policies;
 pub mod priors;
-pub mod route;
 
 pub use plugin::{SearchConfig, SearchPlugin, SearchRuntime, SearchTuning};
 

@@ -9,12 +9,12 @@
 //! has not looked from yet.
 
 use crate::belief::{BeliefSnapshot, SurfaceHypothesis, TargetBeliefModel};
-use crate::nav_grid::{DistanceField, NavGrid};
 use garvey_core::ActionOffer;
 use garvey_core::coverage::CoverageGrid;
 use garvey_core::detection_model::DetectionModel;
 use garvey_core::ecs::{Doorway, ObjectId, RoomId, RoomRegion};
 use garvey_core::frames::{CameraMount, Pose2};
+use garvey_nav::nav_grid::{DistanceField, NavGrid};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

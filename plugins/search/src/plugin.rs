@@ -6,7 +6,7 @@
 //!   evidence and the rooms' scene beliefs into the target belief (core's
 //!   [`TargetBelief`] resource, plus the detail in [`SearchRuntime`]).
 //! - `Stage::Decide`: picks the next action, plans a route the chair's footprint can
-//!   drive ([`crate::route`]), follows it, dwells to look around or inspect, replans on
+//!   drive ([`garvey_nav::route`]), follows it, dwells to look around or inspect, replans on
 //!   new evidence (and from where the chair is when it leaves the route or stalls), and
 //!   ends the mission: found (stopped within reach, facing the target) or not found with
 //!   a reason.
@@ -17,14 +17,8 @@
 //! (coverage, surfaces, the detection model).
 
 use crate::belief::{BeliefSnapshot, TargetBeliefModel};
-use crate::follower::{
-    FollowStatus, FollowerConfig, RouteFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
-};
-use crate::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
-use crate::nav_grid::{NavError, NavGrid};
 use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig};
 use crate::priors::{PriorsOverride, ScenePriors};
-use crate::route::{Leg, Route, RouteConfig, RouteGoal, RoutePlanner};
 use bevy_ecs::prelude::*;
 use garvey_core::CoreError;
 use garvey_core::coverage::CoverageGrid;
@@ -41,6 +35,12 @@ use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, PlannerSet, PolicyView, SearchPolicy, Stage};
+use garvey_nav::follower::{
+    FollowStatus, FollowerConfig, RouteFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
+};
+use garvey_nav::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
+use garvey_nav::nav_grid::{NavError, NavGrid};
+use garvey_nav::route::{Leg, Route, RouteConfig, RouteGoal, RoutePlanner};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -70,7 +70,7 @@ pub struct SearchConfig {
     /// Seed of the random planner (mixed with the mission seed).
     pub seed: u64,
     /// The footprint guard: every command is rolled out with the chair's rectangle
-    /// before it is sent (see [`crate::footprint_guard`]).
+    /// before it is sent (see [`garvey_nav::footprint_guard`]).
     pub guard: GuardConfig,
     /// Add obstacles seen in the depth image (0.12-1.35 m high, within 3 m) that the map
     /// lacks to the navigation grid. Off by default: on the simulator it currently
@@ -598,7 +598,7 @@ fn update_target_belief(
         if depth.is_some() && rt.config.depth_obstacles {
             // Obstacles the map lacks; never under the chair itself.
             let me = Vec2::new(pose.0.x, pose.0.y);
-            let seen = crate::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
+            let seen = garvey_nav::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
                 .into_iter()
                 .filter(|q| q.distance(me) > 0.75);
             if rt.nav.add_obstacles(seen) > 0 {
@@ -998,7 +998,7 @@ fn plan_and_drive(
                     }
                     let planned = if matches!(new.kind, ActionKind::LookHere { .. }) {
                         // Nowhere to drive: the dwell starts on the next step.
-                        let stay = crate::route::Route {
+                        let stay = garvey_nav::route::Route {
                             start: pose,
                             legs: Vec::new(),
                             cost_s: 0.0,
@@ -1518,9 +1518,9 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     let p = Vec2::new(pose.x, pose.y);
     let face = |from: Vec2| (t - from).y.atan2((t - from).x);
     if p.distance(t) <= rt.config.reach_m {
-        let route = crate::route::Route {
+        let route = garvey_nav::route::Route {
             start: pose,
-            legs: vec![crate::route::Leg::Turn { yaw: face(p) }],
+            legs: vec![garvey_nav::route::Leg::Turn { yaw: face(p) }],
             cost_s: 0.0,
         };
         return Ok(RouteFollower::new(rt.config.follower, route));
@@ -1561,7 +1561,7 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     let fits = |q: Vec2| {
         (0..16).any(|k| {
             let yaw = k as f32 * std::f32::consts::TAU / 16.0;
-            crate::footprint_guard::footprint_clearance_m(
+            garvey_nav::footprint_guard::footprint_clearance_m(
                 &rt.nav,
                 Pose2::new(q.x, q.y, yaw),
                 len,
