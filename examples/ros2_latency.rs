@@ -56,7 +56,7 @@ fn main() -> anyhow::Result<()> {
     mission.validate(&taxonomy, &registry)?;
     let mut app = mission.build_app(taxonomy, &registry, 1)?;
 
-    let py = garvey_record::interop::python_or_skip("the ROS 2 latency benchmark")
+    let py = garvey_ros_msgs::interop::python_or_skip("the ROS 2 latency benchmark")
         .ok_or_else(|| anyhow::anyhow!("the benchmark needs the interop Python"))?;
     let mut peer = Command::new(py);
     if let Some(dir) = &frames_dir {

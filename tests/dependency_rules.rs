@@ -1,6 +1,7 @@
 //! The workspace's dependency rules, checked on the manifests with cargo itself:
 //! - a plugin crate (`plugins/*`) depends on no other plugin crate: plugins meet through
-//!   the contracts in garvey-core, never through each other;
+//!   the contracts in garvey-core, never through each other; the libraries they share
+//!   (garvey-nav, garvey-ros-msgs) depend on garvey-core only;
 //! - garvey-search and garvey-perception (normal and dev edges, transitively) reach neither
 //!   the simulator (garvey-sim) nor its physics (rapier3d);
 //! - the robot's binary (`--no-default-features --features ros2`) links neither.
@@ -85,8 +86,6 @@ fn plugin_to_plugin_edges() -> Vec<String> {
 }
 
 #[test]
-#[ignore = "one plugin-to-plugin edge remains: garvey-ros2 -> garvey-record (the ROS 2 \
-            message types, image decoding and frame pairing both use live in garvey-record)"]
 fn no_plugin_crate_depends_on_another() {
     let edges = plugin_to_plugin_edges();
     assert!(
@@ -95,21 +94,29 @@ fn no_plugin_crate_depends_on_another() {
     );
 }
 
-/// Until the rule above holds, no edge beyond the known ones may be added.
+/// The libraries plugins share (navigation, ROS 2 messages) are as plain as core: no
+/// plugin crate and no simulator below them, or the rule above would be a formality.
 #[test]
-fn no_new_plugin_to_plugin_edge() {
-    let known = ["garvey-ros2 -> garvey-record (normal)"];
-    let edges = plugin_to_plugin_edges();
-    let new: Vec<&String> = edges
-        .iter()
-        .filter(|e| !known.contains(&e.as_str()))
-        .collect();
-    assert!(new.is_empty(), "new plugin-to-plugin edges: {new:#?}");
-    // garvey-viewpoint read the search crate's runtime until the contracts moved to core.
-    assert!(
-        !edges.iter().any(|e| e.starts_with("garvey-viewpoint ->")),
-        "{edges:#?}"
-    );
+fn shared_libraries_depend_on_core_only() {
+    let meta: Value =
+        serde_json::from_str(&cargo(&["metadata", "--format-version", "1", "--no-deps"]))
+            .expect("cargo metadata is JSON");
+    for library in ["garvey-nav", "garvey-ros-msgs"] {
+        let package = meta["packages"]
+            .as_array()
+            .expect("packages")
+            .iter()
+            .find(|p| p["name"] == library)
+            .unwrap_or_else(|| panic!("no package {library}"));
+        let local: Vec<&str> = package["dependencies"]
+            .as_array()
+            .expect("dependencies")
+            .iter()
+            .filter(|d| d["path"].is_string())
+            .map(|d| d["name"].as_str().expect("name"))
+            .collect();
+        assert_eq!(local, ["garvey-core"], "{library} depends on {local:?}");
+    }
 }
 
 #[test]

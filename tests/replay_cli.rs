@@ -1,6 +1,6 @@
 //! `garvey replay` on bags written by third-party tooling (PyPI mcap-ros2-support, ZED2
 //! topic names and encodings), whole and cut off mid-write. The Python environment comes
-//! from `plugins/record/tests/python-env.sh`; without pip the test skips loudly.
+//! from `ros_msgs/tests/python-env.sh`; without pip the test skips loudly.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -10,7 +10,7 @@ fn root() -> PathBuf {
 }
 
 fn python() -> Option<PathBuf> {
-    garvey_record::interop::python_or_skip("the replay interop test")
+    garvey_ros_msgs::interop::python_or_skip("the replay interop test")
 }
 
 fn replay_json(bag: &Path, extra: &[&str]) -> serde_json::Value {

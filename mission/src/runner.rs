@@ -1,7 +1,9 @@
 //! Ticks an App until the mission has an outcome: the planner reports found or not
 //! found, or the time or distance budget runs out. The one loop behind `garvey mission`
 //! and the episodes of `garvey batch`: it measures the time, the path driven and the
-//! collisions of a run, and applies either budget rule ([`Budget`]).
+//! collisions of a run, and applies either budget rule ([`Budget`]). `garvey ros2` and
+//! `garvey replay`, which feed their apps themselves, use it a tick at a time
+//! ([`Runner`]).
 
 use bevy_ecs::prelude::With;
 use garvey_core::App;
@@ -79,43 +81,88 @@ pub fn run_measured(
     budget: Budget<'_>,
     mut each_tick: impl FnMut(&App) -> bool,
 ) -> MissionRun {
-    let mut last: Option<Vec2> = None;
-    let mut path_m = 0.0f64;
+    let mut run = Runner::new(budget);
     loop {
+        if let Some(done) = run.tick(app) {
+            return done;
+        }
+        if !each_tick(app) {
+            return run.abort(app, "interrupted");
+        }
+    }
+}
+
+/// The runner one tick at a time, for loops that feed the app themselves: `garvey ros2`
+/// waits for the camera between ticks, `garvey replay` ticks once per frame of a bag.
+/// [`run_measured`] is this in a loop. Budgets and the path are measured only here.
+#[derive(Debug)]
+pub struct Runner<'a> {
+    budget: Budget<'a>,
+    last: Option<Vec2>,
+    path_m: f64,
+}
+
+impl<'a> Runner<'a> {
+    /// A run that has not ticked yet.
+    pub fn new(budget: Budget<'a>) -> Self {
+        Self {
+            budget,
+            last: None,
+            path_m: 0.0,
+        }
+    }
+
+    /// One tick: update, measure the path, then the planner's outcome wins, then the
+    /// budget. `Some` once the run is over (the outcome is in `MissionStatus` too).
+    pub fn tick(&mut self, app: &mut App) -> Option<MissionRun> {
         app.update();
+        self.measure_path(app);
+        let status = app.world.resource::<MissionStatus>();
+        if let Some(outcome) = status.outcome.clone() {
+            return Some(self.ended(app, outcome));
+        }
+        let reason = self.budget.exceeded(app.time_s(), status)?;
+        Some(self.end(app, MissionOutcome::NotFound { reason }))
+    }
+
+    /// Ends the run from outside (Ctrl-C, a bag that ran out): `Aborted` with `reason`.
+    pub fn abort(&mut self, app: &mut App, reason: &str) -> MissionRun {
+        let outcome = MissionOutcome::Aborted {
+            reason: reason.into(),
+        };
+        self.end(app, outcome)
+    }
+
+    /// What the run measured so far, with `outcome`, without ending it.
+    pub fn ended(&self, app: &App, outcome: MissionOutcome) -> MissionRun {
+        MissionRun {
+            outcome,
+            time_s: app.time_s(),
+            path_m: self.path_m,
+            collisions: app.world.resource::<MissionStatus>().collisions,
+        }
+    }
+
+    /// Path driven so far, metres.
+    pub fn path_m(&self) -> f64 {
+        self.path_m
+    }
+
+    fn end(&mut self, app: &mut App, outcome: MissionOutcome) -> MissionRun {
+        app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
+        self.ended(app, outcome)
+    }
+
+    fn measure_path(&mut self, app: &mut App) {
         let pose = {
             let mut q = app.world.query_filtered::<&RobotPose, With<Robot>>();
             q.iter(&app.world).next().map(|p| Vec2::new(p.0.x, p.0.y))
         };
-        if let (Some(a), Some(b)) = (last, pose) {
-            path_m += a.distance(b) as f64;
+        if let (Some(a), Some(b)) = (self.last, pose) {
+            self.path_m += a.distance(b) as f64;
         }
         if pose.is_some() {
-            last = pose;
-        }
-        let time_s = app.time_s();
-        let status = app.world.resource::<MissionStatus>();
-        let collisions = status.collisions;
-        let run = |outcome| MissionRun {
-            outcome,
-            time_s,
-            path_m,
-            collisions,
-        };
-        if let Some(outcome) = status.outcome.clone() {
-            return run(outcome);
-        }
-        if let Some(reason) = budget.exceeded(time_s, status) {
-            let outcome = MissionOutcome::NotFound { reason };
-            app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
-            return run(outcome);
-        }
-        if !each_tick(app) {
-            let outcome = MissionOutcome::Aborted {
-                reason: "interrupted".into(),
-            };
-            app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
-            return run(outcome);
+            self.last = pose;
         }
     }
 }

@@ -10,13 +10,15 @@ use crate::{Cli, registry};
 use anyhow::Context;
 use garvey_core::App;
 use garvey_core::ecs::{
-    DetectedObject, FrameCaptured, LatestFrame, MissionClock, RgbdFrame, Room, SceneBelief,
+    DetectedObject, FloorMap, FrameCaptured, LatestFrame, MissionClock, RgbdFrame, Room,
+    SceneBelief,
 };
 use garvey_core::frames::{CameraFrames, CameraMount};
 use garvey_core::mission::{ActiveMission, Mission};
 use garvey_core::plugin::PluginSettings;
 use garvey_core::taxonomy::Taxonomy;
-use garvey_record::replay::{BagTopics, open_floor_map, read_bag};
+use garvey_mission::runner::{Budget, Runner};
+use garvey_record::replay::{BagTopics, read_bag};
 use garvey_record::{RecordPlugin, install_ctrl_c_handler, stop_requested};
 use std::path::PathBuf;
 
@@ -96,7 +98,7 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
             seed: 0,
             origin: "replay".into(),
         })
-        .insert_resource(open_floor_map(100.0))
+        .insert_resource(FloorMap::open(100.0))
         .insert_resource(MissionClock {
             external: true,
             ..MissionClock::default()
@@ -144,6 +146,9 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
     }
 
     let mount = CameraMount::default();
+    // The one runner ticks the app, once per paired frame, under the replay's budget.
+    let mut runner = Runner::new(Budget::Mission(&mission.file.budget));
+    let mut ended = false;
     let mut first_stamp: Option<f64> = None;
     let mut last_print: Option<f64> = None;
     let mut frames = 0u64;
@@ -172,7 +177,7 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
             hb.odometry_s = f.pose.map(|_| t_s);
         }
         app.world.write_message(FrameCaptured { stamp_s: t_s });
-        app.update();
+        ended = runner.tick(&mut app).is_some();
         frames += 1;
         if last_print.is_none_or(|p| t_s - p >= args.print_every_s) {
             last_print = Some(t_s);
@@ -201,7 +206,7 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
             }
             timeline.push(serde_json::json!({ "t_s": t_s, "rooms": b }));
         }
-        !stop_requested() && args.max_frames.is_none_or(|m| frames < m)
+        !ended && !stop_requested() && args.max_frames.is_none_or(|m| frames < m)
     })
     .map_err(|e| CliError::BadInput(e.into()))?;
     let final_beliefs = beliefs(&mut app, &taxonomy);

@@ -4,14 +4,15 @@
 use crate::exit::CliError;
 use crate::{Cli, registry};
 use anyhow::Context;
-use garvey_core::ecs::{MissionOutcome, MissionStatus, Room, SceneBelief};
-use garvey_core::mission::Mission;
+use garvey_core::ecs::{MissionOutcome, Room, SceneBelief};
+use garvey_core::mission::{BudgetSection, Mission};
 use garvey_core::taxonomy::Taxonomy;
+use garvey_mission::runner::{Budget, Runner};
 use garvey_record::{RecordPlugin, install_ctrl_c_handler, stop_requested};
 use garvey_ros2::Ros2Plugin;
 use garvey_ros2::plugin::BridgeLink;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Arguments of `garvey ros2`.
 #[derive(clap::Args, Debug)]
@@ -59,28 +60,26 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
             .with_context(|| format!("recording to {}", path.display()))?;
     }
     let period = Duration::from_secs_f64(1.0 / mission.file.robot.camera.rate_hz.max(0.1) as f64);
-    let limit_s = args.duration_s.unwrap_or(mission.file.budget.time_s);
+    // The one runner measures the path and applies the budget (mission time here is the
+    // bridge's wall clock); `--duration-s` replaces the budget's time.
+    let budget = BudgetSection {
+        time_s: args.duration_s.unwrap_or(mission.file.budget.time_s),
+        ..mission.file.budget
+    };
+    let mut runner = Runner::new(Budget::Mission(&budget));
     tracing::info!(plugins = ?app.plugin_names(), "garvey is a ROS 2 node; Ctrl-C stops");
-    let start = Instant::now();
-    let outcome = loop {
+    let run = loop {
         // At the camera's pace: a tick per frame, or per period when frames do not come
         // (the governor and the bridge's timer keep the base stopped meanwhile).
         app.world.resource::<BridgeLink>().wait_for_frame(period);
-        app.update();
-        if let Some(o) = app.world.resource::<MissionStatus>().outcome.clone() {
-            break o;
+        if let Some(run) = runner.tick(&mut app) {
+            break run;
         }
         if stop_requested() {
-            break MissionOutcome::Aborted {
-                reason: "interrupted (Ctrl-C)".into(),
-            };
-        }
-        if start.elapsed().as_secs_f64() >= limit_s {
-            break MissionOutcome::NotFound {
-                reason: format!("time limit of {limit_s} s ran out"),
-            };
+            break runner.abort(&mut app, "interrupted (Ctrl-C)");
         }
     };
+    let outcome = run.outcome.clone();
     let counters = app
         .world
         .resource::<BridgeLink>()
@@ -102,10 +101,13 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
     if cli.json {
         println!(
             "{}",
-            serde_json::json!({ "ok": found, "outcome": format!("{outcome:?}"), "bridge": counters, "rooms": beliefs })
+            serde_json::json!({ "ok": found, "outcome": format!("{outcome:?}"), "time_s": run.time_s, "path_m": run.path_m, "bridge": counters, "rooms": beliefs })
         );
     } else {
-        println!("outcome: {outcome:?}");
+        println!(
+            "outcome: {outcome:?} after {:.1} s, {:.1} m driven",
+            run.time_s, run.path_m
+        );
         println!(
             "frames {} (dropped {}), cmd_vel sent {}, forced stops {}, bad input {:?}",
             counters.frames,

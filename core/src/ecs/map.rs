@@ -159,6 +159,34 @@ pub struct FloorMap {
     pub rooms: RoomGraph,
 }
 
+impl FloorMap {
+    /// A map for runs without one (a bag, a robot without a floor plan): one room, id 0,
+    /// a square of `half_size_m` around the origin, all free. Scene beliefs then describe
+    /// "where the robot is" as a single room.
+    pub fn open(half_size_m: f32) -> FloorMap {
+        let h = half_size_m.max(1.0);
+        let resolution_m = 0.5;
+        let cells = ((2.0 * h) / resolution_m).ceil() as usize;
+        let corners = [(-h, -h), (h, -h), (h, h), (-h, h)];
+        FloorMap {
+            grid: OccupancyGrid::filled(
+                Vec2::splat(-h),
+                resolution_m,
+                cells,
+                cells,
+                CellState::Free,
+            ),
+            rooms: RoomGraph {
+                rooms: vec![RoomRegion {
+                    id: RoomId(0),
+                    polygon: corners.map(|(x, y)| Vec2::new(x, y)).to_vec(),
+                }],
+                doorways: Vec::new(),
+            },
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

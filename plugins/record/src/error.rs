@@ -37,6 +37,12 @@ pub enum RecordError {
     Finished,
 }
 
+impl From<garvey_ros_msgs::cdr::CdrError> for RecordError {
+    fn from(e: garvey_ros_msgs::cdr::CdrError) -> Self {
+        RecordError::Cdr(e.0)
+    }
+}
+
 impl RecordError {
     pub(crate) fn mcap(path: &std::path::Path, e: mcap::McapError) -> Self {
         RecordError::Mcap {

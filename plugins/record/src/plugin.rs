@@ -7,12 +7,6 @@
 //! and as soon as a Ctrl-C is seen (see [`install_ctrl_c_handler`]).
 
 use crate::error::RecordError;
-use crate::image::{camera_info, depth_image, rgb_image};
-use crate::msgs::{
-    Header, Odometry, Point, Pose, Quaternion, TFMessage, Time, Transform, TransformStamped, Twist,
-    Vector3,
-};
-use crate::scene::{self, ObjectView, RoomView};
 use crate::writer::{McapRecorder, RecorderOptions};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
@@ -21,8 +15,14 @@ use garvey_core::ecs::{
 };
 use garvey_core::frames::{Pose2, RigidTransform};
 use garvey_core::safety::SafeDriveCommand;
-use garvey_core::taxonomy::{ObjectClassId, SceneClassId, Taxonomy};
+use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
+use garvey_ros_msgs::image::{camera_info, depth_image, rgb_image};
+use garvey_ros_msgs::msgs::{
+    Header, Odometry, Point, Pose, Quaternion, TFMessage, Time, Transform, TransformStamped, Twist,
+    Vector3,
+};
+use garvey_ros_msgs::scene::{self, ObjectView, RoomView};
 use serde::Deserialize;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -376,55 +376,6 @@ fn write_snapshot(
     Ok(())
 }
 
-/// Object and room views of the world, for markers (shared with the ROS bridge).
-pub fn world_views(
-    taxonomy: &Taxonomy,
-    objects: impl Iterator<Item = DetectedObject>,
-    rooms: impl Iterator<Item = (Room, SceneBelief)>,
-) -> (Vec<ObjectView>, Vec<RoomView>) {
-    let object_name = |c: ObjectClassId| {
-        if (c.0 as usize) < taxonomy.num_objects() {
-            taxonomy.object_name(c).to_string()
-        } else {
-            format!("class_{}", c.0)
-        }
-    };
-    let scene_name = |c: SceneClassId| {
-        if (c.0 as usize) < taxonomy.num_scenes() {
-            taxonomy.scene_name(c).to_string()
-        } else {
-            format!("scene_{}", c.0)
-        }
-    };
-    let mut objects: Vec<ObjectView> = objects
-        .map(|o| ObjectView {
-            id: o.id.0,
-            class: object_name(o.class),
-            bbox: o.bbox,
-            confidence: o.confidence,
-        })
-        .collect();
-    objects.sort_by_key(|o| o.id);
-    let mut rooms: Vec<RoomView> = rooms
-        .map(|(room, belief)| {
-            let n = room.polygon.len().max(1) as f32;
-            let anchor = room.polygon.iter().copied().sum::<glam::Vec2>() / n;
-            RoomView {
-                room: room.id.0,
-                anchor,
-                top: belief
-                    .top_k(3)
-                    .into_iter()
-                    .map(|(c, p)| (scene_name(c), p))
-                    .collect(),
-                frames: belief.frames,
-            }
-        })
-        .collect();
-    rooms.sort_by_key(|r| r.room);
-    (objects, rooms)
-}
-
 #[allow(clippy::too_many_arguments)]
 fn record_system(
     clock: Res<MissionClock>,
@@ -462,7 +413,7 @@ fn record_system(
         .next()
         .or_else(|| poses.iter().next())
         .map(|p| p.0);
-    let (objects, rooms) = world_views(
+    let (objects, rooms) = scene::world_views(
         &taxonomy,
         objects.iter().cloned(),
         rooms.iter().map(|(r, b)| (r.clone(), b.clone())),
@@ -490,6 +441,7 @@ mod tests {
     use garvey_core::ecs::CameraIntrinsics;
     use garvey_core::frames::{CameraFrames, CameraMount};
     use garvey_core::geometry::OrientedBox;
+    use garvey_core::taxonomy::ObjectClassId;
     use std::collections::BTreeMap;
 
     fn sense(

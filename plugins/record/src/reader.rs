@@ -361,8 +361,8 @@ fn read_fully(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::msgs::{StringMsg, Twist};
     use crate::writer::{ChunkCompression, McapRecorder, RecorderOptions};
+    use garvey_ros_msgs::msgs::{StringMsg, Twist};
 
     fn write(path: &Path, compression: ChunkCompression, n: u64) {
         let opts = RecorderOptions {
@@ -403,7 +403,12 @@ mod tests {
                         m.channel.schema.as_ref().unwrap().name,
                         "geometry_msgs/msg/Twist"
                     );
-                    speeds.push(crate::cdr::decode::<Twist>(m.data).unwrap().linear.x);
+                    speeds.push(
+                        garvey_ros_msgs::cdr::decode::<Twist>(m.data)
+                            .unwrap()
+                            .linear
+                            .x,
+                    );
                 }
                 true
             })

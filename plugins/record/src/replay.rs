@@ -6,15 +6,13 @@
 //! through an App is the CLI's job. Damage in the file ends the read with a report of
 //! where and why; bad messages are counted per topic and kind, like the live bridge.
 
-use crate::cdr;
 use crate::error::RecordError;
-use crate::image::{decode_depth, decode_rgb, intrinsics};
-use crate::msgs::{CameraInfo, Image, Odometry, TFMessage};
-use crate::pairing::{FramePairer, PairedFrame, PairingStats};
 use crate::reader::{ReadReport, read_messages};
-use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid, RoomGraph, RoomId, RoomRegion};
 use garvey_core::frames::Pose2;
-use glam::Vec2;
+use garvey_ros_msgs::cdr;
+use garvey_ros_msgs::image::{decode_depth, decode_rgb, intrinsics};
+use garvey_ros_msgs::msgs::{CameraInfo, Image, Odometry, TFMessage};
+use garvey_ros_msgs::pairing::{FramePairer, PairedFrame, PairingStats};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -93,30 +91,6 @@ impl BagTopics {
             list.retain(|t| only.contains(t));
         }
         Ok(())
-    }
-}
-
-/// A map for runs without one (a bag, a robot without a floor plan): one room, id 0,
-/// a square of `half_size_m` around the origin, all free. Scene beliefs then describe
-/// "where the robot is" as a single room.
-pub fn open_floor_map(half_size_m: f32) -> FloorMap {
-    let h = half_size_m.max(1.0);
-    let resolution_m = 0.5;
-    let cells = ((2.0 * h) / resolution_m).ceil() as usize;
-    FloorMap {
-        grid: OccupancyGrid::filled(Vec2::splat(-h), resolution_m, cells, cells, CellState::Free),
-        rooms: RoomGraph {
-            rooms: vec![RoomRegion {
-                id: RoomId(0),
-                polygon: vec![
-                    Vec2::new(-h, -h),
-                    Vec2::new(h, -h),
-                    Vec2::new(h, h),
-                    Vec2::new(-h, h),
-                ],
-            }],
-            doorways: Vec::new(),
-        },
     }
 }
 
@@ -267,10 +241,10 @@ pub fn read_bag(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::image::{camera_info, depth_image};
-    use crate::msgs::{Header, Time};
     use crate::writer::{McapRecorder, RecorderOptions};
     use garvey_core::ecs::CameraIntrinsics;
+    use garvey_ros_msgs::image::{camera_info, depth_image};
+    use garvey_ros_msgs::msgs::{Header, Time};
 
     /// A small ZED2-like bag: bgra8 RGB, 16UC1 depth, camera_info, odometry; frame 3
     /// has a wrong encoding.

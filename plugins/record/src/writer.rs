@@ -7,7 +7,7 @@
 //! chunk of it.
 
 use crate::error::RecordError;
-use crate::msgs::RosMessage;
+use garvey_ros_msgs::msgs::RosMessage;
 use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
@@ -153,7 +153,9 @@ impl McapRecorder {
         msg: &T,
     ) -> Result<(), RecordError> {
         let mut payload = std::mem::take(&mut self.scratch);
-        let written = crate::cdr::encode_into(msg, &mut payload).and_then(|()| {
+        let encoded =
+            garvey_ros_msgs::cdr::encode_into(msg, &mut payload).map_err(RecordError::from);
+        let written = encoded.and_then(|()| {
             // The schema text is only built for a topic's first message.
             match self.channels.get(topic) {
                 Some(&id) => self.write_raw(id, log_time_ns, &payload),

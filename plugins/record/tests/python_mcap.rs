@@ -16,7 +16,7 @@ fn here() -> PathBuf {
 }
 
 fn python() -> Option<PathBuf> {
-    garvey_record::interop::python_or_skip("the Python MCAP interop test")
+    garvey_ros_msgs::interop::python_or_skip("the Python MCAP interop test")
 }
 
 fn run_py(py: &Path, script: &str, args: &[&str]) -> String {

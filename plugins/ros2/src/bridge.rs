@@ -13,13 +13,13 @@
 
 use crate::config::{PanTiltMessage, PoseSource, Ros2Config};
 use garvey_core::frames::Pose2;
-use garvey_record::image::{FrameError, decode_depth, decode_rgb, intrinsics};
-use garvey_record::msgs::RosMessage;
-use garvey_record::msgs::{
+use garvey_ros_msgs::image::{FrameError, decode_depth, decode_rgb, intrinsics};
+use garvey_ros_msgs::msgs::RosMessage;
+use garvey_ros_msgs::msgs::{
     self, Bool, CameraInfo, Float64MultiArray, Image, JointTrajectory, JointTrajectoryPoint,
     MarkerArray, MultiArrayDimension, MultiArrayLayout, Odometry, StringMsg, TFMessage, Twist,
 };
-use garvey_record::pairing::{FramePairer, PairedFrame};
+use garvey_ros_msgs::pairing::{FramePairer, PairedFrame};
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
 };

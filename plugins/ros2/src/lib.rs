@@ -8,7 +8,7 @@
 //! - [`plugin`]: [`Ros2Plugin`], the bridge as the `Sense` provider and `Act` consumer.
 //!
 //! Message types and image decoding are shared with recording and live in
-//! `garvey_record::msgs` and `garvey_record::image`.
+//! `garvey_ros_msgs::msgs` and `garvey_ros_msgs::image`.
 
 pub mod bridge;
 pub mod config;

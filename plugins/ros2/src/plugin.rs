@@ -20,10 +20,9 @@ use garvey_core::mission::ActiveMission;
 use garvey_core::safety::{EmergencyStop, RequireOdometry, SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
-use garvey_record::msgs::Time;
-use garvey_record::plugin::world_views;
-use garvey_record::replay::open_floor_map;
-use garvey_record::scene;
+use garvey_ros_msgs::msgs::Time;
+use garvey_ros_msgs::scene;
+use garvey_ros_msgs::scene::world_views;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -116,7 +115,7 @@ impl Plugin for Ros2Plugin {
             PanTiltState::default(),
         ));
         if !app.world.contains_resource::<FloorMap>() {
-            app.insert_resource(open_floor_map(self.config.map_half_size_m));
+            app.insert_resource(FloorMap::open(self.config.map_half_size_m));
         }
         {
             let mut clock = app.world.resource_mut::<MissionClock>();

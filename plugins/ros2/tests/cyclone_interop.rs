@@ -3,7 +3,7 @@
 //! answer on cmd_vel, and after the peer falls silent a zero velocity must follow within
 //! the sensor timeout (plus the 100 ms the bridge allows itself).
 //!
-//! The Python environment is made by `plugins/record/tests/python-env.sh`; if pip cannot
+//! The Python environment is made by `ros_msgs/tests/python-env.sh`; if pip cannot
 //! reach the index the test says so loudly and skips. Everything is bounded in time.
 
 use garvey_core::prelude::*;
@@ -20,7 +20,7 @@ fn repo_root() -> PathBuf {
 }
 
 fn python() -> Option<PathBuf> {
-    garvey_record::interop::python_or_skip("the Cyclone DDS interop test")
+    garvey_ros_msgs::interop::python_or_skip("the Cyclone DDS interop test")
 }
 
 const CYCLONE_LOOPBACK: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address="127.0.0.1"/></Peers><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>"#;

@@ -7,7 +7,7 @@
 # Exit status: 0 and the interpreter's path on stdout when ready; 3 when pip cannot reach
 # the package index (the tests then skip LOUDLY); anything else is a real failure.
 set -euo pipefail
-root="$(cd "$(dirname "$0")/../../.." && pwd)"
+root="$(cd "$(dirname "$0")/../.." && pwd)"
 env_dir="${GARVEY_PYENV:-$root/target/pyenv}"
 py="$env_dir/bin/python"
 stamp="$env_dir/.garvey-interop-v1"

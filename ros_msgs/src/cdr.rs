@@ -1,15 +1,19 @@
 //! CDR payloads as ROS 2 puts them on the wire and in MCAP `cdr` channels: a 4-byte
 //! encapsulation header (`00 01 00 00` = plain CDR, little-endian) and the serde encoding.
 
-use crate::error::RecordError;
 use byteorder::{BigEndian, LittleEndian};
 use serde::{Serialize, de::DeserializeOwned};
+
+/// A message that could not be encoded or decoded, and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("CDR: {0}")]
+pub struct CdrError(pub String);
 
 /// Encapsulation header of little-endian plain CDR.
 pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
 /// Serialises a message into a little-endian CDR payload with its header.
-pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, RecordError> {
+pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, CdrError> {
     let mut out = Vec::with_capacity(256);
     encode_into(msg, &mut out)?;
     Ok(out)
@@ -17,17 +21,17 @@ pub fn encode<T: Serialize>(msg: &T) -> Result<Vec<u8>, RecordError> {
 
 /// [`encode`] into `out` (cleared first), reusing its allocation: a recorder writing
 /// camera frames would otherwise grow a fresh megabyte buffer by doubling per message.
-pub fn encode_into<T: Serialize>(msg: &T, out: &mut Vec<u8>) -> Result<(), RecordError> {
+pub fn encode_into<T: Serialize>(msg: &T, out: &mut Vec<u8>) -> Result<(), CdrError> {
     out.clear();
     out.extend_from_slice(&CDR_LE_HEADER);
     cdr_encoding::to_writer::<T, LittleEndian, _>(&mut *out, msg)
-        .map_err(|e| RecordError::Cdr(e.to_string()))
+        .map_err(|e| CdrError(e.to_string()))
 }
 
 /// Deserialises a CDR payload (either byte order, as the header says).
-pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, RecordError> {
+pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, CdrError> {
     if payload.len() < 4 {
-        return Err(RecordError::Cdr(format!(
+        return Err(CdrError(format!(
             "payload of {} bytes is shorter than the 4-byte CDR header",
             payload.len()
         )));
@@ -37,15 +41,13 @@ pub fn decode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, RecordError> {
         0x01 | 0x03 => cdr_encoding::from_bytes::<T, LittleEndian>(body),
         0x00 | 0x02 => cdr_encoding::from_bytes::<T, BigEndian>(body),
         other => {
-            return Err(RecordError::Cdr(format!(
+            return Err(CdrError(format!(
                 "unsupported CDR encapsulation 0x{:02x}{other:02x}",
                 payload[0]
             )));
         }
     };
-    result
-        .map(|(v, _)| v)
-        .map_err(|e| RecordError::Cdr(e.to_string()))
+    result.map(|(v, _)| v).map_err(|e| CdrError(e.to_string()))
 }
 
 #[cfg(test)]

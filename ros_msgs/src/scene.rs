@@ -8,7 +8,9 @@
 use crate::msgs::{
     ColorRGBA, Duration, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time, Vector3,
 };
+use garvey_core::ecs::{DetectedObject, Room, SceneBelief};
 use garvey_core::geometry::OrientedBox;
+use garvey_core::taxonomy::{ObjectClassId, SceneClassId, Taxonomy};
 use glam::Vec2;
 use serde_json::{Value, json};
 
@@ -262,6 +264,55 @@ pub fn scene_update(
         "deletions": [{ "timestamp": json_time(stamp), "type": 1, "id": "" }],
         "entities": entities,
     })
+}
+
+/// Object and room views of the world, for markers (shared with the ROS bridge).
+pub fn world_views(
+    taxonomy: &Taxonomy,
+    objects: impl Iterator<Item = DetectedObject>,
+    rooms: impl Iterator<Item = (Room, SceneBelief)>,
+) -> (Vec<ObjectView>, Vec<RoomView>) {
+    let object_name = |c: ObjectClassId| {
+        if (c.0 as usize) < taxonomy.num_objects() {
+            taxonomy.object_name(c).to_string()
+        } else {
+            format!("class_{}", c.0)
+        }
+    };
+    let scene_name = |c: SceneClassId| {
+        if (c.0 as usize) < taxonomy.num_scenes() {
+            taxonomy.scene_name(c).to_string()
+        } else {
+            format!("scene_{}", c.0)
+        }
+    };
+    let mut objects: Vec<ObjectView> = objects
+        .map(|o| ObjectView {
+            id: o.id.0,
+            class: object_name(o.class),
+            bbox: o.bbox,
+            confidence: o.confidence,
+        })
+        .collect();
+    objects.sort_by_key(|o| o.id);
+    let mut rooms: Vec<RoomView> = rooms
+        .map(|(room, belief)| {
+            let n = room.polygon.len().max(1) as f32;
+            let anchor = room.polygon.iter().copied().sum::<glam::Vec2>() / n;
+            RoomView {
+                room: room.id.0,
+                anchor,
+                top: belief
+                    .top_k(3)
+                    .into_iter()
+                    .map(|(c, p)| (scene_name(c), p))
+                    .collect(),
+                frames: belief.frames,
+            }
+        })
+        .collect();
+    rooms.sort_by_key(|r| r.room);
+    (objects, rooms)
 }
 
 #[cfg(test)]
