@@ -8,7 +8,9 @@
 //! generator is deterministic per building and seed).
 
 use bevy_ecs::prelude::*;
-use garvey_core::ecs::{DetectedObject, FloorMap, Robot, RobotPose, Room, RoomId, SceneBelief};
+use garvey_core::ecs::{
+    BuildingTruth, DetectedObject, FloorMap, Robot, RobotPose, Room, RoomId, SceneBelief,
+};
 use garvey_core::plugin::{Plugin, PluginRegistry};
 use garvey_core::taxonomy::{SceneClassId, Taxonomy};
 use garvey_core::{App, CoreError, Stage};
@@ -33,7 +35,10 @@ impl Default for SceneOracleConfig {
 /// The true classes and settings.
 #[derive(Resource, Debug, Clone)]
 pub struct TrueRoomScenes {
-    /// True scene class per room.
+    /// The generated building.
+    pub building: BuildingTruth,
+    /// True scene class per room of the robot's map, by the map's ids (filled when the
+    /// rooms are spawned: a map garvey segmented itself has ids of its own).
     pub scenes: BTreeMap<RoomId, SceneClassId>,
     /// Settings.
     pub config: SceneOracleConfig,
@@ -67,7 +72,8 @@ impl Plugin for SceneOraclePlugin {
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
         let world = crate::episode::world_for_plugin(app, "scene-oracle")?;
         app.insert_resource(TrueRoomScenes {
-            scenes: world.rooms.iter().map(|r| (r.id, r.scene)).collect(),
+            building: world.truth(),
+            scenes: BTreeMap::new(),
             config: self.config,
         });
         app.add_systems(Stage::Understand, reveal_scenes);
@@ -95,7 +101,7 @@ pub fn oracle_belief(truth: SceneClassId, n: usize, confidence: f32) -> Vec<f32>
 
 fn reveal_scenes(
     mut commands: Commands,
-    truth: Res<TrueRoomScenes>,
+    mut truth: ResMut<TrueRoomScenes>,
     taxonomy: Res<Taxonomy>,
     map: Option<Res<FloorMap>>,
     robots: Query<&RobotPose, With<Robot>>,
@@ -105,6 +111,11 @@ fn reveal_scenes(
     let Some(map) = map else { return };
     let n = taxonomy.num_scenes();
     if rooms.is_empty() {
+        let scenes = map.rooms.rooms.iter().filter_map(|r| {
+            let plan = truth.building.room_matching(r)?;
+            Some((r.id, plan.scene))
+        });
+        truth.scenes = scenes.collect();
         for r in &map.rooms.rooms {
             commands.spawn((
                 Room {

@@ -5,7 +5,8 @@
 use crate::trace::{FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    DetectedObject, MissionOutcome, MissionStatus, Room, SceneBelief, SearchGoal, WorldTruth,
+    BuildingTruth, DetectedObject, FloorMap, MissionOutcome, MissionStatus, Room, RoomPlan,
+    SceneBelief, SearchGoal, WorldTruth,
 };
 use garvey_core::mission::{ActiveMission, ExpectedOutcome, MissionEvent, PassCriteria};
 use garvey_core::taxonomy::Taxonomy;
@@ -39,17 +40,32 @@ impl GroundTruth {
         let taxonomy = world.resource::<Taxonomy>();
         let target = world.get_resource::<SearchGoal>().map(|g| g.target);
         GroundTruth {
-            room_classes: truth
-                .building
-                .rooms
-                .iter()
-                .map(|r| (r.id.0, taxonomy.scene_name(r.scene).to_string()))
-                .collect(),
+            room_classes: room_classes(world, &truth.building, taxonomy),
             target_position: target
                 .and_then(|t| truth.building.objects.iter().find(|o| o.class == t))
                 .map(|o| o.bbox.center.to_array()),
             target_reachable: None,
         }
+    }
+}
+
+/// The true scene of each room the robot's map has, by the map's room ids: the true
+/// room holding most of it ([`BuildingTruth::room_matching`]), so rooms garvey segmented
+/// itself are judged against the right truth. Without a map, the true rooms' own ids.
+fn room_classes(
+    world: &World,
+    building: &BuildingTruth,
+    taxonomy: &Taxonomy,
+) -> BTreeMap<u16, String> {
+    let name = |r: &RoomPlan| taxonomy.scene_name(r.scene).to_string();
+    match world.get_resource::<FloorMap>() {
+        Some(map) => map
+            .rooms
+            .rooms
+            .iter()
+            .filter_map(|region| Some((region.id.0, name(building.room_matching(region)?))))
+            .collect(),
+        None => building.rooms.iter().map(|r| (r.id.0, name(r))).collect(),
     }
 }
 

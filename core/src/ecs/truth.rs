@@ -5,7 +5,7 @@
 //! A simulator fills the [`WorldTruth`] resource; the oracle detector, reports, maps and
 //! evaluation read it, and never the simulator itself. A real robot has none.
 
-use crate::ecs::{Doorway, RoomId};
+use crate::ecs::{Doorway, RoomId, RoomRegion};
 use crate::frames::Pose2;
 use crate::geometry::OrientedBox;
 use crate::mission::BuildingKind;
@@ -13,6 +13,7 @@ use crate::taxonomy::{ObjectClassId, SceneClassId};
 use bevy_ecs::prelude::Resource;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
 use std::sync::Arc;
 
 /// Index of an object in [`BuildingTruth::objects`] (and in the simulator's world); also
@@ -110,6 +111,45 @@ pub struct BuildingTruth {
     pub start: Pose2,
 }
 
+impl BuildingTruth {
+    /// The true room a map's room stands for: the one holding most of it (sampled on a
+    /// 0.25 m lattice over the region's bounds). With the generator's own plan that is
+    /// the room of the same id; with rooms garvey segmented itself, ids differ, and this
+    /// is how reports and the scene oracle still name the true scene. `None` when no
+    /// sample falls in any true room.
+    pub fn room_matching(&self, region: &RoomRegion) -> Option<&RoomPlan> {
+        const STEP_M: f32 = 0.25;
+        let (lo, hi) = region.polygon.iter().fold(
+            (Vec2::splat(f32::INFINITY), Vec2::splat(f32::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        );
+        if !(lo.is_finite() && hi.is_finite()) {
+            return None;
+        }
+        let mut votes = vec![0u32; self.rooms.len()];
+        let (nx, ny) = (
+            ((hi.x - lo.x) / STEP_M) as usize,
+            ((hi.y - lo.y) / STEP_M) as usize,
+        );
+        for j in 0..=ny {
+            for i in 0..=nx {
+                let p = lo + Vec2::new(i as f32 + 0.5, j as f32 + 0.5) * STEP_M;
+                if !region.contains(p) {
+                    continue;
+                }
+                if let Some(k) = self.rooms.iter().position(|r| r.contains(p)) {
+                    votes[k] += 1;
+                }
+            }
+        }
+        let (best, &n) = votes
+            .iter()
+            .enumerate()
+            .max_by_key(|(k, n)| (**n, Reverse(*k)))?;
+        (n > 0).then(|| &self.rooms[best])
+    }
+}
+
 /// One object seen in a frame.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VisibleObject {
@@ -159,5 +199,53 @@ impl WorldTruth {
     pub fn frame_at(&self, stamp_s: f64) -> Option<&FrameTruth> {
         let latest = self.latest.as_ref()?;
         (self.latest_stamp_s == Some(stamp_s)).then_some(latest)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_true_rooms() -> BuildingTruth {
+        let plan = |id, x: f32, scene| RoomPlan {
+            id: RoomId(id),
+            scene: SceneClassId(scene),
+            min: Vec2::new(x, 0.0),
+            max: Vec2::new(x + 4.0, 4.0),
+        };
+        BuildingTruth {
+            seed: 1,
+            kind: BuildingKind::Apartment,
+            rooms: vec![plan(0, 0.0, 3), plan(1, 4.0, 5)],
+            walls: Vec::new(),
+            doorways: Vec::new(),
+            objects: Vec::new(),
+            start: Pose2::new(0.0, 0.0, 0.0),
+        }
+    }
+
+    #[test]
+    fn a_segmented_room_maps_to_the_true_room_holding_most_of_it() {
+        let truth = two_true_rooms();
+        // Spills 0.5 m over the wall into room 0, but lies mostly in room 1.
+        let region = RoomRegion {
+            id: RoomId(7),
+            polygon: vec![
+                Vec2::new(3.5, 0.0),
+                Vec2::new(8.0, 0.0),
+                Vec2::new(8.0, 4.0),
+                Vec2::new(3.5, 4.0),
+            ],
+        };
+        assert_eq!(truth.room_matching(&region).map(|r| r.id), Some(RoomId(1)));
+        let outside = RoomRegion {
+            id: RoomId(8),
+            polygon: vec![
+                Vec2::new(20.0, 0.0),
+                Vec2::new(21.0, 0.0),
+                Vec2::new(21.0, 1.0),
+            ],
+        };
+        assert!(truth.room_matching(&outside).is_none());
     }
 }
