@@ -14,5 +14,8 @@
 
 pub mod error;
 pub mod nav2;
+mod raster;
+pub mod segment;
 
 pub use error::MapError;
+pub use segment::{SegmentConfig, Segmentation, segment};

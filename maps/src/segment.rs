@@ -1,0 +1,561 @@
+//! Room segmentation: an occupancy grid cut into rooms and the doorways between them.
+//!
+//! The method is distance-transform erosion with a watershed regrowth, as in the
+//! morphological and distance-based methods of room segmentation surveys (Bormann et al.,
+//! ICRA 2016):
+//! 1. the distance from every free cell to the nearest occupied or unknown cell (exact
+//!    Euclidean transform);
+//! 2. room seeds: the free cells farther than [`SegmentConfig::door_closing_radius_m`]
+//!    from any obstacle, split into 4-connected pieces; a door narrower than twice the
+//!    radius has no seed cell in it, so it separates the rooms either side. Seeds smaller
+//!    than [`SegmentConfig::min_seed_area_m2`] (gaps between furniture) are dropped;
+//! 3. the seeds grow back over all free cells, widest space first (a priority flood on the
+//!    distance, ties first come first served), so two rooms meet at the narrowest point
+//!    between them: the door. Free space no seed reaches is a room of its own;
+//! 4. rooms smaller than [`SegmentConfig::min_room_area_m2`] join the neighbour they share
+//!    the longest border with; such a room with no neighbour is dropped (left unlabelled);
+//! 5. outlines: each room's outer boundary as a rectilinear polygon (furniture inside);
+//!    doorways: each piece of border between two rooms, with its centre and length.
+//!
+//! Known limit: a passage between furniture and a wall as narrow as a door also separates
+//! two seeds, so a room whose furniture leaves two such passages may come out split.
+
+use crate::raster::{self, NONE};
+use garvey_core::ecs::{
+    CellState, Doorway, FloorMap, OccupancyGrid, RoomGraph, RoomId, RoomRegion,
+};
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+/// Parameters of [`segment`]; the defaults suit homes with doors 0.8-1.0 m wide and rooms
+/// at least 2 m across.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SegmentConfig {
+    /// Free space is a room's core only farther than this from walls, furniture and unknown
+    /// space; openings narrower than twice it (doors up to 1.1 m) separate rooms. Metres.
+    pub door_closing_radius_m: f32,
+    /// Cores smaller than this are not rooms (the gaps between furniture). Square metres.
+    pub min_seed_area_m2: f32,
+    /// Rooms smaller than this join their neighbour with the longest shared border.
+    /// Square metres.
+    pub min_room_area_m2: f32,
+    /// Borders between two rooms shorter than this are not doorways (the rooms stay
+    /// apart). Metres.
+    pub min_doorway_width_m: f32,
+    /// Unknown patches smaller than this, not reaching the grid's edge, count as floor
+    /// (their cells are still left unlabelled). Square metres; 0 turns it off.
+    pub max_hole_area_m2: f32,
+}
+
+impl Default for SegmentConfig {
+    fn default() -> Self {
+        Self {
+            door_closing_radius_m: 0.55,
+            min_seed_area_m2: 0.3,
+            min_room_area_m2: 1.5,
+            min_doorway_width_m: 0.3,
+            max_hole_area_m2: 0.5,
+        }
+    }
+}
+
+/// Rooms found on a grid: a label per cell and the room graph built from them.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Segmentation {
+    /// The grid's origin (corner of cell (0, 0)).
+    pub origin: Vec2,
+    /// The grid's cell edge, metres.
+    pub resolution_m: f32,
+    /// Cells along x.
+    pub width: usize,
+    /// Cells along y.
+    pub height: usize,
+    /// The room of each cell, row-major like the grid's cells; `None` off the floor.
+    pub labels: Vec<Option<RoomId>>,
+    /// Room outlines and doorways, ids as in `labels`.
+    pub graph: RoomGraph,
+    /// Every id below this has been used, now or in a segmentation this one was relabelled
+    /// from ([`crate::stable::relabel`]); new rooms get ids from here.
+    pub next_id: u16,
+}
+
+impl Segmentation {
+    /// The room at a map point.
+    pub fn label_at(&self, p: Vec2) -> Option<RoomId> {
+        let c = (p - self.origin) / self.resolution_m;
+        let inside =
+            c.x >= 0.0 && c.y >= 0.0 && (c.x as usize) < self.width && (c.y as usize) < self.height;
+        inside
+            .then(|| self.labels[c.y as usize * self.width + c.x as usize])
+            .flatten()
+    }
+
+    /// Floor area of a room, square metres.
+    pub fn area_m2(&self, room: RoomId) -> f32 {
+        let cells = self.labels.iter().filter(|&&l| l == Some(room)).count();
+        cells as f32 * self.resolution_m * self.resolution_m
+    }
+
+    /// The floor map of `grid` with these rooms.
+    pub fn floor_map(&self, grid: OccupancyGrid) -> FloorMap {
+        FloorMap {
+            grid,
+            rooms: self.graph.clone(),
+        }
+    }
+}
+
+/// Cuts `grid` into rooms (the method is in the module's documentation).
+pub fn segment(grid: &OccupancyGrid, config: &SegmentConfig) -> Segmentation {
+    let (w, h) = (grid.width, grid.height);
+    let cell_area = grid.resolution_m * grid.resolution_m;
+    let free = floor_mask(grid, (config.max_hole_area_m2 / cell_area) as usize);
+    let d2 = raster::squared_distance(&free, w, h);
+    let mut labels = seeds(&free, &d2, grid, config);
+    flood(&free, &d2, &mut labels, w, h);
+    label_unreached(&free, &mut labels, w, h);
+    let min_cells = (config.min_room_area_m2 / cell_area).ceil() as usize;
+    merge_small_rooms(&mut labels, w, h, min_cells);
+    let count = compact(&mut labels);
+    let min_door_cells = config.min_doorway_width_m / grid.resolution_m;
+    from_labels(grid, &labels, count, min_door_cells)
+}
+
+/// The floor: free cells, and unknown patches under `max_hole_cells` that do not reach
+/// the grid's edge.
+fn floor_mask(grid: &OccupancyGrid, max_hole_cells: usize) -> Vec<bool> {
+    let (w, h) = (grid.width, grid.height);
+    let mut floor: Vec<bool> = grid.cells.iter().map(|&c| c == CellState::Free).collect();
+    if max_hole_cells == 0 {
+        return floor;
+    }
+    let unknown: Vec<bool> = grid
+        .cells
+        .iter()
+        .map(|&c| c == CellState::Unknown)
+        .collect();
+    let (patches, sizes) = raster::components(&unknown, w, h);
+    let mut edge = vec![false; sizes.len()];
+    for (i, &p) in patches.iter().enumerate() {
+        let (x, y) = (i % w, i / w);
+        if p != NONE && (x == 0 || y == 0 || x + 1 == w || y + 1 == h) {
+            edge[p as usize] = true;
+        }
+    }
+    for (f, &p) in floor.iter_mut().zip(&patches) {
+        if p != NONE && !edge[p as usize] && sizes[p as usize] < max_hole_cells {
+            *f = true;
+        }
+    }
+    floor
+}
+
+/// Room cores: cells farther than the closing radius from any obstacle, in 4-connected
+/// pieces of at least the minimum seed area, labelled `0..`; other cells `NONE`.
+fn seeds(free: &[bool], d2: &[u32], grid: &OccupancyGrid, config: &SegmentConfig) -> Vec<u32> {
+    let radius_cells = config.door_closing_radius_m / grid.resolution_m;
+    let limit = (radius_cells * radius_cells) as f64;
+    let core: Vec<bool> = free
+        .iter()
+        .zip(d2)
+        .map(|(&f, &d)| f && f64::from(d) > limit)
+        .collect();
+    let (mut labels, sizes) = raster::components(&core, grid.width, grid.height);
+    let min_cells = config.min_seed_area_m2 / (grid.resolution_m * grid.resolution_m);
+    let keep: Vec<bool> = sizes.iter().map(|&s| s as f32 >= min_cells).collect();
+    renumber(&mut labels, &keep);
+    labels
+}
+
+/// Renumbers labels densely, dropping those not kept.
+fn renumber(labels: &mut [u32], keep: &[bool]) {
+    let mut next = 0;
+    let map: Vec<u32> = keep
+        .iter()
+        .map(|&k| {
+            if k {
+                next += 1;
+                next - 1
+            } else {
+                NONE
+            }
+        })
+        .collect();
+    for l in labels.iter_mut().filter(|l| **l != NONE) {
+        *l = map[*l as usize];
+    }
+}
+
+/// Grows the labels over the free cells, the cell farthest from obstacles first (ties in
+/// the order they were reached), so that labels meet at the narrowest places.
+fn flood(free: &[bool], d2: &[u32], labels: &mut [u32], w: usize, h: usize) {
+    let mut queue = BinaryHeap::new();
+    let mut order = 0u32;
+    let mut push = |queue: &mut BinaryHeap<_>, cell: usize, label: u32| {
+        queue.push((d2[cell], Reverse(order), cell, label));
+        order += 1;
+    };
+    for i in 0..labels.len() {
+        if labels[i] == NONE {
+            continue;
+        }
+        for n in raster::neighbours4(i, w, h) {
+            if free[n] && labels[n] == NONE {
+                push(&mut queue, n, labels[i]);
+            }
+        }
+    }
+    while let Some((_, _, cell, label)) = queue.pop() {
+        if labels[cell] != NONE {
+            continue;
+        }
+        labels[cell] = label;
+        for n in raster::neighbours4(cell, w, h) {
+            if free[n] && labels[n] == NONE {
+                push(&mut queue, n, label);
+            }
+        }
+    }
+}
+
+/// Free space no seed reached (too narrow to have a core) becomes rooms of its own, one
+/// per 4-connected piece.
+fn label_unreached(free: &[bool], labels: &mut [u32], w: usize, h: usize) {
+    let first = labels
+        .iter()
+        .filter(|&&l| l != NONE)
+        .max()
+        .map_or(0, |&l| l + 1);
+    let unreached: Vec<bool> = free
+        .iter()
+        .zip(labels.iter())
+        .map(|(&f, &l)| f && l == NONE)
+        .collect();
+    let (pieces, _) = raster::components(&unreached, w, h);
+    for (l, p) in labels.iter_mut().zip(pieces) {
+        if p != NONE {
+            *l = first + p;
+        }
+    }
+}
+
+/// Joins every room under `min_cells` into the neighbour it shares the longest border
+/// with, smallest first; one with no neighbour is dropped.
+fn merge_small_rooms(labels: &mut [u32], w: usize, h: usize, min_cells: usize) {
+    let count = labels
+        .iter()
+        .filter(|&&l| l != NONE)
+        .max()
+        .map_or(0, |&l| l as usize + 1);
+    let mut area = vec![0usize; count];
+    labels
+        .iter()
+        .filter(|&&l| l != NONE)
+        .for_each(|&l| area[l as usize] += 1);
+    let mut borders: Vec<HashMap<u32, usize>> = vec![HashMap::new(); count];
+    for (a, b, _, _) in raster::touching_pairs(labels, w, h) {
+        *borders[a as usize].entry(b).or_default() += 1;
+        *borders[b as usize].entry(a).or_default() += 1;
+    }
+    let mut into: Vec<u32> = (0..count as u32).collect();
+    while let Some(small) = (0..count)
+        .filter(|&r| into[r] == r as u32 && area[r] > 0 && area[r] < min_cells)
+        .min_by_key(|&r| (area[r], r))
+    {
+        let target = borders[small]
+            .iter()
+            .max_by_key(|(n, len)| (**len, Reverse(**n)))
+            .map(|(n, _)| *n);
+        into[small] = target.unwrap_or(NONE);
+        if let Some(t) = target {
+            join_borders(&mut borders, small as u32, t);
+            area[t as usize] += area[small];
+        }
+        area[small] = 0;
+    }
+    for l in labels.iter_mut().filter(|l| **l != NONE) {
+        *l = resolve(&into, *l);
+    }
+}
+
+/// Moves `from`'s borders onto `to`.
+fn join_borders(borders: &mut [HashMap<u32, usize>], from: u32, to: u32) {
+    let moved = std::mem::take(&mut borders[from as usize]);
+    for (n, len) in moved {
+        borders[n as usize].remove(&from);
+        if n != to {
+            *borders[to as usize].entry(n).or_default() += len;
+            *borders[n as usize].entry(to).or_default() += len;
+        }
+    }
+}
+
+/// Follows merges to the room a label ended in.
+fn resolve(into: &[u32], mut l: u32) -> u32 {
+    while l != NONE && into[l as usize] != l {
+        l = into[l as usize];
+    }
+    l
+}
+
+/// Renumbers the labels in use as `0..count` in scan order; returns `count`.
+fn compact(labels: &mut [u32]) -> usize {
+    let mut map: HashMap<u32, u32> = HashMap::new();
+    for l in labels.iter_mut().filter(|l| **l != NONE) {
+        let next = map.len() as u32;
+        *l = *map.entry(*l).or_insert(next);
+    }
+    map.len()
+}
+
+/// The segmentation of `grid` whose rooms are `labels` `0..count` (`NONE` off the floor):
+/// outlines and doorways (borders at least `min_door_cells` long) are traced on `labels`
+/// (where each room is 4-connected), but only free cells keep their label.
+pub(crate) fn from_labels(
+    grid: &OccupancyGrid,
+    labels: &[u32],
+    count: usize,
+    min_door_cells: f32,
+) -> Segmentation {
+    let (w, h) = (grid.width, grid.height);
+    let rooms = raster::outlines(labels, w, h, count)
+        .into_iter()
+        .enumerate()
+        .map(|(id, corners)| RoomRegion {
+            id: RoomId(id as u16),
+            polygon: corners
+                .into_iter()
+                .map(|(x, y)| grid.origin + Vec2::new(x as f32, y as f32) * grid.resolution_m)
+                .collect(),
+        })
+        .collect();
+    let doorways = raster::links(labels, w, h)
+        .into_iter()
+        .filter_map(|link| doorway(grid, &link, min_door_cells))
+        .collect();
+    Segmentation {
+        origin: grid.origin,
+        resolution_m: grid.resolution_m,
+        width: w,
+        height: h,
+        labels: labels
+            .iter()
+            .zip(&grid.cells)
+            .map(|(&l, &c)| (l != NONE && c == CellState::Free).then_some(RoomId(l as u16)))
+            .collect(),
+        graph: RoomGraph { rooms, doorways },
+        next_id: count as u16,
+    }
+}
+
+/// A doorway from a piece of border: centred on its cells, as wide as their longer extent.
+fn doorway(grid: &OccupancyGrid, link: &raster::Link, min_cells: f32) -> Option<Doorway> {
+    let w = grid.width;
+    let (xs, ys): (Vec<usize>, Vec<usize>) = link.cells.iter().map(|&i| (i % w, i / w)).unzip();
+    let span = |v: &[usize]| v.iter().max().unwrap() - v.iter().min().unwrap() + 1;
+    let cells = span(&xs).max(span(&ys));
+    if (cells as f32) < min_cells {
+        return None;
+    }
+    let center = link
+        .cells
+        .iter()
+        .map(|&i| grid.center_of(i % w, i / w))
+        .sum::<Vec2>()
+        / link.cells.len() as f32;
+    Some(Doorway {
+        a: RoomId(link.a as u16),
+        b: RoomId(link.b as u16),
+        center,
+        width_m: cells as f32 * grid.resolution_m,
+    })
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A grid of `width_m x height_m` at 0.05 m, all occupied, with free rectangles
+    /// `[x0, y0, x1, y1]` in metres.
+    pub(crate) fn carve(width_m: f32, height_m: f32, free: &[[f32; 4]]) -> OccupancyGrid {
+        let res = 0.05;
+        let (w, h) = (
+            (width_m / res).round() as usize,
+            (height_m / res).round() as usize,
+        );
+        let mut g = OccupancyGrid::filled(Vec2::ZERO, res, w, h, CellState::Occupied);
+        for r in free {
+            fill(&mut g, *r, CellState::Free);
+        }
+        g
+    }
+
+    /// Sets the cells whose centres lie in `[x0, y0, x1, y1]`.
+    pub(crate) fn fill(g: &mut OccupancyGrid, r: [f32; 4], state: CellState) {
+        for y in 0..g.height {
+            for x in 0..g.width {
+                let c = g.center_of(x, y);
+                if c.x > r[0] && c.x < r[2] && c.y > r[1] && c.y < r[3] {
+                    g.set(x, y, state);
+                }
+            }
+        }
+    }
+
+    /// Two 3 x 3 m rooms side by side, a 0.9 m door in the 0.1 m wall between them.
+    pub(crate) fn two_rooms() -> OccupancyGrid {
+        carve(
+            6.5,
+            3.4,
+            &[
+                [0.2, 0.2, 3.2, 3.2],
+                [3.3, 0.2, 6.3, 3.2],
+                [3.1, 1.0, 3.4, 1.9],
+            ],
+        )
+    }
+
+    #[test]
+    fn two_rooms_and_their_door() {
+        let s = segment(&two_rooms(), &SegmentConfig::default());
+        assert_eq!(s.graph.rooms.len(), 2);
+        assert_eq!(s.graph.doorways.len(), 1);
+        let d = &s.graph.doorways[0];
+        assert!(d.center.distance(Vec2::new(3.25, 1.45)) < 0.15, "{d:?}");
+        assert!((d.width_m - 0.9).abs() < 0.11, "{d:?}");
+        let left = s.label_at(Vec2::new(1.0, 1.0)).unwrap();
+        let right = s.label_at(Vec2::new(5.0, 1.0)).unwrap();
+        assert_ne!(left, right);
+        assert!((s.area_m2(left) - 9.0).abs() < 0.3, "{}", s.area_m2(left));
+    }
+
+    #[test]
+    fn polygons_hold_their_cells() {
+        let g = two_rooms();
+        let s = segment(&g, &SegmentConfig::default());
+        for y in 0..g.height {
+            for x in 0..g.width {
+                if let Some(id) = s.labels[y * g.width + x] {
+                    assert_eq!(
+                        s.graph.room_at(g.center_of(x, y)),
+                        Some(id),
+                        "cell ({x}, {y})"
+                    );
+                }
+            }
+        }
+        // The room's rectangle and its half of the doorway.
+        let v = Vec2::new;
+        let left = vec![
+            v(0.2, 0.2),
+            v(3.2, 0.2),
+            v(3.2, 1.0),
+            v(3.25, 1.0),
+            v(3.25, 1.9),
+            v(3.2, 1.9),
+            v(3.2, 3.2),
+            v(0.2, 3.2),
+        ];
+        let polygon = &s.graph.rooms[0].polygon;
+        assert!(
+            polygon
+                .iter()
+                .zip(&left)
+                .all(|(a, b)| a.distance(*b) < 1e-4),
+            "{polygon:?}"
+        );
+    }
+
+    #[test]
+    fn a_wide_opening_joins_two_rooms() {
+        let g = carve(
+            6.5,
+            3.4,
+            &[
+                [0.2, 0.2, 3.2, 3.2],
+                [3.3, 0.2, 6.3, 3.2],
+                [3.1, 0.5, 3.4, 2.9],
+            ],
+        );
+        assert_eq!(segment(&g, &SegmentConfig::default()).graph.rooms.len(), 1);
+    }
+
+    #[test]
+    fn a_closet_joins_its_room() {
+        // A 1 x 1 m closet off the left room has no core and too little area of its own.
+        let g = carve(
+            6.5,
+            4.5,
+            &[
+                [0.2, 0.2, 3.2, 3.2],
+                [3.3, 0.2, 6.3, 3.2],
+                [3.1, 1.0, 3.4, 1.9],
+                [1.0, 3.1, 2.0, 4.2],
+            ],
+        );
+        let s = segment(&g, &SegmentConfig::default());
+        assert_eq!(s.graph.rooms.len(), 2);
+        assert_eq!(
+            s.label_at(Vec2::new(1.5, 4.0)),
+            s.label_at(Vec2::new(1.0, 1.0))
+        );
+    }
+
+    #[test]
+    fn empty_and_blocked_grids_have_no_rooms() {
+        for state in [CellState::Occupied, CellState::Unknown] {
+            let g = OccupancyGrid::filled(Vec2::ZERO, 0.05, 20, 10, state);
+            let s = segment(&g, &SegmentConfig::default());
+            assert!(s.graph.rooms.is_empty() && s.labels.iter().all(Option::is_none));
+        }
+        let g = OccupancyGrid::filled(Vec2::ZERO, 0.05, 0, 0, CellState::Free);
+        assert!(
+            segment(&g, &SegmentConfig::default())
+                .graph
+                .rooms
+                .is_empty()
+        );
+    }
+
+    #[test]
+    fn small_rooms_merge_into_the_longest_border() {
+        // Label 2 (2 cells) borders 0 along 2 cell sides and 1 along 3.
+        let mut labels = vec![0, 0, 2, 1, 0, 0, 2, 1, 0, 0, 1, 1];
+        merge_small_rooms(&mut labels, 4, 3, 3);
+        assert_eq!(labels, vec![0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1, 1]);
+    }
+
+    #[test]
+    fn a_small_unknown_patch_does_not_split_a_room() {
+        // A 5 x 2 m room with a 0.3 x 1.3 m unknown patch across its middle, 0.35 m from
+        // either wall: without hole filling its cores would be two.
+        let mut g = carve(5.4, 2.4, &[[0.2, 0.2, 5.2, 2.2]]);
+        fill(&mut g, [2.55, 0.55, 2.85, 1.85], CellState::Unknown);
+        let s = segment(&g, &SegmentConfig::default());
+        assert_eq!(s.graph.rooms.len(), 1);
+        assert_eq!(
+            s.label_at(Vec2::new(2.7, 1.0)),
+            None,
+            "unknown cells stay unlabelled"
+        );
+        let off = SegmentConfig {
+            max_hole_area_m2: 0.0,
+            ..Default::default()
+        };
+        assert_eq!(segment(&g, &off).graph.rooms.len(), 2);
+    }
+
+    #[test]
+    fn config_reads_from_toml_with_defaults() {
+        let c: SegmentConfig = toml::from_str("door_closing_radius_m = 0.6").unwrap();
+        assert_eq!(c.door_closing_radius_m, 0.6);
+        assert_eq!(
+            c.min_room_area_m2,
+            SegmentConfig::default().min_room_area_m2
+        );
+        assert!(toml::from_str::<SegmentConfig>("radius = 1").is_err());
+    }
+}
