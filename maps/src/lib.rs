@@ -16,6 +16,7 @@ pub mod error;
 pub mod nav2;
 mod raster;
 pub mod segment;
+pub mod stable;
 
 pub use error::MapError;
 pub use segment::{SegmentConfig, Segmentation, segment};
