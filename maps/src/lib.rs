@@ -15,6 +15,7 @@
 pub mod error;
 pub mod nav2;
 mod raster;
+pub mod rooms_file;
 pub mod segment;
 pub mod stable;
 
