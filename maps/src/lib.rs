@@ -16,6 +16,7 @@ pub mod error;
 pub mod nav2;
 mod raster;
 pub mod rooms_file;
+pub mod score;
 pub mod segment;
 pub mod stable;
 
