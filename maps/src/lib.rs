@@ -15,6 +15,7 @@
 pub mod error;
 pub mod nav2;
 mod raster;
+pub mod robot_map;
 pub mod rooms_file;
 pub mod score;
 pub mod segment;
