@@ -61,6 +61,8 @@ pub struct SegmentationScore {
     pub split_or_merged: f32,
     /// Truth rooms.
     pub truth_rooms: usize,
+    /// Truth doorways.
+    pub truth_doorways: usize,
     /// Found rooms.
     pub found_rooms: usize,
     /// The pairs, by truth id.
@@ -97,6 +99,7 @@ pub fn score_with(
             truth.rooms.len(),
         ),
         truth_rooms: truth.rooms.len(),
+        truth_doorways: truth.doorways.len(),
         found_rooms: found.graph.rooms.len(),
         matches,
     }

@@ -48,6 +48,11 @@ pub struct SegmentConfig {
     /// Unknown patches smaller than this, not reaching the grid's edge, count as floor
     /// (their cells are still left unlabelled). Square metres; 0 turns it off.
     pub max_hole_area_m2: f32,
+    /// Two rooms that meet along a border wider than this, or through two or more
+    /// separate openings, are one room cut apart by furniture (rows of desks, a table
+    /// island) and are joined: doors are narrower, and two rooms rarely share two doors.
+    /// Metres; 0 turns it off.
+    pub max_doorway_width_m: f32,
 }
 
 impl Default for SegmentConfig {
@@ -58,6 +63,7 @@ impl Default for SegmentConfig {
             min_room_area_m2: 1.5,
             min_doorway_width_m: 0.3,
             max_hole_area_m2: 0.5,
+            max_doorway_width_m: 1.3,
         }
     }
 }
@@ -119,9 +125,65 @@ pub fn segment(grid: &OccupancyGrid, config: &SegmentConfig) -> Segmentation {
     label_unreached(&free, &mut labels, w, h);
     let min_cells = (config.min_room_area_m2 / cell_area).ceil() as usize;
     merge_small_rooms(&mut labels, w, h, min_cells);
-    let count = compact(&mut labels);
     let min_door_cells = config.min_doorway_width_m / grid.resolution_m;
+    join_open_borders(
+        grid,
+        &mut labels,
+        min_door_cells,
+        config.max_doorway_width_m,
+    );
+    let count = compact(&mut labels);
     from_labels(grid, &labels, count, min_door_cells)
+}
+
+/// Joins the rooms that meet wider than a door or through several openings (see
+/// [`SegmentConfig::max_doorway_width_m`]). The pairs are judged once, on the rooms as
+/// segmented: judged again after a join, a room with doors to two rooms just joined would
+/// seem to have two openings to them, and joins would cascade through a building.
+fn join_open_borders(
+    grid: &OccupancyGrid,
+    labels: &mut [u32],
+    min_door_cells: f32,
+    max_door_m: f32,
+) {
+    if max_door_m <= 0.0 {
+        return;
+    }
+    let mut openings: HashMap<(u32, u32), (usize, f32)> = HashMap::new();
+    for link in raster::links(labels, grid.width, grid.height) {
+        if let Some(d) = doorway(grid, &link, min_door_cells) {
+            let e = openings.entry((link.a, link.b)).or_default();
+            e.0 += 1;
+            // A gap between furniture is no door: count it as wide as can be.
+            let width = if in_a_wall(grid, &link) {
+                d.width_m
+            } else {
+                f32::INFINITY
+            };
+            e.1 = e.1.max(width);
+        }
+    }
+    let count = labels
+        .iter()
+        .filter(|&&l| l != NONE)
+        .max()
+        .map_or(0, |&l| l as usize + 1);
+    let mut into: Vec<u32> = (0..count as u32).collect();
+    let mut pairs: Vec<(u32, u32)> = openings
+        .into_iter()
+        .filter(|(_, (n, width))| *n >= 2 || *width > max_door_m)
+        .map(|(pair, _)| pair)
+        .collect();
+    pairs.sort_unstable();
+    for (a, b) in pairs {
+        let (ra, rb) = (resolve(&into, a), resolve(&into, b));
+        if ra != rb {
+            into[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+    for l in labels.iter_mut().filter(|l| **l != NONE) {
+        *l = resolve(&into, *l);
+    }
 }
 
 /// The floor: free cells, and unknown patches under `max_hole_cells` that do not reach
@@ -351,6 +413,74 @@ pub(crate) fn from_labels(
     }
 }
 
+/// Whether a piece of border lies in a wall's opening: beyond at least one of its ends,
+/// along it, a thin obstacle (at most [`WALL_MAX_THICKNESS_M`]) runs on for
+/// [`WALL_MIN_RUN_M`]. Gaps between desks and tables end in thick blocks on both sides.
+fn in_a_wall(grid: &OccupancyGrid, link: &raster::Link) -> bool {
+    let w = grid.width;
+    let (xs, ys): (Vec<i64>, Vec<i64>) = link
+        .cells
+        .iter()
+        .map(|&i| ((i % w) as i64, (i / w) as i64))
+        .unzip();
+    let span = |v: &[i64]| (*v.iter().min().unwrap(), *v.iter().max().unwrap());
+    let ((x0, x1), (y0, y1)) = (span(&xs), span(&ys));
+    let along_x = x1 - x0 >= y1 - y0;
+    let mid = |v: &[i64]| v.iter().sum::<i64>() / v.len() as i64;
+    // The two ends, each with its outward direction, as (x, y, dx, dy).
+    let ends = if along_x {
+        let y = mid(&ys);
+        [(x0, y, -1, 0), (x1, y, 1, 0)]
+    } else {
+        let x = mid(&xs);
+        [(x, y0, 0, -1), (x, y1, 0, 1)]
+    };
+    ends.iter()
+        .any(|&(x, y, dx, dy)| thin_wall_from(grid, x, y, dx, dy))
+}
+
+/// The longest a wall may be through, metres: 0.1 m walls read a cell or two thicker.
+const WALL_MAX_THICKNESS_M: f32 = 0.3;
+/// How far a wall must run on beyond a door's jamb, metres.
+const WALL_MIN_RUN_M: f32 = 0.4;
+
+fn thin_wall_from(grid: &OccupancyGrid, x: i64, y: i64, dx: i64, dy: i64) -> bool {
+    let blocked = |x: i64, y: i64| {
+        x < 0
+            || y < 0
+            || x >= grid.width as i64
+            || y >= grid.height as i64
+            || grid.get(x as usize, y as usize) != CellState::Free
+    };
+    let cells = |m: f32| (m / grid.resolution_m).round() as i64;
+    // The jamb: the first blocked cell within 0.3 m beyond the end.
+    let Some(k0) = (1..=cells(0.3)).find(|&k| blocked(x + k * dx, y + k * dy)) else {
+        return false;
+    };
+    let run = cells(WALL_MIN_RUN_M);
+    let (px, py) = (dy, dx); // across the wall
+    let thick = cells(WALL_MAX_THICKNESS_M);
+    let mut blocked_along = 0;
+    let mut thin = 0;
+    for k in k0..k0 + run {
+        let (cx, cy) = (x + k * dx, y + k * dy);
+        if !blocked(cx, cy) {
+            continue;
+        }
+        blocked_along += 1;
+        let extent = |s: i64| {
+            (1..=thick + 1)
+                .take_while(|&j| blocked(cx + s * j * px, cy + s * j * py))
+                .count() as i64
+        };
+        if 1 + extent(1) + extent(-1) <= thick {
+            thin += 1;
+        }
+    }
+    // Noise may notch a wall: most of the run blocked, most of it thin.
+    blocked_along * 5 >= run * 4 && thin * 3 >= run * 2
+}
+
 /// A doorway from a piece of border: centred on its cells, as wide as their longer extent.
 fn doorway(grid: &OccupancyGrid, link: &raster::Link, min_cells: f32) -> Option<Doorway> {
     let w = grid.width;
@@ -541,11 +671,49 @@ pub(crate) mod tests {
             None,
             "unknown cells stay unlabelled"
         );
+        // Hole filling alone: without it (and without joining through furniture gaps,
+        // which would join the halves for another reason) the cores are two.
         let off = SegmentConfig {
             max_hole_area_m2: 0.0,
+            max_doorway_width_m: 0.0,
             ..Default::default()
         };
         assert_eq!(segment(&g, &off).graph.rooms.len(), 2);
+    }
+
+    #[test]
+    fn a_row_of_desks_does_not_split_a_room_but_a_wall_does() {
+        // A 6 x 4 m office with a row of 0.8 m desks across it, 0.8 m gaps between them:
+        // the gaps end in thick blocks, so they are no doors.
+        let mut g = carve(6.4, 4.4, &[[0.2, 0.2, 6.2, 4.2]]);
+        for k in 0..3 {
+            let y = 0.2 + 0.8 + k as f32 * 1.6;
+            fill(&mut g, [2.8, y, 3.6, y + 0.8], CellState::Occupied);
+        }
+        let joined = segment(&g, &SegmentConfig::default());
+        assert_eq!(joined.graph.rooms.len(), 1, "{:?}", joined.graph.doorways);
+        let split = segment(
+            &g,
+            &SegmentConfig {
+                max_doorway_width_m: 0.0,
+                ..Default::default()
+            },
+        );
+        assert!(
+            split.graph.rooms.len() >= 2,
+            "the desks do cut the cores apart"
+        );
+        // The same room cut by a 0.1 m wall with a 0.9 m door stays two rooms.
+        let mut walled = carve(6.4, 4.4, &[[0.2, 0.2, 6.2, 4.2]]);
+        fill(&mut walled, [3.15, 0.2, 3.25, 4.2], CellState::Occupied);
+        fill(&mut walled, [3.1, 1.5, 3.3, 2.4], CellState::Free);
+        assert_eq!(
+            segment(&walled, &SegmentConfig::default())
+                .graph
+                .rooms
+                .len(),
+            2
+        );
     }
 
     #[test]
