@@ -6,6 +6,7 @@
 //!   `.msg` definitions and CDR payloads.
 //! - [`image`], [`pairing`]: ROS images to garvey frames, with checks; RGB/depth pairing.
 //! - [`scene`]: the world's objects and rooms as markers and Foxglove scene updates.
+//! - [`tf`]: the TF tree from `/tf`, poses looked up along chains (map -> odom -> base_link).
 //! - [`interop`]: the pinned Python environment of the interop tests (`tests/python-env.sh`).
 
 pub mod cdr;
@@ -15,3 +16,4 @@ pub mod msg_defs;
 pub mod msgs;
 pub mod pairing;
 pub mod scene;
+pub mod tf;

@@ -20,6 +20,7 @@ use garvey_ros_msgs::msgs::{
     MarkerArray, MultiArrayDimension, MultiArrayLayout, Odometry, StringMsg, TFMessage, Twist,
 };
 use garvey_ros_msgs::pairing::{FramePairer, PairedFrame};
+use garvey_ros_msgs::tf::TfTree;
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Subscription,
 };
@@ -413,6 +414,7 @@ fn io_loop(
         last_warn: HashMap::new(),
     };
     let mut pairer = FramePairer::new(config.pair_tolerance_s, 8);
+    let mut tf_tree = TfTree::default();
     let timeout = Duration::from_secs_f64(config.sensor_timeout_s);
     let repeat = Duration::from_secs_f64(1.0 / config.cmd_vel_rate_hz);
     let mut last_sent: Option<((f32, f32), Instant)> = None;
@@ -487,24 +489,25 @@ fn io_loop(
             );
         }
         if let Some((topic, sub)) = &subs.tf {
+            let mut updated = false;
             drain(sub, topic, &mut log, &shared, |tf: TFMessage| {
-                for t in &tf.transforms {
-                    if t.header.frame_id.trim_start_matches('/') == config.tf_parent
-                        && t.child_frame_id.trim_start_matches('/') == config.tf_child
-                    {
-                        let tr = &t.transform;
-                        let pose = Pose2::new(
-                            tr.translation.x as f32,
-                            tr.translation.y as f32,
-                            tr.rotation.yaw() as f32,
-                        );
-                        if pose.is_finite() {
-                            poses.push((pose, (0.0, 0.0)));
-                        }
-                    }
+                updated = true;
+                match tf_tree.insert_message(&tf) {
+                    0 => Ok(()),
+                    n => Err((
+                        "pose",
+                        format!("{n} non-finite or self-referencing transforms"),
+                    )),
                 }
-                Ok(())
             });
+            // The pose along the chain (map -> odom -> base_link with AMCL), once per
+            // batch of messages; a chain that does not connect yet gives none.
+            let looked_up = updated
+                .then(|| tf_tree.lookup(&config.tf_parent, &config.tf_child))
+                .flatten();
+            if let Some(pose) = looked_up {
+                poses.push((pose, (0.0, 0.0)));
+            }
         }
         let mut estops = Vec::new();
         drain(

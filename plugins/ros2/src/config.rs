@@ -1,11 +1,14 @@
 //! Settings of the ROS 2 bridge (`[plugins.world] use = "ros2"` in a mission file):
 //! node, domain, topic names with the ZED2 defaults, QoS per topic, pairing and safety.
 
+use garvey_core::ecs::{CellState, FloorMap};
+use garvey_maps::{SegmentConfig, nav2, rooms_file, segment};
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::net::Ipv4Addr;
+use std::path::PathBuf;
 
 /// How the pan-tilt command is published.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
@@ -205,6 +208,14 @@ pub struct Ros2Config {
     /// metres (20 covers a 40 x 40 m floor; every grid the planner keeps grows with its
     /// square).
     pub map_half_size_m: f32,
+    /// The building's map as a Nav2 map file (the map_server YAML slam_toolbox or
+    /// cartographer saved, with its PGM or PNG): garvey segments its rooms and doorways
+    /// and plans on it. The pose must then be in its frame: `pose_source = "tf"` with
+    /// `tf_parent = "map"`. Without one, an open room of `map_half_size_m`.
+    pub map: Option<PathBuf>,
+    /// Rooms drawn by hand for `map` (`[[room]] name, polygon`): they replace the
+    /// segmentation.
+    pub rooms: Option<PathBuf>,
 }
 
 impl Default for Ros2Config {
@@ -230,6 +241,8 @@ impl Default for Ros2Config {
             frame_queue: 4,
             camera_mount_m: [0.3, 0.0, 1.2],
             map_half_size_m: 20.0,
+            map: None,
+            rooms: None,
         }
     }
 }
@@ -249,6 +262,39 @@ pub const QOS_KEYS: &[&str] = &[
 ];
 
 impl Ros2Config {
+    /// The floor map `map` (and `rooms`) give: the grid as map_server reads it, with the
+    /// rooms garvey segments in it or those of the rooms file; `None` without `map`. The
+    /// error names the field and the file.
+    pub fn floor_map(&self) -> Result<Option<FloorMap>, String> {
+        let Some(path) = &self.map else {
+            if self.rooms.is_some() {
+                return Err("rooms: a rooms file needs a `map` to lay its rooms on".into());
+            }
+            return Ok(None);
+        };
+        let grid = nav2::load_map(path).map_err(|e| format!("map: {e}"))?;
+        if !grid.cells.contains(&CellState::Free) {
+            return Err(format!(
+                "map: {}: the map has no free cell, so the chair has nowhere to drive",
+                path.display()
+            ));
+        }
+        let rooms = match &self.rooms {
+            Some(file) => {
+                let drawn = rooms_file::load_rooms(file).map_err(|e| format!("rooms: {e}"))?;
+                rooms_file::apply(&grid, &drawn)
+            }
+            None => segment(&grid, &SegmentConfig::default()).graph,
+        };
+        if rooms.rooms.is_empty() {
+            return Err(format!(
+                "map: {}: no room found in its free space (is the map all unknown?)",
+                path.display()
+            ));
+        }
+        Ok(Some(FloorMap { grid, rooms }))
+    }
+
     /// QoS of a topic key.
     pub fn qos_of(&self, key: &str) -> QosProfile {
         self.qos.get(key).copied().unwrap_or_default().profile()
@@ -256,6 +302,15 @@ impl Ros2Config {
 
     /// Checks numbers and names; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
+        if self.map.is_some()
+            && !(self.pose_source == PoseSource::Tf
+                && self.tf_parent.trim_start_matches('/') == "map")
+        {
+            return Err(
+                "map: a map needs the pose in its frame: set pose_source = \"tf\" and tf_parent = \"map\" (AMCL's map -> odom -> base_link)"
+                    .into(),
+            );
+        }
         let positive = [
             ("pair_tolerance_s", self.pair_tolerance_s),
             ("sensor_timeout_s", self.sensor_timeout_s),
@@ -310,6 +365,54 @@ impl Ros2Config {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn with_map(dir: &std::path::Path) -> Ros2Config {
+        let yaml = dir.join("home.yaml");
+        nav2::save_map(&garvey_core::testing::two_rooms(), &yaml).unwrap();
+        Ros2Config {
+            map: Some(yaml),
+            pose_source: PoseSource::Tf,
+            tf_parent: "map".into(),
+            ..Ros2Config::default()
+        }
+    }
+
+    #[test]
+    fn a_nav2_map_gives_the_floor_map_with_its_rooms() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = with_map(dir.path());
+        c.validate().unwrap();
+        let map = c.floor_map().unwrap().expect("a map");
+        assert_eq!(map.rooms.rooms.len(), 2);
+        assert_eq!(map.rooms.doorways.len(), 1);
+        assert!(Ros2Config::default().floor_map().unwrap().is_none());
+    }
+
+    #[test]
+    fn a_map_needs_the_pose_in_the_map_frame_and_bad_files_are_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let odometry = Ros2Config {
+            pose_source: PoseSource::Odometry,
+            ..with_map(dir.path())
+        };
+        assert!(
+            odometry
+                .validate()
+                .unwrap_err()
+                .contains("tf_parent = \"map\"")
+        );
+        let missing = Ros2Config {
+            map: Some(dir.path().join("nowhere.yaml")),
+            ..with_map(dir.path())
+        };
+        let e = missing.floor_map().unwrap_err();
+        assert!(e.starts_with("map: ") && e.contains("nowhere.yaml"), "{e}");
+        let rooms_alone = Ros2Config {
+            rooms: Some(dir.path().join("rooms.toml")),
+            ..Ros2Config::default()
+        };
+        assert!(rooms_alone.floor_map().unwrap_err().starts_with("rooms: "));
+    }
 
     #[test]
     fn defaults_are_the_zed2_names_of_both_generations() {

@@ -10,11 +10,11 @@
 use crate::bridge::{Bridge, BridgeError, Shared};
 use crate::config::Ros2Config;
 use bevy_ecs::prelude::*;
-use garvey_core::ecs::FloorMap;
 use garvey_core::ecs::{
     BaseVelocity, DetectedObject, FrameCaptured, LatestFrame, MissionClock, PanTiltState,
     RgbdFrame, Robot, RobotPose, Room, SceneBelief, ViewRequest,
 };
+use garvey_core::ecs::{FloorMap, MapOrigin};
 use garvey_core::frames::{CameraFrames, CameraMount};
 use garvey_core::mission::ActiveMission;
 use garvey_core::safety::{EmergencyStop, RequireOdometry, SafeDriveCommand, SensorHeartbeat};
@@ -53,6 +53,8 @@ impl BridgeLink {
 /// The ROS 2 bridge plugin.
 pub struct Ros2Plugin {
     config: Ros2Config,
+    /// The floor map `config.map` gave, read and segmented when the plugin was made.
+    map: Option<FloorMap>,
 }
 
 impl Ros2Plugin {
@@ -61,9 +63,10 @@ impl Ros2Plugin {
     /// The role it fills.
     pub const ROLE: &'static str = "world";
 
-    /// A bridge with these settings.
+    /// A bridge with these settings (the map file, if any, is not read: see
+    /// [`Ros2Config::floor_map`]).
     pub fn new(config: Ros2Config) -> Self {
-        Self { config }
+        Self { config, map: None }
     }
 }
 
@@ -71,11 +74,13 @@ impl Ros2Plugin {
 pub fn register(registry: &mut PluginRegistry) {
     registry.register(Ros2Plugin::ROLE, Ros2Plugin::NAME, |s| {
         let config: Ros2Config = s.parse()?;
-        config.validate().map_err(|message| CoreError::Invalid {
+        let invalid = |message| CoreError::Invalid {
             origin: format!("{} [plugins.{}]", s.origin, s.role),
             message,
-        })?;
-        Ok(Box::new(Ros2Plugin::new(config)))
+        };
+        config.validate().map_err(invalid)?;
+        let map = config.floor_map().map_err(invalid)?;
+        Ok(Box::new(Ros2Plugin { config, map }))
     });
 }
 
@@ -114,8 +119,43 @@ impl Plugin for Ros2Plugin {
             BaseVelocity::default(),
             PanTiltState::default(),
         ));
-        if !app.world.contains_resource::<FloorMap>() {
-            app.insert_resource(FloorMap::open(self.config.map_half_size_m));
+        match &self.map {
+            Some(map) => {
+                tracing::info!(
+                    rooms = map.rooms.rooms.len(),
+                    doorways = map.rooms.doorways.len(),
+                    "floor map from {}",
+                    self.config
+                        .map
+                        .as_deref()
+                        .unwrap_or(std::path::Path::new("?"))
+                        .display()
+                );
+                let rooms = if self.config.rooms.is_some() {
+                    "rooms from the rooms file"
+                } else {
+                    "rooms segmented by garvey"
+                };
+                app.insert_resource(map.clone()).insert_resource(MapOrigin {
+                    description: format!(
+                        "Nav2 map {}, {rooms}",
+                        self.config
+                            .map
+                            .as_deref()
+                            .unwrap_or(std::path::Path::new("?"))
+                            .display()
+                    ),
+                    simulator_truth: false,
+                });
+            }
+            None if !app.world.contains_resource::<FloorMap>() => {
+                app.insert_resource(FloorMap::open(self.config.map_half_size_m))
+                    .insert_resource(MapOrigin {
+                        description: "no map: one open room".into(),
+                        simulator_truth: false,
+                    });
+            }
+            None => {}
         }
         {
             let mut clock = app.world.resource_mut::<MissionClock>();
