@@ -51,6 +51,9 @@ pub enum Command {
     #[cfg(feature = "ros2")]
     /// Run a mission on the real robot over ROS 2 (the bridge is the Sense/Act provider).
     Ros2(commands::ros2::Ros2Args),
+    /// Maps: segment a Nav2 map into rooms and doorways (and, with the simulator, score
+    /// the segmentation of simulated robot maps).
+    Map(commands::map::MapArgs),
     /// Run perception and scene understanding on a ROS 2 bag (MCAP).
     Replay(commands::replay::ReplayArgs),
     /// SOOR scene recognition: evaluate classifiers, classify a label file.
@@ -75,6 +78,7 @@ fn main() -> ExitCode {
         Command::Sim(args) => commands::sim::run(args, &cli),
         #[cfg(feature = "ros2")]
         Command::Ros2(args) => commands::ros2::run(args, &cli),
+        Command::Map(args) => commands::map::run(args, &cli),
         Command::Replay(args) => commands::replay::run(args, &cli),
         Command::Soor(args) => commands::soor::run(args, &cli),
         Command::Perception(args) => commands::perception::run(args, &cli),

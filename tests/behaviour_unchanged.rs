@@ -2,14 +2,15 @@
 //! office suites (oracle perception, as `garvey batch` runs them) give the same outcome,
 //! time, path, collisions and SPL, episode by episode, as the stored runs in
 //! `tests/fixtures/behaviour/`, taken before the architecture change (#19). Wall time is
-//! not compared.
+//! not compared. The runs stored were on the generator's plan, so these run with
+//! `--map truth` explicitly (robot maps with rooms garvey segments itself came with #24).
 //!
 //! Office seeds 1, 6 and 9 search for 380-900 s of mission time (5-10 minutes of wall time
 //! each here): the default test leaves them out to keep CI short, and
 //! `cargo test --test behaviour_unchanged -- --ignored` runs them too.
 //!
 //! A change that is meant to alter behaviour regenerates the fixtures in its own commit,
-//! with the figures: `target/release/garvey batch --suite scenarios/suites/NAME.toml
+//! with the figures: `target/release/garvey batch --map truth --suite scenarios/suites/NAME.toml
 //! --limit 20 --jobs 2 --json > tests/fixtures/behaviour/NAME_20.json`.
 
 use std::process::Command;
@@ -44,7 +45,9 @@ fn batch(suite: &str, seeds: &[u64]) -> serde_json::Value {
     let copy = dir.path().join(format!("{suite}.toml"));
     std::fs::write(&copy, lines.join("\n")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
-        .args(["batch", "--jobs", "2", "--json", "--suite"])
+        .args([
+            "batch", "--map", "truth", "--jobs", "2", "--json", "--suite",
+        ])
         .arg(&copy)
         .output()
         .expect("run garvey batch");

@@ -30,6 +30,7 @@ fn main() {
         perception: Some("oracle".into()),
         viewpoint: Some(arg(5, "nbv")),
         scene: Some("oracle".into()),
+        map: None,
     };
     let jobs: usize = arg(3, "2").parse().unwrap();
     let progress = |n: usize, r: &garvey_eval::episode::EpisodeResult| {

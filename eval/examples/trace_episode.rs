@@ -48,6 +48,8 @@ fn main() {
         viewpoint: arg(7, "nbv"),
         scene: "oracle".into(),
         world: arg(4, "kinematic"),
+        map: Default::default(),
+        map_defects: None,
         camera: std::env::var("TRACE_CAMERA").ok().map(|wh| {
             let (w, h) = wh.split_once('x').expect("TRACE_CAMERA=WIDTHxHEIGHT");
             garvey_core::mission::CameraSection {

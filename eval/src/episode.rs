@@ -19,9 +19,11 @@ use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
+use garvey_maps::robot_map::RobotMapDefects;
 use garvey_mission::runner::{Budget, MissionRun, run_measured};
 use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::route::{RouteGoal, RoutePlanner};
+use garvey_sim::map_source::MapSource;
 use garvey_sim::world::SimWorld;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
@@ -48,6 +50,13 @@ pub struct EpisodeSpec {
     pub scene: String,
     /// World plugin.
     pub world: String,
+    /// The floor map the robot is handed: garvey's own rooms on a robot map (`robot`) or
+    /// the generator's plan (`truth`, the default for now).
+    #[serde(default)]
+    pub map: MapSource,
+    /// The robot map's defects, when not the simulator's default.
+    #[serde(default)]
+    pub map_defects: Option<RobotMapDefects>,
     /// The camera, when not the mission default (`[robot.camera]`).
     pub camera: Option<CameraSection>,
 }
@@ -66,11 +75,17 @@ impl EpisodeSpec {
         };
         format!(
             "[mission]\nname = \"batch-{b}-{target}\"\nseed = {seed}\n\n[world]\nbuilding = \"{b}\"\n\n\
-             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = \"{world}\"\nperception = \"{perception}\"\n\
+             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = {{ use = \"{world}\", map = \"{map}\"{defects} }}\nperception = \"{perception}\"\n\
              scene = \"{scene}\"\nplanner = \"{planner}\"\nviewpoint = \"{viewpoint}\"\n\n[budget]\ntime_s = {budget:?}\n{camera}",
             target = self.target,
             seed = self.seed,
             world = self.world,
+            map = self.map.name(),
+            defects = self.map_defects.as_ref().map_or(String::new(), |d| format!(
+                ", map_defects = {{ noise_cells = {:?}, missing = {:?}, missing_blob_radius_m = {:?}, \
+                 door_closed_probability = {:?}, door_thickness_m = {:?} }}",
+                d.noise_cells, d.missing, d.missing_blob_radius_m, d.door_closed_probability, d.door_thickness_m
+            )),
             perception = self.perception,
             scene = self.scene,
             planner = self.planner,
@@ -265,16 +280,15 @@ pub fn run_episode(
     }
     let cfg = garvey_search::SearchConfig::default();
     let start = Pose2::new(world.start.x, world.start.y, world.start.yaw);
-    let map = app
-        .world
-        .get_resource::<FloorMap>()
-        .cloned()
-        .ok_or_else(|| {
-            format!(
-                "episode seed {}: the world plugin made no floor map",
-                spec.seed
-            )
-        })?;
+    // Validity and the shortest path are judged on the true plan, whatever map the
+    // robot was handed (a robot map may be missing cells the chair can in fact drive).
+    if app.world.get_resource::<FloorMap>().is_none() {
+        return Err(format!(
+            "episode seed {}: the world plugin made no floor map",
+            spec.seed
+        ));
+    }
+    let map = world.floor_map(garvey_sim::plugin::MAP_RESOLUTION_M);
     // Only the instances the chair can get within reach of: l is the path to the nearest
     // viewpoint.
     let reachable: Vec<Vec2> = targets
@@ -406,6 +420,8 @@ mod tests {
             viewpoint: "nbv".into(),
             scene: "oracle".into(),
             world: "sim".into(),
+            map: Default::default(),
+            map_defects: None,
             camera: None,
         };
         let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();

@@ -19,6 +19,7 @@ use garvey_core::plugin::{Plugin, PluginRegistry};
 use garvey_core::safety::{SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
 use garvey_core::{App, CoreError, Stage};
+use garvey_sim::map_source::MapSource;
 use garvey_sim::world::SimWorld;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -41,6 +42,10 @@ pub struct KinematicConfig {
     pub length_m: f32,
     /// Footprint width, metres.
     pub width_m: f32,
+    /// The floor map the robot is handed (as the simulator's `map`): `robot` (rooms
+    /// segmented by garvey) or `truth` (the default). Collisions are always counted on
+    /// the truth.
+    pub map: MapSource,
 }
 
 impl Default for KinematicConfig {
@@ -53,6 +58,7 @@ impl Default for KinematicConfig {
             max_range_m: 8.0,
             length_m: 1.1,
             width_m: 0.7,
+            map: MapSource::default(),
         }
     }
 }
@@ -62,6 +68,8 @@ impl Default for KinematicConfig {
 pub struct KinematicTruth {
     /// The generated building.
     pub world: SimWorld,
+    /// Its true floor map, which collisions are counted on.
+    pub truth_map: FloorMap,
     /// Settings.
     pub config: KinematicConfig,
     /// Whether the footprint overlapped an obstacle last tick (to count collisions once).
@@ -90,9 +98,19 @@ impl Plugin for KinematicWorldPlugin {
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
         let world = crate::episode::world_for_plugin(app, "kinematic-world")?;
-        let map = world.floor_map(self.config.map_resolution_m);
+        let truth_map = world.floor_map(self.config.map_resolution_m);
+        let seed = app
+            .world
+            .get_resource::<garvey_core::mission::ActiveMission>()
+            .map_or(0, |m| m.seed);
+        let robot_map = garvey_sim::plugin::SimPluginConfig {
+            map: self.config.map,
+            ..Default::default()
+        }
+        .robot_floor_map(&world, self.config.map_resolution_m, seed);
         let start = world.start;
-        app.insert_resource(map);
+        app.insert_resource(robot_map)
+            .insert_resource(self.config.map.origin());
         app.world.spawn((
             Robot::default(),
             RobotPose(start),
@@ -101,6 +119,7 @@ impl Plugin for KinematicWorldPlugin {
         ));
         app.insert_resource(KinematicTruth {
             world,
+            truth_map,
             config: self.config,
             in_contact: false,
             pan_tilt_target: (0.0, 0.0),
@@ -210,7 +229,6 @@ fn segments_cross(p: Vec2, p2: Vec2, q: Vec2, q2: Vec2) -> bool {
 fn act(
     mut truth: ResMut<KinematicTruth>,
     clock: Res<MissionClock>,
-    map: Res<FloorMap>,
     cmd: Res<SafeDriveCommand>,
     mut views: MessageReader<ViewRequest>,
     mut robots: Query<(&Robot, &mut RobotPose, &mut BaseVelocity, &mut PanTiltState)>,
@@ -235,7 +253,7 @@ fn act(
         garvey_nav::follower::wrap_angle(yaw),
     );
     let (len, wid) = (truth.config.length_m, truth.config.width_m);
-    let contact = footprint_hits(&map, next, len, wid);
+    let contact = footprint_hits(&truth.truth_map, next, len, wid);
     if contact && !truth.in_contact {
         status.collisions += 1;
     }
@@ -245,9 +263,9 @@ fn act(
     let shifted = Pose2::new(next.x, next.y, pose.0.yaw);
     let moved = if !contact {
         Some(next)
-    } else if !footprint_hits(&map, turned, len, wid) {
+    } else if !footprint_hits(&truth.truth_map, turned, len, wid) {
         Some(turned)
-    } else if !footprint_hits(&map, shifted, len, wid) {
+    } else if !footprint_hits(&truth.truth_map, shifted, len, wid) {
         Some(shifted)
     } else {
         None

@@ -6,6 +6,8 @@
 //! - [`kinematic_world`]: a light kinematic stand-in for the simulator, role `world`,
 //!   name `kinematic`, for fast planner tests.
 //! - [`scene_oracle`]: a ground-truth scene baseline, role `scene`, name `oracle`.
+//! - [`segmentation`]: rooms segmented in simulated robot maps, scored against the
+//!   generator's (`garvey map eval`).
 //! - [`prior_learning`]: the scene priors counted over generated training worlds
 //!   (`garvey-learn-priors` writes `assets/priors.toml` with them; garvey-search loads it).
 
@@ -13,6 +15,7 @@ pub mod episode;
 pub mod kinematic_world;
 pub mod prior_learning;
 pub mod scene_oracle;
+pub mod segmentation;
 pub mod suite;
 
 /// Registers the kinematic world (`world = "kinematic"`) and the ground-truth scene oracle

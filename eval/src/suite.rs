@@ -17,6 +17,8 @@ use garvey_core::mission::{BuildingKind, CameraSection};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::toml_error::{config_error, config_error_at};
+use garvey_maps::robot_map::RobotMapDefects;
+use garvey_sim::map_source::MapSource;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -68,6 +70,16 @@ pub struct SuiteSection {
     /// World plugin (default `sim`).
     #[serde(default = "d_world")]
     pub world: String,
+    /// The floor map the robot is handed: `robot` (a robot map, rooms segmented by
+    /// garvey) or `truth` (the generator's plan; the default for now, see
+    /// `garvey_sim::map_source`).
+    #[serde(default)]
+    pub map: MapSource,
+    /// The robot map's defects (`[suite.map_defects]`: noise_cells, missing,
+    /// missing_blob_radius_m, door_closed_probability, door_thickness_m); the simulator's
+    /// default when absent.
+    #[serde(default)]
+    pub map_defects: Option<RobotMapDefects>,
     /// The camera (`[suite.camera]`, the fields of a mission's `[robot.camera]`); the
     /// mission default when absent.
     #[serde(default)]
@@ -191,6 +203,8 @@ impl Suite {
             viewpoint: choice.viewpoint.clone().unwrap_or(s.viewpoint.clone()),
             scene,
             world: s.world.clone(),
+            map: choice.map.unwrap_or(s.map),
+            map_defects: s.map_defects.clone(),
             camera: s.camera,
         }
     }
@@ -207,6 +221,8 @@ pub struct PluginChoices {
     pub viewpoint: Option<String>,
     /// Scene.
     pub scene: Option<String>,
+    /// The robot's floor map.
+    pub map: Option<MapSource>,
 }
 
 /// The figures of one batch.
@@ -220,6 +236,9 @@ pub struct BatchSummary {
     pub viewpoint: String,
     /// Perception used.
     pub perception: String,
+    /// The floor map the robot had (`robot`, or `truth`: the simulator's plan).
+    #[serde(default)]
+    pub map: MapSource,
     /// Valid episodes run (every figure below is over these).
     pub episodes: usize,
     /// Episodes whose target has no drivable viewpoint, not run (ObjectNav's validity
@@ -260,6 +279,7 @@ impl BatchSummary {
             planner: spec.planner.clone(),
             viewpoint: spec.viewpoint.clone(),
             perception: spec.perception.clone(),
+            map: spec.map,
             episodes: valid.len(),
             invalid: results
                 .iter()

@@ -29,6 +29,8 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
         viewpoint: "nbv".into(),
         scene: "oracle".into(),
         world: "sim".into(),
+        map: Default::default(),
+        map_defects: None,
         camera: None,
     };
     let mut registry = garvey_core::PluginRegistry::new();

@@ -263,6 +263,7 @@ mod tests {
             confidence: 0.9,
         });
         MissionReport {
+            map: None,
             scenario: "synthetic".into(),
             seed: 1,
             target: "keys".into(),

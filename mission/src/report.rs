@@ -5,8 +5,8 @@
 use crate::trace::{FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    BuildingTruth, DetectedObject, FloorMap, MissionOutcome, MissionStatus, Room, RoomPlan,
-    SceneBelief, SearchGoal, WorldTruth,
+    BuildingTruth, DetectedObject, FloorMap, MapOrigin, MissionOutcome, MissionStatus, Room,
+    RoomPlan, SceneBelief, SearchGoal, WorldTruth,
 };
 use garvey_core::mission::{ActiveMission, ExpectedOutcome, MissionEvent, PassCriteria};
 use garvey_core::taxonomy::Taxonomy;
@@ -131,6 +131,9 @@ pub struct WallClock {
 /// Everything a mission produced.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MissionReport {
+    /// Where the robot's floor map came from (a robot map, or the simulator's truth).
+    #[serde(default)]
+    pub map: Option<MapOrigin>,
     /// Scenario name.
     pub scenario: String,
     /// Seed in force.
@@ -263,6 +266,7 @@ impl MissionReport {
             _ => trace.samples.last().map_or(0.0, |s| s.time_s),
         };
         let mut report = MissionReport {
+            map: world.get_resource::<MapOrigin>().cloned(),
             scenario: scenario.to_string(),
             seed,
             target: target.to_string(),
@@ -314,6 +318,14 @@ impl MissionReport {
             "  mission time {:.1} s, path {:.1} m, collisions {}",
             self.time_s, self.path_m, self.collisions
         );
+        if let Some(map) = &self.map {
+            let ablation = if map.simulator_truth {
+                " (an ablation)"
+            } else {
+                ""
+            };
+            let _ = writeln!(s, "  map: {}{ablation}", map.description);
+        }
         if let (Some(p), Some(f)) = (self.target_position, self.found_at) {
             let d = glam::Vec3::from(p).distance(glam::Vec3::from(f.position));
             let _ = writeln!(

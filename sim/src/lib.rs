@@ -21,6 +21,7 @@ pub mod camera;
 pub mod export;
 pub mod generate;
 pub mod ground_truth;
+pub mod map_source;
 pub mod physics;
 pub mod plugin;
 pub mod testing;

@@ -15,12 +15,13 @@
 use crate::camera::{RayScene, RenderSettings, RenderedFrame};
 use crate::generate::{BuildingSpec, TargetScene, generate};
 use crate::ground_truth::{TruthSettings, frame_truth_with};
+use crate::map_source::{MapSource, robot_floor_map};
 use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
 use crate::world::SimWorld;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    BaseVelocity, CameraIntrinsics, FrameCaptured, LatestFrame, MissionClock, MissionStatus,
-    PanTiltState, Robot, RobotPose, ViewRequest, WorldTruth,
+    BaseVelocity, CameraIntrinsics, FloorMap, FrameCaptured, LatestFrame, MissionClock,
+    MissionStatus, PanTiltState, Robot, RobotPose, ViewRequest, WorldTruth,
 };
 use garvey_core::frames::CameraFrames;
 use garvey_core::mission::{ActiveMission, CameraSection, MissionEvent};
@@ -28,6 +29,8 @@ use garvey_core::plugin::PluginSettings;
 use garvey_core::safety::{EmergencyStop, SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
+use garvey_maps::SegmentConfig;
+use garvey_maps::robot_map::RobotMapDefects;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -59,6 +62,14 @@ pub struct SimPluginConfig {
     /// Generator: shuts every doorway of rooms of these scene classes (for unreachable
     /// targets).
     pub closed_scenes: Vec<String>,
+    /// The floor map the robot is handed: `robot` (the map a robot would have, with
+    /// `map_defects`, rooms segmented by garvey) or `truth` (the generator's plan, named
+    /// "simulator truth" in reports; still the default, see [`MapSource`]).
+    pub map: MapSource,
+    /// SLAM-like defects of the `robot` map (see [`crate::map_source::default_defects`]).
+    pub map_defects: RobotMapDefects,
+    /// How rooms are segmented from the `robot` map.
+    pub rooms: SegmentConfig,
 }
 
 impl Default for SimPluginConfig {
@@ -73,6 +84,9 @@ impl Default for SimPluginConfig {
             clutter: 1.0,
             target_scene: None,
             closed_scenes: Vec::new(),
+            map: MapSource::default(),
+            map_defects: crate::map_source::default_defects(),
+            rooms: SegmentConfig::default(),
         }
     }
 }
@@ -92,6 +106,18 @@ impl SimPluginConfig {
             .parse(),
             _ => Ok(Self::default()),
         }
+    }
+
+    /// The floor map these settings hand the robot in `world` (mission seed `seed`).
+    pub fn robot_floor_map(&self, world: &SimWorld, resolution_m: f32, seed: u64) -> FloorMap {
+        robot_floor_map(
+            world,
+            self.map,
+            &self.map_defects,
+            &self.rooms,
+            resolution_m,
+            seed,
+        )
     }
 
     /// Checks what parsing cannot: the clutter range and the generator's scene names
@@ -311,7 +337,9 @@ impl Plugin for SimPlugin {
             .id();
         // 5 cm cells: a 0.7 m chair in a 1.0 m doorway has 15 cm to spare each side,
         // which 10 cm cells quantise away.
-        app.insert_resource(world.floor_map(MAP_RESOLUTION_M));
+        let seed = mission.as_ref().map_or(0, |m| m.seed);
+        app.insert_resource(self.config.robot_floor_map(&world, MAP_RESOLUTION_M, seed))
+            .insert_resource(self.config.map.origin());
         let state = SimState {
             world: world.clone(),
             physics,

@@ -5,6 +5,7 @@
 use crate::exit::CliError;
 use crate::{Cli, registry};
 use garvey_eval::suite::{BatchSummary, PluginChoices, Suite, run_suite};
+use garvey_sim::map_source::MapSource;
 use std::path::PathBuf;
 
 /// Arguments of `garvey batch`.
@@ -27,6 +28,11 @@ pub struct BatchArgs {
     /// Scene recognition: soor or oracle (default: soor when built in, else oracle).
     #[arg(long)]
     pub scene: Option<String>,
+    /// The floor map the robot is handed: robot (a robot's map, rooms segmented by
+    /// garvey) or truth (the generator's plan; summaries say "simulator truth"). Default:
+    /// the suite's, else truth.
+    #[arg(long, value_enum)]
+    pub map: Option<MapChoice>,
     /// Parallel episodes (default: the number of CPUs).
     #[arg(long)]
     pub jobs: Option<usize>,
@@ -36,6 +42,24 @@ pub struct BatchArgs {
     /// Only the first N seeds of the suite.
     #[arg(long)]
     pub limit: Option<usize>,
+}
+
+/// `--map`.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MapChoice {
+    /// The map a robot would have; garvey segments its own rooms.
+    Robot,
+    /// The generator's plan (an ablation).
+    Truth,
+}
+
+impl MapChoice {
+    fn source(self) -> MapSource {
+        match self {
+            MapChoice::Robot => MapSource::Robot,
+            MapChoice::Truth => MapSource::Truth,
+        }
+    }
 }
 
 fn run_one(
@@ -88,8 +112,14 @@ fn run_one(
 
 fn print_summary(s: &BatchSummary) {
     println!(
-        "{} — planner {}, viewpoint {}, perception {}: {} valid episodes in {:.1} s",
-        s.suite, s.planner, s.viewpoint, s.perception, s.episodes, s.wall_s
+        "{} — planner {}, viewpoint {}, perception {}, map: {}: {} valid episodes in {:.1} s",
+        s.suite,
+        s.planner,
+        s.viewpoint,
+        s.perception,
+        s.map.describe(),
+        s.episodes,
+        s.wall_s
     );
     println!("  success rate   {:>8.1} %", 100.0 * s.success_rate);
     println!("  SPL            {:>8.3}", s.spl);
@@ -130,6 +160,7 @@ pub fn run(args: &BatchArgs, cli: &Cli) -> Result<(), CliError> {
         perception: args.perception.clone(),
         viewpoint: args.viewpoint.clone(),
         scene: args.scene.clone(),
+        map: args.map.map(MapChoice::source),
     };
     let main = run_one(&suite, &choices, jobs, cli.json)?;
     let baseline = match &args.compare {
@@ -150,6 +181,7 @@ pub fn run(args: &BatchArgs, cli: &Cli) -> Result<(), CliError> {
             "planner": main.planner,
             "viewpoint": main.viewpoint,
             "perception": main.perception,
+            "map": main.map.describe(),
             "episodes": main.episodes,
             "success_rate": main.success_rate,
             "spl": main.spl,

@@ -4,6 +4,9 @@
 #[cfg(feature = "sim")]
 pub mod batch;
 pub mod check;
+pub mod map;
+#[cfg(feature = "sim")]
+pub mod map_eval;
 #[cfg(feature = "sim")]
 pub mod mission;
 pub mod perception;

@@ -159,6 +159,16 @@ pub struct FloorMap {
     pub rooms: RoomGraph,
 }
 
+/// Where the floor map came from, in words for reports ("robot map, rooms segmented by
+/// garvey", "simulator truth", a map file), and whether it is the simulator's truth.
+#[derive(Debug, Clone, PartialEq, Resource, Serialize, Deserialize)]
+pub struct MapOrigin {
+    /// In words.
+    pub description: String,
+    /// The generator's own plan: an ablation, named as such wherever results are shown.
+    pub simulator_truth: bool,
+}
+
 impl FloorMap {
     /// A map for runs without one (a bag, a robot without a floor plan): one room, id 0,
     /// a square of `half_size_m` around the origin, all free. Scene beliefs then describe

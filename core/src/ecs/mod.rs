@@ -16,7 +16,7 @@ mod sensing;
 mod truth;
 
 pub use clock::MissionClock;
-pub use map::{CellState, Doorway, FloorMap, OccupancyGrid, RoomGraph, RoomRegion};
+pub use map::{CellState, Doorway, FloorMap, MapOrigin, OccupancyGrid, RoomGraph, RoomRegion};
 pub use messages::{
     Detection, FrameCaptured, MissionEnded, NavigationGoal, ObjectsObserved, SceneObserved,
     TargetFound, ViewRequest,
