@@ -27,14 +27,20 @@ map = "robot"
         .arg(&suite)
         .output()
         .expect("garvey runs");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["map"], "robot map, rooms segmented by garvey");
     assert_eq!(v["success_rate"], 1.0, "{v:#}");
     assert_eq!(v["collisions"], 0);
     // And the truth, when asked for, is named as such.
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
-        .args(["--json", "batch", "--map", "truth", "--limit", "1", "--suite"])
+        .args([
+            "--json", "batch", "--map", "truth", "--limit", "1", "--suite",
+        ])
         .arg(&suite)
         .output()
         .expect("garvey runs");

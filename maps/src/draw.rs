@@ -11,24 +11,25 @@ fn scale(grid: &OccupancyGrid) -> u32 {
     (800 / grid.width.max(grid.height).max(1) as u32).clamp(1, 8)
 }
 
+/// Light colours, far apart, for rooms; ids past the end wrap around.
+const ROOM_COLOURS: [[u8; 3]; 12] = [
+    [244, 214, 140],
+    [140, 200, 244],
+    [160, 232, 160],
+    [244, 160, 160],
+    [200, 160, 244],
+    [244, 200, 120],
+    [120, 224, 220],
+    [232, 160, 216],
+    [200, 216, 130],
+    [170, 180, 250],
+    [250, 180, 140],
+    [150, 220, 180],
+];
+
 /// A distinct, light colour per room id.
 pub fn room_colour(id: u16) -> Rgb<u8> {
-    // Golden-angle hue steps keep neighbouring ids apart.
-    let hue = (id as f32 * 137.508) % 360.0;
-    let (s, v) = (0.45, 0.95);
-    let c = v * s;
-    let x = c * (1.0 - ((hue / 60.0) % 2.0 - 1.0).abs());
-    let (r, g, b) = match (hue / 60.0) as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    let to = |u: f32| ((u + m) * 255.0).round() as u8;
-    Rgb([to(r), to(g), to(b)])
+    Rgb(ROOM_COLOURS[id as usize % ROOM_COLOURS.len()])
 }
 
 /// The picture of `segmentation` over `grid` (the grid it was made from), north up.
