@@ -603,6 +603,18 @@ fn io_loop(
                 reason = forced.unwrap_or_default(),
                 "bridge forcing zero velocity"
             );
+            if forced == Some("odometry_silent") && config.pose_source == PoseSource::Tf {
+                tracing::warn!(
+                    "no pose: /tf does not connect `{}` to `{}` ({})",
+                    config.tf_parent,
+                    config.tf_child,
+                    if tf_tree.is_empty() {
+                        "no transform received at all"
+                    } else {
+                        "the chain is broken; is AMCL or the odometry publishing?"
+                    }
+                );
+            }
             shared
                 .inbox
                 .lock()
