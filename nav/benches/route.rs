@@ -1,19 +1,37 @@
-//! Why garvey plans its own routes: a route the chair's rectangle can drive (cell and
-//! heading, turns in place, reversing) across a doorway costs a few milliseconds, cheap
-//! enough to plan one per candidate action every decision; a plain distance field over
-//! the same grid is shown beside it for scale.
+//! What garvey's own navigation costs: inflating the grid, a Dijkstra distance field (what
+//! every candidate action's travel cost comes from), the route planner for the chair's
+//! rectangle (cell and heading, turns in place, reversing; built once per map, then
+//! planning through a doorway) and one footprint-guard rollout per drive command.
 //!
 //! `cargo bench -p garvey-nav --bench route`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use garvey_core::ecs::{CellState, OccupancyGrid};
 use garvey_core::frames::Pose2;
-use garvey_core::testing::two_rooms;
 use garvey_nav::follower::Twist;
 use garvey_nav::footprint_guard::{GuardConfig, RolloutLimits, guard};
 use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner};
 use glam::Vec2;
 use std::hint::black_box;
+
+/// Two 4 x 4 m rooms at 5 cm, a 0.1 m wall between them with a 1.0 m doorway (the
+/// generator's doorway width; core's 0.9 m test doorway is too tight for the chair's
+/// rectangle with the route planner's margin).
+fn two_rooms() -> OccupancyGrid {
+    let mut g = OccupancyGrid::filled(Vec2::new(-0.2, -0.2), 0.05, 168, 88, CellState::Free);
+    for y in 0..g.height {
+        for x in 0..g.width {
+            let p = g.center_of(x, y);
+            let outer = p.x < 0.0 || p.y < 0.0 || p.x > 8.0 || p.y > 4.0;
+            let wall = (p.x - 4.0).abs() < 0.05 && !(1.5..2.5).contains(&p.y);
+            if outer || wall {
+                g.set(x, y, CellState::Occupied);
+            }
+        }
+    }
+    g
+}
 
 fn benches(c: &mut Criterion) {
     let limits = RolloutLimits::default();
@@ -35,11 +53,12 @@ fn benches(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    c.bench_function("route_planner_new_8x4m", |b| {
+        b.iter(|| RoutePlanner::new(&nav, config.footprint_m, RouteConfig::default()))
+    });
+    let mut planner = RoutePlanner::new(&nav, config.footprint_m, RouteConfig::default());
     c.bench_function("route_through_doorway", |b| {
-        b.iter(|| {
-            let mut planner = RoutePlanner::new(&nav, config.footprint_m, RouteConfig::default());
-            planner.plan(&nav, black_box(start), goal).unwrap()
-        })
+        b.iter(|| planner.plan(&nav, black_box(start), goal).unwrap())
     });
     c.bench_function("footprint_guard_one_command", |b| {
         let near_wall = Pose2::new(3.4, 1.0, 0.0);
