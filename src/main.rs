@@ -63,6 +63,7 @@ pub enum Command {
 }
 
 fn main() -> ExitCode {
+    restore_sigpipe();
     let cli = Cli::parse();
     if let Err(e) = init_logging(&cli.log_level) {
         eprintln!("error: {e}");
@@ -86,6 +87,16 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => e.report(cli.json),
+    }
+}
+
+/// `garvey map segment MAP | head` ends quietly, as Unix tools do, instead of panicking
+/// in `println!`: Rust ignores SIGPIPE by default, so writing to a closed pipe fails.
+fn restore_sigpipe() {
+    #[cfg(unix)]
+    // SAFETY: restores the default action of one signal before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
 
