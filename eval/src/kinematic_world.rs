@@ -19,7 +19,8 @@ use garvey_core::plugin::{Plugin, PluginRegistry};
 use garvey_core::safety::{SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
 use garvey_core::{App, CoreError, Stage};
-use garvey_sim::map_source::MapSource;
+use garvey_maps::SegmentConfig;
+use garvey_sim::map_source::{MapSource, default_defects, floor_map_from_plan};
 use garvey_sim::world::SimWorld;
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -103,11 +104,13 @@ impl Plugin for KinematicWorldPlugin {
             .world
             .get_resource::<garvey_core::mission::ActiveMission>()
             .map_or(0, |m| m.seed);
-        let robot_map = garvey_sim::plugin::SimPluginConfig {
-            map: self.config.map,
-            ..Default::default()
-        }
-        .robot_floor_map(&world, self.config.map_resolution_m, seed);
+        let robot_map = floor_map_from_plan(
+            truth_map.clone(),
+            self.config.map,
+            &default_defects(),
+            &SegmentConfig::default(),
+            seed,
+        );
         let start = world.start;
         app.insert_resource(robot_map)
             .insert_resource(self.config.map.origin());

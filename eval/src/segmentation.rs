@@ -9,6 +9,7 @@ use garvey_maps::robot_map::RobotMapDefects;
 use garvey_maps::score::{SegmentationScore, score};
 use garvey_maps::{SegmentConfig, segment};
 use garvey_sim::generate::{BuildingSpec, generate};
+use garvey_sim::map_source::robot_grid;
 use garvey_sim::plugin::MAP_RESOLUTION_M;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -50,7 +51,7 @@ pub fn score_building(
     let world = generate(&BuildingSpec::new(kind, seed), taxonomy)
         .map_err(|e| format!("building seed {seed}: {e}"))?;
     let truth = world.floor_map(MAP_RESOLUTION_M);
-    let grid = garvey_maps::robot_map::degrade(&truth.grid, &truth.rooms.doorways, defects, seed);
+    let grid = robot_grid(&truth, defects, seed);
     let found = segment(&grid, config);
     Ok(score(&found, &truth.grid, &truth.rooms))
 }

@@ -119,7 +119,7 @@ impl<'a> Runner<'a> {
         self.measure_path(app);
         let status = app.world.resource::<MissionStatus>();
         if let Some(outcome) = status.outcome.clone() {
-            return Some(self.ended(app, outcome));
+            return Some(self.measured(app, outcome));
         }
         let reason = self.budget.exceeded(app.time_s(), status)?;
         Some(self.end(app, MissionOutcome::NotFound { reason }))
@@ -134,7 +134,7 @@ impl<'a> Runner<'a> {
     }
 
     /// What the run measured so far, with `outcome`, without ending it.
-    pub fn ended(&self, app: &App, outcome: MissionOutcome) -> MissionRun {
+    pub fn measured(&self, app: &App, outcome: MissionOutcome) -> MissionRun {
         MissionRun {
             outcome,
             time_s: app.time_s(),
@@ -150,7 +150,7 @@ impl<'a> Runner<'a> {
 
     fn end(&mut self, app: &mut App, outcome: MissionOutcome) -> MissionRun {
         app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
-        self.ended(app, outcome)
+        self.measured(app, outcome)
     }
 
     fn measure_path(&mut self, app: &mut App) {

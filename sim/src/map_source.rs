@@ -9,7 +9,7 @@
 //! "Maps and rooms"), so scenarios and suites run on robot maps only when they ask.
 
 use crate::world::SimWorld;
-use garvey_core::ecs::{FloorMap, MapOrigin};
+use garvey_core::ecs::{FloorMap, MapOrigin, OccupancyGrid};
 use garvey_maps::robot_map::{RobotMapDefects, degrade};
 use garvey_maps::{SegmentConfig, segment};
 use serde::{Deserialize, Serialize};
@@ -76,14 +76,31 @@ pub fn robot_floor_map(
     resolution_m: f32,
     seed: u64,
 ) -> FloorMap {
-    let truth = world.floor_map(resolution_m);
+    floor_map_from_plan(world.floor_map(resolution_m), source, defects, rooms, seed)
+}
+
+/// [`robot_floor_map`] from the plan already rasterised (`world.floor_map`), for callers
+/// that keep the plan too (the kinematic world counts collisions on it).
+pub fn floor_map_from_plan(
+    plan: FloorMap,
+    source: MapSource,
+    defects: &RobotMapDefects,
+    rooms: &SegmentConfig,
+    seed: u64,
+) -> FloorMap {
     match source {
-        MapSource::Truth => truth,
+        MapSource::Truth => plan,
         MapSource::Robot => {
-            let grid = degrade(&truth.grid, &truth.rooms.doorways, defects, seed);
+            let grid = robot_grid(&plan, defects, seed);
             segment(&grid, rooms).floor_map(grid)
         }
     }
+}
+
+/// The grid a robot's SLAM would have made of `plan`: its walls and furniture with
+/// `defects`, seeded by `seed`.
+pub fn robot_grid(plan: &FloorMap, defects: &RobotMapDefects, seed: u64) -> OccupancyGrid {
+    degrade(&plan.grid, &plan.rooms.doorways, defects, seed)
 }
 
 #[cfg(test)]

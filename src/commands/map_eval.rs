@@ -63,8 +63,7 @@ pub fn from_sim(args: &FromSimArgs, cli: &Cli) -> Result<(), CliError> {
     )
     .map_err(|e| CliError::BadInput(anyhow::anyhow!("building seed {}: {e}", args.seed)))?;
     let truth = world.floor_map(garvey_sim::plugin::MAP_RESOLUTION_M);
-    let grid =
-        garvey_maps::robot_map::degrade(&truth.grid, &truth.rooms.doorways, &defects, args.seed);
+    let grid = garvey_sim::map_source::robot_grid(&truth, &defects, args.seed);
     garvey_maps::nav2::save_map(&grid, &args.out).map_err(|e| CliError::BadInput(e.into()))?;
     if cli.json {
         println!(
