@@ -19,6 +19,7 @@
 
 pub mod camera;
 pub mod export;
+pub mod export_targets;
 pub mod generate;
 pub mod ground_truth;
 pub mod map_source;

@@ -22,7 +22,7 @@ pub mod placement;
 pub mod viewpoints;
 
 pub use placement::PlacementTable;
-pub use viewpoints::{Viewpoint, sample_viewpoints};
+pub use viewpoints::{Viewpoint, sample_looks_at, sample_viewpoints};
 
 use crate::world::{RoomPlan, SimObject, SimObjectId, SimWorld, Wall};
 use garvey_core::CoreError;
