@@ -1,5 +1,5 @@
 //! Restructuring must not change what garvey does: the first 20 seeds of the apartment and
-//! office suites (oracle perception, as `garvey batch` runs them) give the same outcome,
+//! office suites (oracle perception, `--perception oracle`) give the same outcome,
 //! time, path, collisions and SPL, episode by episode, as the stored runs in
 //! `tests/fixtures/behaviour/`, taken before the architecture change (#19). Wall time is
 //! not compared. The runs stored were on the generator's plan, so these run with
@@ -10,8 +10,10 @@
 //! `cargo test --test behaviour_unchanged -- --ignored` runs them too.
 //!
 //! A change that is meant to alter behaviour regenerates the fixtures in its own commit,
-//! with the figures: `target/release/garvey batch --map truth --suite scenarios/suites/NAME.toml
-//! --limit 20 --jobs 2 --json > tests/fixtures/behaviour/NAME_20.json`.
+//! with the figures: `target/release/garvey batch --map truth --perception oracle --suite
+//! scenarios/suites/NAME.toml --limit 20 --jobs 2 --json > tests/fixtures/behaviour/NAME_20.json`.
+//! Regenerated with #22, whose confirmation rule (a target fused from at least 3 frames)
+//! finds the target a few frames later than one frame did.
 
 use std::process::Command;
 
@@ -46,7 +48,15 @@ fn batch(suite: &str, seeds: &[u64]) -> serde_json::Value {
     std::fs::write(&copy, lines.join("\n")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
         .args([
-            "batch", "--map", "truth", "--jobs", "2", "--json", "--suite",
+            "batch",
+            "--map",
+            "truth",
+            "--perception",
+            "oracle",
+            "--jobs",
+            "2",
+            "--json",
+            "--suite",
         ])
         .arg(&copy)
         .output()

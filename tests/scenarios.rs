@@ -1,6 +1,8 @@
-//! Every scenario in `scenarios/` runs headless with the oracle detector and must meet the
-//! pass criteria written in its own file (`[pass]`, plus the safety check of any scripted
-//! event). `garvey mission` exits 0 exactly when they all hold.
+//! Every scenario in `scenarios/` runs headless with the oracle detector at 320x240 (the
+//! comparison run: planning, safety and scripted events, quickly) and must meet the pass
+//! criteria written in its own file (`[pass]`, plus the safety check of any scripted
+//! event). `garvey mission` exits 0 exactly when they all hold. The README mission also
+//! runs as its file says, on the models alone (`apartment_keys_passes_on_the_models`).
 
 use std::process::Command;
 
@@ -9,7 +11,14 @@ fn run_scenario(name: &str) -> (Option<i32>, String) {
     let report = tempfile::tempdir().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
         .args(["mission", &format!("scenarios/{name}.toml")])
-        .args(["--perception", "oracle", "--no-plots", "--report"])
+        .args([
+            "--perception",
+            "oracle",
+            "--camera",
+            "320x240",
+            "--no-plots",
+            "--report",
+        ])
         .arg(report.path())
         .output()
         .expect("run garvey");
@@ -29,6 +38,31 @@ fn assert_passes(name: &str) {
 #[test]
 fn apartment_keys_passes() {
     assert_passes("apartment_keys");
+}
+
+#[test]
+fn apartment_keys_passes_on_the_models() {
+    let report = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args([
+            "mission",
+            "scenarios/apartment_keys.toml",
+            "--no-plots",
+            "--report",
+        ])
+        .arg(report.path())
+        .output()
+        .expect("run garvey");
+    let text = format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains("target: target detector (target_detector.onnx)"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -175,13 +175,22 @@ impl Default for CameraSection {
 pub struct TargetSection {
     /// Object class of the lost thing; must be in the taxonomy.
     pub class: Spanned<String>,
-    /// Detection confidence at which it counts as found.
+    /// Fused detection confidence (noisy-or of the frames' scores) at which it counts as
+    /// found...
     #[serde(default = "default_confirm")]
     pub confirm_confidence: f32,
+    /// ...once seen in at least this many frames: one frame's detection of a few pixels
+    /// is not enough to stop the search.
+    #[serde(default = "default_confirm_frames")]
+    pub confirm_frames: u32,
 }
 
 fn default_confirm() -> f32 {
     0.5
+}
+
+fn default_confirm_frames() -> u32 {
+    3
 }
 
 /// `[budget]`.
@@ -479,6 +488,7 @@ impl Mission {
             .insert_resource(SearchGoal {
                 target,
                 confirm_confidence: self.file.target.confirm_confidence,
+                confirm_frames: self.file.target.confirm_frames.max(1),
             })
             .insert_resource(ActiveMission {
                 file: self.file.clone(),

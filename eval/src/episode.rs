@@ -14,7 +14,7 @@
 //! apart instead of counting it against every planner alike.
 
 use garvey_core::App;
-use garvey_core::ecs::{FloorMap, MissionOutcome};
+use garvey_core::ecs::{FOUND_RADIUS_M, FloorMap, MissionOutcome, SearchIntent, TargetOrigin};
 use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
@@ -122,6 +122,9 @@ pub struct EpisodeResult {
     pub wall_s: f64,
     /// Set when the episode crashed or could not start.
     pub error: Option<String>,
+    /// What reported the target ("target detector (...)", "simulator truth (...)").
+    #[serde(default)]
+    pub target_source: Option<TargetOrigin>,
 }
 
 impl EpisodeResult {
@@ -139,6 +142,7 @@ impl EpisodeResult {
             valid: true,
             wall_s,
             error: Some(error),
+            target_source: None,
         }
     }
 
@@ -243,6 +247,13 @@ pub fn target_viewpoint_route_m(
         .min_by(f64::total_cmp)
 }
 
+fn nearest_m(targets: &[Vec2], p: Vec2) -> f32 {
+    targets
+        .iter()
+        .map(|t| t.distance(p))
+        .fold(f32::INFINITY, f32::min)
+}
+
 /// Runs one episode with the plugins of `registry`. Errors are setup problems (bad
 /// target class, unknown plugin, unreachable start); a crash inside is the caller's to
 /// catch.
@@ -318,8 +329,21 @@ pub fn run_episode(
             })
             .min_by(f64::total_cmp)
     };
-    let success = matches!(result.outcome, MissionOutcome::Found { .. });
+    // Found means found the true target: a detector's false target the chair stopped at
+    // is a failure.
+    let found_off_m = app
+        .world
+        .get_resource::<SearchIntent>()
+        .and_then(|i| i.found)
+        .map(|f| nearest_m(&targets, f.position.truncate()));
+    let true_find = found_off_m.is_none_or(|d| d <= FOUND_RADIUS_M);
+    let success = matches!(result.outcome, MissionOutcome::Found { .. }) && true_find;
     let outcome = match &result.outcome {
+        MissionOutcome::Found { .. } if !true_find => format!(
+            "found a false target {:.2} m from the nearest `{}`",
+            found_off_m.unwrap_or(f32::INFINITY),
+            spec.target
+        ),
         MissionOutcome::Found { .. } => "found".to_string(),
         MissionOutcome::NotFound { reason } => format!("not found: {reason}"),
         MissionOutcome::Aborted { reason } => format!("aborted: {reason}"),
@@ -340,6 +364,7 @@ pub fn run_episode(
         valid: true,
         wall_s: t0.elapsed().as_secs_f64(),
         error,
+        target_source: app.world.get_resource::<TargetOrigin>().cloned(),
     })
 }
 

@@ -239,6 +239,10 @@ pub struct BatchSummary {
     /// The floor map the robot had (`robot`, or `truth`: the simulator's plan).
     #[serde(default)]
     pub map: MapSource,
+    /// What reported the target, in words ("target detector (target_detector.onnx)", or
+    /// "simulator truth (...)", an ablation).
+    #[serde(default)]
+    pub target: String,
     /// Valid episodes run (every figure below is over these).
     pub episodes: usize,
     /// Episodes whose target has no drivable viewpoint, not run (ObjectNav's validity
@@ -280,6 +284,18 @@ impl BatchSummary {
             viewpoint: spec.viewpoint.clone(),
             perception: spec.perception.clone(),
             map: spec.map,
+            target: results
+                .iter()
+                .find_map(|r| r.target_source.as_ref())
+                .map(|t| {
+                    let ablation = if t.simulator_truth {
+                        " (an ablation)"
+                    } else {
+                        ""
+                    };
+                    format!("{}{ablation}", t.description)
+                })
+                .unwrap_or_else(|| "unknown (no episode ran)".into()),
             episodes: valid.len(),
             invalid: results
                 .iter()
@@ -475,6 +491,7 @@ mod tests {
             valid: true,
             wall_s: 1.0,
             error: None,
+            target_source: None,
         };
         let results = vec![
             ok(1, true, 4.0),

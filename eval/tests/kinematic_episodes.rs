@@ -25,6 +25,7 @@ fn app(seed: u64, policy: Box<dyn SearchPolicy>, nbv: bool, budget_s: f64) -> Ap
         .insert_resource(SearchGoal {
             target: tax.object_id("keys").unwrap(),
             confirm_confidence: 0.5,
+            confirm_frames: 3,
         })
         .insert_resource(ActiveMission {
             file: m.file.clone(),

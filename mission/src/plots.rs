@@ -264,6 +264,7 @@ mod tests {
         });
         MissionReport {
             map: None,
+            target_source: None,
             scenario: "synthetic".into(),
             seed: 1,
             target: "keys".into(),
@@ -296,6 +297,7 @@ mod tests {
             target_position: Some([1.0, 2.0, 0.8]),
             target_reachable: Some(true),
             found_at: trace.found,
+            found_true_target: Some(true),
             pass: vec![],
             passed: true,
             wall: WallClock::default(),

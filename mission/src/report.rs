@@ -5,8 +5,8 @@
 use crate::trace::{FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    BuildingTruth, DetectedObject, FloorMap, MapOrigin, MissionOutcome, MissionStatus, Room,
-    RoomPlan, SceneBelief, SearchGoal, WorldTruth,
+    BuildingTruth, DetectedObject, FOUND_RADIUS_M, FloorMap, MapOrigin, MissionOutcome,
+    MissionStatus, Room, RoomPlan, SceneBelief, SearchGoal, TargetOrigin, WorldTruth,
 };
 use garvey_core::mission::{ActiveMission, ExpectedOutcome, MissionEvent, PassCriteria};
 use garvey_core::taxonomy::Taxonomy;
@@ -134,6 +134,9 @@ pub struct MissionReport {
     /// Where the robot's floor map came from (a robot map, or the simulator's truth).
     #[serde(default)]
     pub map: Option<MapOrigin>,
+    /// What reported the target (the target detector, or the simulator's truth).
+    #[serde(default)]
+    pub target_source: Option<TargetOrigin>,
     /// Scenario name.
     pub scenario: String,
     /// Seed in force.
@@ -168,6 +171,10 @@ pub struct MissionReport {
     pub target_reachable: Option<bool>,
     /// Where it was found.
     pub found_at: Option<FoundAt>,
+    /// Whether what was found is the true target, within [`FOUND_RADIUS_M`] of it
+    /// (simulation only; `Some(false)` is a false target the chair stopped at).
+    #[serde(default)]
+    pub found_true_target: Option<bool>,
     /// The scenario's pass criteria, evaluated.
     pub pass: Vec<PassCheck>,
     /// Whether every criterion held.
@@ -267,6 +274,7 @@ impl MissionReport {
         };
         let mut report = MissionReport {
             map: world.get_resource::<MapOrigin>().cloned(),
+            target_source: world.get_resource::<TargetOrigin>().cloned(),
             scenario: scenario.to_string(),
             seed,
             target: target.to_string(),
@@ -281,6 +289,15 @@ impl MissionReport {
             objects,
             target_position: truth.target_position,
             target_reachable: truth.target_reachable,
+            found_true_target: match (truth.target_position, trace.found) {
+                (Some(p), Some(f)) => Some(
+                    glam::Vec3::from(p)
+                        .truncate()
+                        .distance(glam::Vec3::from(f.position).truncate())
+                        <= FOUND_RADIUS_M,
+                ),
+                _ => None,
+            },
             found_at: trace.found,
             pass: Vec::new(),
             passed: false,
@@ -304,6 +321,12 @@ impl MissionReport {
     pub fn summary(&self) -> String {
         let mut s = String::new();
         let verdict = match &self.outcome {
+            MissionOutcome::Found { time_s } if self.found_true_target == Some(false) => {
+                format!(
+                    "FOUND A FALSE TARGET after {time_s:.1} s (not the {}: more than {FOUND_RADIUS_M} m from it)",
+                    self.target
+                )
+            }
             MissionOutcome::Found { time_s } => {
                 format!("FOUND the {} after {:.1} s", self.target, time_s)
             }
@@ -325,6 +348,14 @@ impl MissionReport {
                 ""
             };
             let _ = writeln!(s, "  map: {}{ablation}", map.description);
+        }
+        if let Some(t) = &self.target_source {
+            let ablation = if t.simulator_truth {
+                " (an ablation)"
+            } else {
+                ""
+            };
+            let _ = writeln!(s, "  target: {}{ablation}", t.description);
         }
         if let (Some(p), Some(f)) = (self.target_position, self.found_at) {
             let d = glam::Vec3::from(p).distance(glam::Vec3::from(f.position));
@@ -410,17 +441,20 @@ pub fn evaluate(report: &MissionReport, criteria: &PassCriteria) -> Vec<PassChec
     let mut checks = Vec::new();
     if let Some(expect) = criteria.expect {
         let ok = match expect {
-            ExpectedOutcome::Found => report.found,
+            ExpectedOutcome::Found => report.found && report.found_true_target != Some(false),
             ExpectedOutcome::NotFound => matches!(report.outcome, MissionOutcome::NotFound { .. }),
         };
         checks.push(PassCheck {
             criterion: "outcome".into(),
             ok,
-            detail: format!("expected {expect:?}, got {}", outcome_name(&report.outcome)),
+            detail: match report.found_true_target {
+                Some(false) => format!("expected {expect:?}, got a false target"),
+                _ => format!("expected {expect:?}, got {}", outcome_name(&report.outcome)),
+            },
         });
     }
     if let Some(t) = criteria.find_within_s {
-        let ok = report.found && report.time_s <= t;
+        let ok = report.found && report.found_true_target != Some(false) && report.time_s <= t;
         checks.push(PassCheck {
             criterion: "find_within_s".into(),
             ok,

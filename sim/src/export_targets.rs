@@ -487,8 +487,6 @@ mod tests {
             units: 1,
             looks_per_target: 1,
             negative_looks: 1,
-            width: 160,
-            height: 120,
             ..Default::default()
         };
         let summary = export_targets(&spec, &taxonomy, &dir, &|| ()).unwrap();

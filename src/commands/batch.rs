@@ -112,12 +112,13 @@ fn run_one(
 
 fn print_summary(s: &BatchSummary) {
     println!(
-        "{} — planner {}, viewpoint {}, perception {}, map: {}: {} valid episodes in {:.1} s",
+        "{} — planner {}, viewpoint {}, perception {}, map: {}, target: {}: {} valid episodes in {:.1} s",
         s.suite,
         s.planner,
         s.viewpoint,
         s.perception,
         s.map.describe(),
+        s.target,
         s.episodes,
         s.wall_s
     );
@@ -182,6 +183,7 @@ pub fn run(args: &BatchArgs, cli: &Cli) -> Result<(), CliError> {
             "viewpoint": main.viewpoint,
             "perception": main.perception,
             "map": main.map.describe(),
+            "target": main.target,
             "episodes": main.episodes,
             "success_rate": main.success_rate,
             "spl": main.spl,

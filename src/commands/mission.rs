@@ -41,6 +41,20 @@ pub struct MissionArgs {
     /// Write report.json only, without the PNG plots.
     #[arg(long)]
     pub no_plots: bool,
+    /// Camera image size WIDTHxHEIGHT, overriding `[robot.camera]` (e.g. 320x240 for a
+    /// quick oracle run; the target detector wants the native 640x480 or more).
+    #[arg(long, value_parser = parse_camera_size, value_name = "WxH")]
+    pub camera: Option<(u32, u32)>,
+}
+
+fn parse_camera_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("`{s}`: expected WIDTHxHEIGHT, e.g. 640x480");
+    let (w, h) = s.split_once('x').ok_or_else(bad)?;
+    let (w, h) = (w.parse().map_err(|_| bad())?, h.parse().map_err(|_| bad())?);
+    if !(16..=4096).contains(&w) || !(16..=4096).contains(&h) {
+        return Err(format!("`{s}`: each side must be 16..=4096 pixels"));
+    }
+    Ok((w, h))
 }
 
 /// Runs the mission; exit 0 when every pass criterion holds (found, unless the file
@@ -55,6 +69,10 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
         if let Some(name) = choice {
             mission.set_plugin(role, name);
         }
+    }
+    if let Some((w, h)) = args.camera {
+        mission.file.robot.camera.width = w;
+        mission.file.robot.camera.height = h;
     }
     if let Some(path) = &args.record {
         mission.set_plugin("record", "mcap");

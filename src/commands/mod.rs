@@ -10,6 +10,7 @@ pub mod map_eval;
 #[cfg(feature = "sim")]
 pub mod mission;
 pub mod perception;
+pub mod perception_targets;
 pub mod replay;
 #[cfg(feature = "ros2")]
 pub mod ros2;

@@ -48,15 +48,27 @@ impl ModelArgs {
 #[derive(clap::Subcommand, Debug)]
 pub enum PerceptionCommand {
     /// 2D AP@0.5 and recall, 3D AP@0.25 and mAP (10 Frustum PointNets classes), mean 3D
-    /// IoU and per-stage latency on a dataset split.
-    #[command(after_help = "Example:\n  garvey perception eval --data data/sim_perception --json")]
+    /// IoU and per-stage latency on a dataset split; with --targets, the target detector's
+    /// recall and false targets per 100 surface looks on a `garvey sim export-targets`
+    /// directory.
+    #[command(
+        after_help = "Examples:\n  garvey perception eval --data data/sim_perception --json\n  \
+        garvey sim export-targets --first-seed 1 --buildings 40 --out data/targets_eval\n  \
+        garvey perception eval --targets --data data/targets_eval --split all --json"
+    )]
     Eval {
-        /// A SUN RGB-D-layout dataset (e.g. from `garvey sim export`).
+        /// A SUN RGB-D-layout dataset (e.g. from `garvey sim export`), or with --targets a
+        /// `garvey sim export-targets` directory.
         #[arg(long)]
         data: PathBuf,
-        /// Which split.
+        /// Which split (train, val, test; with --targets also `all`).
         #[arg(long, default_value = "test")]
         split: String,
+        /// Benchmark the search-target detector instead of the furniture pipeline.
+        #[arg(long)]
+        targets: bool,
+        #[command(flatten)]
+        target_args: super::perception_targets::TargetEvalArgs,
         /// Evaluate at most this many frames.
         #[arg(long)]
         limit: Option<usize>,
@@ -108,11 +120,20 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
         PerceptionCommand::Eval {
             data,
             split,
+            targets: true,
+            target_args,
+            limit,
+            ..
+        } => super::perception_targets::run(data, split, *limit, target_args, cli),
+        PerceptionCommand::Eval {
+            data,
+            split,
             limit,
             proposals,
             write_labels,
             labels_min_score,
             models,
+            ..
         } => {
             let split = parse_split(split)?;
             let source = if proposals == "ground-truth" {

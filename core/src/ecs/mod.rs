@@ -22,12 +22,12 @@ pub use messages::{
     TargetFound, ViewRequest,
 };
 pub use mission_state::{MissionOutcome, MissionStatus};
-pub use objects::{DetectedObject, ObjectId};
+pub use objects::{DetectedObject, ObjectId, TargetOrigin};
 pub use robot::{BaseVelocity, PanTiltLimits, PanTiltState, Robot, RobotPose};
 pub use rooms::{InspectionState, Room, RoomId, SceneBelief};
 pub use search::{
-    ActionKind, CameraControl, Candidate, FoundTarget, IntendedAction, SearchGoal, SearchIntent,
-    SearchPhase, SearchView, SurfaceBelief, SurfaceHypothesis, TargetBelief,
+    ActionKind, CameraControl, Candidate, FOUND_RADIUS_M, FoundTarget, IntendedAction, SearchGoal,
+    SearchIntent, SearchPhase, SearchView, SurfaceBelief, SurfaceHypothesis, TargetBelief,
 };
 pub use sensing::{CameraIntrinsics, LatestFrame, RgbdFrame};
 pub use truth::{

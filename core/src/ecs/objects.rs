@@ -3,7 +3,7 @@
 use super::rooms::RoomId;
 use crate::geometry::OrientedBox;
 use crate::taxonomy::ObjectClassId;
-use bevy_ecs::prelude::Component;
+use bevy_ecs::prelude::{Component, Resource};
 use serde::{Deserialize, Serialize};
 
 /// Stable id of a fused object (entity ids are not stable across runs; these are).
@@ -27,4 +27,16 @@ pub struct DetectedObject {
     pub last_seen_s: f64,
     /// The room it stands in, once known.
     pub room: Option<RoomId>,
+}
+
+/// What reports the search target, in words for reports ("target detector
+/// (target_detector.onnx)", "simulator truth (target_oracle)"), and whether it is the
+/// simulator's truth. The perception plugin inserts it.
+#[derive(Debug, Clone, PartialEq, Resource, Serialize, Deserialize)]
+pub struct TargetOrigin {
+    /// In words.
+    pub description: String,
+    /// The simulator reports the target: an ablation, named as such wherever results are
+    /// shown.
+    pub simulator_truth: bool,
 }

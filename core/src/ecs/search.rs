@@ -19,9 +19,17 @@ use std::collections::BTreeMap;
 pub struct SearchGoal {
     /// Class of the lost thing.
     pub target: ObjectClassId,
-    /// Detection confidence at which the target counts as found.
+    /// Fused confidence at which the target counts as found...
     pub confirm_confidence: f32,
+    /// ...once fused from at least this many frames.
+    pub confirm_frames: u32,
 }
+
+/// How near a true instance of the target a found target must be to be the target, in
+/// the simulator's judgement (episodes, mission pass criteria), metres. A detector's
+/// target is placed from depth within a few centimetres; one further off is something
+/// else (a false target the chair stopped at).
+pub const FOUND_RADIUS_M: f32 = 0.5;
 
 /// Probability that the target lies on one support surface.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

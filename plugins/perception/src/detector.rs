@@ -59,6 +59,9 @@ pub struct StageLatency {
     pub box_net_ms: f64,
     /// Box decoding and frame transforms.
     pub decode_ms: f64,
+    /// The search-target detector (session, peaks and 3D).
+    #[serde(default)]
+    pub target_ms: f64,
 }
 
 impl StageLatency {
@@ -70,11 +73,12 @@ impl StageLatency {
             + self.frustum_ms
             + self.box_net_ms
             + self.decode_ms
+            + self.target_ms
     }
 
     /// Time inside ONNX Runtime sessions.
     pub fn session_ms(&self) -> f64 {
-        self.detector_ms + self.box_net_ms
+        self.detector_ms + self.box_net_ms + self.target_ms
     }
 
     /// Adds another frame's timings (for averages).
@@ -85,6 +89,7 @@ impl StageLatency {
         self.frustum_ms += o.frustum_ms;
         self.box_net_ms += o.box_net_ms;
         self.decode_ms += o.decode_ms;
+        self.target_ms += o.target_ms;
     }
 
     /// Every stage divided by `n`.
@@ -97,6 +102,7 @@ impl StageLatency {
             frustum_ms: self.frustum_ms * d,
             box_net_ms: self.box_net_ms * d,
             decode_ms: self.decode_ms * d,
+            target_ms: self.target_ms * d,
         }
     }
 }
@@ -145,4 +151,11 @@ pub trait Detector: Send + Sync {
     fn name(&self) -> &str;
     /// Detects in one frame.
     fn detect(&mut self, input: &FrameInput<'_>) -> Result<FrameDetections, PerceptionError>;
+    /// What reports the search target, for reports: by default this detector itself.
+    fn target_origin(&self) -> garvey_core::ecs::TargetOrigin {
+        garvey_core::ecs::TargetOrigin {
+            description: format!("detector `{}`", self.name()),
+            simulator_truth: false,
+        }
+    }
 }

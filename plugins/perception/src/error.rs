@@ -58,6 +58,14 @@ pub enum PerceptionError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A data file is malformed (names the file and, where known, the line).
+    #[error("{}: {message}", path.display())]
+    Data {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A model file could not be loaded or run.
     #[error("model {}: {message}", path.display())]
     Model {

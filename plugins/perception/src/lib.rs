@@ -24,6 +24,8 @@ pub mod oracle;
 pub mod pipeline;
 pub mod plugin;
 pub mod proposals;
+pub mod target_detector;
+pub mod target_eval;
 
 pub use error::PerceptionError;
 pub use plugin::{PerceptionPlugin, PerceptionStats, register};

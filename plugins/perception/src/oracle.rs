@@ -302,6 +302,13 @@ impl Detector for OracleDetector {
         "oracle"
     }
 
+    fn target_origin(&self) -> garvey_core::ecs::TargetOrigin {
+        garvey_core::ecs::TargetOrigin {
+            description: "simulator truth (perception = \"oracle\")".into(),
+            simulator_truth: true,
+        }
+    }
+
     fn detect(&mut self, input: &FrameInput<'_>) -> Result<FrameDetections, PerceptionError> {
         let truth = input.truth.ok_or_else(|| PerceptionError::Config {
             origin: "perception = \"oracle\"".into(),

@@ -16,6 +16,7 @@ use crate::frustum::{
 use crate::image_prep::{InputSize, resize_to_chw, validate_frame};
 use crate::oracle::{OracleConfig, OracleDetector};
 use crate::proposals::{Proposal2d, ProposalFilter};
+use crate::target_detector::{TargetDetector, TargetDetectorConfig};
 use garvey_core::ecs::RgbdFrame;
 use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
 use garvey_onnx::ort::value::Tensor;
@@ -48,11 +49,12 @@ pub struct OnnxPipelineConfig {
     pub frustum_seed: u64,
     /// Threads inside one ONNX operator.
     pub intra_threads: usize,
-    /// Search targets (keys, phone, mug, ...) are a few pixels at the detector's input
-    /// size, too rare in the training renders to learn, and not among the detector's
-    /// classes. When this table is given (simulation only), the oracle with these settings
-    /// adds the detections of target classes from the simulator's truth, so a mission can
-    /// run the networks for the room layout and still find its target:
+    /// The search-target detector (keys, phone, ...) at the camera's native resolution:
+    /// `targets = { model = "...", score_threshold = 0.5 }`. On by default.
+    pub targets: TargetDetectorConfig,
+    /// An ablation, simulation only: when this table is given, the simulator's truth
+    /// reports the targets in view instead of the target detector (the mission summary,
+    /// report.json and the batch JSON then say "target: simulator truth"):
     /// `perception = { use = "onnx", target_oracle = { miss_rate = 0.2 } }`.
     pub target_oracle: Option<OracleConfig>,
 }
@@ -68,6 +70,7 @@ impl Default for OnnxPipelineConfig {
             max_depth_m: 8.0,
             frustum_seed: 0,
             intra_threads: 2,
+            targets: TargetDetectorConfig::default(),
             target_oracle: None,
         }
     }
@@ -142,9 +145,16 @@ pub struct OnnxPipeline {
     scratch: FrustumScratch,
     /// The oracle for search targets and the target classes, when configured.
     target_oracle: Option<(OracleDetector, Vec<ObjectClassId>)>,
+    /// The target detector, unless the oracle stands in for it.
+    targets: Option<TargetDetector>,
 }
 
 impl OnnxPipeline {
+    /// The target detector, when it runs (not when the simulator's truth stands in).
+    pub fn target_detector(&mut self) -> Option<&mut TargetDetector> {
+        self.targets.as_mut()
+    }
+
     /// Loads both models and checks their sidecars.
     pub fn load(config: &OnnxPipelineConfig, taxonomy: &Taxonomy) -> Result<Self, PerceptionError> {
         let options = SessionOptions {
@@ -234,8 +244,13 @@ impl OnnxPipeline {
             )),
             None => None,
         };
+        let targets = match target_oracle {
+            Some(_) => None,
+            None => Some(TargetDetector::load(&config.targets, taxonomy)?),
+        };
         Ok(Self {
             target_oracle,
+            targets,
             det: Detector2d {
                 model: det,
                 input,
@@ -478,6 +493,19 @@ impl Detector for OnnxPipeline {
         "onnx"
     }
 
+    fn target_origin(&self) -> garvey_core::ecs::TargetOrigin {
+        match &self.targets {
+            Some(t) => garvey_core::ecs::TargetOrigin {
+                description: format!("target detector ({})", t.model_name()),
+                simulator_truth: false,
+            },
+            None => garvey_core::ecs::TargetOrigin {
+                description: "simulator truth (target_oracle)".into(),
+                simulator_truth: true,
+            },
+        }
+    }
+
     fn detect(&mut self, input: &FrameInput<'_>) -> Result<FrameDetections, PerceptionError> {
         let frame = input.frame;
         validate_frame(frame)?;
@@ -488,6 +516,17 @@ impl Detector for OnnxPipeline {
         out.latency.proposals_ms = prop;
         self.lift(frame, &proposals, &mut out)?;
         out.proposals = proposals;
+        if let Some(targets) = &mut self.targets {
+            let (found, no_depth, ms) = targets.detect(frame)?;
+            out.latency.target_ms += ms;
+            out.warnings.empty_frustums += no_depth as u32;
+            out.proposals.extend(found.iter().map(|d| Proposal2d {
+                bbox: d.bbox_2d.unwrap_or_default(),
+                class: d.class,
+                score: d.score,
+            }));
+            out.detections.extend(found);
+        }
         if let (Some((oracle, targets)), Some(truth)) = (&mut self.target_oracle, input.truth) {
             let only_targets: Vec<_> = truth
                 .iter()

@@ -241,6 +241,7 @@ impl Plugin for PerceptionPlugin {
                 plugin: self.name.into(),
                 message: "built twice".into(),
             })?;
+        app.insert_resource(detector.target_origin());
         app.insert_resource(PerceptionState {
             detector: Mutex::new(detector),
             fusion: ObjectFusion::new(self.fusion),

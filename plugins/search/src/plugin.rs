@@ -564,7 +564,10 @@ fn update_target_belief(
     // Surfaces and the target from the fused objects.
     for o in &objects {
         if o.class == goal.target {
-            if o.confidence >= goal.confirm_confidence && rt.found.is_none() {
+            if o.confidence >= goal.confirm_confidence
+                && o.observations >= goal.confirm_frames
+                && rt.found.is_none()
+            {
                 tracing::info!(position = ?o.bbox.center, confidence = o.confidence, "target confirmed");
                 rt.found = Some(FoundTarget {
                     position: o.bbox.center,
