@@ -13,7 +13,7 @@
 use crate::camera::{RayScene, RenderSettings};
 use crate::export::{ExportError, split_of_unit};
 use crate::generate::{BuildingSpec, generate, sample_looks_at};
-use crate::ground_truth::frame_truth;
+use crate::ground_truth::{TruthSettings, frame_truth_with};
 use crate::world::SimWorld;
 use garvey_core::ecs::CameraIntrinsics;
 use garvey_core::frames::{CameraFrames, CameraMount};
@@ -290,7 +290,15 @@ fn render_unit(
         for v in views {
             let frames = CameraFrames::new(v.pose, &CameraMount::default(), v.pan_rad, v.tilt_rad);
             let frame = scene.render(&frames, &k, &settings, rng.random::<u64>());
-            let truth = frame_truth(&world, &frame, &frames, &k);
+            // Every visible pixel is labelled: a target of 4-9 pixels left out of the
+            // labels would count as a false positive wherever a detector finds it.
+            let truth = frame_truth_with(
+                &world,
+                &frame,
+                &frames,
+                &k,
+                &TruthSettings { min_pixels: 1 },
+            );
             let camera_z = frames.map_from_optical().translation;
             let mut label = LookLabels {
                 frame: String::new(),
