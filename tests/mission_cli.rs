@@ -112,3 +112,57 @@ fn unknown_plugin_lists_the_known_ones() {
         "{err}"
     );
 }
+
+/// Goal 4 of #22: a simulated mission on the models, recorded to MCAP and replayed through
+/// `garvey replay`, detects the same targets where the live run did (the robot's
+/// pipeline sees the same frames, so the replay reports what the live run reported).
+#[test]
+fn replay_of_a_recorded_mission_reports_the_live_runs_targets() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("mission.mcap");
+    let (code, _) = run_mission_with(
+        dir.path(),
+        &["--no-plots", "--record", bag.to_str().unwrap()],
+    );
+    assert_eq!(code, Some(0), "the README mission passes on the models");
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args(["--json", "replay"])
+        .arg(&bag)
+        .output()
+        .expect("run garvey replay");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let replay: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let targets = |objects: &serde_json::Value| -> Vec<(String, [f64; 3])> {
+        let targets = ["keys", "phone", "wallet", "remote", "glasses", "mug"];
+        objects
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|o| targets.contains(&o["class"].as_str().unwrap()))
+            .map(|o| {
+                let c: Vec<f64> = o["center"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap())
+                    .collect();
+                (o["class"].as_str().unwrap().to_string(), [c[0], c[1], c[2]])
+            })
+            .collect()
+    };
+    let (live, replayed) = (targets(&report["objects"]), targets(&replay["objects"]));
+    assert!(!live.is_empty(), "the live run fused no target");
+    for (class, p) in &live {
+        assert!(
+            replayed.iter().any(|(c, q)| c == class
+                && (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt() < 0.05),
+            "{class} at {p:?} live, not in the replay: {replayed:?}"
+        );
+    }
+}

@@ -265,6 +265,7 @@ mod tests {
         MissionReport {
             map: None,
             target_source: None,
+            unseeable_surfaces: vec![],
             scenario: "synthetic".into(),
             seed: 1,
             target: "keys".into(),

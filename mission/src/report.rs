@@ -6,7 +6,8 @@ use crate::trace::{FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
     BuildingTruth, DetectedObject, FOUND_RADIUS_M, FloorMap, MapOrigin, MissionOutcome,
-    MissionStatus, Room, RoomPlan, SceneBelief, SearchGoal, TargetOrigin, WorldTruth,
+    MissionStatus, Robot, Room, RoomPlan, SceneBelief, SearchGoal, SearchView, TargetOrigin,
+    WorldTruth,
 };
 use garvey_core::mission::{ActiveMission, ExpectedOutcome, MissionEvent, PassCriteria};
 use garvey_core::taxonomy::Taxonomy;
@@ -119,6 +120,42 @@ pub struct PassCheck {
     pub detail: String,
 }
 
+/// A support surface the camera cannot see the top of.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnseeableSurface {
+    /// Class name.
+    pub class: String,
+    /// Its room, when known.
+    pub room: Option<u16>,
+    /// Height of its top, metres.
+    pub top_m: f32,
+}
+
+/// The surfaces of the search's view whose top is at or above the camera.
+fn unseeable_surfaces(world: &mut World, taxonomy: &Taxonomy) -> Vec<UnseeableSurface> {
+    let Some(camera_m) = world
+        .query::<&Robot>()
+        .iter(world)
+        .next()
+        .map(|r| r.mount.position.z)
+    else {
+        return Vec::new();
+    };
+    let Some(view) = world.get_resource::<SearchView>() else {
+        return Vec::new();
+    };
+    view.surfaces
+        .iter()
+        .map(|(_, s, _)| (s, s.bbox.center.z + s.bbox.half_extents.z))
+        .filter(|(_, top)| *top >= camera_m)
+        .map(|(s, top)| UnseeableSurface {
+            class: taxonomy.object_name(s.class).to_string(),
+            room: Some(s.room.0),
+            top_m: top,
+        })
+        .collect()
+}
+
 /// Wall-clock figures: the only part of a report that differs between identical runs.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct WallClock {
@@ -137,6 +174,10 @@ pub struct MissionReport {
     /// What reported the target (the target detector, or the simulator's truth).
     #[serde(default)]
     pub target_source: Option<TargetOrigin>,
+    /// Support surfaces whose top is at or above the camera: no look shows what lies on
+    /// them, so the search never counted them as looked at.
+    #[serde(default)]
+    pub unseeable_surfaces: Vec<UnseeableSurface>,
     /// Scenario name.
     pub scenario: String,
     /// Seed in force.
@@ -264,6 +305,7 @@ impl MissionReport {
             })
             .collect();
         objects.sort_by_key(|o| o.id);
+        let unseeable_surfaces = unseeable_surfaces(world, &taxonomy);
         let outcome = status.outcome.clone().unwrap_or(MissionOutcome::Aborted {
             reason: "mission did not end".into(),
         });
@@ -275,6 +317,7 @@ impl MissionReport {
         let mut report = MissionReport {
             map: world.get_resource::<MapOrigin>().cloned(),
             target_source: world.get_resource::<TargetOrigin>().cloned(),
+            unseeable_surfaces,
             scenario: scenario.to_string(),
             seed,
             target: target.to_string(),
@@ -348,6 +391,21 @@ impl MissionReport {
                 ""
             };
             let _ = writeln!(s, "  map: {}{ablation}", map.description);
+        }
+        if !self.unseeable_surfaces.is_empty() {
+            let list: Vec<String> = self
+                .unseeable_surfaces
+                .iter()
+                .map(|u| match u.room {
+                    Some(r) => format!("{} in room {r} (top {:.2} m)", u.class, u.top_m),
+                    None => format!("{} (top {:.2} m)", u.class, u.top_m),
+                })
+                .collect();
+            let _ = writeln!(
+                s,
+                "  unseeable (top at or above the camera, never looked at): {}",
+                list.join(", ")
+            );
         }
         if let Some(t) = &self.target_source {
             let ablation = if t.simulator_truth {
