@@ -204,6 +204,9 @@ pub struct SearchIntent {
     pub action: Option<IntendedAction>,
     /// The target, once confirmed.
     pub found: Option<FoundTarget>,
+    /// A target seen in too few frames to count yet: the chair holds still and the
+    /// camera looks at it until it is confirmed or the look times out.
+    pub verifying: Option<Vec3>,
 }
 
 /// What the search knows that a view selector scores views by: the floor coverage, the

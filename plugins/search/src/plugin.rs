@@ -41,7 +41,7 @@ use garvey_nav::follower::{
 use garvey_nav::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
 use garvey_nav::nav_grid::{NavError, NavGrid};
 use garvey_nav::route::{Leg, Route, RouteConfig, RouteGoal, RoutePlanner};
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -278,6 +278,12 @@ pub struct SearchRuntime {
     pub routes: RoutePlanner,
     /// The target, once confirmed.
     pub found: Option<FoundTarget>,
+    /// A target glimpsed in fewer frames than confirm it: where, and since when the chair
+    /// has held still to look at it.
+    pub verifying: Option<(Vec3, f64)>,
+    /// Spots whose look timed out without a confirmation, and when: not looked at again
+    /// for `VERIFY_AGAIN_AFTER_S`.
+    pub verified_false: Vec<(Vec3, f64)>,
     /// Stamp of the last frame folded in.
     pub last_frame_s: Option<f64>,
     /// Last time the current action was re-evaluated.
@@ -472,6 +478,8 @@ pub fn init_runtime(
         approach_blocked: Vec::new(),
         passes: 0,
         found: None,
+        verifying: None,
+        verified_false: Vec::new(),
         last_frame_s: None,
         last_replan_s: f64::MIN,
         decisions: Vec::new(),
@@ -564,10 +572,21 @@ fn update_target_belief(
     // Surfaces and the target from the fused objects.
     for o in &objects {
         if o.class == goal.target {
+            if rt.found.is_none()
+                && rt.verifying.is_none()
+                && o.observations < goal.confirm_frames
+                && clock.time_s - o.last_seen_s < 0.5
+                && !rt.verified_false.iter().any(|(p, t)| {
+                    p.distance(o.bbox.center) < 0.5 && clock.time_s - t < VERIFY_AGAIN_AFTER_S
+                })
+            {
+                rt.verifying = Some((o.bbox.center, clock.time_s));
+            }
             if o.confidence >= goal.confirm_confidence
                 && o.observations >= goal.confirm_frames
                 && rt.found.is_none()
             {
+                rt.verifying = None;
                 tracing::info!(position = ?o.bbox.center, confidence = o.confidence, "target confirmed");
                 rt.found = Some(FoundTarget {
                     position: o.bbox.center,
@@ -647,6 +666,7 @@ fn update_target_belief(
     }
     // What the viewpoint selector reads in `Decide`.
     intent.found = rt.found;
+    intent.verifying = rt.verifying.map(|(p, _)| p);
     publish_view(rt, view);
 }
 
@@ -672,6 +692,7 @@ fn publish_intent(
         return;
     };
     intent.found = rt.found;
+    intent.verifying = rt.verifying.map(|(p, _)| p);
     intent.action = rt.current.as_ref().map(|a| IntendedAction {
         candidate: a.candidate,
         phase: match a.phase {
@@ -689,6 +710,12 @@ fn budget(mission: Option<&ActiveMission>) -> (f64, Option<f64>) {
         (m.file.budget.time_s, m.file.budget.distance_m)
     })
 }
+
+/// How long the chair holds still to confirm a glimpsed target, seconds: the pan-tilt
+/// slews to it and a few frames at the camera rate see it (or not).
+const VERIFY_LOOK_S: f64 = 2.5;
+/// A spot whose look confirmed nothing is not looked at again for this long, seconds.
+const VERIFY_AGAIN_AFTER_S: f64 = 60.0;
 
 /// `Decide`: choose, travel, dwell, end.
 #[allow(clippy::too_many_arguments)]
@@ -766,6 +793,17 @@ fn plan_and_drive(
         .filter(|f| f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
         .and_then(|f| obstacle_ahead_m(f, &rt.config.follower, 4));
     let p = Vec2::new(pose.x, pose.y);
+
+    // A glimpsed target: hold still while the camera looks at it (the viewpoint selector
+    // aims it), until it is confirmed or the look times out.
+    if let Some((point, since)) = rt.verifying {
+        if now - since < VERIFY_LOOK_S {
+            stop(&mut commands, twist);
+            return;
+        }
+        rt.verifying = None;
+        rt.verified_false.push((point, now));
+    }
 
     // Found: approach, face, end.
     if let Some(found) = rt.found {

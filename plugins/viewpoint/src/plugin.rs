@@ -135,10 +135,10 @@ fn choose_view(
     let (Some(intent), Some(search)) = (intent, search) else {
         return;
     };
-    // The target is found: look at it.
-    if let Some(found) = intent.found {
+    // The target is found, or seen and being confirmed: look at it.
+    if let Some(point) = intent.found.map(|f| f.position).or(intent.verifying) {
         let base_from_map = pose.0.to_transform().inverse();
-        let t = base_from_map.transform_point(found.position) - robot.mount.position;
+        let t = base_from_map.transform_point(point) - robot.mount.position;
         let pan = t.y.atan2(t.x);
         let tilt = t.z.atan2(Vec2::new(t.x, t.y).length());
         let (pan, tilt) = robot.pan_tilt_limits.clamp(pan, tilt);
