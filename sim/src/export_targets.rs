@@ -174,7 +174,7 @@ pub fn export_targets(
     // Buildings in fixed batches, so the output does not depend on the thread count.
     let mut next_frame = 1usize;
     for batch_start in (0..spec.units).step_by(8) {
-        let batch: Vec<(u64, Option<Vec<(LookLabels, Vec<u8>)>>)> = (batch_start
+        let batch: Vec<(u64, Option<Vec<RenderedLook>>)> = (batch_start
             ..(batch_start + 8).min(spec.units))
             .into_par_iter()
             .map(|i| {
@@ -244,6 +244,9 @@ fn check_spec(spec: &TargetExportSpec) -> Result<(), ExportError> {
     Ok(())
 }
 
+/// A look's labels and its RGB8 pixels.
+type RenderedLook = (LookLabels, Vec<u8>);
+
 /// Every look of one building, rendered and labelled (frame names are filled in later);
 /// `None` when the generator refuses the seed.
 fn render_unit(
@@ -251,8 +254,8 @@ fn render_unit(
     taxonomy: &Taxonomy,
     index: u64,
     seed: u64,
-) -> Option<Vec<(LookLabels, Vec<u8>)>> {
-    let kind = if index % 2 == 0 {
+) -> Option<Vec<RenderedLook>> {
+    let kind = if index.is_multiple_of(2) {
         BuildingKind::Apartment
     } else {
         BuildingKind::Office

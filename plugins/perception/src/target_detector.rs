@@ -118,7 +118,8 @@ pub fn decode_peaks(
         for y in 0..rows {
             for x in 0..cols {
                 let v = h[y * cols + x];
-                if !(v >= threshold) {
+                // NaN scores fail this too.
+                if v.is_nan() || v < threshold {
                     continue;
                 }
                 let is_peak = (y.saturating_sub(1)..(y + 2).min(rows)).all(|ny| {
@@ -261,7 +262,7 @@ impl TargetDetector {
         };
         let stride = get("stride").unwrap_or(4.0) as usize;
         let multiple = get("crop_multiple").unwrap_or(16.0) as usize;
-        if stride == 0 || multiple == 0 || multiple % stride != 0 {
+        if stride == 0 || multiple == 0 || !multiple.is_multiple_of(stride) {
             return Err(model_error(
                 &path,
                 format!("sidecar [config] stride {stride} and crop_multiple {multiple} do not fit"),
