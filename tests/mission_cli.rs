@@ -9,8 +9,30 @@ fn run_mission(report: &std::path::Path) -> (Option<i32>, serde_json::Value) {
 
 /// The main mission with extra arguments (none: as the file says, on the ONNX models).
 fn run_mission_with(report: &std::path::Path, extra: &[&str]) -> (Option<i32>, serde_json::Value) {
+    run_file_with("scenarios/apartment_keys.toml".as_ref(), report, extra)
+}
+
+/// The main mission cut to `seconds` of mission time (a quick run on the models), written
+/// into `dir`.
+fn quick_mission(dir: &std::path::Path, seconds: u32) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("scenarios/apartment_keys.toml")
+        .unwrap()
+        .replace("time_s = 600", &format!("time_s = {seconds}"))
+        .replace("find_within_s = 600", &format!("find_within_s = {seconds}"));
+    assert!(text.contains(&format!("time_s = {seconds}")));
+    let file = dir.join("apartment_keys_quick.toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+fn run_file_with(
+    file: &std::path::Path,
+    report: &std::path::Path,
+    extra: &[&str],
+) -> (Option<i32>, serde_json::Value) {
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
-        .args(["--json", "mission", "scenarios/apartment_keys.toml"])
+        .args(["--json", "mission"])
+        .arg(file)
         .args(extra)
         .arg("--report")
         .arg(report)
@@ -62,15 +84,17 @@ fn same_scenario_and_seed_give_the_same_report() {
 #[test]
 fn same_seed_gives_the_same_report_on_the_onnx_models() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    // 30 s of a search on seed 3: enough frames through every model.
+    let file = quick_mission(a.path(), 30);
     let args = ["--seed", "3", "--no-plots"];
-    let (code, summary) = run_mission_with(a.path(), &args);
+    let (code, summary) = run_file_with(&file, &a.path().join("r"), &args);
     assert!(
         matches!(code, Some(0) | Some(1)),
         "exit {code:?}: {summary}"
     );
-    run_mission_with(b.path(), &args);
+    run_file_with(&file, &b.path().join("r"), &args);
     let read = |d: &tempfile::TempDir| -> serde_json::Value {
-        serde_json::from_slice(&std::fs::read(d.path().join("report.json")).unwrap()).unwrap()
+        serde_json::from_slice(&std::fs::read(d.path().join("r/report.json")).unwrap()).unwrap()
     };
     let first = read(&a);
     assert!(!first["objects"].as_array().unwrap().is_empty());
@@ -120,13 +144,19 @@ fn unknown_plugin_lists_the_known_ones() {
 fn replay_of_a_recorded_mission_reports_the_live_runs_targets() {
     let dir = tempfile::tempdir().unwrap();
     let bag = dir.path().join("mission.mcap");
-    let (code, _) = run_mission_with(
-        dir.path(),
+    let file = quick_mission(dir.path(), 20);
+    let (code, summary) = run_file_with(
+        &file,
+        &dir.path().join("r"),
         &["--no-plots", "--record", bag.to_str().unwrap()],
     );
-    assert_eq!(code, Some(0), "the README mission passes on the models");
+    assert_eq!(
+        code,
+        Some(0),
+        "the README mission passes on the models: {summary}"
+    );
     let report: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path().join("report.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(dir.path().join("r/report.json")).unwrap()).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
         .args(["--json", "replay"])
         .arg(&bag)

@@ -3,6 +3,7 @@
 //! criteria written in its own file (`[pass]`, plus the safety check of any scripted
 //! event). `garvey mission` exits 0 exactly when they all hold. The README mission also
 //! runs as its file says, on the models alone (`apartment_keys_passes_on_the_models`).
+//! Every scenario file itself defaults to the models.
 
 use std::process::Command;
 
@@ -38,31 +39,6 @@ fn assert_passes(name: &str) {
 #[test]
 fn apartment_keys_passes() {
     assert_passes("apartment_keys");
-}
-
-#[test]
-fn apartment_keys_passes_on_the_models() {
-    let report = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
-        .args([
-            "mission",
-            "scenarios/apartment_keys.toml",
-            "--no-plots",
-            "--report",
-        ])
-        .arg(report.path())
-        .output()
-        .expect("run garvey");
-    let text = format!(
-        "{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(out.status.code(), Some(0), "{text}");
-    assert!(
-        text.contains("target: target detector (target_detector.onnx)"),
-        "{text}"
-    );
 }
 
 #[test]
@@ -112,19 +88,19 @@ fn unreachable_target_ends_cleanly_with_not_found() {
     assert_eq!(code, Some(0), "unreachable_target did not pass:\n{text}");
 }
 
-/// The main mission as its file says: the committed ONNX models (2D detector, Frustum
-/// PointNet, SOOR GRU), with the simulator standing in only for the keys (the detector has
-/// no target classes), cut to 20 s of mission time so it stays a quick test. It must
-/// fuse real detections into rooms and meet every pass criterion of the file: on seed 1
+/// The main mission as its file says: the committed ONNX models alone (2D detector,
+/// Frustum PointNet, SOOR GRU, and the target detector for the keys), cut to 20 s of
+/// mission time so it stays a quick test. It must fuse real detections into rooms, find
+/// the keys with the target detector and meet every pass criterion of the file: on seed 1
 /// the keys lie in the key dish by the entrance and the corridor must be recognised.
 #[test]
-fn apartment_keys_runs_on_the_onnx_models() {
+fn apartment_keys_passes_on_the_models() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string("scenarios/apartment_keys.toml")
         .unwrap()
         .replace("time_s = 600", "time_s = 20")
         .replace("find_within_s = 600", "find_within_s = 20");
-    assert!(text.contains("use = \"onnx\"") && text.contains("time_s = 20"));
+    assert!(text.contains("perception = \"onnx\"") && text.contains("time_s = 20"));
     let file = dir.path().join("apartment_keys_onnx.toml");
     std::fs::write(&file, text).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
@@ -145,6 +121,11 @@ fn apartment_keys_runs_on_the_onnx_models() {
         &std::fs::read(dir.path().join("report/report.json")).expect("report.json"),
     )
     .unwrap();
+    assert_eq!(
+        report["target_source"]["description"], "target detector (target_detector.onnx)",
+        "{stdout}"
+    );
+    assert_eq!(report["found_true_target"], true, "{stdout}");
     let objects = report["objects"].as_array().unwrap();
     assert!(
         !objects.is_empty(),
