@@ -11,6 +11,7 @@ pub mod map_eval;
 pub mod mission;
 pub mod perception;
 pub mod perception_targets;
+pub mod progress;
 pub mod replay;
 #[cfg(feature = "ros2")]
 pub mod ros2;

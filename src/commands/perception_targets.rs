@@ -6,8 +6,6 @@ use crate::exit::CliError;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_perception::target_detector::{TargetDetector, TargetDetectorConfig};
 use garvey_perception::target_eval::{Recall, TargetEvalRule, evaluate_targets};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 /// Options of the target benchmark.
@@ -60,20 +58,11 @@ pub fn run(
     let frames = garvey_perception::target_eval::read_looks(data, split)
         .map_err(anyhow::Error::from)?
         .len();
-    let bar = if cli.json || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(
-            Some(limit.map_or(frames, |l| l.min(frames)) as u64),
-            ProgressDrawTarget::stderr(),
-        );
-        if let Ok(style) = ProgressStyle::with_template(
-            "{spinner} targets [{bar:40}] {pos}/{len} frames eta {eta}",
-        ) {
-            b.set_style(style.progress_chars("=> "));
-        }
-        b
-    };
+    let bar = super::progress::bar(
+        limit.map_or(frames, |l| l.min(frames)) as u64,
+        "{spinner} targets [{bar:40}] {pos}/{len} frames eta {eta}",
+        cli.json,
+    );
     let report = evaluate_targets(&mut detector, &taxonomy, data, split, limit, rule, &|| {
         bar.inc(1)
     })

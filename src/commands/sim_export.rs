@@ -8,8 +8,6 @@ use anyhow::Context;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_dataset::ImageEncoding;
 use garvey_sim::export::{ExportSpec, ExportUnits, export_sunrgbd};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Dataset formats `garvey sim export` writes.
@@ -125,27 +123,12 @@ pub fn run(args: &ExportArgs, cli: &Cli) -> Result<(), CliError> {
         overwrite: args.overwrite,
         ..ExportSpec::default()
     };
-    let bar = if cli.json || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(Some(frames as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} export [{bar:40}] {pos}/{len} frames {per_sec} eta {eta}",
-            )
-            .map_err(|e| anyhow::anyhow!("progress style: {e}"))?
-            .progress_chars("=> "),
-        );
-        b
-    };
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.jobs {
-        if n == 0 {
-            return Err(anyhow::anyhow!("--jobs must be at least 1").into());
-        }
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build().context("starting the worker threads")?;
+    let bar = super::progress::bar(
+        frames as u64,
+        "{spinner} export [{bar:40}] {pos}/{len} frames {per_sec} eta {eta}",
+        cli.json,
+    );
+    let pool = super::progress::worker_pool(args.jobs)?;
     let summary = pool
         .install(|| export_sunrgbd(&spec, &taxonomy, &args.out, &|| bar.inc(1)))
         .with_context(|| format!("exporting to {}", args.out.display()))?;

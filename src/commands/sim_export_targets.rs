@@ -6,8 +6,6 @@ use crate::exit::CliError;
 use anyhow::Context;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_sim::export_targets::{TargetExportSpec, export_targets};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Arguments of `garvey sim export-targets`.
@@ -73,27 +71,12 @@ pub fn run(args: &ExportTargetsArgs, cli: &Cli) -> Result<(), CliError> {
         overwrite: args.overwrite,
         ..TargetExportSpec::default()
     };
-    let bar = if cli.json || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(Some(args.buildings), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} export-targets [{bar:40}] {pos}/{len} buildings {per_sec} eta {eta}",
-            )
-            .map_err(|e| anyhow::anyhow!("progress style: {e}"))?
-            .progress_chars("=> "),
-        );
-        b
-    };
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = args.jobs {
-        if n == 0 {
-            return Err(anyhow::anyhow!("--jobs must be at least 1").into());
-        }
-        pool = pool.num_threads(n);
-    }
-    let pool = pool.build().context("starting the worker threads")?;
+    let bar = super::progress::bar(
+        args.buildings,
+        "{spinner} export-targets [{bar:40}] {pos}/{len} buildings {per_sec} eta {eta}",
+        cli.json,
+    );
+    let pool = super::progress::worker_pool(args.jobs)?;
     let summary = pool
         .install(|| export_targets(&spec, &taxonomy, &args.out, &|| bar.inc(1)))
         .with_context(|| format!("exporting to {}", args.out.display()))?;
