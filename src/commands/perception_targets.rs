@@ -75,12 +75,17 @@ pub fn run(
         );
         return Ok(());
     }
+    let thresholds: Vec<String> = report
+        .score_thresholds
+        .iter()
+        .map(|(c, t)| format!("{c} {t:.2}"))
+        .collect();
     println!(
-        "{} surface looks of {} ({}), threshold {:.2}",
+        "{} surface looks of {} ({}), thresholds {}",
         report.frames,
         data.display(),
         report.split,
-        report.score_threshold
+        thresholds.join(", ")
     );
     println!(
         "recall, targets at or below the camera, >= {} px, <= {} m: {}",
@@ -88,8 +93,14 @@ pub fn run(
         rule.max_distance_m,
         pct(&report.recall)
     );
+    println!("  class    recall           false per 100 looks");
     for (class, r) in &report.recall_by_class {
-        println!("  {class:<8} {}", pct(r));
+        let fp = report
+            .false_per_100_looks_by_class
+            .get(class)
+            .copied()
+            .unwrap_or(0.0);
+        println!("  {class:<8} {}   {fp:5.2}", pct(r));
     }
     println!("by visible pixels (all targets):");
     for b in &report.recall_by_pixels {

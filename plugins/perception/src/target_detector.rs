@@ -92,15 +92,16 @@ pub struct HeadShape {
     pub stride: f32,
 }
 
-/// Local maxima (3x3, per class) of the heatmap at or above `threshold`, with their boxes
-/// in input pixels. `heat` is `[classes, rows, cols]`, `size` and `offset` `[2, rows,
-/// cols]` (width/height in pixels; x/y sub-cell offsets).
+/// Local maxima (3x3, per class) of the heatmap at or above the class's threshold
+/// (`thresholds[class]`, the last one for classes beyond), with their boxes in input
+/// pixels. `heat` is `[classes, rows, cols]`, `size` and `offset` `[2, rows, cols]`
+/// (width/height in pixels; x/y sub-cell offsets).
 pub fn decode_peaks(
     heat: &[f32],
     size: &[f32],
     offset: &[f32],
     shape: HeadShape,
-    threshold: f32,
+    thresholds: &[f32],
 ) -> Vec<TargetHit> {
     let HeadShape {
         classes,
@@ -114,6 +115,9 @@ pub fn decode_peaks(
         return hits;
     }
     for c in 0..classes {
+        let Some(&threshold) = thresholds.get(c).or(thresholds.last()) else {
+            return hits;
+        };
         let h = &heat[c * plane..(c + 1) * plane];
         for y in 0..rows {
             for x in 0..cols {
@@ -190,7 +194,8 @@ pub struct TargetDetector {
     sizes: Vec<Vec3>,
     stride: usize,
     multiple: usize,
-    threshold: f32,
+    /// Peak threshold per class.
+    thresholds: Vec<f32>,
     config: TargetDetectorConfig,
     buffer: Vec<f32>,
     /// A frame size already refused (said once, then skipped quietly).
@@ -268,22 +273,39 @@ impl TargetDetector {
                 format!("sidecar [config] stride {stride} and crop_multiple {multiple} do not fit"),
             ));
         }
-        let threshold = config
-            .score_threshold
-            .or_else(|| {
-                model
-                    .sidecar
-                    .threshold_f64("score_threshold")
-                    .map(|v| v as f32)
-            })
+        // One threshold from the mission file, else the sidecar's per class, else its one.
+        let single = model
+            .sidecar
+            .threshold_f64("score_threshold")
+            .map(|v| v as f32)
             .unwrap_or(0.5);
+        let thresholds: Vec<f32> = match (
+            config.score_threshold,
+            model.sidecar.threshold_list("class_thresholds"),
+        ) {
+            (Some(t), _) => vec![t; classes.len()],
+            (None, Some(list)) if list.len() == classes.len() => {
+                list.iter().map(|v| *v as f32).collect()
+            }
+            (None, Some(list)) => {
+                return Err(model_error(
+                    &path,
+                    format!(
+                        "sidecar [thresholds] class_thresholds has {} values for {} classes",
+                        list.len(),
+                        classes.len()
+                    ),
+                ));
+            }
+            (None, None) => vec![single; classes.len()],
+        };
         Ok(Self {
             model,
             classes,
             sizes,
             stride,
             multiple,
-            threshold,
+            thresholds,
             config: config.clone(),
             buffer: Vec::new(),
             refused: None,
@@ -304,9 +326,9 @@ impl TargetDetector {
         &self.classes
     }
 
-    /// The score threshold in use.
-    pub fn threshold(&self) -> f32 {
-        self.threshold
+    /// The peak thresholds in use, per class.
+    pub fn thresholds(&self) -> &[f32] {
+        &self.thresholds
     }
 
     /// The rows searched in a frame `height` high, seen from `frames` (top, bottom).
@@ -405,7 +427,7 @@ impl TargetDetector {
                 ),
             });
         }
-        let mut hits = decode_peaks(heat, size, offset, shape, self.threshold);
+        let mut hits = decode_peaks(heat, size, offset, shape, &self.thresholds);
         let ms = started.elapsed().as_secs_f64() * 1e3;
         // Back to frame pixels; peaks in the padding are dropped.
         hits.retain_mut(|hit| {
@@ -473,7 +495,7 @@ mod tests {
         size[plane + cols + 1] = 4.0;
         let mut offset = vec![0.5; 2 * plane];
         offset[cols + 1] = 0.25;
-        let hits = decode_peaks(&heat, &size, &offset, shape(rows, cols), 0.5);
+        let hits = decode_peaks(&heat, &size, &offset, shape(rows, cols), &[0.5]);
         assert_eq!(hits.len(), 2, "{hits:?}");
         assert_eq!(hits[0].class_index, 0);
         assert_eq!(hits[0].bbox, [1.0, 4.0, 9.0, 8.0]);
@@ -483,7 +505,7 @@ mod tests {
 
     #[test]
     fn short_outputs_give_no_peaks_and_no_panic() {
-        assert!(decode_peaks(&[1.0], &[], &[], shape(4, 4), 0.1).is_empty());
+        assert!(decode_peaks(&[1.0], &[], &[], shape(4, 4), &[0.1]).is_empty());
     }
 
     fn frame(depth: f32) -> RgbdFrame {

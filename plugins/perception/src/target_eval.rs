@@ -115,8 +115,8 @@ pub struct TargetEvalReport {
     pub split: String,
     /// Frames (surface looks) evaluated.
     pub frames: usize,
-    /// The score threshold used.
-    pub score_threshold: f32,
+    /// The peak thresholds used, per class.
+    pub score_thresholds: BTreeMap<String, f32>,
     /// Which targets the headline counts.
     pub rule: TargetEvalRule,
     /// The headline: targets within the rule.
@@ -131,6 +131,9 @@ pub struct TargetEvalReport {
     pub detections: usize,
     /// Detections that matched no target.
     pub false_positives: usize,
+    /// The same by the class detected: what a search for that class would stop at, per
+    /// 100 surface looks.
+    pub false_per_100_looks_by_class: BTreeMap<String, f64>,
     /// Matched detections over all (ignored ones left out).
     pub precision: Option<f64>,
     /// False positives per 100 frames, i.e. per 100 surface looks.
@@ -268,7 +271,11 @@ pub fn evaluate_targets(
         data: data.to_path_buf(),
         split: split.to_string(),
         frames: looks.len(),
-        score_threshold: detector.threshold(),
+        score_thresholds: names
+            .iter()
+            .cloned()
+            .zip(detector.thresholds().iter().copied())
+            .collect(),
         rule,
         recall: Recall::default(),
         recall_by_class: names
@@ -279,6 +286,7 @@ pub fn evaluate_targets(
         recall_by_distance: bins(&DISTANCE_BINS),
         detections: 0,
         false_positives: 0,
+        false_per_100_looks_by_class: names.iter().map(|n| (n.clone(), 0.0)).collect(),
         precision: None,
         false_per_100_looks: 0.0,
         mean_ms: 0.0,
@@ -297,7 +305,13 @@ pub fn evaluate_targets(
         for (t, hit) in look.targets.iter().zip(&found) {
             tally(&mut report, rule, t, *hit);
         }
-        for m in &matched {
+        for (m, (class, _)) in matched.iter().zip(&named) {
+            if m.is_none() {
+                *report
+                    .false_per_100_looks_by_class
+                    .entry(class.clone())
+                    .or_default() += 1.0;
+            }
             match m {
                 // A detection of a target too small to count is left out.
                 Some(i) if look.targets[*i].pixels < rule.ignore_below_pixels => {}
@@ -314,7 +328,11 @@ pub fn evaluate_targets(
         progress();
     }
     report.precision = (report.detections > 0).then(|| true_hits as f64 / report.detections as f64);
-    report.false_per_100_looks = 100.0 * report.false_positives as f64 / looks.len().max(1) as f64;
+    let looks_n = looks.len().max(1) as f64;
+    report.false_per_100_looks = 100.0 * report.false_positives as f64 / looks_n;
+    for v in report.false_per_100_looks_by_class.values_mut() {
+        *v *= 100.0 / looks_n;
+    }
     report.mean_ms = ms / looks.len().max(1) as f64;
     Ok(report)
 }
