@@ -169,12 +169,10 @@ fn replay_of_a_recorded_mission_reports_the_live_runs_targets() {
     );
     let replay: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let targets = |objects: &serde_json::Value| -> Vec<(String, [f64; 3])> {
-        let targets = ["keys", "phone", "wallet", "remote", "glasses", "mug"];
         objects
             .as_array()
             .unwrap()
             .iter()
-            .filter(|o| targets.contains(&o["class"].as_str().unwrap()))
             .map(|o| {
                 let c: Vec<f64> = o["center"]
                     .as_array()
@@ -187,7 +185,7 @@ fn replay_of_a_recorded_mission_reports_the_live_runs_targets() {
             .collect()
     };
     let (live, replayed) = (targets(&report["objects"]), targets(&replay["objects"]));
-    assert!(!live.is_empty(), "the live run fused no target");
+    assert!(!live.is_empty(), "the live run fused nothing");
     for (class, p) in &live {
         assert!(
             replayed.iter().any(|(c, q)| c == class

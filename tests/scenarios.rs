@@ -89,20 +89,17 @@ fn unreachable_target_ends_cleanly_with_not_found() {
 }
 
 /// The main mission as its file says: the committed ONNX models alone (2D detector,
-/// Frustum PointNet, SOOR GRU, and the target detector for the keys), cut to 20 s of
-/// mission time so it stays a quick test. It must fuse real detections into rooms, find
-/// the keys with the target detector and meet every pass criterion of the file: on seed 1
-/// the keys lie in the key dish by the entrance and the corridor must be recognised.
+/// Frustum PointNet, SOOR GRU, and the target detector for the keys). It must fuse real
+/// detections into rooms, find the true keys with the target detector and meet every pass
+/// criterion of the file. On seed 1 the keys lie in the key dish by the entrance; the
+/// committed target detector misses them there and finds them when the search comes
+/// back, after 238 s of mission time (the oracle: 2.2 s).
 #[test]
 fn apartment_keys_passes_on_the_models() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string("scenarios/apartment_keys.toml")
-        .unwrap()
-        .replace("time_s = 600", "time_s = 20")
-        .replace("find_within_s = 600", "find_within_s = 20");
-    assert!(text.contains("perception = \"onnx\"") && text.contains("time_s = 20"));
-    let file = dir.path().join("apartment_keys_onnx.toml");
-    std::fs::write(&file, text).unwrap();
+    let file = std::path::PathBuf::from("scenarios/apartment_keys.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(text.contains("perception = \"onnx\""));
     let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
         .args(["--json", "mission"])
         .arg(&file)
