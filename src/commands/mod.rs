@@ -19,6 +19,7 @@ pub mod ros2;
 pub mod sim;
 #[cfg(feature = "sim")]
 pub mod sim_export;
+#[cfg(feature = "sim")]
 pub mod sim_export_targets;
 #[cfg(feature = "sim")]
 pub mod sim_map;

@@ -1,8 +1,6 @@
 //! What long commands share: a progress bar on a terminal (hidden under `--json` or when
 //! stderr is not a terminal) and the worker pool of `--jobs`.
 
-use crate::exit::CliError;
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
 
@@ -19,7 +17,9 @@ pub fn bar(len: u64, template: &str, json: bool) -> ProgressBar {
 }
 
 /// The pool of `--jobs N` threads (default: one per core); 0 is bad input.
-pub fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
+#[cfg(feature = "sim")]
+pub fn worker_pool(jobs: Option<usize>) -> Result<rayon::ThreadPool, crate::exit::CliError> {
+    use anyhow::Context;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = jobs {
         if n == 0 {
