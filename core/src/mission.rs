@@ -190,7 +190,7 @@ fn default_confirm() -> f32 {
 }
 
 fn default_confirm_frames() -> u32 {
-    3
+    2
 }
 
 /// `[budget]`.
