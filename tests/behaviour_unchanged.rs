@@ -12,13 +12,12 @@
 //! A change that is meant to alter behaviour regenerates the fixtures in its own commit,
 //! with the figures: `target/release/garvey batch --map truth --perception oracle --suite
 //! scenarios/suites/NAME.toml --limit 20 --jobs 2 --json > tests/fixtures/behaviour/NAME_20.json`.
-//! Regenerated with #22, whose confirmation rule (a target fused from at least 3 frames,
-//! a glimpse looked at for 2.5 s) finds the target a few frames later than one frame did:
-//! apartments 18 of 18 valid episodes the same but seed 11 (+0.6 s) and seed 4, whose keys
-//! lie on a 1.23 m dresser above the 1.2 m camera (one grazing frame had counted as found
-//! at 145 s; now not found); offices all 5 valid ones still found, 0.2-6.8 s later. The
-//! office seeds 1, 6 and 9 (the `--ignored` test) were not rerun then and keep the runs
-//! from before #22.
+//! Regenerated with #22, whose confirmation rule (a target fused from at least 2 frames,
+//! a glimpse looked at for 2.5 s) finds the target a frame later than one frame did:
+//! apartments 17 of 18 valid episodes found 0.2 s later, and seed 4, whose keys lie on a
+//! 1.23 m dresser above the 1.2 m camera (one grazing frame had counted as found at 145 s),
+//! now not found; offices all 5 valid ones still found, 0.2-3.2 s later. The office seeds
+//! 1, 6 and 9 (the `--ignored` test) were not rerun then and keep the runs from before #22.
 
 use std::process::Command;
 
