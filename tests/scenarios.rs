@@ -93,7 +93,7 @@ fn unreachable_target_ends_cleanly_with_not_found() {
 /// detections into rooms, find the true keys with the target detector and meet every pass
 /// criterion of the file. On seed 1 the keys lie in the key dish by the entrance; the
 /// committed target detector misses them there and finds them when the search comes
-/// back, after 238 s of mission time (the oracle: 2.2 s).
+/// back, after 235 s of mission time (the oracle: 2.2 s).
 #[test]
 fn apartment_keys_passes_on_the_models() {
     let dir = tempfile::tempdir().unwrap();
