@@ -10,6 +10,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use garvey_core::ecs::{CameraIntrinsics, RgbdFrame};
 use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
 use garvey_core::taxonomy::Taxonomy;
+use garvey_perception::detector::Detection3d;
 use garvey_perception::fusion::{FusionConfig, FusionInput, ObjectFusion};
 use garvey_perception::target_detector::{TargetDetector, TargetDetectorConfig};
 use std::hint::black_box;
@@ -40,14 +41,7 @@ fn close_look(c: &mut Criterion) {
     c.bench_function("close_look/640x480", |b| {
         b.iter(|| {
             let (found, _, _) = det.detect(black_box(&frame)).expect("detects");
-            let inputs: Vec<FusionInput> = found
-                .iter()
-                .map(|d| FusionInput {
-                    class: d.class,
-                    score: d.score,
-                    bbox: d.box_map,
-                })
-                .collect();
+            let inputs: Vec<FusionInput> = found.iter().map(Detection3d::fusion_input).collect();
             stamp += 0.1;
             black_box(fusion.update(stamp, &inputs));
         })

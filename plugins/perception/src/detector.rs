@@ -33,6 +33,15 @@ pub struct Detection3d {
 }
 
 impl Detection3d {
+    /// What fusion takes of it: class, score and the map box.
+    pub fn fusion_input(&self) -> crate::fusion::FusionInput {
+        crate::fusion::FusionInput {
+            class: self.class,
+            score: self.score,
+            bbox: self.box_map,
+        }
+    }
+
     /// The world message form.
     pub fn to_message(&self) -> Detection {
         Detection {

@@ -7,7 +7,7 @@
 //! and `onnx` (the Faster R-CNN + Frustum PointNet pipeline, [`OnnxPipelineConfig`]);
 //! both take a `fusion` table ([`FusionConfig`]).
 
-use crate::detector::{Detector, FrameInput, FrameWarnings, StageLatency};
+use crate::detector::{Detection3d, Detector, FrameInput, FrameWarnings, StageLatency};
 use crate::fusion::{FrameView, FusionConfig, FusionInput, ObjectFusion};
 use crate::oracle::{OracleConfig, OracleDetector};
 use crate::pipeline::{OnnxPipeline, OnnxPipelineConfig};
@@ -167,11 +167,7 @@ impl PerceptionPlugin {
         let inputs: Vec<FusionInput> = detections
             .detections
             .iter()
-            .map(|d| FusionInput {
-                class: d.class,
-                score: d.score,
-                bbox: d.box_map,
-            })
+            .map(Detection3d::fusion_input)
             .collect();
         let view = FrameView::new(frame);
         let update = state
