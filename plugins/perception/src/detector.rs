@@ -125,6 +125,9 @@ pub struct FrameWarnings {
     pub invalid_boxes: u32,
     /// Proposals of a class the box network does not know: no 3D box.
     pub unknown_classes: u32,
+    /// Target detections with no valid depth inside their box: not placed in the map.
+    #[serde(default)]
+    pub targets_without_depth: u32,
 }
 
 impl FrameWarnings {
@@ -133,11 +136,12 @@ impl FrameWarnings {
         self.empty_frustums += o.empty_frustums;
         self.invalid_boxes += o.invalid_boxes;
         self.unknown_classes += o.unknown_classes;
+        self.targets_without_depth += o.targets_without_depth;
     }
 
     /// Total warnings.
     pub fn total(&self) -> u32 {
-        self.empty_frustums + self.invalid_boxes + self.unknown_classes
+        self.empty_frustums + self.invalid_boxes + self.unknown_classes + self.targets_without_depth
     }
 }
 

@@ -98,7 +98,8 @@ fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError 
     }
 }
 
-fn config_f64(sidecar: &ModelSidecar, key: &str) -> Option<f64> {
+/// A number from a sidecar's `[config]`, integer or float.
+pub(crate) fn config_f64(sidecar: &ModelSidecar, key: &str) -> Option<f64> {
     let v = sidecar.config.get(key)?;
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
@@ -519,7 +520,7 @@ impl Detector for OnnxPipeline {
         if let Some(targets) = &mut self.targets {
             let (found, no_depth, ms) = targets.detect(frame)?;
             out.latency.target_ms += ms;
-            out.warnings.empty_frustums += no_depth as u32;
+            out.warnings.targets_without_depth += no_depth as u32;
             out.proposals.extend(found.iter().map(|d| Proposal2d {
                 bbox: d.bbox_2d.unwrap_or_default(),
                 class: d.class,

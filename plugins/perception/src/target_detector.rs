@@ -3,8 +3,8 @@
 //! camera's native resolution, so a key ring 2 m away keeps its 15-30 pixels instead of
 //! the few it has at the furniture detector's 320x240.
 //!
-//! Per frame: the crop (the whole frame by default, padded to the model's multiple of 16;
-//! see [`TargetCrop`]) goes through one session run; [`decode_peaks`] keeps the local
+//! Per frame: the whole frame, zero-padded to the model's multiple of 16, goes through
+//! one session run; [`decode_peaks`] keeps the local
 //! maxima of each class heatmap above the score threshold; [`lift_target`] puts each box
 //! into the map from the median valid depth inside it. The 3D detections then go through
 //! the same fusion as furniture, and a target counts as found only once fusion has
@@ -23,21 +23,6 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Which part of the frame the target detector looks at.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum TargetCrop {
-    /// The whole frame (default): a close look at a table top from 0.8 m often shows
-    /// too little of the table for the furniture detector to find it, so crops around
-    /// detected surfaces would miss exactly the best views; at 640x480 the whole frame
-    /// costs a few milliseconds (see the sidecar's `ort_ms_640x480`).
-    #[default]
-    Frame,
-    /// Only the rows below the horizon plus a margin: targets lie on surfaces at or
-    /// below the camera, so the sky half of a level view is skipped.
-    BelowHorizon,
-}
-
 /// Settings of the target detector (`perception = { use = "onnx", targets = { ... } }`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -48,8 +33,6 @@ pub struct TargetDetectorConfig {
     /// Peak score threshold; `None` takes the sidecar's (chosen on validation data for at
     /// most 1 false target per 100 frames).
     pub score_threshold: Option<f32>,
-    /// Which part of the frame is searched.
-    pub crop: TargetCrop,
     /// Depth beyond this is not used to place a target, metres.
     pub max_depth_m: f32,
     /// Threads inside one ONNX operator.
@@ -61,7 +44,6 @@ impl Default for TargetDetectorConfig {
         Self {
             model: PathBuf::from("assets/models/target_detector.onnx"),
             score_threshold: None,
-            crop: TargetCrop::Frame,
             max_depth_m: 6.0,
             intra_threads: 2,
         }
@@ -187,6 +169,32 @@ pub fn lift_target(
     Some((box_map.transformed(&upright), box_map))
 }
 
+/// RGB8 `width` x `height` into `buf` as CHW floats 0..1, zero-padded right and below to
+/// multiples of `multiple`; returns the padded (width, height).
+pub fn padded_chw(
+    rgb: &[u8],
+    width: usize,
+    height: usize,
+    multiple: usize,
+    buf: &mut Vec<f32>,
+) -> (usize, usize) {
+    let (cw, ch) = (
+        width.div_ceil(multiple) * multiple,
+        height.div_ceil(multiple) * multiple,
+    );
+    buf.clear();
+    buf.resize(3 * cw * ch, 0.0);
+    let plane = cw * ch;
+    for (y, row) in rgb.chunks_exact(width * 3).take(height).enumerate() {
+        for (x, px) in row.chunks_exact(3).enumerate() {
+            for (c, v) in px.iter().enumerate() {
+                buf[c * plane + y * cw + x] = *v as f32 * (1.0 / 255.0);
+            }
+        }
+    }
+    (cw, ch)
+}
+
 /// The loaded model with its checked sidecar.
 pub struct TargetDetector {
     model: ModelSession,
@@ -258,13 +266,7 @@ impl TargetDetector {
         if classes.is_empty() {
             return Err(model_error(&path, "sidecar lists no classes"));
         }
-        let get = |key: &str| {
-            model
-                .sidecar
-                .config
-                .get(key)
-                .and_then(|v| v.as_integer().map(|i| i as f64).or_else(|| v.as_float()))
-        };
+        let get = |key: &str| crate::pipeline::config_f64(&model.sidecar, key);
         let stride = get("stride").unwrap_or(4.0) as usize;
         let multiple = get("crop_multiple").unwrap_or(16.0) as usize;
         if stride == 0 || multiple == 0 || !multiple.is_multiple_of(stride) {
@@ -331,31 +333,6 @@ impl TargetDetector {
         &self.thresholds
     }
 
-    /// The rows searched in a frame `height` high, seen from `frames` (top, bottom).
-    fn rows(&self, frame: &RgbdFrame) -> (usize, usize) {
-        let h = frame.intrinsics.height as usize;
-        match self.config.crop {
-            TargetCrop::Frame => (0, h),
-            TargetCrop::BelowHorizon => {
-                // The image row of a point level with the camera, 1 m ahead, minus a
-                // margin of a tenth of the image.
-                let k = &frame.intrinsics;
-                let ahead = frame.frames.map_from_optical();
-                let fwd = ahead.rotation * Vec3::Z;
-                let level = Vec3::new(fwd.x, fwd.y, 0.0).normalize_or_zero();
-                let p = ahead.inverse().transform_point(ahead.translation + level);
-                if p.z <= 0.05 {
-                    return (0, h);
-                }
-                let v = k.fy * p.y / p.z + k.cy - 0.1 * h as f32;
-                (
-                    (v.max(0.0) as usize).min(h.saturating_sub(self.multiple)),
-                    h,
-                )
-            }
-        }
-    }
-
     /// 2D hits in a frame (full-frame pixels) and the session time in ms.
     pub fn detect_2d(
         &mut self,
@@ -377,20 +354,13 @@ impl TargetDetector {
             ));
         }
         crate::image_prep::validate_frame(frame)?;
-        let (top, bottom) = self.rows(frame);
-        let m = self.multiple;
-        let (cw, ch) = ((w as usize).div_ceil(m) * m, (bottom - top).div_ceil(m) * m);
-        self.buffer.clear();
-        self.buffer.resize(3 * cw * ch, 0.0);
-        let plane = cw * ch;
-        for y in 0..(bottom - top) {
-            let row = &frame.rgb[((top + y) * w as usize * 3)..((top + y + 1) * w as usize * 3)];
-            for x in 0..w as usize {
-                for c in 0..3 {
-                    self.buffer[c * plane + y * cw + x] = row[3 * x + c] as f32 * (1.0 / 255.0);
-                }
-            }
-        }
+        let (cw, ch) = padded_chw(
+            &frame.rgb,
+            w as usize,
+            h as usize,
+            self.multiple,
+            &mut self.buffer,
+        );
         let started = Instant::now();
         let path = self.model.model_path.clone();
         let tensor = Tensor::from_array(([1usize, 3, ch, cw], std::mem::take(&mut self.buffer)))
@@ -429,10 +399,8 @@ impl TargetDetector {
         }
         let mut hits = decode_peaks(heat, size, offset, shape, &self.thresholds);
         let ms = started.elapsed().as_secs_f64() * 1e3;
-        // Back to frame pixels; peaks in the padding are dropped.
-        hits.retain_mut(|hit| {
-            hit.bbox[1] += top as f32;
-            hit.bbox[3] += top as f32;
+        // Peaks in the padding are dropped.
+        hits.retain(|hit| {
             let (cx, cy) = (
                 (hit.bbox[0] + hit.bbox[2]) * 0.5,
                 (hit.bbox[1] + hit.bbox[3]) * 0.5,
@@ -501,6 +469,17 @@ mod tests {
         assert_eq!(hits[0].bbox, [1.0, 4.0, 9.0, 8.0]);
         assert_eq!(hits[1].class_index, 1);
         assert_eq!(hits[1].score, 0.6);
+    }
+
+    #[test]
+    fn a_frame_is_padded_to_the_multiple_in_chw_order() {
+        let rgb: Vec<u8> = (0..3 * 2 * 3).map(|i| i as u8).collect(); // 3 x 2 pixels
+        let mut buf = Vec::new();
+        assert_eq!(padded_chw(&rgb, 3, 2, 4, &mut buf), (4, 4));
+        assert_eq!(buf.len(), 3 * 16);
+        // Pixel (x 1, y 1) is bytes 12..15; green lands in plane 1, row 1, column 1.
+        assert!((buf[16 + 4 + 1] - 13.0 / 255.0).abs() < 1e-6, "{}", buf[21]);
+        assert_eq!(buf[3], 0.0, "padding is zero");
     }
 
     #[test]
