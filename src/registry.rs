@@ -17,6 +17,7 @@ pub fn plugins() -> PluginRegistry {
     garvey_soor::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_navigation::register(&mut registry);
     #[cfg(feature = "sim")]
     garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);

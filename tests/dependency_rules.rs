@@ -120,8 +120,8 @@ fn shared_libraries_depend_on_core_only() {
 }
 
 #[test]
-fn search_and_perception_do_not_reach_the_simulator() {
-    for package in ["garvey-search", "garvey-perception"] {
+fn search_perception_and_navigation_do_not_reach_the_simulator() {
+    for package in ["garvey-search", "garvey-perception", "garvey-navigation"] {
         let deps = tree(&["-p", package, "-e", "normal,dev"]);
         assert!(deps.contains(package), "cargo tree printed no {package}");
         let sim = simulator_in(&deps);

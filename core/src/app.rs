@@ -5,8 +5,8 @@
 //! simulator step a mission deterministically.
 
 use crate::ecs::{
-    FrameCaptured, LatestFrame, MissionClock, MissionEnded, MissionStatus, NavigationGoal,
-    ObjectsObserved, SceneObserved, TargetFound, ViewRequest,
+    FrameCaptured, LatestFrame, MissionClock, MissionEnded, MissionStatus, NavFeedback, NavRequest,
+    NavigationGoal, ObjectsObserved, SceneObserved, TargetFound, ViewRequest,
 };
 use crate::error::CoreError;
 use crate::plugin::Plugin;
@@ -68,6 +68,18 @@ pub struct ViewpointSet;
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct PlannerSet;
 
+/// Inside `Decide`, after the planners: the navigation layer drives the planner's
+/// [`NavRequest`](crate::ecs::NavRequest) (path following and the footprint guard) and
+/// writes the one `DriveRequest` of the tick. A planner never writes that itself.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct NavSet;
+
+/// Inside `Decide`, last: planners read the navigation layer's
+/// [`NavFeedback`](crate::ecs::NavFeedback) of this tick (arrived, blocked, off the route)
+/// and publish what they intend next.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct NavFeedbackSet;
+
 /// Runs before `Sense`: message buffer rotation.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 struct Housekeeping;
@@ -111,12 +123,20 @@ impl App {
                 .chain(),
         );
         schedule.configure_sets((SafetyGovernorSet, ActuatorSet).chain().in_set(Stage::Act));
-        schedule.configure_sets((ViewpointSet, PlannerSet).chain().in_set(Stage::Decide));
+        schedule.configure_sets(
+            (ViewpointSet, PlannerSet, NavSet, NavFeedbackSet)
+                .chain()
+                .in_set(Stage::Decide),
+        );
         schedule.add_systems(message_update_system.in_set(Housekeeping));
         world.insert_resource(Taxonomy::embedded());
         world.init_resource::<MissionClock>();
         world.init_resource::<LatestFrame>();
         world.init_resource::<MissionStatus>();
+        // The planner-navigation contract (`ecs::nav`): a planner without a navigation
+        // plugin, or the reverse, still runs (the chair just does not move).
+        world.init_resource::<NavRequest>();
+        world.init_resource::<NavFeedback>();
         crate::safety::install(&mut world, &mut schedule);
         let mut app = Self {
             world,
@@ -171,7 +191,8 @@ impl App {
         self
     }
 
-    /// Adds systems to one of core's sets inside a stage ([`PlannerSet`], [`ViewpointSet`]).
+    /// Adds systems to one of core's sets inside a stage ([`PlannerSet`], [`ViewpointSet`],
+    /// [`NavSet`], [`NavFeedbackSet`]).
     /// The set already belongs to its stage, so the systems are not put in the stage
     /// again (that edge would be redundant, and bevy warns of it on every start).
     pub fn add_systems_in_set<M>(

@@ -252,6 +252,12 @@ impl CameraFrames {
     }
 }
 
+/// Wraps an angle to -π..π.
+pub fn wrap_angle(a: f32) -> f32 {
+    let t = (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU);
+    t - std::f32::consts::PI
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

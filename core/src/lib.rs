@@ -32,14 +32,14 @@ pub mod taxonomy;
 pub mod testing;
 pub mod toml_error;
 
-pub use app::{App, PlannerSet, Stage, ViewpointSet};
+pub use app::{App, NavFeedbackSet, NavSet, PlannerSet, Stage, ViewpointSet};
 pub use error::CoreError;
 pub use plugin::{Plugin, PluginRegistry};
 pub use policy::{ActionOffer, PolicyView, SearchPolicy};
 
 /// Everything a plugin author usually needs, in one `use`.
 pub mod prelude {
-    pub use crate::app::{App, PlannerSet, Stage, ViewpointSet};
+    pub use crate::app::{App, NavFeedbackSet, NavSet, PlannerSet, Stage, ViewpointSet};
     pub use crate::ecs::*;
     pub use crate::error::CoreError;
     pub use crate::frames::RigidTransform;

@@ -18,6 +18,7 @@
 //! [plugins]
 //! perception = "oracle"                              # shorthand: the name only
 //! planner = { use = "indirect", horizon = 3 }      # or a table: `use` plus settings
+//! navigation = "follower"                            # the default: garvey drives itself
 //!
 //! [budget]
 //! time_s = 600
@@ -439,11 +440,12 @@ impl Mission {
 
 /// The plugin slots a mission fills, in build order, with the plugin each gets when the
 /// mission file does not say. `None`: the slot stays empty unless the file names one.
-pub const PLUGIN_SLOTS: [(&str, Option<&str>); 6] = [
+pub const PLUGIN_SLOTS: [(&str, Option<&str>); 7] = [
     ("world", Some("sim")),
     ("perception", Some("onnx")),
     ("scene", Some("soor")),
     ("planner", Some("indirect")),
+    ("navigation", Some("follower")),
     ("viewpoint", Some("nbv")),
     ("record", None),
 ];

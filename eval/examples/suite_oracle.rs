@@ -23,6 +23,7 @@ fn main() {
     garvey_sim::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_navigation::register(&mut registry);
     garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let choices = PluginChoices {

@@ -63,6 +63,7 @@ fn main() {
     garvey_sim::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_navigation::register(&mut registry);
     garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let tax = Taxonomy::embedded();
@@ -301,16 +302,12 @@ fn main() {
                 }
                 if let Some(a) = &rt.current {
                     let path: Vec<String> = a
-                        .follower
-                        .path()
+                        .route
+                        .points()
                         .iter()
                         .map(|q| format!("({:.2},{:.2})", q.x, q.y))
                         .collect();
-                    println!(
-                        "        path {} legs {:?}",
-                        path.join(" "),
-                        a.follower.route().legs
-                    );
+                    println!("        path {} legs {:?}", path.join(" "), a.route.legs);
                 }
                 decisions += 1;
             }
@@ -422,11 +419,23 @@ fn main() {
                         // Viewpoint routes on the floor map: from the start (episode
                         // validity) and from where the chair ended.
                         let cfg = garvey_search::SearchConfig::default();
+                        let prof = garvey_core::ecs::NavProfile::default();
                         let s0 = world.start;
-                        let from_start =
-                            garvey_eval::episode::target_viewpoint_route_m(map, s0, &[c], &cfg);
+                        let from_start = garvey_eval::episode::target_viewpoint_route_m(
+                            map,
+                            s0,
+                            &[c],
+                            &cfg,
+                            &prof,
+                        );
                         let from_end = end.and_then(|e| {
-                            garvey_eval::episode::target_viewpoint_route_m(map, e, &[c], &cfg)
+                            garvey_eval::episode::target_viewpoint_route_m(
+                                map,
+                                e,
+                                &[c],
+                                &cfg,
+                                &prof,
+                            )
                         });
                         println!(
                             "VIEWPOINT route from the start {from_start:?} m, from the end pose {end:?} {from_end:?} m"

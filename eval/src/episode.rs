@@ -14,7 +14,9 @@
 //! apart instead of counting it against every planner alike.
 
 use garvey_core::App;
-use garvey_core::ecs::{FOUND_RADIUS_M, FloorMap, MissionOutcome, SearchIntent, TargetOrigin};
+use garvey_core::ecs::{
+    FOUND_RADIUS_M, FloorMap, MissionOutcome, NavProfile, SearchIntent, TargetOrigin,
+};
 use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
@@ -225,9 +227,10 @@ pub fn target_viewpoint_route_m(
     start: Pose2,
     targets: &[Vec2],
     config: &garvey_search::SearchConfig,
+    profile: &NavProfile,
 ) -> Option<f64> {
-    let nav = NavGrid::new(&map.grid, config.clearance_m, false);
-    let mut routes = RoutePlanner::new(&nav, config.guard.footprint_m, config.route);
+    let nav = NavGrid::new(&map.grid, profile.clearance_m, false);
+    let mut routes = RoutePlanner::new(&nav, profile.footprint_m, config.route);
     targets
         .iter()
         .filter_map(|&t| {
@@ -290,6 +293,12 @@ pub fn run_episode(
         ));
     }
     let cfg = garvey_search::SearchConfig::default();
+    // The chair as the mission's navigation layer keeps it.
+    let profile = app
+        .world
+        .get_resource::<NavProfile>()
+        .copied()
+        .unwrap_or_default();
     let start = Pose2::new(world.start.x, world.start.y, world.start.yaw);
     // Validity and the shortest path are judged on the true plan, whatever map the
     // robot was handed (a robot map may be missing cells the chair can in fact drive).
@@ -305,7 +314,7 @@ pub fn run_episode(
     let reachable: Vec<Vec2> = targets
         .iter()
         .copied()
-        .filter(|&t| target_viewpoint_route_m(&map, start, &[t], &cfg).is_some())
+        .filter(|&t| target_viewpoint_route_m(&map, start, &[t], &cfg, &profile).is_some())
         .collect();
     if reachable.is_empty() {
         return Ok(EpisodeResult::invalid(
@@ -321,7 +330,7 @@ pub fn run_episode(
     }
     let result = run_app(&mut app, spec.budget_s)?;
     let shortest = {
-        let nav = NavGrid::new(&map.grid, cfg.clearance_m, false);
+        let nav = NavGrid::new(&map.grid, profile.clearance_m, false);
         reachable
             .iter()
             .filter_map(|&t| {
@@ -419,16 +428,20 @@ mod tests {
         let start = Pose2::new(1.0, 1.0, 0.0);
         // The table's centre is 1.5 m from its long edges: out of reach from the floor.
         let centre = Vec2::new(4.0, 3.0);
-        assert_eq!(target_viewpoint_route_m(&map, start, &[centre], &cfg), None);
+        assert_eq!(
+            target_viewpoint_route_m(&map, start, &[centre], &cfg, &NavProfile::default()),
+            None
+        );
         // Near its edge it is in reach; the route is at least the straight-line distance
         // to the reach circle.
         let edge = Vec2::new(4.0, 1.8);
-        let l = target_viewpoint_route_m(&map, start, &[edge], &cfg).expect("a viewpoint");
+        let l = target_viewpoint_route_m(&map, start, &[edge], &cfg, &NavProfile::default())
+            .expect("a viewpoint");
         let direct = f64::from(Vec2::new(1.0, 1.0).distance(edge) - cfg.reach_m);
         assert!(l >= direct - 0.05 && l < 6.0, "{l} vs {direct}");
         // Of several instances, the reachable one counts.
         assert_eq!(
-            target_viewpoint_route_m(&map, start, &[centre, edge], &cfg),
+            target_viewpoint_route_m(&map, start, &[centre, edge], &cfg, &NavProfile::default()),
             Some(l)
         );
     }

@@ -37,6 +37,7 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
     garvey_sim::register(&mut registry);
     garvey_perception::register(&mut registry);
     garvey_search::register(&mut registry);
+    garvey_navigation::register(&mut registry);
     garvey_eval::register(&mut registry);
     garvey_viewpoint::register(&mut registry);
     let tax = Taxonomy::embedded();

@@ -78,11 +78,7 @@ pub enum FollowStatus {
     Blocked,
 }
 
-/// Wraps an angle to -π..π.
-pub fn wrap_angle(a: f32) -> f32 {
-    let t = (a + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU);
-    t - std::f32::consts::PI
-}
+pub use garvey_core::frames::wrap_angle;
 
 /// Drives a [`Route`] leg by leg: turns in place to each heading, then follows each
 /// straight leg by pure pursuit on the leg's line (forward, or in reverse with the same

@@ -136,87 +136,8 @@ pub struct RouteGoal {
     pub yaw: Option<f32>,
 }
 
-/// One leg of a route.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Leg {
-    /// Turn in place to this heading.
-    Turn {
-        /// Map yaw, radians.
-        yaw: f32,
-    },
-    /// Drive straight to this point, facing along the leg (or away from it, reversing).
-    Drive {
-        /// End point, map metres.
-        to: Vec2,
-        /// Backwards.
-        reverse: bool,
-    },
-}
-
-/// A drivable route.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Route {
-    /// Where it starts.
-    pub start: Pose2,
-    /// What to do, in order.
-    pub legs: Vec<Leg>,
-    /// Estimated time, seconds.
-    pub cost_s: f32,
-}
-
-impl Route {
-    /// The positions visited: the start and the end of every drive.
-    pub fn points(&self) -> Vec<Vec2> {
-        let mut out = vec![Vec2::new(self.start.x, self.start.y)];
-        out.extend(self.legs.iter().filter_map(|l| match l {
-            Leg::Drive { to, .. } => Some(*to),
-            Leg::Turn { .. } => None,
-        }));
-        out
-    }
-
-    /// Where it ends: the last position, and the heading after the last leg.
-    pub fn end(&self) -> Pose2 {
-        let mut pose = self.start;
-        let mut from = Vec2::new(pose.x, pose.y);
-        for l in &self.legs {
-            match *l {
-                Leg::Turn { yaw } => pose.yaw = yaw,
-                Leg::Drive { to, reverse } => {
-                    let d = to - from;
-                    if d.length() > 1e-4 {
-                        pose.yaw =
-                            d.y.atan2(d.x) + if reverse { std::f32::consts::PI } else { 0.0 };
-                        pose.yaw = crate::follower::wrap_angle(pose.yaw);
-                    }
-                    (pose.x, pose.y) = (to.x, to.y);
-                    from = to;
-                }
-            }
-        }
-        pose
-    }
-
-    /// Distance driven, metres.
-    pub fn length_m(&self) -> f32 {
-        self.points().windows(2).map(|w| w[0].distance(w[1])).sum()
-    }
-
-    /// Metres driven in reverse.
-    pub fn reverse_m(&self) -> f32 {
-        let mut from = Vec2::new(self.start.x, self.start.y);
-        let mut total = 0.0;
-        for l in &self.legs {
-            if let Leg::Drive { to, reverse } = *l {
-                if reverse {
-                    total += from.distance(to);
-                }
-                from = to;
-            }
-        }
-        total
-    }
-}
+// The route itself is core's contract between planners and the navigation layer.
+pub use garvey_core::ecs::{Leg, Route};
 
 /// The planner, with its cache of footprint clearances per cell and heading (valid while
 /// the grid it was built for does not change: call [`RoutePlanner::invalidate`] after

@@ -197,17 +197,22 @@ fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
         .filter(|o| o.class == goal.target)
         .map(|o| glam::Vec2::new(o.bbox.center.x, o.bbox.center.y))
         .collect();
-    // The mission's own planner settings (its reach, clearance and footprint) where a
-    // search planner runs, else the defaults.
+    // The mission's own planner settings (its reach) where a search planner runs, and its
+    // navigation layer's clearance and footprint, else the defaults.
     let config = world
         .get_resource::<garvey_search::SearchRuntime>()
         .map(|rt| rt.config.clone())
+        .unwrap_or_default();
+    let profile = world
+        .get_resource::<garvey_core::ecs::NavProfile>()
+        .copied()
         .unwrap_or_default();
     let route = garvey_eval::episode::target_viewpoint_route_m(
         map,
         truth.building.start,
         &targets,
         &config,
+        &profile,
     );
     Some(route.is_some())
 }

@@ -8,6 +8,7 @@ mod clock;
 mod map;
 mod messages;
 mod mission_state;
+mod nav;
 mod objects;
 mod robot;
 mod rooms;
@@ -22,6 +23,9 @@ pub use messages::{
     TargetFound, ViewRequest,
 };
 pub use mission_state::{MissionOutcome, MissionStatus};
+pub use nav::{
+    FollowRoute, Leg, NavCommand, NavFeedback, NavProfile, NavRequest, NavStatus, Route,
+};
 pub use objects::{DetectedObject, ObjectId, TargetOrigin};
 pub use robot::{BaseVelocity, PanTiltLimits, PanTiltState, Robot, RobotPose};
 pub use rooms::{InspectionState, Room, RoomId, SceneBelief};

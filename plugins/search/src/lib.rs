@@ -1,7 +1,7 @@
 //! garvey-search: indirect object search: the target belief, the search runner that
-//! turns any [`garvey_core::SearchPolicy`] into goals and drive requests, and the built-in
-//! policies. Depends on garvey-core and the navigation library garvey-nav
-//! only: no plugin crate, no simulator.
+//! turns any [`garvey_core::SearchPolicy`] into routes and navigation requests (core's
+//! `NavRequest`; the navigation plugin drives them), and the built-in policies. Depends on
+//! garvey-core and the navigation library garvey-nav only: no plugin crate, no simulator.
 //!
 //! Pure modules (no ECS), each tested alone:
 //! - [`priors`]: P(target | scene) and P(target on support | scene), learned by counting

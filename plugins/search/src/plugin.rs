@@ -5,13 +5,16 @@
 //! - `Stage::Understand`: folds detected support surfaces, the new frame's negative
 //!   evidence and the rooms' scene beliefs into the target belief (core's
 //!   [`TargetBelief`] resource, plus the detail in [`SearchRuntime`]).
-//! - `Stage::Decide`: picks the next action, plans a route the chair's footprint can
-//!   drive ([`garvey_nav::route`]), follows it, dwells to look around or inspect, replans on
-//!   new evidence (and from where the chair is when it leaves the route or stalls), and
-//!   ends the mission: found (stopped within reach, facing the target) or not found with
-//!   a reason.
+//! - `PlannerSet`: picks the next action, plans a route the chair's footprint can drive
+//!   ([`garvey_nav::route`], the global planner) and asks the navigation layer to drive it,
+//!   to turn in place or to stand still (core's [`NavRequest`]).
+//! - `NavFeedbackSet`: reads what the navigation layer did this tick ([`NavFeedback`]):
+//!   arrived (dwell to look around or inspect), blocked, off the route or stalled (replan
+//!   from where the chair is), and ends the mission: found (stopped within reach, facing
+//!   the target) or not found with a reason.
 //!
-//! The follower writes a `DriveRequest` only; the safety governor in `Act` does the rest.
+//! The runner never writes a `DriveRequest`: the navigation plugin does, in `NavSet`, and
+//! the safety governor in `Act` checks it.
 //! What the viewpoint selector and reports read is published in core's contracts:
 //! [`SearchIntent`] (the action under way, the target once found) and [`SearchView`]
 //! (coverage, surfaces, the detection model).
@@ -24,23 +27,21 @@ use garvey_core::CoreError;
 use garvey_core::coverage::CoverageGrid;
 use garvey_core::detection_model::{CameraView, DetectionModel};
 use garvey_core::ecs::{
-    CameraControl, DetectedObject, FloorMap, FoundTarget, IntendedAction, LatestFrame,
-    MissionClock, MissionEnded, MissionOutcome, MissionStatus, NavigationGoal, ObjectId,
-    PanTiltState, Robot, RobotPose, Room, RoomId, SceneBelief, SearchGoal, SearchIntent,
-    SearchPhase, SearchView, SurfaceBelief, TargetBelief, TargetFound,
+    CameraControl, DetectedObject, FloorMap, FollowRoute, FoundTarget, IntendedAction, LatestFrame,
+    MissionClock, MissionEnded, MissionOutcome, MissionStatus, NavCommand, NavFeedback, NavProfile,
+    NavRequest, NavStatus, NavigationGoal, ObjectId, PanTiltState, Robot, RobotPose, Room, RoomId,
+    SceneBelief, SearchGoal, SearchIntent, SearchPhase, SearchView, SurfaceBelief, TargetBelief,
+    TargetFound,
 };
+use garvey_core::ecs::{Leg, Route};
 use garvey_core::frames::Pose2;
+use garvey_core::frames::wrap_angle;
 use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
-use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
 use garvey_core::taxonomy::Taxonomy;
-use garvey_core::{App, PlannerSet, PolicyView, SearchPolicy, Stage};
-use garvey_nav::follower::{
-    FollowStatus, FollowerConfig, RouteFollower, Twist, obstacle_ahead_m, turn_towards, wrap_angle,
-};
-use garvey_nav::footprint_guard::{GuardConfig, RolloutLimits, guard as guard_twist};
+use garvey_core::{App, NavFeedbackSet, PlannerSet, PolicyView, SearchPolicy, Stage};
 use garvey_nav::nav_grid::{NavError, NavGrid};
-use garvey_nav::route::{Leg, Route, RouteConfig, RouteGoal, RoutePlanner};
+use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -56,8 +57,6 @@ pub struct SearchConfig {
     pub priors: Option<PriorsOverride>,
     /// Actions looked ahead by the indirect planner (shorthand for `planning.horizon`).
     pub horizon: Option<usize>,
-    /// Robot radius the map is inflated by, metres.
-    pub clearance_m: f32,
     /// Re-evaluate the current action this often while travelling, seconds.
     pub replan_every_s: f64,
     /// Switch to a new action only when its gain per second beats the current one's by
@@ -69,19 +68,10 @@ pub struct SearchConfig {
     pub blocked_timeout_s: f64,
     /// Seed of the random planner (mixed with the mission seed).
     pub seed: u64,
-    /// The footprint guard: every command is rolled out with the chair's rectangle
-    /// before it is sent (see [`garvey_nav::footprint_guard`]).
-    pub guard: GuardConfig,
-    /// Add obstacles seen in the depth image (0.12-1.35 m high, within 3 m) that the map
-    /// lacks to the navigation grid. Off by default: on the simulator it currently
-    /// blocks more paths than it saves (see the search issue's notes).
-    pub depth_obstacles: bool,
     /// Candidate scoring and dwell times.
     pub planning: PlannerConfig,
     /// Footprint-aware route planning.
     pub route: RouteConfig,
-    /// Path following.
-    pub follower: FollowerConfig,
     /// The detection-probability model.
     pub detection: DetectionModel,
     /// The runner's own tuning: replanning, switching, passes, trail, fallbacks.
@@ -97,17 +87,13 @@ impl Default for SearchConfig {
             priors_file: None,
             priors: None,
             horizon: None,
-            clearance_m: 0.4,
             replan_every_s: 2.0,
             switch_factor: 1.3,
             reach_m: 1.2,
             blocked_timeout_s: 4.0,
             seed: 0,
-            guard: GuardConfig::default(),
-            depth_obstacles: false,
             planning: PlannerConfig::default(),
             route: RouteConfig::default(),
-            follower: FollowerConfig::default(),
             detection: DetectionModel::default(),
             tuning: SearchTuning::default(),
             policy: None,
@@ -125,8 +111,6 @@ pub struct SearchTuning {
     /// No look-around from here is offered within this distance of a pose the chair
     /// looked around from before, metres.
     pub look_here_spacing_m: f32,
-    /// Re-plan the route when the chair is this far off it, metres.
-    pub off_route_m: f32,
     /// Routes re-planned for one action before it is given up.
     pub max_replans: u32,
     /// A tight route keeps this much more than the footprint guard's margin, metres.
@@ -153,7 +137,6 @@ impl Default for SearchTuning {
         Self {
             switch_back_after_s: 30.0,
             look_here_spacing_m: 1.5,
-            off_route_m: 0.3,
             max_replans: 3,
             tight_route_extra_m: 0.015,
             max_passes: 2,
@@ -170,6 +153,7 @@ impl Default for SearchTuning {
 impl SearchConfig {
     /// The planner slot's settings, checked.
     pub fn from_settings(settings: &PluginSettings) -> Result<Self, CoreError> {
+        moved_to_navigation(settings)?;
         let mut config: SearchConfig = settings.parse()?;
         if let Some(h) = config.horizon {
             if !(1..=4).contains(&h) {
@@ -180,16 +164,33 @@ impl SearchConfig {
             }
             config.planning.horizon = h;
         }
-        if !(config.clearance_m > 0.0 && config.clearance_m < 1.0) {
-            return Err(CoreError::Invalid {
-                origin: format!("{} [plugins.planner]", settings.origin),
-                message: format!(
-                    "clearance_m must be within 0..1 m, got {}",
-                    config.clearance_m
-                ),
-            });
-        }
         Ok(config)
+    }
+}
+
+/// Settings that were the planner's and are the navigation slot's now: said so, with
+/// where they go, rather than as unknown fields.
+fn moved_to_navigation(settings: &PluginSettings) -> Result<(), CoreError> {
+    let tuning_off_route = settings
+        .table
+        .get("tuning")
+        .and_then(|t| t.as_table())
+        .is_some_and(|t| t.contains_key("off_route_m"));
+    let moved: Vec<&str> = ["clearance_m", "guard", "follower", "depth_obstacles"]
+        .into_iter()
+        .filter(|k| settings.table.contains_key(*k))
+        .chain(tuning_off_route.then_some("tuning.off_route_m"))
+        .collect();
+    match moved.first() {
+        None => Ok(()),
+        Some(first) => Err(CoreError::Invalid {
+            origin: format!("{} [plugins.planner]", settings.origin),
+            message: format!(
+                "`{first}` is a setting of the navigation layer now: put it under \
+                 [plugins.navigation] (as `{}`)",
+                first.trim_start_matches("tuning.")
+            ),
+        }),
     }
 }
 
@@ -218,8 +219,10 @@ pub struct ActiveAction {
     /// The pose the planner valued the action from: where it will promise the same
     /// view from next time.
     pub promised_pose: Pose2,
-    /// Its route follower.
-    pub follower: RouteFollower,
+    /// Its route, and the id the navigation layer knows it by.
+    pub route: Route,
+    /// The id of `route` in [`NavRequest`]s.
+    pub route_id: u64,
     /// Routes re-planned from where the chair was (off the route or stalled).
     pub replans: u32,
     /// Phase.
@@ -240,8 +243,16 @@ pub struct SearchRuntime {
     pub config: SearchConfig,
     /// The target's priors.
     pub priors: ScenePriors,
-    /// Drivable space.
+    /// Drivable space (the global planner's grid, inflated as the navigation layer's).
     pub nav: NavGrid,
+    /// What the navigation layer keeps to: footprint, guard margin, clearance.
+    pub profile: NavProfile,
+    /// The id the next route gets.
+    pub next_route_id: u64,
+    /// What this tick's request asked of the navigation layer, for the feedback step.
+    awaiting: Awaiting,
+    /// Metres left of the current route, as the navigation layer last said.
+    pub remaining_m: f32,
     /// Surfaces and their evidence.
     pub belief: TargetBeliefModel,
     /// The current posterior.
@@ -266,8 +277,8 @@ pub struct SearchRuntime {
     pub seen_as_expected: BTreeMap<ObjectId, f32>,
     /// The current action.
     pub current: Option<ActiveAction>,
-    /// Approach to the found target.
-    pub approach: Option<RouteFollower>,
+    /// Approach to the found target, and its route id.
+    pub approach: Option<(u64, Route)>,
     /// Approaches planned so far.
     pub approach_attempts: u32,
     /// Approach poses the chair stalled on the way to (no safe way on): not tried again.
@@ -393,7 +404,8 @@ impl Plugin for SearchPlugin {
         app.init_resource::<CameraControl>();
         app.init_resource::<SearchIntent>();
         app.add_systems(Stage::Understand, update_target_belief);
-        app.add_systems_in_set(PlannerSet, (plan_and_drive, publish_intent).chain());
+        app.add_systems_in_set(PlannerSet, plan_and_request);
+        app.add_systems_in_set(NavFeedbackSet, (follow_up, publish_intent).chain());
         Ok(())
     }
 }
@@ -407,9 +419,11 @@ struct PendingSearch {
 
 /// Builds the runtime and the view it publishes once the map, the goal and the robot are
 /// there. Errors are the mission's clear "cannot start" reasons.
+#[allow(clippy::too_many_arguments)]
 pub fn init_runtime(
     mut policy: Box<dyn SearchPolicy>,
     config: SearchConfig,
+    profile: NavProfile,
     taxonomy: &Taxonomy,
     goal: &SearchGoal,
     map: &FloorMap,
@@ -425,7 +439,7 @@ pub fn init_runtime(
         "[plugins.planner] priors",
     )
     .map_err(|e| e.to_string())?;
-    let nav = NavGrid::new(&map.grid, config.clearance_m, false);
+    let nav = NavGrid::new(&map.grid, profile.clearance_m, false);
     let start_xy = Vec2::new(start.x, start.y);
     let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
         NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
@@ -448,10 +462,10 @@ pub fn init_runtime(
     if vantages.is_empty() {
         return Err(format!(
             "unreachable start pose ({:.2}, {:.2}): no room can be reached from it with {} m clearance",
-            start.x, start.y, config.clearance_m
+            start.x, start.y, profile.clearance_m
         ));
     }
-    let routes = RoutePlanner::new(&nav, config.guard.footprint_m, config.route);
+    let routes = RoutePlanner::new(&nav, profile.footprint_m, config.route);
     policy.start(seed);
     let view = SearchView {
         coverage: CoverageGrid::new(map, 0.2),
@@ -461,6 +475,10 @@ pub fn init_runtime(
     };
     let runtime = SearchRuntime {
         routes,
+        profile,
+        next_route_id: 0,
+        awaiting: Awaiting::Nothing,
+        remaining_m: 0.0,
         policy,
         priors,
         nav,
@@ -529,6 +547,7 @@ fn update_target_belief(
     mut belief_out: ResMut<TargetBelief>,
     mut status: ResMut<MissionStatus>,
     mut ended: MessageWriter<MissionEnded>,
+    profile: Option<Res<NavProfile>>,
 ) {
     if status.is_over() {
         return;
@@ -550,6 +569,7 @@ fn update_target_belief(
             match init_runtime(
                 policy,
                 pending.config.clone(),
+                profile.as_deref().copied().unwrap_or_default(),
                 &taxonomy,
                 &goal,
                 &map,
@@ -617,7 +637,7 @@ fn update_target_belief(
         let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
             .then_some(f.depth_m.as_slice());
         view.coverage.observe(&cam, depth, &rt.config.detection);
-        if depth.is_some() && rt.config.depth_obstacles {
+        if depth.is_some() && rt.profile.depth_obstacles {
             // Obstacles the map lacks; never under the chair itself.
             let me = Vec2::new(pose.0.x, pose.0.y);
             let seen = garvey_nav::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
@@ -717,10 +737,9 @@ const VERIFY_LOOK_S: f64 = 2.5;
 /// A spot whose look confirmed nothing is not looked at again for this long, seconds.
 const VERIFY_AGAIN_AFTER_S: f64 = 60.0;
 
-/// `Decide`: choose, travel, dwell, end.
+/// `PlannerSet`: choose, travel, dwell, end; this tick's [`NavRequest`].
 #[allow(clippy::too_many_arguments)]
-fn plan_and_drive(
-    mut commands: Commands,
+fn plan_and_request(
     runtime: Option<ResMut<SearchRuntime>>,
     camera: Res<CameraControl>,
     goal: Option<Res<SearchGoal>>,
@@ -730,168 +749,93 @@ fn plan_and_drive(
     robots: Query<(&Robot, &RobotPose, Option<&PanTiltState>)>,
     mut status: ResMut<MissionStatus>,
     mut ended: MessageWriter<MissionEnded>,
-    mut found_out: MessageWriter<TargetFound>,
     mut goals: MessageWriter<NavigationGoal>,
-    last_command: Option<Res<SafeDriveCommand>>,
-    limits: Option<Res<SafetyLimits>>,
+    mut request: ResMut<NavRequest>,
     (view, target_belief): (Option<ResMut<SearchView>>, Res<TargetBelief>),
 ) {
     let now = clock.time_s;
-    let mut twist = Twist::default();
-    let guard_pose = robots.iter().next().map(|(_, p, _)| p.0);
-    // The rollout starts from what the governor last commanded and obeys its limits.
-    let current = last_command.map_or(Twist::default(), |c| Twist {
-        linear_mps: c.linear_mps(),
-        angular_rps: c.angular_rps(),
-    });
-    let rollout_limits = limits.map_or(RolloutLimits::default(), |l| RolloutLimits {
-        linear_accel_mps2: l.max_linear_accel_mps2,
-        angular_accel_rps2: l.max_angular_accel_rps2,
-        max_reverse_mps: l.max_reverse_mps,
-    });
-    let guard = |rt: &mut SearchRuntime, t: Twist| -> Twist {
-        let Some(pose) = guard_pose else { return t };
-        guard_twist(&rt.nav, &rt.config.guard, &rollout_limits, pose, current, t).twist
-    };
-    let stop = |commands: &mut Commands, t: Twist| {
-        commands.insert_resource(DriveRequest {
-            linear_mps: t.linear_mps,
-            angular_rps: t.angular_rps,
+    let mut ask = |command: NavCommand| {
+        *request = NavRequest {
             stamp_s: now,
-        });
+            command,
+        }
     };
     let (Some(mut runtime), Some(mut view), Some(_goal)) = (runtime, view, goal) else {
-        stop(&mut commands, twist);
+        ask(NavCommand::Stop);
         return;
     };
     let view = &mut *view;
+    let rt = &mut *runtime;
+    rt.awaiting = Awaiting::Nothing;
     if status.is_over() {
-        stop(&mut commands, twist);
+        ask(NavCommand::Stop);
         return;
     }
     let Some((robot, pose, _pan)) = robots.iter().next() else {
-        stop(&mut commands, twist);
+        ask(NavCommand::Stop);
         return;
     };
     let pose = pose.0;
-    let rt = &mut *runtime;
     watch_progress(rt, pose, now);
     if rt.snapshot.rooms.is_empty() {
         // The belief is computed in `Understand` from the tick after start-up.
-        stop(&mut commands, twist);
+        ask(NavCommand::Stop);
         return;
     }
     let time_budget = budget(mission.as_deref()).0;
     if let Some(outcome) = budget_exhausted(mission.as_deref(), now, status.distance_m) {
         end_mission(&mut status, &mut ended, outcome);
-        stop(&mut commands, twist);
+        ask(NavCommand::Stop);
         return;
     }
-    let obstacle = frame
-        .0
-        .as_ref()
-        .filter(|f| f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
-        .and_then(|f| obstacle_ahead_m(f, &rt.config.follower, 4));
     let p = Vec2::new(pose.x, pose.y);
 
     // A glimpsed target: hold still while the camera looks at it (the viewpoint selector
     // aims it), until it is confirmed or the look times out.
     if let Some((point, since)) = rt.verifying {
         if now - since < VERIFY_LOOK_S {
-            stop(&mut commands, twist);
+            ask(NavCommand::Stop);
             return;
         }
         rt.verifying = None;
         rt.verified_false.push((point, now));
     }
 
-    // Found: approach, face, end.
+    // Found: approach, face, end (the end in `follow_up`, once the navigation layer says
+    // how the approach went).
     if let Some(found) = rt.found {
         let t = Vec2::new(found.position.x, found.position.y);
         if rt.approach.is_none() {
             rt.approach_attempts += 1;
             match approach_path(rt, pose, t) {
-                Ok(f) => {
+                Ok(route) => {
+                    let end = route.end();
                     goals.write(NavigationGoal {
-                        pose: Pose2::new(
-                            f.path().last().unwrap().x,
-                            f.path().last().unwrap().y,
-                            0.0,
-                        ),
+                        pose: Pose2::new(end.x, end.y, 0.0),
                         reason: "approach the target".into(),
                     });
-                    rt.approach = Some(f);
+                    let id = new_route_id(rt);
+                    rt.approach = Some((id, route));
                 }
                 Err(reason) => {
                     end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
-                    stop(&mut commands, twist);
+                    ask(NavCommand::Stop);
                     return;
                 }
             }
         }
-        let f = rt.approach.as_mut().unwrap();
-        let off_route = f.off_route_m(p) > rt.config.tuning.off_route_m;
-        let step = f.step(pose, obstacle);
+        let (id, route) = rt.approach.clone().expect("planned above");
+        // No safe way on for long: give the approach up unless this tick arrives.
         let stalled_long = rt
             .stalled_since_s
             .is_some_and(|s| now - s > 2.0 * rt.config.blocked_timeout_s);
-        let arrived = match step {
-            FollowStatus::Arrived => true,
-            _ if off_route => {
-                // Pushed off the route: plan the approach again from here.
-                rt.approach = None;
-                false
-            }
-            _ if stalled_long => {
-                // No safe way on to the planned pose (or to turn there): accept where the
-                // chair is when the target is within reach, else plan an approach to
-                // another pose (the same one stalled the same way, for the whole budget).
-                rt.stalled_since_s = None;
-                if let Some(end) = f.path().last() {
-                    rt.approach_blocked.push(*end);
-                }
-                rt.approach = None;
-                p.distance(t) <= rt.config.reach_m
-            }
-            FollowStatus::Driving(tw) => {
-                twist = guard(rt, tw);
-                false
-            }
-            FollowStatus::Blocked => false,
-        };
-        let dist = p.distance(t);
-        if arrived
-            && dist > rt.config.reach_m + 0.1
-            && rt.approach_attempts < rt.config.tuning.max_approaches
-        {
-            // Ended short of reach (a route's tolerance, a stall): try again from here.
-            rt.approach = None;
-        } else if arrived {
-            if dist <= rt.config.reach_m + 0.1 {
-                found_out.write(TargetFound {
-                    stamp_s: now,
-                    position: found.position,
-                    confidence: found.confidence,
-                });
-                end_mission(
-                    &mut status,
-                    &mut ended,
-                    MissionOutcome::Found { time_s: now },
-                );
-            } else {
-                end_mission(
-                    &mut status,
-                    &mut ended,
-                    MissionOutcome::NotFound {
-                        reason: format!(
-                            "target unreachable: seen at ({:.2}, {:.2}) but the nearest drivable pose is {dist:.2} m away",
-                            t.x, t.y
-                        ),
-                    },
-                );
-            }
-        }
-        stop(&mut commands, twist);
+        rt.awaiting = Awaiting::Approach { route_id: id };
+        ask(NavCommand::Follow(FollowRoute {
+            id,
+            route,
+            guard_stops: false,
+            give_up: stalled_long,
+        }));
         return;
     }
 
@@ -904,7 +848,7 @@ fn plan_and_drive(
         let mount = robot.mount;
         let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
         let Ok(field) = rt.nav.distance_field(p, 0.8) else {
-            stop(&mut commands, twist);
+            ask(NavCommand::Hold);
             return;
         };
         // A look-around from here: every planner's first action (nothing is known of
@@ -986,7 +930,7 @@ fn plan_and_drive(
                     now,
                     format!("nothing left worth doing: search pass {} with the negative evidence halved", rt.passes + 1),
                 ));
-                stop(&mut commands, twist);
+                ask(NavCommand::Stop);
                 return;
             }
             (None, None) => {
@@ -995,7 +939,7 @@ fn plan_and_drive(
                     reason += &format!(" ({} rooms unreachable)", rt.unreachable_rooms.len());
                 }
                 end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
-                stop(&mut commands, twist);
+                ask(NavCommand::Stop);
                 return;
             }
             (Some(i), current) => {
@@ -1039,12 +983,11 @@ fn plan_and_drive(
                     }
                     let planned = if matches!(new.kind, ActionKind::LookHere { .. }) {
                         // Nowhere to drive: the dwell starts on the next step.
-                        let stay = garvey_nav::route::Route {
+                        Ok(Route {
                             start: pose,
                             legs: Vec::new(),
                             cost_s: 0.0,
-                        };
-                        Ok(RouteFollower::new(rt.config.follower, stay))
+                        })
                     } else {
                         plan_route(rt, pose, goal, Some(new.pose.yaw))
                     };
@@ -1060,24 +1003,26 @@ fn plan_and_drive(
                         let c = Vec2::new(s.bbox.center.x, s.bbox.center.y);
                         let reach = s.bbox.half_extents.truncate().length()
                             + rt.config.tuning.inspect_fallback_m;
-                        let f = plan_route_within(rt, pose, c, None, &[reach])?;
-                        let end = f.route().end();
+                        let route = plan_route_within(rt, pose, c, None, &[reach])?;
+                        let end = route.end();
                         let d = c - Vec2::new(end.x, end.y);
                         new.pose = Pose2::new(end.x, end.y, d.y.atan2(d.x));
-                        Ok(f)
+                        Ok(route)
                     });
                     match planned {
-                        Ok(follower) => {
+                        Ok(route) => {
                             let why = describe(&new);
                             rt.decisions.push((now, why.clone()));
                             goals.write(NavigationGoal {
                                 pose: new.pose,
                                 reason: why,
                             });
+                            let route_id = new_route_id(rt);
                             rt.current = Some(ActiveAction {
                                 candidate: new,
                                 promised_pose,
-                                follower,
+                                route,
+                                route_id,
                                 replans: 0,
                                 phase: Phase::Travel,
                                 blocked_since_s: None,
@@ -1118,22 +1063,172 @@ fn plan_and_drive(
         }
     }
 
-    let step = step_action(rt, pose, obstacle, now, camera.pan_tilt);
-    twist = step.twist.unwrap_or(twist);
-    let (finished, abandoned, mut replan) = (step.finished, step.abandoned, step.replan);
-    if let Some(kind) = finished {
-        let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
-        finish_action(rt, kind, pose, &robot.mount, focal);
+    // The current action's step: travel is the navigation layer's (judged in
+    // `follow_up`), a dwell is done here.
+    let travel = rt.current.as_ref().and_then(|a| {
+        matches!(a.phase, Phase::Travel).then(|| FollowRoute {
+            id: a.route_id,
+            route: a.route.clone(),
+            guard_stops: true,
+            give_up: false,
+        })
+    });
+    let command = match travel {
+        Some(follow) => NavCommand::Follow(follow),
+        None => {
+            let dwell = dwell_step(rt, pose, now, camera.pan_tilt);
+            if let Some(kind) = dwell.finished {
+                let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+                finish_action(rt, kind, pose, &robot.mount, focal);
+            }
+            dwell.command
+        }
+    };
+    rt.awaiting = Awaiting::Action;
+    ask(command);
+}
+
+/// `NavFeedbackSet`: what the navigation layer did with this tick's request: the current
+/// action's travel judged (arrived: dwell; blocked, off the route or stalled: a new route
+/// or the action given up), or the approach to the found target judged (the mission
+/// ends when the chair stands within reach of it).
+#[allow(clippy::too_many_arguments)]
+fn follow_up(
+    runtime: Option<ResMut<SearchRuntime>>,
+    feedback: Res<NavFeedback>,
+    frame: Res<LatestFrame>,
+    clock: Res<MissionClock>,
+    robots: Query<(&Robot, &RobotPose)>,
+    mut status: ResMut<MissionStatus>,
+    mut ended: MessageWriter<MissionEnded>,
+    mut found_out: MessageWriter<TargetFound>,
+) {
+    let Some(mut runtime) = runtime else { return };
+    let rt = &mut *runtime;
+    let awaiting = std::mem::replace(&mut rt.awaiting, Awaiting::Nothing);
+    let Some((robot, pose)) = robots.iter().next() else {
+        return;
+    };
+    let (pose, now) = (pose.0, clock.time_s);
+    match awaiting {
+        Awaiting::Nothing => {}
+        Awaiting::Approach { route_id } => {
+            if feedback.route_id != Some(route_id) {
+                return;
+            }
+            if let Some(outcome) = judge_approach(rt, pose, now, feedback.status) {
+                if let MissionOutcome::Found { .. } = outcome
+                    && let Some(found) = rt.found
+                {
+                    found_out.write(TargetFound {
+                        stamp_s: now,
+                        position: found.position,
+                        confidence: found.confidence,
+                    });
+                }
+                end_mission(&mut status, &mut ended, outcome);
+            }
+        }
+        Awaiting::Action => {
+            let mut replan = false;
+            let travelled = rt
+                .current
+                .as_ref()
+                .is_some_and(|a| Some(a.route_id) == feedback.route_id);
+            if travelled {
+                rt.remaining_m = feedback.remaining_m;
+                let step = travel_step(rt, pose, now, feedback.status);
+                if let Some(kind) = step.finished {
+                    let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+                    finish_action(rt, kind, pose, &robot.mount, focal);
+                }
+                if let Some(kind) = step.abandoned {
+                    abandon(rt, kind);
+                }
+                replan = step.replan;
+            }
+            replan |= after_stall(rt, pose, now);
+            if replan {
+                replan_current(rt, pose, now);
+            }
+        }
     }
-    if let Some(kind) = abandoned {
-        abandon(rt, kind);
+}
+
+/// What this tick's request asked of the navigation layer, for [`follow_up`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+enum Awaiting {
+    /// Nothing to judge (stopped, ended, waiting).
+    #[default]
+    Nothing,
+    /// The current action's step: its travel, or a dwell already done.
+    Action,
+    /// The approach to the found target along this route.
+    Approach {
+        /// The approach route's id.
+        route_id: u64,
+    },
+}
+
+/// A fresh route id.
+fn new_route_id(rt: &mut SearchRuntime) -> u64 {
+    rt.next_route_id += 1;
+    rt.next_route_id
+}
+
+/// The approach's step judged: the mission's end, if it ends here.
+fn judge_approach(
+    rt: &mut SearchRuntime,
+    pose: Pose2,
+    now: f64,
+    nav: NavStatus,
+) -> Option<MissionOutcome> {
+    let found = rt.found?;
+    let t = Vec2::new(found.position.x, found.position.y);
+    let p = Vec2::new(pose.x, pose.y);
+    let arrived = match nav {
+        NavStatus::Arrived => true,
+        NavStatus::OffRoute => {
+            // Pushed off the route: plan the approach again from here.
+            rt.approach = None;
+            false
+        }
+        NavStatus::GaveUp => {
+            // No safe way on to the planned pose (or to turn there): accept where the
+            // chair is when the target is within reach, else plan an approach to
+            // another pose (the same one stalled the same way, for the whole budget).
+            rt.stalled_since_s = None;
+            if let Some((_, route)) = &rt.approach {
+                let end = route.end();
+                rt.approach_blocked.push(Vec2::new(end.x, end.y));
+            }
+            rt.approach = None;
+            p.distance(t) <= rt.config.reach_m
+        }
+        NavStatus::Driving | NavStatus::Blocked | NavStatus::Idle => false,
+    };
+    let dist = p.distance(t);
+    if arrived
+        && dist > rt.config.reach_m + 0.1
+        && rt.approach_attempts < rt.config.tuning.max_approaches
+    {
+        // Ended short of reach (a route's tolerance, a stall): try again from here.
+        rt.approach = None;
+        None
+    } else if arrived {
+        Some(if dist <= rt.config.reach_m + 0.1 {
+            MissionOutcome::Found { time_s: now }
+        } else {
+            MissionOutcome::NotFound {
+                reason: format!(
+                    "target unreachable: seen at ({:.2}, {:.2}) but the nearest drivable pose is {dist:.2} m away",
+                    t.x, t.y
+                ),
+            }
+        })
+    } else {
+        None
     }
-    let twist = guard(rt, twist);
-    replan |= after_stall(rt, pose, now);
-    if replan {
-        replan_current(rt, pose, now);
-    }
-    stop(&mut commands, twist);
 }
 
 /// Progress watch and trail: standing still on purpose (dwelling) does not count as a
@@ -1181,95 +1276,109 @@ fn budget_exhausted(
         })
 }
 
-/// What one tick of the current action did: the twist it asks for (none: keep the
-/// caller's, a stop), and whether the action finished, was abandoned or needs a new route.
+/// What a tick of travel came to: whether the action finished, was abandoned or needs a
+/// new route.
 #[derive(Debug, Default)]
 struct ActionStep {
-    twist: Option<Twist>,
     finished: Option<ActionKind>,
     abandoned: Option<ActionKind>,
     replan: bool,
 }
 
-/// One tick of the current action: travel along its route, or dwell there (look around
-/// with the pan-tilt or by turning the base, or face and inspect a surface).
-fn step_action(
-    rt: &mut SearchRuntime,
-    pose: Pose2,
-    obstacle: Option<f32>,
-    now: f64,
-    pan_tilt: bool,
-) -> ActionStep {
+/// The current action's travel, as the navigation layer reported it this tick: arrived
+/// (the dwell begins), blocked for too long (given up), off the route (a new one).
+fn travel_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, nav: NavStatus) -> ActionStep {
     let cfg = rt.config.planning;
     let blocked_timeout = rt.config.blocked_timeout_s;
-    let max_turn = rt.config.follower.max_turn_rps;
-    let p = Vec2::new(pose.x, pose.y);
     let mut step = ActionStep::default();
-    if let Some(action) = rt.current.as_mut() {
-        match action.phase.clone() {
-            Phase::Travel if action.follower.off_route_m(p) > rt.config.tuning.off_route_m => {
-                step.replan = true;
+    let Some(action) = rt.current.as_mut() else {
+        return step;
+    };
+    match nav {
+        NavStatus::OffRoute => step.replan = true,
+        NavStatus::Driving => action.blocked_since_s = None,
+        NavStatus::Blocked => {
+            let since = *action.blocked_since_s.get_or_insert(now);
+            if now - since > blocked_timeout {
+                step.abandoned = Some(action.candidate.kind);
             }
-            Phase::Travel => match action.follower.step(pose, obstacle) {
-                FollowStatus::Driving(tw) => {
-                    step.twist = Some(tw);
-                    action.blocked_since_s = None;
-                }
-                FollowStatus::Blocked => {
-                    let since = *action.blocked_since_s.get_or_insert(now);
-                    if now - since > blocked_timeout {
-                        step.abandoned = Some(action.candidate.kind);
-                    }
-                }
-                FollowStatus::Arrived => {
-                    action.phase = Phase::Dwell {
-                        since_s: now,
-                        turned_rad: 0.0,
-                        last_yaw: pose.yaw,
-                    };
-                }
-            },
-            Phase::Dwell {
-                since_s,
-                turned_rad,
-                last_yaw,
-            } => match action.candidate.kind {
-                ActionKind::LookAround { .. } | ActionKind::LookHere { .. } if !pan_tilt => {
-                    let turned = turned_rad + wrap_angle(pose.yaw - last_yaw).abs();
-                    action.phase = Phase::Dwell {
-                        since_s,
-                        turned_rad: turned,
-                        last_yaw: pose.yaw,
-                    };
-                    if turned >= std::f32::consts::TAU - 0.2 {
-                        step.finished = Some(action.candidate.kind);
-                    } else {
-                        step.twist = Some(Twist {
-                            linear_mps: 0.0,
-                            angular_rps: 0.6,
-                        });
-                    }
-                }
-                ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
-                    if now - since_s >= cfg.look_around_s as f64 {
-                        step.finished = Some(action.candidate.kind);
-                    }
-                }
-                ActionKind::Inspect { .. } => {
-                    let err = wrap_angle(action.candidate.pose.yaw - pose.yaw);
-                    if err.abs() > 0.15 {
-                        step.twist = Some(turn_towards(err, max_turn));
-                    } else if now - since_s >= cfg.inspect_s as f64 {
-                        step.finished = Some(action.candidate.kind);
-                    }
-                }
-            },
         }
-        // Give up on actions that take far longer than planned (stuck in a corner).
-        let planned = planner::cost_s(&action.candidate, &cfg) as f64;
-        if step.finished.is_none() && now - action.started_s > 3.0 * planned + 30.0 {
-            step.finished = Some(action.candidate.kind);
+        NavStatus::Arrived => {
+            action.phase = Phase::Dwell {
+                since_s: now,
+                turned_rad: 0.0,
+                last_yaw: pose.yaw,
+            };
         }
+        NavStatus::GaveUp | NavStatus::Idle => {}
+    }
+    if taking_too_long(action, &cfg, now) {
+        step.finished = Some(action.candidate.kind);
+    }
+    step
+}
+
+/// Actions that take far longer than planned (stuck in a corner) are given up.
+fn taking_too_long(action: &ActiveAction, cfg: &PlannerConfig, now: f64) -> bool {
+    let planned = planner::cost_s(&action.candidate, cfg) as f64;
+    now - action.started_s > 3.0 * planned + 30.0
+}
+
+/// What a tick of dwelling asks of the navigation layer, and whether it finished.
+#[derive(Debug)]
+struct DwellStep {
+    command: NavCommand,
+    finished: Option<ActionKind>,
+}
+
+/// One tick of the current action's dwell (or of no action: hold): look around with the
+/// pan-tilt or by turning the base, or face and inspect a surface.
+fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> DwellStep {
+    let cfg = rt.config.planning;
+    let mut step = DwellStep {
+        command: NavCommand::Hold,
+        finished: None,
+    };
+    let Some(action) = rt.current.as_mut() else {
+        return step;
+    };
+    if let Phase::Dwell {
+        since_s,
+        turned_rad,
+        last_yaw,
+    } = action.phase
+    {
+        match action.candidate.kind {
+            ActionKind::LookAround { .. } | ActionKind::LookHere { .. } if !pan_tilt => {
+                let turned = turned_rad + wrap_angle(pose.yaw - last_yaw).abs();
+                action.phase = Phase::Dwell {
+                    since_s,
+                    turned_rad: turned,
+                    last_yaw: pose.yaw,
+                };
+                if turned >= std::f32::consts::TAU - 0.2 {
+                    step.finished = Some(action.candidate.kind);
+                } else {
+                    step.command = NavCommand::Turn { angular_rps: 0.6 };
+                }
+            }
+            ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
+                if now - since_s >= cfg.look_around_s as f64 {
+                    step.finished = Some(action.candidate.kind);
+                }
+            }
+            ActionKind::Inspect { .. } => {
+                let yaw = action.candidate.pose.yaw;
+                if wrap_angle(yaw - pose.yaw).abs() > 0.15 {
+                    step.command = NavCommand::Face { yaw };
+                } else if now - since_s >= cfg.inspect_s as f64 {
+                    step.finished = Some(action.candidate.kind);
+                }
+            }
+        }
+    }
+    if step.finished.is_none() && taking_too_long(action, &cfg, now) {
+        step.finished = Some(action.candidate.kind);
     }
     step
 }
@@ -1306,14 +1415,13 @@ fn finish_action(
 /// The guard found no safe way on for a while: near the goal, dwell from here; else the
 /// current action wants a new route (true).
 fn after_stall(rt: &mut SearchRuntime, pose: Pose2, now: f64) -> bool {
-    let p = Vec2::new(pose.x, pose.y);
     if rt
         .stalled_since_s
         .is_some_and(|s| now - s > rt.config.blocked_timeout_s)
     {
         rt.stalled_since_s = Some(now);
         if let Some(action) = rt.current.as_mut() {
-            let near_goal = action.follower.remaining_m(p) < 0.8;
+            let near_goal = rt.remaining_m < 0.8;
             if matches!(action.phase, Phase::Travel) && near_goal {
                 action.phase = Phase::Dwell {
                     since_s: now,
@@ -1341,9 +1449,11 @@ fn replan_current(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
             plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)),
         )
     }) {
-        Some((_, n, Ok(follower))) => {
+        Some((_, n, Ok(route))) => {
+            let route_id = new_route_id(rt);
             let a = rt.current.as_mut().unwrap();
-            a.follower = follower;
+            a.route = route;
+            a.route_id = route_id;
             a.replans = n + 1;
             a.blocked_since_s = None;
             rt.stalled_since_s = Some(now);
@@ -1364,7 +1474,7 @@ fn plan_route(
     pose: Pose2,
     goal: Vec2,
     yaw: Option<f32>,
-) -> Result<RouteFollower, NavError> {
+) -> Result<Route, NavError> {
     plan_route_within(rt, pose, goal, yaw, &[0.15, 0.5])
 }
 
@@ -1376,7 +1486,7 @@ fn plan_route_within(
     goal: Vec2,
     yaw: Option<f32>,
     tolerances_m: &[f32],
-) -> Result<RouteFollower, NavError> {
+) -> Result<Route, NavError> {
     let mut tries: Vec<(f32, Option<f32>)> = tolerances_m.iter().map(|&t| (t, yaw)).collect();
     if yaw.is_some()
         && let Some(&t) = tolerances_m.last()
@@ -1386,10 +1496,10 @@ fn plan_route_within(
     // The full margin first; then a tight one, still above the guard's, for doorways
     // and gaps the chair only just fits through.
     let full = rt.config.route.margin_m;
-    let tight = full.min(rt.config.guard.margin_m + rt.config.tuning.tight_route_extra_m);
+    let tight = full.min(rt.profile.guard_margin_m + rt.config.tuning.tight_route_extra_m);
     let margins = [full, tight];
     let last = match plan_with(rt, pose, goal, &tries, &margins) {
-        Ok(r) => return Ok(RouteFollower::new(rt.config.follower, r)),
+        Ok(r) => return Ok(r),
         Err(e) => e,
     };
     if let Some(f) = retrace_then_plan(rt, pose, goal, &tries, &margins) {
@@ -1443,7 +1553,7 @@ fn retrace_then_plan(
     goal: Vec2,
     tries: &[(f32, Option<f32>)],
     margins: &[f32; 2],
-) -> Option<RouteFollower> {
+) -> Option<Route> {
     let here = Vec2::new(pose.x, pose.y);
     // Trapped only if even the trail point a metre back cannot be reached by a route;
     // otherwise the goal is out of reach from there too, and backing out would not help.
@@ -1509,7 +1619,7 @@ fn retrace_then_plan(
             pose.x, pose.y
         ),
     ));
-    Some(RouteFollower::new(rt.config.follower, route))
+    Some(route)
 }
 
 fn describe(c: &Candidate) -> String {
@@ -1555,16 +1665,15 @@ fn mark_done(rt: &mut SearchRuntime, kind: &ActionKind, by: u32) {
 
 /// A route to a drivable pose within reach of the target, ending facing it: the cheapest
 /// of the poses around it the footprint can get to.
-fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFollower, String> {
+fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<Route, String> {
     let p = Vec2::new(pose.x, pose.y);
     let face = |from: Vec2| (t - from).y.atan2((t - from).x);
     if p.distance(t) <= rt.config.reach_m {
-        let route = garvey_nav::route::Route {
+        return Ok(Route {
             start: pose,
-            legs: vec![garvey_nav::route::Leg::Turn { yaw: face(p) }],
+            legs: vec![Leg::Turn { yaw: face(p) }],
             cost_s: 0.0,
-        };
-        return Ok(RouteFollower::new(rt.config.follower, route));
+        });
     }
     let field = rt.nav.distance_field(p, 0.8).map_err(|e| e.to_string())?;
     let turn = rt.config.planning.turn_clearance_m;
@@ -1592,13 +1701,13 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     }
     options.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Only poses the chair's rectangle fits at in some heading (a disc fits in more).
-    let [len, wid] = rt.config.guard.footprint_m;
+    let [len, wid] = rt.profile.footprint_m;
     // The tight margin: routes may end there with it too (see `plan_route_within`).
     let margin = rt
         .config
         .route
         .margin_m
-        .min(rt.config.guard.margin_m + rt.config.tuning.tight_route_extra_m);
+        .min(rt.profile.guard_margin_m + rt.config.tuning.tight_route_extra_m);
     let fits = |q: Vec2| {
         (0..16).any(|k| {
             let yaw = k as f32 * std::f32::consts::TAU / 16.0;
@@ -1629,11 +1738,11 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
     if last.is_some() || options.is_empty() {
         let within = (rt.config.reach_m - 0.05).max(0.3);
         match plan_route_within(rt, pose, t, None, &[within]) {
-            Ok(f) => {
-                let end = f.route().end();
+            Ok(route) => {
+                let end = route.end();
                 let end = Vec2::new(end.x, end.y);
                 if !rt.approach_blocked.iter().any(|b| b.distance(end) < 0.3) {
-                    return Ok(f);
+                    return Ok(route);
                 }
             }
             Err(e) => last = Some(e),
@@ -1654,4 +1763,35 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<RouteFo
             t.x, t.y, rt.config.reach_m
         ),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn settings(text: &str) -> PluginSettings {
+        let mut s = PluginSettings::empty("planner", "indirect");
+        s.table = text.parse().unwrap();
+        s
+    }
+
+    #[test]
+    fn navigation_settings_left_under_the_planner_are_sent_where_they_went() {
+        for (text, key) in [
+            ("clearance_m = 0.35", "clearance_m"),
+            ("guard = { margin_m = 0.05 }", "guard"),
+            ("follower = { cruise_mps = 0.5 }", "follower"),
+            ("depth_obstacles = true", "depth_obstacles"),
+            ("tuning = { off_route_m = 0.4 }", "off_route_m"),
+        ] {
+            let e = SearchConfig::from_settings(&settings(text))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(key) && e.contains("[plugins.navigation]"),
+                "{text}: {e}"
+            );
+        }
+        assert!(SearchConfig::from_settings(&settings("tuning = { max_replans = 2 }")).is_ok());
+    }
 }

@@ -1,0 +1,360 @@
+//! [`NavigationPlugin`]: the `navigation` slot's `follower`. Each tick, in `NavSet`, it
+//! drives the planner's [`NavRequest`] with garvey-nav's route follower and footprint
+//! guard on its own clearance-inflated grid (the local costmap, in Nav2's words; the
+//! planner plans on a grid of its own built the same way), writes the `DriveRequest` and
+//! the [`NavFeedback`].
+
+use crate::drive::{GuardInputs, execute};
+use bevy_ecs::prelude::*;
+use garvey_core::ecs::{
+    FloorMap, LatestFrame, MissionClock, NavCommand, NavFeedback, NavProfile, NavRequest, Robot,
+    RobotPose,
+};
+use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
+use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
+use garvey_core::{App, CoreError, NavSet};
+use garvey_nav::follower::{
+    FollowerConfig, RouteFollower, Twist, depth_obstacle_points, obstacle_ahead_m,
+};
+use garvey_nav::footprint_guard::{GuardConfig, RolloutLimits};
+use garvey_nav::nav_grid::NavGrid;
+use glam::Vec2;
+use serde::{Deserialize, Serialize};
+
+/// Settings of the navigation slot (`[plugins.navigation]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NavigationConfig {
+    /// Radius the map is inflated by (the chair as a disc), metres; planners read it from
+    /// core's `NavProfile` and inflate their grid by the same.
+    pub clearance_m: f32,
+    /// A route is stopped and reported off when the chair is this far from it, metres.
+    pub off_route_m: f32,
+    /// Add obstacles seen in the depth image (0.12-1.35 m high, within 3 m) that the map
+    /// lacks to the grid. Off by default: on the simulator it currently blocks more paths
+    /// than it saves (see the search issue's notes).
+    pub depth_obstacles: bool,
+    /// Path following.
+    pub follower: FollowerConfig,
+    /// The footprint guard: every command is rolled out with the chair's rectangle
+    /// before it is sent (see `garvey_nav::footprint_guard`).
+    pub guard: GuardConfig,
+}
+
+impl Default for NavigationConfig {
+    fn default() -> Self {
+        Self {
+            clearance_m: NavProfile::default().clearance_m,
+            off_route_m: 0.3,
+            depth_obstacles: false,
+            follower: FollowerConfig::default(),
+            guard: GuardConfig::default(),
+        }
+    }
+}
+
+impl NavigationConfig {
+    /// The slot's settings, checked: a value that would panic or mislead mid-mission is
+    /// refused with its field.
+    pub fn from_settings(settings: &PluginSettings) -> Result<Self, CoreError> {
+        let config: NavigationConfig = settings.parse()?;
+        let bad = |field: &str, why: String| CoreError::Invalid {
+            origin: format!("{} [plugins.navigation]", settings.origin),
+            message: format!("{field}: {why}"),
+        };
+        if !(config.clearance_m > 0.0 && config.clearance_m < 1.0) {
+            return Err(bad(
+                "clearance_m",
+                format!("must be within 0..1 m, got {}", config.clearance_m),
+            ));
+        }
+        if !(config.off_route_m > 0.0 && config.off_route_m.is_finite()) {
+            return Err(bad(
+                "off_route_m",
+                format!("must be positive, got {}", config.off_route_m),
+            ));
+        }
+        let f = &config.follower;
+        for (field, v) in [
+            ("follower.max_turn_rps", f.max_turn_rps),
+            ("follower.cruise_mps", f.cruise_mps),
+            ("follower.lookahead_m", f.lookahead_m),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(bad(field, format!("must be positive, got {v}")));
+            }
+        }
+        let [len, wid] = config.guard.footprint_m;
+        if !(len > 0.0 && wid > 0.0 && len.is_finite() && wid.is_finite()) {
+            return Err(bad(
+                "guard.footprint_m",
+                format!("must be positive, got [{len}, {wid}]"),
+            ));
+        }
+        if !(config.guard.margin_m >= 0.0 && config.guard.margin_m.is_finite()) {
+            return Err(bad(
+                "guard.margin_m",
+                format!("must be 0 or more, got {}", config.guard.margin_m),
+            ));
+        }
+        Ok(config)
+    }
+
+    /// What planners plan against.
+    pub fn profile(&self) -> NavProfile {
+        NavProfile {
+            clearance_m: self.clearance_m,
+            footprint_m: self.guard.footprint_m,
+            guard_margin_m: self.guard.margin_m,
+            depth_obstacles: self.depth_obstacles,
+        }
+    }
+}
+
+/// The navigation plugin.
+pub struct NavigationPlugin {
+    /// Settings.
+    pub config: NavigationConfig,
+}
+
+impl NavigationPlugin {
+    /// The role this plugin fills.
+    pub const ROLE: &'static str = "navigation";
+}
+
+/// Registers `follower` under the role `navigation`.
+pub fn register(registry: &mut PluginRegistry) {
+    registry.register(NavigationPlugin::ROLE, "follower", |s: &PluginSettings| {
+        Ok(Box::new(NavigationPlugin {
+            config: NavigationConfig::from_settings(s)?,
+        }) as Box<dyn Plugin>)
+    });
+}
+
+impl Plugin for NavigationPlugin {
+    fn name(&self) -> &str {
+        "follower"
+    }
+
+    fn build(&self, app: &mut App) -> Result<(), CoreError> {
+        app.insert_resource(self.config.profile());
+        app.insert_resource(NavState {
+            config: self.config,
+            grid: None,
+            follower: None,
+            last_frame_s: None,
+        });
+        app.add_systems_in_set(NavSet, drive_request);
+        Ok(())
+    }
+}
+
+/// The grid, the route being followed and the last frame looked at for obstacles.
+#[derive(Resource)]
+struct NavState {
+    config: NavigationConfig,
+    grid: Option<NavGrid>,
+    follower: Option<(u64, RouteFollower)>,
+    last_frame_s: Option<f64>,
+}
+
+/// `NavSet`: the planner's request of this tick, driven and guarded.
+#[allow(clippy::too_many_arguments)]
+fn drive_request(
+    mut commands: Commands,
+    clock: Res<MissionClock>,
+    request: Res<NavRequest>,
+    mut feedback: ResMut<NavFeedback>,
+    mut state: ResMut<NavState>,
+    map: Option<Res<FloorMap>>,
+    frame: Res<LatestFrame>,
+    robots: Query<&RobotPose, With<Robot>>,
+    (last_command, limits): (Option<Res<SafeDriveCommand>>, Option<Res<SafetyLimits>>),
+) {
+    let now = clock.time_s;
+    let state = &mut *state;
+    let cfg = state.config;
+    if state.grid.is_none()
+        && let Some(map) = &map
+    {
+        state.grid = Some(NavGrid::new(&map.grid, cfg.clearance_m, false));
+    }
+    let pose = robots.iter().next().map(|p| p.0);
+    // A request from another tick is not driven: a planner that fell silent stops the chair.
+    let command = if request.stamp_s == now {
+        &request.command
+    } else {
+        &NavCommand::Stop
+    };
+    *feedback = NavFeedback {
+        stamp_s: now,
+        ..NavFeedback::default()
+    };
+    let (Some(grid), Some(pose)) = (state.grid.as_mut(), pose) else {
+        request_drive(&mut commands, Twist::default(), now);
+        return;
+    };
+    if cfg.depth_obstacles
+        && let Some(f) = &frame.0
+        && state.last_frame_s != Some(f.stamp_s)
+        && f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize
+    {
+        state.last_frame_s = Some(f.stamp_s);
+        // Obstacles the map lacks; never under the chair itself.
+        let me = Vec2::new(pose.x, pose.y);
+        let seen = depth_obstacle_points(f, 6, 3.0, 1.35)
+            .into_iter()
+            .filter(|q| q.distance(me) > 0.75);
+        grid.add_obstacles(seen);
+    }
+    let obstacle = frame
+        .0
+        .as_ref()
+        .filter(|f| f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
+        .and_then(|f| obstacle_ahead_m(f, &cfg.follower, 4));
+    let follower = match command {
+        NavCommand::Follow(r) => {
+            if state.follower.as_ref().is_none_or(|(id, _)| *id != r.id) {
+                state.follower = Some((r.id, RouteFollower::new(cfg.follower, r.route.clone())));
+            }
+            feedback.route_id = Some(r.id);
+            state.follower.as_mut().map(|(_, f)| f)
+        }
+        _ => None,
+    };
+    // The rollout starts from what the governor last commanded and obeys its limits.
+    let guard = GuardInputs {
+        grid,
+        config: &cfg.guard,
+        limits: limits.map_or(RolloutLimits::default(), |l| RolloutLimits {
+            linear_accel_mps2: l.max_linear_accel_mps2,
+            angular_accel_rps2: l.max_angular_accel_rps2,
+            max_reverse_mps: l.max_reverse_mps,
+        }),
+        current: last_command.map_or(Twist::default(), |c| Twist {
+            linear_mps: c.linear_mps(),
+            angular_rps: c.angular_rps(),
+        }),
+    };
+    let done = execute(
+        command,
+        follower,
+        &cfg.follower,
+        &guard,
+        pose,
+        obstacle,
+        cfg.off_route_m,
+    );
+    feedback.status = done.status;
+    feedback.remaining_m = done.remaining_m;
+    request_drive(&mut commands, done.twist, now);
+}
+
+/// The tick's one drive request.
+fn request_drive(commands: &mut Commands, t: Twist, now: f64) {
+    commands.insert_resource(DriveRequest {
+        linear_mps: t.linear_mps,
+        angular_rps: t.angular_rps,
+        stamp_s: now,
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use garvey_core::ecs::{FollowRoute, Leg, NavStatus, Route};
+    use garvey_core::frames::Pose2;
+    use garvey_core::testing::two_room_map;
+
+    /// An app with the navigation plugin, the two-room map and the chair at (1, 2).
+    fn app() -> App {
+        let mut app = App::new();
+        app.insert_resource(two_room_map());
+        app.add_plugin(NavigationPlugin {
+            config: NavigationConfig::default(),
+        })
+        .unwrap();
+        app.world
+            .spawn((Robot::default(), RobotPose(Pose2::new(1.0, 2.0, 0.0))));
+        app
+    }
+
+    fn follow(now: f64) -> NavRequest {
+        NavRequest {
+            stamp_s: now,
+            command: NavCommand::Follow(FollowRoute {
+                id: 7,
+                route: Route {
+                    start: Pose2::new(1.0, 2.0, 0.0),
+                    legs: vec![Leg::Drive {
+                        to: Vec2::new(3.0, 2.0),
+                        reverse: false,
+                    }],
+                    cost_s: 3.0,
+                },
+                guard_stops: true,
+                give_up: false,
+            }),
+        }
+    }
+
+    #[test]
+    fn a_request_of_this_tick_is_driven_and_reported() {
+        let mut app = app();
+        app.insert_resource(follow(0.0));
+        app.update();
+        let drive = *app.world.resource::<DriveRequest>();
+        assert!(drive.linear_mps > 0.0, "{drive:?}");
+        let fb = *app.world.resource::<NavFeedback>();
+        assert_eq!((fb.route_id, fb.status), (Some(7), NavStatus::Driving));
+        assert!((fb.remaining_m - 2.0).abs() < 0.05, "{fb:?}");
+    }
+
+    #[test]
+    fn a_request_from_an_earlier_tick_stops_the_chair() {
+        let mut app = app();
+        app.insert_resource(follow(0.0));
+        app.update();
+        // The planner falls silent: the request still says tick 0.
+        app.update();
+        let drive = *app.world.resource::<DriveRequest>();
+        assert_eq!((drive.linear_mps, drive.angular_rps), (0.0, 0.0));
+        assert_eq!(app.world.resource::<NavFeedback>().status, NavStatus::Idle);
+    }
+
+    #[test]
+    fn the_profile_is_published_when_built() {
+        let app = app();
+        let p = *app.world.resource::<NavProfile>();
+        assert_eq!(p, NavigationConfig::default().profile());
+        assert_eq!(p.footprint_m, GuardConfig::default().footprint_m);
+    }
+
+    #[test]
+    fn settings_that_would_misbehave_are_refused_with_their_field() {
+        let parse = |text: &str| {
+            let mut s = PluginSettings::empty("navigation", "follower");
+            s.table = text.parse().unwrap();
+            NavigationConfig::from_settings(&s)
+        };
+        assert!(parse("clearance_m = 0.3").is_ok());
+        for (text, field) in [
+            ("clearance_m = 0.0", "clearance_m"),
+            ("off_route_m = nan", "off_route_m"),
+            (
+                "follower = { max_turn_rps = -1.0 }",
+                "follower.max_turn_rps",
+            ),
+            ("guard = { footprint_m = [1.1, 0.0] }", "guard.footprint_m"),
+            ("guard = { margin_m = -0.1 }", "guard.margin_m"),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(
+                e.contains(field) && e.contains("[plugins.navigation]"),
+                "{text}: {e}"
+            );
+        }
+        let e = parse("clearence_m = 0.3").unwrap_err().to_string();
+        assert!(e.contains("clearence_m"), "{e}");
+    }
+}
