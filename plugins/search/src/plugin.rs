@@ -130,6 +130,22 @@ pub struct SearchTuning {
     pub trail_len: usize,
     /// How far back along its trail the chair may back out, metres.
     pub retrace_max_m: f32,
+    /// How long the chair holds still to confirm a glimpsed target, seconds: the pan-tilt
+    /// slews to it and a few frames at the camera rate see it (or not).
+    pub verify_look_s: f64,
+    /// A spot whose look confirmed nothing is not looked at again for this long, seconds.
+    pub verify_again_after_s: f64,
+    /// Turn rate of a look-around without a pan-tilt unit (the base turns), rad/s.
+    pub look_around_turn_rps: f32,
+    /// An inspection begins once the chair faces the surface within this, radians.
+    pub face_tolerance_rad: f32,
+    /// A chair stalled this close to its goal (metres of route left) dwells from there.
+    pub stall_dwell_within_m: f32,
+    /// An action is given up after this many times its planned cost, plus
+    /// `action_timeout_extra_s` (stuck in a corner).
+    pub action_timeout_factor: f64,
+    /// See `action_timeout_factor`, seconds.
+    pub action_timeout_extra_s: f64,
 }
 
 impl Default for SearchTuning {
@@ -146,6 +162,13 @@ impl Default for SearchTuning {
             trail_step_m: 0.2,
             trail_len: 60,
             retrace_max_m: 2.5,
+            verify_look_s: 2.5,
+            verify_again_after_s: 60.0,
+            look_around_turn_rps: 0.6,
+            face_tolerance_rad: 0.15,
+            stall_dwell_within_m: 0.8,
+            action_timeout_factor: 3.0,
+            action_timeout_extra_s: 30.0,
         }
     }
 }
@@ -293,7 +316,7 @@ pub struct SearchRuntime {
     /// has held still to look at it.
     pub verifying: Option<(Vec3, f64)>,
     /// Spots whose look timed out without a confirmation, and when: not looked at again
-    /// for `VERIFY_AGAIN_AFTER_S`.
+    /// for `SearchTuning::verify_again_after_s`.
     pub verified_false: Vec<(Vec3, f64)>,
     /// Stamp of the last frame folded in.
     pub last_frame_s: Option<f64>,
@@ -597,7 +620,8 @@ fn update_target_belief(
                 && o.observations < goal.confirm_frames
                 && clock.time_s - o.last_seen_s < 0.5
                 && !rt.verified_false.iter().any(|(p, t)| {
-                    p.distance(o.bbox.center) < 0.5 && clock.time_s - t < VERIFY_AGAIN_AFTER_S
+                    p.distance(o.bbox.center) < 0.5
+                        && clock.time_s - t < rt.config.tuning.verify_again_after_s
                 })
             {
                 rt.verifying = Some((o.bbox.center, clock.time_s));
@@ -731,12 +755,6 @@ fn budget(mission: Option<&ActiveMission>) -> (f64, Option<f64>) {
     })
 }
 
-/// How long the chair holds still to confirm a glimpsed target, seconds: the pan-tilt
-/// slews to it and a few frames at the camera rate see it (or not).
-const VERIFY_LOOK_S: f64 = 2.5;
-/// A spot whose look confirmed nothing is not looked at again for this long, seconds.
-const VERIFY_AGAIN_AFTER_S: f64 = 60.0;
-
 /// `PlannerSet`: choose, travel, dwell, end; this tick's [`NavRequest`].
 #[allow(clippy::too_many_arguments)]
 fn plan_and_request(
@@ -788,12 +806,11 @@ fn plan_and_request(
         ask(NavCommand::Stop);
         return;
     }
-    let p = Vec2::new(pose.x, pose.y);
 
     // A glimpsed target: hold still while the camera looks at it (the viewpoint selector
     // aims it), until it is confirmed or the look times out.
     if let Some((point, since)) = rt.verifying {
-        if now - since < VERIFY_LOOK_S {
+        if now - since < rt.config.tuning.verify_look_s {
             ask(NavCommand::Stop);
             return;
         }
@@ -839,17 +856,79 @@ fn plan_and_request(
         return;
     }
 
+    let inputs = DecisionInputs {
+        pose,
+        now,
+        time_budget_s: time_budget,
+        mount: robot.mount,
+        focal_px: frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy),
+        pan_tilt: camera.pan_tilt,
+        belief: &target_belief,
+    };
+    if let Some(command) = decide_next(rt, view, &inputs, &mut status, &mut ended, &mut goals) {
+        ask(command);
+        return;
+    }
+
+    // The current action's step: travel is the navigation layer's (judged in
+    // `follow_up`), a dwell is done here.
+    let travel = rt.current.as_ref().and_then(|a| {
+        matches!(a.phase, Phase::Travel).then(|| FollowRoute {
+            id: a.route_id,
+            route: a.route.clone(),
+            guard_stops: true,
+            give_up: false,
+        })
+    });
+    let command = match travel {
+        Some(follow) => NavCommand::Follow(follow),
+        None => {
+            let dwell = dwell_step(rt, pose, now, camera.pan_tilt);
+            if let Some(kind) = dwell.finished {
+                let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+                finish_action(rt, kind, pose, &robot.mount, focal);
+            }
+            dwell.command
+        }
+    };
+    rt.awaiting = Awaiting::Action;
+    ask(command);
+}
+
+/// What a decision point needs to know besides the runtime.
+struct DecisionInputs<'a> {
+    pose: Pose2,
+    now: f64,
+    time_budget_s: f64,
+    mount: garvey_core::frames::CameraMount,
+    focal_px: f32,
+    pan_tilt: bool,
+    belief: &'a TargetBelief,
+}
+
+/// A decision point (no action under way, or travelling and due to reconsider): the
+/// policy chooses among the candidate actions and the chosen one gets its route, or a
+/// fallback, or a new search pass; the mission ends when nothing is left. Some command
+/// when the tick ends here.
+fn decide_next(
+    rt: &mut SearchRuntime,
+    view: &mut SearchView,
+    inputs: &DecisionInputs,
+    status: &mut MissionStatus,
+    ended: &mut MessageWriter<MissionEnded>,
+    goals: &mut MessageWriter<NavigationGoal>,
+) -> Option<NavCommand> {
+    let (pose, now, time_budget) = (inputs.pose, inputs.now, inputs.time_budget_s);
+    let p = Vec2::new(pose.x, pose.y);
     // Re-evaluate while travelling.
     let replan_due = now - rt.last_replan_s >= rt.config.replan_every_s;
     let travelling = matches!(rt.current.as_ref().map(|a| &a.phase), Some(Phase::Travel));
     let offer = rt.policy.offer();
     if rt.current.is_none() || (travelling && replan_due && offer.reconsider_while_travelling) {
         rt.last_replan_s = now;
-        let mount = robot.mount;
-        let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
+        let (mount, focal) = (inputs.mount, inputs.focal_px);
         let Ok(field) = rt.nav.distance_field(p, 0.8) else {
-            ask(NavCommand::Hold);
-            return;
+            return Some(NavCommand::Hold);
         };
         // A look-around from here: every planner's first action (nothing is known of
         // the surroundings yet, and the start is where a thing is often dropped); for
@@ -870,7 +949,7 @@ fn plan_and_request(
                             .all(|q| q.distance(p) >= rt.config.tuning.look_here_spacing_m))
             })
             .filter(|_| {
-                camera.pan_tilt
+                inputs.pan_tilt
                     || rt.nav.cell_of(p).is_some_and(|c| {
                         rt.nav.obstacle_distance(c) >= rt.config.planning.turn_clearance_m
                     })
@@ -890,7 +969,7 @@ fn plan_and_request(
                 model: &rt.config.detection,
                 mount: &mount,
                 focal_px: focal,
-                pan_tilt: camera.pan_tilt,
+                pan_tilt: inputs.pan_tilt,
                 here,
             };
             planner::candidates(&offer, &inp, &rt.config.planning)
@@ -899,7 +978,7 @@ fn plan_and_request(
             now_s: now,
             robot: pose,
             candidates: &cands,
-            belief: &target_belief,
+            belief: inputs.belief,
             travel_mps: rt.config.planning.travel_mps,
             overhead_s: rt.config.planning.overhead_s,
         };
@@ -930,17 +1009,15 @@ fn plan_and_request(
                     now,
                     format!("nothing left worth doing: search pass {} with the negative evidence halved", rt.passes + 1),
                 ));
-                ask(NavCommand::Stop);
-                return;
+                return Some(NavCommand::Stop);
             }
             (None, None) => {
                 let mut reason = "nothing left to search".to_string();
                 if !rt.unreachable_rooms.is_empty() {
                     reason += &format!(" ({} rooms unreachable)", rt.unreachable_rooms.len());
                 }
-                end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
-                ask(NavCommand::Stop);
-                return;
+                end_mission(status, ended, MissionOutcome::NotFound { reason });
+                return Some(NavCommand::Stop);
             }
             (Some(i), current) => {
                 let new = cands[i];
@@ -1062,30 +1139,7 @@ fn plan_and_request(
             (None, Some(_)) => {}
         }
     }
-
-    // The current action's step: travel is the navigation layer's (judged in
-    // `follow_up`), a dwell is done here.
-    let travel = rt.current.as_ref().and_then(|a| {
-        matches!(a.phase, Phase::Travel).then(|| FollowRoute {
-            id: a.route_id,
-            route: a.route.clone(),
-            guard_stops: true,
-            give_up: false,
-        })
-    });
-    let command = match travel {
-        Some(follow) => NavCommand::Follow(follow),
-        None => {
-            let dwell = dwell_step(rt, pose, now, camera.pan_tilt);
-            if let Some(kind) = dwell.finished {
-                let focal = frame.0.as_ref().map_or(112.0, |f| f.intrinsics.fy);
-                finish_action(rt, kind, pose, &robot.mount, focal);
-            }
-            dwell.command
-        }
-    };
-    rt.awaiting = Awaiting::Action;
-    ask(command);
+    None
 }
 
 /// `NavFeedbackSet`: what the navigation layer did with this tick's request: the current
@@ -1288,7 +1342,7 @@ struct ActionStep {
 /// The current action's travel, as the navigation layer reported it this tick: arrived
 /// (the dwell begins), blocked for too long (given up), off the route (a new one).
 fn travel_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, nav: NavStatus) -> ActionStep {
-    let cfg = rt.config.planning;
+    let (cfg, tuning) = (rt.config.planning, rt.config.tuning);
     let blocked_timeout = rt.config.blocked_timeout_s;
     let mut step = ActionStep::default();
     let Some(action) = rt.current.as_mut() else {
@@ -1312,16 +1366,21 @@ fn travel_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, nav: NavStatus) ->
         }
         NavStatus::GaveUp | NavStatus::Idle => {}
     }
-    if taking_too_long(action, &cfg, now) {
+    if taking_too_long(action, &cfg, &tuning, now) {
         step.finished = Some(action.candidate.kind);
     }
     step
 }
 
 /// Actions that take far longer than planned (stuck in a corner) are given up.
-fn taking_too_long(action: &ActiveAction, cfg: &PlannerConfig, now: f64) -> bool {
+fn taking_too_long(
+    action: &ActiveAction,
+    cfg: &PlannerConfig,
+    tuning: &SearchTuning,
+    now: f64,
+) -> bool {
     let planned = planner::cost_s(&action.candidate, cfg) as f64;
-    now - action.started_s > 3.0 * planned + 30.0
+    now - action.started_s > tuning.action_timeout_factor * planned + tuning.action_timeout_extra_s
 }
 
 /// What a tick of dwelling asks of the navigation layer, and whether it finished.
@@ -1334,7 +1393,7 @@ struct DwellStep {
 /// One tick of the current action's dwell (or of no action: hold): look around with the
 /// pan-tilt or by turning the base, or face and inspect a surface.
 fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> DwellStep {
-    let cfg = rt.config.planning;
+    let (cfg, tuning) = (rt.config.planning, rt.config.tuning);
     let mut step = DwellStep {
         command: NavCommand::Hold,
         finished: None,
@@ -1359,7 +1418,9 @@ fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> 
                 if turned >= std::f32::consts::TAU - 0.2 {
                     step.finished = Some(action.candidate.kind);
                 } else {
-                    step.command = NavCommand::Turn { angular_rps: 0.6 };
+                    step.command = NavCommand::Turn {
+                        angular_rps: tuning.look_around_turn_rps,
+                    };
                 }
             }
             ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
@@ -1369,7 +1430,7 @@ fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> 
             }
             ActionKind::Inspect { .. } => {
                 let yaw = action.candidate.pose.yaw;
-                if wrap_angle(yaw - pose.yaw).abs() > 0.15 {
+                if wrap_angle(yaw - pose.yaw).abs() > tuning.face_tolerance_rad {
                     step.command = NavCommand::Face { yaw };
                 } else if now - since_s >= cfg.inspect_s as f64 {
                     step.finished = Some(action.candidate.kind);
@@ -1377,7 +1438,7 @@ fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> 
             }
         }
     }
-    if step.finished.is_none() && taking_too_long(action, &cfg, now) {
+    if step.finished.is_none() && taking_too_long(action, &cfg, &tuning, now) {
         step.finished = Some(action.candidate.kind);
     }
     step
@@ -1421,7 +1482,7 @@ fn after_stall(rt: &mut SearchRuntime, pose: Pose2, now: f64) -> bool {
     {
         rt.stalled_since_s = Some(now);
         if let Some(action) = rt.current.as_mut() {
-            let near_goal = rt.remaining_m < 0.8;
+            let near_goal = rt.remaining_m < rt.config.tuning.stall_dwell_within_m;
             if matches!(action.phase, Phase::Travel) && near_goal {
                 action.phase = Phase::Dwell {
                     since_s: now,
