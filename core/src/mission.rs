@@ -704,6 +704,20 @@ duration_s = 2
     }
 
     #[test]
+    fn safety_limits_above_a_hard_ceiling_are_refused_by_name() {
+        let fast = format!("{GOOD}\n[robot.safety]\nmax_linear_mps = 50\n");
+        let m = Mission::from_toml_str(&fast, "fast.toml").unwrap();
+        let err = m
+            .validate(&Taxonomy::embedded(), &registry())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("safety.max_linear_mps") && err.contains("ceiling of 1.5"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn bad_numbers_are_refused() {
         let bad = GOOD.replace("time_s = 300", "time_s = -1");
         let m = Mission::from_toml_str(&bad, "bad.toml").unwrap();

@@ -12,7 +12,43 @@ use crate::ecs::MissionClock;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Fastest forward speed any configuration may set, m/s. A powered wheelchair's top speed is
+/// about 1.7 m/s (6 km/h) and the simulated chair's 1.6 m/s, so indoors the governor, not
+/// the motor controller, is what limits the chair; twice the default, three times the
+/// robot's 0.5.
+pub const HARD_MAX_LINEAR_MPS: f32 = 1.5;
+/// Fastest reverse speed any configuration may set, m/s: reversing, the camera does not
+/// see where the chair goes.
+pub const HARD_MAX_REVERSE_MPS: f32 = 0.5;
+/// Fastest turn rate any configuration may set, rad/s (a quarter turn in a second).
+pub const HARD_MAX_ANGULAR_RPS: f32 = 1.5;
+/// Largest forward acceleration any configuration may set, m/s²: twice the default; a
+/// seated person feels more as a push.
+pub const HARD_MAX_LINEAR_ACCEL_MPS2: f32 = 1.0;
+/// Largest change of turn rate any configuration may set, rad/s² (2.5 times the default).
+pub const HARD_MAX_ANGULAR_ACCEL_RPS2: f32 = 3.0;
+/// Hardest stop any configuration may set, m/s² (about 0.25 g): harder, and a person
+/// without a belt slides forward out of the seat.
+pub const HARD_MAX_STOP_DECEL_MPS2: f32 = 2.5;
+/// Gentlest stop any configuration may set, m/s²: from the fastest speed the chair still
+/// stands within 3 s, so a stop cannot be configured away.
+pub const HARD_MIN_STOP_DECEL_MPS2: f32 = 0.5;
+/// Longest watchdog any configuration may set, seconds: at the fastest speed the chair
+/// drives 1.5 m on a silent camera, request or odometry before it starts to brake. The ROS
+/// bridge's `sensor_timeout_s` is held to it as well.
+pub const HARD_MAX_WATCHDOG_S: f64 = 1.0;
+/// Fastest the governor brakes a turn in a stop, rad/s² (the hardest stop at the largest
+/// turn acceleration per forward acceleration): the turn's stop deceleration is derived
+/// from three limits, and a plugin that writes a tiny forward acceleration must not make
+/// it a jump.
+const HARD_MAX_ANGULAR_STOP_DECEL_RPS2: f32 =
+    HARD_MAX_STOP_DECEL_MPS2 * HARD_MAX_ANGULAR_ACCEL_RPS2 / HARD_MAX_LINEAR_ACCEL_MPS2;
+
 /// Velocity, acceleration and watchdog limits of the base.
+///
+/// The fields are public so a mission file or plugin can configure them, but the governor
+/// applies [`SafetyLimits::within_ceilings`], so no value written here takes the base past
+/// the `HARD_*` ceilings of this module.
 #[derive(Debug, Clone, Copy, PartialEq, Resource, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SafetyLimits {
@@ -49,27 +85,120 @@ impl Default for SafetyLimits {
 }
 
 impl SafetyLimits {
-    /// Checks that every limit is positive and finite; `origin` names the source.
+    /// Checks that every limit is a positive number within its hard ceiling; `origin`
+    /// names the source.
     pub fn validate(&self, origin: &str) -> Result<(), crate::CoreError> {
         let fields = [
-            ("max_linear_mps", self.max_linear_mps as f64),
-            ("max_reverse_mps", self.max_reverse_mps as f64),
-            ("max_angular_rps", self.max_angular_rps as f64),
-            ("max_linear_accel_mps2", self.max_linear_accel_mps2 as f64),
-            ("max_angular_accel_rps2", self.max_angular_accel_rps2 as f64),
-            ("stop_decel_mps2", self.stop_decel_mps2 as f64),
-            ("watchdog_s", self.watchdog_s),
+            (
+                "max_linear_mps",
+                self.max_linear_mps as f64,
+                HARD_MAX_LINEAR_MPS as f64,
+            ),
+            (
+                "max_reverse_mps",
+                self.max_reverse_mps as f64,
+                HARD_MAX_REVERSE_MPS as f64,
+            ),
+            (
+                "max_angular_rps",
+                self.max_angular_rps as f64,
+                HARD_MAX_ANGULAR_RPS as f64,
+            ),
+            (
+                "max_linear_accel_mps2",
+                self.max_linear_accel_mps2 as f64,
+                HARD_MAX_LINEAR_ACCEL_MPS2 as f64,
+            ),
+            (
+                "max_angular_accel_rps2",
+                self.max_angular_accel_rps2 as f64,
+                HARD_MAX_ANGULAR_ACCEL_RPS2 as f64,
+            ),
+            (
+                "stop_decel_mps2",
+                self.stop_decel_mps2 as f64,
+                HARD_MAX_STOP_DECEL_MPS2 as f64,
+            ),
+            ("watchdog_s", self.watchdog_s, HARD_MAX_WATCHDOG_S),
         ];
-        for (name, v) in fields {
+        let invalid = |name: &str, message: String| crate::CoreError::Invalid {
+            origin: format!("{origin}: safety.{name}"),
+            message,
+        };
+        for (name, v, ceiling) in fields {
+            // Shown as written: 1.6 read as f32 is 1.600000023841858 as f64.
+            let shown = if name == "watchdog_s" {
+                v.to_string()
+            } else {
+                (v as f32).to_string()
+            };
             let allowed = (v.is_finite() && v > 0.0) || (name == "max_reverse_mps" && v == 0.0);
             if !allowed {
-                return Err(crate::CoreError::Invalid {
-                    origin: format!("{origin}: safety.{name}"),
-                    message: format!("must be a positive number, got {v}"),
-                });
+                return Err(invalid(
+                    name,
+                    format!("must be a positive number, got {shown}"),
+                ));
+            }
+            if v > ceiling {
+                return Err(invalid(
+                    name,
+                    format!("{shown} is above the hard ceiling of {ceiling}"),
+                ));
             }
         }
+        if self.stop_decel_mps2 < HARD_MIN_STOP_DECEL_MPS2 {
+            return Err(invalid(
+                "stop_decel_mps2",
+                format!(
+                    "{} is below the hard floor of {HARD_MIN_STOP_DECEL_MPS2}",
+                    self.stop_decel_mps2
+                ),
+            ));
+        }
         Ok(())
+    }
+
+    /// The limits the governor applies: every field within its hard ceiling, whatever
+    /// wrote the resource (a validated file is unchanged). A value that is not a positive
+    /// number becomes the cautious end: no motion for a speed or an acceleration, zero for
+    /// the watchdog, the hardest stop for the stop deceleration.
+    pub fn within_ceilings(&self) -> SafetyLimits {
+        // `v > 0.0` is false for NaN, so NaN takes the cautious branch too.
+        let capped = |v: f32, ceiling: f32| if v > 0.0 { v.min(ceiling) } else { 0.0 };
+        let stop_decel_mps2 = if self.stop_decel_mps2 > 0.0 {
+            self.stop_decel_mps2
+                .clamp(HARD_MIN_STOP_DECEL_MPS2, HARD_MAX_STOP_DECEL_MPS2)
+        } else {
+            HARD_MAX_STOP_DECEL_MPS2
+        };
+        SafetyLimits {
+            max_linear_mps: capped(self.max_linear_mps, HARD_MAX_LINEAR_MPS),
+            max_reverse_mps: capped(self.max_reverse_mps, HARD_MAX_REVERSE_MPS),
+            max_angular_rps: capped(self.max_angular_rps, HARD_MAX_ANGULAR_RPS),
+            max_linear_accel_mps2: capped(self.max_linear_accel_mps2, HARD_MAX_LINEAR_ACCEL_MPS2),
+            max_angular_accel_rps2: capped(
+                self.max_angular_accel_rps2,
+                HARD_MAX_ANGULAR_ACCEL_RPS2,
+            ),
+            stop_decel_mps2,
+            watchdog_s: if self.watchdog_s > 0.0 {
+                self.watchdog_s.min(HARD_MAX_WATCHDOG_S)
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// How fast a stop brakes the turn, rad/s²: in proportion to the forward stop, as the
+    /// turn accelerates in proportion to the forward speed; the hardest ratio when the
+    /// accelerations give none (zero), and never past the hardest angular stop.
+    fn angular_stop_decel_rps2(&self) -> f32 {
+        let decel = self.stop_decel_mps2 * self.max_angular_accel_rps2 / self.max_linear_accel_mps2;
+        if decel.is_finite() && decel > 0.0 {
+            decel.min(HARD_MAX_ANGULAR_STOP_DECEL_RPS2)
+        } else {
+            self.stop_decel_mps2 * HARD_MAX_ANGULAR_ACCEL_RPS2 / HARD_MAX_LINEAR_ACCEL_MPS2
+        }
     }
 }
 
@@ -164,7 +293,11 @@ pub struct GovernorInput {
 }
 
 /// The pure rule: clamp, rate-limit, and stop on watchdog or e-stop.
+///
+/// `limits` are applied [`within_ceilings`](SafetyLimits::within_ceilings), so even a
+/// resource a plugin overwrote cannot take the base past the hard ceilings.
 pub fn govern(limits: &SafetyLimits, input: &GovernorInput) -> SafeDriveCommand {
+    let limits = &limits.within_ceilings();
     let stale = |t: Option<f64>| t.is_none_or(|t| input.now_s - t > limits.watchdog_s);
     let stop = if input.estop {
         Some(StopReason::EmergencyStop)
@@ -202,14 +335,10 @@ pub fn govern(limits: &SafetyLimits, input: &GovernorInput) -> SafeDriveCommand 
             )
         }
         // Stopping: brake at the stop deceleration; the turn rate brakes in proportion.
-        _ => {
-            let ang_decel = limits.stop_decel_mps2 * limits.max_angular_accel_rps2
-                / limits.max_linear_accel_mps2;
-            (
-                step(prev_lin, 0.0, limits.stop_decel_mps2),
-                step(prev_ang, 0.0, ang_decel),
-            )
-        }
+        _ => (
+            step(prev_lin, 0.0, limits.stop_decel_mps2),
+            step(prev_ang, 0.0, limits.angular_stop_decel_rps2()),
+        ),
     };
     // Never exceed the speed limits, even when the previous command was out of range.
     let lin = lin.clamp(-limits.max_reverse_mps, limits.max_linear_mps);
@@ -336,6 +465,102 @@ mod tests {
         let c = govern(&l, &input(1.0, (0.3, 0.0), Some(r)));
         assert_eq!(c.stop_reason(), Some(StopReason::InvalidRequest));
         assert!(c.linear_mps().is_finite());
+    }
+
+    #[test]
+    fn validate_refuses_limits_above_the_ceilings_naming_field_and_ceiling() {
+        SafetyLimits::default().validate("default").unwrap();
+        let err = |l: SafetyLimits| l.validate("robot.toml").unwrap_err().to_string();
+        let l = SafetyLimits {
+            max_linear_mps: 50.0,
+            ..Default::default()
+        };
+        let e = err(l);
+        assert!(
+            e.contains("robot.toml: safety.max_linear_mps") && e.contains("1.5"),
+            "{e}"
+        );
+        let l = SafetyLimits {
+            max_angular_rps: 1.6,
+            ..Default::default()
+        };
+        let e = err(l);
+        assert!(e.ends_with("1.6 is above the hard ceiling of 1.5"), "{e}");
+        let l = SafetyLimits {
+            watchdog_s: 1e6,
+            ..Default::default()
+        };
+        let e = err(l);
+        assert!(
+            e.contains("safety.watchdog_s") && e.contains("ceiling of 1"),
+            "{e}"
+        );
+        let l = SafetyLimits {
+            stop_decel_mps2: 0.01,
+            ..Default::default()
+        };
+        assert!(err(l).contains("safety.stop_decel_mps2"));
+        // At the ceilings exactly is allowed.
+        SafetyLimits {
+            max_linear_mps: HARD_MAX_LINEAR_MPS,
+            max_reverse_mps: HARD_MAX_REVERSE_MPS,
+            max_angular_rps: HARD_MAX_ANGULAR_RPS,
+            max_linear_accel_mps2: HARD_MAX_LINEAR_ACCEL_MPS2,
+            max_angular_accel_rps2: HARD_MAX_ANGULAR_ACCEL_RPS2,
+            stop_decel_mps2: HARD_MAX_STOP_DECEL_MPS2,
+            watchdog_s: HARD_MAX_WATCHDOG_S,
+        }
+        .validate("max")
+        .unwrap();
+    }
+
+    #[test]
+    fn validated_limits_are_applied_unchanged() {
+        let l = SafetyLimits::default();
+        assert_eq!(l.within_ceilings(), l);
+    }
+
+    /// A plugin may overwrite the `SafetyLimits` resource with anything; the governor
+    /// still holds the base to the hard ceilings, and its watchdogs still fire.
+    #[test]
+    fn overwritten_limits_cannot_exceed_the_ceilings() {
+        let wild = SafetyLimits {
+            max_linear_mps: 50.0,
+            max_reverse_mps: f32::INFINITY,
+            max_angular_rps: 1e9,
+            max_linear_accel_mps2: 1e3,
+            max_angular_accel_rps2: 1e3,
+            stop_decel_mps2: 1e-9,
+            watchdog_s: 1e6,
+        };
+        let r = DriveRequest {
+            linear_mps: 50.0,
+            angular_rps: 50.0,
+            stamp_s: 1.0,
+        };
+        let mut prev = (0.0, 0.0);
+        for _ in 0..100 {
+            let c = govern(&wild, &input(1.0, prev, Some(r)));
+            assert!(c.linear_mps() - prev.0 <= HARD_MAX_LINEAR_ACCEL_MPS2 * 0.1 + 1e-6);
+            assert!(c.angular_rps() - prev.1 <= HARD_MAX_ANGULAR_ACCEL_RPS2 * 0.1 + 1e-6);
+            prev = (c.linear_mps(), c.angular_rps());
+        }
+        assert_eq!(prev, (HARD_MAX_LINEAR_MPS, HARD_MAX_ANGULAR_RPS));
+        // A camera silent for 2 s stops the base although the resource says 1e6 s, and
+        // the stop brakes at no less than the hard floor.
+        let mut i = input(3.0, prev, Some(DriveRequest { stamp_s: 3.0, ..r }));
+        i.heartbeat.camera_s = Some(1.0);
+        let c = govern(&wild, &i);
+        assert_eq!(c.stop_reason(), Some(StopReason::CameraSilent));
+        assert!(c.linear_mps() <= HARD_MAX_LINEAR_MPS - HARD_MIN_STOP_DECEL_MPS2 * 0.1 + 1e-6);
+        // Limits that are not numbers allow no motion.
+        let nan = SafetyLimits {
+            max_linear_mps: f32::NAN,
+            max_angular_rps: f32::NAN,
+            ..Default::default()
+        };
+        let c = govern(&nan, &input(1.0, (0.0, 0.0), Some(r)));
+        assert_eq!((c.linear_mps(), c.angular_rps()), (0.0, 0.0));
     }
 
     proptest! {
