@@ -44,6 +44,12 @@ pub const HARD_MAX_WATCHDOG_S: f64 = 1.0;
 const HARD_MAX_ANGULAR_STOP_DECEL_RPS2: f32 =
     HARD_MAX_STOP_DECEL_MPS2 * HARD_MAX_ANGULAR_ACCEL_RPS2 / HARD_MAX_LINEAR_ACCEL_MPS2;
 
+/// How far ahead of the clock a stamp may be and still count, seconds. The ROS bridge
+/// reads its receive times just after the tick's clock, so they may lead it by a little; a
+/// stamp further ahead is a broken clock, and trusting it would keep a dead sensor fresh
+/// for as long as it leads.
+pub const FUTURE_STAMP_TOLERANCE_S: f64 = 0.1;
+
 /// Velocity, acceleration and watchdog limits of the base.
 ///
 /// The fields are public so a mission file or plugin can configure them, but the governor
@@ -161,7 +167,7 @@ impl SafetyLimits {
     /// The limits the governor applies: every field within its hard ceiling, whatever
     /// wrote the resource (a validated file is unchanged). A value that is not a positive
     /// number becomes the cautious end: no motion for a speed or an acceleration, zero for
-    /// the watchdog, the hardest stop for the stop deceleration.
+    /// the watchdog (no stamp is fresh), the hardest stop for the stop deceleration.
     pub fn within_ceilings(&self) -> SafetyLimits {
         // `v > 0.0` is false for NaN, so NaN takes the cautious branch too.
         let capped = |v: f32, ceiling: f32| if v > 0.0 { v.min(ceiling) } else { 0.0 };
@@ -298,7 +304,8 @@ pub struct GovernorInput {
 /// resource a plugin overwrote cannot take the base past the hard ceilings.
 pub fn govern(limits: &SafetyLimits, input: &GovernorInput) -> SafeDriveCommand {
     let limits = &limits.within_ceilings();
-    let stale = |t: Option<f64>| t.is_none_or(|t| input.now_s - t > limits.watchdog_s);
+    let fresh = |t: f64| is_fresh(input.now_s, t, limits.watchdog_s);
+    let stale = |t: Option<f64>| !t.is_some_and(fresh);
     let stop = if input.estop {
         Some(StopReason::EmergencyStop)
     } else if stale(input.heartbeat.camera_s) {
@@ -311,9 +318,7 @@ pub fn govern(limits: &SafetyLimits, input: &GovernorInput) -> SafeDriveCommand 
             Some(r) if !(r.linear_mps.is_finite() && r.angular_rps.is_finite()) => {
                 Some(StopReason::InvalidRequest)
             }
-            Some(r) if input.now_s - r.stamp_s > limits.watchdog_s => {
-                Some(StopReason::StaleRequest)
-            }
+            Some(r) if !fresh(r.stamp_s) => Some(StopReason::StaleRequest),
             Some(_) => None,
         }
     };
@@ -348,6 +353,15 @@ pub fn govern(limits: &SafetyLimits, input: &GovernorInput) -> SafeDriveCommand 
         angular_rps: ang,
         stop,
     }
+}
+
+/// Whether a stamp is recent enough to drive on: a number, no older than the watchdog, and
+/// no further ahead than [`FUTURE_STAMP_TOLERANCE_S`]. Under a zero watchdog (what
+/// [`SafetyLimits::within_ceilings`] makes of one that is not a number) nothing is.
+fn is_fresh(now_s: f64, stamp_s: f64, watchdog_s: f64) -> bool {
+    let age = now_s - stamp_s;
+    // A NaN or infinite stamp or clock gives a NaN or infinite age, which is never fresh.
+    watchdog_s > 0.0 && age.is_finite() && age <= watchdog_s && age >= -FUTURE_STAMP_TOLERANCE_S
 }
 
 /// Whether the governor also watches odometry (the ROS bridge sets this; the simulator's
@@ -561,6 +575,84 @@ mod tests {
         };
         let c = govern(&nan, &input(1.0, (0.0, 0.0), Some(r)));
         assert_eq!((c.linear_mps(), c.angular_rps()), (0.0, 0.0));
+    }
+
+    #[test]
+    fn bad_stamps_are_stale() {
+        let l = SafetyLimits::default();
+        let r = DriveRequest {
+            linear_mps: 0.5,
+            angular_rps: 0.0,
+            stamp_s: 10.0,
+        };
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 10.0 + 0.5] {
+            let mut i = input(10.0, (0.5, 0.0), Some(r));
+            i.heartbeat.camera_s = Some(bad);
+            assert_eq!(
+                govern(&l, &i).stop_reason(),
+                Some(StopReason::CameraSilent),
+                "{bad}"
+            );
+            let mut i = input(10.0, (0.5, 0.0), Some(r));
+            i.heartbeat.odometry_s = Some(bad);
+            assert_eq!(
+                govern(&l, &i).stop_reason(),
+                Some(StopReason::OdometrySilent),
+                "{bad}"
+            );
+            let i = input(10.0, (0.5, 0.0), Some(DriveRequest { stamp_s: bad, ..r }));
+            assert_eq!(
+                govern(&l, &i).stop_reason(),
+                Some(StopReason::StaleRequest),
+                "{bad}"
+            );
+        }
+        // So does a watchdog that is not a number, even for stamps of this very instant.
+        let nan_watchdog = SafetyLimits {
+            watchdog_s: f64::NAN,
+            ..l
+        };
+        let c = govern(&nan_watchdog, &input(10.0, (0.5, 0.0), Some(r)));
+        assert_eq!(c.stop_reason(), Some(StopReason::CameraSilent));
+        // A clock that is not a number makes every stamp stale.
+        let mut i = input(10.0, (0.5, 0.0), Some(r));
+        i.now_s = f64::NAN;
+        assert_eq!(govern(&l, &i).stop_reason(), Some(StopReason::CameraSilent));
+        // Within the tolerance ahead (the bridge's receive times lead the clock a little),
+        // the stamps count.
+        let ahead = 10.0 + FUTURE_STAMP_TOLERANCE_S / 2.0;
+        let mut i = input(
+            10.0,
+            (0.5, 0.0),
+            Some(DriveRequest {
+                stamp_s: ahead,
+                ..r
+            }),
+        );
+        i.heartbeat = SensorHeartbeat {
+            camera_s: Some(ahead),
+            odometry_s: Some(ahead),
+        };
+        assert_eq!(govern(&l, &i).stop_reason(), None);
+    }
+
+    #[test]
+    fn a_request_that_is_not_a_number_stops_the_base() {
+        let l = SafetyLimits::default();
+        for (lin, ang) in [
+            (0.3, f32::NAN),
+            (f32::INFINITY, 0.0),
+            (0.0, f32::NEG_INFINITY),
+        ] {
+            let r = DriveRequest {
+                linear_mps: lin,
+                angular_rps: ang,
+                stamp_s: 1.0,
+            };
+            let c = govern(&l, &input(1.0, (0.3, 0.2), Some(r)));
+            assert_eq!(c.stop_reason(), Some(StopReason::InvalidRequest));
+            assert!(c.linear_mps() < 0.3 && c.angular_rps() < 0.2);
+        }
     }
 
     proptest! {
