@@ -50,6 +50,12 @@ const HARD_MAX_ANGULAR_STOP_DECEL_RPS2: f32 =
 /// for as long as it leads.
 pub const FUTURE_STAMP_TOLERANCE_S: f64 = 0.1;
 
+/// Longest tick the governor ramps over, seconds. A longer tick is a stall of the main loop
+/// (ONNX, the disk, the first tick after loading models): ramped over whole, its first
+/// command would jump. Above the slowest simulated tick in the repository (a 5 Hz camera,
+/// 0.2 s), so simulated ramps are unchanged; the robot ticks at 15 Hz.
+pub const MAX_TICK_S: f32 = 0.25;
+
 /// Velocity, acceleration and watchdog limits of the base.
 ///
 /// The fields are public so a mission file or plugin can configure them, but the governor
@@ -284,9 +290,10 @@ impl SafeDriveCommand {
 pub struct GovernorInput {
     /// Mission time now.
     pub now_s: f64,
-    /// Tick length, seconds.
+    /// Tick length, seconds; ramps use at most [`MAX_TICK_S`] of it.
     pub dt_s: f32,
-    /// The command executed last tick.
+    /// What the base executed last: the governor's last command, or zero when an actuator
+    /// stopped the base on its own since (see [`executed_last`]).
     pub previous: (f32, f32),
     /// The planner's request, if any.
     pub request: Option<DriveRequest>,
@@ -322,8 +329,18 @@ pub fn govern(limits: &SafetyLimits, input: &GovernorInput) -> SafeDriveCommand 
             Some(_) => None,
         }
     };
-    let (prev_lin, prev_ang) = input.previous;
-    let dt = input.dt_s.max(0.0);
+    // A previous command that is not a number cannot be ramped from; rest can.
+    let finite_or_rest = |v: f32| if v.is_finite() { v } else { 0.0 };
+    let (prev_lin, prev_ang) = (
+        finite_or_rest(input.previous.0),
+        finite_or_rest(input.previous.1),
+    );
+    // `dt_s > 0.0` is false for NaN: no time, no change.
+    let dt = if input.dt_s > 0.0 {
+        input.dt_s.min(MAX_TICK_S)
+    } else {
+        0.0
+    };
     let step =
         |from: f32, to: f32, max_rate: f32| from + (to - from).clamp(-max_rate * dt, max_rate * dt);
     let (lin, ang) = match (stop, input.request) {
@@ -369,7 +386,27 @@ fn is_fresh(now_s: f64, stamp_s: f64, watchdog_s: f64) -> bool {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Resource, Default)]
 pub struct RequireOdometry(pub bool);
 
+/// Set by an actuator that stopped the base on its own since the governor's last command
+/// (the ROS bridge does, when the main loop was silent past its timeout, on e-stop or on
+/// silent sensors): the base stands, whatever the governor commanded last. Written every
+/// tick by that actuator, before the governor; the simulator executes every command and
+/// never sets it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Resource, Default)]
+pub struct ActuatorStopped(pub bool);
+
+/// What the base executed last: the governor's last command, or rest when an actuator has
+/// stopped the base since. Ramping from the old command after such a stop would jump the
+/// chair from rest to it.
+pub fn executed_last(command: &SafeDriveCommand, actuator_stopped: bool) -> (f32, f32) {
+    if actuator_stopped {
+        (0.0, 0.0)
+    } else {
+        (command.linear_mps, command.angular_rps)
+    }
+}
+
 /// The governor as a system; [`crate::App::new`] adds it to `Act` before every actuator.
+#[allow(clippy::too_many_arguments)]
 pub fn safety_governor_system(
     limits: Res<SafetyLimits>,
     clock: Res<MissionClock>,
@@ -377,12 +414,13 @@ pub fn safety_governor_system(
     heartbeat: Res<SensorHeartbeat>,
     estop: Res<EmergencyStop>,
     require_odometry: Res<RequireOdometry>,
+    actuator_stopped: Res<ActuatorStopped>,
     mut command: ResMut<SafeDriveCommand>,
 ) {
     let input = GovernorInput {
         now_s: clock.time_s,
         dt_s: clock.dt_s as f32,
-        previous: (command.linear_mps, command.angular_rps),
+        previous: executed_last(&command, actuator_stopped.0),
         request: request.map(|r| *r),
         heartbeat: *heartbeat,
         estop: estop.0,
@@ -403,6 +441,7 @@ pub(crate) fn install(world: &mut World, schedule: &mut Schedule) {
     world.init_resource::<SensorHeartbeat>();
     world.init_resource::<EmergencyStop>();
     world.init_resource::<RequireOdometry>();
+    world.init_resource::<ActuatorStopped>();
     world.insert_resource(SafeDriveCommand::zero());
     schedule.add_systems(safety_governor_system.in_set(SafetyGovernorSet));
 }
@@ -653,6 +692,65 @@ mod tests {
             assert_eq!(c.stop_reason(), Some(StopReason::InvalidRequest));
             assert!(c.linear_mps() < 0.3 && c.angular_rps() < 0.2);
         }
+    }
+
+    #[test]
+    fn a_long_tick_ramps_over_the_capped_tick_only() {
+        let l = SafetyLimits::default();
+        let r = DriveRequest {
+            linear_mps: 0.5,
+            angular_rps: 0.0,
+            stamp_s: 1.0,
+        };
+        let mut i = input(1.0, (0.0, 0.0), Some(r));
+        i.dt_s = 0.5;
+        let c = govern(&l, &i);
+        assert!((c.linear_mps() - l.max_linear_accel_mps2 * MAX_TICK_S).abs() < 1e-6);
+        for dt in [f32::NAN, f32::NEG_INFINITY, -1.0] {
+            i.dt_s = dt;
+            assert_eq!(govern(&l, &i).linear_mps(), 0.0, "{dt}");
+        }
+    }
+
+    /// The case: driving at 0.5 m/s, the main loop stalls for 0.5 s, the bridge's
+    /// watchdog stops the base, and on resume the first command starts again from rest.
+    #[test]
+    fn after_a_stall_the_base_ramps_up_from_rest() {
+        let mut world = World::new();
+        let mut schedule = Schedule::default();
+        install(&mut world, &mut schedule);
+        let mut drive = |world: &mut World, now: f64, dt: f64, stopped: bool| {
+            let mut clock = world.resource_mut::<MissionClock>();
+            clock.time_s = now;
+            clock.dt_s = dt;
+            *world.resource_mut::<SensorHeartbeat>() = fresh(now);
+            world.insert_resource(RequireOdometry(true));
+            world.insert_resource(ActuatorStopped(stopped));
+            world.insert_resource(DriveRequest {
+                linear_mps: 0.5,
+                angular_rps: 0.0,
+                stamp_s: now,
+            });
+            schedule.run(world);
+            world.resource::<SafeDriveCommand>().linear_mps()
+        };
+        world.init_resource::<MissionClock>();
+        let mut t = 0.0;
+        for _ in 0..20 {
+            t += 0.1;
+            drive(&mut world, t, 0.1, false);
+        }
+        assert!((world.resource::<SafeDriveCommand>().linear_mps() - 0.5).abs() < 1e-6);
+        // The stall: 0.5 s without a tick; the bridge sent zero meanwhile and says so.
+        let first = drive(&mut world, t + 0.5, 0.5, true);
+        let l = SafetyLimits::default();
+        assert!(
+            first <= l.max_linear_accel_mps2 * MAX_TICK_S + 1e-6,
+            "{first}"
+        );
+        // Then it ramps on from there, the bridge executing again.
+        let second = drive(&mut world, t + 0.6, 0.1, false);
+        assert!((second - first - l.max_linear_accel_mps2 * 0.1).abs() < 1e-6);
     }
 
     proptest! {
