@@ -753,18 +753,111 @@ mod tests {
         assert!((second - first - l.max_linear_accel_mps2 * 0.1).abs() < 1e-6);
     }
 
+    /// Any f32, the specials among them often: NaN, both infinities, zero, huge and tiny.
+    fn any_f32() -> impl Strategy<Value = f32> {
+        prop_oneof![
+            3 => -5.0f32..5.0,
+            1 => prop::num::f32::ANY,
+            1 => Just(f32::NAN),
+            1 => Just(f32::INFINITY),
+            1 => Just(f32::NEG_INFINITY),
+            1 => Just(0.0f32),
+        ]
+    }
+
+    /// Any f64 stamp near the clock, or a special one.
+    fn any_stamp(now: f64) -> impl Strategy<Value = Option<f64>> {
+        prop_oneof![
+            3 => (now - 2.0..now + 1.0).prop_map(Some),
+            1 => prop::num::f64::ANY.prop_map(Some),
+            1 => Just(Some(f64::NAN)),
+            1 => Just(None),
+        ]
+    }
+
+    /// Limits as a plugin might write them: sane, above the ceilings, or not numbers.
+    fn any_limits() -> impl Strategy<Value = SafetyLimits> {
+        let field = || {
+            prop_oneof![
+                3 => 0.0f32..3.0,
+                1 => any_f32(),
+            ]
+        };
+        (
+            field(),
+            field(),
+            field(),
+            field(),
+            field(),
+            field(),
+            any_f32(),
+        )
+            .prop_map(
+                |(lin, rev, ang, lin_acc, ang_acc, stop, watchdog)| SafetyLimits {
+                    max_linear_mps: lin,
+                    max_reverse_mps: rev,
+                    max_angular_rps: ang,
+                    max_linear_accel_mps2: lin_acc,
+                    max_angular_accel_rps2: ang_acc,
+                    stop_decel_mps2: stop,
+                    watchdog_s: watchdog as f64,
+                },
+            )
+    }
+
     proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Whatever the inputs, NaN and infinities among them, and whatever the tick: the
+        /// command is a number, within the ceilings and the applied limits, and changes
+        /// from a previous command within those limits by no more than the acceleration
+        /// (or stop deceleration) times the capped tick.
         #[test]
-        fn output_never_breaks_limits(prev_l in -3.0f32..3.0, prev_a in -3.0f32..3.0,
-                                      lin in -10.0f32..10.0, ang in -10.0f32..10.0, age in 0.0f64..2.0) {
-            let l = SafetyLimits::default();
-            let prev = (prev_l.clamp(-l.max_reverse_mps, l.max_linear_mps), prev_a.clamp(-l.max_angular_rps, l.max_angular_rps));
-            let r = DriveRequest { linear_mps: lin, angular_rps: ang, stamp_s: 5.0 - age };
-            let c = govern(&l, &input(5.0, prev, Some(r)));
-            prop_assert!(c.linear_mps() <= l.max_linear_mps && c.linear_mps() >= -l.max_reverse_mps);
-            prop_assert!(c.angular_rps().abs() <= l.max_angular_rps);
-            let max_dl = l.max_linear_accel_mps2.max(l.stop_decel_mps2) * 0.1 + 1e-5;
-            prop_assert!((c.linear_mps() - prev.0).abs() <= max_dl);
+        fn govern_is_finite_bounded_and_ramped_for_any_input(
+            limits in any_limits(),
+            prev in (any_f32(), any_f32()),
+            lin in any_f32(), ang in any_f32(),
+            dt in any_f32(),
+            now in prop_oneof![4 => 0.0f64..100.0, 1 => prop::num::f64::ANY],
+            stamps in (0.0f64..100.0).prop_flat_map(|t| (any_stamp(t), any_stamp(t), any_stamp(t))),
+            has_request in any::<bool>(), estop in any::<bool>(), odo in any::<bool>(),
+        ) {
+            let input = GovernorInput {
+                now_s: now,
+                dt_s: dt,
+                previous: prev,
+                request: has_request.then_some(DriveRequest {
+                    linear_mps: lin,
+                    angular_rps: ang,
+                    stamp_s: stamps.0.unwrap_or(now),
+                }),
+                heartbeat: SensorHeartbeat { camera_s: stamps.1, odometry_s: stamps.2 },
+                estop,
+                require_odometry: odo,
+            };
+            let c = govern(&limits, &input);
+            let (v, w) = (c.linear_mps(), c.angular_rps());
+            let applied = limits.within_ceilings();
+            prop_assert!(v.is_finite() && w.is_finite());
+            prop_assert!(v <= applied.max_linear_mps && v >= -applied.max_reverse_mps);
+            prop_assert!(w.abs() <= applied.max_angular_rps);
+            prop_assert!(v <= HARD_MAX_LINEAR_MPS && v >= -HARD_MAX_REVERSE_MPS);
+            prop_assert!(w.abs() <= HARD_MAX_ANGULAR_RPS);
+            let within = prev.0 <= applied.max_linear_mps && prev.0 >= -applied.max_reverse_mps
+                && prev.1.abs() <= applied.max_angular_rps;
+            if within {
+                let tick = if dt > 0.0 { dt.min(MAX_TICK_S) } else { 0.0 };
+                let lin_rate = applied.max_linear_accel_mps2.max(applied.stop_decel_mps2);
+                let ang_rate = applied.max_angular_accel_rps2.max(applied.angular_stop_decel_rps2());
+                prop_assert!((v - prev.0).abs() <= lin_rate * tick + 1e-5, "{v} from {}", prev.0);
+                prop_assert!((w - prev.1).abs() <= ang_rate * tick + 1e-5, "{w} from {}", prev.1);
+                prop_assert!(lin_rate <= HARD_MAX_STOP_DECEL_MPS2.max(HARD_MAX_LINEAR_ACCEL_MPS2));
+                prop_assert!(ang_rate <= HARD_MAX_ANGULAR_STOP_DECEL_RPS2);
+            }
+            // Without a fresh, valid request the base only slows down.
+            if c.stop_reason().is_some() && within {
+                prop_assert!(v.abs() <= prev.0.abs() && w.abs() <= prev.1.abs());
+            }
         }
     }
 }
