@@ -6,6 +6,12 @@
 //! (watchdog) or an emergency stop is latched. Actuators (the simulator, the ROS bridge)
 //! read only `SafeDriveCommand`, whose fields are private to this module, so no planner
 //! can hand them anything that did not pass through [`govern`].
+//!
+//! The governor holds every limit to the `HARD_*` ceilings whatever the `SafetyLimits`
+//! resource says, counts a stamp that is not a number or lies in the future as stale, and
+//! ramps over at most [`MAX_TICK_S`] of a tick from what the base executed (rest after an
+//! actuator's own stop, [`ActuatorStopped`]), so a stall of the main loop cannot make the
+//! chair jump.
 
 use crate::app::SafetyGovernorSet;
 use crate::ecs::MissionClock;
@@ -20,7 +26,7 @@ pub const HARD_MAX_LINEAR_MPS: f32 = 1.5;
 /// Fastest reverse speed any configuration may set, m/s: reversing, the camera does not
 /// see where the chair goes.
 pub const HARD_MAX_REVERSE_MPS: f32 = 0.5;
-/// Fastest turn rate any configuration may set, rad/s (a quarter turn in a second).
+/// Fastest turn rate any configuration may set, rad/s (about a quarter turn a second).
 pub const HARD_MAX_ANGULAR_RPS: f32 = 1.5;
 /// Largest forward acceleration any configuration may set, m/s²: twice the default; a
 /// seated person feels more as a push.
