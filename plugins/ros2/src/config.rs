@@ -2,6 +2,7 @@
 //! node, domain, topic names with the ZED2 defaults, QoS per topic, pairing and safety.
 
 use garvey_core::ecs::{CellState, FloorMap};
+use garvey_core::safety::HARD_MAX_WATCHDOG_S;
 use garvey_maps::{SegmentConfig, nav2, rooms_file, segment};
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
@@ -324,6 +325,13 @@ impl Ros2Config {
                 return Err(format!("{name} must be a positive number, got {v}"));
             }
         }
+        // The bridge's own watchdog: longer would let the base drive blind for as long.
+        if self.sensor_timeout_s > HARD_MAX_WATCHDOG_S {
+            return Err(format!(
+                "sensor_timeout_s: {} is above the hard ceiling of {HARD_MAX_WATCHDOG_S} s",
+                self.sensor_timeout_s
+            ));
+        }
         for key in self.qos.keys() {
             if !QOS_KEYS.contains(&key.as_str()) {
                 return Err(format!(
@@ -436,6 +444,15 @@ mod tests {
             ..Ros2Config::default()
         };
         assert!(c.validate().unwrap_err().contains("sensor_timeout_s"));
+        let c = Ros2Config {
+            sensor_timeout_s: 1e6,
+            ..Ros2Config::default()
+        };
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .contains("sensor_timeout_s: 1000000 is above")
+        );
         let mut c = Ros2Config::default();
         c.qos.insert("rbg".into(), TopicQos::default());
         assert!(c.validate().unwrap_err().contains("qos.rbg"));

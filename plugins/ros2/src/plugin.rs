@@ -3,13 +3,15 @@
 //! `Sense` moves the oldest waiting frame into `LatestFrame` (with `FrameCaptured`), the
 //! newest pose into the robot's `RobotPose`, sensor freshness into the governor's
 //! `SensorHeartbeat`, and the e-stop into `EmergencyStop`; it also drives `MissionClock`
-//! from the wall clock (`external = true`). `Act` hands the governor's `SafeDriveCommand`
+//! from the wall clock (`external = true`). Just before the governor, `Act` tells it
+//! whether the bridge is forcing zero (`ActuatorStopped`); after it, `Act` hands the governor's `SafeDriveCommand`
 //! — never a planner's request — to the bridge, with pan-tilt targets, markers and the
 //! JSON status.
 
 use crate::bridge::{Bridge, BridgeError, Shared};
 use crate::config::Ros2Config;
 use bevy_ecs::prelude::*;
+use garvey_core::app::SafetyGovernorSet;
 use garvey_core::ecs::{
     BaseVelocity, DetectedObject, FrameCaptured, LatestFrame, MissionClock, PanTiltState,
     RgbdFrame, Robot, RobotPose, Room, SceneBelief, ViewRequest,
@@ -17,7 +19,10 @@ use garvey_core::ecs::{
 use garvey_core::ecs::{FloorMap, MapOrigin};
 use garvey_core::frames::{CameraFrames, CameraMount};
 use garvey_core::mission::ActiveMission;
-use garvey_core::safety::{EmergencyStop, RequireOdometry, SafeDriveCommand, SensorHeartbeat};
+use garvey_core::safety::{
+    ActuatorStopped, EmergencyStop, RequireOdometry, SafeDriveCommand, SensorHeartbeat,
+    safety_governor_system,
+};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
 use garvey_ros_msgs::msgs::Time;
@@ -165,6 +170,10 @@ impl Plugin for Ros2Plugin {
         app.insert_resource(link)
             .insert_resource(RequireOdometry(true))
             .add_systems(Stage::Sense, ros2_sense_system)
+            .add_systems_in_set(
+                SafetyGovernorSet,
+                ros2_forced_stop_system.before(safety_governor_system),
+            )
             .add_systems(Stage::Act, ros2_act_system);
         Ok(())
     }
@@ -250,6 +259,15 @@ pub fn ros2_sense_system(
         });
         captured.write(FrameCaptured { stamp_s });
     }
+}
+
+/// Act, just before the governor: whether the I/O thread is forcing zero (main loop silent
+/// past `sensor_timeout_s`, e-stop, silent sensors), so the governor ramps up from rest and
+/// not from a command the base never got. Read here rather than in `Sense` because a stall
+/// of this tick (ONNX in `Perceive`) comes after `Sense`.
+pub fn ros2_forced_stop_system(link: Res<BridgeLink>, mut stopped: ResMut<ActuatorStopped>) {
+    let inbox = link.shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
+    stopped.0 = inbox.forced_stop.is_some();
 }
 
 /// Act: the governor's command, pan-tilt, markers and status to the bridge.
