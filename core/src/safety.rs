@@ -845,9 +845,9 @@ mod tests {
             let (v, w) = (c.linear_mps(), c.angular_rps());
             let applied = limits.within_ceilings();
             prop_assert!(v.is_finite() && w.is_finite());
-            prop_assert!(v <= applied.max_linear_mps && v >= -applied.max_reverse_mps);
+            prop_assert!((-applied.max_reverse_mps..=applied.max_linear_mps).contains(&v));
             prop_assert!(w.abs() <= applied.max_angular_rps);
-            prop_assert!(v <= HARD_MAX_LINEAR_MPS && v >= -HARD_MAX_REVERSE_MPS);
+            prop_assert!((-HARD_MAX_REVERSE_MPS..=HARD_MAX_LINEAR_MPS).contains(&v));
             prop_assert!(w.abs() <= HARD_MAX_ANGULAR_RPS);
             let within = prev.0 <= applied.max_linear_mps && prev.0 >= -applied.max_reverse_mps
                 && prev.1.abs() <= applied.max_angular_rps;
