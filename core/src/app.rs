@@ -261,9 +261,7 @@ impl App {
     pub fn update(&mut self) {
         {
             let mut clock = self.world.resource_mut::<MissionClock>();
-            if clock.tick > 0 && !clock.external {
-                clock.time_s += clock.dt_s;
-            }
+            clock.time_s = clock.upcoming_s();
             clock.tick += 1;
         }
         self.schedule.run(&mut self.world);

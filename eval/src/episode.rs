@@ -18,11 +18,11 @@ use garvey_core::ecs::{
     FOUND_RADIUS_M, FloorMap, MissionOutcome, NavProfile, SearchIntent, TargetOrigin,
 };
 use garvey_core::frames::Pose2;
-use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
+use garvey_core::mission::{ActiveMission, BudgetSection, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_maps::robot_map::RobotMapDefects;
-use garvey_mission::runner::{Budget, MissionRun, run_measured};
+use garvey_mission::runner::{MissionRun, run_measured};
 use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::route::{RouteGoal, RoutePlanner};
 use garvey_sim::map_source::MapSource;
@@ -380,15 +380,15 @@ pub fn run_episode(
 /// What ticking an app to its end measured: the mission runner's measures.
 pub type AppRun = MissionRun;
 
-/// Ticks `app` until the planner sets an outcome or `budget_s` (plus a grace second) is
-/// over, with the mission runner's loop ([`run_measured`], [`Budget::Episode`]), which
-/// measures the path from the robot's pose.
+/// Ticks `app` until the planner sets an outcome or `budget_s` of mission time is over,
+/// with the mission runner's loop ([`run_measured`]), which measures the path from the
+/// robot's pose.
 pub fn run_app(app: &mut App, budget_s: f64) -> Result<AppRun, String> {
-    Ok(run_measured(
-        app,
-        Budget::Episode { time_s: budget_s },
-        |_| true,
-    ))
+    let budget = BudgetSection {
+        time_s: budget_s,
+        distance_m: None,
+    };
+    Ok(run_measured(app, &budget, |_| true))
 }
 
 #[cfg(test)]

@@ -1,53 +1,31 @@
 //! Ticks an App until the mission has an outcome: the planner reports found or not
-//! found, or the time or distance budget runs out. The one loop behind `garvey mission`
-//! and the episodes of `garvey batch`: it measures the time, the path driven and the
-//! collisions of a run, and applies either budget rule ([`Budget`]). `garvey ros2` and
-//! `garvey replay`, which feed their apps themselves, use it a tick at a time
-//! ([`Runner`]).
+//! found, or the time or distance budget runs out. The one loop behind `garvey mission`,
+//! the episodes of `garvey batch`, `garvey ros2` and `garvey replay` (the last two feed
+//! their apps themselves and use it a tick at a time, [`Runner`]). Budgets, the time, the
+//! path driven and the collisions of a run are measured here and nowhere else.
 
 use bevy_ecs::prelude::With;
 use garvey_core::App;
-use garvey_core::ecs::{MissionOutcome, MissionStatus, Robot, RobotPose};
+use garvey_core::ecs::{
+    MissionClock, MissionEnded, MissionOutcome, MissionStatus, Robot, RobotPose,
+};
 use garvey_core::mission::BudgetSection;
 use glam::Vec2;
 
-/// When a run is out of budget, and what its outcome then says.
-#[derive(Debug, Clone, Copy)]
-pub enum Budget<'a> {
-    /// A mission file's `[budget]`: mission time, or the distance the world plugin
-    /// counted ([`MissionStatus::distance_m`]).
-    Mission(&'a BudgetSection),
-    /// A batch episode's: `time_s` of mission time and one grace second after it, as
-    /// `garvey batch` has always run (its outcomes and times are compared across
-    /// versions, so neither the grace second nor the wording may change).
-    Episode {
-        /// The suite's `budget_s`.
-        time_s: f64,
-    },
-}
-
-impl Budget<'_> {
-    /// Why the run is over budget at mission time `time_s`, or `None` while it is not.
-    fn exceeded(&self, time_s: f64, status: &MissionStatus) -> Option<String> {
-        match *self {
-            Budget::Mission(budget) => {
-                let over_time = time_s >= budget.time_s;
-                let over_distance = budget.distance_m.is_some_and(|d| status.distance_m >= d);
-                if over_time {
-                    Some(format!("time budget of {} s ran out", budget.time_s))
-                } else if over_distance {
-                    Some(format!(
-                        "distance budget of {} m ran out",
-                        budget.distance_m.unwrap_or_default()
-                    ))
-                } else {
-                    None
-                }
-            }
-            Budget::Episode { time_s: budget_s } => (time_s >= budget_s + 1.0)
-                .then(|| format!("budget exhausted: {budget_s} s of mission time")),
-        }
+/// Why a run with `budget` is over budget on a tick at mission time `time_s`, having
+/// driven `distance_m` (as the world plugin counts it, [`MissionStatus::distance_m`]);
+/// `None` while it is not.
+pub fn over_budget(budget: &BudgetSection, time_s: f64, distance_m: f64) -> Option<String> {
+    if time_s >= budget.time_s {
+        return Some(format!(
+            "budget exhausted: {} s of mission time",
+            budget.time_s
+        ));
     }
+    budget
+        .distance_m
+        .filter(|d| distance_m >= *d)
+        .map(|d| format!("budget exhausted: {d} m driven"))
 }
 
 /// What running an app to its outcome measured.
@@ -70,15 +48,15 @@ pub fn run_to_outcome(
     budget: &BudgetSection,
     each_tick: impl FnMut(&App) -> bool,
 ) -> MissionOutcome {
-    run_measured(app, Budget::Mission(budget), each_tick).outcome
+    run_measured(app, budget, each_tick).outcome
 }
 
-/// Runs `app` to an outcome under `budget` and measures the run. Every tick: update,
-/// measure the path, then the planner's outcome wins, then the budget, then `each_tick`
-/// (which is not called on the tick that ends the run; `false` aborts it).
+/// Runs `app` to an outcome under `budget` and measures the run, a [`Runner::tick`] at a
+/// time, then `each_tick` (which is not called on the tick that ends the run; `false`
+/// aborts it).
 pub fn run_measured(
     app: &mut App,
-    budget: Budget<'_>,
+    budget: &BudgetSection,
     mut each_tick: impl FnMut(&App) -> bool,
 ) -> MissionRun {
     let mut run = Runner::new(budget);
@@ -97,14 +75,14 @@ pub fn run_measured(
 /// [`run_measured`] is this in a loop. Budgets and the path are measured only here.
 #[derive(Debug)]
 pub struct Runner<'a> {
-    budget: Budget<'a>,
+    budget: &'a BudgetSection,
     last: Option<Vec2>,
     path_m: f64,
 }
 
 impl<'a> Runner<'a> {
     /// A run that has not ticked yet.
-    pub fn new(budget: Budget<'a>) -> Self {
+    pub fn new(budget: &'a BudgetSection) -> Self {
         Self {
             budget,
             last: None,
@@ -112,17 +90,34 @@ impl<'a> Runner<'a> {
         }
     }
 
-    /// One tick: update, measure the path, then the planner's outcome wins, then the
-    /// budget. `Some` once the run is over (the outcome is in `MissionStatus` too).
+    /// One tick: the budget, update, measure the path. `Some` once the run is over (the
+    /// outcome is in `MissionStatus` too).
+    ///
+    /// A budget that runs out on this tick ends the mission just before the update, so the
+    /// tick still runs with every plugin seeing the mission over: the planner asks the
+    /// navigation layer to stop and the chair slows under the governor, as it does when
+    /// the planner ends a search itself. On a clock an external source sets during the
+    /// tick (the robot's), the time checked is the last tick's.
     pub fn tick(&mut self, app: &mut App) -> Option<MissionRun> {
+        self.end_if_over_budget(app);
         app.update();
         self.measure_path(app);
+        let outcome = app.world.resource::<MissionStatus>().outcome.clone()?;
+        Some(self.measured(app, outcome))
+    }
+
+    fn end_if_over_budget(&mut self, app: &mut App) {
+        let upcoming_s = app.world.resource::<MissionClock>().upcoming_s();
         let status = app.world.resource::<MissionStatus>();
-        if let Some(outcome) = status.outcome.clone() {
-            return Some(self.measured(app, outcome));
+        if status.outcome.is_some() {
+            return;
         }
-        let reason = self.budget.exceeded(app.time_s(), status)?;
-        Some(self.end(app, MissionOutcome::NotFound { reason }))
+        if let Some(reason) = over_budget(self.budget, upcoming_s, status.distance_m) {
+            let outcome = MissionOutcome::NotFound { reason };
+            tracing::info!(?outcome, "mission ended");
+            app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
+            app.world.write_message(MissionEnded { outcome });
+        }
     }
 
     /// Ends the run from outside (Ctrl-C, a bag that ran out): `Aborted` with `reason`.
@@ -185,13 +180,14 @@ mod tests {
             |_| true,
         );
         assert!(
-            matches!(outcome, MissionOutcome::NotFound { ref reason } if reason.contains("time budget"))
+            matches!(outcome, MissionOutcome::NotFound { ref reason } if reason == "budget exhausted: 3 s of mission time"),
+            "{outcome:?}"
         );
         assert!((app.time_s() - 3.0).abs() < 1e-9);
     }
 
     #[test]
-    fn an_episode_budget_runs_a_grace_second_over_and_measures_the_path() {
+    fn the_budget_ends_the_run_on_its_tick_and_the_path_is_measured() {
         let mut app = App::new();
         app.insert_resource(MissionClock::with_step(0.5));
         // A robot that moves 1 m along x every tick.
@@ -204,16 +200,50 @@ mod tests {
                 }
             },
         );
-        let run = run_measured(&mut app, Budget::Episode { time_s: 2.0 }, |_| true);
+        let budget = BudgetSection {
+            time_s: 2.0,
+            distance_m: None,
+        };
+        let run = run_measured(&mut app, &budget, |_| true);
         assert!(
             matches!(run.outcome, MissionOutcome::NotFound { ref reason } if reason == "budget exhausted: 2 s of mission time"),
             "{:?}",
             run.outcome
         );
-        assert!((run.time_s - 3.0).abs() < 1e-9, "{}", run.time_s);
-        // Seven ticks (mission times 0 to 3 s), the pose first read after the first: six
+        assert!((run.time_s - 2.0).abs() < 1e-9, "{}", run.time_s);
+        // Five ticks (mission times 0 to 2 s), the pose first read after the first: four
         // metres.
-        assert!((run.path_m - 6.0).abs() < 1e-9, "{}", run.path_m);
+        assert!((run.path_m - 4.0).abs() < 1e-9, "{}", run.path_m);
+    }
+
+    #[test]
+    fn a_distance_budget_ends_the_run_and_every_plugin_sees_it_over_on_the_last_tick() {
+        let mut app = App::new();
+        app.insert_resource(MissionClock::with_step(0.5));
+        // A world plugin that counts 1 m per tick, and a planner that records whether the
+        // mission was over when it ran.
+        app.add_systems(
+            garvey_core::Stage::Act,
+            |mut s: bevy_ecs::prelude::ResMut<MissionStatus>| s.distance_m += 1.0,
+        );
+        app.add_systems(
+            garvey_core::Stage::Decide,
+            |s: bevy_ecs::prelude::Res<MissionStatus>, mut t: bevy_ecs::prelude::Local<u32>| {
+                *t += 1;
+                assert_eq!(s.is_over(), *t == 4, "tick {}", *t);
+            },
+        );
+        let budget = BudgetSection {
+            time_s: 100.0,
+            distance_m: Some(3.0),
+        };
+        let run = run_measured(&mut app, &budget, |_| true);
+        assert!(
+            matches!(run.outcome, MissionOutcome::NotFound { ref reason } if reason == "budget exhausted: 3 m driven"),
+            "{:?}",
+            run.outcome
+        );
+        assert_eq!(app.world.resource::<MissionClock>().tick, 4);
     }
 
     #[test]

@@ -17,7 +17,7 @@ use garvey_core::frames::{CameraFrames, CameraMount};
 use garvey_core::mission::{ActiveMission, Mission};
 use garvey_core::plugin::PluginSettings;
 use garvey_core::taxonomy::Taxonomy;
-use garvey_mission::runner::{Budget, Runner};
+use garvey_mission::runner::Runner;
 use garvey_record::replay::{BagTopics, read_bag};
 use garvey_record::{RecordPlugin, install_ctrl_c_handler, stop_requested};
 use std::path::PathBuf;
@@ -147,7 +147,7 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
 
     let mount = CameraMount::default();
     // The one runner ticks the app, once per paired frame, under the replay's budget.
-    let mut runner = Runner::new(Budget::Mission(&mission.file.budget));
+    let mut runner = Runner::new(&mission.file.budget);
     let mut ended = false;
     let mut first_stamp: Option<f64> = None;
     let mut last_print: Option<f64> = None;

@@ -7,7 +7,7 @@ use anyhow::Context;
 use garvey_core::ecs::{MissionOutcome, Room, SceneBelief};
 use garvey_core::mission::{BudgetSection, Mission};
 use garvey_core::taxonomy::Taxonomy;
-use garvey_mission::runner::{Budget, Runner};
+use garvey_mission::runner::Runner;
 use garvey_record::{RecordPlugin, install_ctrl_c_handler, stop_requested};
 use garvey_ros2::Ros2Plugin;
 use garvey_ros2::plugin::BridgeLink;
@@ -66,7 +66,7 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
         time_s: args.duration_s.unwrap_or(mission.file.budget.time_s),
         ..mission.file.budget
     };
-    let mut runner = Runner::new(Budget::Mission(&budget));
+    let mut runner = Runner::new(&budget);
     tracing::info!(plugins = ?app.plugin_names(), "garvey is a ROS 2 node; Ctrl-C stops");
     let run = loop {
         // At the camera's pace: a tick per frame, or per period when frames do not come

@@ -35,4 +35,13 @@ impl MissionClock {
             ..Self::default()
         }
     }
+
+    /// The mission time the next [`crate::App::update`] runs at: one step on, except on the
+    /// first tick and where an external source sets the time (then the time as it stands).
+    pub fn upcoming_s(&self) -> f64 {
+        match self.tick > 0 && !self.external {
+            true => self.time_s + self.dt_s,
+            false => self.time_s,
+        }
+    }
 }

@@ -226,10 +226,14 @@ fn drive_request(
     let guard = GuardInputs {
         grid,
         config: &cfg.guard,
-        limits: limits.map_or(RolloutLimits::default(), |l| RolloutLimits {
-            linear_accel_mps2: l.max_linear_accel_mps2,
-            angular_accel_rps2: l.max_angular_accel_rps2,
-            max_reverse_mps: l.max_reverse_mps,
+        // The limits as the governor applies them (within the hard ceilings).
+        limits: limits.map_or(RolloutLimits::default(), |l| {
+            let l = l.within_ceilings();
+            RolloutLimits {
+                linear_accel_mps2: l.max_linear_accel_mps2,
+                angular_accel_rps2: l.max_angular_accel_rps2,
+                max_reverse_mps: l.max_reverse_mps,
+            }
         }),
         current: last_command.map_or(Twist::default(), |c| Twist {
             linear_mps: c.linear_mps(),

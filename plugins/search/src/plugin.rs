@@ -725,14 +725,11 @@ fn publish_view(rt: &SearchRuntime, view: &mut SearchView) {
     view.elsewhere.clone_from(&rt.snapshot.elsewhere);
 }
 
-/// End of `PlannerSet`: the action left under way and the state of the belief after this
-/// tick's decisions, for the viewpoint selector of the next tick.
-fn publish_intent(
-    runtime: Option<Res<SearchRuntime>>,
-    view: Option<ResMut<SearchView>>,
-    mut intent: ResMut<SearchIntent>,
-) {
-    let (Some(rt), Some(mut view)) = (runtime, view) else {
+/// End of `NavFeedbackSet`: the action left under way after this tick's decisions, for
+/// the viewpoint selector of the next tick (which reads the belief from [`SearchView`],
+/// published once a tick in `Understand`).
+fn publish_intent(runtime: Option<Res<SearchRuntime>>, mut intent: ResMut<SearchIntent>) {
+    let Some(rt) = runtime else {
         return;
     };
     intent.found = rt.found;
@@ -745,14 +742,12 @@ fn publish_intent(
         },
         started_s: a.started_s,
     });
-    publish_view(&rt, &mut view);
 }
 
-/// The budget in force: the mission's, or 600 s.
-fn budget(mission: Option<&ActiveMission>) -> (f64, Option<f64>) {
-    mission.map_or((600.0, None), |m| {
-        (m.file.budget.time_s, m.file.budget.distance_m)
-    })
+/// The mission's time budget (600 s without a mission), which decides whether another
+/// pass is worth starting.
+fn time_budget_s(mission: Option<&ActiveMission>) -> f64 {
+    mission.map_or(600.0, |m| m.file.budget.time_s)
 }
 
 /// `PlannerSet`: choose, travel, dwell, end; this tick's [`NavRequest`].
@@ -800,12 +795,8 @@ fn plan_and_request(
         ask(NavCommand::Stop);
         return;
     }
-    let time_budget = budget(mission.as_deref()).0;
-    if let Some(outcome) = budget_exhausted(mission.as_deref(), now, status.distance_m) {
-        end_mission(&mut status, &mut ended, outcome);
-        ask(NavCommand::Stop);
-        return;
-    }
+    // The budget is the mission runner's to enforce; the planner only plans with it.
+    let time_budget = time_budget_s(mission.as_deref());
 
     // A glimpsed target: hold still while the camera looks at it (the viewpoint selector
     // aims it), until it is confirmed or the look times out.
@@ -1309,25 +1300,6 @@ fn watch_progress(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
         }
         rt.trail.push_back(pose);
     }
-}
-
-/// The mission's end when its time or distance budget is spent.
-fn budget_exhausted(
-    mission: Option<&ActiveMission>,
-    now: f64,
-    distance_m: f64,
-) -> Option<MissionOutcome> {
-    let (time_budget, distance_budget) = budget(mission);
-    if now >= time_budget {
-        return Some(MissionOutcome::NotFound {
-            reason: format!("budget exhausted: {time_budget} s of mission time"),
-        });
-    }
-    distance_budget
-        .filter(|d| distance_m >= *d)
-        .map(|d| MissionOutcome::NotFound {
-            reason: format!("budget exhausted: {d} m driven"),
-        })
 }
 
 /// What a tick of travel came to: whether the action finished, was abandoned or needs a
