@@ -40,8 +40,10 @@ pub enum Command {
     /// recognise rooms, search; print a summary and write a report folder.
     Mission(commands::mission::MissionArgs),
     #[cfg(feature = "sim")]
-    /// Run a suite of seeded search episodes in parallel and print success rate, SPL, path
-    /// length, time to find and collisions (optionally against a baseline planner). As in
+    /// Run a suite of seeded search episodes in parallel and print success rate, SPL,
+    /// time-SPL, path length, time to find (mean, p50, p90) and collisions (optionally
+    /// against a baseline planner); split it into shards (--shard I/N) and merge their
+    /// JSON (--merge); --report DIR writes the JSON and the share found over time. As in
     /// ObjectNav, an episode whose target no drivable pose is within reach of is not run:
     /// it is listed apart and counts in no figure.
     Batch(commands::batch::BatchArgs),

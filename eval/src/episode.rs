@@ -5,6 +5,8 @@
 //! SPL follows Habitat's ObjectNav: for each episode S·l / max(p, l), with S success, p the
 //! path driven, and l the shortest drivable path from the start to the nearest *target
 //! viewpoint*, a drivable pose within reach of the target (same clearance as the planner).
+//! Time-SPL is the same with times: the shortest time is l at the chair's top cruise
+//! speed ([`crate::metrics`]).
 //!
 //! Like ObjectNav's episode sets, an episode is *valid* only when the target has a
 //! viewpoint: some pose within reach of one of its instances that the chair's rectangle
@@ -20,6 +22,7 @@ use garvey_core::ecs::{
 use garvey_core::frames::Pose2;
 use garvey_core::mission::{ActiveMission, BuildingKind, CameraSection, Mission};
 use garvey_core::plugin::PluginRegistry;
+use garvey_core::safety::SafetyLimits;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_maps::robot_map::RobotMapDefects;
 use garvey_mission::runner::{Budget, MissionRun, run_measured};
@@ -27,6 +30,7 @@ use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::route::{RouteGoal, RoutePlanner};
 use garvey_sim::map_source::MapSource;
 use garvey_sim::world::SimWorld;
+use crate::metrics;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -127,6 +131,14 @@ pub struct EpisodeResult {
     /// What reported the target ("target detector (...)", "simulator truth (...)").
     #[serde(default)]
     pub target_source: Option<TargetOrigin>,
+    /// The shortest time to the nearest target viewpoint: `shortest_path_m` at the
+    /// chair's top cruise speed (the follower's `cruise_mps`, capped by the governor's
+    /// `max_linear_mps`), seconds.
+    #[serde(default)]
+    pub shortest_time_s: Option<f64>,
+    /// This episode's time-SPL term: S · t* / max(t, t*) ([`crate::metrics`]).
+    #[serde(default)]
+    pub time_spl: f64,
 }
 
 impl EpisodeResult {
@@ -145,6 +157,8 @@ impl EpisodeResult {
             wall_s,
             error: Some(error),
             target_source: None,
+            shortest_time_s: None,
+            time_spl: 0.0,
         }
     }
 
@@ -328,6 +342,11 @@ pub fn run_episode(
             t0.elapsed().as_secs_f64(),
         ));
     }
+    let limits = app
+        .world
+        .get_resource::<SafetyLimits>()
+        .copied()
+        .unwrap_or_default();
     let result = run_app(&mut app, spec.budget_s)?;
     let shortest = {
         let nav = NavGrid::new(&map.grid, profile.clearance_m, false);
@@ -361,6 +380,13 @@ pub fn run_episode(
         MissionOutcome::Aborted { reason } => Some(reason.clone()),
         _ => None,
     };
+    let shortest_time_s = shortest.map(|l| {
+        metrics::shortest_time_s(
+            l,
+            f64::from(profile.cruise_mps),
+            f64::from(limits.max_linear_mps),
+        )
+    });
     Ok(EpisodeResult {
         seed: spec.seed,
         success,
@@ -374,6 +400,12 @@ pub fn run_episode(
         wall_s: t0.elapsed().as_secs_f64(),
         error,
         target_source: app.world.get_resource::<TargetOrigin>().cloned(),
+        shortest_time_s,
+        time_spl: metrics::time_spl_term(
+            success,
+            shortest_time_s.unwrap_or(0.0),
+            result.time_s,
+        ),
     })
 }
 

@@ -12,6 +12,7 @@
 //! Optional: `name`, `description`, `planner`, `perception`, `viewpoint`, `scene`, `world`.
 
 use crate::episode::{EpisodeResult, EpisodeSpec, run_episode};
+use crate::metrics;
 use garvey_core::CoreError;
 use garvey_core::mission::{BuildingKind, CameraSection};
 use garvey_core::plugin::PluginRegistry;
@@ -257,6 +258,15 @@ pub struct BatchSummary {
     pub mean_path_m: f64,
     /// Mean time to find over successful episodes, seconds.
     pub mean_time_s: f64,
+    /// Median time to find over successful episodes, seconds ([`crate::metrics`]).
+    #[serde(default)]
+    pub p50_time_s: f64,
+    /// 90th percentile of the time to find over successful episodes, seconds.
+    #[serde(default)]
+    pub p90_time_s: f64,
+    /// Mean time-SPL over the valid episodes ([`crate::metrics`]).
+    #[serde(default)]
+    pub time_spl: f64,
     /// Total collisions.
     pub collisions: u32,
     /// Episodes that crashed or could not start: seed and error.
@@ -278,6 +288,7 @@ impl BatchSummary {
         let valid: Vec<&EpisodeResult> = results.iter().filter(|r| r.valid).collect();
         let n = valid.len().max(1) as f64;
         let found: Vec<&EpisodeResult> = valid.iter().copied().filter(|r| r.success).collect();
+        let found_s = metrics::found_times_s(&results);
         Self {
             suite: suite.into(),
             planner: spec.planner.clone(),
@@ -310,6 +321,9 @@ impl BatchSummary {
             } else {
                 found.iter().map(|r| r.time_s).sum::<f64>() / found.len() as f64
             },
+            p50_time_s: metrics::quantile(&found_s, 0.5),
+            p90_time_s: metrics::quantile(&found_s, 0.9),
+            time_spl: valid.iter().map(|r| r.time_spl).sum::<f64>() / n,
             collisions: valid.iter().map(|r| r.collisions).sum(),
             failed: results
                 .iter()
@@ -492,6 +506,8 @@ mod tests {
             wall_s: 1.0,
             error: None,
             target_source: None,
+            shortest_time_s: Some(4.0),
+            time_spl: if success { 0.4 } else { 0.0 },
         };
         let results = vec![
             ok(1, true, 4.0),
@@ -510,6 +526,8 @@ mod tests {
         assert_eq!(s.success_rate, 0.5);
         assert_eq!(s.mean_path_m, 6.0);
         assert_eq!(s.spl, 0.25);
+        assert_eq!(s.time_spl, 0.2);
+        assert_eq!((s.p50_time_s, s.p90_time_s), (10.0, 10.0));
         assert_eq!(s.collisions, 2);
         assert!(s.failed.is_empty());
         assert_eq!(s.invalid.len(), 1);

@@ -8,10 +8,13 @@
 //!   budget runs out, reporting progress.
 //! - [`report`]: the summary, the ground truth it is judged against, and `report.json`;
 //!   [`plots`]: `beliefs.png`, `target.png`.
+//! - [`found_share`]: a batch's `found_share.png`, the share of episodes found over
+//!   mission time per planner (`garvey batch --report`).
 //! - [`map_drawing`]: the one map drawer: a building's floor plan (`garvey sim map`) and,
 //!   drawn over it, a simulated mission's `map.png`.
 
 mod fonts;
+pub mod found_share;
 pub mod map_drawing;
 pub mod plots;
 pub mod report;

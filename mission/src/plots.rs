@@ -24,7 +24,7 @@ fn ensure_font() {
 }
 
 /// A palette of distinguishable line colours.
-const PALETTE: [RGBColor; 10] = [
+pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

@@ -198,6 +198,9 @@ pub struct NavProfile {
     /// Whether obstacles seen in depth that the map lacks are added to the grid
     /// (planners add them to theirs too).
     pub depth_obstacles: bool,
+    /// The speed the route follower cruises at, m/s (the governor caps it too): the
+    /// chair's top speed on a straight leg, the bound that time-based metrics use.
+    pub cruise_mps: f32,
 }
 
 impl Default for NavProfile {
@@ -207,6 +210,8 @@ impl Default for NavProfile {
             footprint_m: [1.1, 0.7],
             guard_margin_m: 0.06,
             depth_obstacles: false,
+            // The follower's default (garvey-nav `FollowerConfig::cruise_mps`).
+            cruise_mps: 0.7,
         }
     }
 }

@@ -107,6 +107,7 @@ impl NavigationConfig {
             footprint_m: self.guard.footprint_m,
             guard_margin_m: self.guard.margin_m,
             depth_obstacles: self.depth_obstacles,
+            cruise_mps: self.follower.cruise_mps,
         }
     }
 }
@@ -328,6 +329,16 @@ mod tests {
         let p = *app.world.resource::<NavProfile>();
         assert_eq!(p, NavigationConfig::default().profile());
         assert_eq!(p.footprint_m, GuardConfig::default().footprint_m);
+        // Core's default profile is this plugin's default configuration.
+        assert_eq!(p, NavProfile::default());
+        let faster = NavigationConfig {
+            follower: FollowerConfig {
+                cruise_mps: 0.5,
+                ..FollowerConfig::default()
+            },
+            ..NavigationConfig::default()
+        };
+        assert_eq!(faster.profile().cruise_mps, 0.5);
     }
 
     #[test]
