@@ -29,8 +29,14 @@ fn merged_shards_equal_one_run_and_the_report_is_written() {
     }
     let spl = whole["results"][0]["time_spl"].as_f64().unwrap();
     assert!(spl > 0.0 && spl <= 1.0, "{spl}");
-    assert!(whole["compare"]["ratios"]["p90_time_s"].is_number(), "{whole}");
-    assert!(whole["compare"]["differences"]["spl"].is_number(), "{whole}");
+    assert!(
+        whole["compare"]["ratios"]["p90_time_s"].is_number(),
+        "{whole}"
+    );
+    assert!(
+        whole["compare"]["differences"]["spl"].is_number(),
+        "{whole}"
+    );
 
     let mut files = Vec::new();
     for shard in ["1/2", "2/2"] {
@@ -68,7 +74,10 @@ fn merged_shards_equal_one_run_and_the_report_is_written() {
     let out = garvey(&["batch", "--merge", &files[0], &files[0]]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains(&format!("{}: seed 1 is also in", files[0])), "{err}");
+    assert!(
+        err.contains(&format!("{}: seed 1 is also in", files[0])),
+        "{err}"
+    );
     let mut other: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&files[1]).unwrap()).unwrap();
     other["run"]["episode"]["planner"] = "random".into();
@@ -109,7 +118,12 @@ fn bad_shards_are_refused_before_anything_runs() {
     assert_eq!(out.status.code(), Some(2));
     let out = garvey(&["batch", "--help"]);
     let help = String::from_utf8_lossy(&out.stdout);
-    for flag in ["--shard <I/N>", "--merge <FILE>", "--report <DIR>", "--compare"] {
+    for flag in [
+        "--shard <I/N>",
+        "--merge <FILE>",
+        "--report <DIR>",
+        "--compare",
+    ] {
         assert!(help.contains(flag), "{flag}: {help}");
     }
 }

@@ -90,7 +90,9 @@ pub enum MergeError {
         seed: u64,
     },
     /// Shards missing.
-    #[error("{missing} of the batch's {total} seeds are in no file (seeds {seeds}): a shard is missing")]
+    #[error(
+        "{missing} of the batch's {total} seeds are in no file (seeds {seeds}): a shard is missing"
+    )]
     Missing {
         /// How many seeds.
         missing: usize,
@@ -155,9 +157,8 @@ impl BatchRun {
         v["perception"] = json!(m.perception);
         v["map"] = json!(m.map.describe());
         v["target"] = json!(m.target);
-        v["percentiles"] = json!(
-            "p50_time_s and p90_time_s: of the found episodes, interpolated between ranks"
-        );
+        v["percentiles"] =
+            json!("p50_time_s and p90_time_s: of the found episodes, interpolated between ranks");
         v["results"] = json!(m.results);
         v["run"] = json!(self.identity);
         v["shard"] = json!(self.shard);
@@ -183,10 +184,10 @@ impl BatchRun {
                 .cloned()
                 .ok_or_else(|| bad(format!("no `{key}`")))
         };
-        let identity: BatchIdentity = serde_json::from_value(field(v, "run")?)
-            .map_err(|e| bad(format!("`run`: {e}")))?;
-        let shard: Option<Shard> = serde_json::from_value(field(v, "shard")?)
-            .map_err(|e| bad(format!("`shard`: {e}")))?;
+        let identity: BatchIdentity =
+            serde_json::from_value(field(v, "run")?).map_err(|e| bad(format!("`run`: {e}")))?;
+        let shard: Option<Shard> =
+            serde_json::from_value(field(v, "shard")?).map_err(|e| bad(format!("`shard`: {e}")))?;
         let summary = |v: &Value, spec: &EpisodeSpec| -> Result<BatchSummary, MergeError> {
             let results: Vec<EpisodeResult> = serde_json::from_value(field(v, "results")?)
                 .map_err(|e| bad(format!("`results`: {e}")))?;
@@ -294,7 +295,12 @@ pub fn merge(files: &[(String, Value)]) -> Result<BatchRun, MergeError> {
         .map(u64::to_string)
         .collect();
     if !missing.is_empty() {
-        let mut seeds = missing.iter().take(8).cloned().collect::<Vec<_>>().join(", ");
+        let mut seeds = missing
+            .iter()
+            .take(8)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join(", ");
         if missing.len() > 8 {
             seeds.push_str(", ...");
         }
@@ -371,8 +377,17 @@ mod tests {
         EpisodeResult {
             seed: s,
             success,
-            outcome: if success { "found" } else { "not found: budget" }.into(),
-            time_s: if success { 10.0 * s as f64 * slower } else { 120.0 },
+            outcome: if success {
+                "found"
+            } else {
+                "not found: budget"
+            }
+            .into(),
+            time_s: if success {
+                10.0 * s as f64 * slower
+            } else {
+                120.0
+            },
             path_m: 3.0 * s as f64,
             collisions: 0,
             shortest_path_m: Some(2.0),
@@ -457,27 +472,42 @@ mod tests {
         let e = merge(&[shard(1, 2), shard(1, 2)]).unwrap_err().to_string();
         assert!(e.starts_with("s1.json: seed 1 is also in s1.json"), "{e}");
         let e = merge(&[shard(1, 2)]).unwrap_err().to_string();
-        assert!(e.contains("3 of the batch's 6 seeds") && e.contains("2, 4, 6"), "{e}");
+        assert!(
+            e.contains("3 of the batch's 6 seeds") && e.contains("2, 4, 6"),
+            "{e}"
+        );
         let mut other = shard(2, 2);
         other.0 = "other.json".into();
         other.1["run"]["episode"]["planner"] = json!("random");
-        let e = merge(&[shard(1, 2), other.clone()]).unwrap_err().to_string();
+        let e = merge(&[shard(1, 2), other.clone()])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("other.json: a shard of another batch than s1.json: its planner is random, not indirect"),
             "{e}"
         );
         other.1["run"]["episode"]["planner"] = json!("indirect");
         other.1["run"]["suite"] = json!("seven");
-        let e = merge(&[shard(1, 2), other.clone()]).unwrap_err().to_string();
+        let e = merge(&[shard(1, 2), other.clone()])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("its suite is seven, not six"), "{e}");
         other.1["run"]["suite"] = json!("six");
         other.1["run"]["seeds"] = json!([1, 2, 3, 4, 5, 6, 7]);
-        let e = merge(&[shard(1, 2), other.clone()]).unwrap_err().to_string();
-        assert!(e.contains("seed list is 7 seeds, 1 to 7, not 6 seeds"), "{e}");
+        let e = merge(&[shard(1, 2), other.clone()])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("seed list is 7 seeds, 1 to 7, not 6 seeds"),
+            "{e}"
+        );
         let e = merge(&[("plain.json".into(), json!({"spl": 0.5}))])
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("plain.json: not the JSON") && e.contains("`run`"), "{e}");
+        assert!(
+            e.starts_with("plain.json: not the JSON") && e.contains("`run`"),
+            "{e}"
+        );
         assert_eq!(merge(&[]), Err(MergeError::Nothing));
     }
 }

@@ -15,6 +15,7 @@
 //! no planner can succeed there, so such an episode is not run, and batches report it
 //! apart instead of counting it against every planner alike.
 
+use crate::metrics;
 use garvey_core::App;
 use garvey_core::ecs::{
     FOUND_RADIUS_M, FloorMap, MissionOutcome, NavProfile, SearchIntent, TargetOrigin,
@@ -30,7 +31,6 @@ use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::route::{RouteGoal, RoutePlanner};
 use garvey_sim::map_source::MapSource;
 use garvey_sim::world::SimWorld;
-use crate::metrics;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -401,11 +401,7 @@ pub fn run_episode(
         error,
         target_source: app.world.get_resource::<TargetOrigin>().cloned(),
         shortest_time_s,
-        time_spl: metrics::time_spl_term(
-            success,
-            shortest_time_s.unwrap_or(0.0),
-            result.time_s,
-        ),
+        time_spl: metrics::time_spl_term(success, shortest_time_s.unwrap_or(0.0), result.time_s),
     })
 }
 

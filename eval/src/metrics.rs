@@ -21,7 +21,8 @@ pub fn time_spl_term(success: bool, shortest_time_s: f64, time_s: f64) -> f64 {
     if !success {
         return 0.0;
     }
-    if !(shortest_time_s > 0.0) {
+    // Zero, or NaN from a degenerate path: the target was in view from the start.
+    if shortest_time_s.is_nan() || shortest_time_s <= 0.0 {
         return 1.0;
     }
     shortest_time_s / time_s.max(shortest_time_s)

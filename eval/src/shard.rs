@@ -93,13 +93,7 @@ mod tests {
 
     #[test]
     fn shards_parse_and_bad_ones_say_why() {
-        assert_eq!(
-            "2/3".parse::<Shard>(),
-            Ok(Shard {
-                index: 2,
-                count: 3
-            })
-        );
+        assert_eq!("2/3".parse::<Shard>(), Ok(Shard { index: 2, count: 3 }));
         assert_eq!("1/1".parse::<Shard>().unwrap().to_string(), "1/1");
         for (text, says) in [
             ("0/4", "count from 1"),

@@ -1,5 +1,6 @@
 //! Short end-to-end episodes on the kinematic stand-in world: the planners, the
-//! viewpoint selector, the governor and the scene oracle together, a few seconds each.
+//! navigation layer, the viewpoint selector, the governor and the scene oracle together,
+//! a few seconds each.
 
 use garvey_core::App;
 use garvey_core::SearchPolicy;
@@ -10,6 +11,7 @@ use garvey_core::taxonomy::Taxonomy;
 use garvey_eval::episode::run_app;
 use garvey_eval::kinematic_world::{KinematicConfig, KinematicWorldPlugin};
 use garvey_eval::scene_oracle::{SceneOracleConfig, SceneOraclePlugin};
+use garvey_navigation::{NavigationConfig, NavigationPlugin};
 use garvey_search::policies::{ExhaustivePolicy, IndirectPolicy};
 use garvey_search::{SearchConfig, SearchPlugin};
 use garvey_viewpoint::{ViewpointConfig, ViewpointPlugin};
@@ -43,6 +45,11 @@ fn app(seed: u64, policy: Box<dyn SearchPolicy>, nbv: bool, budget_s: f64) -> Ap
     app.add_plugin(
         SearchPlugin::from_settings(policy, &PluginSettings::empty("planner", "test")).unwrap(),
     )
+    .unwrap();
+    // The planner only asks for routes and looks; the navigation layer drives.
+    app.add_plugin(NavigationPlugin {
+        config: NavigationConfig::default(),
+    })
     .unwrap();
     app.add_plugin(ViewpointPlugin {
         active: nbv,

@@ -232,14 +232,21 @@ fn merge_files(paths: &[PathBuf]) -> Result<BatchRun, CliError> {
 
 /// Writes `summary.json` and `found_share.png` into `dir`.
 fn write_report(dir: &Path, run: &BatchRun) -> Result<(), CliError> {
-    let fail = |what: &Path, e: String| CliError::BadInput(anyhow::anyhow!("{}: {e}", what.display()));
+    let fail =
+        |what: &Path, e: String| CliError::BadInput(anyhow::anyhow!("{}: {e}", what.display()));
     std::fs::create_dir_all(dir).map_err(|e| fail(dir, e.to_string()))?;
     let json_path = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&run.to_json()).map_err(|e| fail(&json_path, e.to_string()))?;
+    let text = serde_json::to_string_pretty(&run.to_json())
+        .map_err(|e| fail(&json_path, e.to_string()))?;
     std::fs::write(&json_path, text + "\n").map_err(|e| fail(&json_path, e.to_string()))?;
     let end_s = run.identity.episode.budget_s;
     let line = |s: &BatchSummary| ShareLine {
-        label: format!("{} ({:.0} % of {} found)", s.planner, 100.0 * s.success_rate, s.episodes),
+        label: format!(
+            "{} ({:.0} % of {} found)",
+            s.planner,
+            100.0 * s.success_rate,
+            s.episodes
+        ),
         points: found_share_steps(&s.results, end_s),
     };
     let lines: Vec<ShareLine> = std::iter::once(&run.main)
