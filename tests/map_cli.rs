@@ -1,6 +1,8 @@
 //! `garvey map`: a simulated robot map written as a Nav2 map, segmented back into its
-//! rooms and drawn; bad map files are refused with the file and the field.
+//! rooms and drawn; bad map files are refused with the file and the field; a map built
+//! from a recorded mission's depth matches the simulator's plan.
 
+use garvey_core::ecs::CellState;
 use std::process::Command;
 
 fn garvey(args: &[&str]) -> std::process::Output {
@@ -71,4 +73,206 @@ fn a_bad_map_file_names_the_file_and_the_field() {
         err.contains("bad.yaml") && err.contains("resolution"),
         "{err}"
     );
+}
+
+/// Issue #24, "a map built as the robot drives": a short simulated mission recorded to a
+/// bag, and `map from-bag` on it. The start is free, and what the map calls occupied is a
+/// wall or furniture of the simulator's own plan (`map from-sim --perfect`, the same
+/// building and seed): the camera's pan and tilt come from the bag's TF.
+#[test]
+fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = std::fs::read_to_string("scenarios/apartment_keys.toml")
+        .unwrap()
+        .replace("time_s = 600", "time_s = 20")
+        .replace("find_within_s = 600", "find_within_s = 20");
+    let file = dir.path().join("quick.toml");
+    std::fs::write(&file, scenario).unwrap();
+    let bag = dir.path().join("mission.mcap");
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let mission = garvey(&[
+        "--json",
+        "mission",
+        &path(&file),
+        "--perception",
+        "oracle",
+        "--camera",
+        "320x240",
+        "--no-plots",
+        "--report",
+        &path(&dir.path().join("report")),
+        "--record",
+        &path(&bag),
+    ]);
+    assert!(
+        matches!(mission.status.code(), Some(0) | Some(1)),
+        "{}",
+        String::from_utf8_lossy(&mission.stderr)
+    );
+    let yaml = dir.path().join("built.yaml");
+    let out = garvey(&["--json", "map", "from-bag", &path(&bag), "--out", &path(&yaml)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["frames_used"].as_u64().unwrap() >= 20, "{v}");
+    assert_eq!(v["frames_skipped"], 0, "{v}");
+    assert_eq!(v["frames_without_camera_tf"], 0, "{v}");
+    assert!(v["occupied_cells"].as_u64().unwrap() > 100, "{v}");
+    let built = garvey_maps::nav2::load_map(&yaml).unwrap();
+    let start = glam::Vec2::new(
+        v["start"][0].as_f64().unwrap() as f32,
+        v["start"][1].as_f64().unwrap() as f32,
+    );
+    let (sx, sy) = built.cell_of(start).unwrap();
+    assert_eq!(built.get(sx, sy), CellState::Free, "the start at {start}");
+
+    let truth_yaml = dir.path().join("truth.yaml");
+    let made = garvey(&[
+        "--json", "map", "from-sim", "--building", "apartment", "--seed", "1", "--perfect",
+        "--out", &path(&truth_yaml),
+    ]);
+    assert!(made.status.success());
+    let truth = garvey_maps::nav2::load_map(&truth_yaml).unwrap();
+    let (near, occupied) = occupied_near_truth(&built, &truth, 0.1);
+    let precision = near as f32 / occupied as f32;
+    eprintln!("built occupied cells within 0.1 m of a true obstacle: {near} of {occupied}");
+    assert!(precision > 0.8, "{near} of {occupied} occupied cells are near a true obstacle");
+    let route: Vec<glam::Vec2> = v["route"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| glam::Vec2::new(p[0].as_f64().unwrap() as f32, p[1].as_f64().unwrap() as f32))
+        .collect();
+    let (seen, near_route) = occupied_near_truth_by_route(&truth, &built, &route, 1.5, 0.1);
+    eprintln!(
+        "true obstacle cells within 1.5 m of the route marked occupied (within 0.1 m): {seen} of {near_route}"
+    );
+    assert!(
+        seen as f32 > 0.6 * near_route as f32,
+        "{seen} of {near_route} true obstacle cells near the route are occupied"
+    );
+    let (inside, free) = free_inside_truth(&built, &truth);
+    eprintln!("built free cells on a true obstacle cell: {inside} of {free}");
+    assert!(
+        (inside as f32) < 0.02 * free as f32,
+        "{inside} of {free} free cells are inside walls or furniture"
+    );
+
+    // A bag cut in half gives the map of the frames before the cut and says so; one cut
+    // before its first frame, or no bag at all, is refused naming the file.
+    let bytes = std::fs::read(&bag).unwrap();
+    let half = dir.path().join("half.mcap");
+    std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
+    let half_yaml = dir.path().join("half.yaml");
+    let out = garvey(&["--json", "map", "from-bag", &path(&half), "--out", &path(&half_yaml)]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let h: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(h["stopped"].as_str().unwrap().starts_with("truncated at byte"), "{h}");
+    let used = h["frames_used"].as_u64().unwrap();
+    assert!(used > 0 && used < v["frames_used"].as_u64().unwrap(), "{h}");
+    let stub = dir.path().join("stub.mcap");
+    std::fs::write(&stub, &bytes[..200.min(bytes.len())]).unwrap();
+    let missing = dir.path().join("missing.mcap");
+    for bad in [&stub, &missing] {
+        let out = garvey(&["map", "from-bag", &path(bad), "--out", &path(&half_yaml)]);
+        assert_eq!(out.status.code(), Some(2), "{}", path(bad));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&path(bad)), "{err}");
+    }
+}
+
+/// Of the built map's free cells, how many are occupied in the truth, and how many there
+/// are (cells outside the truth count as free there).
+fn free_inside_truth(
+    built: &garvey_core::ecs::OccupancyGrid,
+    truth: &garvey_core::ecs::OccupancyGrid,
+) -> (usize, usize) {
+    let (mut inside, mut free) = (0, 0);
+    for y in 0..built.height {
+        for x in 0..built.width {
+            if built.get(x, y) != CellState::Free {
+                continue;
+            }
+            free += 1;
+            if let Some((tx, ty)) = truth.cell_of(built.center_of(x, y)) {
+                inside += (truth.get(tx, ty) == CellState::Occupied) as usize;
+            }
+        }
+    }
+    (inside, free)
+}
+
+/// Of the truth's occupied cells within `route_m` of the route, how many have an occupied
+/// cell of the built map within `radius_m`, and how many there are.
+fn occupied_near_truth_by_route(
+    truth: &garvey_core::ecs::OccupancyGrid,
+    built: &garvey_core::ecs::OccupancyGrid,
+    route: &[glam::Vec2],
+    route_m: f32,
+    radius_m: f32,
+) -> (usize, usize) {
+    let r = (radius_m / built.resolution_m).round() as i64;
+    let (mut seen, mut total) = (0, 0);
+    for y in 0..truth.height {
+        for x in 0..truth.width {
+            let c = truth.center_of(x, y);
+            if truth.get(x, y) != CellState::Occupied
+                || !route.iter().any(|p| p.distance(c) <= route_m)
+            {
+                continue;
+            }
+            total += 1;
+            let Some((bx, by)) = built.cell_of(c) else {
+                continue;
+            };
+            seen += (-r..=r).any(|dy| {
+                (-r..=r).any(|dx| {
+                    let (qx, qy) = (bx as i64 + dx, by as i64 + dy);
+                    qx >= 0
+                        && qy >= 0
+                        && (qx as usize) < built.width
+                        && (qy as usize) < built.height
+                        && built.get(qx as usize, qy as usize) == CellState::Occupied
+                })
+            }) as usize;
+        }
+    }
+    (seen, total)
+}
+
+/// Of the built map's occupied cells, how many lie within `radius_m` of an occupied cell
+/// of the truth (or outside it), and how many there are.
+fn occupied_near_truth(
+    built: &garvey_core::ecs::OccupancyGrid,
+    truth: &garvey_core::ecs::OccupancyGrid,
+    radius_m: f32,
+) -> (usize, usize) {
+    let r = (radius_m / truth.resolution_m).round() as i64;
+    let mut near = 0;
+    let mut occupied = 0;
+    for y in 0..built.height {
+        for x in 0..built.width {
+            if built.get(x, y) != CellState::Occupied {
+                continue;
+            }
+            occupied += 1;
+            let Some((tx, ty)) = truth.cell_of(built.center_of(x, y)) else {
+                near += 1;
+                continue;
+            };
+            let hit = (-r..=r).any(|dy| {
+                (-r..=r).any(|dx| {
+                    let (qx, qy) = (tx as i64 + dx, ty as i64 + dy);
+                    qx < 0
+                        || qy < 0
+                        || truth.get(qx as usize, qy as usize) == CellState::Occupied
+                })
+            });
+            near += hit as usize;
+        }
+    }
+    (near, occupied)
 }

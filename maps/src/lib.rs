@@ -9,12 +9,15 @@
 //! - [`rooms_file`]: rooms drawn by a user (TOML) laid on a grid.
 //! - [`score`]: a segmentation against the true rooms.
 //! - [`draw`]: a segmentation as a picture (rooms coloured, doorways marked).
+//! - [`mapping`]: a grid built from depth images and camera poses (log-odds ray casting),
+//!   for a robot without a map.
 //! - [`robot_map`]: a true grid made to look like a SLAM map (noise, holes, closed doors).
 //!
 //! Every module is pure: no ECS, no I/O except `nav2` and `rooms_file`'s loaders.
 
 pub mod draw;
 pub mod error;
+pub mod mapping;
 pub mod nav2;
 mod raster;
 pub mod robot_map;

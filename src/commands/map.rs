@@ -1,5 +1,6 @@
 //! `garvey map`: the maps a robot can have. `segment` cuts a Nav2 map (YAML plus PGM or
-//! PNG, read as map_server reads it) into rooms and doorways and draws them; `eval` (with
+//! PNG, read as map_server reads it) into rooms and doorways and draws them; `from-bag`
+//! builds one from a recording's depth (`map_from_bag`); `eval` (with
 //! the simulator) scores the rooms garvey segments in simulated robot maps against the
 //! generator's own rooms. Thin shells over garvey-maps and garvey-eval.
 
@@ -23,6 +24,19 @@ pub struct MapArgs {
 pub enum MapCommand {
     /// Segment a Nav2 map (map_server YAML) into rooms and doorways; draw them with --out.
     Segment(SegmentArgs),
+    /// Build a map from a recording's depth frames and poses (free along each ray,
+    /// obstacles at the hits) and write it as a Nav2 map (YAML and PGM).
+    ///
+    /// Every RGB-D frame of the bag is folded into a log-odds occupancy grid that grows
+    /// with the robot: each cast depth pixel (every 4th in each direction by default)
+    /// marks the cells along its ray free and, where it hits something 0.05-1.4 m above
+    /// the floor within 4 m, its cell occupied. The pose of each frame is the bag's TF
+    /// `map -> base_link` (or its odometry) at the frame's stamp, the camera's pan and tilt
+    /// its TF `base_link -> camera_link` (pan 0, tilt 0 where it has none). Unseen cells
+    /// stay unknown. A bag cut short gives the map of the frames before the cut. Reads
+    /// what `garvey mission --record` writes and ZED-style ROS 2 bags (the topics of
+    /// `garvey replay`).
+    FromBag(crate::commands::map_from_bag::FromBagArgs),
     #[cfg(feature = "sim")]
     /// Write the map a robot would have of a generated building as a Nav2 map (YAML and
     /// PGM, as map_saver writes them): to try `map segment` or a robot config's `map`.
@@ -57,6 +71,7 @@ pub struct SegmentArgs {
 pub fn run(args: &MapArgs, cli: &Cli) -> Result<(), CliError> {
     match &args.command {
         MapCommand::Segment(a) => segment_map(a, cli),
+        MapCommand::FromBag(a) => crate::commands::map_from_bag::from_bag(a, cli),
         #[cfg(feature = "sim")]
         MapCommand::Eval(a) => crate::commands::map_eval::run(a, cli),
         #[cfg(feature = "sim")]

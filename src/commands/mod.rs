@@ -5,6 +5,7 @@
 pub mod batch;
 pub mod check;
 pub mod map;
+pub mod map_from_bag;
 #[cfg(feature = "sim")]
 pub mod map_eval;
 #[cfg(feature = "sim")]

@@ -8,7 +8,7 @@
 
 use crate::error::RecordError;
 use crate::reader::{ReadReport, read_messages};
-use garvey_core::frames::Pose2;
+use garvey_core::frames::{Pose2, RigidTransform, wrap_angle};
 use garvey_ros_msgs::cdr;
 use garvey_ros_msgs::image::{decode_depth, decode_rgb, intrinsics};
 use garvey_ros_msgs::msgs::{CameraInfo, Image, Odometry, TFMessage};
@@ -35,6 +35,9 @@ pub struct BagTopics {
     pub tf_parent: String,
     /// TF child of the pose.
     pub tf_child: String,
+    /// TF child of `tf_child` that is the camera (x forward, y left, z up), for tools that
+    /// need the pan-tilt pose of each frame ([`read_poses`]).
+    pub tf_camera: String,
 }
 
 impl Default for BagTopics {
@@ -54,6 +57,7 @@ impl Default for BagTopics {
             tf: vec!["/tf".into()],
             tf_parent: "map".into(),
             tf_child: "base_link".into(),
+            tf_camera: "camera_link".into(),
         }
     }
 }
@@ -238,6 +242,139 @@ pub fn read_bag(
     })
 }
 
+/// A bag's poses by header stamp, for tools that need the pose at each frame's exposure
+/// rather than the newest one read before it: a recorder writes a frame's TF after its
+/// images, so [`BagFrame::pose`] is the previous tick's.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PoseTrack {
+    /// `tf_parent -> tf_child` from TF, (stamp s, pose), in stamp order.
+    pub tf: Vec<(f64, Pose2)>,
+    /// Odometry poses, in stamp order.
+    pub odom: Vec<(f64, Pose2)>,
+    /// `tf_child -> tf_camera` from TF, in stamp order.
+    pub camera: Vec<(f64, RigidTransform)>,
+}
+
+impl PoseTrack {
+    /// The base pose at `stamp_s`, linearly interpolated between the samples around it,
+    /// from TF when the bag has any and odometry otherwise (they may be in different
+    /// frames, so they are never mixed). None when no sample is within `max_gap_s`.
+    pub fn base_at(&self, stamp_s: f64, max_gap_s: f64) -> Option<Pose2> {
+        let track = if self.tf.is_empty() { &self.odom } else { &self.tf };
+        let (before, after) = around(track, stamp_s);
+        match (before, after) {
+            (Some((ta, a)), Some((tb, b))) if tb - ta <= 2.0 * max_gap_s && tb > ta => {
+                let w = ((stamp_s - ta) / (tb - ta)) as f32;
+                Some(Pose2::new(
+                    a.x + (b.x - a.x) * w,
+                    a.y + (b.y - a.y) * w,
+                    wrap_angle(a.yaw + wrap_angle(b.yaw - a.yaw) * w),
+                ))
+            }
+            _ => nearest(before, after, stamp_s, max_gap_s),
+        }
+    }
+
+    /// The camera's pose on the base at `stamp_s`: the nearest sample within `max_gap_s`.
+    pub fn camera_at(&self, stamp_s: f64, max_gap_s: f64) -> Option<RigidTransform> {
+        let (before, after) = around(&self.camera, stamp_s);
+        nearest(before, after, stamp_s, max_gap_s)
+    }
+}
+
+/// The last sample at or before `t` and the first after it.
+fn around<T: Copy>(track: &[(f64, T)], t: f64) -> (Option<(f64, T)>, Option<(f64, T)>) {
+    let i = track.partition_point(|(s, _)| *s <= t);
+    (
+        i.checked_sub(1).map(|j| track[j]),
+        track.get(i).copied(),
+    )
+}
+
+/// Whichever of two samples is nearer to `t`, if within `max_gap_s`.
+fn nearest<T: Copy>(
+    before: Option<(f64, T)>,
+    after: Option<(f64, T)>,
+    t: f64,
+    max_gap_s: f64,
+) -> Option<T> {
+    [before, after]
+        .into_iter()
+        .flatten()
+        .map(|(s, v)| ((s - t).abs(), v))
+        .filter(|(gap, _)| *gap <= max_gap_s)
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, v)| v)
+}
+
+/// Reads only the poses of a bag (TF and odometry, by header stamp); damage ends the read
+/// as in [`read_bag`], whose report is returned with the track.
+pub fn read_poses(path: &Path, topics: &BagTopics) -> Result<(PoseTrack, ReadReport), RecordError> {
+    let mut track = PoseTrack::default();
+    let has = |list: &[String], t: &str| list.iter().any(|x| x == t);
+    let frame = |f: &str| f.trim_start_matches('/').to_string();
+    // Some writers leave header stamps at zero; their log time is the next best thing.
+    let stamp_of = |t: &garvey_ros_msgs::msgs::Time, log_time_ns: u64| match t.as_nanos() {
+        0 => log_time_ns as f64 * 1e-9,
+        _ => t.as_secs_f64(),
+    };
+    let read = read_messages(path, |m| {
+        let topic = m.channel.topic.as_str();
+        if m.channel.message_encoding != "cdr" {
+            return true;
+        }
+        if has(&topics.odom, topic) {
+            if let Ok(o) = cdr::decode::<Odometry>(m.data) {
+                let p = &o.pose.pose;
+                let p2 = Pose2::new(
+                    p.position.x as f32,
+                    p.position.y as f32,
+                    p.orientation.yaw() as f32,
+                );
+                if p2.is_finite() {
+                    track.odom.push((stamp_of(&o.header.stamp, m.log_time_ns), p2));
+                }
+            }
+        } else if has(&topics.tf, topic)
+            && let Ok(tf) = cdr::decode::<TFMessage>(m.data)
+        {
+            for t in &tf.transforms {
+                let (parent, child) = (frame(&t.header.frame_id), frame(&t.child_frame_id));
+                let stamp = stamp_of(&t.header.stamp, m.log_time_ns);
+                let tr = &t.transform;
+                if parent == topics.tf_parent && child == topics.tf_child {
+                    let p2 = Pose2::new(
+                        tr.translation.x as f32,
+                        tr.translation.y as f32,
+                        tr.rotation.yaw() as f32,
+                    );
+                    if p2.is_finite() {
+                        track.tf.push((stamp, p2));
+                    }
+                } else if parent == topics.tf_child && child == topics.tf_camera {
+                    let r = RigidTransform::new(
+                        tr.rotation.to_glam(),
+                        glam::Vec3::new(
+                            tr.translation.x as f32,
+                            tr.translation.y as f32,
+                            tr.translation.z as f32,
+                        ),
+                    );
+                    if r.translation.is_finite() && r.rotation.is_finite() {
+                        track.camera.push((stamp, r));
+                    }
+                }
+            }
+        }
+        true
+    })?;
+    for list in [&mut track.tf, &mut track.odom] {
+        list.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    track.camera.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok((track, read))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -309,6 +446,22 @@ mod tests {
         assert_eq!(f.intrinsics.width, 4);
         assert!((frames[8].pose.unwrap().x - 0.9).abs() < 1e-5);
         assert_eq!(s.pairing.paired, 9);
+    }
+
+    #[test]
+    fn poses_are_looked_up_by_stamp_and_interpolated() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("zed.mcap");
+        write_bag(&p, 10);
+        let (track, read) = read_poses(&p, &BagTopics::default()).unwrap();
+        assert_eq!(read.end, crate::reader::ReadEnd::Complete);
+        assert_eq!(track.odom.len(), 10);
+        assert!(track.tf.is_empty() && track.camera.is_empty());
+        // Odometry x is 0.1 a frame at 15 frames a second.
+        let halfway = track.base_at(100.0 + 2.5 / 15.0, 0.1).unwrap();
+        assert!((halfway.x - 0.25).abs() < 1e-4, "{halfway:?}");
+        assert!(track.base_at(99.0, 0.1).is_none());
+        assert!((track.base_at(99.95, 0.1).unwrap().x).abs() < 1e-6);
     }
 
     #[test]
