@@ -84,6 +84,8 @@ fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied
     let dir = tempfile::tempdir().unwrap();
     let scenario = std::fs::read_to_string("scenarios/apartment_keys.toml")
         .unwrap()
+        // Seed 3's keys are not in view of the start: the chair drives the whole 20 s.
+        .replace("seed = 1", "seed = 3")
         .replace("time_s = 600", "time_s = 20")
         .replace("find_within_s = 600", "find_within_s = 20");
     let file = dir.path().join("quick.toml");
@@ -110,7 +112,14 @@ fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied
         String::from_utf8_lossy(&mission.stderr)
     );
     let yaml = dir.path().join("built.yaml");
-    let out = garvey(&["--json", "map", "from-bag", &path(&bag), "--out", &path(&yaml)]);
+    let out = garvey(&[
+        "--json",
+        "map",
+        "from-bag",
+        &path(&bag),
+        "--out",
+        &path(&yaml),
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -131,15 +140,26 @@ fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied
 
     let truth_yaml = dir.path().join("truth.yaml");
     let made = garvey(&[
-        "--json", "map", "from-sim", "--building", "apartment", "--seed", "1", "--perfect",
-        "--out", &path(&truth_yaml),
+        "--json",
+        "map",
+        "from-sim",
+        "--building",
+        "apartment",
+        "--seed",
+        "3",
+        "--perfect",
+        "--out",
+        &path(&truth_yaml),
     ]);
     assert!(made.status.success());
     let truth = garvey_maps::nav2::load_map(&truth_yaml).unwrap();
     let (near, occupied) = occupied_near_truth(&built, &truth, 0.1);
     let precision = near as f32 / occupied as f32;
     eprintln!("built occupied cells within 0.1 m of a true obstacle: {near} of {occupied}");
-    assert!(precision > 0.8, "{near} of {occupied} occupied cells are near a true obstacle");
+    assert!(
+        precision > 0.8,
+        "{near} of {occupied} occupied cells are near a true obstacle"
+    );
     let route: Vec<glam::Vec2> = v["route"]
         .as_array()
         .unwrap()
@@ -154,11 +174,18 @@ fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied
         seen as f32 > 0.6 * near_route as f32,
         "{seen} of {near_route} true obstacle cells near the route are occupied"
     );
-    let (inside, free) = free_inside_truth(&built, &truth);
-    eprintln!("built free cells on a true obstacle cell: {inside} of {free}");
+    let (on, _) = free_inside_truth(&built, &truth, 0.0);
+    let (inside, free) = free_inside_truth(&built, &truth, 0.1);
+    eprintln!(
+        "built free cells on a true obstacle cell: {on} of {free}; more than 0.1 m inside one: {inside}"
+    );
     assert!(
-        (inside as f32) < 0.02 * free as f32,
-        "{inside} of {free} free cells are inside walls or furniture"
+        (on as f32) < 0.02 * free as f32,
+        "{on} of {free} free cells are on walls or furniture"
+    );
+    assert!(
+        (inside as f32) < 0.005 * free as f32,
+        "{inside} of {free} free cells are deep inside walls or furniture"
     );
 
     // A bag cut in half gives the map of the frames before the cut and says so; one cut
@@ -167,10 +194,27 @@ fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied
     let half = dir.path().join("half.mcap");
     std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
     let half_yaml = dir.path().join("half.yaml");
-    let out = garvey(&["--json", "map", "from-bag", &path(&half), "--out", &path(&half_yaml)]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = garvey(&[
+        "--json",
+        "map",
+        "from-bag",
+        &path(&half),
+        "--out",
+        &path(&half_yaml),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let h: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(h["stopped"].as_str().unwrap().starts_with("truncated at byte"), "{h}");
+    assert!(
+        h["stopped"]
+            .as_str()
+            .unwrap()
+            .starts_with("truncated at byte"),
+        "{h}"
+    );
     let used = h["frames_used"].as_u64().unwrap();
     assert!(used > 0 && used < v["frames_used"].as_u64().unwrap(), "{h}");
     let stub = dir.path().join("stub.mcap");
@@ -184,12 +228,23 @@ fn a_map_built_from_a_recorded_mission_has_the_start_free_and_the_walls_occupied
     }
 }
 
-/// Of the built map's free cells, how many are occupied in the truth, and how many there
-/// are (cells outside the truth count as free there).
+/// Of the built map's free cells, how many lie more than `depth_m` inside a true obstacle
+/// (every truth cell within `depth_m` occupied), and how many there are (cells outside the
+/// truth count as free there). `depth_m` is the tolerance of the other two measures: a
+/// wall's edge a cell off is rasterisation, not a hole in the wall.
 fn free_inside_truth(
     built: &garvey_core::ecs::OccupancyGrid,
     truth: &garvey_core::ecs::OccupancyGrid,
+    depth_m: f32,
 ) -> (usize, usize) {
+    let r = (depth_m / truth.resolution_m).round() as i64;
+    let occupied = |x: i64, y: i64| {
+        x >= 0
+            && y >= 0
+            && (x as usize) < truth.width
+            && (y as usize) < truth.height
+            && truth.get(x as usize, y as usize) == CellState::Occupied
+    };
     let (mut inside, mut free) = (0, 0);
     for y in 0..built.height {
         for x in 0..built.width {
@@ -198,7 +253,9 @@ fn free_inside_truth(
             }
             free += 1;
             if let Some((tx, ty)) = truth.cell_of(built.center_of(x, y)) {
-                inside += (truth.get(tx, ty) == CellState::Occupied) as usize;
+                let (tx, ty) = (tx as i64, ty as i64);
+                let deep = (-r..=r).all(|dy| (-r..=r).all(|dx| occupied(tx + dx, ty + dy)));
+                inside += deep as usize;
             }
         }
     }
@@ -266,9 +323,7 @@ fn occupied_near_truth(
             let hit = (-r..=r).any(|dy| {
                 (-r..=r).any(|dx| {
                     let (qx, qy) = (tx as i64 + dx, ty as i64 + dy);
-                    qx < 0
-                        || qy < 0
-                        || truth.get(qx as usize, qy as usize) == CellState::Occupied
+                    qx < 0 || qy < 0 || truth.get(qx as usize, qy as usize) == CellState::Occupied
                 })
             });
             near += hit as usize;

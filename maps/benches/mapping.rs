@@ -23,7 +23,11 @@ fn frame() -> RgbdFrame {
             let ray = Vec3::new((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
             let dir = map_from_optical.transform_vector(ray);
             let to_wall = 3.0 / dir.x.max(1e-6);
-            let to_floor = if dir.z < 0.0 { -camera.z / dir.z } else { f32::INFINITY };
+            let to_floor = if dir.z < 0.0 {
+                -camera.z / dir.z
+            } else {
+                f32::INFINITY
+            };
             depth_m.push(to_wall.min(to_floor));
         }
     }

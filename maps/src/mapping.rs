@@ -44,8 +44,8 @@ pub struct MappingConfig {
     /// When the grid grows, it grows this far beyond what a frame needs, metres, so that
     /// it is copied rarely.
     pub grow_margin_m: f32,
-    /// A grid larger than this on a side is refused, metres: a pose in a bag gone wrong
-    /// would otherwise allocate without bound.
+    /// A grid larger than this on a side is refused, metres (200 m at 5 cm is 64 MiB of
+    /// log-odds): a pose in a bag gone wrong would otherwise allocate without bound.
     pub max_extent_m: f32,
 }
 
@@ -64,7 +64,7 @@ impl Default for MappingConfig {
             occupied_log_odds: 0.62,
             free_log_odds: -0.4,
             grow_margin_m: 5.0,
-            max_extent_m: 1000.0,
+            max_extent_m: 200.0,
         }
     }
 }
@@ -91,9 +91,7 @@ pub enum MappingError {
     #[error("frames: the camera pose is not finite ({0})")]
     Pose(String),
     /// The grid would grow beyond [`MappingConfig::max_extent_m`].
-    #[error(
-        "frames: the camera at ({x:.1}, {y:.1}) would grow the map beyond {max_m} m on a side"
-    )]
+    #[error("frames: the camera at ({x:.1}, {y:.1}) would grow the map beyond {max_m} m on a side")]
     Extent {
         /// Camera position in the map, metres.
         x: f32,
@@ -209,22 +207,41 @@ impl OccupancyMapper {
         let c = self.config;
         let stride = c.pixel_stride.max(1);
         let mut update = FrameUpdate::default();
-        for v in (0..k.height as usize).step_by(stride) {
-            let ray_y = (v as f32 - k.cy) / k.fy;
-            for u in (0..k.width as usize).step_by(stride) {
-                let d = frame.depth_m[v * k.width as usize + u];
-                if !(d.is_finite() && d > 0.0) {
+        let hit_at = |u: usize, v: usize| {
+            let d = frame.depth_m[v * k.width as usize + u];
+            (d.is_finite() && d > 0.0).then(|| {
+                let ray = Vec3::new((u as f32 - k.cx) / k.fx, (v as f32 - k.cy) / k.fy, 1.0);
+                map_from_optical.transform_point(ray * d)
+            })
+        };
+        for u in (0..k.width as usize).step_by(stride) {
+            // Like a laser scan made from depth (depthimage_to_laserscan), a column clears
+            // only up to its nearest obstacle: rays that reach the floor under a table, or
+            // pass over it, prove nothing about the table's own cells.
+            let rows = || (0..k.height as usize).step_by(stride);
+            let clear_to_m = rows()
+                .filter_map(|v| hit_at(u, v))
+                .filter(|h| self.is_obstacle(camera, *h))
+                .map(|h| (h - camera).truncate().length())
+                .fold(f32::INFINITY, f32::min);
+            for v in rows() {
+                let Some(hit) = hit_at(u, v) else {
                     update.invalid_depth += 1;
                     continue;
-                }
-                let ray_x = (u as f32 - k.cx) / k.fx;
-                let hit = map_from_optical.transform_point(Vec3::new(ray_x * d, ray_y * d, d));
+                };
                 update.rays += 1;
-                self.mark_ray(camera, hit, &mut update);
+                self.mark_ray(camera, hit, clear_to_m, &mut update);
             }
         }
         self.apply_marks();
         Ok(update)
+    }
+
+    /// Whether a hit is an obstacle: within range, at a height the chair can hit.
+    fn is_obstacle(&self, camera: Vec3, hit: Vec3) -> bool {
+        let c = &self.config;
+        (hit - camera).truncate().length() <= c.max_range_m
+            && (c.obstacle_min_height_m..=c.obstacle_max_height_m).contains(&hit.z)
     }
 
     /// The map as core's grid: free, occupied or unknown by the log-odds thresholds.
@@ -249,37 +266,43 @@ impl OccupancyMapper {
         grid
     }
 
-    /// Marks the cells of one ray: free up to the hit (or to where the ray leaves the band
-    /// or the range), the hit cell occupied when it is at obstacle height within range.
-    fn mark_ray(&mut self, camera: Vec3, hit: Vec3, update: &mut FrameUpdate) {
+    /// Marks the cells of one ray: free up to the hit (or to where the ray leaves the band,
+    /// the range or `clear_to_m`, its column's nearest obstacle, in the map plane), the
+    /// hit cell occupied when it is an obstacle ([`Self::is_obstacle`]).
+    fn mark_ray(&mut self, camera: Vec3, hit: Vec3, clear_to_m: f32, update: &mut FrameUpdate) {
         let c = self.config;
         let Some((t0, mut t1)) = below_height(camera.z, hit.z, c.obstacle_max_height_m) else {
             return;
         };
         let planar = (hit - camera).truncate().length();
-        let in_range = planar <= c.max_range_m;
-        if !in_range {
+        if planar > c.max_range_m {
             update.beyond_range += 1;
             t1 = t1.min(c.max_range_m / planar);
         }
-        let obstacle = in_range && (c.obstacle_min_height_m..=c.obstacle_max_height_m).contains(&hit.z);
-        let a = (camera + (hit - camera) * t0).truncate();
-        let b = (camera + (hit - camera) * t1).truncate();
+        let obstacle = self.is_obstacle(camera, hit);
+        if planar > clear_to_m {
+            t1 = t1.min(clear_to_m / planar);
+        }
         let inv = 1.0 / c.resolution_m;
-        let (from, to) = ((a - self.origin) * inv, (b - self.origin) * inv);
-        let end = to.floor().as_ivec2();
+        let cell_of = |t: f32| ((camera + (hit - camera) * t).truncate() - self.origin) * inv;
+        let hit_cell = cell_of(1.0).floor().as_ivec2();
         let mut outside = 0;
-        trace_cells(from, to, |cell| {
-            // The hit's own cell is the obstacle; every other cell the ray crossed is free.
-            let mark = if obstacle && cell == end {
-                MARK_OCCUPIED
-            } else {
-                MARK_FREE
-            };
-            if !self.mark(cell, mark) {
-                outside += 1;
-            }
-        });
+        if t1 > t0 {
+            trace_cells(cell_of(t0), cell_of(t1), |cell| {
+                // The hit's own cell is the obstacle; every other cell crossed is free.
+                let mark = if obstacle && cell == hit_cell {
+                    MARK_OCCUPIED
+                } else {
+                    MARK_FREE
+                };
+                if !self.mark(cell, mark) {
+                    outside += 1;
+                }
+            });
+        }
+        if obstacle && !self.mark(hit_cell, MARK_OCCUPIED) {
+            outside += 1;
+        }
         update.outside_grid += outside;
         update.obstacle_hits += obstacle as u32;
     }
@@ -412,10 +435,21 @@ fn trace_cells(from: Vec2, to: Vec2, mut visit: impl FnMut(IVec2)) {
             (next_boundary(p, s) - p) / dp
         }
     };
-    let mut t_max = Vec2::new(t_max_along(from.x, d.x, step.x), t_max_along(from.y, d.y, step.y));
+    let mut t_max = Vec2::new(
+        t_max_along(from.x, d.x, step.x),
+        t_max_along(from.y, d.y, step.y),
+    );
     let t_delta = Vec2::new(
-        if step.x == 0 { f32::INFINITY } else { 1.0 / d.x.abs() },
-        if step.y == 0 { f32::INFINITY } else { 1.0 / d.y.abs() },
+        if step.x == 0 {
+            f32::INFINITY
+        } else {
+            1.0 / d.x.abs()
+        },
+        if step.y == 0 {
+            f32::INFINITY
+        } else {
+            1.0 / d.y.abs()
+        },
     );
     // The walk takes exactly one step per boundary crossed; the bound guards against
     // rounding that would otherwise step past `end`.
@@ -495,7 +529,11 @@ mod tests {
             }
             assert_eq!(state_at(&g, 2.3, y), CellState::Unknown, "behind the wall");
         }
-        assert_eq!(state_at(&g, -1.0, 0.0), CellState::Unknown, "behind the camera");
+        assert_eq!(
+            state_at(&g, -1.0, 0.0),
+            CellState::Unknown,
+            "behind the camera"
+        );
     }
 
     #[test]
@@ -531,7 +569,10 @@ mod tests {
             m.insert_frame(&wall_frame(2.02)).unwrap();
             grids.push(m.to_grid());
         }
-        assert_eq!(grids[0], grids[29], "one frame already classifies every cell it sees");
+        assert_eq!(
+            grids[0], grids[29],
+            "one frame already classifies every cell it sees"
+        );
         let c = m.config;
         let at = |x: f32, y: f32| {
             let (cx, cy) = grids[29].cell_of(Vec2::new(x, y)).unwrap();
@@ -566,10 +607,10 @@ mod tests {
         m.grow_to_hold(camera.truncate()).unwrap();
         let mut u = FrameUpdate::default();
         // To the floor at x = 2: free up to and including the hit.
-        m.mark_ray(camera, Vec3::new(2.02, 0.01, 0.0), &mut u);
+        m.mark_ray(camera, Vec3::new(2.02, 0.01, 0.0), f32::INFINITY, &mut u);
         // Up to 1.6 m at x = 2: below 1.4 m up to x = 1, nothing beyond.
         camera.y = 1.0;
-        m.mark_ray(camera, Vec3::new(2.02, 1.01, 1.6), &mut u);
+        m.mark_ray(camera, Vec3::new(2.02, 1.01, 1.6), f32::INFINITY, &mut u);
         m.apply_marks();
         let g = m.to_grid();
         assert_eq!(state_at(&g, 2.02, 0.01), CellState::Free);
@@ -590,10 +631,10 @@ mod tests {
             m.grow_to_hold(camera.truncate()).unwrap();
             let mut u = FrameUpdate::default();
             for hit in rays {
-                m.mark_ray(camera, hit, &mut u);
+                m.mark_ray(camera, hit, f32::INFINITY, &mut u);
             }
             // A third ray through the same cells: still one update each.
-            m.mark_ray(camera, far, &mut u);
+            m.mark_ray(camera, far, f32::INFINITY, &mut u);
             m.apply_marks();
             let g = m.to_grid();
             let (x, y) = g.cell_of(near.truncate()).unwrap();
@@ -630,7 +671,76 @@ mod tests {
         let g = m.to_grid();
         assert_eq!(state_at(&g, 2.025, 0.0), CellState::Occupied);
         assert_eq!(state_at(&g, 1.0, 0.0), CellState::Free);
-        assert_eq!(state_at(&g, -20.0 + 1.0f32.cos(), 15.0 + 1.0f32.sin()), CellState::Free);
+        assert_eq!(
+            state_at(&g, -20.0 + 1.0f32.cos(), 15.0 + 1.0f32.sin()),
+            CellState::Free
+        );
+    }
+
+    #[test]
+    fn a_pose_far_beyond_the_largest_map_is_refused_and_the_map_kept() {
+        let mut m = OccupancyMapper::growing(one_per_pixel());
+        m.insert_frame(&wall_frame(2.02)).unwrap();
+        let before = m.size();
+        let mut far = wall_frame(2.02);
+        let mount = CameraMount {
+            position: Vec3::new(0.0, 0.0, 1.2),
+        };
+        // A pose gone wrong 500 m off: growing to it would be 10 000 cells on a side.
+        far.frames = CameraFrames::new(Pose2::new(500.0, 0.0, 0.0), &mount, 0.0, 0.0);
+        let err = m.insert_frame(&far).unwrap_err();
+        assert!(
+            matches!(err, MappingError::Extent { max_m, .. } if max_m == 200.0),
+            "{err}"
+        );
+        assert!(err.to_string().contains("beyond 200 m"), "{err}");
+        assert_eq!(m.size(), before);
+        assert_eq!(state_at(&m.to_grid(), 2.025, 0.0), CellState::Occupied);
+    }
+
+    #[test]
+    fn a_column_clears_only_up_to_its_nearest_obstacle() {
+        // Rows 0.245 rad apart: row 5 looks 0.375 down at a table edge 0.75 m up, rows 6
+        // and 7 below it reach the floor under the table, farther away; the rows above
+        // see nothing.
+        let mut f = wall_frame(2.0);
+        f.intrinsics.fy = 4.0;
+        let map_from_optical = f.frames.map_from_optical();
+        let camera = map_from_optical.translation;
+        let mut table_m = 0.0;
+        for v in 0..8 {
+            for u in 0..64 {
+                let ray = Vec3::new((u as f32 - 31.5) / 50.0, (v as f32 - 3.5) / 4.0, 1.0);
+                let dir = map_from_optical.transform_vector(ray);
+                let d = match v {
+                    5 => (camera.z - 0.75) / -dir.z,
+                    6 | 7 => camera.z / -dir.z,
+                    _ => f32::NAN,
+                };
+                f.depth_m[v * 64 + u] = d;
+                if v == 5 && u == 32 {
+                    table_m = (dir * d).truncate().length();
+                }
+            }
+        }
+        let mut m = OccupancyMapper::growing(one_per_pixel());
+        m.insert_frame(&f).unwrap();
+        let g = m.to_grid();
+        assert!((1.1..1.3).contains(&table_m), "{table_m}");
+        assert_eq!(state_at(&g, 0.6, 0.0), CellState::Free);
+        assert_eq!(
+            state_at(&g, table_m, 0.0),
+            CellState::Occupied,
+            "the table edge"
+        );
+        // Row 6 reaches the floor at 1.9 m and row 7 at 1.4 m, beyond the edge.
+        for x in [1.5, 1.8] {
+            assert_eq!(
+                state_at(&g, x, 0.0),
+                CellState::Unknown,
+                "under the table at {x}"
+            );
+        }
     }
 
     #[test]
@@ -654,10 +764,18 @@ mod tests {
         assert!(e.to_string().starts_with("depth_m: 511 values"), "{e}");
         let mut f = wall_frame(2.0);
         f.intrinsics.fx = 0.0;
-        assert!(m.insert_frame(&f).unwrap_err().to_string().starts_with("intrinsics"));
+        assert!(
+            m.insert_frame(&f)
+                .unwrap_err()
+                .to_string()
+                .starts_with("intrinsics")
+        );
+        // A camera 1e9 m from where the map began.
+        m.insert_frame(&wall_frame(2.0)).unwrap();
         let mut f = wall_frame(2.0);
         f.frames.map_from_camera_link.translation.x = 1e9;
-        assert!(matches!(m.insert_frame(&f), Err(MappingError::Extent { .. })));
+        let r = m.insert_frame(&f);
+        assert!(matches!(r, Err(MappingError::Extent { .. })), "{r:?}");
     }
 
     #[test]

@@ -245,7 +245,9 @@ fn config_of(args: &FromBagArgs) -> Result<MappingConfig, String> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(format!("--{name} must be a positive number of metres, got {v}"))
+            Err(format!(
+                "--{name} must be a positive number of metres, got {v}"
+            ))
         }
     };
     positive("resolution", args.resolution)?;

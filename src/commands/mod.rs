@@ -5,9 +5,9 @@
 pub mod batch;
 pub mod check;
 pub mod map;
-pub mod map_from_bag;
 #[cfg(feature = "sim")]
 pub mod map_eval;
+pub mod map_from_bag;
 #[cfg(feature = "sim")]
 pub mod mission;
 pub mod perception;

@@ -260,7 +260,11 @@ impl PoseTrack {
     /// from TF when the bag has any and odometry otherwise (they may be in different
     /// frames, so they are never mixed). None when no sample is within `max_gap_s`.
     pub fn base_at(&self, stamp_s: f64, max_gap_s: f64) -> Option<Pose2> {
-        let track = if self.tf.is_empty() { &self.odom } else { &self.tf };
+        let track = if self.tf.is_empty() {
+            &self.odom
+        } else {
+            &self.tf
+        };
         let (before, after) = around(track, stamp_s);
         match (before, after) {
             (Some((ta, a)), Some((tb, b))) if tb - ta <= 2.0 * max_gap_s && tb > ta => {
@@ -285,10 +289,7 @@ impl PoseTrack {
 /// The last sample at or before `t` and the first after it.
 fn around<T: Copy>(track: &[(f64, T)], t: f64) -> (Option<(f64, T)>, Option<(f64, T)>) {
     let i = track.partition_point(|(s, _)| *s <= t);
-    (
-        i.checked_sub(1).map(|j| track[j]),
-        track.get(i).copied(),
-    )
+    (i.checked_sub(1).map(|j| track[j]), track.get(i).copied())
 }
 
 /// Whichever of two samples is nearer to `t`, if within `max_gap_s`.
@@ -332,7 +333,9 @@ pub fn read_poses(path: &Path, topics: &BagTopics) -> Result<(PoseTrack, ReadRep
                     p.orientation.yaw() as f32,
                 );
                 if p2.is_finite() {
-                    track.odom.push((stamp_of(&o.header.stamp, m.log_time_ns), p2));
+                    track
+                        .odom
+                        .push((stamp_of(&o.header.stamp, m.log_time_ns), p2));
                 }
             }
         } else if has(&topics.tf, topic)
