@@ -6,6 +6,13 @@
 //! chunked (zstd, lz4 or uncompressed) or unchunked messages. A chunk whose CRC or
 //! decompression fails is skipped and reported; reading goes on with the next record,
 //! because record lengths still frame the file.
+//!
+//! Lengths in the file are not trusted with memory: a record longer than the bytes left in
+//! the file ends the read as truncated before anything is allocated, a record longer than
+//! [`MAX_RECORD_BYTES`] or a chunk that says it decompresses to more than
+//! [`MAX_CHUNK_UNCOMPRESSED_BYTES`] is refused, decompression never produces more than the
+//! chunk's stated size, and buffers are reserved fallibly, so a damaged or hostile bag
+//! costs an error at its byte offset, not the process.
 
 use crate::error::RecordError;
 use mcap::records::Record;
@@ -18,8 +25,16 @@ use std::sync::Arc;
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 const OP_FOOTER: u8 = 0x02;
 const OP_DATA_END: u8 = 0x0F;
-/// A record longer than this is taken as corruption rather than allocated.
-const MAX_RECORD_BYTES: u64 = 1 << 32;
+/// A record longer than this is taken as corruption rather than allocated. Chunks from
+/// `ros2 bag` and [`crate::writer`] are around a megabyte; 256 MiB leaves room for big
+/// unchunked messages (point clouds) while a wrong length cannot ask for gigabytes.
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+/// A chunk that says it decompresses to more than this is skipped without decompressing.
+pub const MAX_CHUNK_UNCOMPRESSED_BYTES: u64 = 256 << 20;
+/// The first reservation for a chunk's decompressed records is at most this many times its
+/// compressed size; the buffer grows as real output arrives (never past the stated size),
+/// so a chunk that lies about its size costs only what it really decompresses to.
+const INITIAL_EXPANSION: usize = 16;
 
 /// A schema as a channel refers to it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -177,21 +192,28 @@ fn handle_chunk(
         Ok(_) => return ChunkOutcome::Skip("not a chunk".into()),
         Err(e) => return ChunkOutcome::Skip(format!("chunk header: {e}")),
     };
+    if header.uncompressed_size > MAX_CHUNK_UNCOMPRESSED_BYTES {
+        return ChunkOutcome::Skip(format!(
+            "chunk says it decompresses to {} bytes, more than the {MAX_CHUNK_UNCOMPRESSED_BYTES}-byte limit",
+            header.uncompressed_size
+        ));
+    }
+    // Within the limit, so it fits a usize on every target we build for.
     let size = header.uncompressed_size as usize;
     let records: Vec<u8> = match header.compression.as_str() {
         "" => data.into_owned(),
-        "zstd" => match zstd::bulk::decompress(&data, size) {
+        "zstd" => match zstd::stream::read::Decoder::with_buffer(&data[..])
+            .and_then(|d| decompress_bounded(d, size, data.len()))
+        {
             Ok(v) => v,
             Err(e) => return ChunkOutcome::Skip(format!("zstd: {e}")),
         },
-        "lz4" => {
-            let mut out = Vec::with_capacity(size);
-            let r = lz4::Decoder::new(&data[..]).and_then(|mut d| d.read_to_end(&mut out));
-            if let Err(e) = r {
-                return ChunkOutcome::Skip(format!("lz4: {e}"));
-            }
-            out
-        }
+        "lz4" => match lz4::Decoder::new(&data[..])
+            .and_then(|d| decompress_bounded(d, size, data.len()))
+        {
+            Ok(v) => v,
+            Err(e) => return ChunkOutcome::Skip(format!("lz4: {e}")),
+        },
         other => return ChunkOutcome::Skip(format!("unknown compression `{other}`")),
     };
     if records.len() != size {
@@ -227,6 +249,25 @@ fn handle_chunk(
     ChunkOutcome::Done
 }
 
+/// Decompresses at most `size + 1` bytes (one more shows a chunk that lies short), reserving
+/// fallibly and no more up front than the compressed size suggests.
+fn decompress_bounded(
+    d: impl Read,
+    size: usize,
+    compressed_len: usize,
+) -> std::io::Result<Vec<u8>> {
+    let mut out = Vec::new();
+    let initial = size.min(compressed_len.saturating_mul(INITIAL_EXPANSION).max(4096));
+    out.try_reserve_exact(initial).map_err(|e| {
+        std::io::Error::new(
+            ErrorKind::OutOfMemory,
+            format!("cannot reserve {initial} bytes: {e}"),
+        )
+    })?;
+    d.take(size as u64 + 1).read_to_end(&mut out)?;
+    Ok(out)
+}
+
 /// Reads every message of an MCAP file in file order, calling `on_message` for each until
 /// it returns false. Errors only when the file cannot be opened or is not MCAP; damage
 /// inside the file ends the read and is described in the report.
@@ -238,6 +279,12 @@ pub fn read_messages(
         path: path.to_path_buf(),
         source: e,
     })?;
+    // The length of a regular file bounds every record in it; a pipe or device has none.
+    let file_len = file
+        .metadata()
+        .ok()
+        .filter(|m| m.is_file())
+        .map(|m| m.len());
     let mut r = BufReader::with_capacity(1 << 20, file);
     let mut magic = [0u8; 8];
     r.read_exact(&mut magic).map_err(|e| RecordError::NotMcap {
@@ -292,10 +339,40 @@ pub fn read_messages(
         if op == OP_DATA_END || op == OP_FOOTER {
             break ReadEnd::Complete;
         }
-        if op == 0 || len > MAX_RECORD_BYTES {
+        let kind = if op == 0x06 { "chunk" } else { "a" };
+        if op == 0 {
             break ReadEnd::Corrupt {
                 offset,
-                detail: format!("record with opcode 0x{op:02x} and length {len}"),
+                detail: format!("record with opcode 0x00 and length {len}"),
+            };
+        }
+        // Checked before allocating: a length the file cannot hold is a cut-off write (or
+        // garbage), and reading it would ask for memory the bytes never fill.
+        if let Some(left) = file_len.map(|n| n.saturating_sub(offset + 9))
+            && len > left
+        {
+            break ReadEnd::Truncated {
+                offset,
+                detail: format!(
+                    "{kind} record (opcode 0x{op:02x}) has {left} of {len} bytes before the file ends"
+                ),
+            };
+        }
+        if len > MAX_RECORD_BYTES {
+            break ReadEnd::Corrupt {
+                offset,
+                detail: format!(
+                    "record with opcode 0x{op:02x} and length {len}, more than the {MAX_RECORD_BYTES}-byte limit"
+                ),
+            };
+        }
+        body.clear();
+        if let Err(e) = body.try_reserve_exact(len as usize) {
+            break ReadEnd::Corrupt {
+                offset,
+                detail: format!(
+                    "cannot allocate {len} bytes for a record with opcode 0x{op:02x}: {e}"
+                ),
             };
         }
         body.resize(len as usize, 0);
@@ -303,10 +380,7 @@ pub fn read_messages(
             Ok(n) if (n as u64) < len => {
                 break ReadEnd::Truncated {
                     offset,
-                    detail: format!(
-                        "{} record has {n} of {len} bytes",
-                        if op == 0x06 { "chunk" } else { "a" }
-                    ),
+                    detail: format!("{kind} record has {n} of {len} bytes"),
                 };
             }
             Ok(_) => {}
@@ -458,6 +532,137 @@ mod tests {
             "{rep:?}"
         );
         assert!(rep.messages > 0);
+    }
+
+    /// An MCAP file from raw records: the magic, then each (opcode, body).
+    fn raw_mcap(records: &[(u8, Vec<u8>)]) -> Vec<u8> {
+        let mut out = MAGIC.to_vec();
+        for (op, body) in records {
+            out.push(*op);
+            out.extend_from_slice(&(body.len() as u64).to_le_bytes());
+            out.extend_from_slice(body);
+        }
+        out
+    }
+
+    /// A chunk record's body that claims `uncompressed_size` for `data`.
+    fn chunk_body(compression: &str, uncompressed_size: u64, data: &[u8]) -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend_from_slice(&0u64.to_le_bytes()); // message start time
+        b.extend_from_slice(&0u64.to_le_bytes()); // message end time
+        b.extend_from_slice(&uncompressed_size.to_le_bytes());
+        b.extend_from_slice(&0u32.to_le_bytes()); // no CRC
+        b.extend_from_slice(&(compression.len() as u32).to_le_bytes());
+        b.extend_from_slice(compression.as_bytes());
+        b.extend_from_slice(&(data.len() as u64).to_le_bytes());
+        b.extend_from_slice(data);
+        b
+    }
+
+    fn lz4(bytes: &[u8]) -> Vec<u8> {
+        let mut e = lz4::EncoderBuilder::new().build(Vec::new()).unwrap();
+        std::io::Write::write_all(&mut e, bytes).unwrap();
+        let (out, r) = e.finish();
+        r.unwrap();
+        out
+    }
+
+    fn data_end() -> (u8, Vec<u8>) {
+        (OP_DATA_END, 0u32.to_le_bytes().to_vec())
+    }
+
+    #[test]
+    fn a_header_claiming_4_gib_in_a_small_file_is_a_truncation_without_allocating() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("liar.mcap");
+        let mut bytes = MAGIC.to_vec();
+        bytes.push(0x06);
+        bytes.extend_from_slice(&(4u64 << 30).to_le_bytes());
+        bytes.extend_from_slice(&[0u8; 64]);
+        std::fs::write(&p, &bytes).unwrap();
+        let t = std::time::Instant::now();
+        let rep = read_messages(&p, |_| true).unwrap();
+        assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
+        match &rep.end {
+            ReadEnd::Truncated { offset, detail } => {
+                assert_eq!(*offset, 8);
+                assert!(detail.contains("64 of 4294967296 bytes"), "{detail}");
+            }
+            other => panic!("expected truncation, got {other:?}"),
+        }
+        assert_eq!(rep.messages, 0);
+        assert!(rep.end_text().starts_with("truncated at byte 8"));
+    }
+
+    #[test]
+    fn a_record_over_the_limit_is_corrupt_even_when_the_file_is_long_enough() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sparse.mcap");
+        let len = MAX_RECORD_BYTES + 1;
+        let mut head = MAGIC.to_vec();
+        head.push(0x05); // a message
+        head.extend_from_slice(&len.to_le_bytes());
+        std::fs::write(&p, &head).unwrap();
+        // Sparse: the file is long enough to hold the record without writing its bytes.
+        let f = std::fs::OpenOptions::new().write(true).open(&p).unwrap();
+        f.set_len(head.len() as u64 + len + 16).unwrap();
+        drop(f);
+        let rep = read_messages(&p, |_| true).unwrap();
+        match &rep.end {
+            ReadEnd::Corrupt { offset, detail } => {
+                assert_eq!(*offset, 8);
+                assert!(detail.contains("limit"), "{detail}");
+            }
+            other => panic!("expected corruption, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_lz4_chunk_claiming_a_huge_size_is_skipped_and_reading_goes_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("bomb.mcap");
+        let inner = raw_mcap(&[(0x01, vec![0; 4])]).split_off(8); // any small record
+        let compressed = lz4(&inner);
+        let bytes = raw_mcap(&[
+            (0x06, chunk_body("lz4", 1 << 40, &compressed)),
+            (0x06, chunk_body("zstd", u64::MAX, &compressed)),
+            data_end(),
+        ]);
+        std::fs::write(&p, &bytes).unwrap();
+        let t = std::time::Instant::now();
+        let rep = read_messages(&p, |_| true).unwrap();
+        assert!(t.elapsed().as_secs_f64() < 1.0, "{:?}", t.elapsed());
+        assert_eq!(rep.end, ReadEnd::Complete);
+        assert_eq!(rep.skipped_chunks.len(), 2, "{rep:?}");
+        assert_eq!(rep.skipped_chunks[0].0, 8);
+        for (_, why) in &rep.skipped_chunks {
+            assert!(why.contains("limit"), "{why}");
+        }
+    }
+
+    #[test]
+    fn a_chunk_that_lies_about_its_size_within_the_limit_is_skipped_cheaply() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("short.mcap");
+        // Claims 200 MiB but holds a few bytes; and one that claims 10 bytes but holds 1 MiB.
+        let small = lz4(&[7u8; 100]);
+        let big = lz4(&vec![7u8; 1 << 20]);
+        let bytes = raw_mcap(&[
+            (0x06, chunk_body("lz4", 200 << 20, &small)),
+            (0x06, chunk_body("lz4", 10, &big)),
+            data_end(),
+        ]);
+        std::fs::write(&p, &bytes).unwrap();
+        let rep = read_messages(&p, |_| true).unwrap();
+        assert_eq!(rep.end, ReadEnd::Complete);
+        let why: Vec<&str> = rep.skipped_chunks.iter().map(|(_, w)| w.as_str()).collect();
+        assert_eq!(
+            why,
+            [
+                format!("decompressed to 100 bytes, header says {}", 200 << 20).as_str(),
+                "decompressed to 11 bytes, header says 10",
+            ]
+        );
     }
 
     #[test]
