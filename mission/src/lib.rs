@@ -8,6 +8,7 @@
 //!   budget runs out, reporting progress.
 //! - [`report`]: the summary, the ground truth it is judged against, and `report.json`;
 //!   [`plots`]: `beliefs.png`, `target.png`.
+//! - [`run_folder`]: the run folder's safe name, and its files written atomically.
 //! - [`map_drawing`]: the one map drawer: a building's floor plan (`garvey sim map`) and,
 //!   drawn over it, a simulated mission's `map.png`.
 
@@ -15,5 +16,6 @@ mod fonts;
 pub mod map_drawing;
 pub mod plots;
 pub mod report;
+pub mod run_folder;
 pub mod runner;
 pub mod trace;

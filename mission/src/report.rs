@@ -487,10 +487,11 @@ impl MissionReport {
         s
     }
 
-    /// Writes `report.json` into `dir`.
+    /// Writes `report.json` into `dir` atomically (a temporary sibling renamed into
+    /// place), so a reader never finds half a report.
     pub fn write_json(&self, dir: &Path) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(dir.join("report.json"), text)
+        crate::run_folder::write_atomically(&dir.join("report.json"), text.as_bytes())
     }
 }
 

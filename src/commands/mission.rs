@@ -8,6 +8,7 @@ use garvey_core::mission::Mission;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_mission::plots;
 use garvey_mission::report::{GroundTruth, MissionReport, WallClock};
+use garvey_mission::run_folder::replace_atomically;
 use garvey_mission::runner::run_to_outcome;
 use garvey_mission::trace::TracePlugin;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -35,7 +36,8 @@ pub struct MissionArgs {
     /// Record the run to this MCAP file.
     #[arg(long)]
     pub record: Option<PathBuf>,
-    /// Report folder (default: runs/<scenario>-<seed>/).
+    /// Report folder (default: runs/<scenario>-<seed>/, the scenario name with anything
+    /// outside [A-Za-z0-9._-] made `_`).
     #[arg(long)]
     pub report: Option<PathBuf>,
     /// Write report.json only, without the PNG plots.
@@ -93,7 +95,7 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
     let report_dir = args
         .report
         .clone()
-        .unwrap_or_else(|| PathBuf::from(format!("runs/{name}-{seed}")));
+        .unwrap_or_else(|| garvey_mission::run_folder::default_run_folder(&name, seed));
     std::fs::create_dir_all(&report_dir)
         .with_context(|| format!("cannot create the report folder {}", report_dir.display()))?;
     let probe = report_dir.join(".write-test");
@@ -145,16 +147,17 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
         .write_json(&report_dir)
         .with_context(|| format!("writing {}/report.json", report_dir.display()))?;
     if !args.no_plots {
-        plots::draw_beliefs(&report, &taxonomy, &report_dir.join("beliefs.png"))
-            .map_err(anyhow::Error::from)?;
-        plots::draw_target(&report, &report_dir.join("target.png")).map_err(anyhow::Error::from)?;
-        garvey_mission::map_drawing::draw_mission_map(
-            &app.world,
-            &report,
-            &taxonomy,
-            &report_dir.join("map.png"),
-        )
-        .map_err(anyhow::Error::from)?;
+        // Each plot is drawn under a temporary name and renamed, like report.json.
+        replace_atomically(&report_dir.join("beliefs.png"), |tmp| {
+            plots::draw_beliefs(&report, &taxonomy, tmp).map_err(anyhow::Error::from)
+        })?;
+        replace_atomically(&report_dir.join("target.png"), |tmp| {
+            plots::draw_target(&report, tmp).map_err(anyhow::Error::from)
+        })?;
+        replace_atomically(&report_dir.join("map.png"), |tmp| {
+            garvey_mission::map_drawing::draw_mission_map(&app.world, &report, &taxonomy, tmp)
+                .map_err(anyhow::Error::from)
+        })?;
     }
     if cli.json {
         let mut v = serde_json::to_value(&report).map_err(anyhow::Error::from)?;
