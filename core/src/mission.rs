@@ -382,6 +382,11 @@ impl Mission {
             ));
         }
         self.file.robot.safety.validate(&self.origin)?;
+        self.file
+            .robot
+            .pan_tilt
+            .validate()
+            .map_err(|m| self.invalid("robot.pan_tilt", m))?;
         if !(0.0..=1.0).contains(&self.file.target.confirm_confidence) {
             return Err(self.invalid("target.confirm_confidence", "must be within 0..1".into()));
         }

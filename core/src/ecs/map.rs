@@ -170,11 +170,20 @@ pub struct MapOrigin {
 }
 
 impl FloorMap {
+    /// The largest open map [`FloorMap::open`] makes, metres from the origin: 2 km across
+    /// is 4000 x 4000 cells, already more than any building needs.
+    pub const MAX_OPEN_HALF_SIZE_M: f32 = 1000.0;
+
     /// A map for runs without one (a bag, a robot without a floor plan): one room, id 0,
     /// a square of `half_size_m` around the origin, all free. Scene beliefs then describe
     /// "where the robot is" as a single room.
     pub fn open(half_size_m: f32) -> FloorMap {
-        let h = half_size_m.max(1.0);
+        // Bounded both ways (NaN gives the smallest): the grid has (4 h)^2 cells.
+        let h = if half_size_m.is_nan() {
+            1.0
+        } else {
+            half_size_m.clamp(1.0, Self::MAX_OPEN_HALF_SIZE_M)
+        };
         let resolution_m = 0.5;
         let cells = ((2.0 * h) / resolution_m).ceil() as usize;
         let corners = [(-h, -h), (h, -h), (h, h), (-h, h)];
@@ -200,6 +209,16 @@ impl FloorMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_open_map_is_bounded_whatever_it_is_asked() {
+        let cells = |h: f32| FloorMap::open(h).grid.width;
+        assert_eq!(cells(20.0), 80);
+        assert_eq!(cells(f32::NAN), 4);
+        assert_eq!(cells(-5.0), 4);
+        assert_eq!(cells(f32::INFINITY), 4000);
+        assert_eq!(cells(1e30), 4000);
+    }
 
     #[test]
     fn room_lookup_and_grid_cells() {

@@ -48,6 +48,12 @@ pub enum BridgeError {
     },
 }
 
+/// A setting in seconds as a Duration, never panicking: validation bounds the settings,
+/// but a NaN, negative or huge value reaching here is a zero or the longest Duration.
+fn seconds(s: f64) -> Duration {
+    Duration::try_from_secs_f64(s.max(0.0)).unwrap_or(Duration::MAX)
+}
+
 fn dds_err(what: impl Into<String>) -> impl FnOnce(String) -> BridgeError {
     let what = what.into();
     move |message| BridgeError::Dds { what, message }
@@ -410,13 +416,13 @@ fn io_loop(
 ) {
     let _node = node; // keeps the node (and its entities) alive
     let mut log = BadInputLog {
-        interval: Duration::from_secs_f64(config.warn_interval_s),
+        interval: seconds(config.warn_interval_s),
         last_warn: HashMap::new(),
     };
     let mut pairer = FramePairer::new(config.pair_tolerance_s, 8);
     let mut tf_tree = TfTree::default();
-    let timeout = Duration::from_secs_f64(config.sensor_timeout_s);
-    let repeat = Duration::from_secs_f64(1.0 / config.cmd_vel_rate_hz);
+    let timeout = seconds(config.sensor_timeout_s);
+    let repeat = seconds(1.0 / config.cmd_vel_rate_hz);
     let mut last_sent: Option<((f32, f32), Instant)> = None;
     let mut was_forcing = false;
     while !shared.stop.load(Ordering::SeqCst) {
@@ -695,5 +701,19 @@ fn publish_pan_tilt(pubs: &Publishers, config: &Ros2Config, pan: f32, tilt: f32)
         if let Err(e) = p.publish(msg) {
             tracing::debug!("pan-tilt publish failed: {e:?}");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seconds_never_panic() {
+        assert_eq!(seconds(0.5), Duration::from_millis(500));
+        assert_eq!(seconds(f64::NAN), Duration::ZERO);
+        assert_eq!(seconds(-1.0), Duration::ZERO);
+        assert_eq!(seconds(1e300), Duration::MAX);
+        assert_eq!(seconds(f64::INFINITY), Duration::MAX);
     }
 }

@@ -11,6 +11,11 @@ use std::collections::BTreeMap;
 use std::net::Ipv4Addr;
 use std::path::PathBuf;
 
+/// The longest interval a setting in seconds may ask for (a day).
+pub const MAX_INTERVAL_S: f64 = 86_400.0;
+/// The slowest rate a setting in Hz may ask for (once a day).
+pub const MIN_RATE_HZ: f64 = 1.0 / MAX_INTERVAL_S;
+
 /// How the pan-tilt command is published.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -325,6 +330,37 @@ impl Ros2Config {
                 return Err(format!("{name} must be a positive number, got {v}"));
             }
         }
+        // Upper ends: each becomes a Duration (which panics past ~5e11 years) or a period
+        // (1 / rate); these bounds are far past any sensible setting.
+        for (name, v, max) in [
+            ("pair_tolerance_s", self.pair_tolerance_s, MAX_INTERVAL_S),
+            ("warn_interval_s", self.warn_interval_s, MAX_INTERVAL_S),
+            ("pan_tilt_move_s", self.pan_tilt_move_s, MAX_INTERVAL_S),
+        ] {
+            if v > max {
+                return Err(format!("{name}: {v} s is above the limit of {max} s"));
+            }
+        }
+        for (name, v) in [
+            ("cmd_vel_rate_hz", self.cmd_vel_rate_hz),
+            ("status_rate_hz", self.status_rate_hz),
+        ] {
+            if v < MIN_RATE_HZ {
+                return Err(format!(
+                    "{name}: {v} Hz is below the limit of {MIN_RATE_HZ} Hz"
+                ));
+            }
+        }
+        if !(self.map_half_size_m.is_finite()
+            && self.map_half_size_m > 0.0
+            && self.map_half_size_m <= FloorMap::MAX_OPEN_HALF_SIZE_M)
+        {
+            return Err(format!(
+                "map_half_size_m: must be within 0..{} m (the open map's grid grows with its square), got {}",
+                FloorMap::MAX_OPEN_HALF_SIZE_M,
+                self.map_half_size_m
+            ));
+        }
         // The bridge's own watchdog: longer would let the base drive blind for as long.
         if self.sensor_timeout_s > HARD_MAX_WATCHDOG_S {
             return Err(format!(
@@ -453,6 +489,39 @@ mod tests {
                 .unwrap_err()
                 .contains("sensor_timeout_s: 1000000 is above")
         );
+        for (c, want) in [
+            (
+                Ros2Config {
+                    warn_interval_s: 1e6,
+                    ..Ros2Config::default()
+                },
+                "warn_interval_s: 1000000 s is above",
+            ),
+            (
+                Ros2Config {
+                    cmd_vel_rate_hz: 1e-6,
+                    ..Ros2Config::default()
+                },
+                "cmd_vel_rate_hz: 0.000001 Hz is below",
+            ),
+            (
+                Ros2Config {
+                    map_half_size_m: 1e9,
+                    ..Ros2Config::default()
+                },
+                "map_half_size_m: must be within",
+            ),
+            (
+                Ros2Config {
+                    map_half_size_m: f32::NAN,
+                    ..Ros2Config::default()
+                },
+                "map_half_size_m: must be within",
+            ),
+        ] {
+            let e = c.validate().unwrap_err();
+            assert!(e.starts_with(want), "{e}");
+        }
         let mut c = Ros2Config::default();
         c.qos.insert("rbg".into(), TopicQos::default());
         assert!(c.validate().unwrap_err().contains("qos.rbg"));
