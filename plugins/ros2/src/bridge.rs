@@ -393,18 +393,43 @@ fn drain<T: DeserializeOwned + 'static>(
     }
 }
 
-fn pose_of_odometry(o: &Odometry) -> Option<(Pose2, (f32, f32))> {
+/// Why a message is dropped: the kind of bad input (counted per topic) and a detail.
+type Refusal = (&'static str, String);
+
+/// The pose and (forward speed, turn rate) of an odometry message, or why it is refused:
+/// a NaN or infinite pose (or one that overflows f32) is "pose", such a twist is "twist".
+/// Either way the message is dropped whole, so nothing non-finite reaches the pose the
+/// governor and the planner read.
+fn pose_of_odometry(o: &Odometry) -> Result<(Pose2, (f32, f32)), Refusal> {
     let p = &o.pose.pose;
     let pose = Pose2::new(
         p.position.x as f32,
         p.position.y as f32,
         p.orientation.yaw() as f32,
     );
-    let v = (
-        o.twist.twist.linear.x as f32,
-        o.twist.twist.angular.z as f32,
-    );
-    pose.is_finite().then_some((pose, v))
+    if !pose.is_finite() {
+        return Err((
+            "pose",
+            format!(
+                "non-finite pose (x {}, y {}, yaw {})",
+                p.position.x,
+                p.position.y,
+                p.orientation.yaw()
+            ),
+        ));
+    }
+    let t = &o.twist.twist;
+    let v = (t.linear.x as f32, t.angular.z as f32);
+    if !(v.0.is_finite() && v.1.is_finite()) {
+        return Err((
+            "twist",
+            format!(
+                "non-finite twist (linear.x {}, angular.z {})",
+                t.linear.x, t.angular.z
+            ),
+        ));
+    }
+    Ok((pose, v))
 }
 
 fn io_loop(
@@ -480,19 +505,10 @@ fn io_loop(
         }
         let mut poses = Vec::new();
         if let Some((topic, sub)) = &subs.odom {
-            drain(
-                sub,
-                topic,
-                &mut log,
-                &shared,
-                |o: Odometry| match pose_of_odometry(&o) {
-                    Some(p) => {
-                        poses.push(p);
-                        Ok(())
-                    }
-                    None => Err(("pose", "non-finite pose".to_string())),
-                },
-            );
+            drain(sub, topic, &mut log, &shared, |o: Odometry| {
+                poses.push(pose_of_odometry(&o)?);
+                Ok(())
+            });
         }
         if let Some((topic, sub)) = &subs.tf {
             let mut updated = false;
@@ -707,6 +723,38 @@ fn publish_pan_tilt(pubs: &Publishers, config: &Ros2Config, pan: f32, tilt: f32)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn odometry(x: f64, yaw: f64, v: f64, w: f64) -> Odometry {
+        let mut o = Odometry::default();
+        o.pose.pose.position.x = x;
+        o.pose.pose.orientation = garvey_ros_msgs::msgs::Quaternion::from_yaw(yaw);
+        o.twist.twist.linear.x = v;
+        o.twist.twist.angular.z = w;
+        o
+    }
+
+    #[test]
+    fn odometry_with_a_non_finite_pose_or_twist_is_refused() {
+        let (pose, v) = pose_of_odometry(&odometry(1.5, 0.25, 0.4, -0.1)).unwrap();
+        assert!((pose.x - 1.5).abs() < 1e-6 && (pose.yaw - 0.25).abs() < 1e-6);
+        assert_eq!(v, (0.4, -0.1));
+        for (o, kind) in [
+            (odometry(f64::NAN, 0.0, 0.0, 0.0), "pose"),
+            (odometry(f64::INFINITY, 0.0, 0.0, 0.0), "pose"),
+            (odometry(1e300, 0.0, 0.0, 0.0), "pose"), // finite f64, infinite f32
+            (odometry(0.0, f64::NAN, 0.0, 0.0), "pose"),
+            (odometry(0.0, 0.0, f64::NAN, 0.0), "twist"),
+            (odometry(0.0, 0.0, 0.0, f64::NEG_INFINITY), "twist"),
+            (odometry(0.0, 0.0, 1e300, 0.0), "twist"),
+        ] {
+            let (k, detail) = pose_of_odometry(&o).unwrap_err();
+            assert_eq!(k, kind, "{detail}");
+            assert!(
+                detail.starts_with(&format!("non-finite {kind}")),
+                "{detail}"
+            );
+        }
+    }
 
     #[test]
     fn seconds_never_panic() {
