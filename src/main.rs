@@ -19,8 +19,10 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "garvey", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
-    /// Log level or filter (error, warn, info, debug, trace, or a tracing filter such as
-    /// `garvey_sim=debug`). Logs go to stderr.
+    /// Log level or filter. A level (error, warn, info, debug, trace, off) applies to
+    /// garvey's own crates, while dependencies (DDS, ONNX Runtime, ...) stay at warn (or
+    /// quieter, if the level is); a tracing filter such as `info,rustdds=debug` is taken
+    /// as it is. Logs go to stderr.
     #[arg(long, global = true, default_value = "info", env = "GARVEY_LOG")]
     pub log_level: String,
     /// Print machine-readable JSON results on stdout (logs stay on stderr).
@@ -100,13 +102,93 @@ fn restore_sigpipe() {
     }
 }
 
-fn init_logging(filter: &str) -> anyhow::Result<()> {
-    let filter = tracing_subscriber::EnvFilter::try_new(filter)
-        .map_err(|e| anyhow::anyhow!("--log-level `{filter}`: {e}"))?;
+/// The tracing filter for `--log-level`: a bare level is garvey's (every garvey crate's
+/// target starts with `garvey`), with every other target at `warn`, or at the level where
+/// that is quieter, so a dependency's INFO flood (RustDDS's "HeartbeatFrag handling not
+/// implemented") stays out unless asked for. Anything else is a filter of its own and is
+/// returned unchanged.
+fn log_filter(arg: &str) -> String {
+    const LEVELS: [&str; 6] = ["off", "error", "warn", "info", "debug", "trace"];
+    let level = arg.trim().to_ascii_lowercase();
+    let Some(rank) = LEVELS.iter().position(|l| *l == level) else {
+        return arg.to_string();
+    };
+    let others = LEVELS[rank.min(2)];
+    format!("{others},garvey={level}")
+}
+
+fn init_logging(arg: &str) -> anyhow::Result<()> {
+    let filter = log_filter(arg);
+    let filter = tracing_subscriber::EnvFilter::try_new(&filter)
+        .map_err(|e| anyhow::anyhow!("--log-level `{arg}`: {e}"))?;
     tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .with_target(false)
         .init();
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tracing::Level;
+
+    /// Whether an event at `level` from `target` passes the filter `--log-level arg` builds.
+    fn passes(arg: &str, target: &str, level: Level) -> bool {
+        use tracing_subscriber::layer::SubscriberExt;
+        let filter = tracing_subscriber::EnvFilter::try_new(log_filter(arg)).unwrap();
+        let subscriber = tracing_subscriber::registry().with(filter);
+        tracing::subscriber::with_default(subscriber, || probe(target, level))
+    }
+
+    /// `tracing::enabled!` needs a literal target, so each one the tests ask about is here.
+    fn probe(target: &str, level: Level) -> bool {
+        macro_rules! at {
+            ($t:literal) => {
+                match level {
+                    Level::ERROR => tracing::enabled!(target: $t, Level::ERROR),
+                    Level::WARN => tracing::enabled!(target: $t, Level::WARN),
+                    Level::INFO => tracing::enabled!(target: $t, Level::INFO),
+                    Level::DEBUG => tracing::enabled!(target: $t, Level::DEBUG),
+                    Level::TRACE => tracing::enabled!(target: $t, Level::TRACE),
+                }
+            };
+        }
+        match target {
+            "garvey" => at!("garvey"),
+            "garvey_ros2::bridge" => at!("garvey_ros2::bridge"),
+            "rustdds::rtps::reader" => at!("rustdds::rtps::reader"),
+            "ort" => at!("ort"),
+            other => panic!("no probe for {other}"),
+        }
+    }
+
+    #[test]
+    fn a_level_is_garveys_and_dependencies_stay_at_warn() {
+        assert_eq!(log_filter("info"), "warn,garvey=info");
+        assert_eq!(log_filter("DEBUG"), "warn,garvey=debug");
+        assert_eq!(log_filter("error"), "error,garvey=error");
+        assert_eq!(log_filter("off"), "off,garvey=off");
+        assert!(passes("info", "garvey", Level::INFO));
+        assert!(passes("info", "garvey_ros2::bridge", Level::INFO));
+        assert!(!passes("info", "garvey_ros2::bridge", Level::DEBUG));
+        assert!(!passes("info", "rustdds::rtps::reader", Level::INFO));
+        assert!(passes("info", "rustdds::rtps::reader", Level::WARN));
+        assert!(!passes("trace", "ort", Level::INFO));
+        assert!(passes("debug", "garvey_ros2::bridge", Level::DEBUG));
+        assert!(!passes("error", "rustdds::rtps::reader", Level::WARN));
+    }
+
+    #[test]
+    fn a_filter_is_taken_as_it_is() {
+        assert_eq!(log_filter("info,rustdds=debug"), "info,rustdds=debug");
+        assert_eq!(log_filter("garvey_sim=debug"), "garvey_sim=debug");
+        assert!(passes(
+            "info,rustdds=debug",
+            "rustdds::rtps::reader",
+            Level::DEBUG
+        ));
+        assert!(passes("info,rustdds=debug", "ort", Level::INFO));
+    }
 }
