@@ -10,6 +10,7 @@
 //!   [`plots`]: `beliefs.png`, `target.png`.
 //! - [`found_share`]: a batch's `found_share.png`, the share of episodes found over
 //!   mission time per planner (`garvey batch --report`).
+//! - [`run_folder`]: the run folder's safe name, and its files written atomically.
 //! - [`map_drawing`]: the one map drawer: a building's floor plan (`garvey sim map`) and,
 //!   drawn over it, a simulated mission's `map.png`.
 
@@ -18,5 +19,6 @@ pub mod found_share;
 pub mod map_drawing;
 pub mod plots;
 pub mod report;
+pub mod run_folder;
 pub mod runner;
 pub mod trace;

@@ -13,6 +13,7 @@ use garvey_eval::metrics::{found_share_steps, ratio};
 use garvey_eval::shard::Shard;
 use garvey_eval::suite::{BatchSummary, PluginChoices, Suite, run_suite};
 use garvey_mission::found_share::{ShareLine, draw_found_share};
+use garvey_mission::run_folder::{replace_atomically, write_atomically};
 use garvey_sim::map_source::MapSource;
 use std::path::{Path, PathBuf};
 
@@ -238,7 +239,9 @@ fn write_report(dir: &Path, run: &BatchRun) -> Result<(), CliError> {
     let json_path = dir.join("summary.json");
     let text = serde_json::to_string_pretty(&run.to_json())
         .map_err(|e| fail(&json_path, e.to_string()))?;
-    std::fs::write(&json_path, text + "\n").map_err(|e| fail(&json_path, e.to_string()))?;
+    // Written to a temporary name and renamed, so a crash never leaves half a report.
+    write_atomically(&json_path, (text + "\n").as_bytes())
+        .map_err(|e| fail(&json_path, e.to_string()))?;
     let end_s = run.identity.episode.budget_s;
     let line = |s: &BatchSummary| ShareLine {
         label: format!(
@@ -257,8 +260,10 @@ fn write_report(dir: &Path, run: &BatchRun) -> Result<(), CliError> {
         "{}: share of episodes found ({}, {} perception)",
         run.main.suite, run.identity.episode.target, run.main.perception
     );
-    draw_found_share(&title, &lines, end_s, &dir.join("found_share.png"))
-        .map_err(|e| CliError::BadInput(e.into()))
+    replace_atomically(&dir.join("found_share.png"), |tmp| {
+        draw_found_share(&title, &lines, end_s, tmp).map_err(anyhow::Error::from)
+    })
+    .map_err(CliError::BadInput)
 }
 
 fn print_summary(s: &BatchSummary, shard: Option<Shard>) {
