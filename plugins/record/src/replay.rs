@@ -286,8 +286,11 @@ impl PoseTrack {
     }
 }
 
+/// A stamped sample of a track: (stamp, value).
+type Sample<T> = (f64, T);
+
 /// The last sample at or before `t` and the first after it.
-fn around<T: Copy>(track: &[(f64, T)], t: f64) -> (Option<(f64, T)>, Option<(f64, T)>) {
+fn around<T: Copy>(track: &[Sample<T>], t: f64) -> (Option<Sample<T>>, Option<Sample<T>>) {
     let i = track.partition_point(|(s, _)| *s <= t);
     (i.checked_sub(1).map(|j| track[j]), track.get(i).copied())
 }
