@@ -704,7 +704,9 @@ duration_s = 2
         let app = m.build_app(Taxonomy::embedded(), &r, 42).unwrap();
         assert_eq!(
             app.plugin_names(),
-            ["sim", "oracle", "soor", "indirect", "follower", "nbv", "thing"]
+            [
+                "sim", "oracle", "soor", "indirect", "follower", "nbv", "thing"
+            ]
         );
         assert_eq!(app.world.resource::<ActiveMission>().seed, 42);
         let goal = app.world.resource::<SearchGoal>();
