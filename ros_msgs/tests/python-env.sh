@@ -4,35 +4,10 @@
 #   target/pyenv with cyclonedds 11.0.1 (ships the Cyclone DDS C library),
 #   mcap 1.6.0 and mcap-ros2-support 0.6.0.
 #
-# Exit status: 0 and the interpreter's path on stdout when ready; 3 when pip cannot reach
-# the package index (the tests then skip LOUDLY); anything else is a real failure.
+# GARVEY_PYENV moves it. Exit status: 0 and the interpreter's path on stdout when ready;
+# 3 when pip cannot reach the package index (the tests then skip LOUDLY); anything else
+# is a real failure (tools/pinned-venv.sh).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
-env_dir="${GARVEY_PYENV:-$root/target/pyenv}"
-py="$env_dir/bin/python"
-stamp="$env_dir/.garvey-interop-v1"
-pins=(cyclonedds==11.0.1 mcap==1.6.0 mcap-ros2-support==0.6.0)
-
-if [[ -x "$py" && -f "$stamp" ]]; then
-  echo "$py"
-  exit 0
-fi
-mkdir -p "$(dirname "$env_dir")"
-exec 9>"$env_dir.lock"
-flock 9
-if [[ -x "$py" && -f "$stamp" ]]; then
-  echo "$py"
-  exit 0
-fi
-python3 -m venv "$env_dir" >&2
-log="$env_dir/pip.log"
-if ! "$py" -m pip install --disable-pip-version-check -q "${pins[@]}" >"$log" 2>&1; then
-  if grep -qiE "connection|resolve|network|timed out|No matching distribution" "$log"; then
-    echo "pip cannot reach the package index; see $log" >&2
-    exit 3
-  fi
-  cat "$log" >&2
-  exit 1
-fi
-touch "$stamp"
-echo "$py"
+exec bash "$root/tools/pinned-venv.sh" "${GARVEY_PYENV:-$root/target/pyenv}" .garvey-interop-v1 \
+  cyclonedds==11.0.1 mcap==1.6.0 mcap-ros2-support==0.6.0
