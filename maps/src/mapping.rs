@@ -218,14 +218,19 @@ impl OccupancyMapper {
             // Like a laser scan made from depth (depthimage_to_laserscan), a column clears
             // only up to its nearest obstacle: rays that reach the floor under a table, or
             // pass over it, prove nothing about the table's own cells.
-            let rows = || (0..k.height as usize).step_by(stride);
-            let clear_to_m = rows()
-                .filter_map(|v| hit_at(u, v))
-                .filter(|h| self.is_obstacle(camera, *h))
-                .map(|h| (h - camera).truncate().length())
+            // Each pixel is projected once: the column's hits are kept for the marking pass.
+            let hits: Vec<Option<Vec3>> = (0..k.height as usize)
+                .step_by(stride)
+                .map(|v| hit_at(u, v))
+                .collect();
+            let clear_to_m = hits
+                .iter()
+                .flatten()
+                .filter(|h| self.is_obstacle(camera, **h))
+                .map(|h| (*h - camera).truncate().length())
                 .fold(f32::INFINITY, f32::min);
-            for v in rows() {
-                let Some(hit) = hit_at(u, v) else {
+            for hit in hits {
+                let Some(hit) = hit else {
                     update.invalid_depth += 1;
                     continue;
                 };
