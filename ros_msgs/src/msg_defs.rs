@@ -82,6 +82,15 @@ const DEFINITIONS: &[(&str, &str)] = &[
          geometry_msgs/TwistWithCovariance twist\n",
     ),
     (
+        "nav_msgs/msg/MapMetaData",
+        "builtin_interfaces/Time map_load_time\nfloat32 resolution\nuint32 width\nuint32 height\n\
+         geometry_msgs/Pose origin\n",
+    ),
+    (
+        "nav_msgs/msg/OccupancyGrid",
+        "std_msgs/Header header\nMapMetaData info\nint8[] data\n",
+    ),
+    (
         "sensor_msgs/msg/Image",
         "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\n\
          uint32 step\nuint8[] data\n",

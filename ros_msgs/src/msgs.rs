@@ -418,6 +418,35 @@ pub struct Odometry {
 }
 ros_message!(Odometry, "nav_msgs/msg/Odometry");
 
+/// nav_msgs/MapMetaData.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct MapMetaData {
+    /// When the map was loaded.
+    pub map_load_time: Time,
+    /// Cell edge, metres.
+    pub resolution: f32,
+    /// Cells along x.
+    pub width: u32,
+    /// Cells along y.
+    pub height: u32,
+    /// Pose of cell (0, 0)'s corner in the map frame.
+    pub origin: Pose,
+}
+ros_message!(MapMetaData, "nav_msgs/msg/MapMetaData");
+
+/// nav_msgs/OccupancyGrid, as map_server and slam_toolbox publish `/map`: row-major from
+/// the origin, -1 unknown, 0 free to 100 occupied.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct OccupancyGrid {
+    /// Stamp and frame (`map`).
+    pub header: Header,
+    /// Size, resolution, origin.
+    pub info: MapMetaData,
+    /// Occupancy per cell.
+    pub data: Vec<i8>,
+}
+ros_message!(OccupancyGrid, "nav_msgs/msg/OccupancyGrid");
+
 // ---------------------------------------------------------------- sensor_msgs
 
 /// sensor_msgs/Image.
@@ -719,6 +748,8 @@ mod tests {
         check::<Point>();
         check::<Quaternion>();
         check::<Pose>();
+        check::<MapMetaData>();
+        check::<OccupancyGrid>();
         check::<Twist>();
         check::<PoseWithCovariance>();
         check::<TwistWithCovariance>();
