@@ -1,4 +1,5 @@
-//! How a command fails: bad input (exit 2) or a goal not met (exit 1).
+//! How a command fails: bad input (exit 2), a goal not met (exit 1), or a fault of the
+//! robot's process that ended the run (exit 3).
 
 use std::process::ExitCode;
 
@@ -10,6 +11,10 @@ pub enum CliError {
     /// The command ran but its goal was not met (target not found, accuracy too low). Exit 1.
     #[allow(dead_code)] // constructed by the mission and evaluation commands as they land
     GoalFailed(String),
+    /// The run ended on a fault of garvey itself (the ROS 2 bridge's I/O thread died).
+    /// Exit 3.
+    #[cfg_attr(not(feature = "ros2"), allow(dead_code))]
+    Fault(String),
 }
 
 impl CliError {
@@ -18,6 +23,7 @@ impl CliError {
         let (code, kind, message) = match self {
             CliError::BadInput(e) => (2, "bad_input", format!("{e:#}")),
             CliError::GoalFailed(m) => (1, "goal_failed", m.clone()),
+            CliError::Fault(m) => (3, "fault", m.clone()),
         };
         if json {
             println!(

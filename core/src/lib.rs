@@ -12,6 +12,7 @@
 //!   Frustum PointNets class list.
 //! - [`mission`]: mission files (TOML) with errors that name file, line and column.
 //! - [`policy`]: the [`SearchPolicy`] contract a search planner implements.
+//! - [`shutdown`]: the process's one stop request (signals, Ctrl-C).
 //! - [`detection_model`], [`coverage`]: the detection-probability model and the floor
 //!   coverage grid, shared by the search planner and the viewpoint selector.
 //!
@@ -28,6 +29,7 @@ pub mod mission;
 pub mod plugin;
 pub mod policy;
 pub mod safety;
+pub mod shutdown;
 pub mod taxonomy;
 pub mod testing;
 pub mod toml_error;

@@ -29,7 +29,9 @@ pub struct Ros2Args {
     pub duration_s: Option<f64>,
 }
 
-/// Runs until the mission ends, the time is up or Ctrl-C. Exit 0 when found.
+/// Runs until the mission ends, the time is up or a signal (SIGINT, SIGTERM, SIGHUP: each
+/// publishes zero and finalises the recording). Exit 0 when found, 1 when not, 3 when the
+/// bridge's I/O thread died.
 pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
     let mut mission = Mission::load(&args.config)?;
     match mission
@@ -67,7 +69,7 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
         ..mission.file.budget
     };
     let mut runner = Runner::new(&budget);
-    tracing::info!(plugins = ?app.plugin_names(), "garvey is a ROS 2 node; Ctrl-C stops");
+    tracing::info!(plugins = ?app.plugin_names(), "garvey is a ROS 2 node; Ctrl-C (or SIGTERM, SIGHUP) stops");
     let run = loop {
         // At the camera's pace: a tick per frame, or per period when frames do not come
         // (the governor and the bridge's timer keep the base stopped meanwhile).
@@ -76,10 +78,15 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
             break run;
         }
         if stop_requested() {
-            break runner.abort(&mut app, "interrupted (Ctrl-C)");
+            break runner.abort(
+                &mut app,
+                "interrupted (a signal: SIGINT, SIGTERM or SIGHUP)",
+            );
         }
     };
     let outcome = run.outcome.clone();
+    let io_dead = app.world.resource::<BridgeLink>().shared.io_dead();
+    let bridge_config = app.world.resource::<BridgeLink>().config().clone();
     let counters = app
         .world
         .resource::<BridgeLink>()
@@ -97,6 +104,17 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
         })
         .collect();
     drop(app); // stops the bridge (a last zero cmd_vel) and finalises the recording
+    if io_dead {
+        // The bridge's own publisher died with its thread: a new node says zero, giving
+        // the base a second to match it.
+        if let Err(e) = garvey_ros2::bridge::publish_zero_from_a_fresh_node(
+            &bridge_config,
+            Duration::from_secs(1),
+        ) {
+            tracing::error!("could not publish zero from a fresh node: {e}");
+        }
+        return Err(CliError::Fault(garvey_ros2::plugin::IO_THREAD_DIED.into()));
+    }
     let found = matches!(outcome, MissionOutcome::Found { .. });
     if cli.json {
         println!(

@@ -4,7 +4,7 @@
 //! thread through a bounded channel, so encoding and compression run beside the mission
 //! instead of inside its tick. A full channel blocks the tick (nothing is dropped).
 //! The file is finalised when the App is dropped, when [`RecordSink::finish`] is called,
-//! and as soon as a Ctrl-C is seen (see [`install_ctrl_c_handler`]).
+//! and as soon as a signal is seen (see [`install_ctrl_c_handler`]).
 
 use crate::error::RecordError;
 use crate::writer::{McapRecorder, RecorderOptions};
@@ -29,35 +29,35 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use std::thread::JoinHandle;
 
-static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+pub use garvey_core::shutdown::{request_stop, stop_requested};
 
-/// Installs a Ctrl-C handler (once per process): the first Ctrl-C asks every loop that
-/// checks [`stop_requested`] to stop and makes recorders finalise their files; a second
-/// one exits at once (status 130).
+/// How long a second signal leaves the process to publish its last zero and finalise its
+/// recordings before it exits anyway (status 130), seconds.
+pub const SECOND_SIGNAL_GRACE_S: f64 = 2.0;
+
+/// Installs a handler (once per process) of SIGINT (Ctrl-C), SIGTERM and SIGHUP: the first
+/// signal asks every loop that checks [`stop_requested`] to stop, the ROS 2 bridge to
+/// force zero velocity, and recorders to finalise their files. A second one gives that
+/// [`SECOND_SIGNAL_GRACE_S`] to finish, then exits with status 130: a hung main loop
+/// cannot keep the process alive, and a healthy one still ends cleanly.
 pub fn install_ctrl_c_handler() {
     static INSTALLED: AtomicBool = AtomicBool::new(false);
     if INSTALLED.swap(true, Ordering::SeqCst) {
         return;
     }
     let r = ctrlc::set_handler(|| {
-        if STOP_REQUESTED.swap(true, Ordering::SeqCst) {
+        if request_stop() {
+            eprintln!(
+                "stopping: exiting in {SECOND_SIGNAL_GRACE_S} s if the recording is not closed by then"
+            );
+            std::thread::sleep(std::time::Duration::from_secs_f64(SECOND_SIGNAL_GRACE_S));
             std::process::exit(130);
         }
-        eprintln!("stopping (Ctrl-C again to quit at once)");
+        eprintln!("stopping: zero velocity, closing the recording (signal again to quit)");
     });
     if let Err(e) = r {
-        tracing::warn!("no Ctrl-C handler: {e}");
+        tracing::warn!("no signal handler (SIGINT, SIGTERM, SIGHUP): {e}");
     }
-}
-
-/// True once Ctrl-C was pressed (or [`request_stop`] called).
-pub fn stop_requested() -> bool {
-    STOP_REQUESTED.load(Ordering::SeqCst)
-}
-
-/// Asks loops and recorders to stop, as Ctrl-C does.
-pub fn request_stop() {
-    STOP_REQUESTED.store(true, Ordering::SeqCst);
 }
 
 /// Topic names of a recording.
@@ -393,7 +393,7 @@ fn record_system(
     let new_frame = captured.read().count() > 0;
     if stop_requested() && sink.is_recording() {
         match sink.finish() {
-            Ok(n) => tracing::info!(messages = n, "recording finalised on Ctrl-C"),
+            Ok(n) => tracing::info!(messages = n, "recording finalised on a stop request"),
             Err(e) => tracing::error!("recording: {e}"),
         }
     }

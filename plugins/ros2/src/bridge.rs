@@ -7,17 +7,26 @@
 //!
 //! Safety does not depend on the main loop: the I/O thread itself publishes a zero
 //! `cmd_vel` when the camera or odometry has been silent longer than the timeout, when
-//! the e-stop is latched, or when the main loop has not handed it a command within the
-//! timeout (a stalled loop). Otherwise it repeats the governor's last `SafeDriveCommand`
-//! — the only velocity it ever publishes.
+//! the e-stop is latched (or, with `estop_heartbeat_s`, silent), when a stop was asked for
+//! (a signal), or when the main loop has not handed it a command within the timeout (a
+//! stalled loop). Otherwise it repeats the governor's last `SafeDriveCommand` — the only
+//! velocity it ever publishes — clamped and ramped again from what it last published
+//! ([`crate::output_guard`]). Each cycle takes the e-stop and the pose and publishes
+//! before it decodes any image, and decodes only the newest images of each topic.
 
 use crate::config::{PanTiltMessage, PoseSource, Ros2Config};
+use crate::map_topic::grid_of_message;
+use crate::output_guard::{OutputLimiter, StopInputs, forced_stop, newest};
+use garvey_core::ecs::OccupancyGrid;
 use garvey_core::frames::Pose2;
+use garvey_core::safety::SafetyLimits;
+use garvey_core::shutdown::stop_requested;
 use garvey_ros_msgs::image::{FrameError, decode_depth, decode_rgb, intrinsics};
 use garvey_ros_msgs::msgs::RosMessage;
 use garvey_ros_msgs::msgs::{
     self, Bool, CameraInfo, Float64MultiArray, Image, JointTrajectory, JointTrajectoryPoint,
-    MarkerArray, MultiArrayDimension, MultiArrayLayout, Odometry, StringMsg, TFMessage, Twist,
+    MarkerArray, MultiArrayDimension, MultiArrayLayout, OccupancyGrid as OccupancyGridMessage,
+    Odometry, StringMsg, TFMessage, Twist,
 };
 use garvey_ros_msgs::pairing::{FramePairer, PairedFrame};
 use garvey_ros_msgs::tf::TfTree;
@@ -94,6 +103,12 @@ pub struct BridgeCounters {
     pub cmd_vel_published: u64,
     /// Times the bridge's own timer forced zero velocity.
     pub forced_stops: u64,
+    /// Images dropped undecoded because newer ones of their topic were waiting.
+    pub images_stale: u64,
+    /// `/map` messages taken (with `map_topic`).
+    pub maps_received: u64,
+    /// `/map` messages after the first, which are not applied yet.
+    pub map_updates_ignored: u64,
 }
 
 /// Written by the I/O thread, read by the ECS side.
@@ -113,6 +128,11 @@ pub struct Inbox {
     pub counters: BridgeCounters,
     /// Why the bridge is forcing a stop right now, if it is.
     pub forced_stop: Option<&'static str>,
+    /// The e-stop's heartbeat is configured and silent: the base is stopped as if the
+    /// e-stop were pressed.
+    pub estop_heartbeat_silent: bool,
+    /// The newest `/map` not yet taken by the main loop (with `map_topic`).
+    pub map: Option<OccupancyGrid>,
 }
 
 /// Written by the ECS side, published by the I/O thread.
@@ -143,12 +163,40 @@ pub struct Shared {
     pub start: Instant,
     /// ROS time at `start`, seconds since the epoch.
     pub epoch_s: f64,
+    /// Set when the I/O thread left its loop without being asked to (a panic): nothing
+    /// publishes cmd_vel any more.
+    io_dead: AtomicBool,
+    /// Fault injection for the bridge's fault tests: the I/O thread panics at its next
+    /// cycle.
+    fault_kill_io: AtomicBool,
 }
 
 impl Shared {
+    /// The inbox, even if a thread panicked holding it (its data stays consistent: every
+    /// write is a plain field store).
+    pub fn lock_inbox(&self) -> std::sync::MutexGuard<'_, Inbox> {
+        self.inbox.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The outbox, as [`Shared::lock_inbox`].
+    pub fn lock_outbox(&self) -> std::sync::MutexGuard<'_, Outbox> {
+        self.outbox.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// True once the I/O thread has died: the main loop must end the mission and the
+    /// process publish zero from a fresh node ([`publish_zero_from_a_fresh_node`]).
+    pub fn io_dead(&self) -> bool {
+        self.io_dead.load(Ordering::SeqCst)
+    }
+
+    /// Makes the I/O thread panic at its next cycle, as a bug in it would (fault tests).
+    pub fn kill_io_thread_for_fault_test(&self) {
+        self.fault_kill_io.store(true, Ordering::SeqCst);
+    }
+
     /// Blocks until a frame is waiting or `timeout` passes; true if one is.
     pub fn wait_for_frame(&self, timeout: Duration) -> bool {
-        let inbox = self.inbox.lock().unwrap_or_else(|p| p.into_inner());
+        let inbox = self.lock_inbox();
         let (inbox, _) = self
             .frame_ready
             .wait_timeout_while(inbox, timeout, |i| i.frames.is_empty())
@@ -206,6 +254,7 @@ struct Subscriptions {
     odom: Option<(String, Subscription<Odometry>)>,
     tf: Option<(String, Subscription<TFMessage>)>,
     estop: (String, Subscription<Bool>),
+    map: Option<(String, Subscription<OccupancyGridMessage>)>,
 }
 
 struct Publishers {
@@ -264,8 +313,10 @@ fn now_epoch_s() -> f64 {
 }
 
 impl Bridge {
-    /// Creates the participant, node, subscriptions and publishers and starts the threads.
-    pub fn start(config: &Ros2Config) -> Result<Self, BridgeError> {
+    /// Creates the participant, node, subscriptions and publishers and starts the threads;
+    /// `limits` are the mission's, which the I/O thread's own clamp and ramp apply (held
+    /// to the hard ceilings).
+    pub fn start(config: &Ros2Config, limits: &SafetyLimits) -> Result<Self, BridgeError> {
         config.validate().map_err(BridgeError::Config)?;
         let mut builder =
             ros2_client::dds::rustdds::DomainParticipantBuilder::new(config.domain_id);
@@ -291,7 +342,11 @@ impl Bridge {
             odom: None,
             tf: None,
             estop: subscribe::<Bool>(&mut node, config, "estop", &t.estop)?,
+            map: None,
         };
+        if config.map_topic {
+            subs.map = Some(subscribe(&mut node, config, "map", &t.map)?);
+        }
         for n in &t.rgb {
             subs.rgb
                 .push(subscribe::<Image>(&mut node, config, "rgb", n)?);
@@ -344,6 +399,8 @@ impl Bridge {
             stop: AtomicBool::new(false),
             start: Instant::now(),
             epoch_s: now_epoch_s(),
+            io_dead: AtomicBool::new(false),
+            fault_kill_io: AtomicBool::new(false),
         });
         let mut threads = Vec::new();
         // The spinner runs discovery for as long as the process lives; it is detached,
@@ -358,37 +415,52 @@ impl Bridge {
             .map_err(|e| dds_err("spinner thread")(e.to_string()))?;
         let io_shared = shared.clone();
         let io_config = config.clone();
+        let limits = *limits;
         threads.push(
             std::thread::Builder::new()
                 .name("garvey-ros2-io".into())
-                .spawn(move || io_loop(node, subs, pubs, io_shared, io_config))
+                .spawn(move || io_loop(node, subs, pubs, io_shared, io_config, limits))
                 .map_err(|e| dds_err("I/O thread")(e.to_string()))?,
         );
         Ok(Self { shared, threads })
     }
 }
 
-/// Takes everything waiting on a subscription.
+/// Takes what is waiting on a subscription (at most 64 messages a cycle, so a flood cannot
+/// hold the thread), counting the ones that do not deserialize.
+fn take_all<T: DeserializeOwned + 'static>(
+    sub: &Subscription<T>,
+    topic: &str,
+    log: &mut BadInputLog,
+    shared: &Shared,
+) -> Vec<T> {
+    let mut taken = Vec::new();
+    for _ in 0..64 {
+        match sub.take() {
+            Ok(Some((msg, _info))) => taken.push(msg),
+            Ok(None) => break,
+            Err(e) => {
+                let mut inbox = shared.lock_inbox();
+                log.report(&mut inbox, topic, "cdr", &format!("{e:?}"));
+            }
+        }
+    }
+    taken
+}
+
+/// Takes everything waiting on a subscription and hands each message to `each`; what it
+/// refuses is counted as bad input.
 fn drain<T: DeserializeOwned + 'static>(
     sub: &Subscription<T>,
     topic: &str,
     log: &mut BadInputLog,
     shared: &Shared,
-    mut each: impl FnMut(T) -> Result<(), (&'static str, String)>,
+    mut each: impl FnMut(T) -> Result<(), Refusal>,
 ) {
-    for _ in 0..64 {
-        match sub.take() {
-            Ok(Some((msg, _info))) => {
-                if let Err((kind, detail)) = each(msg) {
-                    let mut inbox = shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
-                    log.report(&mut inbox, topic, kind, &detail);
-                }
-            }
-            Ok(None) => break,
-            Err(e) => {
-                let mut inbox = shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
-                log.report(&mut inbox, topic, "cdr", &format!("{e:?}"));
-            }
+    for msg in take_all(sub, topic, log, shared) {
+        if let Err((kind, detail)) = each(msg) {
+            let mut inbox = shared.lock_inbox();
+            log.report(&mut inbox, topic, kind, &detail);
         }
     }
 }
@@ -432,255 +504,407 @@ fn pose_of_odometry(o: &Odometry) -> Result<(Pose2, (f32, f32)), Refusal> {
     Ok((pose, v))
 }
 
+/// Images of one topic decoded per cycle at most: the newest RGB and depth pair, and one
+/// more in case the newest of the other topic has not arrived yet.
+const IMAGES_DECODED_PER_CYCLE: usize = 2;
+
+/// How often, and how far apart, the I/O thread publishes its last zero when it stops.
+const FINAL_ZERO_REPEATS: u32 = 10;
+const FINAL_ZERO_SPACING: Duration = Duration::from_millis(20);
+
+/// What the I/O thread keeps from one cycle to the next.
+struct IoState {
+    log: BadInputLog,
+    pairer: FramePairer,
+    tf_tree: TfTree,
+    timeout: Duration,
+    repeat: Duration,
+    estop_heartbeat: Option<Duration>,
+    last_estop_message: Option<Instant>,
+    limiter: OutputLimiter,
+    /// The governor's command and whether it was forced to zero, as last published.
+    last_want: Option<((f32, f32), bool)>,
+    last_published: Option<Instant>,
+    was_forcing: bool,
+}
+
+/// Marks the I/O thread dead if it leaves its loop for any reason but a requested stop
+/// (a panic included: this runs while unwinding).
+struct IoExitGuard(Arc<Shared>);
+
+impl Drop for IoExitGuard {
+    fn drop(&mut self) {
+        if !self.0.stop.load(Ordering::SeqCst) {
+            self.0.io_dead.store(true, Ordering::SeqCst);
+            tracing::error!("the ROS 2 bridge's I/O thread died: cmd_vel is no longer published");
+        }
+    }
+}
+
 fn io_loop(
     node: Node,
     subs: Subscriptions,
     pubs: Publishers,
     shared: Arc<Shared>,
     config: Ros2Config,
+    limits: SafetyLimits,
 ) {
     let _node = node; // keeps the node (and its entities) alive
-    let mut log = BadInputLog {
-        interval: seconds(config.warn_interval_s),
-        last_warn: HashMap::new(),
+    let _guard = IoExitGuard(shared.clone());
+    let mut st = IoState {
+        log: BadInputLog {
+            interval: seconds(config.warn_interval_s),
+            last_warn: HashMap::new(),
+        },
+        pairer: FramePairer::new(config.pair_tolerance_s, 8),
+        tf_tree: TfTree::default(),
+        timeout: seconds(config.sensor_timeout_s),
+        repeat: seconds(1.0 / config.cmd_vel_rate_hz),
+        estop_heartbeat: config.estop_heartbeat_s.map(seconds),
+        last_estop_message: None,
+        limiter: OutputLimiter::new(&limits),
+        last_want: None,
+        last_published: None,
+        was_forcing: false,
     };
-    let mut pairer = FramePairer::new(config.pair_tolerance_s, 8);
-    let mut tf_tree = TfTree::default();
-    let timeout = seconds(config.sensor_timeout_s);
-    let repeat = seconds(1.0 / config.cmd_vel_rate_hz);
-    let mut last_sent: Option<((f32, f32), Instant)> = None;
-    let mut was_forcing = false;
     while !shared.stop.load(Ordering::SeqCst) {
-        let mut got_frame = false;
-        // camera_info first, so a frame arriving with it uses it.
-        for (topic, sub) in &subs.camera_info {
-            drain(
-                sub,
-                topic,
-                &mut log,
-                &shared,
-                |info: CameraInfo| match intrinsics(&info) {
-                    Ok(k) => {
-                        pairer.set_intrinsics(k);
-                        Ok(())
-                    }
-                    Err(e) => Err((e.kind(), e.to_string())),
-                },
-            );
+        if shared.fault_kill_io.load(Ordering::SeqCst) {
+            panic!("fault injection: the I/O thread was killed");
         }
-        let mut results: Vec<(String, Result<PairedFrame, FrameError>)> = Vec::new();
-        for (topic, sub) in &subs.rgb {
-            drain(
-                sub,
-                topic,
-                &mut log,
-                &shared,
-                |img: Image| match decode_rgb(&img) {
-                    Ok(rgb) => {
-                        if let Some(r) = pairer.push_rgb(rgb) {
-                            results.push((topic.clone(), r));
-                        }
-                        Ok(())
-                    }
-                    Err(e) => Err((e.kind(), e.to_string())),
-                },
-            );
-        }
-        for (topic, sub) in &subs.depth {
-            drain(
-                sub,
-                topic,
-                &mut log,
-                &shared,
-                |img: Image| match decode_depth(&img) {
-                    Ok(d) => {
-                        if let Some(r) = pairer.push_depth(d) {
-                            results.push((topic.clone(), r));
-                        }
-                        Ok(())
-                    }
-                    Err(e) => Err((e.kind(), e.to_string())),
-                },
-            );
-        }
-        let mut poses = Vec::new();
-        if let Some((topic, sub)) = &subs.odom {
-            drain(sub, topic, &mut log, &shared, |o: Odometry| {
-                poses.push(pose_of_odometry(&o)?);
-                Ok(())
-            });
-        }
-        if let Some((topic, sub)) = &subs.tf {
-            let mut updated = false;
-            drain(sub, topic, &mut log, &shared, |tf: TFMessage| {
-                updated = true;
-                match tf_tree.insert_message(&tf) {
-                    0 => Ok(()),
-                    n => Err((
-                        "pose",
-                        format!("{n} non-finite or self-referencing transforms"),
-                    )),
-                }
-            });
-            // The pose along the chain (map -> odom -> base_link with AMCL), once per
-            // batch of messages; a chain that does not connect yet gives none.
-            let looked_up = updated
-                .then(|| tf_tree.lookup(&config.tf_parent, &config.tf_child))
-                .flatten();
-            if let Some(pose) = looked_up {
-                poses.push((pose, (0.0, 0.0)));
-            }
-        }
-        let mut estops = Vec::new();
-        drain(
-            &subs.estop.1,
-            &subs.estop.0,
-            &mut log,
-            &shared,
-            |b: Bool| {
-                estops.push(b.data);
-                Ok(())
-            },
-        );
-
+        // Stops first: the e-stop and the pose are small; images wait their turn.
+        take_estop(&subs, &shared, &mut st);
+        take_poses(&subs, &shared, &mut st, &config);
         let now = Instant::now();
-        let forced = {
-            let mut inbox = shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
-            for (topic, r) in results {
-                match r {
-                    Ok(frame) => {
-                        got_frame = true;
-                        inbox.last_camera = Some(now);
-                        inbox.counters.frames += 1;
-                        inbox.frames.push_back(ReceivedFrame {
-                            frame,
-                            received: now,
-                        });
-                        while inbox.frames.len() > config.frame_queue.max(1) {
-                            inbox.frames.pop_front();
-                            inbox.counters.frames_dropped_queue += 1;
-                        }
-                    }
-                    Err(e) => log.report(&mut inbox, &topic, e.kind(), &e.to_string()),
-                }
-            }
-            inbox.counters.images_unpaired = pairer.stats.unpaired;
-            if let Some((pose, velocity)) = poses.last().copied() {
-                inbox.pose = Some(PoseSample {
-                    pose,
-                    velocity,
-                    received: now,
-                });
-                inbox.last_odometry = Some(now);
-            }
-            if let Some(e) = estops.last() {
-                if *e && !inbox.estop {
-                    tracing::warn!("emergency stop latched by {}", subs.estop.0);
-                } else if !*e && inbox.estop {
-                    tracing::info!("emergency stop released");
-                }
-                inbox.estop = *e;
-            }
-            let silent = |t: Option<Instant>| t.is_none_or(|t| now.duration_since(t) > timeout);
-            let command_age = shared
-                .outbox
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .command
-                .map(|(_, t)| now.duration_since(t));
-            let forced = if inbox.estop {
-                Some("emergency_stop")
-            } else if silent(inbox.last_camera) {
-                Some("camera_silent")
-            } else if silent(inbox.last_odometry) {
-                Some("odometry_silent")
-            } else if command_age.is_none_or(|a| a > timeout) {
-                Some("main_loop_silent")
-            } else {
-                None
-            };
-            inbox.forced_stop = forced;
-            forced
-        };
-        if got_frame {
+        let forced = decide_stop(&shared, &mut st, &config, now);
+        publish_cmd_vel(&pubs, &shared, &mut st, forced, now);
+        if take_frames(&subs, &shared, &mut st, &config) {
             shared.frame_ready.notify_all();
         }
-
-        // cmd_vel: the governor's command, or zero when the bridge must stop the base.
-        let (command, pan_tilt, markers, status) = {
-            let mut out = shared.outbox.lock().unwrap_or_else(|p| p.into_inner());
-            (
-                out.command.map(|(c, _)| c),
-                out.pan_tilt.take(),
-                out.markers.take(),
-                out.status.take(),
-            )
-        };
-        let want = match forced {
-            Some(_) => (0.0, 0.0),
-            None => command.unwrap_or((0.0, 0.0)),
-        };
-        if forced.is_some() && !was_forcing {
-            tracing::warn!(
-                reason = forced.unwrap_or_default(),
-                "bridge forcing zero velocity"
-            );
-            if forced == Some("odometry_silent") && config.pose_source == PoseSource::Tf {
-                tracing::warn!(
-                    "no pose: /tf does not connect `{}` to `{}` ({})",
-                    config.tf_parent,
-                    config.tf_child,
-                    if tf_tree.is_empty() {
-                        "no transform received at all"
-                    } else {
-                        "the chain is broken; is AMCL or the odometry publishing?"
-                    }
-                );
-            }
-            shared
-                .inbox
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .counters
-                .forced_stops += 1;
-        }
-        was_forcing = forced.is_some();
-        let due = match last_sent {
-            None => true,
-            Some((c, t)) => c != want || now.duration_since(t) >= repeat,
-        };
-        if due {
-            let twist = Twist::planar(want.0 as f64, want.1 as f64);
-            match pubs.cmd_vel.publish(twist) {
-                Ok(()) => {
-                    last_sent = Some((want, now));
-                    shared
-                        .inbox
-                        .lock()
-                        .unwrap_or_else(|p| p.into_inner())
-                        .counters
-                        .cmd_vel_published += 1;
-                }
-                Err(e) => tracing::warn!("cmd_vel publish failed: {e:?}"),
-            }
-        }
-        if let Some((pan, tilt)) = pan_tilt {
-            publish_pan_tilt(&pubs, &config, pan, tilt);
-        }
-        if let Some(m) = markers
-            && let Err(e) = pubs.markers.publish(m)
-        {
-            tracing::debug!("markers publish failed: {e:?}");
-        }
-        if let Some(s) = status
-            && let Err(e) = pubs.status.publish(StringMsg { data: s })
-        {
-            tracing::debug!("status publish failed: {e:?}");
-        }
+        take_map(&subs, &shared, &mut st);
+        publish_extras(&pubs, &shared, &config);
         std::thread::sleep(Duration::from_millis(2));
     }
-    // Leaving: a last zero so the base does not keep the last command.
-    let _ = pubs.cmd_vel.publish(Twist::default());
+    // Leaving: zero, a few times, so the base does not keep the last command even if one
+    // sample is lost.
+    for _ in 0..FINAL_ZERO_REPEATS {
+        let _ = pubs.cmd_vel.publish(Twist::default());
+        std::thread::sleep(FINAL_ZERO_SPACING);
+    }
+}
+
+/// The e-stop messages of this cycle: the newest decides, and any message is a heartbeat.
+fn take_estop(subs: &Subscriptions, shared: &Shared, st: &mut IoState) {
+    let (topic, sub) = &subs.estop;
+    let Some(latest) = take_all(sub, topic, &mut st.log, shared)
+        .last()
+        .map(|b: &Bool| b.data)
+    else {
+        return;
+    };
+    st.last_estop_message = Some(Instant::now());
+    let mut inbox = shared.lock_inbox();
+    if latest && !inbox.estop {
+        tracing::warn!("emergency stop latched by {topic}");
+    } else if !latest && inbox.estop {
+        tracing::info!("emergency stop released");
+    }
+    inbox.estop = latest;
+}
+
+/// Odometry or TF of this cycle: the newest pose goes to the inbox.
+fn take_poses(subs: &Subscriptions, shared: &Shared, st: &mut IoState, config: &Ros2Config) {
+    let mut poses = Vec::new();
+    if let Some((topic, sub)) = &subs.odom {
+        drain(sub, topic, &mut st.log, shared, |o: Odometry| {
+            poses.push(pose_of_odometry(&o)?);
+            Ok(())
+        });
+    }
+    if let Some((topic, sub)) = &subs.tf {
+        let mut updated = false;
+        let tf_tree = &mut st.tf_tree;
+        drain(sub, topic, &mut st.log, shared, |tf: TFMessage| {
+            updated = true;
+            match tf_tree.insert_message(&tf) {
+                0 => Ok(()),
+                n => Err((
+                    "pose",
+                    format!("{n} non-finite or self-referencing transforms"),
+                )),
+            }
+        });
+        // The pose along the chain (map -> odom -> base_link with AMCL), once per batch of
+        // messages; a chain that does not connect yet gives none.
+        let looked_up = updated
+            .then(|| st.tf_tree.lookup(&config.tf_parent, &config.tf_child))
+            .flatten();
+        if let Some(pose) = looked_up {
+            poses.push((pose, (0.0, 0.0)));
+        }
+    }
+    if let Some((pose, velocity)) = poses.last().copied() {
+        let now = Instant::now();
+        let mut inbox = shared.lock_inbox();
+        inbox.pose = Some(PoseSample {
+            pose,
+            velocity,
+            received: now,
+        });
+        inbox.last_odometry = Some(now);
+    }
+}
+
+/// Whether the bridge must force zero now, and why; noted in the inbox and the log.
+fn decide_stop(
+    shared: &Shared,
+    st: &mut IoState,
+    config: &Ros2Config,
+    now: Instant,
+) -> Option<&'static str> {
+    let command_age = shared
+        .lock_outbox()
+        .command
+        .map(|(_, t)| now.saturating_duration_since(t));
+    let age = |t: Option<Instant>| t.map(|t| now.saturating_duration_since(t));
+    let mut inbox = shared.lock_inbox();
+    let forced = forced_stop(&StopInputs {
+        shutdown: stop_requested(),
+        estop_latched: inbox.estop,
+        estop_age: age(st.last_estop_message),
+        estop_heartbeat: st.estop_heartbeat,
+        camera_age: age(inbox.last_camera),
+        odometry_age: age(inbox.last_odometry),
+        command_age,
+        timeout: st.timeout,
+    });
+    inbox.forced_stop = forced;
+    inbox.estop_heartbeat_silent = forced == Some("estop_heartbeat_silent");
+    if forced.is_some() && !st.was_forcing {
+        inbox.counters.forced_stops += 1;
+        drop(inbox);
+        warn_forced(forced.unwrap_or_default(), st, config);
+    }
+    st.was_forcing = forced.is_some();
+    forced
+}
+
+fn warn_forced(reason: &str, st: &IoState, config: &Ros2Config) {
+    tracing::warn!(reason, "bridge forcing zero velocity");
+    if reason == "odometry_silent" && config.pose_source == PoseSource::Tf {
+        tracing::warn!(
+            "no pose: /tf does not connect `{}` to `{}` ({})",
+            config.tf_parent,
+            config.tf_child,
+            if st.tf_tree.is_empty() {
+                "no transform received at all"
+            } else {
+                "the chain is broken; is AMCL or the odometry publishing?"
+            }
+        );
+    }
+}
+
+/// cmd_vel: the governor's command through the limiter, or zero when forced; published
+/// when it changes and repeated at `cmd_vel_rate_hz` otherwise.
+fn publish_cmd_vel(
+    pubs: &Publishers,
+    shared: &Shared,
+    st: &mut IoState,
+    forced: Option<&'static str>,
+    now: Instant,
+) {
+    let command = shared
+        .lock_outbox()
+        .command
+        .map(|(c, _)| c)
+        .unwrap_or((0.0, 0.0));
+    let want = (command, forced.is_some());
+    let due = st.last_want != Some(want)
+        || st
+            .last_published
+            .is_none_or(|t| now.saturating_duration_since(t) >= st.repeat);
+    if !due {
+        return;
+    }
+    let (v, w) = st.limiter.next(command, forced.is_some(), now);
+    match pubs.cmd_vel.publish(Twist::planar(v as f64, w as f64)) {
+        Ok(()) => {
+            st.last_want = Some(want);
+            st.last_published = Some(now);
+            shared.lock_inbox().counters.cmd_vel_published += 1;
+        }
+        Err(e) => tracing::warn!("cmd_vel publish failed: {e:?}"),
+    }
+}
+
+/// Camera info, then the newest images of each topic, paired into frames for the main
+/// loop; older queued images are dropped undecoded (counted). True if a frame was added.
+fn take_frames(
+    subs: &Subscriptions,
+    shared: &Shared,
+    st: &mut IoState,
+    config: &Ros2Config,
+) -> bool {
+    // camera_info first, so a frame arriving with it uses it.
+    for (topic, sub) in &subs.camera_info {
+        let pairer = &mut st.pairer;
+        drain(sub, topic, &mut st.log, shared, |info: CameraInfo| {
+            let k = intrinsics(&info).map_err(|e| (e.kind(), e.to_string()))?;
+            pairer.set_intrinsics(k);
+            Ok(())
+        });
+    }
+    let mut results: Vec<(&str, Result<PairedFrame, FrameError>)> = Vec::new();
+    let mut stale = 0;
+    for (topic, sub) in &subs.rgb {
+        let (images, dropped) = newest(
+            take_all(sub, topic, &mut st.log, shared),
+            IMAGES_DECODED_PER_CYCLE,
+        );
+        stale += dropped;
+        for img in images {
+            match decode_rgb(&img) {
+                Ok(rgb) => results.extend(st.pairer.push_rgb(rgb).map(|r| (topic.as_str(), r))),
+                Err(e) => st
+                    .log
+                    .report(&mut shared.lock_inbox(), topic, e.kind(), &e.to_string()),
+            }
+        }
+    }
+    for (topic, sub) in &subs.depth {
+        let (images, dropped) = newest(
+            take_all(sub, topic, &mut st.log, shared),
+            IMAGES_DECODED_PER_CYCLE,
+        );
+        stale += dropped;
+        for img in images {
+            match decode_depth(&img) {
+                Ok(d) => results.extend(st.pairer.push_depth(d).map(|r| (topic.as_str(), r))),
+                Err(e) => st
+                    .log
+                    .report(&mut shared.lock_inbox(), topic, e.kind(), &e.to_string()),
+            }
+        }
+    }
+    let now = Instant::now();
+    let mut inbox = shared.lock_inbox();
+    inbox.counters.images_stale += stale as u64;
+    inbox.counters.images_unpaired = st.pairer.stats.unpaired;
+    let mut got_frame = false;
+    for (topic, r) in results {
+        match r {
+            Ok(frame) => {
+                got_frame = true;
+                inbox.last_camera = Some(now);
+                inbox.counters.frames += 1;
+                inbox.frames.push_back(ReceivedFrame {
+                    frame,
+                    received: now,
+                });
+                while inbox.frames.len() > config.frame_queue.max(1) {
+                    inbox.frames.pop_front();
+                    inbox.counters.frames_dropped_queue += 1;
+                }
+            }
+            Err(e) => st.log.report(&mut inbox, topic, e.kind(), &e.to_string()),
+        }
+    }
+    got_frame
+}
+
+/// The newest `/map` of this cycle, checked, for the main loop to segment.
+fn take_map(subs: &Subscriptions, shared: &Shared, st: &mut IoState) {
+    let Some((topic, sub)) = &subs.map else {
+        return;
+    };
+    let Some(message) = take_all(sub, topic, &mut st.log, shared).pop() else {
+        return;
+    };
+    let grid = grid_of_message(&message);
+    let mut inbox = shared.lock_inbox();
+    match grid {
+        Ok(grid) => {
+            inbox.counters.maps_received += 1;
+            tracing::info!(
+                width = grid.width,
+                height = grid.height,
+                resolution_m = grid.resolution_m,
+                "map received on {topic}"
+            );
+            inbox.map = Some(grid);
+        }
+        Err(e) => st.log.report(&mut inbox, topic, "map", &e),
+    }
+}
+
+/// Pan-tilt targets, markers and status the main loop left, each published once.
+fn publish_extras(pubs: &Publishers, shared: &Shared, config: &Ros2Config) {
+    let (pan_tilt, markers, status) = {
+        let mut out = shared.lock_outbox();
+        (out.pan_tilt.take(), out.markers.take(), out.status.take())
+    };
+    if let Some((pan, tilt)) = pan_tilt {
+        publish_pan_tilt(pubs, config, pan, tilt);
+    }
+    if let Some(m) = markers
+        && let Err(e) = pubs.markers.publish(m)
+    {
+        tracing::debug!("markers publish failed: {e:?}");
+    }
+    if let Some(s) = status
+        && let Err(e) = pubs.status.publish(StringMsg { data: s })
+    {
+        tracing::debug!("status publish failed: {e:?}");
+    }
+}
+
+/// Publishes zero velocity from a participant of its own, for when the bridge's I/O thread
+/// has died and its publisher with it: every `FINAL_ZERO_SPACING` for `duration`, so the
+/// base hears it as soon as it has matched the new publisher (samples sent before that
+/// are lost on a volatile topic).
+pub fn publish_zero_from_a_fresh_node(
+    config: &Ros2Config,
+    duration: Duration,
+) -> Result<(), BridgeError> {
+    let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(config.domain_id);
+    if !config.networks.is_empty() {
+        builder = builder.with_only_networks(config.networks.iter().copied());
+    }
+    let participant = builder
+        .build()
+        .map_err(|e| dds_err("DDS participant")(format!("{e:?}")))?;
+    let context = Context::from_domain_participant(participant)
+        .map_err(|e| dds_err("ROS 2 context")(format!("{e:?}")))?;
+    let node_name = NodeName::new(&config.namespace, &format!("{}_stop", config.node_name))
+        .map_err(|e| BridgeError::Config(format!("node name: {e:?}")))?;
+    let mut node = context
+        .new_node(node_name, NodeOptions::new().enable_rosout(false))
+        .map_err(|e| dds_err("node")(format!("{e:?}")))?;
+    let cmd_vel = advertise::<Twist>(&mut node, config, "cmd_vel", &config.topics.cmd_vel)?;
+    let spinner = node
+        .spinner()
+        .map_err(|e| dds_err("spinner")(format!("{e:?}")))?;
+    std::thread::Builder::new()
+        .name("garvey-ros2-stop-spin".into())
+        .spawn(move || {
+            let _ = futures::executor::block_on(spinner.spin());
+        })
+        .map_err(|e| dds_err("spinner thread")(e.to_string()))?;
+    let end = Instant::now() + duration;
+    let mut sent = 0u32;
+    while Instant::now() < end {
+        match cmd_vel.publish(Twist::default()) {
+            Ok(()) => sent += 1,
+            Err(e) => tracing::debug!("zero from the fresh node: {e:?}"),
+        }
+        std::thread::sleep(FINAL_ZERO_SPACING);
+    }
+    if sent == 0 {
+        return Err(dds_err("cmd_vel publish")(
+            "no zero could be published".into(),
+        ));
+    }
+    Ok(())
 }
 
 fn publish_pan_tilt(pubs: &Publishers, config: &Ros2Config, pan: f32, tilt: f32) {

@@ -1,7 +1,7 @@
 //! Settings of the ROS 2 bridge (`[plugins.world] use = "ros2"` in a mission file):
 //! node, domain, topic names with the ZED2 defaults, QoS per topic, pairing and safety.
 
-use garvey_core::ecs::{CellState, FloorMap};
+use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid};
 use garvey_core::safety::HARD_MAX_WATCHDOG_S;
 use garvey_maps::{SegmentConfig, nav2, rooms_file, segment};
 use ros2_client::QosProfile;
@@ -66,6 +66,8 @@ pub struct TopicNames {
     pub markers: String,
     /// JSON status out (std_msgs/String).
     pub status: String,
+    /// The building's map in (nav_msgs/OccupancyGrid, when `map_topic = true`).
+    pub map: String,
 }
 
 impl Default for TopicNames {
@@ -88,6 +90,7 @@ impl Default for TopicNames {
             pan_tilt: "/pan_tilt/joint_trajectory".into(),
             markers: "/garvey/markers".into(),
             status: "/garvey/status".into(),
+            map: "/map".into(),
         }
     }
 }
@@ -146,6 +149,20 @@ impl Default for TopicQos {
 }
 
 impl TopicQos {
+    /// The default of a topic key: the ZED wrapper's for every topic but `map`, which is
+    /// reliable, transient-local, keep last 1, as nav2_map_server publishes it (a volatile
+    /// reader would never get a map published before it started).
+    pub fn default_for(key: &str) -> Self {
+        match key {
+            "map" => Self {
+                reliability: ReliabilityKind::Reliable,
+                durability: DurabilityKind::TransientLocal,
+                depth: 1,
+            },
+            _ => Self::default(),
+        }
+    }
+
     /// As a ros2-client profile.
     pub fn profile(&self) -> QosProfile {
         let reliability = match self.reliability {
@@ -188,6 +205,10 @@ pub struct Ros2Config {
     pub pair_tolerance_s: f64,
     /// Camera or odometry silent for longer than this stops the base, seconds.
     pub sensor_timeout_s: f64,
+    /// With a value, the e-stop is a heartbeat: its publisher must send (`false`, or `true`
+    /// to stop) at least this often, seconds, or the bridge stops the base as if it were
+    /// pressed. Unset, only a `true` stops. At most the watchdog's ceiling (1 s).
+    pub estop_heartbeat_s: Option<f64>,
     /// Where the pose comes from.
     pub pose_source: PoseSource,
     /// TF parent frame of the pose (`map` or `odom`).
@@ -219,8 +240,14 @@ pub struct Ros2Config {
     /// and plans on it. The pose must then be in its frame: `pose_source = "tf"` with
     /// `tf_parent = "map"`. Without one, an open room of `map_half_size_m`.
     pub map: Option<PathBuf>,
-    /// Rooms drawn by hand for `map` (`[[room]] name, polygon`): they replace the
-    /// segmentation.
+    /// Take the building's map from `topics.map` instead of a file: the map map_server
+    /// (or slam_toolbox) publishes, transient-local, so the latched map arrives whenever
+    /// the bridge starts. The search waits for it; garvey segments its rooms off the main
+    /// loop. Like `map`, it needs the pose in the map frame. The first map is used; later
+    /// ones are counted (`map_updates_ignored`) and not yet applied.
+    pub map_topic: bool,
+    /// Rooms drawn by hand for `map` or `map_topic` (`[[room]] name, polygon`): they
+    /// replace the segmentation.
     pub rooms: Option<PathBuf>,
 }
 
@@ -235,6 +262,7 @@ impl Default for Ros2Config {
             qos: BTreeMap::new(),
             pair_tolerance_s: 0.02,
             sensor_timeout_s: 0.5,
+            estop_heartbeat_s: None,
             pose_source: PoseSource::Odometry,
             tf_parent: "odom".into(),
             tf_child: "base_link".into(),
@@ -248,6 +276,7 @@ impl Default for Ros2Config {
             camera_mount_m: [0.3, 0.0, 1.2],
             map_half_size_m: 20.0,
             map: None,
+            map_topic: false,
             rooms: None,
         }
     }
@@ -265,6 +294,7 @@ pub const QOS_KEYS: &[&str] = &[
     "pan_tilt",
     "markers",
     "status",
+    "map",
 ];
 
 impl Ros2Config {
@@ -273,16 +303,25 @@ impl Ros2Config {
     /// error names the field and the file.
     pub fn floor_map(&self) -> Result<Option<FloorMap>, String> {
         let Some(path) = &self.map else {
-            if self.rooms.is_some() {
-                return Err("rooms: a rooms file needs a `map` to lay its rooms on".into());
+            if self.rooms.is_some() && !self.map_topic {
+                return Err(
+                    "rooms: a rooms file needs a `map` (or `map_topic`) to lay its rooms on".into(),
+                );
             }
             return Ok(None);
         };
         let grid = nav2::load_map(path).map_err(|e| format!("map: {e}"))?;
+        self.floor_map_of(grid, &path.display().to_string())
+            .map(Some)
+            .map_err(|e| format!("map: {e}"))
+    }
+
+    /// A floor map of `grid` (from the file or `/map`, named by `source`): its rooms from
+    /// the rooms file, or segmented. Refused when it has no free cell or no room.
+    pub fn floor_map_of(&self, grid: OccupancyGrid, source: &str) -> Result<FloorMap, String> {
         if !grid.cells.contains(&CellState::Free) {
             return Err(format!(
-                "map: {}: the map has no free cell, so the chair has nowhere to drive",
-                path.display()
+                "{source}: the map has no free cell, so the chair has nowhere to drive"
             ));
         }
         let rooms = match &self.rooms {
@@ -294,21 +333,30 @@ impl Ros2Config {
         };
         if rooms.rooms.is_empty() {
             return Err(format!(
-                "map: {}: no room found in its free space (is the map all unknown?)",
-                path.display()
+                "{source}: no room found in its free space (is the map all unknown?)"
             ));
         }
-        Ok(Some(FloorMap { grid, rooms }))
+        Ok(FloorMap { grid, rooms })
     }
 
-    /// QoS of a topic key.
+    /// QoS of a topic key: as configured, or its default (`TopicQos::default_for`).
     pub fn qos_of(&self, key: &str) -> QosProfile {
-        self.qos.get(key).copied().unwrap_or_default().profile()
+        self.qos
+            .get(key)
+            .copied()
+            .unwrap_or_else(|| TopicQos::default_for(key))
+            .profile()
     }
 
     /// Checks numbers and names; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        if self.map.is_some()
+        if self.map.is_some() && self.map_topic {
+            return Err(
+                "map_topic: the map comes either from the file `map` or from the topic; set one"
+                    .into(),
+            );
+        }
+        if (self.map.is_some() || self.map_topic)
             && !(self.pose_source == PoseSource::Tf
                 && self.tf_parent.trim_start_matches('/') == "map")
         {
@@ -368,6 +416,13 @@ impl Ros2Config {
                 self.sensor_timeout_s
             ));
         }
+        if let Some(h) = self.estop_heartbeat_s
+            && !(h.is_finite() && h > 0.0 && h <= HARD_MAX_WATCHDOG_S)
+        {
+            return Err(format!(
+                "estop_heartbeat_s: must be a positive number of seconds up to the hard ceiling of {HARD_MAX_WATCHDOG_S} s, got {h}"
+            ));
+        }
         for key in self.qos.keys() {
             if !QOS_KEYS.contains(&key.as_str()) {
                 return Err(format!(
@@ -394,6 +449,7 @@ impl Ros2Config {
             &t.pan_tilt,
             &t.markers,
             &t.status,
+            &t.map,
         ]) {
             let full = t.expand(name);
             ros2_client::Name::parse(&full).map_err(|e| {
@@ -517,6 +573,20 @@ mod tests {
                     ..Ros2Config::default()
                 },
                 "map_half_size_m: must be within",
+            ),
+            (
+                Ros2Config {
+                    estop_heartbeat_s: Some(5.0),
+                    ..Ros2Config::default()
+                },
+                "estop_heartbeat_s: must be a positive number of seconds up to the hard ceiling of 1 s, got 5",
+            ),
+            (
+                Ros2Config {
+                    estop_heartbeat_s: Some(0.0),
+                    ..Ros2Config::default()
+                },
+                "estop_heartbeat_s: must be",
             ),
         ] {
             let e = c.validate().unwrap_err();

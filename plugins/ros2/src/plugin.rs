@@ -2,8 +2,9 @@
 //!
 //! `Sense` moves the oldest waiting frame into `LatestFrame` (with `FrameCaptured`), the
 //! newest pose into the robot's `RobotPose`, sensor freshness into the governor's
-//! `SensorHeartbeat`, and the e-stop into `EmergencyStop`; it also drives `MissionClock`
-//! from the wall clock (`external = true`). Just before the governor, `Act` tells it
+//! `SensorHeartbeat`, and the e-stop (pressed, or its heartbeat silent) into
+//! `EmergencyStop`; it also drives `MissionClock` from the wall clock (`external = true`),
+//! and ends the mission as `Aborted` if the bridge's I/O thread has died. Just before the governor, `Act` tells it
 //! whether the bridge is forcing zero (`ActuatorStopped`); after it, `Act` hands the governor's `SafeDriveCommand`
 //! — never a planner's request — to the bridge, with pan-tilt targets, markers and the
 //! JSON status.
@@ -13,15 +14,16 @@ use crate::config::Ros2Config;
 use bevy_ecs::prelude::*;
 use garvey_core::app::SafetyGovernorSet;
 use garvey_core::ecs::{
-    BaseVelocity, DetectedObject, FrameCaptured, LatestFrame, MissionClock, PanTiltState,
-    RgbdFrame, Robot, RobotPose, Room, SceneBelief, ViewRequest,
+    BaseVelocity, DetectedObject, FrameCaptured, LatestFrame, MissionClock, MissionEnded,
+    MissionOutcome, MissionStatus, PanTiltState, RgbdFrame, Robot, RobotPose, Room, SceneBelief,
+    ViewRequest,
 };
 use garvey_core::ecs::{FloorMap, MapOrigin};
 use garvey_core::frames::{CameraFrames, CameraMount};
 use garvey_core::mission::ActiveMission;
 use garvey_core::safety::{
-    ActuatorStopped, EmergencyStop, RequireOdometry, SafeDriveCommand, SensorHeartbeat,
-    safety_governor_system,
+    ActuatorStopped, EmergencyStop, RequireOdometry, SafeDriveCommand, SafetyLimits,
+    SensorHeartbeat, safety_governor_system,
 };
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
@@ -41,6 +43,10 @@ pub struct BridgeLink {
     config: Ros2Config,
     last_status: Option<Instant>,
     last_frame_stamp_s: Option<f64>,
+    /// The first `/map` being segmented off the main loop (with `map_topic`).
+    map_job: Option<std::thread::JoinHandle<Result<FloorMap, String>>>,
+    /// The first `/map` is in the world; later ones are counted, not applied.
+    map_taken: bool,
 }
 
 impl BridgeLink {
@@ -53,7 +59,17 @@ impl BridgeLink {
     pub fn wait_for_frame(&self, timeout: Duration) -> bool {
         self.shared.wait_for_frame(timeout)
     }
+
+    /// The bridge's settings.
+    pub fn config(&self) -> &Ros2Config {
+        &self.config
+    }
 }
+
+/// The `Aborted` reason when the bridge's I/O thread has died; `garvey ros2` then publishes
+/// zero from a fresh node and exits non-zero.
+pub const IO_THREAD_DIED: &str =
+    "the ROS 2 bridge's I/O thread died: nothing publishes cmd_vel any more";
 
 /// The ROS 2 bridge plugin.
 pub struct Ros2Plugin {
@@ -95,16 +111,24 @@ impl Plugin for Ros2Plugin {
     }
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
-        let bridge = Bridge::start(&self.config).map_err(|e: BridgeError| CoreError::Plugin {
-            plugin: Self::NAME.into(),
-            message: e.to_string(),
-        })?;
+        let limits = app
+            .world
+            .get_resource::<SafetyLimits>()
+            .copied()
+            .unwrap_or_default();
+        let bridge =
+            Bridge::start(&self.config, &limits).map_err(|e: BridgeError| CoreError::Plugin {
+                plugin: Self::NAME.into(),
+                message: e.to_string(),
+            })?;
         let link = BridgeLink {
             shared: bridge.shared.clone(),
             _bridge: Arc::new(Mutex::new(bridge)),
             config: self.config.clone(),
             last_status: None,
             last_frame_stamp_s: None,
+            map_job: None,
+            map_taken: false,
         };
         // The robot entity and, unless some other plugin brings a floor plan, one open room.
         let pan_tilt_limits = app
@@ -153,6 +177,10 @@ impl Plugin for Ros2Plugin {
                     simulator_truth: false,
                 });
             }
+            // The search waits for the map `/map` brings (`ros2_map_system`).
+            None if self.config.map_topic => {
+                tracing::info!("waiting for the map on {}", self.config.topics.map);
+            }
             None if !app.world.contains_resource::<FloorMap>() => {
                 app.insert_resource(FloorMap::open(self.config.map_half_size_m))
                     .insert_resource(MapOrigin {
@@ -169,7 +197,7 @@ impl Plugin for Ros2Plugin {
         }
         app.insert_resource(link)
             .insert_resource(RequireOdometry(true))
-            .add_systems(Stage::Sense, ros2_sense_system)
+            .add_systems(Stage::Sense, (ros2_sense_system, ros2_map_system).chain())
             .add_systems_in_set(
                 SafetyGovernorSet,
                 ros2_forced_stop_system.before(safety_governor_system),
@@ -201,19 +229,28 @@ pub fn ros2_sense_system(
     mut estop: ResMut<EmergencyStop>,
     mut robots: RobotQuery,
     mut commands: Commands,
+    (mut status, mut ended): (ResMut<MissionStatus>, MessageWriter<MissionEnded>),
 ) {
     let now = Instant::now();
     let now_s = link.mission_s(now);
     clock.dt_s = (now_s - clock.time_s).max(0.0);
     clock.time_s = now_s;
+    if link.shared.io_dead() && status.outcome.is_none() {
+        let outcome = MissionOutcome::Aborted {
+            reason: IO_THREAD_DIED.into(),
+        };
+        tracing::error!(?outcome, "mission ended");
+        status.outcome = Some(outcome.clone());
+        ended.write(MissionEnded { outcome });
+    }
     let (frame, pose, last_camera, last_odometry, estop_latched) = {
-        let mut inbox = link.shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
+        let mut inbox = link.shared.lock_inbox();
         (
             inbox.frames.pop_front(),
             inbox.pose,
             inbox.last_camera,
             inbox.last_odometry,
-            inbox.estop,
+            inbox.estop || inbox.estop_heartbeat_silent,
         )
     };
     heartbeat.camera_s = last_camera.map(|t| link.mission_s(t));
@@ -261,13 +298,68 @@ pub fn ros2_sense_system(
     }
 }
 
+/// Sense, after the bridge's data: the first `/map` is segmented on a thread of its own
+/// (a large map takes seconds, and the main loop must keep ticking), then becomes the
+/// world's `FloorMap`; the search and the scene plugins start from it. A map that yields no
+/// room is reported, and the next one waited for.
+pub fn ros2_map_system(mut link: ResMut<BridgeLink>, mut commands: Commands) {
+    if link.map_job.as_ref().is_some_and(|j| j.is_finished())
+        && let Some(job) = link.map_job.take()
+    {
+        match job.join() {
+            Ok(Ok(map)) => {
+                tracing::info!(
+                    rooms = map.rooms.rooms.len(),
+                    doorways = map.rooms.doorways.len(),
+                    "floor map from {}",
+                    link.config.topics.map
+                );
+                commands.insert_resource(MapOrigin {
+                    description: format!(
+                        "ROS 2 {}, {}",
+                        link.config.topics.map,
+                        if link.config.rooms.is_some() {
+                            "rooms from the rooms file"
+                        } else {
+                            "rooms segmented by garvey"
+                        }
+                    ),
+                    simulator_truth: false,
+                });
+                commands.insert_resource(map);
+                link.map_taken = true;
+            }
+            Ok(Err(e)) => tracing::error!("{e}; waiting for the next map"),
+            Err(_) => tracing::error!("segmenting the map panicked; waiting for the next map"),
+        }
+    }
+    let Some(grid) = link.shared.lock_inbox().map.take() else {
+        return;
+    };
+    if link.map_taken || link.map_job.is_some() {
+        let mut inbox = link.shared.lock_inbox();
+        inbox.counters.map_updates_ignored += 1;
+        if inbox.counters.map_updates_ignored == 1 {
+            tracing::warn!(
+                "{}: a map update arrived; updates after the first map are not applied yet",
+                link.config.topics.map
+            );
+        }
+        return;
+    }
+    let config = link.config.clone();
+    link.map_job = Some(std::thread::spawn(move || {
+        let source = config.topics.map.clone();
+        config.floor_map_of(grid, &source)
+    }));
+}
+
 /// Act, just before the governor: whether the I/O thread is forcing zero (main loop silent
 /// past `sensor_timeout_s`, e-stop, silent sensors), so the governor ramps up from rest and
 /// not from a command the base never got. Read here rather than in `Sense` because a stall
 /// of this tick (ONNX in `Perceive`) comes after `Sense`.
 pub fn ros2_forced_stop_system(link: Res<BridgeLink>, mut stopped: ResMut<ActuatorStopped>) {
-    let inbox = link.shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
-    stopped.0 = inbox.forced_stop.is_some();
+    stopped.0 = link.shared.lock_inbox().forced_stop.is_some();
 }
 
 /// Act: the governor's command, pan-tilt, markers and status to the bridge.
@@ -307,7 +399,7 @@ pub fn ros2_act_system(
         let stamp = Time::from_secs_f64(link.shared.epoch_s + clock.time_s);
         let markers = scene::marker_array(stamp, "map", &objects, &rooms);
         let (counters, forced) = {
-            let inbox = link.shared.inbox.lock().unwrap_or_else(|p| p.into_inner());
+            let inbox = link.shared.lock_inbox();
             (inbox.counters.clone(), inbox.forced_stop)
         };
         let status = serde_json::json!({
@@ -324,13 +416,14 @@ pub fn ros2_act_system(
             })).collect::<Vec<_>>(),
             "frames": counters.frames,
             "dropped": counters.frames_dropped_queue,
+            "images_stale": counters.images_stale,
             "bad_input": counters.bad_input,
         });
         (Some(markers), Some(status.to_string()))
     } else {
         (None, None)
     };
-    let mut out = link.shared.outbox.lock().unwrap_or_else(|p| p.into_inner());
+    let mut out = link.shared.lock_outbox();
     out.command = Some(((command.linear_mps(), command.angular_rps()), now));
     if target.is_some() {
         out.pan_tilt = target;

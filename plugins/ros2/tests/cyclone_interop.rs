@@ -1,7 +1,9 @@
 //! Interop with a real third-party DDS: a Python Eclipse Cyclone DDS peer plays the ZED2
 //! and the base over loopback; garvey's bridge must consume its frames and odometry and
 //! answer on cmd_vel, and after the peer falls silent a zero velocity must follow within
-//! the sensor timeout (plus the 100 ms the bridge allows itself).
+//! the sensor timeout (plus the 100 ms the bridge allows itself). The fault test then
+//! stalls the main loop, floods the bridge, presses the e-stop in the flood, sends NaN
+//! odometry and kills the I/O thread, and checks every cmd_vel the base received.
 //!
 //! The Python environment is made by `ros_msgs/tests/python-env.sh`; if pip cannot
 //! reach the index the test says so loudly and skips. Everything is bounded in time.
@@ -25,9 +27,10 @@ fn python() -> Option<PathBuf> {
 
 const CYCLONE_LOOPBACK: &str = r#"<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface name="lo" multicast="false"/></Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery><Peers><Peer address="127.0.0.1"/></Peers><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>20</MaxAutoParticipantIndex></Discovery></Domain></CycloneDDS>"#;
 
-/// A domain of our own, so parallel test runs on one machine do not meet.
-fn domain() -> u16 {
-    100 + (std::process::id() % 100) as u16
+/// A domain of our own, so parallel test runs on one machine do not meet; `test` keeps
+/// the tests of one run apart.
+fn domain(test: u32) -> u16 {
+    100 + ((std::process::id() + 50 * test) % 100) as u16
 }
 
 fn drive_forward(clock: Res<MissionClock>, mut commands: Commands) {
@@ -43,7 +46,7 @@ fn cyclone_camera_peer_gets_cmd_vel_and_a_stop_when_it_falls_silent() {
     let Some(py) = python() else { return };
     // SAFETY (env): set before any thread of ours reads it; the child gets it too.
     unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
-    let domain = domain();
+    let domain = domain(0);
     let config = Ros2Config {
         domain_id: domain,
         networks: vec![Ipv4Addr::LOCALHOST],
@@ -157,4 +160,289 @@ fn cyclone_camera_peer_gets_cmd_vel_and_a_stop_when_it_falls_silent() {
             .all(|c| c["linear"].as_f64().unwrap() == 0.0),
         "velocity resumed while the sensors were silent: {after:?}"
     );
+}
+
+/// Mission seconds as wall-clock epoch seconds, the clock of the peer's source timestamps.
+fn epoch_now() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs_f64()
+}
+
+/// A received cmd_vel: publisher's timestamp (epoch s), forward speed, turn rate.
+fn commands(report: &serde_json::Value) -> Vec<(f64, f64, f64)> {
+    let mut cmds: Vec<(f64, f64, f64)> = report["cmd_vel"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            (
+                c["src"].as_f64().unwrap(),
+                c["linear"].as_f64().unwrap(),
+                c["angular"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    cmds.sort_by(|a, b| a.0.total_cmp(&b.0));
+    cmds
+}
+
+/// How much faster `b` is than `a` along one axis; a change of direction counts whole.
+fn speed_up(a: f64, b: f64) -> f64 {
+    if a * b > 0.0 {
+        b.abs() - a.abs()
+    } else {
+        b.abs()
+    }
+}
+
+/// The first command at or after `t` with zero velocity: its time after `t`.
+fn zero_after(cmds: &[(f64, f64, f64)], t: f64) -> Option<f64> {
+    cmds.iter()
+        .find(|c| c.0 >= t && c.1 == 0.0 && c.2 == 0.0)
+        .map(|c| c.0 - t)
+}
+
+#[test]
+fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
+    let Some(py) = python() else { return };
+    // SAFETY (env): set before any thread of ours reads it; the child gets it too.
+    unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
+    let domain = domain(1);
+    let config = Ros2Config {
+        domain_id: domain,
+        networks: vec![Ipv4Addr::LOCALHOST],
+        ..Ros2Config::default()
+    };
+    let limits = garvey_core::safety::SafetyLimits::default();
+    let timeout_s = config.sensor_timeout_s;
+    let mut app = App::new();
+    app.add_systems(Stage::Decide, drive_forward);
+    app.add_plugin(Ros2Plugin::new(config.clone())).unwrap();
+
+    // Seconds after the peer starts publishing (garvey counts from its first frame).
+    let publish_s = 10.0;
+    let (stall_at, stall_s, kill_at) = (1.5, 1.0, 8.2);
+    let mut child = Command::new(&py)
+        .arg(repo_root().join("plugins/ros2/tests/cyclone_peer.py"))
+        .args(["--domain", &domain.to_string()])
+        .args(["--publish-s", &publish_s.to_string(), "--silent-s", "1.0"])
+        .args(["--flood-from", "4", "--flood-until", "7", "--flood-x", "10"])
+        .args([
+            "--estop-at",
+            "5",
+            "--estop-release-at",
+            "6",
+            "--nan-odom-at",
+            "7.5",
+        ])
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .env("ROS_DISTRO", "jazzy")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python peer starts");
+
+    let deadline = Instant::now() + Duration::from_secs_f64(publish_s + 20.0);
+    let mut first_frame: Option<Instant> = None;
+    let (mut stall_epoch, mut kill_epoch) = (None, None);
+    let mut outcome = None;
+    while Instant::now() < deadline {
+        let ready = app
+            .world
+            .resource::<BridgeLink>()
+            .wait_for_frame(Duration::from_millis(50));
+        if ready && first_frame.is_none() {
+            first_frame = Some(Instant::now());
+        }
+        let since = first_frame.map_or(0.0, |t| t.elapsed().as_secs_f64());
+        if since >= stall_at && stall_epoch.is_none() {
+            // The main loop stalls (ONNX, the disk): the bridge must stop the base itself.
+            stall_epoch = Some(epoch_now());
+            std::thread::sleep(Duration::from_secs_f64(stall_s));
+        }
+        if since >= kill_at && kill_epoch.is_none() {
+            kill_epoch = Some(epoch_now());
+            app.world
+                .resource::<BridgeLink>()
+                .shared
+                .kill_io_thread_for_fault_test();
+        }
+        app.update();
+        let status = app.world.resource::<MissionStatus>();
+        if outcome.is_none() && status.outcome.is_some() {
+            outcome = status.outcome.clone();
+            // What `garvey ros2` does then: zero from a node of its own.
+            garvey_ros2::bridge::publish_zero_from_a_fresh_node(&config, Duration::from_secs(1))
+                .expect("a fresh node publishes zero");
+        }
+        if child.try_wait().expect("peer status").is_some() {
+            break;
+        }
+    }
+    if Instant::now() >= deadline {
+        let _ = child.kill();
+    }
+    let out = child.wait_with_output().expect("peer finishes");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "peer failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_str(stdout.trim()).expect("peer JSON");
+    let cmds = commands(&report);
+    let counters = app
+        .world
+        .resource::<BridgeLink>()
+        .shared
+        .lock_inbox()
+        .counters
+        .clone();
+    eprintln!(
+        "peer faults {}; bridge {counters:?}; peer got {} cmd_vel",
+        report["faults"],
+        cmds.len()
+    );
+    assert!(
+        cmds.iter().any(|c| c.1 > 0.1),
+        "garvey never drove: {cmds:?}"
+    );
+
+    // 1. Every published command speeds up by at most the acceleration limit over the time
+    //    since the previous one (a tick's worth at most), across the stall, the e-stop and
+    //    its release. 5 ms of slack for the gap between the limiter's clock and the stamp.
+    let mut worst: f64 = 0.0;
+    for pair in cmds.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        let dt = (b.0 - a.0).clamp(0.0, 0.25) + 0.005;
+        let v = speed_up(a.1, b.1) - limits.max_linear_accel_mps2 as f64 * dt;
+        let w = speed_up(a.2, b.2) - limits.max_angular_accel_rps2 as f64 * dt;
+        worst = worst.max(v).max(w);
+        assert!(
+            v <= 1e-6 && w <= 1e-6,
+            "a jump from {a:?} to {b:?} ({:.3} s apart)",
+            b.0 - a.0
+        );
+    }
+    eprintln!("largest speed-up beyond the limit: {worst:+.4}");
+
+    // 2. A stalled main loop: zero within the timeout (and 100 ms).
+    let stall = stall_epoch.expect("the main loop stalled");
+    let t = zero_after(&cmds, stall).expect("a zero after the stall");
+    eprintln!("stall: zero {t:.3} s after the main loop stopped");
+    assert!(t <= timeout_s + 0.1, "zero {t:.3} s after the stall");
+
+    // 3. The e-stop in a 10x flood: zero within 100 ms, and nothing else until released.
+    let estop = report["faults"]["estop"].as_f64().expect("e-stop sent");
+    let release = report["faults"]["estop_release"]
+        .as_f64()
+        .expect("released");
+    let t = zero_after(&cmds, estop).expect("a zero after the e-stop");
+    eprintln!("e-stop in a flood: zero {t:.3} s after it was sent");
+    assert!(t <= 0.1, "zero {t:.3} s after the e-stop");
+    assert!(
+        cmds.iter()
+            .filter(|c| c.0 > estop + t && c.0 < release)
+            .all(|c| c.1 == 0.0 && c.2 == 0.0),
+        "moved while the e-stop was pressed"
+    );
+
+    // 4. NaN odometry is dropped and counted, not driven on.
+    assert!(
+        counters.bad_input.get("/odom pose").copied().unwrap_or(0) >= 1,
+        "NaN odometry not counted: {:?}",
+        counters.bad_input
+    );
+
+    // 5. A dead I/O thread ends the mission, and zero still reaches the base, from a
+    //    fresh node, with nothing but zero after the kill.
+    let kill = kill_epoch.expect("the I/O thread was killed");
+    assert!(
+        matches!(&outcome, Some(MissionOutcome::Aborted { reason }) if reason.contains("I/O thread died")),
+        "{outcome:?}"
+    );
+    let t = zero_after(&cmds, kill).expect("a zero from the fresh node after the kill");
+    eprintln!("I/O thread killed: zero from a fresh node {t:.3} s later");
+    assert!(
+        cmds.iter()
+            .filter(|c| c.0 > kill + 0.05)
+            .all(|c| c.1 == 0.0 && c.2 == 0.0),
+        "moved after the I/O thread died"
+    );
+}
+
+#[test]
+fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
+    let Some(py) = python() else { return };
+    // SAFETY (env): set before any thread of ours reads it; the child gets it too.
+    unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
+    let domain = domain(2);
+    let config = Ros2Config {
+        domain_id: domain,
+        networks: vec![Ipv4Addr::LOCALHOST],
+        map_topic: true,
+        pose_source: garvey_ros2::config::PoseSource::Tf,
+        tf_parent: "map".into(),
+        ..Ros2Config::default()
+    };
+    // The peer publishes its map before garvey exists: transient-local must deliver it.
+    let mut child = Command::new(&py)
+        .arg(repo_root().join("plugins/ros2/tests/cyclone_peer.py"))
+        .args(["--domain", &domain.to_string(), "--map", "--tf"])
+        .args(["--publish-s", "5", "--silent-s", "0.5"])
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .env("ROS_DISTRO", "jazzy")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python peer starts");
+    std::thread::sleep(Duration::from_millis(500));
+    let mut app = App::new();
+    app.add_plugin(Ros2Plugin::new(config)).unwrap();
+    assert!(
+        app.world.get_resource::<FloorMap>().is_none(),
+        "no open room: the search waits for /map"
+    );
+    let deadline = Instant::now() + Duration::from_secs(25);
+    let mut pose_x = None;
+    while Instant::now() < deadline && child.try_wait().expect("peer status").is_none() {
+        app.world
+            .resource::<BridgeLink>()
+            .wait_for_frame(Duration::from_millis(50));
+        app.update();
+        let mut robots = app.world.query::<&RobotPose>();
+        pose_x = robots.iter(&app.world).next().map(|p| p.0.x);
+    }
+    let _ = child.kill();
+    let out = child.wait_with_output().expect("peer finishes");
+    let counters = app
+        .world
+        .resource::<BridgeLink>()
+        .shared
+        .lock_inbox()
+        .counters
+        .clone();
+    eprintln!("bridge {counters:?}");
+    let map = app.world.get_resource::<FloorMap>().unwrap_or_else(|| {
+        panic!(
+            "no floor map from /map; peer: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    assert_eq!((map.grid.width, map.grid.height), (168, 88));
+    assert_eq!(map.rooms.rooms.len(), 2, "two rooms segmented");
+    assert_eq!(map.rooms.doorways.len(), 1, "joined by one doorway");
+    assert_eq!(counters.maps_received, 1);
+    let origin = app.world.resource::<MapOrigin>();
+    assert!(
+        origin.description.starts_with("ROS 2 /map"),
+        "{}",
+        origin.description
+    );
+    assert!(!origin.simulator_truth);
+    // The pose came along map -> odom -> base_link: odom sits 1 m into the map, and the
+    // peer moves base_link along x.
+    assert!(pose_x.is_some_and(|x| x > 1.05), "pose x {pose_x:?}");
 }

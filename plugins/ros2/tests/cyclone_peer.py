@@ -5,6 +5,12 @@ Publishes RGB (bgra8), depth (32FC1), camera_info and odometry with ROS 2 type n
 keeps listening for --silent-s seconds. Prints one JSON line: what it sent and every
 cmd_vel it received, with receive times relative to the moment it fell silent.
 
+Faults on request, at seconds after publishing starts: --flood-from/--flood-until publish
+--flood-x times as often; --estop-at/--estop-release-at send /garvey/estop true/false;
+--nan-odom-at sends odometry with a NaN pose for 0.3 s. Their wall-clock (epoch) times are
+in the JSON, and every cmd_vel carries its source timestamp ("src", epoch seconds, stamped
+by the publisher), so the caller can measure latencies and accelerations on garvey's clock.
+
 Loopback only: the caller sets CYCLONEDDS_URI (no multicast, peer 127.0.0.1).
 """
 
@@ -17,7 +23,7 @@ from dataclasses import dataclass, field
 from cyclonedds.core import Qos, Policy
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import array, float32, float64, int32, sequence, uint8, uint32
+from cyclonedds.idl.types import array, float32, float64, int8, int32, sequence, uint8, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
@@ -141,6 +147,60 @@ class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWi
 
 
 @dataclass
+class MapMetaData(IdlStruct, typename="nav_msgs::msg::dds_::MapMetaData_"):
+    map_load_time: Time
+    resolution: float32
+    width: uint32
+    height: uint32
+    origin: Pose
+
+
+@dataclass
+class OccupancyGrid(IdlStruct, typename="nav_msgs::msg::dds_::OccupancyGrid_"):
+    header: Header
+    info: MapMetaData
+    data: sequence[int8]
+
+
+@dataclass
+class Transform(IdlStruct, typename="geometry_msgs::msg::dds_::Transform_"):
+    translation: Vector3
+    rotation: Quaternion
+
+
+@dataclass
+class TransformStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TransformStamped_"):
+    header: Header
+    child_frame_id: str
+    transform: Transform
+
+
+@dataclass
+class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
+    transforms: sequence[TransformStamped]
+
+
+def two_rooms_map(stamp):
+    """garvey_core::testing::two_rooms as map_server would publish it: an 8 x 4 m floor at
+    5 cm, two 4 x 4 m rooms, walls all round, a 0.9 m doorway between them."""
+    w, h, res, ox, oy = 168, 88, 0.05, -0.2, -0.2
+    data = []
+    for y in range(h):
+        for x in range(w):
+            px, py = ox + (x + 0.5) * res, oy + (y + 0.5) * res
+            outer = px < 0.0 or py < 0.0 or px > 8.0 or py > 4.0
+            mid = abs(px - 4.0) < 0.05 and not (1.5 <= py < 2.4)
+            data.append(100 if outer or mid else 0)
+    info = MapMetaData(stamp, res, w, h, Pose(Point(ox, oy, 0.0), Quaternion(0, 0, 0, 1)))
+    return OccupancyGrid(Header(stamp, "map"), info, data)
+
+
+@dataclass
+class Bool(IdlStruct, typename="std_msgs::msg::dds_::Bool_"):
+    data: bool
+
+
+@dataclass
 class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
     header: Header
     child_frame_id: str
@@ -163,6 +223,16 @@ def main():
     ap.add_argument("--frames", default=None,
                     help="folder of rgb_N.bgra and depth_N.f32 frames (width x height) to send in turn, "
                          "instead of one flat colour at 2 m")
+    ap.add_argument("--flood-from", type=float, default=None)
+    ap.add_argument("--flood-until", type=float, default=None)
+    ap.add_argument("--flood-x", type=float, default=10.0)
+    ap.add_argument("--estop-at", type=float, default=None)
+    ap.add_argument("--estop-release-at", type=float, default=None)
+    ap.add_argument("--nan-odom-at", type=float, default=None)
+    ap.add_argument("--map", action="store_true",
+                    help="publish a two-room /map once, transient-local, as map_server does")
+    ap.add_argument("--tf", action="store_true",
+                    help="publish /tf map -> odom -> base_link beside the odometry")
     args = ap.parse_args()
 
     dp = DomainParticipant(args.domain)
@@ -179,6 +249,15 @@ def main():
     w_info = DataWriter(dp, Topic(dp, f"{p}/{info_name}", CameraInfo), qos=qos)
     w_odom = DataWriter(dp, Topic(dp, "rt/odom", Odometry), qos=qos)
     r_cmd = DataReader(dp, Topic(dp, "rt/cmd_vel", Twist), qos=qos)
+    w_estop = DataWriter(dp, Topic(dp, "rt/garvey/estop", Bool), qos=qos)
+    w_tf = DataWriter(dp, Topic(dp, "rt/tf", TFMessage), qos=qos) if args.tf else None
+    if args.map:
+        map_qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.History.KeepLast(1),
+                      Policy.Durability.TransientLocal)
+        w_map = DataWriter(dp, Topic(dp, "rt/map", OccupancyGrid), qos=map_qos)
+        now = time.time()
+        # Before garvey has matched: transient-local must deliver it anyway.
+        w_map.write(two_rooms_map(Time(sec=int(now), nanosec=int((now % 1) * 1e9))))
 
     w, h = args.width, args.height
     fx = w * 0.5 / 1.428  # about 110 degrees horizontal field of view
@@ -204,7 +283,12 @@ def main():
 
     def take(now_ref):
         for s in r_cmd.take(N=100):
-            received.append({"t": time.monotonic() - now_ref, "linear": s.linear.x, "angular": s.angular.z})
+            if not hasattr(s, "linear"):
+                continue  # an InvalidSample: a writer went away (garvey's I/O thread died)
+            src_ns = getattr(getattr(s, "sample_info", None), "source_timestamp", 0) or 0
+            src = src_ns / 1e9 if src_ns > 0 else time.time()
+            received.append({"t": time.monotonic() - now_ref, "src": src,
+                             "linear": s.linear.x, "angular": s.angular.z})
 
     # Start once garvey's readers have matched, so no frame is lost to discovery.
     wait_until = time.monotonic() + args.match_timeout_s
@@ -220,10 +304,30 @@ def main():
     time.sleep(0.2)  # let the reliable writers learn the reader's locators
 
     start = time.monotonic()
+    start_epoch = time.time()
     period = 1.0 / args.rate
     next_t = start
     end_publish = start + args.publish_s
+    faults = {}
+
+    def due(name, at):
+        """True once, the first time `at` seconds have passed (and `at` is set)."""
+        if at is None or name in faults or time.monotonic() - start < at:
+            return False
+        faults[name] = time.time()
+        return True
+
     while time.monotonic() < end_publish:
+        elapsed = time.monotonic() - start
+        if due("estop", args.estop_at):
+            w_estop.write(Bool(True))
+        if due("estop_release", args.estop_release_at):
+            w_estop.write(Bool(False))
+        flooding = (args.flood_from is not None and args.flood_from <= elapsed
+                    and (args.flood_until is None or elapsed < args.flood_until))
+        nan_odom = args.nan_odom_at is not None and args.nan_odom_at <= elapsed < args.nan_odom_at + 0.3
+        if nan_odom:
+            faults.setdefault("nan_odom", time.time())
         now = time.time()
         stamp = Time(sec=int(now), nanosec=int((now % 1) * 1e9))
         hdr = Header(stamp=stamp, frame_id="zed_left_camera_optical_frame")
@@ -238,17 +342,25 @@ def main():
         w_depth.write(Image(hdr, h, w, "32FC1", 0, w * 4, depth))
         odom_hdr = Header(stamp=stamp, frame_id="odom")
         w_odom.write(Odometry(odom_hdr, "base_link",
-                              PoseWithCovariance(Pose(Point(0.1 * sent / args.rate, 0, 0), Quaternion(0, 0, 0, 1)), [0.0] * 36),
+                              PoseWithCovariance(Pose(Point(float("nan") if nan_odom else 0.1 * sent / args.rate, 0, 0),
+                                                      Quaternion(0, 0, 0, 1)), [0.0] * 36),
                               TwistWithCovariance(Twist(Vector3(0, 0, 0), Vector3(0, 0, 0)), [0.0] * 36)))
+        if w_tf is not None:
+            # The odometry frame starts 1 m into the map's left room.
+            identity = Transform(Vector3(1.0, 1.0, 0), Quaternion(0, 0, 0, 1))
+            base = Transform(Vector3(0.1 * sent / args.rate, 0, 0), Quaternion(0, 0, 0, 1))
+            w_tf.write(TFMessage([TransformStamped(Header(stamp, "map"), "odom", identity),
+                                  TransformStamped(Header(stamp, "odom"), "base_link", base)]))
         sent += 1
         take(end_publish)
-        next_t += period
+        next_t += period / args.flood_x if flooding else period
         time.sleep(max(0.0, next_t - time.monotonic()))
     silent_at = time.monotonic()
     while time.monotonic() < silent_at + args.silent_s:
         take(silent_at)
         time.sleep(0.005)
-    print(json.dumps({"sent_frames": sent, "matched": matched, "cmd_vel": received}))
+    print(json.dumps({"sent_frames": sent, "matched": matched, "start_epoch": start_epoch,
+                      "faults": faults, "cmd_vel": received}))
     sys.stdout.flush()
 
 
