@@ -67,6 +67,22 @@ pub enum OnnxError {
         /// Every disagreement found.
         problems: Vec<String>,
     },
+    /// The graph lacks an output that the code loading it reads (checked at load, so a
+    /// model without it is refused before a mission starts rather than mid-run).
+    #[error(
+        "{}: has no output {}, which garvey reads from this model (its outputs: {})",
+        model.display(),
+        quoted(missing),
+        quoted(present)
+    )]
+    MissingOutputs {
+        /// The model file.
+        model: PathBuf,
+        /// The outputs read but absent.
+        missing: Vec<String>,
+        /// The outputs the graph has.
+        present: Vec<String>,
+    },
     /// Running a model failed.
     #[error("{}: inference failed: {message}", path.display())]
     Inference {
@@ -75,6 +91,17 @@ pub enum OnnxError {
         /// What happened.
         message: String,
     },
+}
+
+fn quoted(names: &[String]) -> String {
+    if names.is_empty() {
+        return "none".into();
+    }
+    names
+        .iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 impl OnnxError {

@@ -8,7 +8,8 @@
 //! - [`sidecar`]: the `model.toml` that ships beside every `model.onnx`: tensor names and
 //!   shapes, class list, normalisation, thresholds, training data and metrics.
 //! - [`session`]: [`ModelSession`], a model loaded together with its sidecar, refused when
-//!   the two disagree.
+//!   the two disagree or the graph lacks an output its caller reads; [`output_tensor`]
+//!   reads a run's output by name without panicking.
 //! - [`test_model`]: builds tiny ONNX graphs in memory, for tests of this and other crates.
 
 pub mod error;
@@ -19,7 +20,7 @@ pub mod test_model;
 
 pub use error::OnnxError;
 pub use runtime::{ORT_VERSION, environment, provision_dylib};
-pub use session::{GraphSignature, ModelSession, TensorSignature};
+pub use session::{GraphSignature, ModelSession, TensorSignature, output_tensor};
 pub use sidecar::{Dim, ElementType, ModelSidecar, TensorSpec};
 
 /// Re-export of the `ort` crate so users run sessions with the same version.

@@ -5,12 +5,16 @@
 //! tested without a runtime. A sidecar must describe every graph input and output, with
 //! the same element type and rank; a fixed size in the sidecar must be the same fixed size
 //! in the graph, and a symbolic size must be dynamic there.
+//!
+//! Each loader also names the outputs its code reads; a graph without one of them is
+//! refused at load, and a run's outputs are read with [`output_tensor`], which returns an
+//! error instead of panicking as `outputs["name"]` does.
 
 use crate::error::OnnxError;
 use crate::runtime;
 use crate::sidecar::{Dim, ElementType, ModelSidecar, TensorSpec};
-use ort::session::Session;
-use ort::value::ValueType;
+use ort::session::{Session, SessionOutputs};
+use ort::value::{PrimitiveTensorElementType, Shape, ValueType};
 use std::path::{Path, PathBuf};
 
 /// One graph input or output as the graph declares it.
@@ -50,6 +54,43 @@ impl GraphSignature {
         compare("output", &self.outputs, &sidecar.outputs, &mut problems);
         problems
     }
+
+    /// The names in `reads` that the graph does not output, in the order given.
+    pub fn missing_outputs(&self, reads: &[&str]) -> Vec<String> {
+        reads
+            .iter()
+            .filter(|r| !self.outputs.iter().any(|o| o.name == **r))
+            .map(|r| r.to_string())
+            .collect()
+    }
+
+    /// The graph's output names, in graph order.
+    pub fn output_names(&self) -> Vec<String> {
+        self.outputs.iter().map(|o| o.name.clone()).collect()
+    }
+}
+
+/// Output `name` of a run as a tensor of `T`. A run without that output, or with another
+/// element type there, is an inference error naming `model`, not a panic.
+pub fn output_tensor<'o, T: PrimitiveTensorElementType>(
+    outputs: &'o SessionOutputs<'_>,
+    name: &str,
+    model: &Path,
+) -> Result<(&'o Shape, &'o [T]), OnnxError> {
+    let inference = |message: String| OnnxError::Inference {
+        path: model.to_path_buf(),
+        message,
+    };
+    let value = outputs.get(name).ok_or_else(|| {
+        let present: Vec<&str> = outputs.keys().collect();
+        inference(format!(
+            "no output `{name}` (outputs: {})",
+            present.join(", ")
+        ))
+    })?;
+    value
+        .try_extract_tensor::<T>()
+        .map_err(|e| inference(format!("output `{name}`: {e}")))
 }
 
 fn signature(name: &str, dtype: &ValueType) -> TensorSignature {
@@ -189,21 +230,25 @@ impl std::fmt::Debug for ModelSession {
 }
 
 impl ModelSession {
-    /// Loads `model.onnx` and the `model.toml` beside it, with default options.
-    pub fn load(model: &Path) -> Result<Self, OnnxError> {
+    /// Loads `model.onnx` and the `model.toml` beside it, with default options; `reads`
+    /// names every output the caller's code reads.
+    pub fn load(model: &Path, reads: &[&str]) -> Result<Self, OnnxError> {
         Self::load_with(
             model,
             &ModelSidecar::path_for(model),
             SessionOptions::default(),
+            reads,
         )
     }
 
-    /// Loads a model and an explicitly named sidecar; refuses a missing or corrupt file, or
-    /// a sidecar that does not describe the graph.
+    /// Loads a model and an explicitly named sidecar; refuses a missing or corrupt file, a
+    /// sidecar that does not describe the graph, or a graph without one of the outputs
+    /// named in `reads`.
     pub fn load_with(
         model: &Path,
         sidecar_path: &Path,
         options: SessionOptions,
+        reads: &[&str],
     ) -> Result<Self, OnnxError> {
         if !model.is_file() {
             return Err(OnnxError::io(
@@ -225,12 +270,21 @@ impl ModelSession {
             .map_err(|e| model_error(&e))?
             .commit_from_file(model)
             .map_err(|e| model_error(&e))?;
-        let problems = GraphSignature::of(&session).mismatches(&sidecar);
+        let graph = GraphSignature::of(&session);
+        let problems = graph.mismatches(&sidecar);
         if !problems.is_empty() {
             return Err(OnnxError::Mismatch {
                 model: model.to_path_buf(),
                 sidecar: sidecar_path.to_path_buf(),
                 problems,
+            });
+        }
+        let missing = graph.missing_outputs(reads);
+        if !missing.is_empty() {
+            return Err(OnnxError::MissingOutputs {
+                model: model.to_path_buf(),
+                missing,
+                present: graph.output_names(),
             });
         }
         Ok(Self {
@@ -339,5 +393,26 @@ mod tests {
         let p = graph().mismatches(&s).join("\n");
         assert!(p.contains("sidecar rank 2"), "{p}");
         assert!(p.contains("graph fixes it at 21"), "{p}");
+    }
+
+    #[test]
+    fn outputs_read_but_absent_are_named() {
+        let g = graph();
+        assert!(g.missing_outputs(&["logits"]).is_empty());
+        assert_eq!(
+            g.missing_outputs(&["boxes", "logits", "scores"]),
+            ["boxes", "scores"]
+        );
+        let err = OnnxError::MissingOutputs {
+            model: "m/det.onnx".into(),
+            missing: g.missing_outputs(&["boxes"]),
+            present: g.output_names(),
+        }
+        .to_string();
+        assert_eq!(
+            err,
+            "m/det.onnx: has no output `boxes`, which garvey reads from this model \
+             (its outputs: `logits`)"
+        );
     }
 }

@@ -21,7 +21,7 @@ use garvey_core::ecs::RgbdFrame;
 use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
 use garvey_onnx::ort::value::Tensor;
 use garvey_onnx::session::SessionOptions;
-use garvey_onnx::{ModelSession, ModelSidecar};
+use garvey_onnx::{ModelSession, ModelSidecar, output_tensor};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -114,6 +114,11 @@ struct Detector2d {
     buffer: Vec<f32>,
 }
 
+impl Detector2d {
+    /// The outputs the detector's decoding reads.
+    const OUTPUTS: &'static [&'static str] = &["boxes", "labels", "scores"];
+}
+
 /// The 3D half.
 struct BoxNet {
     model: ModelSession,
@@ -121,6 +126,11 @@ struct BoxNet {
     num_class: usize,
     layout: BoxHeadLayout,
     frustum: FrustumExtractor,
+}
+
+impl BoxNet {
+    /// The outputs the box decoding reads.
+    const OUTPUTS: &'static [&'static str] = &["seg_logits", "center_offset", "box_params"];
 }
 
 fn map_classes(
@@ -163,8 +173,13 @@ impl OnnxPipeline {
             ..SessionOptions::default()
         };
         let det_path = resolve_model_path(&config.detector_model);
-        let det = ModelSession::load_with(&det_path, &ModelSidecar::path_for(&det_path), options)
-            .map_err(|e| model_error(&det_path, e))?;
+        let det = ModelSession::load_with(
+            &det_path,
+            &ModelSidecar::path_for(&det_path),
+            options,
+            Detector2d::OUTPUTS,
+        )
+        .map_err(|e| model_error(&det_path, e))?;
         let shape = &det.sidecar.inputs[0].shape;
         let dims: Vec<i64> = shape
             .iter()
@@ -195,8 +210,13 @@ impl OnnxPipeline {
         let label_offset = config_f64(&det.sidecar, "label_offset").unwrap_or(1.0) as i64;
 
         let box_path = resolve_model_path(&config.box_model);
-        let boxm = ModelSession::load_with(&box_path, &ModelSidecar::path_for(&box_path), options)
-            .map_err(|e| model_error(&box_path, e))?;
+        let boxm = ModelSession::load_with(
+            &box_path,
+            &ModelSidecar::path_for(&box_path),
+            options,
+            BoxNet::OUTPUTS,
+        )
+        .map_err(|e| model_error(&box_path, e))?;
         let box_classes = map_classes(&boxm.sidecar, &box_path, taxonomy)?;
         let num_point = config_f64(&boxm.sidecar, "num_point")
             .ok_or_else(|| model_error(&box_path, "sidecar [config] has no num_point"))?
@@ -322,15 +342,12 @@ impl OnnxPipeline {
             .session
             .run(garvey_onnx::ort::inputs!["image" => tensor])
             .map_err(|e| model_error(&path, e))?;
-        let (bshape, boxes) = outputs["boxes"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| model_error(&path, e))?;
-        let (_, labels) = outputs["labels"]
-            .try_extract_tensor::<i64>()
-            .map_err(|e| model_error(&path, e))?;
-        let (_, scores) = outputs["scores"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| model_error(&path, e))?;
+        let (bshape, boxes) =
+            output_tensor::<f32>(&outputs, "boxes", &path).map_err(|e| model_error(&path, e))?;
+        let (_, labels) =
+            output_tensor::<i64>(&outputs, "labels", &path).map_err(|e| model_error(&path, e))?;
+        let (_, scores) =
+            output_tensor::<f32>(&outputs, "scores", &path).map_err(|e| model_error(&path, e))?;
         let n = scores.len();
         if boxes.len() != 4 * n || labels.len() != n {
             return Err(PerceptionError::ModelOutput {
@@ -430,14 +447,11 @@ impl OnnxPipeline {
             .session
             .run(garvey_onnx::ort::inputs!["points" => pt, "one_hot" => oh])
             .map_err(|e| model_error(&path, e))?;
-        let (_, seg) = outputs["seg_logits"]
-            .try_extract_tensor::<f32>()
+        let (_, seg) = output_tensor::<f32>(&outputs, "seg_logits", &path)
             .map_err(|e| model_error(&path, e))?;
-        let (_, off) = outputs["center_offset"]
-            .try_extract_tensor::<f32>()
+        let (_, off) = output_tensor::<f32>(&outputs, "center_offset", &path)
             .map_err(|e| model_error(&path, e))?;
-        let (_, bp) = outputs["box_params"]
-            .try_extract_tensor::<f32>()
+        let (_, bp) = output_tensor::<f32>(&outputs, "box_params", &path)
             .map_err(|e| model_error(&path, e))?;
         let bl = self.boxnet.layout.len();
         if seg.len() != b * np * 2 || off.len() != b * 3 || bp.len() != b * bl {
@@ -585,6 +599,40 @@ mod tests {
             .to_string();
         assert!(err.contains("det.toml"), "{err}");
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn a_detector_without_boxes_is_refused_at_load() {
+        use garvey_onnx::sidecar::{Dim, ElementType};
+        use garvey_onnx::test_model::{spec, unary_model};
+        let dir = std::env::temp_dir().join(format!("garvey-no-boxes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let shape = [Dim::Fixed(3), Dim::Fixed(4), Dim::Fixed(4)];
+        let image = spec("image", ElementType::Float32, &shape);
+        let scores = spec("scores", ElementType::Float32, &shape);
+        let model = dir.join("det.onnx");
+        std::fs::write(&model, unary_model("Identity", &image, &scores)).unwrap();
+        let tensor =
+            |name: &str| format!("name = '{name}'\ndtype = 'float32'\nshape = [3, 4, 4]\n");
+        let sidecar = format!(
+            "format = 1\nclasses = ['chair']\n[model]\nname = 'd'\nkind = 'faster_rcnn'\n\
+             [[inputs]]\n{}[[outputs]]\n{}[training]\ndescription = 'none'\n",
+            tensor("image"),
+            tensor("scores")
+        );
+        std::fs::write(dir.join("det.toml"), sidecar).unwrap();
+        let config = OnnxPipelineConfig {
+            detector_model: model,
+            ..Default::default()
+        };
+        let err = OnnxPipeline::load(&config, &Taxonomy::embedded())
+            .err()
+            .unwrap()
+            .to_string();
+        std::fs::remove_dir_all(&dir).ok();
+        assert!(err.contains("det.onnx"), "{err}");
+        assert!(err.contains("no output `boxes`, `labels`"), "{err}");
+        assert!(err.contains("its outputs: `scores`"), "{err}");
     }
 
     #[test]

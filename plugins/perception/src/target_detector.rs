@@ -17,7 +17,7 @@ use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
 use garvey_onnx::ort::value::Tensor;
 use garvey_onnx::session::SessionOptions;
-use garvey_onnx::{ModelSession, ModelSidecar};
+use garvey_onnx::{ModelSession, ModelSidecar, output_tensor};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -232,6 +232,9 @@ fn target_size(name: &str) -> Vec3 {
 }
 
 impl TargetDetector {
+    /// The outputs the peak decoding reads.
+    const OUTPUTS: &'static [&'static str] = &["heatmap", "size", "offset"];
+
     /// Loads the model; refuses a sidecar class that is not a target of the taxonomy,
     /// naming the model and the class.
     pub fn load(
@@ -243,8 +246,13 @@ impl TargetDetector {
             intra_threads: config.intra_threads.max(1),
             ..SessionOptions::default()
         };
-        let model = ModelSession::load_with(&path, &ModelSidecar::path_for(&path), options)
-            .map_err(|e| model_error(&path, e))?;
+        let model = ModelSession::load_with(
+            &path,
+            &ModelSidecar::path_for(&path),
+            options,
+            Self::OUTPUTS,
+        )
+        .map_err(|e| model_error(&path, e))?;
         let mut classes = Vec::new();
         let mut sizes = Vec::new();
         for name in &model.sidecar.classes {
@@ -370,15 +378,12 @@ impl TargetDetector {
             .session
             .run(garvey_onnx::ort::inputs!["image" => tensor])
             .map_err(|e| model_error(&path, e))?;
-        let (_, heat) = outputs["heatmap"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| model_error(&path, e))?;
-        let (_, size) = outputs["size"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| model_error(&path, e))?;
-        let (_, offset) = outputs["offset"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| model_error(&path, e))?;
+        let (_, heat) =
+            output_tensor::<f32>(&outputs, "heatmap", &path).map_err(|e| model_error(&path, e))?;
+        let (_, size) =
+            output_tensor::<f32>(&outputs, "size", &path).map_err(|e| model_error(&path, e))?;
+        let (_, offset) =
+            output_tensor::<f32>(&outputs, "offset", &path).map_err(|e| model_error(&path, e))?;
         let shape = HeadShape {
             classes: self.classes.len(),
             rows: ch / self.stride,

@@ -19,7 +19,7 @@ use crate::encoding::{
 use crate::error::SoorError;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_onnx::ort;
-use garvey_onnx::{ModelSession, ModelSidecar};
+use garvey_onnx::{ModelSession, ModelSidecar, output_tensor};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -89,10 +89,13 @@ pub struct SceneClassifier {
 }
 
 impl SceneClassifier {
+    /// The output every kind of scene model gives and the classifier reads.
+    const OUTPUTS: &'static [&'static str] = &["logits"];
+
     /// Loads `model.onnx` with `model.toml`, refusing a sidecar that does not match the
     /// graph, the taxonomy or this code.
     pub fn load(model: &Path, taxonomy: &Taxonomy) -> Result<Self, SoorError> {
-        let session = ModelSession::load(model)?;
+        let session = ModelSession::load(model, Self::OUTPUTS)?;
         let sidecar = &session.sidecar;
         let path = session.sidecar_path.clone();
         let bad = |message: String| SoorError::Model {
@@ -315,9 +318,7 @@ impl SceneClassifier {
             .session
             .run(ort::inputs!["tokens" => tokens, "lengths" => lengths])
             .map_err(|e| inference(&path, e))?;
-        let (_, logits) = outputs["logits"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| inference(&path, e))?;
+        let (_, logits) = output_tensor::<f32>(&outputs, "logits", &path)?;
         Ok(logits.to_vec())
     }
 
@@ -341,9 +342,7 @@ impl SceneClassifier {
             .session
             .run(ort::inputs!["counts" => counts])
             .map_err(|e| inference(&path, e))?;
-        let (_, logits) = outputs["logits"]
-            .try_extract_tensor::<f32>()
-            .map_err(|e| inference(&path, e))?;
+        let (_, logits) = output_tensor::<f32>(&outputs, "logits", &path)?;
         Ok(logits.to_vec())
     }
 }
