@@ -65,11 +65,15 @@ fn committed_models_detect_furniture_in_a_rendered_frame() {
     };
     let taxonomy = Taxonomy::embedded();
     let reader = DatasetReader::open(&dir).unwrap();
+    let mapper = garvey_dataset::ClassMapper::new(&taxonomy)
+        .with_aliases(&garvey_dataset::ClassAliases::embedded());
 
     let (mut big, mut found) = (0usize, 0usize);
     let (mut boxes, mut found_3d) = (0usize, 0usize);
     for id in 1..=frames as u32 {
-        let lf = read_labelled_frame(&reader, id).unwrap();
+        let mut skips = garvey_dataset::SkipReport::default();
+        let lf = read_labelled_frame(&reader, id, &mapper, &mut skips).unwrap();
+        assert!(skips.is_empty(), "{skips:?}");
         let out = pipeline
             .detect(&FrameInput {
                 frame: &lf.frame,
@@ -150,6 +154,7 @@ fn eval_on_ground_truth_boxes_writes_a_dataset_of_detected_labels() {
         source: ProposalSource::GroundTruth,
         write_labels: Some(out.clone()),
         labels_min_score: 0.0,
+        class_aliases: garvey_dataset::ClassAliases::embedded(),
     };
     let report = evaluate_pipeline(&mut pipeline, &dir, &taxonomy, &options).unwrap();
     let original = DatasetReader::open(&dir).unwrap();

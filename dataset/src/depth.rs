@@ -12,6 +12,7 @@
 
 use crate::calib::Calib;
 use crate::error::{DatasetError, Result};
+use crate::skips::SkipReport;
 use crate::text::{finite_f32s, push_floats, token_lines};
 use glam::Vec3;
 use std::path::Path;
@@ -32,21 +33,38 @@ pub struct DepthPoint {
 pub fn parse_depth(text: &str, path: &Path) -> Result<Vec<DepthPoint>> {
     let mut out = Vec::with_capacity(text.len() / 48);
     for (line, tokens) in token_lines(text) {
-        if tokens.len() != 6 {
-            return Err(DatasetError::parse(
-                path,
-                line,
-                None,
-                format!("expected 6 numbers (x y z r g b), found {}", tokens.len()),
-            ));
-        }
-        let v = finite_f32s::<6>(path, line, &tokens, 0)?;
-        out.push(DepthPoint {
-            position: Vec3::new(v[0], v[1], v[2]),
-            rgb: Vec3::new(v[3], v[4], v[5]),
-        });
+        out.push(parse_depth_row(&tokens, path, line)?);
     }
     Ok(out)
+}
+
+/// Parses a depth point file, leaving out the rows that are not 6 finite numbers (some
+/// exports keep the NaN points): each is counted in `skips` with its file and line.
+pub fn parse_depth_lenient(text: &str, path: &Path, skips: &mut SkipReport) -> Vec<DepthPoint> {
+    let mut out = Vec::with_capacity(text.len() / 48);
+    for (line, tokens) in token_lines(text) {
+        match parse_depth_row(&tokens, path, line) {
+            Ok(p) => out.push(p),
+            Err(e) => skips.bad_depth_row(&e),
+        }
+    }
+    out
+}
+
+fn parse_depth_row(tokens: &[&str], path: &Path, line: usize) -> Result<DepthPoint> {
+    if tokens.len() != 6 {
+        return Err(DatasetError::parse(
+            path,
+            line,
+            None,
+            format!("expected 6 numbers (x y z r g b), found {}", tokens.len()),
+        ));
+    }
+    let v = finite_f32s::<6>(path, line, tokens, 0)?;
+    Ok(DepthPoint {
+        position: Vec3::new(v[0], v[1], v[2]),
+        rgb: Vec3::new(v[3], v[4], v[5]),
+    })
 }
 
 /// The text of a depth point file (bit-exact on reading back).
@@ -255,5 +273,18 @@ mod tests {
         );
         let e = parse_depth("1 2 nan 0 0 0\n", p).unwrap_err().to_string();
         assert!(e.starts_with("depth/000003.txt:1: token 3:"), "{e}");
+    }
+
+    #[test]
+    fn lenient_parsing_skips_nan_rows_and_counts_them() {
+        let p = Path::new("depth/000004.txt");
+        let text = "1 2 3 0 0 0\nNaN NaN NaN 0 0 0\n4 5 6 1 1 1\nnan nan nan nan nan nan\n7 8\n";
+        let mut skips = SkipReport::default();
+        let pts = parse_depth_lenient(text, p, &mut skips);
+        assert_eq!(pts.len(), 2);
+        assert_eq!(pts[1].position, Vec3::new(4.0, 5.0, 6.0));
+        assert_eq!(skips.bad_depth_rows.count, 3);
+        let first = &skips.bad_depth_rows.first;
+        assert!(first.starts_with("depth/000004.txt:2: token 1:"), "{first}");
     }
 }

@@ -81,6 +81,9 @@ pub enum DatasetError {
         /// What is wrong.
         message: String,
     },
+    /// A configuration file of the reader (a class alias table) is not valid.
+    #[error(transparent)]
+    Config(#[from] garvey_core::CoreError),
     /// The dataset folder is not usable.
     #[error("{path}: {message}")]
     Layout {

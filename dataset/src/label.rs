@@ -19,6 +19,7 @@
 //! height), and `yaw = atan2(oy, ox) = -heading`.
 
 use crate::error::{DatasetError, Result};
+use crate::skips::SkipReport;
 use crate::text::{finite_f32s, push_floats, token_lines};
 use garvey_core::geometry::OrientedBox;
 use glam::{Vec2, Vec3};
@@ -138,6 +139,19 @@ pub fn parse_labels_numbered(text: &str, path: &Path) -> Result<Vec<NumberedLabe
             parse_label_tokens(&tokens, path, line).map(|label| NumberedLabel { line, label })
         })
         .collect()
+}
+
+/// Parses a label file, leaving out the lines that do not parse (a wrong token count, a
+/// bad or non-finite number): each is counted in `skips` with its file, line and reason.
+pub fn parse_labels_lenient(text: &str, path: &Path, skips: &mut SkipReport) -> Vec<NumberedLabel> {
+    let mut out = Vec::new();
+    for (line, tokens) in token_lines(text) {
+        match parse_label_tokens(&tokens, path, line) {
+            Ok(label) => out.push(NumberedLabel { line, label }),
+            Err(e) => skips.malformed_label(&e),
+        }
+    }
+    out
 }
 
 /// Parses a whole label file; `path` names it in errors.
@@ -330,6 +344,33 @@ mod tests {
         assert!(e.contains("token 13") && e.contains("not a number"), "{e}");
         let e = err("bed 1 2 -3 4 5 6 7 8 9 10 11 12\n");
         assert!(e.contains("token 4") && e.contains("w2d"), "{e}");
+    }
+
+    #[test]
+    fn lenient_parsing_counts_malformed_lines_and_keeps_the_rest() {
+        let p = Path::new("label/000007.txt");
+        // Line 2: 17 tokens whose basis holds a word; line 3: a class name with a space
+        // (18 tokens); line 4: a NaN centroid.
+        let text = "bed 0 0 1 1 0 2 0 1 1 1 1 0\n\
+                    chair 1 2 3 4 -1 3 -0.8 0.3 0.3 0.4 0.1 oops 0.3 0.4 0.6 -0.8\n\
+                    night stand 1 2 3 4 -1 3 -0.8 0.3 0.3 0.4 0.1 0.2 0.3 0.4 0.6 -0.8\n\
+                    desk 0 0 1 1 nan 2 0 1 1 1 1 0\n\
+                    chair 1 2 3 4 -1 3 -0.8 0.3 0.3 0.4 0.1 0.2 0.3 0.4 0.6 -0.8\n";
+        let mut skips = SkipReport::default();
+        let labels = parse_labels_lenient(text, p, &mut skips);
+        let kept: Vec<(usize, &str)> = labels
+            .iter()
+            .map(|n| (n.line, n.label.classname.as_str()))
+            .collect();
+        assert_eq!(kept, [(1, "bed"), (5, "chair")]);
+        assert_eq!(skips.malformed_labels.count, 3);
+        let first = &skips.malformed_labels.first;
+        assert!(
+            first.starts_with("label/000007.txt:2: token 13:") && first.contains("oops"),
+            "{first}"
+        );
+        // The strict reader still stops at the first.
+        assert!(parse_labels(text, p).is_err());
     }
 
     #[test]

@@ -11,7 +11,9 @@
 //! - `image/ID.jpg` or `.png` (RGB8), `scene/ID.txt` (one scene class name),
 //!   `meta/ID.txt` (garvey's extras: building, room, per-label visibility; see [`frame`]),
 //!   and `train.txt`/`val.txt`/`test.txt` id lists.
-//! - [`classes`]: class names to taxonomy ids, with file:line errors or skip-and-count.
+//! - [`classes`]: class names to taxonomy ids, with file:line errors or skip-and-count,
+//!   through the SUN RGB-D alias table (`assets/class_aliases.toml`).
+//! - [`skips`]: what the lenient readers (evaluation, classification) skipped and where.
 //!
 //! Every float is written with Rust's shortest round-trip formatting, so calib, labels,
 //! depth, scene and meta read back bit-exactly; images are exact when stored as PNG.
@@ -23,16 +25,18 @@ pub mod error;
 pub mod frame;
 pub mod label;
 pub mod reader;
+pub mod skips;
 mod text;
 pub mod writer;
 
 pub use calib::Calib;
-pub use classes::{ClassMapper, ClassifiedLabels};
+pub use classes::{ClassAliases, ClassMapper, ClassifiedLabels};
 pub use depth::DepthPoint;
 pub use error::{DatasetError, Result};
 pub use frame::{FrameMeta, FrameRecord, Split, Splits, frame_stem};
 pub use label::{NumberedLabel, ObjectLabel};
 pub use reader::DatasetReader;
+pub use skips::{SkipCount, SkipReport};
 pub use writer::{DatasetWriter, ImageEncoding, WriterOptions};
 
 /// The image type frames carry (8-bit RGB).
@@ -254,6 +258,60 @@ mod tests {
                 .to_string()
                 .contains("visibility")
         );
+    }
+
+    /// Issue #23: raw SUN RGB-D names, a malformed 17-token line and NaN depth rows are
+    /// aliased, skipped and counted by the lenient reads; nothing stops.
+    #[test]
+    fn lenient_reads_alias_skip_and_count() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        for sub in ["calib", "label", "depth"] {
+            std::fs::create_dir(d.join(sub)).unwrap();
+        }
+        std::fs::write(
+            d.join("label/000001.txt"),
+            "bed 0 0 1 1 0 2 0 1 1 1 1 0\n\
+             nightstand 0 0 1 1 0 2 0 1 1 1 1 0\n\
+             door 0 0 1 1 0 2 0 1 1 1 1 0\n\
+             dresser_mirror 0 0 1 1 0 2 0 1 1 1 1 0\n\
+             chair 1 2 3 4 -1 3 -0.8 0.3 0.3 0.4 0.1 0.2 x 0.4 0.6 -0.8\n",
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("depth/000001.txt"),
+            "1 2 3 0 0 0\nNaN NaN NaN 0.5 0.5 0.5\n4 5 6 1 1 1\n",
+        )
+        .unwrap();
+        let r = DatasetReader::open(d).unwrap();
+        let t = garvey_core::taxonomy::Taxonomy::embedded();
+        let mapper = ClassMapper::new(&t).with_aliases(&ClassAliases::embedded());
+        let mut skips = SkipReport::default();
+        let labels = r
+            .read_classified_labels_lenient(1, &mapper, &mut skips)
+            .unwrap();
+        let names: Vec<&str> = labels.iter().map(|(c, _)| t.object_name(*c)).collect();
+        assert_eq!(names, ["bed", "night_stand", "mirror"]);
+        assert_eq!(r.read_depth_lenient(1, &mut skips).unwrap().len(), 2);
+        let summary = skips.summary_lines().join("\n");
+        assert!(
+            summary.contains("'door' 1 (first ") && summary.contains("label/000001.txt:3"),
+            "{summary}"
+        );
+        assert!(
+            summary.contains("1 malformed label lines")
+                && summary.contains("000001.txt:5: token 14"),
+            "{summary}"
+        );
+        assert!(
+            summary.contains("1 depth rows") && summary.contains("depth/000001.txt:2: token 1"),
+            "{summary}"
+        );
+        // The strict reads still stop, naming the file and line.
+        let e = r.read_labels(1).unwrap_err().to_string();
+        assert!(e.contains("000001.txt:5"), "{e}");
+        let e = r.read_depth(1).unwrap_err().to_string();
+        assert!(e.contains("000001.txt:2"), "{e}");
     }
 
     /// Files as the public toolbox writes them for the real SUN RGB-D: `label/` instead

@@ -8,14 +8,20 @@
 //!   `val_data_idx.txt`, ids zero-padded or not;
 //! - scene labels in `scene/ID.txt` (one class name) or a root `scenes.txt` of
 //!   `ID classname` lines.
+//!
+//! The `_lenient` reads are for evaluation and classification: a label line or depth row
+//! that does not parse, or a class the taxonomy lacks after aliasing, is left out and
+//! counted in a [`SkipReport`] (a missing file is still an error).
 
 use crate::calib::Calib;
 use crate::classes::{ClassMapper, ClassifiedLabels};
-use crate::depth::{DepthPoint, parse_depth};
+use crate::depth::{DepthPoint, parse_depth, parse_depth_lenient};
 use crate::error::{DatasetError, Result};
 use crate::frame::{FrameMeta, FrameRecord, Split, frame_stem};
-use crate::label::{NumberedLabel, ObjectLabel, parse_labels_numbered};
+use crate::label::{NumberedLabel, ObjectLabel, parse_labels_lenient, parse_labels_numbered};
+use crate::skips::SkipReport;
 use crate::text::token_lines;
+use garvey_core::taxonomy::ObjectClassId;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -162,6 +168,30 @@ impl DatasetReader {
         mapper.classify(&self.label_path(id), self.read_labels_numbered(id)?)
     }
 
+    /// The labels of a frame that parse, with their line numbers; the other lines are
+    /// counted in `skips`.
+    pub fn read_labels_lenient(
+        &self,
+        id: u32,
+        skips: &mut SkipReport,
+    ) -> Result<Vec<NumberedLabel>> {
+        let path = self.label_path(id);
+        let text = read_text(&path, "3D box labels")?;
+        Ok(parse_labels_lenient(&text, &path, skips))
+    }
+
+    /// The labels of a frame that parse and whose class `mapper` knows (after its
+    /// aliases); the others are counted in `skips`.
+    pub fn read_classified_labels_lenient(
+        &self,
+        id: u32,
+        mapper: &ClassMapper<'_>,
+        skips: &mut SkipReport,
+    ) -> Result<Vec<(ObjectClassId, ObjectLabel)>> {
+        let labels = self.read_labels_lenient(id, skips)?;
+        Ok(mapper.classify_lenient(&self.label_path(id), labels, skips))
+    }
+
     /// Whether a frame has a depth point file.
     pub fn has_depth(&self, id: u32) -> bool {
         self.depth_path(id).is_file()
@@ -177,6 +207,17 @@ impl DatasetReader {
     pub fn read_depth(&self, id: u32) -> Result<Vec<DepthPoint>> {
         let path = self.depth_path(id);
         parse_depth(&read_text(&path, "depth points")?, &path)
+    }
+
+    /// The depth points of a frame that parse; other rows (NaN points) are counted in
+    /// `skips`.
+    pub fn read_depth_lenient(&self, id: u32, skips: &mut SkipReport) -> Result<Vec<DepthPoint>> {
+        let path = self.depth_path(id);
+        Ok(parse_depth_lenient(
+            &read_text(&path, "depth points")?,
+            &path,
+            skips,
+        ))
     }
 
     /// The image file of a frame, `.jpg` preferred over `.png`, if either exists.

@@ -5,7 +5,7 @@ use crate::Cli;
 use crate::exit::CliError;
 use anyhow::Context;
 use garvey_core::taxonomy::Taxonomy;
-use garvey_dataset::{DatasetReader, Split};
+use garvey_dataset::{ClassAliases, ClassMapper, DatasetReader, SkipReport, Split};
 use garvey_perception::detector::{Detector, FrameInput};
 use garvey_perception::evaluation::{EvalOptions, ProposalSource};
 use garvey_perception::pipeline::{OnnxPipeline, OnnxPipelineConfig};
@@ -84,6 +84,10 @@ pub enum PerceptionCommand {
         /// gave the best scene classification with the committed models).
         #[arg(long, default_value_t = 0.3)]
         labels_min_score: f32,
+        /// A class alias table replacing the embedded assets/class_aliases.toml (raw SUN
+        /// RGB-D names -> taxonomy classes).
+        #[arg(long, value_name = "FILE")]
+        class_aliases: Option<PathBuf>,
         #[command(flatten)]
         models: ModelArgs,
     },
@@ -104,6 +108,13 @@ pub enum PerceptionCommand {
         #[command(flatten)]
         models: ModelArgs,
     },
+}
+
+/// Says once what the lenient dataset reads left out.
+fn warn_skips(skips: &SkipReport) {
+    for line in skips.summary_lines() {
+        tracing::warn!("{line}");
+    }
 }
 
 fn parse_split(s: &str) -> anyhow::Result<Split> {
@@ -132,6 +143,7 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
             proposals,
             write_labels,
             labels_min_score,
+            class_aliases,
             models,
             ..
         } => {
@@ -141,6 +153,10 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
             } else {
                 ProposalSource::Detector
             };
+            let class_aliases = match class_aliases {
+                Some(path) => ClassAliases::load(path).map_err(anyhow::Error::from)?,
+                None => ClassAliases::embedded(),
+            };
             let mut pipeline = models.load(&taxonomy)?;
             let options = EvalOptions {
                 split,
@@ -148,6 +164,7 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
                 source,
                 write_labels: write_labels.clone(),
                 labels_min_score: *labels_min_score,
+                class_aliases,
             };
             let report = garvey_perception::evaluation::evaluate_pipeline(
                 &mut pipeline,
@@ -156,6 +173,7 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
                 &options,
             )
             .map_err(anyhow::Error::from)?;
+            warn_skips(&report.skipped);
             if cli.json {
                 println!(
                     "{}",
@@ -226,8 +244,13 @@ pub fn run(args: &PerceptionArgs, cli: &Cli) -> Result<(), CliError> {
         } => {
             let mut pipeline = models.load(&taxonomy)?;
             let reader = DatasetReader::open(data).map_err(anyhow::Error::from)?;
-            let lf = garvey_perception::dataset_frames::read_labelled_frame(&reader, *frame)
-                .map_err(anyhow::Error::from)?;
+            let mapper = ClassMapper::new(&taxonomy).with_aliases(&ClassAliases::embedded());
+            let mut skips = SkipReport::default();
+            let lf = garvey_perception::dataset_frames::read_labelled_frame(
+                &reader, *frame, &mapper, &mut skips,
+            )
+            .map_err(anyhow::Error::from)?;
+            warn_skips(&skips);
             let dets = pipeline
                 .detect(&FrameInput {
                     frame: &lf.frame,

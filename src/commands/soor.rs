@@ -5,12 +5,12 @@ use crate::Cli;
 use crate::exit::CliError;
 use anyhow::Context;
 use garvey_core::taxonomy::Taxonomy;
-use garvey_dataset::Split;
+use garvey_dataset::{ClassAliases, ClassMapper, SkipReport, Split};
 use garvey_soor::classifier::SceneClassifier;
 use garvey_soor::eval::{BoxNoise, evaluate, write_confusion_png};
 use garvey_soor::plugin::resolve_model_path;
-use garvey_soor::scene::{DatasetQuery, read_dataset, read_label_file};
-use std::path::PathBuf;
+use garvey_soor::scene::{DatasetQuery, read_dataset, read_label_file_lenient};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `garvey soor`.
 #[derive(clap::Args, Debug)]
@@ -66,9 +66,15 @@ struct EvalArgs {
     /// Evaluate at most this many frames (0 = all).
     #[arg(long, default_value_t = 0)]
     limit: usize,
-    /// Skip objects of class names the taxonomy does not know (they are counted).
-    #[arg(long)]
+    /// Kept for old scripts: objects of class names the taxonomy lacks (after the class
+    /// aliases) are always skipped and counted now.
+    #[arg(long, hide = true)]
+    #[allow(dead_code)] // accepted so that old command lines still parse
     skip_unknown: bool,
+    /// A class alias table replacing the embedded assets/class_aliases.toml (raw SUN
+    /// RGB-D names -> taxonomy classes).
+    #[arg(long, value_name = "FILE")]
+    class_aliases: Option<PathBuf>,
     /// Where to write the confusion matrix (rows true, columns predicted, taxonomy order).
     #[arg(long, default_value = "soor_confusion.png")]
     confusion_png: PathBuf,
@@ -81,9 +87,29 @@ struct ClassifyArgs {
     /// The model.
     #[arg(long, default_value = "assets/models/soor_gru_pairs.onnx")]
     model: PathBuf,
-    /// Skip objects of unknown classes instead of failing.
-    #[arg(long)]
+    /// Kept for old scripts: objects of unknown classes and malformed lines are always
+    /// skipped and counted now.
+    #[arg(long, hide = true)]
+    #[allow(dead_code)] // accepted so that old command lines still parse
     skip_unknown: bool,
+    /// A class alias table replacing the embedded assets/class_aliases.toml.
+    #[arg(long, value_name = "FILE")]
+    class_aliases: Option<PathBuf>,
+}
+
+/// The alias table: the user's file, else the embedded one.
+fn class_aliases(path: Option<&Path>) -> anyhow::Result<ClassAliases> {
+    match path {
+        Some(p) => Ok(ClassAliases::load(p)?),
+        None => Ok(ClassAliases::embedded()),
+    }
+}
+
+/// Says once, at the end, what the lenient reads left out.
+fn warn_skips(skips: &SkipReport) {
+    for line in skips.summary_lines() {
+        tracing::warn!("{line}");
+    }
 }
 
 /// Runs `garvey soor ...`.
@@ -110,13 +136,15 @@ fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
     };
     let mut classifier = SceneClassifier::load(&resolve_model_path(&a.model), taxonomy)
         .context("loading the model")?;
-    let (scenes, skipped) = read_dataset(
+    let aliases = class_aliases(a.class_aliases.as_deref())?;
+    let mapper = ClassMapper::new(taxonomy).with_aliases(&aliases);
+    let (scenes, skips) = read_dataset(
         &a.data,
         DatasetQuery {
             split,
-            skip_unknown: a.skip_unknown,
             limit: a.limit,
         },
+        &mapper,
         taxonomy,
     )
     .with_context(|| format!("reading {}", a.data.display()))?;
@@ -125,9 +153,7 @@ fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
             "--format sim: some frames have no meta/ building; is this a simulator export?"
         );
     }
-    for (name, n) in &skipped {
-        tracing::warn!("skipped {n} objects of unknown class `{name}`");
-    }
+    warn_skips(&skips);
     let report =
         evaluate(&mut classifier, &scenes, taxonomy, noise, a.seed).context("evaluating")?;
     write_confusion_png(&report.confusion, &a.confusion_png)
@@ -135,6 +161,7 @@ fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
     if cli.json {
         let mut v = serde_json::to_value(&report).map_err(anyhow::Error::from)?;
         v["confusion_png"] = serde_json::json!(a.confusion_png);
+        v["skipped"] = serde_json::to_value(&skips).map_err(anyhow::Error::from)?;
         println!("{v}");
         return Ok(());
     }
@@ -172,7 +199,12 @@ fn eval(a: &EvalArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
 fn classify(a: &ClassifyArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliError> {
     let mut classifier = SceneClassifier::load(&resolve_model_path(&a.model), taxonomy)
         .context("loading the model")?;
-    let read = read_label_file(&a.file, taxonomy, a.skip_unknown).map_err(anyhow::Error::from)?;
+    let aliases = class_aliases(a.class_aliases.as_deref())?;
+    let mapper = ClassMapper::new(taxonomy).with_aliases(&aliases);
+    let mut skips = SkipReport::default();
+    let read =
+        read_label_file_lenient(&a.file, &mapper, &mut skips).map_err(anyhow::Error::from)?;
+    warn_skips(&skips);
     let objects = if classifier.wants_image_boxes() {
         return Err(anyhow::anyhow!(
             "{} reads image boxes; `classify` needs the image size: use `soor eval` on a dataset folder",
@@ -201,7 +233,8 @@ fn classify(a: &ClassifyArgs, cli: &Cli, taxonomy: &Taxonomy) -> Result<(), CliE
             "{}",
             serde_json::json!({
                 "file": a.file, "model": classifier.model_path(), "objects": objects.len(),
-                "skipped": read.skipped, "top": taxonomy.scenes()[ranked[0].0], "probabilities": dist
+                "skipped": read.skipped, "malformed_lines": skips.malformed_labels.count,
+                "top": taxonomy.scenes()[ranked[0].0], "probabilities": dist
             })
         );
         return Ok(());

@@ -7,13 +7,18 @@
 //! by projecting each depth point back onto its pixel (the exporter back-projected pixels
 //! exactly, so each lands where it came from); pixels without a point are NaN. `K` is
 //! 1-based in the files and 0-based in [`CameraIntrinsics`].
+//!
+//! Labels and depth are read leniently: a class the taxonomy lacks after the alias table,
+//! a label line or a depth row (NaN points) that does not parse is left out and counted
+//! in a [`SkipReport`], so one bad line of a real dataset does not stop an evaluation.
 
 use crate::error::PerceptionError;
 use garvey_core::ecs::{CameraIntrinsics, RgbdFrame};
 use garvey_core::frames::{CameraFrames, RigidTransform};
 use garvey_core::geometry::OrientedBox;
-use garvey_dataset::{Calib, DatasetReader, ObjectLabel};
+use garvey_dataset::{Calib, ClassMapper, DatasetReader, NumberedLabel, ObjectLabel, SkipReport};
 use glam::{Mat3, Quat, Vec3};
+use std::path::Path;
 
 /// One evaluation frame: the pipeline's input and the labels.
 #[derive(Debug, Clone)]
@@ -22,7 +27,8 @@ pub struct LabelledFrame {
     pub id: u32,
     /// The RGB-D frame.
     pub frame: RgbdFrame,
-    /// Labels: class name, 0-based pixel-edge 2D box x1 y1 x2 y2, 3D box (upright depth).
+    /// Labels of taxonomy classes (after aliasing): class name, 0-based pixel-edge 2D box
+    /// x1 y1 x2 y2, 3D box (upright depth).
     pub labels: Vec<(String, [f32; 4], OrientedBox)>,
     /// Visible fraction of each label, same order, when the dataset's `meta/` has it
     /// (garvey exports do; real SUN RGB-D does not).
@@ -45,10 +51,13 @@ pub fn label_box_2d(l: &ObjectLabel) -> [f32; 4] {
     [x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h]
 }
 
-/// Reads frame `id` from a dataset into a pipeline frame.
+/// Reads frame `id` from a dataset into a pipeline frame; what it leaves out is counted
+/// in `skips`.
 pub fn read_labelled_frame(
     reader: &DatasetReader,
     id: u32,
+    mapper: &ClassMapper<'_>,
+    skips: &mut SkipReport,
 ) -> Result<LabelledFrame, PerceptionError> {
     let ds = |e: garvey_dataset::DatasetError| PerceptionError::Config {
         origin: reader.root().display().to_string(),
@@ -56,14 +65,16 @@ pub fn read_labelled_frame(
     };
     let calib = reader.read_calib(id).map_err(ds)?;
     let image = reader.read_image(id).map_err(ds)?;
-    let points = reader.read_depth(id).map_err(ds)?;
-    let labels = reader.read_labels(id).map_err(ds)?;
-    // The reader checks the count matches the labels.
+    let points = reader.read_depth_lenient(id, skips).map_err(ds)?;
+    let numbered = reader.read_labels_lenient(id, skips).map_err(ds)?;
+    // One visible fraction per label line: usable only when every line parsed.
     let visibility = reader
         .read_meta(id)
         .map_err(ds)?
         .map(|m| m.label_visibility)
-        .filter(|v| v.len() == labels.len());
+        .filter(|v| v.len() == numbered.len());
+    let (labels, visibility) =
+        known_labels(numbered, visibility, &reader.label_path(id), mapper, skips);
     let (w, h) = image.dimensions();
     let intrinsics = CameraIntrinsics {
         fx: calib.fx(),
@@ -92,10 +103,30 @@ pub fn read_labelled_frame(
         },
         labels: labels
             .iter()
-            .map(|l| (l.classname.clone(), label_box_2d(l), l.to_oriented_box()))
+            .map(|(name, l)| (name.clone(), label_box_2d(l), l.to_oriented_box()))
             .collect(),
         visibility,
     })
+}
+
+/// The labels of taxonomy classes, named as the taxonomy names them, with their visible
+/// fractions kept in step; labels of other classes are counted in `skips`.
+fn known_labels(
+    numbered: Vec<NumberedLabel>,
+    visibility: Option<Vec<f32>>,
+    path: &Path,
+    mapper: &ClassMapper<'_>,
+    skips: &mut SkipReport,
+) -> (Vec<(String, ObjectLabel)>, Option<Vec<f32>>) {
+    let mut labels = Vec::with_capacity(numbered.len());
+    let mut visible = Vec::with_capacity(numbered.len());
+    for (k, n) in numbered.into_iter().enumerate() {
+        if let Some(class) = mapper.class_or_skip(path, &n, skips) {
+            labels.push((mapper.taxonomy().object_name(class).to_string(), n.label));
+            visible.extend(visibility.as_ref().map(|v| v[k]));
+        }
+    }
+    (labels, visibility.map(|_| visible))
 }
 
 #[cfg(test)]

@@ -16,6 +16,11 @@
 //! split list copied), so any label reader — `garvey soor eval` — can run on detected
 //! boxes instead of ground truth.
 //!
+//! Labels are read through the class alias table (raw SUN RGB-D names such as
+//! `nightstand` score as `night_stand`); labels of classes the taxonomy still lacks, label
+//! lines and depth rows that do not parse are left out and counted in
+//! [`EvalReport::skipped`], never an error.
+//!
 //! [`ProposalSource::GroundTruth`] feeds the labelled 2D boxes to the 3D stage instead of
 //! the detector's proposals: the box network's own quality (what the training script's
 //! `miou3d` measures), separated from the detector's misses.
@@ -30,7 +35,7 @@ use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::{FRUSTUM_POINTNET_CLASSES, ObjectKind, Taxonomy};
 use garvey_dataset::ObjectLabel;
 use garvey_dataset::label::labels_to_text;
-use garvey_dataset::{DatasetReader, Split};
+use garvey_dataset::{ClassAliases, ClassMapper, DatasetReader, SkipReport, Split};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -94,6 +99,8 @@ pub struct EvalReport {
     pub rust_overhead_ratio: f64,
     /// Mean 2D proposals per frame that went on to the 3D stage.
     pub proposals_per_frame: f64,
+    /// Labels of unknown classes, label lines and depth rows left out, with where.
+    pub skipped: SkipReport,
 }
 
 /// Which 2D boxes the 3D stage is given.
@@ -137,6 +144,8 @@ pub struct EvalOptions {
     pub source: ProposalSource,
     /// Also write the 3D detections as a labels-only dataset in this folder.
     pub write_labels: Option<PathBuf>,
+    /// How raw class names of the labels read as taxonomy classes.
+    pub class_aliases: ClassAliases,
     /// Only detections scoring at least this are written as labels (the proposal
     /// threshold is tuned for recall; a scene classifier wants fewer false positives).
     pub labels_min_score: f32,
@@ -154,9 +163,10 @@ pub fn evaluate_pipeline(
         None => None,
     };
     let (split, limit) = (options.split, options.limit);
+    let mapper = ClassMapper::new(taxonomy).with_aliases(&options.class_aliases);
     let mut report = match options.source {
         ProposalSource::Detector => {
-            evaluate_frames(data, split, limit, taxonomy, writer.as_mut(), |lf| {
+            evaluate_frames(data, split, limit, &mapper, writer.as_mut(), |lf| {
                 pipeline.detect(&FrameInput {
                     frame: &lf.frame,
                     truth: None,
@@ -164,7 +174,7 @@ pub fn evaluate_pipeline(
             })?
         }
         ProposalSource::GroundTruth => {
-            evaluate_frames(data, split, limit, taxonomy, writer.as_mut(), |lf| {
+            evaluate_frames(data, split, limit, &mapper, writer.as_mut(), |lf| {
                 let proposals: Vec<Proposal2d> = lf
                     .labels
                     .iter()
@@ -306,7 +316,8 @@ pub fn evaluate(
     limit: Option<usize>,
     taxonomy: &Taxonomy,
 ) -> Result<EvalReport, PerceptionError> {
-    let mut report = evaluate_frames(data, split, limit, taxonomy, None, |lf| {
+    let mapper = ClassMapper::new(taxonomy).with_aliases(&ClassAliases::embedded());
+    let mut report = evaluate_frames(data, split, limit, &mapper, None, |lf| {
         detector.detect(&FrameInput {
             frame: &lf.frame,
             truth: None,
@@ -316,12 +327,13 @@ pub fn evaluate(
     Ok(report)
 }
 
-/// The scoring loop: `detect` runs on each labelled frame.
+/// The scoring loop: `detect` runs on each labelled frame, whose class names `mapper`
+/// reads.
 fn evaluate_frames(
     data: &Path,
     split: Split,
     limit: Option<usize>,
-    taxonomy: &Taxonomy,
+    mapper: &ClassMapper<'_>,
     mut writer: Option<&mut LabelWriter>,
     mut detect: impl FnMut(&LabelledFrame) -> Result<FrameDetections, PerceptionError>,
 ) -> Result<EvalReport, PerceptionError> {
@@ -346,8 +358,10 @@ fn evaluate_frames(
     let mut warnings = FrameWarnings::default();
     let mut ious = Vec::new();
     let mut proposals = 0usize;
+    let taxonomy = mapper.taxonomy();
+    let mut skipped = SkipReport::default();
     for id in &ids {
-        let lf = read_labelled_frame(&reader, *id)?;
+        let lf = read_labelled_frame(&reader, *id, mapper, &mut skipped)?;
         let out = detect(&lf)?;
         proposals += out.proposals.len();
         if let Some(w) = writer.as_deref_mut() {
@@ -409,6 +423,7 @@ fn evaluate_frames(
         split: split.name().to_string(),
         frames: ids.len(),
         warnings,
+        skipped,
         ..Default::default()
     };
     let mut by_kind: BTreeMap<String, (f64, usize)> = BTreeMap::new();
@@ -529,4 +544,124 @@ fn evaluate_frames(
 /// Loads the ONNX pipeline with default settings (models under `assets/models/`).
 pub fn default_pipeline(taxonomy: &Taxonomy) -> Result<OnnxPipeline, PerceptionError> {
     OnnxPipeline::load(&Default::default(), taxonomy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use garvey_dataset::{
+        Calib, DatasetWriter, DepthPoint, FrameMeta, FrameRecord, ImageEncoding, RgbImage, Splits,
+        WriterOptions,
+    };
+    use glam::{Mat3, Vec2, Vec3};
+
+    struct NoDetections;
+
+    impl Detector for NoDetections {
+        fn name(&self) -> &str {
+            "none"
+        }
+        fn detect(&mut self, _: &FrameInput<'_>) -> Result<FrameDetections, PerceptionError> {
+            Ok(FrameDetections::default())
+        }
+    }
+
+    fn label(name: &str) -> ObjectLabel {
+        ObjectLabel {
+            classname: name.into(),
+            bbox_2d: [2.0, 2.0, 4.0, 4.0],
+            centroid: Vec3::new(0.0, 2.0, 0.0),
+            half_extents: Vec3::splat(0.3),
+            orientation: Vec2::X,
+            basis: None,
+        }
+    }
+
+    fn frame(id: u32, names: &[&str], visibility: Vec<f32>) -> FrameRecord {
+        FrameRecord {
+            id,
+            calib: Calib::from_pinhole(Mat3::IDENTITY, 10.0, 10.0, 4.5, 4.5),
+            labels: names.iter().map(|n| label(n)).collect(),
+            scene: None,
+            depth: Some(vec![DepthPoint {
+                position: Vec3::new(0.0, 2.0, 0.0),
+                rgb: Vec3::ZERO,
+            }]),
+            image: Some(RgbImage::new(8, 8)),
+            meta: Some(FrameMeta {
+                label_visibility: visibility,
+                ..Default::default()
+            }),
+        }
+    }
+
+    /// Issue #23: raw SUN RGB-D names, a malformed 17-token line and NaN depth rows.
+    #[test]
+    fn unknown_classes_malformed_lines_and_nan_depth_are_counted_not_fatal() {
+        let dir = std::env::temp_dir().join(format!("garvey-eval-lenient-{}", std::process::id()));
+        let options = WriterOptions {
+            image: ImageEncoding::Png,
+            overwrite: true,
+        };
+        let w = DatasetWriter::create_with(&dir, options).unwrap();
+        w.write_frame(&frame(
+            1,
+            &["bed", "door", "nightstand"],
+            vec![0.9, 0.5, 0.2],
+        ))
+        .unwrap();
+        w.write_frame(&frame(2, &["bed"], Vec::new())).unwrap();
+        w.write_splits(&Splits {
+            test: vec![1, 2],
+            ..Default::default()
+        })
+        .unwrap();
+        let append = |file: &str, text: &str| {
+            let path = dir.join(file);
+            let old = std::fs::read_to_string(&path).unwrap();
+            std::fs::write(&path, old + text).unwrap();
+        };
+        append(
+            "label_dimension/000002.txt",
+            "chair 1 2 3 4 -1 3 -0.8 0.3 0.3 0.4 0.1 0.2 x 0.4 0.6 -0.8\n",
+        );
+        append("depth/000002.txt", "NaN NaN NaN 0 0 0\n");
+
+        let taxonomy = Taxonomy::embedded();
+        let reader = DatasetReader::open(&dir).unwrap();
+        let mapper = ClassMapper::new(&taxonomy).with_aliases(&ClassAliases::embedded());
+        let mut skips = SkipReport::default();
+        let lf = read_labelled_frame(&reader, 1, &mapper, &mut skips).unwrap();
+        let names: Vec<&str> = lf.labels.iter().map(|l| l.0.as_str()).collect();
+        assert_eq!(names, ["bed", "night_stand"]);
+        assert_eq!(
+            lf.visibility,
+            Some(vec![0.9, 0.2]),
+            "kept in step with the labels"
+        );
+
+        let report = evaluate(&mut NoDetections, &dir, Split::Test, None, &taxonomy).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(report.frames, 2);
+        assert_eq!(report.positives["bed"], 2);
+        assert_eq!(report.positives["night_stand"], 1);
+        let s = &report.skipped;
+        assert_eq!(s.unknown_classes["door"].count, 1);
+        assert!(
+            s.unknown_classes["door"]
+                .first
+                .ends_with("label_dimension/000001.txt:2"),
+            "{s:?}"
+        );
+        assert_eq!(s.malformed_labels.count, 1);
+        assert!(
+            s.malformed_labels.first.contains("000002.txt:2: token 14"),
+            "{s:?}"
+        );
+        assert_eq!(s.bad_depth_rows.count, 1);
+        assert!(
+            s.bad_depth_rows.first.contains("depth/000002.txt:2"),
+            "{s:?}"
+        );
+    }
 }

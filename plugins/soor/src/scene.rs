@@ -9,8 +9,8 @@ use crate::encoding::SceneObject;
 use crate::encoding2d::image_box_object;
 use crate::error::SoorError;
 use garvey_core::taxonomy::{SceneClassId, Taxonomy};
-use garvey_dataset::label::{ObjectLabel, parse_labels_numbered};
-use garvey_dataset::{ClassMapper, DatasetReader, Split};
+use garvey_dataset::label::{ObjectLabel, parse_labels_lenient, parse_labels_numbered};
+use garvey_dataset::{ClassMapper, DatasetReader, SkipReport, Split};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -90,23 +90,51 @@ pub fn read_label_file(
     Ok(out)
 }
 
+/// Reads one label file for classification: lines that do not parse and classes
+/// `mapper` does not know (after its aliases) are left out and counted in `skips`; only
+/// an unreadable file is an error.
+pub fn read_label_file_lenient(
+    path: &Path,
+    mapper: &ClassMapper<'_>,
+    skips: &mut SkipReport,
+) -> Result<LabelFileObjects, SoorError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SoorError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })?;
+    let mut file_skips = SkipReport::default();
+    let numbered = parse_labels_lenient(&text, path, &mut file_skips);
+    let mut out = LabelFileObjects::default();
+    for (id, label) in mapper.classify_lenient(path, numbered, &mut file_skips) {
+        out.objects.push(object_from_label(id.0, &label));
+        out.labels.push(label);
+    }
+    out.skipped = file_skips
+        .unknown_classes
+        .iter()
+        .map(|(name, c)| (name.clone(), c.count))
+        .collect();
+    skips.merge(&file_skips);
+    Ok(out)
+}
+
 /// What to read from a dataset folder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DatasetQuery {
     /// One split, or every frame.
     pub split: Option<Split>,
-    /// Skip unknown object class names instead of failing.
-    pub skip_unknown: bool,
     /// Keep only this many frames (0 = all), in id order.
     pub limit: usize,
 }
 
-/// Scenes of a SUN RGB-D-layout folder, with the counts of skipped class names.
+/// Scenes of a SUN RGB-D-layout folder. Label lines that do not parse and classes
+/// `mapper` does not know are skipped, and counted in the report returned.
 pub fn read_dataset(
     dir: &Path,
     query: DatasetQuery,
+    mapper: &ClassMapper<'_>,
     taxonomy: &Taxonomy,
-) -> Result<(Vec<Scene>, BTreeMap<String, usize>), SoorError> {
+) -> Result<(Vec<Scene>, SkipReport), SoorError> {
     let reader = DatasetReader::open(dir)?;
     let mut ids = match query.split {
         Some(s) => reader.ids(s)?,
@@ -115,15 +143,11 @@ pub fn read_dataset(
     if query.limit > 0 {
         ids.truncate(query.limit);
     }
-    let mapper = ClassMapper::new(taxonomy).skip_unknown(query.skip_unknown);
-    let mut skipped = BTreeMap::new();
+    let mut skips = SkipReport::default();
     let mut scenes = Vec::with_capacity(ids.len());
     for id in ids {
         let path = reader.label_path(id);
-        let classified = mapper.classify(&path, reader.read_labels_numbered(id)?)?;
-        for (k, v) in classified.skipped {
-            *skipped.entry(k).or_default() += v;
-        }
+        let objects = reader.read_classified_labels_lenient(id, mapper, &mut skips)?;
         let calib = reader.read_calib(id)?;
         // The principal point of garvey's exports is the image centre; for the real
         // SUN RGB-D it is close to it, which is all the 2D normalisation needs.
@@ -141,13 +165,11 @@ pub fn read_dataset(
         let meta = reader.read_meta(id)?;
         scenes.push(Scene {
             source: path.display().to_string(),
-            objects: classified
-                .objects
+            objects: objects
                 .iter()
                 .map(|(c, l)| object_from_label(c.0, l))
                 .collect(),
-            image_objects: classified
-                .objects
+            image_objects: objects
                 .iter()
                 .map(|(c, l)| image_object_from_label(c.0, l, width, height))
                 .collect(),
@@ -155,7 +177,7 @@ pub fn read_dataset(
             building: meta.and_then(|m| m.building_seed),
         });
     }
-    Ok((scenes, skipped))
+    Ok((scenes, skips))
 }
 
 #[cfg(test)]
@@ -202,5 +224,26 @@ mod tests {
         std::fs::write(&p, "bed 0 0 1 1 0 2 nan 1 1 1 1 0\n").unwrap();
         let e = read_label_file(&p, &t, false).unwrap_err().to_string();
         assert!(e.contains("000001.txt:1"), "{e}");
+    }
+
+    #[test]
+    fn lenient_label_files_alias_skip_and_count() {
+        let dir = tempfile::tempdir().unwrap();
+        let t = Taxonomy::embedded();
+        let p = dir.path().join("000001.txt");
+        std::fs::write(
+            &p,
+            "bed 0 0 1 1 0 2 0 1 1 1 1 0\ndoor 0 0 1 1 0 2 0 1 1 1 1 0\n\
+             dresser_mirror 0 0 1 1 0 2 0 1 1 1 1 0\nchair 0 0 1 1 0 2 nan 1 1 1 1 0\n",
+        )
+        .unwrap();
+        let mapper = ClassMapper::new(&t).with_aliases(&garvey_dataset::ClassAliases::embedded());
+        let mut skips = SkipReport::default();
+        let r = read_label_file_lenient(&p, &mapper, &mut skips).unwrap();
+        assert_eq!(r.objects.len(), 2);
+        assert_eq!(r.objects[1].class, t.object_id("mirror").unwrap().0);
+        assert_eq!(r.skipped["door"], 1);
+        assert_eq!(skips.malformed_labels.count, 1);
+        assert!(skips.malformed_labels.first.contains("000001.txt:4"));
     }
 }
