@@ -1,11 +1,18 @@
 //! The report's time plots: `beliefs.png` (each visited room's scene belief over time) and
 //! `target.png` (the probability of the target per room over time), drawn with plotters.
+//!
+//! plotters does not clip a series to its axes, so what is drawn is first fitted to them
+//! by pure helpers ([`time_axis_s`], [`probability_line`]): the time axis runs to the
+//! latest sample, not just to the mission's `time_s` (a found mission's time is the
+//! target frame's stamp, and samples go on after it), and probabilities are clamped to
+//! 0..1 with non-finite ones left out.
 
 use crate::fonts::{FONT_NAME, register_font_once};
 use crate::report::MissionReport;
 use garvey_core::taxonomy::Taxonomy;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::Path;
 
 /// Why a plot could not be drawn.
@@ -36,6 +43,38 @@ pub(crate) const PALETTE: [RGBColor; 10] = [
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
 ];
+
+/// A plot's time axis, seconds: from 0 (or an earlier sample) to the mission's end or the
+/// latest sample, whichever is later, and at least 1 s long.
+pub(crate) fn time_axis_s(times: impl Iterator<Item = f64>, end_s: f64) -> Range<f64> {
+    let (mut lo, mut hi) = (0.0f64, end_s);
+    for t in times.filter(|t| t.is_finite()) {
+        lo = lo.min(t);
+        hi = hi.max(t);
+    }
+    lo..hi.max(lo + 1.0)
+}
+
+/// A probability line that stays inside `time` x 0..1: samples with a non-finite time or
+/// value left out, the rest clamped to the axes.
+pub(crate) fn probability_line(
+    samples: impl Iterator<Item = (f64, f32)>,
+    time: &Range<f64>,
+) -> Vec<(f64, f32)> {
+    samples
+        .filter(|(t, p)| t.is_finite() && p.is_finite())
+        .map(|(t, p)| (t.clamp(time.start, time.end), p.clamp(0.0, 1.0)))
+        .collect()
+}
+
+/// The line of scene class `class` in one room's belief samples (a sample too short to
+/// hold the class, from a model with fewer classes, is left out).
+fn belief_line(series: &[(f64, &Vec<f32>)], class: usize, time: &Range<f64>) -> Vec<(f64, f32)> {
+    let samples = series
+        .iter()
+        .filter_map(|(t, p)| p.get(class).map(|v| (*t, *v)));
+    probability_line(samples, time)
+}
 
 /// Draws `beliefs.png`: one panel per room that received evidence, with the probability
 /// over time of the room's true class and of the (at most four) classes that were ever
@@ -71,7 +110,7 @@ pub fn draw_beliefs(
         .map_err(|e| err(e.to_string()))?;
         return root.present().map_err(|e| err(e.to_string()));
     }
-    let t_end = report.time_s.max(1.0);
+    let time = time_axis_s(report.trace.beliefs.iter().map(|b| b.time_s), report.time_s);
     for (area, (room, series)) in root.split_evenly((rows, cols)).iter().zip(&per_room) {
         let truth = report
             .rooms
@@ -100,7 +139,7 @@ pub fn draw_beliefs(
             .margin(10)
             .x_label_area_size(32)
             .y_label_area_size(44)
-            .build_cartesian_2d(0.0..t_end, 0.0f32..1.0f32)
+            .build_cartesian_2d(time.clone(), 0.0f32..1.0f32)
             .map_err(|e| err(e.to_string()))?;
         chart
             .configure_mesh()
@@ -118,7 +157,7 @@ pub fn draw_beliefs(
             } else {
                 name
             };
-            let points: Vec<(f64, f32)> = series.iter().map(|(t, p)| (*t, p[*class])).collect();
+            let points = belief_line(series, *class, &time);
             let width = if is_true { 3 } else { 2 };
             chart
                 .draw_series(LineSeries::new(points, colour.stroke_width(width)))
@@ -156,7 +195,7 @@ pub fn draw_target(report: &MissionReport, path: &Path) -> Result<(), PlotError>
             per_room.entry(*room).or_default().push((s.time_s, *p));
         }
     }
-    let t_end = report.time_s.max(1.0);
+    let time = time_axis_s(report.trace.samples.iter().map(|s| s.time_s), report.time_s);
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("P({} in room) over time", report.target),
@@ -165,7 +204,7 @@ pub fn draw_target(report: &MissionReport, path: &Path) -> Result<(), PlotError>
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(48)
-        .build_cartesian_2d(0.0..t_end, 0.0f32..1.0f32)
+        .build_cartesian_2d(time.clone(), 0.0f32..1.0f32)
         .map_err(|e| err(e.to_string()))?;
     chart
         .configure_mesh()
@@ -182,15 +221,19 @@ pub fn draw_target(report: &MissionReport, path: &Path) -> Result<(), PlotError>
             .find(|r| r.id == *room)
             .and_then(|r| r.true_class.clone())
             .unwrap_or_default();
+        let points = probability_line(points.iter().copied(), &time);
         chart
-            .draw_series(LineSeries::new(points.clone(), colour.stroke_width(2)))
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))
             .map_err(|e| err(e.to_string()))?
             .label(format!("room {room} {class}"))
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(3))
             });
     }
-    if let Some(f) = report.found_at {
+    if let Some(f) = report
+        .found_at
+        .filter(|f| (time.start..=time.end).contains(&f.time_s))
+    {
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![(f.time_s, 0.0), (f.time_s, 1.0)],
@@ -304,6 +347,49 @@ mod tests {
             wall: WallClock::default(),
             trace,
         }
+    }
+
+    /// Belief samples after the mission's `time_s` (a found mission ends at the target
+    /// frame's stamp), out-of-range and short probability vectors: every point drawn lies
+    /// within the axes, and the axis reaches the last sample.
+    #[test]
+    fn belief_lines_stay_inside_their_axes() {
+        let mut report = synthetic_report();
+        let late = report.time_s + 6.0;
+        report.trace.beliefs.push(BeliefSample {
+            time_s: late,
+            room: 0,
+            probabilities: vec![1.2; 21],
+        });
+        report.trace.beliefs.push(BeliefSample {
+            time_s: late,
+            room: 0,
+            probabilities: vec![f32::NAN, -0.5, 0.3],
+        });
+        let time = time_axis_s(report.trace.beliefs.iter().map(|b| b.time_s), report.time_s);
+        assert_eq!(time, 0.0..late);
+        let series: Vec<(f64, &Vec<f32>)> = report
+            .trace
+            .beliefs
+            .iter()
+            .filter(|b| b.room == 0)
+            .map(|b| (b.time_s, &b.probabilities))
+            .collect();
+        for class in [0, 1, 12] {
+            let line = belief_line(&series, class, &time);
+            assert!(!line.is_empty());
+            for (t, p) in &line {
+                assert!((time.start..=time.end).contains(t), "class {class}: t {t}");
+                assert!((0.0..=1.0).contains(p), "class {class}: p {p}");
+            }
+        }
+        // The NaN sample is left out; the short one cannot hold class 12.
+        assert_eq!(belief_line(&series, 0, &time).len(), series.len() - 1);
+        assert_eq!(belief_line(&series, 12, &time).len(), series.len() - 1);
+        let dir = tempfile::tempdir().unwrap();
+        draw_beliefs(&report, &Taxonomy::embedded(), &dir.path().join("b.png")).unwrap();
+        // A mission shorter than a second still gets a 1 s axis.
+        assert_eq!(time_axis_s(std::iter::empty(), 0.0), 0.0..1.0);
     }
 
     #[test]
