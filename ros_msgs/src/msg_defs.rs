@@ -2,8 +2,9 @@
 //! text MCAP files carry for them.
 //!
 //! The texts are the field and constant lines of the Jazzy definitions in
-//! `ros2/common_interfaces`, `ros2/rcl_interfaces` and `ros2/geometry2` (comments left out:
-//! readers only need the fields). A schema is the type's own text followed, for every type
+//! `ros2/common_interfaces`, `ros2/rcl_interfaces` and `ros2/geometry2`, and of
+//! `foxglove_msgs` from `foxglove/schemas` (`ros_foxglove_msgs/ros2/*.msg`, 3.1.0, MIT)
+//! (comments left out: readers only need the fields). A schema is the type's own text followed, for every type
 //! it uses, by a line of 80 `=`, `MSG: pkg/Name` and that type's text — the layout
 //! `ros2 bag record -s mcap` writes and `mcap-ros2-support`/Foxglove parse.
 
@@ -142,6 +143,73 @@ const DEFINITIONS: &[(&str, &str)] = &[
          bool mesh_use_embedded_materials\n",
     ),
     ("visualization_msgs/msg/MarkerArray", "Marker[] markers\n"),
+    (
+        "foxglove_msgs/msg/Color",
+        "float64 r\nfloat64 g\nfloat64 b\nfloat64 a\n",
+    ),
+    (
+        "foxglove_msgs/msg/KeyValuePair",
+        "string key\nstring value\n",
+    ),
+    (
+        "foxglove_msgs/msg/ArrowPrimitive",
+        "geometry_msgs/Pose pose\nfloat64 shaft_length\nfloat64 shaft_diameter\n\
+         float64 head_length\nfloat64 head_diameter\nfoxglove_msgs/Color color\n",
+    ),
+    (
+        "foxglove_msgs/msg/CubePrimitive",
+        "geometry_msgs/Pose pose\ngeometry_msgs/Vector3 size\nfoxglove_msgs/Color color\n",
+    ),
+    (
+        "foxglove_msgs/msg/SpherePrimitive",
+        "geometry_msgs/Pose pose\ngeometry_msgs/Vector3 size\nfoxglove_msgs/Color color\n",
+    ),
+    (
+        "foxglove_msgs/msg/CylinderPrimitive",
+        "geometry_msgs/Pose pose\ngeometry_msgs/Vector3 size\nfloat64 bottom_scale\n\
+         float64 top_scale\nfoxglove_msgs/Color color\n",
+    ),
+    (
+        "foxglove_msgs/msg/LinePrimitive",
+        "uint8 LINE_STRIP=0\nuint8 LINE_LOOP=1\nuint8 LINE_LIST=2\nuint8 type\n\
+         geometry_msgs/Pose pose\nfloat64 thickness\nbool scale_invariant\n\
+         geometry_msgs/Point[] points\nfoxglove_msgs/Color color\nfoxglove_msgs/Color[] colors\n\
+         uint32[] indices\n",
+    ),
+    (
+        "foxglove_msgs/msg/TriangleListPrimitive",
+        "geometry_msgs/Pose pose\ngeometry_msgs/Point[] points\nfoxglove_msgs/Color color\n\
+         foxglove_msgs/Color[] colors\nuint32[] indices\n",
+    ),
+    (
+        "foxglove_msgs/msg/TextPrimitive",
+        "geometry_msgs/Pose pose\nbool billboard\nfloat64 font_size\nbool scale_invariant\n\
+         foxglove_msgs/Color color\nstring text\n",
+    ),
+    (
+        "foxglove_msgs/msg/ModelPrimitive",
+        "geometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nfoxglove_msgs/Color color\n\
+         bool override_color\nstring url\nstring media_type\nuint8[] data\n",
+    ),
+    (
+        "foxglove_msgs/msg/SceneEntity",
+        "builtin_interfaces/Time timestamp\nstring frame_id\nstring id\n\
+         builtin_interfaces/Duration lifetime\nbool frame_locked\n\
+         foxglove_msgs/KeyValuePair[] metadata\nfoxglove_msgs/ArrowPrimitive[] arrows\n\
+         foxglove_msgs/CubePrimitive[] cubes\nfoxglove_msgs/SpherePrimitive[] spheres\n\
+         foxglove_msgs/CylinderPrimitive[] cylinders\nfoxglove_msgs/LinePrimitive[] lines\n\
+         foxglove_msgs/TriangleListPrimitive[] triangles\nfoxglove_msgs/TextPrimitive[] texts\n\
+         foxglove_msgs/ModelPrimitive[] models\n",
+    ),
+    (
+        "foxglove_msgs/msg/SceneEntityDeletion",
+        "builtin_interfaces/Time timestamp\nuint8 MATCHING_ID=0\nuint8 ALL=1\nuint8 type\n\
+         string id\n",
+    ),
+    (
+        "foxglove_msgs/msg/SceneUpdate",
+        "foxglove_msgs/SceneEntityDeletion[] deletions\nfoxglove_msgs/SceneEntity[] entities\n",
+    ),
 ];
 
 const PRIMITIVES: &[&str] = &[
@@ -266,6 +334,35 @@ mod tests {
         let q = fields("geometry_msgs/msg/Quaternion").unwrap();
         assert_eq!(q.len(), 4);
         assert_eq!(q[3].name, "w");
+    }
+
+    #[test]
+    fn scene_update_schema_lists_every_foxglove_type_once() {
+        let s = schema_text("foxglove_msgs/msg/SceneUpdate").unwrap();
+        let sections: Vec<&str> = s.lines().filter_map(|l| l.strip_prefix("MSG: ")).collect();
+        assert_eq!(
+            sections,
+            [
+                "foxglove_msgs/SceneEntityDeletion",
+                "builtin_interfaces/Time",
+                "foxglove_msgs/SceneEntity",
+                "builtin_interfaces/Duration",
+                "foxglove_msgs/KeyValuePair",
+                "foxglove_msgs/ArrowPrimitive",
+                "geometry_msgs/Pose",
+                "geometry_msgs/Point",
+                "geometry_msgs/Quaternion",
+                "foxglove_msgs/Color",
+                "foxglove_msgs/CubePrimitive",
+                "geometry_msgs/Vector3",
+                "foxglove_msgs/SpherePrimitive",
+                "foxglove_msgs/CylinderPrimitive",
+                "foxglove_msgs/LinePrimitive",
+                "foxglove_msgs/TriangleListPrimitive",
+                "foxglove_msgs/TextPrimitive",
+                "foxglove_msgs/ModelPrimitive",
+            ]
+        );
     }
 
     #[test]

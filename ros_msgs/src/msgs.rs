@@ -659,6 +659,257 @@ pub struct MarkerArray {
 }
 ros_message!(MarkerArray, "visualization_msgs/msg/MarkerArray");
 
+// ---------------------------------------------------------------- foxglove_msgs
+
+/// foxglove_msgs/Color (float64 channels, unlike std_msgs/ColorRGBA).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Color {
+    /// Red 0..1.
+    pub r: f64,
+    /// Green 0..1.
+    pub g: f64,
+    /// Blue 0..1.
+    pub b: f64,
+    /// Alpha 0..1.
+    pub a: f64,
+}
+ros_message!(Color, "foxglove_msgs/msg/Color");
+
+impl Color {
+    /// From f32 channels (garvey's class colours).
+    pub fn rgba(r: f32, g: f32, b: f32, a: f32) -> Self {
+        Self {
+            r: r as f64,
+            g: g as f64,
+            b: b as f64,
+            a: a as f64,
+        }
+    }
+}
+
+/// foxglove_msgs/KeyValuePair.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct KeyValuePair {
+    /// Key.
+    pub key: String,
+    /// Value.
+    pub value: String,
+}
+ros_message!(KeyValuePair, "foxglove_msgs/msg/KeyValuePair");
+
+/// foxglove_msgs/ArrowPrimitive.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ArrowPrimitive {
+    /// Tail position and direction (+x at identity).
+    pub pose: Pose,
+    /// Shaft length.
+    pub shaft_length: f64,
+    /// Shaft diameter.
+    pub shaft_diameter: f64,
+    /// Head length.
+    pub head_length: f64,
+    /// Head diameter.
+    pub head_diameter: f64,
+    /// Colour.
+    pub color: Color,
+}
+ros_message!(ArrowPrimitive, "foxglove_msgs/msg/ArrowPrimitive");
+
+/// foxglove_msgs/CubePrimitive.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CubePrimitive {
+    /// Centre and orientation.
+    pub pose: Pose,
+    /// Size along each axis.
+    pub size: Vector3,
+    /// Colour.
+    pub color: Color,
+}
+ros_message!(CubePrimitive, "foxglove_msgs/msg/CubePrimitive");
+
+/// foxglove_msgs/SpherePrimitive.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SpherePrimitive {
+    /// Centre and orientation.
+    pub pose: Pose,
+    /// Diameter along each axis.
+    pub size: Vector3,
+    /// Colour.
+    pub color: Color,
+}
+ros_message!(SpherePrimitive, "foxglove_msgs/msg/SpherePrimitive");
+
+/// foxglove_msgs/CylinderPrimitive.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct CylinderPrimitive {
+    /// Centre and orientation (flat faces perpendicular to z).
+    pub pose: Pose,
+    /// Bounding box size.
+    pub size: Vector3,
+    /// Bottom face diameter over the box's, 0..1.
+    pub bottom_scale: f64,
+    /// Top face diameter over the box's, 0..1.
+    pub top_scale: f64,
+    /// Colour.
+    pub color: Color,
+}
+ros_message!(CylinderPrimitive, "foxglove_msgs/msg/CylinderPrimitive");
+
+/// foxglove_msgs/LinePrimitive.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LinePrimitive {
+    /// [`LinePrimitive::LINE_STRIP`], [`LinePrimitive::LINE_LOOP`] or
+    /// [`LinePrimitive::LINE_LIST`].
+    #[serde(rename = "type")]
+    pub type_: u8,
+    /// Origin of the points.
+    pub pose: Pose,
+    /// Line thickness.
+    pub thickness: f64,
+    /// Thickness in screen pixels (true) or metres (false).
+    pub scale_invariant: bool,
+    /// Points.
+    pub points: Vec<Point>,
+    /// Colour of the whole line.
+    pub color: Color,
+    /// Per-point colours.
+    pub colors: Vec<Color>,
+    /// Indices into points and colours (empty: all in order).
+    pub indices: Vec<u32>,
+}
+ros_message!(LinePrimitive, "foxglove_msgs/msg/LinePrimitive");
+
+impl LinePrimitive {
+    /// 0-1, 1-2, ...
+    pub const LINE_STRIP: u8 = 0;
+    /// A strip closed back to the first point.
+    pub const LINE_LOOP: u8 = 1;
+    /// 0-1, 2-3, ...
+    pub const LINE_LIST: u8 = 2;
+}
+
+/// foxglove_msgs/TriangleListPrimitive.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TriangleListPrimitive {
+    /// Origin of the vertices.
+    pub pose: Pose,
+    /// Vertices, as triples.
+    pub points: Vec<Point>,
+    /// Colour of the whole shape.
+    pub color: Color,
+    /// Per-vertex colours.
+    pub colors: Vec<Color>,
+    /// Indices into points and colours (empty: all in order).
+    pub indices: Vec<u32>,
+}
+ros_message!(
+    TriangleListPrimitive,
+    "foxglove_msgs/msg/TriangleListPrimitive"
+);
+
+/// foxglove_msgs/TextPrimitive.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct TextPrimitive {
+    /// Centre of the text box.
+    pub pose: Pose,
+    /// Always face the camera.
+    pub billboard: bool,
+    /// Height of a line.
+    pub font_size: f64,
+    /// Font size in screen pixels (true) or metres (false).
+    pub scale_invariant: bool,
+    /// Colour.
+    pub color: Color,
+    /// The text.
+    pub text: String,
+}
+ros_message!(TextPrimitive, "foxglove_msgs/msg/TextPrimitive");
+
+/// foxglove_msgs/ModelPrimitive.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ModelPrimitive {
+    /// Origin of the model.
+    pub pose: Pose,
+    /// Scale along each axis.
+    pub scale: Vector3,
+    /// Colour, used when `override_color`.
+    pub color: Color,
+    /// Use `color` instead of the model's materials.
+    pub override_color: bool,
+    /// Model URL.
+    pub url: String,
+    /// Media type of `data`.
+    pub media_type: String,
+    /// Embedded model.
+    #[serde(with = "serde_bytes")]
+    pub data: Vec<u8>,
+}
+ros_message!(ModelPrimitive, "foxglove_msgs/msg/ModelPrimitive");
+
+/// foxglove_msgs/SceneEntity: primitives sharing one frame.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SceneEntity {
+    /// Stamp.
+    pub timestamp: Time,
+    /// Frame of reference.
+    pub frame_id: String,
+    /// Replaces an earlier entity of the same id on the topic.
+    pub id: String,
+    /// Removed this long after `timestamp` (0 = never).
+    pub lifetime: Duration,
+    /// Follows `frame_id` as it moves.
+    pub frame_locked: bool,
+    /// User metadata (unique keys).
+    pub metadata: Vec<KeyValuePair>,
+    /// Arrows.
+    pub arrows: Vec<ArrowPrimitive>,
+    /// Cubes.
+    pub cubes: Vec<CubePrimitive>,
+    /// Spheres.
+    pub spheres: Vec<SpherePrimitive>,
+    /// Cylinders.
+    pub cylinders: Vec<CylinderPrimitive>,
+    /// Lines.
+    pub lines: Vec<LinePrimitive>,
+    /// Triangle lists.
+    pub triangles: Vec<TriangleListPrimitive>,
+    /// Texts.
+    pub texts: Vec<TextPrimitive>,
+    /// Models.
+    pub models: Vec<ModelPrimitive>,
+}
+ros_message!(SceneEntity, "foxglove_msgs/msg/SceneEntity");
+
+/// foxglove_msgs/SceneEntityDeletion.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SceneEntityDeletion {
+    /// Only entities older than this are deleted.
+    pub timestamp: Time,
+    /// [`SceneEntityDeletion::MATCHING_ID`] or [`SceneEntityDeletion::ALL`].
+    #[serde(rename = "type")]
+    pub type_: u8,
+    /// The id for `MATCHING_ID`.
+    pub id: String,
+}
+ros_message!(SceneEntityDeletion, "foxglove_msgs/msg/SceneEntityDeletion");
+
+impl SceneEntityDeletion {
+    /// Delete the entity with `id`.
+    pub const MATCHING_ID: u8 = 0;
+    /// Delete every entity of the topic.
+    pub const ALL: u8 = 1;
+}
+
+/// foxglove_msgs/SceneUpdate.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct SceneUpdate {
+    /// Entities to delete (applied first).
+    pub deletions: Vec<SceneEntityDeletion>,
+    /// Entities to add or replace.
+    pub entities: Vec<SceneEntity>,
+}
+ros_message!(SceneUpdate, "foxglove_msgs/msg/SceneUpdate");
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -738,6 +989,19 @@ mod tests {
         check::<MeshFile>();
         check::<Marker>();
         check::<MarkerArray>();
+        check::<Color>();
+        check::<KeyValuePair>();
+        check::<ArrowPrimitive>();
+        check::<CubePrimitive>();
+        check::<SpherePrimitive>();
+        check::<CylinderPrimitive>();
+        check::<LinePrimitive>();
+        check::<TriangleListPrimitive>();
+        check::<TextPrimitive>();
+        check::<ModelPrimitive>();
+        check::<SceneEntity>();
+        check::<SceneEntityDeletion>();
+        check::<SceneUpdate>();
     }
 
     #[test]
