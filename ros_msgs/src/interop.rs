@@ -1,6 +1,7 @@
 //! The Python environment of the interop tests and benches (Cyclone DDS, `mcap`,
-//! `mcap-ros2-support`), made once by `tests/python-env.sh` with pinned versions. One
-//! place, so that every crate's interop test skips the same way when pip is unreachable.
+//! `mcap-ros2-support`, `rosbags`), made once by `tests/python-env.sh` with pinned
+//! versions. One place, so that every crate's interop test skips the same way when pip is
+//! unreachable.
 
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
