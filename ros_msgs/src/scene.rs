@@ -1,23 +1,19 @@
 //! What garvey believes, as things a viewer draws: `visualization_msgs/MarkerArray` (for
-//! RViz and the bridge) and `foxglove.SceneUpdate` (for Foxglove), built from plain values.
+//! RViz and the bridge) and `foxglove_msgs/msg/SceneUpdate` (Foxglove's scene, as a ROS 2
+//! message so that a recording stays a ROS 2 bag throughout), built from plain values.
 //!
 //! Objects become boxes coloured by class with a label; each room's scene belief becomes a
 //! text at the room's centroid with its top classes. Both start with a delete-all, so a
 //! viewer never shows an object that was merged away.
 
 use crate::msgs::{
-    ColorRGBA, Duration, Header, Marker, MarkerArray, Point, Pose, Quaternion, Time, Vector3,
+    Color, ColorRGBA, CubePrimitive, Duration, Header, KeyValuePair, Marker, MarkerArray, Point,
+    Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, TextPrimitive, Time, Vector3,
 };
 use garvey_core::ecs::{DetectedObject, Room, SceneBelief};
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::{ObjectClassId, SceneClassId, Taxonomy};
 use glam::Vec2;
-use serde_json::{Value, json};
-
-/// The JSON schema of `foxglove.SceneUpdate` (from `@foxglove/schemas` 2.1.0, MIT).
-pub const SCENE_UPDATE_SCHEMA: &str = include_str!("../schemas/foxglove.SceneUpdate.json");
-/// Its schema name.
-pub const SCENE_UPDATE_NAME: &str = "foxglove.SceneUpdate";
 
 /// An object to draw.
 #[derive(Debug, Clone, PartialEq)]
@@ -181,25 +177,23 @@ pub fn marker_array(
     MarkerArray { markers }
 }
 
-fn json_time(t: Time) -> Value {
-    json!({ "sec": t.sec.max(0), "nsec": t.nanosec })
-}
-
-fn json_pose(p: &Pose) -> Value {
-    json!({
-        "position": { "x": p.position.x, "y": p.position.y, "z": p.position.z },
-        "orientation": { "x": p.orientation.x, "y": p.orientation.y, "z": p.orientation.z, "w": p.orientation.w },
-    })
-}
-
-/// A `foxglove.SceneUpdate` (JSON) replacing all entities: one entity per object (a cube
-/// and a label) and one per room (a text).
+/// A `foxglove_msgs/msg/SceneUpdate` replacing all entities: one entity per object (a
+/// cube and a label) and one per room (a text).
 pub fn scene_update(
     stamp: Time,
     frame_id: &str,
     objects: &[ObjectView],
     rooms: &[RoomView],
-) -> Value {
+) -> SceneUpdate {
+    let entity = |id: String, metadata: Vec<KeyValuePair>| SceneEntity {
+        timestamp: stamp,
+        frame_id: frame_id.to_string(),
+        id,
+        lifetime: Duration::default(),
+        frame_locked: false,
+        metadata,
+        ..SceneEntity::default()
+    };
     let mut entities = Vec::new();
     for o in objects {
         let [r, g, b] = class_color(&o.class);
@@ -207,31 +201,37 @@ pub fn scene_update(
         let pose = box_pose(&o.bbox);
         let mut label = pose;
         label.position.z += o.bbox.half_extents.z as f64 + 0.15;
-        entities.push(json!({
-            "timestamp": json_time(stamp),
-            "frame_id": frame_id,
-            "id": format!("object/{}", o.id),
-            "lifetime": { "sec": 0, "nsec": 0 },
-            "frame_locked": false,
-            "metadata": [
-                { "key": "class", "value": o.class },
-                { "key": "confidence", "value": format!("{:.3}", o.confidence) },
+        let mut e = entity(
+            format!("object/{}", o.id),
+            vec![
+                KeyValuePair {
+                    key: "class".into(),
+                    value: o.class.clone(),
+                },
+                KeyValuePair {
+                    key: "confidence".into(),
+                    value: format!("{:.3}", o.confidence),
+                },
             ],
-            "cubes": [{
-                "pose": json_pose(&pose),
-                "size": { "x": size.x, "y": size.y, "z": size.z },
-                "color": { "r": r, "g": g, "b": b, "a": 0.3 + 0.5 * o.confidence.clamp(0.0, 1.0) },
-            }],
-            "arrows": [], "spheres": [], "cylinders": [], "lines": [], "triangles": [], "models": [],
-            "texts": [{
-                "pose": json_pose(&label),
-                "billboard": true,
-                "font_size": 14.0,
-                "scale_invariant": true,
-                "color": { "r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0 },
-                "text": format!("{} {:.2}", o.class, o.confidence),
-            }],
-        }));
+        );
+        e.cubes.push(CubePrimitive {
+            pose,
+            size: Vector3 {
+                x: size.x as f64,
+                y: size.y as f64,
+                z: size.z as f64,
+            },
+            color: Color::rgba(r, g, b, 0.3 + 0.5 * o.confidence.clamp(0.0, 1.0)),
+        });
+        e.texts.push(TextPrimitive {
+            pose: label,
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: Color::rgba(1.0, 1.0, 1.0, 1.0),
+            text: format!("{} {:.2}", o.class, o.confidence),
+        });
+        entities.push(e);
     }
     for room in rooms {
         let pose = Pose {
@@ -242,28 +242,33 @@ pub fn scene_update(
             },
             orientation: Quaternion::default(),
         };
-        entities.push(json!({
-            "timestamp": json_time(stamp),
-            "frame_id": frame_id,
-            "id": format!("room/{}", room.room),
-            "lifetime": { "sec": 0, "nsec": 0 },
-            "frame_locked": false,
-            "metadata": room.top.iter().map(|(n, p)| json!({ "key": n, "value": format!("{p:.3}") })).collect::<Vec<_>>(),
-            "arrows": [], "cubes": [], "spheres": [], "cylinders": [], "lines": [], "triangles": [], "models": [],
-            "texts": [{
-                "pose": json_pose(&pose),
-                "billboard": true,
-                "font_size": 18.0,
-                "scale_invariant": true,
-                "color": { "r": 1.0, "g": 0.9, "b": 0.3, "a": 1.0 },
-                "text": room_text(room),
-            }],
-        }));
+        let metadata = room
+            .top
+            .iter()
+            .map(|(n, p)| KeyValuePair {
+                key: n.clone(),
+                value: format!("{p:.3}"),
+            })
+            .collect();
+        let mut e = entity(format!("room/{}", room.room), metadata);
+        e.texts.push(TextPrimitive {
+            pose,
+            billboard: true,
+            font_size: 18.0,
+            scale_invariant: true,
+            color: Color::rgba(1.0, 0.9, 0.3, 1.0),
+            text: room_text(room),
+        });
+        entities.push(e);
     }
-    json!({
-        "deletions": [{ "timestamp": json_time(stamp), "type": 1, "id": "" }],
-        "entities": entities,
-    })
+    SceneUpdate {
+        deletions: vec![SceneEntityDeletion {
+            timestamp: stamp,
+            type_: SceneEntityDeletion::ALL,
+            id: String::new(),
+        }],
+        entities,
+    }
 }
 
 /// Object and room views of the world, for markers (shared with the ROS bridge).
@@ -360,37 +365,34 @@ mod tests {
     }
 
     #[test]
-    fn scene_update_has_the_fields_foxglove_reads() {
+    fn scene_update_draws_boxes_labels_and_rooms_after_a_delete_all() {
         let (o, r) = views();
-        let v = scene_update(Time { sec: 1, nanosec: 2 }, "map", &o, &r);
-        assert_eq!(v["entities"].as_array().unwrap().len(), 2);
-        assert_eq!(v["entities"][0]["cubes"][0]["size"]["y"], 0.5);
-        assert_eq!(v["entities"][1]["id"], "room/2");
-        assert_eq!(v["deletions"][0]["type"], 1);
-        let schema: Value = serde_json::from_str(SCENE_UPDATE_SCHEMA).unwrap();
-        assert_eq!(schema["title"], SCENE_UPDATE_NAME);
-        // Every key we write is one the schema declares, and every required key is there.
-        let items = &schema["properties"]["entities"]["items"];
-        for e in v["entities"].as_array().unwrap() {
-            for k in e.as_object().unwrap().keys() {
-                assert!(
-                    items["properties"].get(k).is_some(),
-                    "{k} not in the schema"
-                );
-            }
-            for k in items["required"].as_array().unwrap() {
-                assert!(e.get(k.as_str().unwrap()).is_some(), "required {k} missing");
-            }
-        }
-        let text_items = &items["properties"]["texts"]["items"];
-        for k in text_items["required"].as_array().unwrap() {
-            assert!(
-                v["entities"][1]["texts"][0]
-                    .get(k.as_str().unwrap())
-                    .is_some(),
-                "text needs {k}"
-            );
-        }
+        let stamp = Time { sec: 1, nanosec: 2 };
+        let v = scene_update(stamp, "map", &o, &r);
+        assert_eq!(v.deletions.len(), 1);
+        assert_eq!(v.deletions[0].type_, SceneEntityDeletion::ALL);
+        assert_eq!(v.deletions[0].timestamp, stamp);
+        assert_eq!(v.entities.len(), 2);
+        let obj = &v.entities[0];
+        assert_eq!(
+            (obj.id.as_str(), obj.frame_id.as_str()),
+            ("object/4", "map")
+        );
+        assert_eq!(obj.timestamp, stamp);
+        assert!((obj.cubes[0].size.y - 0.5).abs() < 1e-6);
+        assert!((obj.cubes[0].pose.orientation.yaw() - 0.3).abs() < 1e-6);
+        assert_eq!(obj.texts[0].text, "chair 0.90");
+        assert_eq!(obj.metadata[0].value, "chair");
+        let room = &v.entities[1];
+        assert_eq!(room.id, "room/2");
+        assert!(room.cubes.is_empty());
+        assert_eq!(
+            room.texts[0].text,
+            "room 2: kitchen 70%, dining_room 20% (5 frames)"
+        );
+        // It goes through CDR unchanged.
+        let bytes = crate::cdr::encode(&v).unwrap();
+        assert_eq!(crate::cdr::decode::<SceneUpdate>(&bytes).unwrap(), v);
     }
 
     #[test]

@@ -78,7 +78,7 @@ pub struct RecordTopics {
     pub cmd_vel: String,
     /// Objects and room beliefs as visualization_msgs/MarkerArray.
     pub markers: String,
-    /// The same as foxglove.SceneUpdate (JSON).
+    /// The same as foxglove_msgs/msg/SceneUpdate (Foxglove's 3D scene).
     pub scene: String,
 }
 
@@ -366,10 +366,8 @@ fn write_snapshot(
         ns,
         &scene::marker_array(snap.stamp, map, &snap.objects, &snap.rooms),
     )?;
-    rec.write_json(
+    rec.write_ros(
         &t.scene,
-        scene::SCENE_UPDATE_NAME,
-        scene::SCENE_UPDATE_SCHEMA,
         ns,
         &scene::scene_update(snap.stamp, map, &snap.objects, &snap.rooms),
     )?;

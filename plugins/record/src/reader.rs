@@ -39,9 +39,9 @@ const INITIAL_EXPANSION: usize = 16;
 /// A schema as a channel refers to it.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SchemaInfo {
-    /// `sensor_msgs/msg/Image`, `foxglove.SceneUpdate`.
+    /// `sensor_msgs/msg/Image`, `foxglove_msgs/msg/SceneUpdate`.
     pub name: String,
-    /// `ros2msg`, `jsonschema`, ...
+    /// `ros2msg` (garvey writes nothing else), `ros2idl`, `jsonschema`, ...
     pub encoding: String,
     /// The schema text.
     pub data: Vec<u8>,

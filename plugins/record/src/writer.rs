@@ -1,5 +1,7 @@
-//! The MCAP writer: ROS 2 profile, `ros2msg` schemas with `cdr` messages for ROS types,
-//! `jsonschema` with `json` messages for Foxglove types; chunked and compressed.
+//! The MCAP writer: ROS 2 profile, and a ROS 2 bag throughout — every channel a `ros2msg`
+//! schema with `cdr` messages (Foxglove's scene too, as `foxglove_msgs/msg/SceneUpdate`),
+//! so readers that take the profile at its word (`rosbags`) read all of it; chunked and
+//! compressed.
 //!
 //! The file is finalised (summary, footer) by [`McapRecorder::finish`] or, failing that,
 //! when the recorder is dropped — on an error path or an unwinding panic. A process killed
@@ -183,26 +185,6 @@ impl McapRecorder {
     ) -> Result<(), RecordError> {
         let id = self.channel(topic, type_name, "ros2msg", schema_text.as_bytes(), "cdr")?;
         self.write_raw(id, log_time_ns, payload)
-    }
-
-    /// Writes a JSON message with a JSON schema (Foxglove's `foxglove.SceneUpdate`).
-    pub fn write_json(
-        &mut self,
-        topic: &str,
-        schema_name: &str,
-        json_schema: &str,
-        log_time_ns: u64,
-        value: &serde_json::Value,
-    ) -> Result<(), RecordError> {
-        let id = self.channel(
-            topic,
-            schema_name,
-            "jsonschema",
-            json_schema.as_bytes(),
-            "json",
-        )?;
-        let bytes = serde_json::to_vec(value).map_err(|e| RecordError::Cdr(e.to_string()))?;
-        self.write_raw(id, log_time_ns, &bytes)
     }
 
     /// Writes the summary and footer and flushes. Idempotent.

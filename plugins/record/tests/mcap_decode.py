@@ -43,11 +43,8 @@ with open(sys.argv[1], "rb") as f:
             t["last"] = {"markers": len(decoded.markers),
                          "types": [m.type for m in decoded.markers],
                          "texts": [m.text for m in decoded.markers if m.text]}
-    f.seek(0)
-    reader = make_reader(f)
-    for schema, channel, message in reader.iter_messages():
-        if channel.message_encoding == "json":
-            v = json.loads(message.data)
-            summary[channel.topic]["last"] = {"entities": len(v["entities"]),
-                                              "ids": [e["id"] for e in v["entities"]]}
+        elif name == "foxglove_msgs/msg/SceneUpdate":
+            t["last"] = {"entities": len(decoded.entities),
+                         "ids": [e.id for e in decoded.entities],
+                         "deletion_types": [d.type for d in decoded.deletions]}
 print(json.dumps({"profile": header_profile, "topics": summary}))

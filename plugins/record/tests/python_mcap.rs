@@ -1,13 +1,14 @@
 //! Interop with the third-party MCAP tooling (PyPI `mcap` 1.6.0 + `mcap-ros2-support`
-//! 0.6.0): a recording written by garvey is decoded by Python, and a ZED2-like bag written
-//! by Python is read by garvey. The Python environment comes from `python-env.sh`; if pip
-//! cannot reach the index the tests say so loudly and skip.
+//! 0.6.0, and `rosbags` 0.11.9): a recording written by garvey is decoded by Python, and a
+//! ZED2-like bag written by Python is read by garvey. The Python environment comes from
+//! `python-env.sh`; if pip cannot reach the index the tests say so loudly and skip.
 
 use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
 use garvey_core::prelude::*;
 use garvey_record::RecordPlugin;
-use garvey_record::reader::ReadEnd;
+use garvey_record::reader::{ReadEnd, read_messages};
 use garvey_record::replay::{BagTopics, read_bag};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -56,41 +57,45 @@ fn sense(
     });
 }
 
+/// Records `ticks` updates of an App with a robot, one object (id 7, a 0.5 x 0.5 x 0.8 m
+/// box) and one room.
+fn record(path: &Path, ticks: u32) {
+    let mut app = App::new();
+    app.world.spawn((Robot::default(), RobotPose::default()));
+    app.world.spawn(DetectedObject {
+        id: ObjectId(7),
+        class: ObjectClassId(1),
+        bbox: OrientedBox::new(Vec3::new(2.0, 1.0, 0.4), Vec3::new(0.5, 0.5, 0.8), 0.0),
+        confidence: 0.75,
+        observations: 3,
+        last_seen_s: 0.0,
+        room: None,
+    });
+    app.world.spawn((
+        Room {
+            id: RoomId(0),
+            polygon: vec![
+                Vec2::ZERO,
+                Vec2::new(4.0, 0.0),
+                Vec2::new(4.0, 4.0),
+                Vec2::new(0.0, 4.0),
+            ],
+        },
+        SceneBelief::uniform(app.world.resource::<Taxonomy>().num_scenes()),
+    ));
+    app.add_systems(Stage::Sense, sense);
+    app.add_plugin(RecordPlugin::to_file(path)).unwrap();
+    for _ in 0..ticks {
+        app.update();
+    }
+}
+
 #[test]
 fn python_decodes_a_garvey_recording() {
     let Some(py) = python() else { return };
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.mcap");
-    {
-        let mut app = App::new();
-        app.world.spawn((Robot::default(), RobotPose::default()));
-        app.world.spawn(DetectedObject {
-            id: ObjectId(7),
-            class: ObjectClassId(1),
-            bbox: OrientedBox::new(Vec3::new(2.0, 1.0, 0.4), Vec3::new(0.5, 0.5, 0.8), 0.0),
-            confidence: 0.75,
-            observations: 3,
-            last_seen_s: 0.0,
-            room: None,
-        });
-        app.world.spawn((
-            Room {
-                id: RoomId(0),
-                polygon: vec![
-                    Vec2::ZERO,
-                    Vec2::new(4.0, 0.0),
-                    Vec2::new(4.0, 4.0),
-                    Vec2::new(0.0, 4.0),
-                ],
-            },
-            SceneBelief::uniform(app.world.resource::<Taxonomy>().num_scenes()),
-        ));
-        app.add_systems(Stage::Sense, sense);
-        app.add_plugin(RecordPlugin::to_file(&path)).unwrap();
-        for _ in 0..20 {
-            app.update();
-        }
-    }
+    record(&path, 20);
     let out = run_py(&py, "mcap_decode.py", &[path.to_str().unwrap()]);
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(v["profile"], "ros2");
@@ -129,12 +134,89 @@ fn python_decodes_a_garvey_recording() {
         "{markers}"
     );
     let scene = &t["/garvey/scene"];
-    assert_eq!(scene["schema"], "foxglove.SceneUpdate");
-    assert_eq!(scene["schema_encoding"], "jsonschema");
-    assert_eq!(scene["message_encoding"], "json");
+    assert_eq!(scene["schema"], "foxglove_msgs/msg/SceneUpdate");
+    assert_eq!(scene["schema_encoding"], "ros2msg");
+    assert_eq!(scene["message_encoding"], "cdr");
+    assert_eq!(scene["count"], 20);
     assert_eq!(
         scene["last"]["ids"],
         serde_json::json!(["object/7", "room/0"])
+    );
+    assert_eq!(scene["last"]["deletion_types"], serde_json::json!([1]));
+    // Nothing but ROS 2 messages in a file that says it is a ROS 2 bag.
+    for (topic, v) in t.as_object().unwrap() {
+        assert_eq!(
+            (
+                v["schema_encoding"].as_str(),
+                v["message_encoding"].as_str()
+            ),
+            (Some("ros2msg"), Some("cdr")),
+            "{topic}"
+        );
+    }
+}
+
+/// Issue #20: `rosbags`, which refuses a `ros2` file with any channel that is not a ROS 2
+/// message, opens a garvey recording and deserializes every message of every topic with
+/// the types of the file's own schemas; the scene reads back as it was written.
+#[test]
+fn rosbags_reads_every_message_of_a_garvey_recording() {
+    let Some(py) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.mcap");
+    record(&path, 20);
+    let mut expected: BTreeMap<String, u64> = BTreeMap::new();
+    let rep = read_messages(&path, |m| {
+        *expected.entry(m.channel.topic.clone()).or_default() += 1;
+        true
+    })
+    .unwrap();
+    assert_eq!(rep.end, ReadEnd::Complete);
+    let out = run_py(&py, "rosbags_read.py", &[path.to_str().unwrap()]);
+    eprintln!("rosbags: {}", out.trim());
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let topics = v["topics"].as_object().unwrap();
+    let read: BTreeMap<String, u64> = topics
+        .iter()
+        .map(|(k, t)| (k.clone(), t["count"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(
+        read, expected,
+        "rosbags read other counts than were written"
+    );
+    assert_eq!(read.len(), 8, "{read:?}");
+    for (topic, t) in topics {
+        assert_eq!(t["failed"], 0, "{topic}: {t}");
+        assert_eq!(t["reencoded_equal"], t["count"], "{topic}: {t}");
+    }
+    assert_eq!(
+        topics["/garvey/scene"]["msgtype"],
+        "foxglove_msgs/msg/SceneUpdate"
+    );
+    assert_eq!(topics["/garvey/scene"]["count"], 20);
+    let scene = &v["scene_last"];
+    assert_eq!(scene["deletion_types"], serde_json::json!([1]));
+    assert_eq!(scene["ids"], serde_json::json!(["object/7", "room/0"]));
+    assert_eq!(scene["frame_ids"], serde_json::json!(["map"]));
+    let size: Vec<f64> = scene["cube_sizes"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        size.iter()
+            .zip([0.5, 0.5, 0.8])
+            .all(|(a, b)| (a - b).abs() < 1e-6),
+        "{scene}"
+    );
+    assert_eq!(
+        scene["metadata"][0],
+        serde_json::json!(["class", "confidence"])
+    );
+    assert!(
+        scene["texts"][1].as_str().unwrap().starts_with("room 0:"),
+        "{scene}"
     );
 }
 
