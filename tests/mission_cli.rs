@@ -197,3 +197,80 @@ fn replay_of_a_recorded_mission_reports_the_live_runs_detections() {
         );
     }
 }
+
+/// Issue #20: a `garvey mission --record` file is a ROS 2 bag all the way through. PyPI
+/// `rosbags` (which refuses a `ros2` file with any channel that is not a ROS 2 message)
+/// opens it and deserializes every message of every topic, `/garvey/scene` included, with
+/// the types of the file's own schemas. Without pip the test skips loudly.
+#[test]
+fn rosbags_reads_every_message_of_a_recorded_mission() {
+    let Some(py) = garvey_ros_msgs::interop::python_or_skip("the rosbags mission test") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("mission.mcap");
+    let file = quick_mission(dir.path(), 15);
+    let (code, summary) = run_file_with(
+        &file,
+        &dir.path().join("r"),
+        &[
+            "--perception",
+            "oracle",
+            "--camera",
+            "320x240",
+            "--no-plots",
+            "--record",
+            bag.to_str().unwrap(),
+        ],
+    );
+    assert!(
+        matches!(code, Some(0) | Some(1)),
+        "exit {code:?}: {summary}"
+    );
+    let mut written: std::collections::BTreeMap<String, u64> = Default::default();
+    let rep = garvey_record::reader::read_messages(&bag, |m| {
+        *written.entry(m.channel.topic.clone()).or_default() += 1;
+        true
+    })
+    .unwrap();
+    assert_eq!(rep.end, garvey_record::reader::ReadEnd::Complete);
+    let out = Command::new(&py)
+        .arg("plugins/record/tests/rosbags_read.py")
+        .arg(&bag)
+        .output()
+        .expect("python runs");
+    assert!(
+        out.status.success(),
+        "rosbags could not read the recording:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    eprintln!("rosbags: {}", stdout.trim());
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let topics = v["topics"].as_object().unwrap();
+    let read: std::collections::BTreeMap<String, u64> = topics
+        .iter()
+        .map(|(k, t)| (k.clone(), t["count"].as_u64().unwrap()))
+        .collect();
+    assert_eq!(read, written, "rosbags read other counts than were written");
+    for topic in [
+        "/zed/zed_node/rgb/color/rect/image",
+        "/zed/zed_node/depth/depth_registered",
+        "/zed/zed_node/rgb/color/rect/camera_info",
+        "/odom",
+        "/tf",
+        "/cmd_vel",
+        "/garvey/markers",
+        "/garvey/scene",
+    ] {
+        assert!(read.get(topic).is_some_and(|&n| n > 0), "{topic}: {read:?}");
+    }
+    for (topic, t) in topics {
+        assert_eq!(t["failed"], 0, "{topic}: {t}");
+    }
+    assert_eq!(
+        topics["/garvey/scene"]["msgtype"],
+        "foxglove_msgs/msg/SceneUpdate"
+    );
+    assert_eq!(v["scene_last"]["deletion_types"], serde_json::json!([1]));
+}
