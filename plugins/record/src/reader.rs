@@ -24,6 +24,10 @@ use std::sync::Arc;
 
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 const OP_FOOTER: u8 = 0x02;
+const OP_SCHEMA: u8 = 0x03;
+const OP_CHANNEL: u8 = 0x04;
+const OP_MESSAGE: u8 = 0x05;
+const OP_CHUNK: u8 = 0x06;
 const OP_DATA_END: u8 = 0x0F;
 /// A record longer than this is taken as corruption rather than allocated. Chunks from
 /// `ros2 bag` and [`crate::writer`] are around a megabyte; 256 MiB leaves room for big
@@ -136,6 +140,12 @@ impl State {
         body: &[u8],
         on_message: &mut dyn FnMut(MessageRef<'_>) -> bool,
     ) -> Result<bool, String> {
+        // The header, attachments, metadata, indexes and statistics are framed by their
+        // lengths and not parsed: nothing here uses them.
+        if ![OP_SCHEMA, OP_CHANNEL, OP_MESSAGE].contains(&op) {
+            return Ok(true);
+        }
+        strings_fit(op, body)?;
         match mcap::parse_record(op, body).map_err(|e| e.to_string())? {
             Record::Schema { header, data } => {
                 self.schemas.insert(
@@ -176,6 +186,70 @@ impl State {
     }
 }
 
+/// Checks that every string of a schema, channel or chunk record fits in the record.
+/// The mcap parser reserves a string's stated length before reading it, so a length field
+/// of 4 GiB in a 100-byte record would ask for 4 GiB; this refuses only what the parser
+/// would refuse too, but before it allocates.
+fn strings_fit(op: u8, body: &[u8]) -> Result<(), String> {
+    let mut f = Fields { body, pos: 0 };
+    match op {
+        OP_SCHEMA => {
+            f.skip(2, "the schema id")?;
+            f.string("the schema name")?;
+            f.string("the schema encoding")?;
+        }
+        OP_CHANNEL => {
+            f.skip(4, "the channel and schema ids")?;
+            f.string("the topic")?;
+            f.string("the message encoding")?;
+            let map_len = f.u32("the metadata length")?;
+            let start = f.pos;
+            while f.pos - start < map_len {
+                f.string("a metadata key")?;
+                f.string("a metadata value")?;
+            }
+        }
+        OP_CHUNK => {
+            f.skip(28, "the chunk's times, size and CRC")?;
+            f.string("the compression")?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A cursor over a record's fields.
+struct Fields<'a> {
+    body: &'a [u8],
+    pos: usize,
+}
+
+impl Fields<'_> {
+    fn skip(&mut self, n: usize, what: &str) -> Result<(), String> {
+        let left = self.body.len() - self.pos;
+        if left < n {
+            return Err(format!(
+                "{what} at record byte {} needs {n} bytes, {left} are left",
+                self.pos
+            ));
+        }
+        self.pos += n;
+        Ok(())
+    }
+
+    fn u32(&mut self, what: &str) -> Result<usize, String> {
+        let at = self.pos;
+        self.skip(4, what)?;
+        let b = &self.body[at..at + 4];
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    }
+
+    fn string(&mut self, what: &str) -> Result<(), String> {
+        let len = self.u32(what)?;
+        self.skip(len, what)
+    }
+}
+
 enum ChunkOutcome {
     Done,
     Stop,
@@ -187,7 +261,10 @@ fn handle_chunk(
     body: &[u8],
     on_message: &mut dyn FnMut(MessageRef<'_>) -> bool,
 ) -> ChunkOutcome {
-    let (header, data) = match mcap::parse_record(0x06, body) {
+    if let Err(e) = strings_fit(OP_CHUNK, body) {
+        return ChunkOutcome::Skip(format!("chunk header: {e}"));
+    }
+    let (header, data) = match mcap::parse_record(OP_CHUNK, body) {
         Ok(Record::Chunk { header, data }) => (header, data),
         Ok(_) => return ChunkOutcome::Skip("not a chunk".into()),
         Err(e) => return ChunkOutcome::Skip(format!("chunk header: {e}")),
@@ -200,8 +277,11 @@ fn handle_chunk(
     }
     // Within the limit, so it fits a usize on every target we build for.
     let size = header.uncompressed_size as usize;
-    let records: Vec<u8> = match header.compression.as_str() {
-        "" => data.into_owned(),
+    let Decompressed { records, longer } = match header.compression.as_str() {
+        "" => Decompressed {
+            records: data.into_owned(),
+            longer: false,
+        },
         "zstd" => match zstd::stream::read::Decoder::with_buffer(&data[..])
             .and_then(|d| decompress_bounded(d, size, data.len()))
         {
@@ -216,10 +296,10 @@ fn handle_chunk(
         },
         other => return ChunkOutcome::Skip(format!("unknown compression `{other}`")),
     };
-    if records.len() != size {
+    if longer || records.len() != size {
         return ChunkOutcome::Skip(format!(
             "decompressed to {} bytes, header says {size}",
-            records.len()
+            records.len() + usize::from(longer)
         ));
     }
     if header.uncompressed_crc != 0 && crc32fast::hash(&records) != header.uncompressed_crc {
@@ -249,23 +329,58 @@ fn handle_chunk(
     ChunkOutcome::Done
 }
 
-/// Decompresses at most `size + 1` bytes (one more shows a chunk that lies short), reserving
-/// fallibly and no more up front than the compressed size suggests.
+/// A chunk's decompressed records, and whether the stream held more than the stated size.
+struct Decompressed {
+    records: Vec<u8>,
+    longer: bool,
+}
+
+/// Decompresses at most `size` bytes, then reads one more into a probe (one more shows a
+/// chunk that lies short). The buffer starts no larger than the compressed size suggests
+/// and doubles as real output arrives, fallibly and never past `size`: a chunk that lies
+/// about its size costs only what it really decompresses to, and no allocation is larger
+/// than the size the chunk states (which the caller has checked against the limit).
 fn decompress_bounded(
-    d: impl Read,
+    mut d: impl Read,
     size: usize,
     compressed_len: usize,
-) -> std::io::Result<Vec<u8>> {
+) -> std::io::Result<Decompressed> {
     let mut out = Vec::new();
     let initial = size.min(compressed_len.saturating_mul(INITIAL_EXPANSION).max(4096));
-    out.try_reserve_exact(initial).map_err(|e| {
+    grow_to(&mut out, initial)?;
+    let mut filled = 0;
+    let longer = loop {
+        if filled == out.len() {
+            if filled == size {
+                let mut probe = [0u8; 1];
+                break read_fully(&mut d, &mut probe)? == 1;
+            }
+            grow_to(&mut out, filled.saturating_mul(2).max(4096).min(size))?;
+        }
+        match d.read(&mut out[filled..]) {
+            Ok(0) => break false,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    };
+    out.truncate(filled);
+    Ok(Decompressed {
+        records: out,
+        longer,
+    })
+}
+
+/// Grows `out` (zero-filled) to `len` bytes with one exact, fallible reservation.
+fn grow_to(out: &mut Vec<u8>, len: usize) -> std::io::Result<()> {
+    out.try_reserve_exact(len - out.len()).map_err(|e| {
         std::io::Error::new(
             ErrorKind::OutOfMemory,
-            format!("cannot reserve {initial} bytes: {e}"),
+            format!("cannot reserve {len} bytes: {e}"),
         )
     })?;
-    d.take(size as u64 + 1).read_to_end(&mut out)?;
-    Ok(out)
+    out.resize(len, 0);
+    Ok(())
 }
 
 /// Reads every message of an MCAP file in file order, calling `on_message` for each until
@@ -273,7 +388,7 @@ fn decompress_bounded(
 /// inside the file ends the read and is described in the report.
 pub fn read_messages(
     path: &Path,
-    mut on_message: impl FnMut(MessageRef<'_>) -> bool,
+    on_message: impl FnMut(MessageRef<'_>) -> bool,
 ) -> Result<ReadReport, RecordError> {
     let file = File::open(path).map_err(|e| RecordError::Io {
         path: path.to_path_buf(),
@@ -285,7 +400,32 @@ pub fn read_messages(
         .ok()
         .filter(|m| m.is_file())
         .map(|m| m.len());
-    let mut r = BufReader::with_capacity(1 << 20, file);
+    read_messages_from(
+        BufReader::with_capacity(1 << 20, file),
+        file_len,
+        path,
+        on_message,
+    )
+}
+
+/// [`read_messages`] over MCAP bytes in memory; `name` stands for the file in errors.
+pub fn read_messages_from_bytes(
+    bytes: &[u8],
+    name: &Path,
+    on_message: impl FnMut(MessageRef<'_>) -> bool,
+) -> Result<ReadReport, RecordError> {
+    read_messages_from(bytes, Some(bytes.len() as u64), name, on_message)
+}
+
+/// [`read_messages`] over any reader. `file_len`, when known, is the number of bytes `r`
+/// holds from its start: a record that says it is longer than what is left is a
+/// truncation, found before anything is allocated. `path` names the source in errors.
+pub fn read_messages_from(
+    mut r: impl Read,
+    file_len: Option<u64>,
+    path: &Path,
+    mut on_message: impl FnMut(MessageRef<'_>) -> bool,
+) -> Result<ReadReport, RecordError> {
     let mut magic = [0u8; 8];
     r.read_exact(&mut magic).map_err(|e| RecordError::NotMcap {
         path: path.to_path_buf(),
@@ -339,7 +479,7 @@ pub fn read_messages(
         if op == OP_DATA_END || op == OP_FOOTER {
             break ReadEnd::Complete;
         }
-        let kind = if op == 0x06 { "chunk" } else { "a" };
+        let kind = if op == OP_CHUNK { "chunk" } else { "a" };
         if op == 0 {
             break ReadEnd::Corrupt {
                 offset,
@@ -394,7 +534,7 @@ pub fn read_messages(
         let record_offset = offset;
         offset += 9 + len;
         report.bytes_read = offset;
-        if op == 0x06 {
+        if op == OP_CHUNK {
             match handle_chunk(&mut state, &body, &mut on_message) {
                 ChunkOutcome::Done => report.chunks += 1,
                 ChunkOutcome::Stop => break ReadEnd::Stopped,
@@ -662,6 +802,98 @@ mod tests {
                 format!("decompressed to 100 bytes, header says {}", 200 << 20).as_str(),
                 "decompressed to 11 bytes, header says 10",
             ]
+        );
+    }
+
+    #[test]
+    fn decompression_allocates_no_more_than_the_stated_size() {
+        // 20 MiB of zeros in a few kilobytes: reading it by doubling from 4 KiB (as
+        // `read_to_end` did) ends in a 32 MiB buffer; at the 256 MiB limit that was a
+        // 512 MiB allocation.
+        let size = 20 << 20;
+        let compressed = zstd::bulk::compress(&vec![0u8; size], 3).unwrap();
+        let d = zstd::stream::read::Decoder::with_buffer(&compressed[..]).unwrap();
+        let out = decompress_bounded(d, size, compressed.len()).unwrap();
+        assert_eq!(out.records.len(), size);
+        assert!(!out.longer);
+        assert!(
+            out.records.capacity() <= size,
+            "{} > {size}",
+            out.records.capacity()
+        );
+        // One byte short of the stream: the probe sees the rest, still within `size`.
+        let d = zstd::stream::read::Decoder::with_buffer(&compressed[..]).unwrap();
+        let out = decompress_bounded(d, size - 1, compressed.len()).unwrap();
+        assert_eq!(out.records.len(), size - 1);
+        assert!(out.longer);
+        assert!(out.records.capacity() < size);
+    }
+
+    #[test]
+    fn bytes_in_memory_read_like_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.mcap");
+        write(&p, ChunkCompression::Zstd, 50);
+        let bytes = std::fs::read(&p).unwrap();
+        let from_file = read_messages(&p, |_| true).unwrap();
+        let mut topics = Vec::new();
+        let from_bytes = read_messages_from_bytes(&bytes, &p, |m| {
+            topics.push(m.channel.topic.clone());
+            true
+        })
+        .unwrap();
+        assert_eq!(from_bytes, from_file);
+        assert_eq!(topics.len(), 100);
+        let cut = read_messages_from_bytes(&bytes[..bytes.len() / 2], &p, |_| true).unwrap();
+        assert!(matches!(cut.end, ReadEnd::Truncated { .. }), "{cut:?}");
+        let e = read_messages_from_bytes(b"MCAP", Path::new("<bytes>"), |_| true).unwrap_err();
+        assert!(e.to_string().contains("<bytes>"), "{e}");
+    }
+
+    #[test]
+    fn a_string_longer_than_its_record_is_refused_before_it_is_reserved() {
+        // A channel whose topic says it is 4 GiB long, in a 12-byte record: the mcap parser
+        // would reserve the 4 GiB before finding the record too short (found by the
+        // mcap_reader fuzz target with -malloc_limit_mb=256).
+        let mut channel = Vec::new();
+        channel.extend_from_slice(&1u16.to_le_bytes()); // id
+        channel.extend_from_slice(&0u16.to_le_bytes()); // schema id
+        channel.extend_from_slice(&u32::MAX.to_le_bytes()); // topic length
+        channel.extend_from_slice(b"/x");
+        let expected = "the topic at record byte 8 needs 4294967295 bytes, 2 are left";
+        // A header the parser cannot read is not parsed at all now: nothing uses it.
+        let header = (0x01, vec![0xff; 8]);
+        let bytes = raw_mcap(&[header.clone(), (0x04, channel.clone()), data_end()]);
+        let rep = read_messages_from_bytes(&bytes, Path::new("s.mcap"), |_| true).unwrap();
+        match &rep.end {
+            ReadEnd::Corrupt { offset, detail } => {
+                assert_eq!(*offset, 8 + 9 + 8);
+                assert!(detail.contains(expected), "{detail}");
+            }
+            other => panic!("expected corruption, got {other:?}"),
+        }
+        // In a chunk, the chunk is skipped and reading goes on.
+        let inner = raw_mcap(&[(0x04, channel)]).split_off(8);
+        let bytes = raw_mcap(&[
+            header,
+            (0x06, chunk_body("", inner.len() as u64, &inner)),
+            data_end(),
+        ]);
+        let rep = read_messages_from_bytes(&bytes, Path::new("s.mcap"), |_| true).unwrap();
+        assert_eq!(rep.end, ReadEnd::Complete);
+        assert_eq!(rep.skipped_chunks.len(), 1, "{rep:?}");
+        assert!(rep.skipped_chunks[0].1.contains(expected), "{rep:?}");
+        // A chunk whose compression string overruns it.
+        let mut chunk = chunk_body("zstd", 4, b"abcd");
+        chunk[28..32].copy_from_slice(&u32::MAX.to_le_bytes());
+        let bytes = raw_mcap(&[(0x06, chunk), data_end()]);
+        let rep = read_messages_from_bytes(&bytes, Path::new("s.mcap"), |_| true).unwrap();
+        assert_eq!(rep.skipped_chunks.len(), 1, "{rep:?}");
+        assert!(
+            rep.skipped_chunks[0]
+                .1
+                .contains("the compression at record byte 32"),
+            "{rep:?}"
         );
     }
 
