@@ -51,7 +51,8 @@ pub enum FrameError {
         /// Bytes given.
         bytes: usize,
     },
-    /// camera_info with a zero, negative or non-finite focal length, or no size.
+    /// camera_info with a zero, negative or non-finite focal length (as f32), a principal
+    /// point that is not finite, or no size.
     #[error("camera_info is unusable: fx {fx}, fy {fy}, size {width}x{height}")]
     Intrinsics {
         /// fx.
@@ -229,10 +230,20 @@ pub fn decode_depth(img: &Image) -> Result<DepthImage, FrameError> {
 }
 
 /// Intrinsics from camera_info (`k` row-major: fx = k[0], cx = k[2], fy = k[4], cy = k[5]).
+/// The focal lengths are checked as the f32s garvey uses: 1e-50 and 1e40 are positive,
+/// finite f64s that become 0 and infinity. A principal point that is not finite (as f32)
+/// is refused too.
 pub fn intrinsics(info: &CameraInfo) -> Result<CameraIntrinsics, FrameError> {
     let (fx, fy) = (info.k[0], info.k[4]);
-    let ok = |f: f64| f.is_finite() && f > 0.0;
-    if !ok(fx) || !ok(fy) || info.width == 0 || info.height == 0 {
+    let k = CameraIntrinsics {
+        fx: fx as f32,
+        fy: fy as f32,
+        cx: info.k[2] as f32,
+        cy: info.k[5] as f32,
+        width: info.width,
+        height: info.height,
+    };
+    if !k.is_valid() || !k.cx.is_finite() || !k.cy.is_finite() {
         return Err(FrameError::Intrinsics {
             fx,
             fy,
@@ -240,14 +251,7 @@ pub fn intrinsics(info: &CameraInfo) -> Result<CameraIntrinsics, FrameError> {
             height: info.height,
         });
     }
-    Ok(CameraIntrinsics {
-        fx: fx as f32,
-        fy: fy as f32,
-        cx: info.k[2] as f32,
-        cy: info.k[5] as f32,
-        width: info.width,
-        height: info.height,
-    })
+    Ok(k)
 }
 
 /// An `rgb8` Image of an RGB8 buffer.
@@ -383,5 +387,16 @@ mod tests {
         let mut bad = info.clone();
         bad.k[0] = 0.0;
         assert_eq!(intrinsics(&bad).unwrap_err().kind(), "intrinsics");
+        // Positive and finite as f64, but 0 and infinity as the f32s garvey uses.
+        for fx in [1e-50, 1e40] {
+            let mut bad = info.clone();
+            bad.k[0] = fx;
+            assert_eq!(intrinsics(&bad).unwrap_err().kind(), "intrinsics", "{fx}");
+        }
+        for i in [2, 5] {
+            let mut bad = info.clone();
+            bad.k[i] = f64::NAN;
+            assert_eq!(intrinsics(&bad).unwrap_err().kind(), "intrinsics", "k[{i}]");
+        }
     }
 }
