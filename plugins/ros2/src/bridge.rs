@@ -754,38 +754,14 @@ fn take_frames(
             Ok(())
         });
     }
-    let mut results: Vec<(&str, Result<PairedFrame, FrameError>)> = Vec::new();
-    let mut stale = 0;
-    for (topic, sub) in &subs.rgb {
-        let (images, dropped) = newest(
-            take_all(sub, topic, &mut st.log, shared),
-            IMAGES_DECODED_PER_CYCLE,
-        );
-        stale += dropped;
-        for img in images {
-            match decode_rgb(&img) {
-                Ok(rgb) => results.extend(st.pairer.push_rgb(rgb).map(|r| (topic.as_str(), r))),
-                Err(e) => st
-                    .log
-                    .report(&mut shared.lock_inbox(), topic, e.kind(), &e.to_string()),
-            }
-        }
-    }
-    for (topic, sub) in &subs.depth {
-        let (images, dropped) = newest(
-            take_all(sub, topic, &mut st.log, shared),
-            IMAGES_DECODED_PER_CYCLE,
-        );
-        stale += dropped;
-        for img in images {
-            match decode_depth(&img) {
-                Ok(d) => results.extend(st.pairer.push_depth(d).map(|r| (topic.as_str(), r))),
-                Err(e) => st
-                    .log
-                    .report(&mut shared.lock_inbox(), topic, e.kind(), &e.to_string()),
-            }
-        }
-    }
+    let (mut results, rgb_stale) =
+        pair_newest(&subs.rgb, shared, st, decode_rgb, |p, rgb| p.push_rgb(rgb));
+    let (depth_results, depth_stale) =
+        pair_newest(&subs.depth, shared, st, decode_depth, |p, d| {
+            p.push_depth(d)
+        });
+    results.extend(depth_results);
+    let stale = rgb_stale + depth_stale;
     let now = Instant::now();
     let mut inbox = shared.lock_inbox();
     inbox.counters.images_stale += stale as u64;
@@ -810,6 +786,40 @@ fn take_frames(
         }
     }
     got_frame
+}
+
+/// What pairing gave this cycle, by topic.
+type Paired<'a> = Vec<(&'a str, Result<PairedFrame, FrameError>)>;
+
+/// The newest images of each topic, decoded by `decode` and handed to the pairer by `push`:
+/// the frames that completed, and how many older images were dropped undecoded.
+fn pair_newest<'a, T>(
+    topics: &'a [(String, Subscription<Image>)],
+    shared: &Shared,
+    st: &mut IoState,
+    decode: impl Fn(&Image) -> Result<T, FrameError>,
+    push: impl Fn(&mut FramePairer, T) -> Option<Result<PairedFrame, FrameError>>,
+) -> (Paired<'a>, usize) {
+    let mut results = Vec::new();
+    let mut stale = 0;
+    for (topic, sub) in topics {
+        let (images, dropped) = newest(
+            take_all(sub, topic, &mut st.log, shared),
+            IMAGES_DECODED_PER_CYCLE,
+        );
+        stale += dropped;
+        for img in images {
+            match decode(&img) {
+                Ok(decoded) => {
+                    results.extend(push(&mut st.pairer, decoded).map(|r| (topic.as_str(), r)))
+                }
+                Err(e) => st
+                    .log
+                    .report(&mut shared.lock_inbox(), topic, e.kind(), &e.to_string()),
+            }
+        }
+    }
+    (results, stale)
 }
 
 /// The newest `/map` of this cycle, checked, for the main loop to segment.

@@ -33,6 +33,36 @@ fn domain(test: u32) -> u16 {
     100 + ((std::process::id() + 50 * test) % 100) as u16
 }
 
+/// Starts the Cyclone DDS peer on `domain` with `args`, on loopback.
+fn start_peer(py: &std::path::Path, domain: u16, args: &[&str]) -> std::process::Child {
+    Command::new(py)
+        .arg(repo_root().join("plugins/ros2/tests/cyclone_peer.py"))
+        .args(["--domain", &domain.to_string()])
+        .args(args)
+        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
+        .env("ROS_DISTRO", "jazzy")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("python peer starts")
+}
+
+/// The peer's JSON report once it has finished (killed first if `deadline` passed);
+/// panics with its stderr if it failed.
+fn peer_report(mut child: std::process::Child, deadline: Instant) -> serde_json::Value {
+    if Instant::now() >= deadline {
+        let _ = child.kill();
+    }
+    let out = child.wait_with_output().expect("peer finishes");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "peer failed: {}\n{stdout}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(stdout.trim()).expect("peer JSON")
+}
+
 fn drive_forward(clock: Res<MissionClock>, mut commands: Commands) {
     commands.insert_resource(DriveRequest {
         linear_mps: 0.3,
@@ -58,21 +88,18 @@ fn cyclone_camera_peer_gets_cmd_vel_and_a_stop_when_it_falls_silent() {
     app.add_plugin(Ros2Plugin::new(config)).unwrap();
 
     let publish_s = 6.0;
-    let mut child = Command::new(&py)
-        .arg(repo_root().join("plugins/ros2/tests/cyclone_peer.py"))
-        .args([
-            "--domain",
-            &domain.to_string(),
+    let mut child = start_peer(
+        &py,
+        domain,
+        &[
             "--publish-s",
             &publish_s.to_string(),
-        ])
-        .args(["--silent-s", "1.5", "--bad-every", "10"])
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .env("ROS_DISTRO", "jazzy")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python peer starts");
+            "--silent-s",
+            "1.5",
+            "--bad-every",
+            "10",
+        ],
+    );
 
     // The main loop, at the camera's pace, for as long as the peer runs (bounded).
     let deadline = Instant::now() + Duration::from_secs_f64(publish_s + 15.0);
@@ -90,17 +117,7 @@ fn cyclone_camera_peer_gets_cmd_vel_and_a_stop_when_it_falls_silent() {
             break;
         }
     }
-    if Instant::now() >= deadline {
-        let _ = child.kill();
-    }
-    let out = child.wait_with_output().expect("peer finishes");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "peer failed: {}\n{stdout}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_str(stdout.trim()).expect("peer JSON");
+    let report = peer_report(child, deadline);
     let sent = report["sent_frames"].as_u64().unwrap();
     let cmds = report["cmd_vel"].as_array().unwrap();
     let counters = {
@@ -224,25 +241,28 @@ fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
     // Seconds after the peer starts publishing (garvey counts from its first frame).
     let publish_s = 10.0;
     let (stall_at, stall_s, kill_at) = (1.5, 1.0, 8.2);
-    let mut child = Command::new(&py)
-        .arg(repo_root().join("plugins/ros2/tests/cyclone_peer.py"))
-        .args(["--domain", &domain.to_string()])
-        .args(["--publish-s", &publish_s.to_string(), "--silent-s", "1.0"])
-        .args(["--flood-from", "4", "--flood-until", "7", "--flood-x", "10"])
-        .args([
+    let mut child = start_peer(
+        &py,
+        domain,
+        &[
+            "--publish-s",
+            &publish_s.to_string(),
+            "--silent-s",
+            "1.0",
+            "--flood-from",
+            "4",
+            "--flood-until",
+            "7",
+            "--flood-x",
+            "10",
             "--estop-at",
             "5",
             "--estop-release-at",
             "6",
             "--nan-odom-at",
             "7.5",
-        ])
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .env("ROS_DISTRO", "jazzy")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python peer starts");
+        ],
+    );
 
     let deadline = Instant::now() + Duration::from_secs_f64(publish_s + 20.0);
     let mut first_frame: Option<Instant> = None;
@@ -281,17 +301,7 @@ fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
             break;
         }
     }
-    if Instant::now() >= deadline {
-        let _ = child.kill();
-    }
-    let out = child.wait_with_output().expect("peer finishes");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "peer failed: {}\n{stdout}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: serde_json::Value = serde_json::from_str(stdout.trim()).expect("peer JSON");
+    let report = peer_report(child, deadline);
     let cmds = commands(&report);
     let counters = app
         .world
@@ -388,16 +398,11 @@ fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
         ..Ros2Config::default()
     };
     // The peer publishes its map before garvey exists: transient-local must deliver it.
-    let mut child = Command::new(&py)
-        .arg(repo_root().join("plugins/ros2/tests/cyclone_peer.py"))
-        .args(["--domain", &domain.to_string(), "--map", "--tf"])
-        .args(["--publish-s", "5", "--silent-s", "0.5"])
-        .env("CYCLONEDDS_URI", CYCLONE_LOOPBACK)
-        .env("ROS_DISTRO", "jazzy")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("python peer starts");
+    let mut child = start_peer(
+        &py,
+        domain,
+        &["--map", "--tf", "--publish-s", "5", "--silent-s", "0.5"],
+    );
     std::thread::sleep(Duration::from_millis(500));
     let mut app = App::new();
     app.add_plugin(Ros2Plugin::new(config)).unwrap();
