@@ -312,27 +312,31 @@ fn now_epoch_s() -> f64 {
         .unwrap_or(0.0)
 }
 
+/// A node named `name` on a participant of its own, on the configured domain and networks.
+fn new_node(config: &Ros2Config, name: &str) -> Result<Node, BridgeError> {
+    let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(config.domain_id);
+    if !config.networks.is_empty() {
+        builder = builder.with_only_networks(config.networks.iter().copied());
+    }
+    let participant = builder
+        .build()
+        .map_err(|e| dds_err("DDS participant")(format!("{e:?}")))?;
+    let context = Context::from_domain_participant(participant)
+        .map_err(|e| dds_err("ROS 2 context")(format!("{e:?}")))?;
+    let node_name = NodeName::new(&config.namespace, name)
+        .map_err(|e| BridgeError::Config(format!("node name: {e:?}")))?;
+    context
+        .new_node(node_name, NodeOptions::new().enable_rosout(false))
+        .map_err(|e| dds_err("node")(format!("{e:?}")))
+}
+
 impl Bridge {
     /// Creates the participant, node, subscriptions and publishers and starts the threads;
     /// `limits` are the mission's, which the I/O thread's own clamp and ramp apply (held
     /// to the hard ceilings).
     pub fn start(config: &Ros2Config, limits: &SafetyLimits) -> Result<Self, BridgeError> {
         config.validate().map_err(BridgeError::Config)?;
-        let mut builder =
-            ros2_client::dds::rustdds::DomainParticipantBuilder::new(config.domain_id);
-        if !config.networks.is_empty() {
-            builder = builder.with_only_networks(config.networks.iter().copied());
-        }
-        let participant = builder
-            .build()
-            .map_err(|e| dds_err("DDS participant")(format!("{e:?}")))?;
-        let context = Context::from_domain_participant(participant)
-            .map_err(|e| dds_err("ROS 2 context")(format!("{e:?}")))?;
-        let node_name = NodeName::new(&config.namespace, &config.node_name)
-            .map_err(|e| BridgeError::Config(format!("node name: {e:?}")))?;
-        let mut node = context
-            .new_node(node_name, NodeOptions::new().enable_rosout(false))
-            .map_err(|e| dds_err("node")(format!("{e:?}")))?;
+        let mut node = new_node(config, &config.node_name)?;
 
         let t = &config.topics;
         let mut subs = Subscriptions {
@@ -876,20 +880,7 @@ pub fn publish_zero_from_a_fresh_node(
     config: &Ros2Config,
     duration: Duration,
 ) -> Result<(), BridgeError> {
-    let mut builder = ros2_client::dds::rustdds::DomainParticipantBuilder::new(config.domain_id);
-    if !config.networks.is_empty() {
-        builder = builder.with_only_networks(config.networks.iter().copied());
-    }
-    let participant = builder
-        .build()
-        .map_err(|e| dds_err("DDS participant")(format!("{e:?}")))?;
-    let context = Context::from_domain_participant(participant)
-        .map_err(|e| dds_err("ROS 2 context")(format!("{e:?}")))?;
-    let node_name = NodeName::new(&config.namespace, &format!("{}_stop", config.node_name))
-        .map_err(|e| BridgeError::Config(format!("node name: {e:?}")))?;
-    let mut node = context
-        .new_node(node_name, NodeOptions::new().enable_rosout(false))
-        .map_err(|e| dds_err("node")(format!("{e:?}")))?;
+    let mut node = new_node(config, &format!("{}_stop", config.node_name))?;
     let cmd_vel = advertise::<Twist>(&mut node, config, "cmd_vel", &config.topics.cmd_vel)?;
     let spinner = node
         .spinner()

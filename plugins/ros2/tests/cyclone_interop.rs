@@ -63,6 +63,19 @@ fn peer_report(mut child: std::process::Child, deadline: Instant) -> serde_json:
     serde_json::from_str(stdout.trim()).expect("peer JSON")
 }
 
+/// The bridge's defaults on loopback, on the domain of `test`.
+fn loopback_config(test: u32) -> (u16, Ros2Config) {
+    // SAFETY (env): set before any thread of ours reads it; the child gets it too.
+    unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
+    let domain = domain(test);
+    let config = Ros2Config {
+        domain_id: domain,
+        networks: vec![Ipv4Addr::LOCALHOST],
+        ..Ros2Config::default()
+    };
+    (domain, config)
+}
+
 fn drive_forward(clock: Res<MissionClock>, mut commands: Commands) {
     commands.insert_resource(DriveRequest {
         linear_mps: 0.3,
@@ -74,14 +87,7 @@ fn drive_forward(clock: Res<MissionClock>, mut commands: Commands) {
 #[test]
 fn cyclone_camera_peer_gets_cmd_vel_and_a_stop_when_it_falls_silent() {
     let Some(py) = python() else { return };
-    // SAFETY (env): set before any thread of ours reads it; the child gets it too.
-    unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
-    let domain = domain(0);
-    let config = Ros2Config {
-        domain_id: domain,
-        networks: vec![Ipv4Addr::LOCALHOST],
-        ..Ros2Config::default()
-    };
+    let (domain, config) = loopback_config(0);
     let timeout_s = config.sensor_timeout_s;
     let mut app = App::new();
     app.add_systems(Stage::Decide, drive_forward);
@@ -224,14 +230,7 @@ fn zero_after(cmds: &[(f64, f64, f64)], t: f64) -> Option<f64> {
 #[test]
 fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
     let Some(py) = python() else { return };
-    // SAFETY (env): set before any thread of ours reads it; the child gets it too.
-    unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
-    let domain = domain(1);
-    let config = Ros2Config {
-        domain_id: domain,
-        networks: vec![Ipv4Addr::LOCALHOST],
-        ..Ros2Config::default()
-    };
+    let (domain, config) = loopback_config(1);
     let limits = garvey_core::safety::SafetyLimits::default();
     let timeout_s = config.sensor_timeout_s;
     let mut app = App::new();
@@ -386,16 +385,12 @@ fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
 #[test]
 fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
     let Some(py) = python() else { return };
-    // SAFETY (env): set before any thread of ours reads it; the child gets it too.
-    unsafe { std::env::set_var("ROS_DISTRO", "jazzy") };
-    let domain = domain(2);
+    let (domain, config) = loopback_config(2);
     let config = Ros2Config {
-        domain_id: domain,
-        networks: vec![Ipv4Addr::LOCALHOST],
         map_topic: true,
         pose_source: garvey_ros2::config::PoseSource::Tf,
         tf_parent: "map".into(),
-        ..Ros2Config::default()
+        ..config
     };
     // The peer publishes its map before garvey exists: transient-local must deliver it.
     let mut child = start_peer(
