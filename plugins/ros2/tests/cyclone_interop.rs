@@ -2,8 +2,9 @@
 //! and the base over loopback; garvey's bridge must consume its frames and odometry and
 //! answer on cmd_vel, and after the peer falls silent a zero velocity must follow within
 //! the sensor timeout (plus the 100 ms the bridge allows itself). The fault test then
-//! stalls the main loop, floods the bridge, presses the e-stop in the flood, sends NaN
-//! odometry and kills the I/O thread, and checks every cmd_vel the base received.
+//! stalls the main loop, makes odometry jump 5 m and the clock go back, floods the bridge,
+//! presses the e-stop in the flood, sends NaN odometry and an oversized image and kills the
+//! I/O thread, and checks every cmd_vel the base received.
 //!
 //! The Python environment is made by `ros_msgs/tests/python-env.sh`; if pip cannot
 //! reach the index the test says so loudly and skips. Everything is bounded in time.
@@ -260,6 +261,12 @@ fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
             "6",
             "--nan-odom-at",
             "7.5",
+            "--odom-jump-at",
+            "3",
+            "--clock-back-at",
+            "3.5",
+            "--oversized-image-at",
+            "7.7",
         ],
     );
 
@@ -365,7 +372,25 @@ fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
         counters.bad_input
     );
 
-    // 5. A dead I/O thread ends the mission, and zero still reaches the base, from a
+    // 5. An image that claims more pixels than it carries is refused, not decoded; the
+    //    odometry jump and the clock going back crash nothing and move nothing faster
+    //    (checked with every command above).
+    let rgb_refused: u64 = counters
+        .bad_input
+        .iter()
+        .filter(|(k, _)| k.starts_with("/zed/zed_node/rgb/color/rect/image"))
+        .map(|(_, n)| n)
+        .sum();
+    assert!(
+        rgb_refused >= 1,
+        "oversized image: {:?}",
+        counters.bad_input
+    );
+    for fault in ["odom_jump", "clock_back", "oversized_image"] {
+        assert!(report["faults"][fault].is_number(), "{fault} was not sent");
+    }
+
+    // 6. A dead I/O thread ends the mission, and zero still reaches the base, from a
     //    fresh node, with nothing but zero after the kill.
     let kill = kill_epoch.expect("the I/O thread was killed");
     assert!(

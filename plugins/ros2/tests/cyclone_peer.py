@@ -229,6 +229,10 @@ def main():
     ap.add_argument("--estop-at", type=float, default=None)
     ap.add_argument("--estop-release-at", type=float, default=None)
     ap.add_argument("--nan-odom-at", type=float, default=None)
+    ap.add_argument("--odom-jump-at", type=float, default=None, help="odometry jumps 5 m from then on")
+    ap.add_argument("--clock-back-at", type=float, default=None, help="stamps go 10 s back from then on")
+    ap.add_argument("--oversized-image-at", type=float, default=None,
+                    help="one RGB image that claims 100000 x 100000 pixels")
     ap.add_argument("--map", action="store_true",
                     help="publish a two-room /map once, transient-local, as map_server does")
     ap.add_argument("--tf", action="store_true",
@@ -328,7 +332,10 @@ def main():
         nan_odom = args.nan_odom_at is not None and args.nan_odom_at <= elapsed < args.nan_odom_at + 0.3
         if nan_odom:
             faults.setdefault("nan_odom", time.time())
-        now = time.time()
+        due("odom_jump", args.odom_jump_at)
+        due("clock_back", args.clock_back_at)
+        jump = 5.0 if "odom_jump" in faults else 0.0
+        now = time.time() - (10.0 if "clock_back" in faults else 0.0)
         stamp = Time(sec=int(now), nanosec=int((now % 1) * 1e9))
         hdr = Header(stamp=stamp, frame_id="zed_left_camera_optical_frame")
         enc = "bgra8"
@@ -338,11 +345,13 @@ def main():
                                 k[:3] + [0.0] + k[3:6] + [0.0] + k[6:] + [0.0], 0, 0,
                                 RegionOfInterest(0, 0, 0, 0, False)))
         bgra, depth = frames[sent % len(frames)]
+        if due("oversized_image", args.oversized_image_at):
+            w_rgb.write(Image(hdr, 100000, 100000, "bgra8", 0, 400000, bgra))
         w_rgb.write(Image(hdr, h, w, enc, 0, w * 4, bgra))
         w_depth.write(Image(hdr, h, w, "32FC1", 0, w * 4, depth))
         odom_hdr = Header(stamp=stamp, frame_id="odom")
         w_odom.write(Odometry(odom_hdr, "base_link",
-                              PoseWithCovariance(Pose(Point(float("nan") if nan_odom else 0.1 * sent / args.rate, 0, 0),
+                              PoseWithCovariance(Pose(Point(float("nan") if nan_odom else jump + 0.1 * sent / args.rate, 0, 0),
                                                       Quaternion(0, 0, 0, 1)), [0.0] * 36),
                               TwistWithCovariance(Twist(Vector3(0, 0, 0), Vector3(0, 0, 0)), [0.0] * 36)))
         if w_tf is not None:
