@@ -91,6 +91,21 @@ pub fn resolve_model_path(path: &Path) -> PathBuf {
     }
 }
 
+/// The model at `path` with its sidecar beside it, on `intra_threads` threads (at least 1),
+/// refused at load unless it has every output in `reads`.
+pub(crate) fn load_model(
+    path: &Path,
+    intra_threads: usize,
+    reads: &[&str],
+) -> Result<ModelSession, PerceptionError> {
+    let options = SessionOptions {
+        intra_threads: intra_threads.max(1),
+        ..SessionOptions::default()
+    };
+    ModelSession::load_with(path, &ModelSidecar::path_for(path), options, reads)
+        .map_err(|e| model_error(path, e))
+}
+
 fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
     PerceptionError::Model {
         path: path.to_path_buf(),
@@ -168,18 +183,8 @@ impl OnnxPipeline {
 
     /// Loads both models and checks their sidecars.
     pub fn load(config: &OnnxPipelineConfig, taxonomy: &Taxonomy) -> Result<Self, PerceptionError> {
-        let options = SessionOptions {
-            intra_threads: config.intra_threads.max(1),
-            ..SessionOptions::default()
-        };
         let det_path = resolve_model_path(&config.detector_model);
-        let det = ModelSession::load_with(
-            &det_path,
-            &ModelSidecar::path_for(&det_path),
-            options,
-            Detector2d::OUTPUTS,
-        )
-        .map_err(|e| model_error(&det_path, e))?;
+        let det = load_model(&det_path, config.intra_threads, Detector2d::OUTPUTS)?;
         let shape = &det.sidecar.inputs[0].shape;
         let dims: Vec<i64> = shape
             .iter()
@@ -210,13 +215,7 @@ impl OnnxPipeline {
         let label_offset = config_f64(&det.sidecar, "label_offset").unwrap_or(1.0) as i64;
 
         let box_path = resolve_model_path(&config.box_model);
-        let boxm = ModelSession::load_with(
-            &box_path,
-            &ModelSidecar::path_for(&box_path),
-            options,
-            BoxNet::OUTPUTS,
-        )
-        .map_err(|e| model_error(&box_path, e))?;
+        let boxm = load_model(&box_path, config.intra_threads, BoxNet::OUTPUTS)?;
         let box_classes = map_classes(&boxm.sidecar, &box_path, taxonomy)?;
         let num_point = config_f64(&boxm.sidecar, "num_point")
             .ok_or_else(|| model_error(&box_path, "sidecar [config] has no num_point"))?

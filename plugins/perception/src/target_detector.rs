@@ -16,8 +16,7 @@ use garvey_core::ecs::RgbdFrame;
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
 use garvey_onnx::ort::value::Tensor;
-use garvey_onnx::session::SessionOptions;
-use garvey_onnx::{ModelSession, ModelSidecar, output_tensor};
+use garvey_onnx::{ModelSession, output_tensor};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -242,17 +241,7 @@ impl TargetDetector {
         taxonomy: &Taxonomy,
     ) -> Result<Self, PerceptionError> {
         let path = crate::pipeline::resolve_model_path(&config.model);
-        let options = SessionOptions {
-            intra_threads: config.intra_threads.max(1),
-            ..SessionOptions::default()
-        };
-        let model = ModelSession::load_with(
-            &path,
-            &ModelSidecar::path_for(&path),
-            options,
-            Self::OUTPUTS,
-        )
-        .map_err(|e| model_error(&path, e))?;
+        let model = crate::pipeline::load_model(&path, config.intra_threads, Self::OUTPUTS)?;
         let mut classes = Vec::new();
         let mut sizes = Vec::new();
         for name in &model.sidecar.classes {
