@@ -74,6 +74,13 @@ fn cluttered_kitchen_passes() {
     assert_passes("cluttered_kitchen");
 }
 
+/// A box the map does not hold stands in the corridor: the live obstacle layer keeps the
+/// chair off it (`tests/live_obstacles.rs` runs it without the layer too).
+#[test]
+fn unmapped_obstacle_passes() {
+    assert_passes("unmapped_obstacle");
+}
+
 #[test]
 fn unreachable_target_ends_cleanly_with_not_found() {
     let (code, text) = run_scenario("unreachable_target");

@@ -8,6 +8,8 @@
 //! - [`follower`]: pure-pursuit path following and depth-image obstacle clearance.
 //! - [`footprint_guard`]: rolls every drive command out with the chair's rectangle and
 //!   swaps in the nearest safe one.
+//! - [`obstacle_layer`]: the live obstacle layer, what depth sees that the map lacks,
+//!   marked, cleared when seen through, and forgotten after a decay time.
 //!
 //! Planners and runners (garvey-search, garvey-eval) call these; the safety governor in
 //! core still has the last word on every command.
@@ -15,4 +17,5 @@
 pub mod follower;
 pub mod footprint_guard;
 pub mod nav_grid;
+pub mod obstacle_layer;
 pub mod route;

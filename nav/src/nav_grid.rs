@@ -62,8 +62,10 @@ pub struct NavGrid {
     pub clearance_m: f32,
     /// Distance from each cell centre to the nearest obstacle, metres (chamfer estimate).
     obstacle_distance_m: Vec<f32>,
-    /// Obstacle cells: the map's, plus any the robot has seen since.
+    /// Obstacle cells: the map's, plus the live ones (`set_live_obstacles`).
     blocked: Vec<bool>,
+    /// The map's obstacle cells alone (the static layer).
+    map_blocked: Vec<bool>,
 }
 
 /// The 8-neighbourhood: cell steps and their lengths in cells.
@@ -105,30 +107,35 @@ impl NavGrid {
             height: h,
             clearance_m,
             obstacle_distance_m: Vec::new(),
+            map_blocked: blocked.clone(),
             blocked,
         };
         nav.update_distances();
         nav
     }
 
-    /// Marks obstacles seen by the robot (map points, e.g. from the depth image) that the
-    /// map lacks; returns how many cells were new. The distances are recomputed when any
-    /// was.
-    pub fn add_obstacles(&mut self, points: impl IntoIterator<Item = Vec2>) -> usize {
-        let mut added = 0;
-        for p in points {
-            if let Some((x, y)) = self.cell_of(p) {
-                let slot = &mut self.blocked[y * self.width + x];
-                if !*slot {
-                    *slot = true;
-                    added += 1;
-                }
+    /// Replaces the live obstacles (cells of this grid, e.g. an
+    /// [`crate::obstacle_layer::ObstacleLayer`]'s) on top of the map's; returns whether
+    /// any cell changed. The distances are recomputed only then.
+    pub fn set_live_obstacles(&mut self, cells: impl IntoIterator<Item = Cell>) -> bool {
+        let mut blocked = self.map_blocked.clone();
+        for (x, y) in cells {
+            if x < self.width && y < self.height {
+                blocked[y * self.width + x] = true;
             }
         }
-        if added > 0 {
-            self.update_distances();
+        if blocked == self.blocked {
+            return false;
         }
-        added
+        self.blocked = blocked;
+        self.update_distances();
+        true
+    }
+
+    /// [`NavGrid::set_live_obstacles`] from map points (e.g. another grid's cell centres).
+    pub fn set_live_obstacle_points(&mut self, points: &[Vec2]) -> bool {
+        let cells: Vec<Cell> = points.iter().filter_map(|p| self.cell_of(*p)).collect();
+        self.set_live_obstacles(cells)
     }
 
     /// Recomputes the obstacle distances from `blocked`.
@@ -408,5 +415,24 @@ mod tests {
         assert!(nav.center_of(f.start).distance(start) <= 0.6);
         let err = nav.distance_field(Vec2::new(-5.0, -5.0), 0.3).unwrap_err();
         assert!(matches!(err, NavError::StartBlocked { .. }), "{err}");
+    }
+
+    #[test]
+    fn live_obstacles_replace_each_other_and_never_erase_the_map() {
+        let mut nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let at = Vec2::new(2.0, 2.0);
+        let before = nav.obstacle_distance_at(at);
+        let cell = nav.cell_of(at).unwrap();
+        assert!(nav.set_live_obstacles([cell]));
+        assert_eq!(nav.obstacle_distance_at(at), 0.0);
+        assert!(!nav.set_live_obstacles([cell]), "the same cells: no change");
+        // A new set replaces the old one: the cell is free again, the walls stay.
+        assert!(nav.set_live_obstacles(std::iter::empty()));
+        assert_eq!(nav.obstacle_distance_at(at), before);
+        assert!(!nav.is_drivable_at(Vec2::new(0.15, 0.15)));
+        assert!(
+            !nav.set_live_obstacle_points(&[Vec2::new(-9.0, -9.0)]),
+            "off the grid"
+        );
     }
 }

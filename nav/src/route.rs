@@ -682,6 +682,65 @@ impl RoutePlanner {
     }
 }
 
+/// Within this distance of the chair a route is not judged blocked: it may leave a tight
+/// spot as tight as it is (the planner's own start rule).
+const START_SLACK_RADIUS_M: f32 = 0.5;
+
+/// Whether the part of `route` still ahead of the chair at `pose` has become blocked on
+/// `nav` (live obstacles were added): some pose along a straight leg, from the point of the
+/// route nearest the chair on, keeps less than `need_m` between the chair's rectangle
+/// (`footprint_m`) and the obstacles. Turns in place are left to the footprint guard.
+pub fn blocked_ahead(
+    nav: &NavGrid,
+    route: &Route,
+    pose: Pose2,
+    footprint_m: [f32; 2],
+    need_m: f32,
+) -> bool {
+    let points = route.points();
+    let here = Vec2::new(pose.x, pose.y);
+    // The leg the chair is on: the one whose segment passes nearest to it.
+    let nearest = (0..points.len().saturating_sub(1)).min_by(|&a, &b| {
+        let d = |i: usize| distance_to_segment(here, points[i], points[i + 1]);
+        d(a).total_cmp(&d(b))
+    });
+    let Some(first) = nearest else {
+        return false;
+    };
+    let [len, wid] = footprint_m;
+    (first..points.len() - 1).any(|i| {
+        let (a, b) = (points[i], points[i + 1]);
+        let along = b - a;
+        if along.length() < 1e-3 {
+            return false;
+        }
+        let yaw = along.y.atan2(along.x);
+        // On the chair's own leg, only what lies ahead of its projection.
+        let t0 = if i == first {
+            ((here - a).dot(along) / along.length_squared()).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let n = ((1.0 - t0) * along.length() / 0.05).ceil().max(1.0) as usize;
+        (0..=n).any(|k| {
+            let q = a + along * (t0 + (1.0 - t0) * k as f32 / n as f32);
+            // Where the chair stands it may be as tight as it already is (see `plan`).
+            q.distance(here) >= START_SLACK_RADIUS_M
+                && footprint_clearance_m(nav, Pose2::new(q.x, q.y, yaw), len, wid) < need_m
+        })
+    })
+}
+
+fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + ab * t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -850,5 +909,34 @@ mod tests {
             matches!(route.legs[0], Leg::Drive { reverse: true, .. }),
             "{route:?}"
         );
+    }
+
+    #[test]
+    fn a_route_is_blocked_ahead_only_by_obstacles_on_what_is_left_of_it() {
+        let mut nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let route = Route {
+            start: Pose2::new(1.0, 2.0, 0.0),
+            legs: vec![Leg::Drive {
+                to: Vec2::new(3.2, 2.0),
+                reverse: false,
+            }],
+            cost_s: 4.0,
+        };
+        let fp = [1.1, 0.7];
+        assert!(!blocked_ahead(&nav, &route, route.start, fp, 0.06));
+        // A box across the leg at x = 2.5.
+        let cells: Vec<_> = (0..6)
+            .filter_map(|i| nav.cell_of(Vec2::new(2.5, 1.85 + i as f32 * 0.05)))
+            .collect();
+        nav.set_live_obstacles(cells);
+        assert!(blocked_ahead(&nav, &route, route.start, fp, 0.06));
+        // Once the chair is past it, what is behind no longer counts.
+        assert!(!blocked_ahead(
+            &nav,
+            &route,
+            Pose2::new(3.15, 2.0, 0.0),
+            fp,
+            0.06
+        ));
     }
 }

@@ -16,6 +16,8 @@
 //!   it fills core's `WorldTruth` and takes the generator's options as its settings.
 //! - [`export`]: SUN RGB-D-layout export of rendered frames and their truth (`garvey sim export`).
 //! - [`testing`]: small hand-made worlds for tests and benchmarks.
+//! - [`unmapped`]: obstacles in the world but not in the robot's map (`[plugins.world]
+//!   unmapped`), for the live obstacle layer.
 
 pub mod camera;
 pub mod export;
@@ -26,6 +28,7 @@ pub mod map_source;
 pub mod physics;
 pub mod plugin;
 pub mod testing;
+pub mod unmapped;
 pub mod world;
 
 /// Registers the simulator's plugins: [`plugin::SimPlugin`] as role `world`, name `sim`.

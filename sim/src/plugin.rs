@@ -17,6 +17,7 @@ use crate::generate::{BuildingSpec, TargetScene, generate};
 use crate::ground_truth::{TruthSettings, frame_truth_with};
 use crate::map_source::{MapSource, robot_floor_map};
 use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
+use crate::unmapped::{UnmappedObstacle, with_unmapped};
 use crate::world::SimWorld;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
@@ -70,6 +71,9 @@ pub struct SimPluginConfig {
     pub map_defects: RobotMapDefects,
     /// How rooms are segmented from the `robot` map.
     pub rooms: SegmentConfig,
+    /// Obstacles in the world that the robot's map does not hold (a box in the way, a
+    /// moved armchair), placed relative to the start pose.
+    pub unmapped: Vec<UnmappedObstacle>,
 }
 
 impl Default for SimPluginConfig {
@@ -87,6 +91,7 @@ impl Default for SimPluginConfig {
             map: MapSource::default(),
             map_defects: crate::map_source::default_defects(),
             rooms: SegmentConfig::default(),
+            unmapped: Vec::new(),
         }
     }
 }
@@ -133,6 +138,10 @@ impl SimPluginConfig {
                 "clutter",
                 format!("must be within 0..5, got {}", self.clutter),
             ));
+        }
+        for (i, o) in self.unmapped.iter().enumerate() {
+            o.check()
+                .map_err(|why| err(&format!("unmapped[{i}]"), why))?;
         }
         let taxonomy = Taxonomy::embedded();
         for (field, scene) in self
@@ -289,6 +298,14 @@ impl Plugin for SimPlugin {
                 ));
             }
         };
+        // The robot's map is made of the world as generated; what it does not hold
+        // (`unmapped`) stands in the world all the same.
+        let mapped = world.clone();
+        let world = if self.config.unmapped.is_empty() {
+            world
+        } else {
+            Arc::new(with_unmapped(&world, &self.config.unmapped))
+        };
         let camera = self
             .config
             .camera
@@ -338,7 +355,7 @@ impl Plugin for SimPlugin {
         // 5 cm cells: a 0.7 m chair in a 1.0 m doorway has 15 cm to spare each side,
         // which 10 cm cells quantise away.
         let seed = mission.as_ref().map_or(0, |m| m.seed);
-        app.insert_resource(self.config.robot_floor_map(&world, MAP_RESOLUTION_M, seed))
+        app.insert_resource(self.config.robot_floor_map(&mapped, MAP_RESOLUTION_M, seed))
             .insert_resource(self.config.map.origin());
         let state = SimState {
             world: world.clone(),

@@ -24,7 +24,8 @@ pub use messages::{
 };
 pub use mission_state::{MissionOutcome, MissionStatus};
 pub use nav::{
-    FollowRoute, Leg, NavCommand, NavFeedback, NavProfile, NavRequest, NavStatus, Route,
+    FollowRoute, Leg, LiveObstacles, NavCommand, NavFeedback, NavProfile, NavRequest, NavStatus,
+    Route,
 };
 pub use objects::{DetectedObject, ObjectId, TargetOrigin};
 pub use robot::{BaseVelocity, PanTiltLimits, PanTiltState, Robot, RobotPose};

@@ -195,12 +195,27 @@ pub struct NavProfile {
     pub footprint_m: [f32; 2],
     /// Clearance the footprint guard keeps around that rectangle, metres.
     pub guard_margin_m: f32,
-    /// Whether obstacles seen in depth that the map lacks are added to the grid
-    /// (planners add them to theirs too).
+    /// Whether obstacles seen in depth that the map lacks are kept in a live layer
+    /// ([`LiveObstacles`]; planners fold them into their grid too).
     pub depth_obstacles: bool,
     /// The speed the route follower cruises at, m/s (the governor caps it too): the
     /// chair's top speed on a straight leg, the bound that time-based metrics use.
     pub cruise_mps: f32,
+}
+
+/// The live obstacle layer as the navigation layer last left it: obstacles seen in depth
+/// that the floor map lacks (a moved chair, a person), each a cell centre in map metres.
+/// The navigation plugin writes it and drives around them; a planner folds them into
+/// its own grid when `generation` changes (a new set replaces the old one: cells decay
+/// and are cleared, not only added).
+#[derive(Resource, Debug, Clone, Default, PartialEq)]
+pub struct LiveObstacles {
+    /// Bumped whenever the set changes.
+    pub generation: u64,
+    /// The obstacle cells' centres, map metres.
+    pub points: Vec<Vec2>,
+    /// The cell edge they were marked on, metres.
+    pub resolution_m: f32,
 }
 
 impl Default for NavProfile {

@@ -7,17 +7,16 @@
 use crate::drive::{GuardInputs, execute};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    FloorMap, LatestFrame, MissionClock, NavCommand, NavFeedback, NavProfile, NavRequest, Robot,
-    RobotPose,
+    FloorMap, LatestFrame, LiveObstacles, MissionClock, NavCommand, NavFeedback, NavProfile,
+    NavRequest, Robot, RobotPose,
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
 use garvey_core::{App, CoreError, NavSet};
-use garvey_nav::follower::{
-    FollowerConfig, RouteFollower, Twist, depth_obstacle_points, obstacle_ahead_m,
-};
+use garvey_nav::follower::{FollowerConfig, RouteFollower, Twist, obstacle_ahead_m};
 use garvey_nav::footprint_guard::{GuardConfig, RolloutLimits};
 use garvey_nav::nav_grid::NavGrid;
+use garvey_nav::obstacle_layer::{ObstacleLayer, ObstacleLayerConfig};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 
@@ -30,10 +29,13 @@ pub struct NavigationConfig {
     pub clearance_m: f32,
     /// A route is stopped and reported off when the chair is this far from it, metres.
     pub off_route_m: f32,
-    /// Add obstacles seen in the depth image (0.12-1.35 m high, within 3 m) that the map
-    /// lacks to the grid. Off by default: on the simulator it currently blocks more paths
-    /// than it saves (see the search issue's notes).
+    /// Keep obstacles seen in the depth image that the map lacks (0.12-1.35 m high, within
+    /// 3 m: a moved chair, a person) in a live layer that the footprint guard and the
+    /// planner's routes both respect (`obstacle_layer` sets how). Off by default in
+    /// simulation, where the map is the generator's; on in `scenarios/robot.toml`.
     pub depth_obstacles: bool,
+    /// The live layer: decay time, range, heights (see `garvey_nav::obstacle_layer`).
+    pub obstacle_layer: ObstacleLayerConfig,
     /// Path following.
     pub follower: FollowerConfig,
     /// The footprint guard: every command is rolled out with the chair's rectangle
@@ -47,6 +49,7 @@ impl Default for NavigationConfig {
             clearance_m: NavProfile::default().clearance_m,
             off_route_m: 0.3,
             depth_obstacles: false,
+            obstacle_layer: ObstacleLayerConfig::default(),
             follower: FollowerConfig::default(),
             guard: GuardConfig::default(),
         }
@@ -97,6 +100,9 @@ impl NavigationConfig {
                 format!("must be 0 or more, got {}", config.guard.margin_m),
             ));
         }
+        if let Err((field, why)) = config.obstacle_layer.check() {
+            return Err(bad(&format!("obstacle_layer.{field}"), why));
+        }
         Ok(config)
     }
 
@@ -142,9 +148,11 @@ impl Plugin for NavigationPlugin {
         app.insert_resource(NavState {
             config: self.config,
             grid: None,
+            layer: None,
             follower: None,
             last_frame_s: None,
         });
+        app.insert_resource(LiveObstacles::default());
         app.add_systems_in_set(NavSet, drive_request);
         Ok(())
     }
@@ -155,6 +163,8 @@ impl Plugin for NavigationPlugin {
 struct NavState {
     config: NavigationConfig,
     grid: Option<NavGrid>,
+    /// The live obstacle layer over `grid`'s cells (with `depth_obstacles`).
+    layer: Option<ObstacleLayer>,
     follower: Option<(u64, RouteFollower)>,
     last_frame_s: Option<f64>,
 }
@@ -168,7 +178,7 @@ fn drive_request(
     mut feedback: ResMut<NavFeedback>,
     mut state: ResMut<NavState>,
     map: Option<Res<FloorMap>>,
-    frame: Res<LatestFrame>,
+    (frame, mut live): (Res<LatestFrame>, ResMut<LiveObstacles>),
     robots: Query<&RobotPose, With<Robot>>,
     (last_command, limits): (Option<Res<SafeDriveCommand>>, Option<Res<SafetyLimits>>),
 ) {
@@ -178,7 +188,11 @@ fn drive_request(
     if state.grid.is_none()
         && let Some(map) = &map
     {
-        state.grid = Some(NavGrid::new(&map.grid, cfg.clearance_m, false));
+        let grid = NavGrid::new(&map.grid, cfg.clearance_m, false);
+        state.layer = cfg
+            .depth_obstacles
+            .then(|| ObstacleLayer::new(&grid, cfg.obstacle_layer));
+        state.grid = Some(grid);
     }
     let pose = robots.iter().next().map(|p| p.0);
     // A request from another tick is not driven: a planner that fell silent stops the chair.
@@ -195,18 +209,26 @@ fn drive_request(
         request_drive(&mut commands, Twist::default(), now);
         return;
     };
-    if cfg.depth_obstacles
+    if let Some(layer) = state.layer.as_mut()
         && let Some(f) = &frame.0
         && state.last_frame_s != Some(f.stamp_s)
-        && f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize
     {
         state.last_frame_s = Some(f.stamp_s);
-        // Obstacles the map lacks; never under the chair itself.
-        let me = Vec2::new(pose.x, pose.y);
-        let seen = depth_obstacle_points(f, 6, 3.0, 1.35)
-            .into_iter()
-            .filter(|q| q.distance(me) > 0.75);
-        grid.add_obstacles(seen);
+        let update = layer.update(f, Vec2::new(pose.x, pose.y), now);
+        if update.changed() && grid.set_live_obstacles(layer.cells()) {
+            tracing::debug!(
+                t = now,
+                cells = layer.len(),
+                ?update,
+                "live obstacles changed"
+            );
+            tracing::trace!(points = ?layer.points(), "live obstacles");
+            *live = LiveObstacles {
+                generation: live.generation + 1,
+                points: layer.points(),
+                resolution_m: grid.resolution_m,
+            };
+        }
     }
     let obstacle = frame
         .0

@@ -28,10 +28,10 @@ use garvey_core::coverage::CoverageGrid;
 use garvey_core::detection_model::{CameraView, DetectionModel};
 use garvey_core::ecs::{
     CameraControl, DetectedObject, FloorMap, FollowRoute, FoundTarget, IntendedAction, LatestFrame,
-    MissionClock, MissionEnded, MissionOutcome, MissionStatus, NavCommand, NavFeedback, NavProfile,
-    NavRequest, NavStatus, NavigationGoal, ObjectId, PanTiltState, Robot, RobotPose, Room, RoomId,
-    SceneBelief, SearchGoal, SearchIntent, SearchPhase, SearchView, SurfaceBelief, TargetBelief,
-    TargetFound,
+    LiveObstacles, MissionClock, MissionEnded, MissionOutcome, MissionStatus, NavCommand,
+    NavFeedback, NavProfile, NavRequest, NavStatus, NavigationGoal, ObjectId, PanTiltState, Robot,
+    RobotPose, Room, RoomId, SceneBelief, SearchGoal, SearchIntent, SearchPhase, SearchView,
+    SurfaceBelief, TargetBelief, TargetFound,
 };
 use garvey_core::ecs::{Leg, Route};
 use garvey_core::frames::Pose2;
@@ -41,7 +41,7 @@ use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, NavFeedbackSet, PlannerSet, PolicyView, SearchPolicy, Stage};
 use garvey_nav::nav_grid::{NavError, NavGrid};
-use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner};
+use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner, blocked_ahead};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -320,6 +320,10 @@ pub struct SearchRuntime {
     pub verified_false: Vec<(Vec3, f64)>,
     /// Stamp of the last frame folded in.
     pub last_frame_s: Option<f64>,
+    /// The [`LiveObstacles`] generation folded into `nav`.
+    pub live_obstacles_generation: u64,
+    /// Live obstacles changed since the current route was last checked against them.
+    pub live_obstacles_changed: bool,
     /// Last time the current action was re-evaluated.
     pub last_replan_s: f64,
     /// Actions chosen so far, with the time (for reports).
@@ -522,6 +526,8 @@ pub fn init_runtime(
         verifying: None,
         verified_false: Vec::new(),
         last_frame_s: None,
+        live_obstacles_generation: 0,
+        live_obstacles_changed: false,
         last_replan_s: f64::MIN,
         decisions: Vec::new(),
         stalled_since_s: None,
@@ -534,6 +540,41 @@ pub fn init_runtime(
         config,
     };
     Ok((runtime, view))
+}
+
+/// Whether live obstacles that changed since the last check (a moved chair, a person)
+/// now stand on what is left of the current route: then it needs a new one, around them.
+fn live_obstacle_on_route(rt: &mut SearchRuntime, pose: Pose2) -> bool {
+    if !std::mem::take(&mut rt.live_obstacles_changed) {
+        return false;
+    }
+    let blocked = rt.current.as_ref().is_some_and(|a| {
+        blocked_ahead(
+            &rt.nav,
+            &a.route,
+            pose,
+            rt.profile.footprint_m,
+            rt.profile.guard_margin_m,
+        )
+    });
+    if blocked {
+        tracing::debug!("a live obstacle stands on the route: a new one around it");
+    }
+    blocked
+}
+
+/// The navigation layer's live obstacles, when they changed, replace those in the
+/// planner's grid; the route cache is then stale, and the current route is checked again
+/// in the travel step.
+fn fold_in_live_obstacles(rt: &mut SearchRuntime, live: &LiveObstacles) {
+    if live.generation == rt.live_obstacles_generation {
+        return;
+    }
+    rt.live_obstacles_generation = live.generation;
+    if rt.nav.set_live_obstacle_points(&live.points) {
+        rt.routes.invalidate();
+        rt.live_obstacles_changed = true;
+    }
 }
 
 fn end_mission(
@@ -562,7 +603,7 @@ fn update_target_belief(
     goal: Option<Res<SearchGoal>>,
     map: Option<Res<FloorMap>>,
     mission: Option<Res<ActiveMission>>,
-    frame: Res<LatestFrame>,
+    (frame, live): (Res<LatestFrame>, Option<Res<LiveObstacles>>),
     clock: Res<MissionClock>,
     robots: Query<&RobotPose, With<Robot>>,
     objects: Query<&DetectedObject>,
@@ -612,6 +653,11 @@ fn update_target_belief(
     };
     let rt = &mut *runtime;
     let view = &mut *view;
+    if rt.profile.depth_obstacles
+        && let Some(live) = live.as_deref()
+    {
+        fold_in_live_obstacles(rt, live);
+    }
     // Surfaces and the target from the fused objects.
     for o in &objects {
         if o.class == goal.target {
@@ -661,16 +707,6 @@ fn update_target_belief(
         let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
             .then_some(f.depth_m.as_slice());
         view.coverage.observe(&cam, depth, &rt.config.detection);
-        if depth.is_some() && rt.profile.depth_obstacles {
-            // Obstacles the map lacks; never under the chair itself.
-            let me = Vec2::new(pose.0.x, pose.0.y);
-            let seen = garvey_nav::follower::depth_obstacle_points(f, 6, 3.0, 1.35)
-                .into_iter()
-                .filter(|q| q.distance(me) > 0.75);
-            if rt.nav.add_obstacles(seen) > 0 {
-                rt.routes.invalidate();
-            }
-        }
         if rt.found.is_none() {
             rt.belief
                 .observe_without_target(&cam, depth, &rt.config.detection);
@@ -1175,7 +1211,7 @@ fn follow_up(
             }
         }
         Awaiting::Action => {
-            let mut replan = false;
+            let (mut replan, mut reroute) = (false, false);
             let travelled = rt
                 .current
                 .as_ref()
@@ -1191,10 +1227,13 @@ fn follow_up(
                     abandon(rt, kind);
                 }
                 replan = step.replan;
+                reroute = step.reroute && rt.current.is_some();
             }
             replan |= after_stall(rt, pose, now);
             if replan {
                 replan_current(rt, pose, now);
+            } else if reroute {
+                reroute_current(rt, pose, now);
             }
         }
     }
@@ -1309,6 +1348,9 @@ struct ActionStep {
     finished: Option<ActionKind>,
     abandoned: Option<ActionKind>,
     replan: bool,
+    /// A live obstacle stands on the route: a new one around it, which is no failure of
+    /// the route and so does not count towards `max_replans`.
+    reroute: bool,
 }
 
 /// The current action's travel, as the navigation layer reported it this tick: arrived
@@ -1316,7 +1358,10 @@ struct ActionStep {
 fn travel_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, nav: NavStatus) -> ActionStep {
     let (cfg, tuning) = (rt.config.planning, rt.config.tuning);
     let blocked_timeout = rt.config.blocked_timeout_s;
-    let mut step = ActionStep::default();
+    let mut step = ActionStep {
+        reroute: live_obstacle_on_route(rt, pose),
+        ..ActionStep::default()
+    };
     let Some(action) = rt.current.as_mut() else {
         return step;
     };
@@ -1500,6 +1545,28 @@ fn replan_current(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
     }
 }
 
+/// A live obstacle on the current route: a new route around it from where the chair is
+/// (not counted as a replan); when none leads there any more, the action is given up.
+fn reroute_current(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
+    let Some(c) = rt.current.as_ref().map(|a| a.candidate) else {
+        return;
+    };
+    match plan_route(rt, pose, Vec2::new(c.pose.x, c.pose.y), Some(c.pose.yaw)) {
+        Ok(route) => {
+            let route_id = new_route_id(rt);
+            let a = rt.current.as_mut().unwrap();
+            a.route = route;
+            a.route_id = route_id;
+            a.blocked_since_s = None;
+            rt.stalled_since_s = Some(now);
+        }
+        Err(e) => {
+            tracing::debug!(action = ?c.kind, "no route around the live obstacles: {e}");
+            abandon(rt, c.kind)
+        }
+    }
+}
+
 /// A route to `goal` (within 0.15 m, then 0.5 m; facing `yaw` if the footprint can turn
 /// there, else any heading).
 fn plan_route(
@@ -1671,6 +1738,7 @@ fn describe(c: &Candidate) -> String {
 /// Gives up the current action because the way on is blocked: not done, but it counts as
 /// done on the second time.
 fn abandon(rt: &mut SearchRuntime, kind: ActionKind) {
+    tracing::debug!(action = ?kind, "action given up");
     let n = rt.stall_failures.entry(kind).or_default();
     *n += 1;
     if *n >= 2 {
