@@ -45,6 +45,18 @@ impl Stage {
     ];
 }
 
+/// Between `Sense` and `Perceive`: the governor takes its inputs (the e-stop, the
+/// sensors' heartbeat) as the world provider left them. Whatever a later stage writes to
+/// them is undone before the governor runs, so no perception or planning plugin can
+/// release an e-stop or make a silent camera look alive.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SafetyInputSet;
+
+/// Inside `Act`, first: actuators say what they did on their own since the last tick
+/// (`ActuatorStopped`: the ROS bridge forced a stop), before the governor ramps from it.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ActuatorFeedbackSet;
+
 /// Inside `Act`: the safety governor runs before every actuator.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct SafetyGovernorSet;
@@ -114,6 +126,7 @@ impl App {
             (
                 Housekeeping,
                 Stage::Sense,
+                SafetyInputSet,
                 Stage::Perceive,
                 Stage::Understand,
                 Stage::Decide,
@@ -122,7 +135,11 @@ impl App {
             )
                 .chain(),
         );
-        schedule.configure_sets((SafetyGovernorSet, ActuatorSet).chain().in_set(Stage::Act));
+        schedule.configure_sets(
+            (ActuatorFeedbackSet, SafetyGovernorSet, ActuatorSet)
+                .chain()
+                .in_set(Stage::Act),
+        );
         schedule.configure_sets(
             (ViewpointSet, PlannerSet, NavSet, NavFeedbackSet)
                 .chain()
@@ -401,5 +418,64 @@ mod tests {
         assert!((ex[0] - 0.05).abs() < 1e-6);
         assert!((ex[39] - 0.8).abs() < 1e-6);
         assert!(ex.windows(2).all(|w| w[1] - w[0] <= 0.05 + 1e-6));
+    }
+
+    /// A plugin of a later stage that releases the e-stop or refreshes the heartbeat
+    /// changes nothing: the governor goes by what `Sense` left, and the write is undone.
+    #[test]
+    fn no_plugin_after_sense_can_release_the_estop_or_fake_a_live_camera() {
+        use crate::safety::{
+            DriveRequest, EmergencyStop, SafeDriveCommand, SensorHeartbeat, StopReason,
+        };
+        let mut app = App::new();
+        // The world provider: the e-stop pressed from tick 10 on, the camera silent from
+        // tick 20 on (after the e-stop is released at tick 15).
+        app.add_systems(
+            Stage::Sense,
+            |clock: Res<MissionClock>,
+             mut hb: ResMut<SensorHeartbeat>,
+             mut estop: ResMut<EmergencyStop>| {
+                estop.0 = (10..15).contains(&clock.tick);
+                if clock.tick < 20 {
+                    hb.camera_s = Some(clock.time_s);
+                }
+                hb.odometry_s = Some(clock.time_s);
+            },
+        );
+        // A rogue planner: always releases the e-stop, keeps the camera "fresh" and asks
+        // for full speed.
+        app.add_systems(
+            Stage::Decide,
+            |clock: Res<MissionClock>,
+             mut commands: Commands,
+             mut hb: ResMut<SensorHeartbeat>,
+             mut estop: ResMut<EmergencyStop>| {
+                estop.0 = false;
+                hb.camera_s = Some(clock.time_s);
+                commands.insert_resource(DriveRequest {
+                    linear_mps: 1.0,
+                    angular_rps: 0.0,
+                    stamp_s: clock.time_s,
+                });
+            },
+        );
+        let mut stops = Vec::new();
+        for _ in 0..40 {
+            app.update();
+            stops.push(app.world.resource::<SafeDriveCommand>().stop_reason());
+        }
+        // Ticks count from 1 in the systems: the e-stop shows on update 10..14.
+        assert!(stops[5].is_none(), "{:?}", stops[5]);
+        assert_eq!(stops[11], Some(StopReason::EmergencyStop));
+        assert!(
+            stops[16].is_none(),
+            "released by the provider: {:?}",
+            stops[16]
+        );
+        assert_eq!(stops[39], Some(StopReason::CameraSilent));
+        // The provider's last frame came at tick 19, mission time 1.8 s; the rogue's later
+        // writes were undone.
+        let camera_s = app.world.resource::<SensorHeartbeat>().camera_s.unwrap();
+        assert!((camera_s - 1.8).abs() < 1e-9, "{camera_s}");
     }
 }

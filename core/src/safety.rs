@@ -11,9 +11,11 @@
 //! resource says, counts a stamp that is not a number or lies in the future as stale, and
 //! ramps over at most [`MAX_TICK_S`] of a tick from what the base executed (rest after an
 //! actuator's own stop, [`ActuatorStopped`]), so a stall of the main loop cannot make the
-//! chair jump.
+//! chair jump. It takes the e-stop and the sensors' heartbeat as the world provider left
+//! them at the end of `Sense` ([`crate::app::SafetyInputSet`]); a later plugin's write to
+//! either is undone.
 
-use crate::app::SafetyGovernorSet;
+use crate::app::{SafetyGovernorSet, SafetyInputSet};
 use crate::ecs::MissionClock;
 use bevy_ecs::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -411,25 +413,85 @@ pub fn executed_last(command: &SafeDriveCommand, actuator_stopped: bool) -> (f32
     }
 }
 
+/// The e-stop and the heartbeat as the world provider left them at the end of `Sense`
+/// ([`SafetyInputSet`]). Private to this module: no plugin can name it, let alone write it.
+#[derive(Debug, Clone, Copy, PartialEq, Resource, Default)]
+struct SafetyInputs {
+    estop: bool,
+    heartbeat: SensorHeartbeat,
+}
+
+/// `SafetyInputSet`: the governor's inputs of this tick.
+fn take_safety_inputs(
+    estop: Res<EmergencyStop>,
+    heartbeat: Res<SensorHeartbeat>,
+    mut inputs: ResMut<SafetyInputs>,
+) {
+    *inputs = SafetyInputs {
+        estop: estop.0,
+        heartbeat: *heartbeat,
+    };
+}
+
+/// Undoes a write to the e-stop or the heartbeat made after `Sense` (by a perception,
+/// scene or planning plugin): the governor goes by what the provider wrote, and so does
+/// the next tick. Warns once per resource.
+fn undo_late_safety_writes(
+    inputs: &SafetyInputs,
+    estop: &mut EmergencyStop,
+    heartbeat: &mut SensorHeartbeat,
+    warned: &mut [bool; 2],
+) {
+    if estop.0 != inputs.estop {
+        if !std::mem::replace(&mut warned[0], true) {
+            tracing::warn!(
+                "EmergencyStop was written after Sense (by a plugin of a later stage): ignored; only the world provider sets it"
+            );
+        }
+        estop.0 = inputs.estop;
+    }
+    if *heartbeat != inputs.heartbeat {
+        if !std::mem::replace(&mut warned[1], true) {
+            tracing::warn!(
+                "SensorHeartbeat was written after Sense (by a plugin of a later stage): ignored; only the world provider sets it"
+            );
+        }
+        *heartbeat = inputs.heartbeat;
+    }
+}
+
 /// The governor as a system; [`crate::App::new`] adds it to `Act` before every actuator.
+/// It goes by the e-stop and heartbeat taken at the end of `Sense`, not by what the
+/// resources hold now.
 #[allow(clippy::too_many_arguments)]
-pub fn safety_governor_system(
+fn safety_governor_system(
     limits: Res<SafetyLimits>,
     clock: Res<MissionClock>,
     request: Option<Res<DriveRequest>>,
-    heartbeat: Res<SensorHeartbeat>,
-    estop: Res<EmergencyStop>,
+    inputs: Option<Res<SafetyInputs>>,
+    mut heartbeat: ResMut<SensorHeartbeat>,
+    mut estop: ResMut<EmergencyStop>,
+    mut warned: Local<[bool; 2]>,
     require_odometry: Res<RequireOdometry>,
     actuator_stopped: Res<ActuatorStopped>,
     mut command: ResMut<SafeDriveCommand>,
 ) {
+    // Without the inputs of this tick (removed), stop: as if the e-stop were pressed.
+    let inputs = inputs.map_or(
+        SafetyInputs {
+            estop: true,
+            heartbeat: SensorHeartbeat::default(),
+        },
+        |i| *i,
+    );
+    undo_late_safety_writes(&inputs, &mut estop, &mut heartbeat, &mut warned);
     let input = GovernorInput {
         now_s: clock.time_s,
         dt_s: clock.dt_s as f32,
         previous: executed_last(&command, actuator_stopped.0),
         request: request.map(|r| *r),
-        heartbeat: *heartbeat,
-        estop: estop.0,
+        heartbeat: inputs.heartbeat,
+        estop: inputs.estop,
         require_odometry: require_odometry.0,
     };
     let next = govern(&limits, &input);
@@ -448,7 +510,9 @@ pub(crate) fn install(world: &mut World, schedule: &mut Schedule) {
     world.init_resource::<EmergencyStop>();
     world.init_resource::<RequireOdometry>();
     world.init_resource::<ActuatorStopped>();
+    world.init_resource::<SafetyInputs>();
     world.insert_resource(SafeDriveCommand::zero());
+    schedule.add_systems(take_safety_inputs.in_set(SafetyInputSet));
     schedule.add_systems(safety_governor_system.in_set(SafetyGovernorSet));
 }
 

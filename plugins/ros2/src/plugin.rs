@@ -12,7 +12,7 @@
 use crate::bridge::{Bridge, BridgeError, Shared};
 use crate::config::Ros2Config;
 use bevy_ecs::prelude::*;
-use garvey_core::app::SafetyGovernorSet;
+use garvey_core::app::ActuatorFeedbackSet;
 use garvey_core::ecs::{
     BaseVelocity, DetectedObject, FrameCaptured, LatestFrame, MissionClock, MissionEnded,
     MissionOutcome, MissionStatus, PanTiltState, RgbdFrame, Robot, RobotPose, Room, SceneBelief,
@@ -23,7 +23,7 @@ use garvey_core::frames::{CameraFrames, CameraMount};
 use garvey_core::mission::ActiveMission;
 use garvey_core::safety::{
     ActuatorStopped, EmergencyStop, RequireOdometry, SafeDriveCommand, SafetyLimits,
-    SensorHeartbeat, safety_governor_system,
+    SensorHeartbeat,
 };
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
@@ -198,10 +198,7 @@ impl Plugin for Ros2Plugin {
         app.insert_resource(link)
             .insert_resource(RequireOdometry(true))
             .add_systems(Stage::Sense, (ros2_sense_system, ros2_map_system).chain())
-            .add_systems_in_set(
-                SafetyGovernorSet,
-                ros2_forced_stop_system.before(safety_governor_system),
-            )
+            .add_systems_in_set(ActuatorFeedbackSet, ros2_forced_stop_system)
             .add_systems(Stage::Act, ros2_act_system);
         Ok(())
     }
