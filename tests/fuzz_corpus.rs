@@ -6,8 +6,9 @@
 //! 256 MiB (the allocator below notes every request); the failing input is written to
 //! `CARGO_TARGET_TMPDIR` and named in the failure.
 //!
-//! `GARVEY_FUZZ_SECONDS` (default 3) sets the seconds per target and `GARVEY_FUZZ_SEED`
-//! the mutation seed. The long runs are cargo-fuzz's (`tools/fuzz.sh`, nightly).
+//! `GARVEY_FUZZ_SECONDS` (default 3; `.ci/run` sets 20) sets the seconds per target and
+//! `GARVEY_FUZZ_SEED` the mutation seed. The long, coverage-guided runs are cargo-fuzz's
+//! (`tools/fuzz.sh`).
 
 #[path = "../fuzz/src/lib.rs"]
 mod fuzz;

@@ -11,7 +11,9 @@
 # fuzz/corpus/<target> is read, never written: new inputs go to fuzz/work/<target>, logs
 # to fuzz/work/<target>.log, crashes to fuzz/artifacts/<target>/. A summary line per
 # target goes to fuzz/work/summary.txt. Installs the nightly toolchain (rustup) and
-# cargo-fuzz when missing. FUZZ_TARGET_DIR (default fuzz/target) is the build directory.
+# cargo-fuzz when missing; where nightly cannot be had, it fuzzes on stable without
+# AddressSanitizer (`-s none`: still coverage-guided, Rust's own checks still catch
+# out-of-bounds and overflow). FUZZ_TARGET_DIR (default fuzz/target) is the build directory.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 
@@ -24,8 +26,13 @@ if [ ${#targets[@]} -eq 0 ]; then
 fi
 target_dir="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
 
-if ! cargo +nightly --version >/dev/null 2>&1; then
-    rustup toolchain install nightly --profile minimal || exit 1
+toolchain=(+nightly)
+sanitizer=()
+if ! cargo +nightly --version >/dev/null 2>&1 &&
+    ! rustup toolchain install nightly --profile minimal; then
+    echo "fuzz.sh: no nightly toolchain: fuzzing on stable without AddressSanitizer" >&2
+    toolchain=()
+    sanitizer=(-s none)
 fi
 if ! cargo fuzz --version >/dev/null 2>&1; then
     cargo install cargo-fuzz --locked || exit 1
@@ -43,7 +50,7 @@ for t in "${targets[@]}"; do
     log="fuzz/work/$t.log"
     echo "== $t: up to $runs runs or $seconds s (log: $log)"
     start=$SECONDS
-    cargo +nightly fuzz run --debug-assertions --target-dir "$target_dir" "$t" \
+    cargo "${toolchain[@]}" fuzz run "${sanitizer[@]}" --debug-assertions --target-dir "$target_dir" "$t" \
         "fuzz/work/$t" "fuzz/corpus/$t" -- \
         -runs="$runs" -max_total_time="$seconds" -timeout=10 \
         -rss_limit_mb=256 -malloc_limit_mb=256 -print_final_stats=1 >"$log" 2>&1
