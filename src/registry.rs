@@ -70,4 +70,93 @@ mod tests {
         }
         assert!(checked >= 15, "only {checked} apps checked");
     }
+
+    /// A floor map update mid-mission (a `/map` update, a map that grew) is taken by every
+    /// plugin that plans or believes on the map: the scene plugin's rooms, the search and
+    /// the navigation layer. The mission starts on a map that lacks the kitchen (its
+    /// floor unknown, no room), where the mug is; the full map arrives after 10 s, and the
+    /// mug is found in it.
+    #[test]
+    fn a_floor_map_update_mid_mission_is_taken_and_the_new_room_searched() {
+        use garvey_core::ecs::{CellState, FloorMap, MissionOutcome, MissionStatus, Room};
+        use garvey_search::SearchRuntime;
+        let text = r#"
+[mission]
+name = "map_update"
+seed = 1
+[world]
+building = "apartment"
+[target]
+class = "mug"
+[plugins]
+world = "sim"
+perception = "oracle"
+scene = "soor"
+planner = "indirect"
+viewpoint = "nbv"
+[budget]
+time_s = 300
+"#;
+        let registry = super::plugins();
+        let taxonomy = Taxonomy::embedded();
+        let mission = Mission::from_toml_str(text, "map_update.toml").unwrap();
+        mission.validate(&taxonomy, &registry).unwrap();
+        let mut app = mission.build_app(taxonomy.clone(), &registry, 1).unwrap();
+        let full = app.world.resource::<FloorMap>().clone();
+        // The kitchen of apartment 1 (where the mug is) is the room holding (13, -1.5).
+        let kitchen = full
+            .rooms
+            .room_at(glam::Vec2::new(13.0, -1.5))
+            .expect("apartment 1 has its kitchen there");
+        let mut partial = full.clone();
+        let region = full
+            .rooms
+            .rooms
+            .iter()
+            .find(|r| r.id == kitchen)
+            .unwrap()
+            .clone();
+        partial.rooms.rooms.retain(|r| r.id != kitchen);
+        partial.rooms.doorways.clear();
+        let g = &mut partial.grid;
+        for y in 0..g.height {
+            for x in 0..g.width {
+                let p = g.center_of(x, y);
+                if region.contains(p) {
+                    g.set(x, y, CellState::Unknown);
+                }
+            }
+        }
+        app.insert_resource(partial);
+        let tick = |app: &mut garvey_core::App, until_s: f64| {
+            while app.time_s() < until_s && !app.world.resource::<MissionStatus>().is_over() {
+                app.update();
+            }
+        };
+        tick(&mut app, 10.0);
+        assert!(!app.world.resource::<MissionStatus>().is_over());
+        let rooms_before = app.world.query::<&Room>().iter(&app.world).count();
+        assert_eq!(rooms_before, full.rooms.rooms.len() - 1);
+        app.insert_resource(full.clone());
+        tick(&mut app, 300.0);
+        let rooms: Vec<_> = app
+            .world
+            .query::<&Room>()
+            .iter(&app.world)
+            .map(|r| r.id)
+            .collect();
+        assert_eq!(rooms.len(), full.rooms.rooms.len(), "{rooms:?}");
+        assert!(rooms.contains(&kitchen));
+        let rt = app.world.resource::<SearchRuntime>();
+        assert_eq!(rt.map_updates, 1);
+        assert!(
+            rt.vantages.contains_key(&kitchen),
+            "the kitchen is reachable now"
+        );
+        let outcome = app.world.resource::<MissionStatus>().outcome.clone();
+        assert!(
+            matches!(outcome, Some(MissionOutcome::Found { .. })),
+            "{outcome:?}"
+        );
+    }
 }

@@ -87,6 +87,28 @@ impl CoverageGrid {
         }
     }
 
+    /// This coverage carried over to an updated map (a `/map` update, a map that grew):
+    /// a grid over the new map whose cells take what the old cell under their centre had
+    /// seen, by map point, so the grid may have grown or moved its origin. Cells the old
+    /// map did not cover start unseen.
+    pub fn carried_over(&self, map: &FloorMap) -> Self {
+        let mut next = Self::new(map, self.resolution_m);
+        for y in 0..next.height {
+            for x in 0..next.width {
+                let i = y * next.width + x;
+                let p = next.center_of(x, y);
+                let (pd, seen) = (self.best_pd_at(p), self.seen_at(p));
+                next.best_pd[i] = pd;
+                next.seen[i] = seen;
+                if let Some(r) = next.room_of[i] {
+                    next.pd_sum_per_room[r.0 as usize] += pd;
+                    next.seen_per_room[r.0 as usize] += seen as usize;
+                }
+            }
+        }
+        next
+    }
+
     /// Centre of a cell, map frame.
     pub fn center_of(&self, x: usize, y: usize) -> Vec2 {
         self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * self.resolution_m
@@ -264,5 +286,52 @@ mod tests {
         // Looking again from the same place changes nothing.
         cov.observe(&cam, None, &model);
         assert!((cov.room_coverage(RoomId(0)) - c0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn coverage_carries_over_to_a_map_that_grew_by_map_point() {
+        let map = two_room_map();
+        let mut cov = CoverageGrid::new(&map, 0.2);
+        let cam = CameraView {
+            intrinsics: CameraIntrinsics::zed2_like(320, 240),
+            map_from_optical: CameraFrames::new(
+                Pose2::new(2.0, 2.0, 0.0),
+                &CameraMount::default(),
+                0.0,
+                -0.6,
+            )
+            .map_from_optical(),
+        };
+        cov.observe(&cam, None, &DetectionModel::default());
+        // The same rooms on a grid that grew 1 m to the west (its origin moved).
+        let mut grown = map.clone();
+        let g = &map.grid;
+        let mut grid = crate::ecs::OccupancyGrid::filled(
+            g.origin - Vec2::new(1.0, 0.0),
+            g.resolution_m,
+            g.width + 20,
+            g.height,
+            CellState::Unknown,
+        );
+        for y in 0..g.height {
+            for x in 0..g.width {
+                grid.set(x + 20, y, g.get(x, y));
+            }
+        }
+        grown.grid = grid;
+        let next = cov.carried_over(&grown);
+        assert_eq!(next.origin, grown.grid.origin);
+        for room in [RoomId(0), RoomId(1)] {
+            let (a, b) = (cov.room_coverage(room), next.room_coverage(room));
+            assert!((a - b).abs() < 0.02, "room {room:?}: {a} then {b}");
+            let (a, b) = (cov.room_seen_fraction(room), next.room_seen_fraction(room));
+            assert!((a - b).abs() < 0.02, "room {room:?} seen: {a} then {b}");
+        }
+        assert!(next.room_coverage(RoomId(0)) > 0.05);
+        assert_eq!(
+            next.best_pd_at(Vec2::new(-0.5, 2.0)),
+            0.0,
+            "new floor: unseen"
+        );
     }
 }

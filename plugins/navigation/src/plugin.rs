@@ -185,13 +185,22 @@ fn drive_request(
     let now = clock.time_s;
     let state = &mut *state;
     let cfg = state.config;
-    if state.grid.is_none()
-        && let Some(map) = &map
+    // The first map, and every update of it (a `/map` update): the grid and the live
+    // layer start again from it (the layer's marks come back with the next frames).
+    if let Some(map) = &map
+        && (state.grid.is_none() || map.is_changed())
     {
         let grid = NavGrid::new(&map.grid, cfg.clearance_m, false);
         state.layer = cfg
             .depth_obstacles
             .then(|| ObstacleLayer::new(&grid, cfg.obstacle_layer));
+        if state.layer.is_some() && !live.points.is_empty() {
+            *live = LiveObstacles {
+                generation: live.generation + 1,
+                points: Vec::new(),
+                resolution_m: grid.resolution_m,
+            };
+        }
         state.grid = Some(grid);
     }
     let pose = robots.iter().next().map(|p| p.0);

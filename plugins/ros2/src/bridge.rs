@@ -107,8 +107,9 @@ pub struct BridgeCounters {
     pub images_stale: u64,
     /// `/map` messages taken (with `map_topic`).
     pub maps_received: u64,
-    /// `/map` messages after the first, which are not applied yet.
-    pub map_updates_ignored: u64,
+    /// `/map` messages after the first that replaced the floor map (the newest waiting
+    /// one, each time segmenting finished).
+    pub map_updates_applied: u64,
 }
 
 /// Written by the I/O thread, read by the ECS side.

@@ -3,7 +3,7 @@
 
 use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid};
 use garvey_core::safety::HARD_MAX_WATCHDOG_S;
-use garvey_maps::{SegmentConfig, nav2, rooms_file, segment};
+use garvey_maps::{SegmentConfig, Segmentation, nav2, rooms_file, segment};
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use serde::{Deserialize, Serialize};
@@ -243,8 +243,10 @@ pub struct Ros2Config {
     /// Take the building's map from `topics.map` instead of a file: the map map_server
     /// (or slam_toolbox) publishes, transient-local, so the latched map arrives whenever
     /// the bridge starts. The search waits for it; garvey segments its rooms off the main
-    /// loop. Like `map`, it needs the pose in the map frame. The first map is used; later
-    /// ones are counted (`map_updates_ignored`) and not yet applied.
+    /// loop. Like `map`, it needs the pose in the map frame. Later maps (slam_toolbox
+    /// republishing as it maps) replace it, their rooms keeping the ids of the rooms they
+    /// overlap most (`garvey_maps::stable::relabel`), so scene beliefs keep their evidence;
+    /// while one is being segmented only the newest waiting one is kept.
     pub map_topic: bool,
     /// Rooms drawn by hand for `map` or `map_topic` (`[[room]] name, polygon`): they
     /// replace the segmentation.
@@ -319,24 +321,43 @@ impl Ros2Config {
     /// A floor map of `grid` (from the file or `/map`, named by `source`): its rooms from
     /// the rooms file, or segmented. Refused when it has no free cell or no room.
     pub fn floor_map_of(&self, grid: OccupancyGrid, source: &str) -> Result<FloorMap, String> {
+        self.floor_map_after(grid, source, None).map(|(map, _)| map)
+    }
+
+    /// [`Ros2Config::floor_map_of`] for a map that replaces an earlier one: segmented
+    /// rooms take the ids of `previous`'s rooms they overlap most (a rooms file's rooms
+    /// are the same every time). Returns the segmentation too, for the next update.
+    pub fn floor_map_after(
+        &self,
+        grid: OccupancyGrid,
+        source: &str,
+        previous: Option<&Segmentation>,
+    ) -> Result<(FloorMap, Option<Segmentation>), String> {
         if !grid.cells.contains(&CellState::Free) {
             return Err(format!(
                 "{source}: the map has no free cell, so the chair has nowhere to drive"
             ));
         }
-        let rooms = match &self.rooms {
+        let (rooms, segmentation) = match &self.rooms {
             Some(file) => {
                 let drawn = rooms_file::load_rooms(file).map_err(|e| format!("rooms: {e}"))?;
-                rooms_file::apply(&grid, &drawn)
+                (rooms_file::apply(&grid, &drawn), None)
             }
-            None => segment(&grid, &SegmentConfig::default()).graph,
+            None => {
+                let next = segment(&grid, &SegmentConfig::default());
+                let next = match previous {
+                    Some(p) => garvey_maps::stable::relabel(p, next),
+                    None => next,
+                };
+                (next.graph.clone(), Some(next))
+            }
         };
         if rooms.rooms.is_empty() {
             return Err(format!(
                 "{source}: no room found in its free space (is the map all unknown?)"
             ));
         }
-        Ok(FloorMap { grid, rooms })
+        Ok((FloorMap { grid, rooms }, segmentation))
     }
 
     /// QoS of a topic key: as configured, or its default (`TopicQos::default_for`).

@@ -27,6 +27,7 @@ use garvey_core::safety::{
 };
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
+use garvey_maps::Segmentation;
 use garvey_ros_msgs::msgs::Time;
 use garvey_ros_msgs::scene;
 use garvey_ros_msgs::scene::world_views;
@@ -43,11 +44,17 @@ pub struct BridgeLink {
     config: Ros2Config,
     last_status: Option<Instant>,
     last_frame_stamp_s: Option<f64>,
-    /// The first `/map` being segmented off the main loop (with `map_topic`).
-    map_job: Option<std::thread::JoinHandle<Result<FloorMap, String>>>,
-    /// The first `/map` is in the world; later ones are counted, not applied.
+    /// A `/map` being segmented off the main loop (with `map_topic`).
+    map_job: Option<std::thread::JoinHandle<MapJobResult>>,
+    /// The segmentation of the map in the world, whose room ids the next one keeps.
+    segmentation: Option<Segmentation>,
+    /// Whether a map from `/map` is in the world.
     map_taken: bool,
 }
+
+/// What segmenting a `/map` gives: the floor map and its segmentation (none with a rooms
+/// file).
+type MapJobResult = Result<(FloorMap, Option<Segmentation>), String>;
 
 impl BridgeLink {
     /// Mission seconds of an instant (since the bridge started).
@@ -128,6 +135,7 @@ impl Plugin for Ros2Plugin {
             last_status: None,
             last_frame_stamp_s: None,
             map_job: None,
+            segmentation: None,
             map_taken: false,
         };
         // The robot entity and, unless some other plugin brings a floor plan, one open room.
@@ -295,60 +303,74 @@ pub fn ros2_sense_system(
     }
 }
 
-/// Sense, after the bridge's data: the first `/map` is segmented on a thread of its own
-/// (a large map takes seconds, and the main loop must keep ticking), then becomes the
-/// world's `FloorMap`; the search and the scene plugins start from it. A map that yields no
-/// room is reported, and the next one waited for.
+/// Sense, after the bridge's data: each `/map` is segmented on a thread of its own (a large
+/// map takes seconds, and the main loop must keep ticking), then becomes the world's
+/// `FloorMap`; the search and the scene plugins start from the first and take every later
+/// one as an update (slam_toolbox republishes as it maps). An update's rooms keep the ids
+/// of the rooms they overlap most. While one is being segmented, only the newest map
+/// waits (the bridge keeps the latest). A map that yields no room is reported, and the
+/// next one waited for.
 pub fn ros2_map_system(mut link: ResMut<BridgeLink>, mut commands: Commands) {
     if link.map_job.as_ref().is_some_and(|j| j.is_finished())
         && let Some(job) = link.map_job.take()
     {
         match job.join() {
-            Ok(Ok(map)) => {
-                tracing::info!(
-                    rooms = map.rooms.rooms.len(),
-                    doorways = map.rooms.doorways.len(),
-                    "floor map from {}",
-                    link.config.topics.map
-                );
-                commands.insert_resource(MapOrigin {
-                    description: format!(
-                        "ROS 2 {}, {}",
-                        link.config.topics.map,
-                        if link.config.rooms.is_some() {
-                            "rooms from the rooms file"
-                        } else {
-                            "rooms segmented by garvey"
-                        }
-                    ),
-                    simulator_truth: false,
-                });
-                commands.insert_resource(map);
-                link.map_taken = true;
-            }
+            Ok(Ok((map, segmentation))) => take_map(&mut link, &mut commands, map, segmentation),
             Ok(Err(e)) => tracing::error!("{e}; waiting for the next map"),
             Err(_) => tracing::error!("segmenting the map panicked; waiting for the next map"),
         }
     }
+    if link.map_job.is_some() {
+        return;
+    }
     let Some(grid) = link.shared.lock_inbox().map.take() else {
         return;
     };
-    if link.map_taken || link.map_job.is_some() {
-        let mut inbox = link.shared.lock_inbox();
-        inbox.counters.map_updates_ignored += 1;
-        if inbox.counters.map_updates_ignored == 1 {
-            tracing::warn!(
-                "{}: a map update arrived; updates after the first map are not applied yet",
-                link.config.topics.map
-            );
-        }
-        return;
-    }
     let config = link.config.clone();
+    let previous = link.segmentation.clone();
     link.map_job = Some(std::thread::spawn(move || {
         let source = config.topics.map.clone();
-        config.floor_map_of(grid, &source)
+        config.floor_map_after(grid, &source, previous.as_ref())
     }));
+}
+
+/// A segmented `/map` into the world: the first as the floor map, later ones replacing it.
+fn take_map(
+    link: &mut BridgeLink,
+    commands: &mut Commands,
+    map: FloorMap,
+    segmentation: Option<Segmentation>,
+) {
+    let update = link.map_taken;
+    tracing::info!(
+        rooms = map.rooms.rooms.len(),
+        doorways = map.rooms.doorways.len(),
+        "{} from {}",
+        if update {
+            "floor map update"
+        } else {
+            "floor map"
+        },
+        link.config.topics.map
+    );
+    if update {
+        link.shared.lock_inbox().counters.map_updates_applied += 1;
+    }
+    commands.insert_resource(MapOrigin {
+        description: format!(
+            "ROS 2 {}, {}",
+            link.config.topics.map,
+            if link.config.rooms.is_some() {
+                "rooms from the rooms file"
+            } else {
+                "rooms segmented by garvey"
+            }
+        ),
+        simulator_truth: false,
+    });
+    commands.insert_resource(map);
+    link.segmentation = segmentation;
+    link.map_taken = true;
 }
 
 /// Act, just before the governor: whether the I/O thread is forcing zero (main loop silent

@@ -408,7 +408,7 @@ fn cyclone_faults_stop_the_base_in_time_and_never_make_it_jump() {
 }
 
 #[test]
-fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
+fn cyclone_map_server_map_and_its_update_and_tf_give_the_floor_map_and_the_pose() {
     let Some(py) = python() else { return };
     let (domain, config) = loopback_config(2);
     let config = Ros2Config {
@@ -421,7 +421,16 @@ fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
     let mut child = start_peer(
         &py,
         domain,
-        &["--map", "--tf", "--publish-s", "5", "--silent-s", "0.5"],
+        &[
+            "--map",
+            "--tf",
+            "--publish-s",
+            "6",
+            "--silent-s",
+            "0.5",
+            "--map-update-at",
+            "3",
+        ],
     );
     std::thread::sleep(Duration::from_millis(500));
     let mut app = App::new();
@@ -432,11 +441,15 @@ fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
     );
     let deadline = Instant::now() + Duration::from_secs(25);
     let mut pose_x = None;
+    let mut first: Option<FloorMap> = None;
     while Instant::now() < deadline && child.try_wait().expect("peer status").is_none() {
         app.world
             .resource::<BridgeLink>()
             .wait_for_frame(Duration::from_millis(50));
         app.update();
+        if first.is_none() {
+            first = app.world.get_resource::<FloorMap>().cloned();
+        }
         let mut robots = app.world.query::<&RobotPose>();
         pose_x = robots.iter(&app.world).next().map(|p| p.0.x);
     }
@@ -456,10 +469,26 @@ fn cyclone_map_server_map_and_tf_give_the_floor_map_and_the_pose() {
             String::from_utf8_lossy(&out.stderr)
         )
     });
-    assert_eq!((map.grid.width, map.grid.height), (168, 88));
-    assert_eq!(map.rooms.rooms.len(), 2, "two rooms segmented");
-    assert_eq!(map.rooms.doorways.len(), 1, "joined by one doorway");
-    assert_eq!(counters.maps_received, 1);
+    let first = first.expect("the first map");
+    assert_eq!((first.grid.width, first.grid.height), (168, 88));
+    assert_eq!(first.rooms.rooms.len(), 2, "two rooms segmented");
+    assert_eq!(first.rooms.doorways.len(), 1, "joined by one doorway");
+    // The update (the map grown by a third room, as slam_toolbox republishes it) replaced
+    // it, and the first two rooms kept their ids.
+    assert_eq!(counters.maps_received, 2);
+    assert_eq!(counters.map_updates_applied, 1);
+    assert_eq!((map.grid.width, map.grid.height), (248, 88));
+    assert_eq!(map.rooms.rooms.len(), 3, "three rooms segmented");
+    assert_eq!(map.rooms.doorways.len(), 2);
+    for room in &first.rooms.rooms {
+        let c = room.polygon.iter().sum::<glam::Vec2>() / room.polygon.len() as f32;
+        assert_eq!(
+            map.rooms.room_at(c),
+            Some(room.id),
+            "room {:?} kept its id",
+            room.id
+        );
+    }
     let origin = app.world.resource::<MapOrigin>();
     assert!(
         origin.description.starts_with("ROS 2 /map"),

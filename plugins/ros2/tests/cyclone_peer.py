@@ -180,16 +180,18 @@ class TFMessage(IdlStruct, typename="tf2_msgs::msg::dds_::TFMessage_"):
     transforms: sequence[TransformStamped]
 
 
-def two_rooms_map(stamp):
+def two_rooms_map(stamp, rooms=2):
     """garvey_core::testing::two_rooms as map_server would publish it: an 8 x 4 m floor at
-    5 cm, two 4 x 4 m rooms, walls all round, a 0.9 m doorway between them."""
-    w, h, res, ox, oy = 168, 88, 0.05, -0.2, -0.2
+    5 cm, two 4 x 4 m rooms, walls all round, a 0.9 m doorway between them. With
+    `rooms=3`, the map as it grew: a third room east of them, through a doorway at x = 8."""
+    w, h, res, ox, oy = 88 + 80 * (rooms - 1), 88, 0.05, -0.2, -0.2
+    east = 4.0 * rooms
     data = []
     for y in range(h):
         for x in range(w):
             px, py = ox + (x + 0.5) * res, oy + (y + 0.5) * res
-            outer = px < 0.0 or py < 0.0 or px > 8.0 or py > 4.0
-            mid = abs(px - 4.0) < 0.05 and not (1.5 <= py < 2.4)
+            outer = px < 0.0 or py < 0.0 or px > east or py > 4.0
+            mid = any(abs(px - wx) < 0.05 for wx in (4.0, 8.0)[:rooms - 1]) and not (1.5 <= py < 2.4)
             data.append(100 if outer or mid else 0)
     info = MapMetaData(stamp, res, w, h, Pose(Point(ox, oy, 0.0), Quaternion(0, 0, 0, 1)))
     return OccupancyGrid(Header(stamp, "map"), info, data)
@@ -235,6 +237,8 @@ def main():
                     help="one RGB image that claims 100000 x 100000 pixels")
     ap.add_argument("--map", action="store_true",
                     help="publish a two-room /map once, transient-local, as map_server does")
+    ap.add_argument("--map-update-at", type=float, default=None,
+                    help="publish the map grown by a third room then (slam_toolbox republishing)")
     ap.add_argument("--tf", action="store_true",
                     help="publish /tf map -> odom -> base_link beside the odometry")
     args = ap.parse_args()
@@ -327,6 +331,9 @@ def main():
             w_estop.write(Bool(True))
         if due("estop_release", args.estop_release_at):
             w_estop.write(Bool(False))
+        if args.map and due("map_update", args.map_update_at):
+            now = time.time()
+            w_map.write(two_rooms_map(Time(sec=int(now), nanosec=int((now % 1) * 1e9)), rooms=3))
         flooding = (args.flood_from is not None and args.flood_from <= elapsed
                     and (args.flood_until is None or elapsed < args.flood_until))
         nan_odom = args.nan_odom_at is not None and args.nan_odom_at <= elapsed < args.nan_odom_at + 0.3

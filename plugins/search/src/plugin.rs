@@ -324,6 +324,10 @@ pub struct SearchRuntime {
     pub live_obstacles_generation: u64,
     /// Live obstacles changed since the current route was last checked against them.
     pub live_obstacles_changed: bool,
+    /// The live obstacles last folded in (cell centres), put back when the map changes.
+    pub live_obstacles: Option<Vec<Vec2>>,
+    /// Floor map updates taken since the start.
+    pub map_updates: u32,
     /// Last time the current action was re-evaluated.
     pub last_replan_s: f64,
     /// Actions chosen so far, with the time (for reports).
@@ -467,31 +471,11 @@ pub fn init_runtime(
     )
     .map_err(|e| e.to_string())?;
     let nav = NavGrid::new(&map.grid, profile.clearance_m, false);
-    let start_xy = Vec2::new(start.x, start.y);
-    let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
-        NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
-        other => other.to_string(),
-    })?;
-    let mut vantages = BTreeMap::new();
-    let mut unreachable_rooms = Vec::new();
-    let mut entries = BTreeMap::new();
-    for room in &map.rooms.rooms {
-        let mut poses = planner::door_entry_poses(&nav, room, &map.rooms.doorways);
-        poses.reverse();
-        entries.insert(room.id, poses);
-        match planner::vantage_pose(&nav, &field, room, config.planning.turn_clearance_m) {
-            Some(p) => {
-                vantages.insert(room.id, p);
-            }
-            None => unreachable_rooms.push(room.id),
-        }
-    }
-    if vantages.is_empty() {
-        return Err(format!(
-            "unreachable start pose ({:.2}, {:.2}): no room can be reached from it with {} m clearance",
-            start.x, start.y, profile.clearance_m
-        ));
-    }
+    let RoomPoses {
+        vantages,
+        unreachable_rooms,
+        entries,
+    } = room_poses(&nav, map, start, &config, profile.clearance_m)?;
     let routes = RoutePlanner::new(&nav, profile.footprint_m, config.route);
     policy.start(seed);
     let view = SearchView {
@@ -528,6 +512,8 @@ pub fn init_runtime(
         last_frame_s: None,
         live_obstacles_generation: 0,
         live_obstacles_changed: false,
+        live_obstacles: None,
+        map_updates: 0,
         last_replan_s: f64::MIN,
         decisions: Vec::new(),
         stalled_since_s: None,
@@ -540,6 +526,88 @@ pub fn init_runtime(
         config,
     };
     Ok((runtime, view))
+}
+
+/// Where each room of a map is looked around from, from the chair at `start`.
+struct RoomPoses {
+    vantages: BTreeMap<RoomId, Pose2>,
+    unreachable_rooms: Vec<RoomId>,
+    entries: BTreeMap<RoomId, Vec<Pose2>>,
+}
+
+/// Each room's vantage pose (or its being unreachable) and the poses just inside its
+/// doorways; an error when the chair cannot reach any room from `start`.
+fn room_poses(
+    nav: &NavGrid,
+    map: &FloorMap,
+    start: Pose2,
+    config: &SearchConfig,
+    clearance_m: f32,
+) -> Result<RoomPoses, String> {
+    let start_xy = Vec2::new(start.x, start.y);
+    let field = nav.distance_field(start_xy, 0.6).map_err(|e| match e {
+        NavError::StartBlocked { .. } => format!("unreachable start pose: {e}"),
+        other => other.to_string(),
+    })?;
+    let mut out = RoomPoses {
+        vantages: BTreeMap::new(),
+        unreachable_rooms: Vec::new(),
+        entries: BTreeMap::new(),
+    };
+    for room in &map.rooms.rooms {
+        let mut poses = planner::door_entry_poses(nav, room, &map.rooms.doorways);
+        poses.reverse();
+        out.entries.insert(room.id, poses);
+        match planner::vantage_pose(nav, &field, room, config.planning.turn_clearance_m) {
+            Some(p) => {
+                out.vantages.insert(room.id, p);
+            }
+            None => out.unreachable_rooms.push(room.id),
+        }
+    }
+    if out.vantages.is_empty() {
+        return Err(format!(
+            "unreachable start pose ({:.2}, {:.2}): no room can be reached from it with {} m clearance",
+            start.x, start.y, clearance_m
+        ));
+    }
+    Ok(out)
+}
+
+/// The floor map was replaced (a `/map` update, a map that grew): the grid, the route
+/// planner and the rooms' poses are made again from it, the live obstacles put back and
+/// the coverage carried over by map point; the evidence (surfaces, looks, inspections)
+/// stays, room ids being kept stable by the map's source. The action under way gets a
+/// new route, or is given up when none is left. A map the chair cannot reach any room of
+/// from where it stands is not taken (the old one stays) and is reported.
+fn adopt_map(rt: &mut SearchRuntime, view: &mut SearchView, map: &FloorMap, pose: Pose2, now: f64) {
+    let mut nav = NavGrid::new(&map.grid, rt.profile.clearance_m, false);
+    let poses = match room_poses(&nav, map, pose, &rt.config, rt.profile.clearance_m) {
+        Ok(p) => p,
+        Err(e) => {
+            tracing::warn!("map update not taken: {e}");
+            return;
+        }
+    };
+    if let Some(live) = rt.live_obstacles.as_ref() {
+        nav.set_live_obstacle_points(live);
+    }
+    rt.routes = RoutePlanner::new(&nav, rt.profile.footprint_m, rt.config.route);
+    rt.nav = nav;
+    rt.vantages = poses.vantages;
+    rt.unreachable_rooms = poses.unreachable_rooms;
+    rt.entries = poses.entries;
+    rt.rooms = map.rooms.clone();
+    view.coverage = view.coverage.carried_over(map);
+    rt.map_updates += 1;
+    tracing::info!(
+        rooms = map.rooms.rooms.len(),
+        unreachable = rt.unreachable_rooms.len(),
+        "search on the updated floor map"
+    );
+    if rt.current.is_some() {
+        reroute_current(rt, pose, now);
+    }
 }
 
 /// Whether live obstacles that changed since the last check (a moved chair, a person)
@@ -571,6 +639,7 @@ fn fold_in_live_obstacles(rt: &mut SearchRuntime, live: &LiveObstacles) {
         return;
     }
     rt.live_obstacles_generation = live.generation;
+    rt.live_obstacles = Some(live.points.clone());
     if rt.nav.set_live_obstacle_points(&live.points) {
         rt.routes.invalidate();
         rt.live_obstacles_changed = true;
@@ -653,6 +722,9 @@ fn update_target_belief(
     };
     let rt = &mut *runtime;
     let view = &mut *view;
+    if map.is_changed() {
+        adopt_map(rt, view, &map, pose.0, clock.time_s);
+    }
     if rt.profile.depth_obstacles
         && let Some(live) = live.as_deref()
     {

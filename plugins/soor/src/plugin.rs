@@ -132,18 +132,43 @@ impl SoorPlugin {
         })
     }
 
-    /// Spawns a `Room` (with a uniform `SceneBelief`) per map room when there are none.
+    /// Spawns a `Room` (with a uniform `SceneBelief`) per map room, and keeps them in step
+    /// with the map when it is replaced (a `/map` update): a room whose id is still there
+    /// keeps its belief and takes the new polygon, a new room starts uniform, and a room
+    /// gone from the map is despawned. Room ids are kept stable by the map's source.
     pub fn spawn_rooms(
         mut commands: Commands,
         map: Option<Res<FloorMap>>,
         taxonomy: Res<Taxonomy>,
-        rooms: Query<&Room>,
+        rooms: Query<(Entity, &Room)>,
     ) {
         let Some(map) = map else { return };
-        if !rooms.is_empty() {
+        if !rooms.is_empty() && !map.is_changed() {
             return;
         }
-        for r in &map.rooms.rooms {
+        let mut existing: BTreeMap<RoomId, Entity> = BTreeMap::new();
+        for (e, room) in &rooms {
+            match map.rooms.rooms.iter().find(|r| r.id == room.id) {
+                Some(r) => {
+                    // Through commands, as spawning is: no write access to rooms here, so
+                    // nothing that reads them in this stage needs ordering against it.
+                    if room.polygon != r.polygon {
+                        commands.entity(e).insert(Room {
+                            id: r.id,
+                            polygon: r.polygon.clone(),
+                        });
+                    }
+                    existing.insert(room.id, e);
+                }
+                None => commands.entity(e).despawn(),
+            }
+        }
+        for r in map
+            .rooms
+            .rooms
+            .iter()
+            .filter(|r| !existing.contains_key(&r.id))
+        {
             commands.spawn((
                 Room {
                     id: r.id,
