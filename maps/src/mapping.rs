@@ -249,6 +249,39 @@ impl OccupancyMapper {
             && (c.obstacle_min_height_m..=c.obstacle_max_height_m).contains(&hit.z)
     }
 
+    /// Marks the floor under the robot free (a disc of `radius_m` around `center`): the
+    /// chair stands there, though the camera never sees its own footprint. Without it a map
+    /// built from depth alone has the chair in unknown space, from which no route leaves.
+    /// A point outside a fixed-extent grid, or one that is not finite, marks nothing.
+    pub fn mark_footprint_free(&mut self, center: Vec2, radius_m: f32) -> Result<(), MappingError> {
+        if !(center.is_finite() && radius_m.is_finite() && radius_m > 0.0) {
+            return Err(MappingError::Pose(format!(
+                "footprint at {center} radius {radius_m}"
+            )));
+        }
+        if self.extent == Extent::Growing {
+            self.grow_to_hold(center)?;
+        }
+        let c = self.config;
+        let r = (radius_m / c.resolution_m).ceil() as i64;
+        let inv = 1.0 / c.resolution_m;
+        let q = ((center - self.origin) * inv).floor();
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (q.x as i64 + dx, q.y as i64 + dy);
+                if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
+                    continue;
+                }
+                let p = self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * c.resolution_m;
+                if p.distance(center) <= radius_m {
+                    let i = y as usize * self.width + x as usize;
+                    self.log_odds[i] = c.min_log_odds;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The map as core's grid: free, occupied or unknown by the log-odds thresholds.
     pub fn to_grid(&self) -> OccupancyGrid {
         let c = &self.config;
@@ -840,5 +873,22 @@ mod tests {
             let g = m.to_grid();
             prop_assert_eq!(g.cells.len(), g.width * g.height);
         }
+    }
+
+    #[test]
+    fn the_footprint_is_marked_free_and_a_bad_one_refused() {
+        let mut m = OccupancyMapper::growing(MappingConfig::default());
+        m.mark_footprint_free(Vec2::new(1.0, 2.0), 0.5).unwrap();
+        let g = m.to_grid();
+        let (x, y) = g.cell_of(Vec2::new(1.0, 2.0)).unwrap();
+        assert_eq!(g.get(x, y), CellState::Free);
+        let (x, y) = g.cell_of(Vec2::new(1.4, 2.0)).unwrap();
+        assert_eq!(g.get(x, y), CellState::Free);
+        let (x, y) = g.cell_of(Vec2::new(1.6, 2.0)).unwrap();
+        assert_eq!(g.get(x, y), CellState::Unknown);
+        assert!(
+            m.mark_footprint_free(Vec2::new(f32::NAN, 0.0), 0.5)
+                .is_err()
+        );
     }
 }

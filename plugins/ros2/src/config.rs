@@ -251,6 +251,15 @@ pub struct Ros2Config {
     /// Rooms drawn by hand for `map` or `map_topic` (`[[room]] name, polygon`): they
     /// replace the segmentation.
     pub rooms: Option<PathBuf>,
+    /// No map at all: build one from depth and the pose as the chair drives
+    /// (`garvey_maps::mapping`, free along each ray, obstacles where a ray hits something
+    /// at the chair's height), with the floor under the chair free. Every `map_update_s`
+    /// the map so far is segmented off the main loop and replaces the floor map, its rooms
+    /// keeping their ids; the search waits for the first. The pose may be odometry's: the
+    /// map is made in its frame.
+    pub map_from_depth: bool,
+    /// How often a map built from depth replaces the floor map, seconds.
+    pub map_update_s: f64,
 }
 
 impl Default for Ros2Config {
@@ -280,6 +289,8 @@ impl Default for Ros2Config {
             map: None,
             map_topic: false,
             rooms: None,
+            map_from_depth: false,
+            map_update_s: 2.0,
         }
     }
 }
@@ -371,6 +382,18 @@ impl Ros2Config {
 
     /// Checks numbers and names; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
+        if self.map_from_depth && (self.map.is_some() || self.map_topic || self.rooms.is_some()) {
+            return Err(
+                "map_from_depth: a map built from depth replaces `map`, `map_topic` and `rooms`; set one"
+                    .into(),
+            );
+        }
+        if !(self.map_update_s.is_finite() && (0.1..=MAX_INTERVAL_S).contains(&self.map_update_s)) {
+            return Err(format!(
+                "map_update_s: must be within 0.1 s..{MAX_INTERVAL_S} s, got {}",
+                self.map_update_s
+            ));
+        }
         if self.map.is_some() && self.map_topic {
             return Err(
                 "map_topic: the map comes either from the file `map` or from the topic; set one"

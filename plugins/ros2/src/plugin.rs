@@ -19,7 +19,7 @@ use garvey_core::ecs::{
     ViewRequest,
 };
 use garvey_core::ecs::{FloorMap, MapOrigin};
-use garvey_core::frames::{CameraFrames, CameraMount};
+use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
 use garvey_core::mission::ActiveMission;
 use garvey_core::safety::{
     ActuatorStopped, EmergencyStop, RequireOdometry, SafeDriveCommand, SafetyLimits,
@@ -28,6 +28,7 @@ use garvey_core::safety::{
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
 use garvey_maps::Segmentation;
+use garvey_maps::mapping::{MappingConfig, OccupancyMapper};
 use garvey_ros_msgs::msgs::Time;
 use garvey_ros_msgs::scene;
 use garvey_ros_msgs::scene::world_views;
@@ -48,8 +49,13 @@ pub struct BridgeLink {
     map_job: Option<std::thread::JoinHandle<MapJobResult>>,
     /// The segmentation of the map in the world, whose room ids the next one keeps.
     segmentation: Option<Segmentation>,
-    /// Whether a map from `/map` is in the world.
+    /// Whether a map from `/map` (or built from depth) is in the world.
     map_taken: bool,
+    /// The map being built from depth (`map_from_depth`), and the stamp of the last frame
+    /// folded in.
+    mapper: Option<(OccupancyMapper, Option<f64>)>,
+    /// When the map built from depth last went to be segmented, mission seconds.
+    last_map_submit_s: Option<f64>,
 }
 
 /// What segmenting a `/map` gives: the floor map and its segmentation (none with a rooms
@@ -137,6 +143,11 @@ impl Plugin for Ros2Plugin {
             map_job: None,
             segmentation: None,
             map_taken: false,
+            mapper: self
+                .config
+                .map_from_depth
+                .then(|| (OccupancyMapper::growing(MappingConfig::default()), None)),
+            last_map_submit_s: None,
         };
         // The robot entity and, unless some other plugin brings a floor plan, one open room.
         let pan_tilt_limits = app
@@ -188,6 +199,9 @@ impl Plugin for Ros2Plugin {
             // The search waits for the map `/map` brings (`ros2_map_system`).
             None if self.config.map_topic => {
                 tracing::info!("waiting for the map on {}", self.config.topics.map);
+            }
+            None if self.config.map_from_depth => {
+                tracing::info!("no map: building one from depth as the chair drives");
             }
             None if !app.world.contains_resource::<FloorMap>() => {
                 app.insert_resource(FloorMap::open(self.config.map_half_size_m))
@@ -310,7 +324,16 @@ pub fn ros2_sense_system(
 /// of the rooms they overlap most. While one is being segmented, only the newest map
 /// waits (the bridge keeps the latest). A map that yields no room is reported, and the
 /// next one waited for.
-pub fn ros2_map_system(mut link: ResMut<BridgeLink>, mut commands: Commands) {
+pub fn ros2_map_system(
+    mut link: ResMut<BridgeLink>,
+    mut commands: Commands,
+    (latest, clock): (Res<LatestFrame>, Res<MissionClock>),
+    robots: Query<&RobotPose, With<Robot>>,
+) {
+    if let Some(f) = &latest.0 {
+        let pose = robots.iter().next().map(|p| p.0);
+        map_from_depth(&mut link, f, pose, clock.time_s);
+    }
     if link.map_job.as_ref().is_some_and(|j| j.is_finished())
         && let Some(job) = link.map_job.take()
     {
@@ -323,16 +346,66 @@ pub fn ros2_map_system(mut link: ResMut<BridgeLink>, mut commands: Commands) {
     if link.map_job.is_some() {
         return;
     }
-    let Some(grid) = link.shared.lock_inbox().map.take() else {
-        return;
+    let (grid, source) = if link.mapper.is_some() {
+        let due = link
+            .last_map_submit_s
+            .is_none_or(|t| clock.time_s - t >= link.config.map_update_s);
+        match link
+            .mapper
+            .as_ref()
+            .filter(|(_, seen)| due && seen.is_some())
+        {
+            Some((mapper, _)) => (mapper.to_grid(), "the map built from depth".to_string()),
+            None => return,
+        }
+    } else {
+        match link.shared.lock_inbox().map.take() {
+            Some(grid) => (grid, link.config.topics.map.clone()),
+            None => return,
+        }
     };
+    link.last_map_submit_s = Some(clock.time_s);
     let config = link.config.clone();
     let previous = link.segmentation.clone();
     link.map_job = Some(std::thread::spawn(move || {
-        let source = config.topics.map.clone();
         config.floor_map_after(grid, &source, previous.as_ref())
     }));
 }
+
+/// `map_from_depth`: folds a new frame into the map being built, with the floor under the
+/// chair free. A frame the mapper refuses (bad intrinsics, a pose gone wrong) is skipped
+/// and reported once.
+fn map_from_depth(link: &mut BridgeLink, frame: &RgbdFrame, pose: Option<Pose2>, now_s: f64) {
+    let Some((mapper, seen)) = link.mapper.as_mut() else {
+        return;
+    };
+    if *seen == Some(frame.stamp_s) {
+        return;
+    }
+    let first = seen.is_none();
+    *seen = Some(frame.stamp_s);
+    let folded = mapper
+        .insert_frame(frame)
+        .map(|_| ())
+        .and_then(|()| match pose {
+            Some(p) => {
+                mapper.mark_footprint_free(glam::Vec2::new(p.x, p.y), FOOTPRINT_FREE_RADIUS_M)
+            }
+            None => Ok(()),
+        });
+    if let Err(e) = folded {
+        tracing::warn!(
+            t = now_s,
+            "a frame not folded into the map built from depth: {e}"
+        );
+    } else if first {
+        tracing::info!("building the map from depth");
+    }
+}
+
+/// The floor under the chair that a map built from depth counts as free, metres: the disc
+/// round its 1.1 x 0.7 m footprint.
+const FOOTPRINT_FREE_RADIUS_M: f32 = 0.65;
 
 /// A segmented `/map` into the world: the first as the floor map, later ones replacing it.
 fn take_map(
@@ -342,6 +415,7 @@ fn take_map(
     segmentation: Option<Segmentation>,
 ) {
     let update = link.map_taken;
+    let built = link.mapper.is_some();
     tracing::info!(
         rooms = map.rooms.rooms.len(),
         doorways = map.rooms.doorways.len(),
@@ -356,8 +430,10 @@ fn take_map(
     if update {
         link.shared.lock_inbox().counters.map_updates_applied += 1;
     }
-    commands.insert_resource(MapOrigin {
-        description: format!(
+    let description = if built {
+        "a map built from depth by garvey, rooms segmented by garvey".to_string()
+    } else {
+        format!(
             "ROS 2 {}, {}",
             link.config.topics.map,
             if link.config.rooms.is_some() {
@@ -365,7 +441,10 @@ fn take_map(
             } else {
                 "rooms segmented by garvey"
             }
-        ),
+        )
+    };
+    commands.insert_resource(MapOrigin {
+        description,
         simulator_truth: false,
     });
     commands.insert_resource(map);

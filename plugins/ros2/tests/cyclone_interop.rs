@@ -500,3 +500,101 @@ fn cyclone_map_server_map_and_its_update_and_tf_give_the_floor_map_and_the_pose(
     // peer moves base_link along x.
     assert!(pose_x.is_some_and(|x| x > 1.05), "pose x {pose_x:?}");
 }
+
+/// No map at all (`map_from_depth`): the bridge builds one from the peer's depth frames
+/// (a wall 2 m ahead, the chair moving along x) and the odometry, and hands it over as the
+/// floor map: the floor between the chair and the wall free, the wall occupied, named as
+/// a map built from depth.
+#[test]
+fn cyclone_depth_frames_build_the_floor_map_when_there_is_none() {
+    let Some(py) = python() else { return };
+    let (domain, config) = loopback_config(3);
+    let config = Ros2Config {
+        map_from_depth: true,
+        map_update_s: 1.0,
+        ..config
+    };
+    // 320 x 240: every 4th column cast is a ray every 1.4 degrees, dense enough that the
+    // floor 1.2 m ahead is crossed by rays in every cell.
+    let mut child = start_peer(
+        &py,
+        domain,
+        &[
+            "--publish-s",
+            "5",
+            "--silent-s",
+            "0.5",
+            "--width",
+            "320",
+            "--height",
+            "240",
+        ],
+    );
+    let mut app = App::new();
+    app.add_plugin(Ros2Plugin::new(config)).unwrap();
+    assert!(
+        app.world.get_resource::<FloorMap>().is_none(),
+        "no open room: the search waits for the map built from depth"
+    );
+    let deadline = Instant::now() + Duration::from_secs(25);
+    let mut pose = None;
+    while Instant::now() < deadline && child.try_wait().expect("peer status").is_none() {
+        app.world
+            .resource::<BridgeLink>()
+            .wait_for_frame(Duration::from_millis(50));
+        app.update();
+        let mut robots = app.world.query::<&RobotPose>();
+        pose = robots.iter(&app.world).next().map(|p| p.0);
+    }
+    let _ = child.kill();
+    let out = child.wait_with_output().expect("peer finishes");
+    let map = app.world.get_resource::<FloorMap>().unwrap_or_else(|| {
+        panic!(
+            "no floor map built from depth; peer: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let origin = app.world.resource::<MapOrigin>();
+    assert!(
+        origin.description.contains("built from depth"),
+        "{}",
+        origin.description
+    );
+    let pose = pose.expect("a pose");
+    let g = &map.grid;
+    let state = |dx: f32| {
+        let p =
+            glam::Vec2::new(pose.x, pose.y) + glam::Vec2::new(pose.yaw.cos(), pose.yaw.sin()) * dx;
+        g.cell_of(p).map(|(x, y)| g.get(x, y))
+    };
+    let line: String = (0..60)
+        .map(|i| match state(-1.0 + i as f32 * 0.1) {
+            Some(CellState::Free) => '.',
+            Some(CellState::Occupied) => '#',
+            Some(CellState::Unknown) => '?',
+            None => ' ',
+        })
+        .collect();
+    eprintln!("pose {pose:?}, -1 m to 5 m ahead: {line}");
+    assert_eq!(state(0.0), Some(CellState::Free), "under the chair");
+    assert_eq!(
+        state(1.2),
+        Some(CellState::Free),
+        "between the chair and the wall"
+    );
+    // The wall: occupied cells across the view 1.5-3 m ahead (the map taken last is up
+    // to a second older than the pose, and the wall moved with the chair).
+    let ahead = |dx: f32, dy: f32| {
+        let p = glam::Vec2::new(pose.x + dx, pose.y + dy);
+        g.cell_of(p).map(|(x, y)| g.get(x, y))
+    };
+    let wall = (0..30)
+        .flat_map(|i| (0..21).map(move |j| (1.5 + i as f32 * 0.05, -0.5 + j as f32 * 0.05)))
+        .filter(|&(dx, dy)| ahead(dx, dy) == Some(CellState::Occupied))
+        .count();
+    assert!(
+        wall >= 5,
+        "the wall about 2 m ahead of the camera: {wall} cells"
+    );
+    assert!(!map.rooms.rooms.is_empty(), "rooms segmented in it");
+}
