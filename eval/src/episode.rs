@@ -316,7 +316,8 @@ pub fn run_episode(
     let start = Pose2::new(world.start.x, world.start.y, world.start.yaw);
     // Validity and the shortest path are judged on the true plan, whatever map the
     // robot was handed (a robot map may be missing cells the chair can in fact drive).
-    if app.world.get_resource::<FloorMap>().is_none() {
+    // A map built from depth (`map = "depth"`) arrives with the first frames.
+    if app.world.get_resource::<FloorMap>().is_none() && spec.map != MapSource::Depth {
         return Err(format!(
             "episode seed {}: the world plugin made no floor map",
             spec.seed

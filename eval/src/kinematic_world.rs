@@ -110,7 +110,14 @@ impl Plugin for KinematicWorldPlugin {
             &default_defects(),
             &SegmentConfig::default(),
             seed,
-        );
+        )
+        .ok_or_else(|| CoreError::Plugin {
+            plugin: "kinematic-world".into(),
+            message: format!(
+                "map = \"{}\" builds the map from camera frames, which this world has none of: use world = \"sim\"",
+                self.config.map.name()
+            ),
+        })?;
         let start = world.start;
         app.insert_resource(robot_map)
             .insert_resource(self.config.map.origin());

@@ -25,6 +25,9 @@ pub enum MapSource {
     /// until search on robot maps meets its goal.
     #[default]
     Truth,
+    /// No map at all: garvey builds one from the camera's depth as the chair drives
+    /// (`garvey_maps::live_map`), and cuts it into rooms again every 2 s.
+    Depth,
 }
 
 impl MapSource {
@@ -33,6 +36,7 @@ impl MapSource {
         match self {
             MapSource::Robot => "robot",
             MapSource::Truth => "truth",
+            MapSource::Depth => "depth",
         }
     }
 
@@ -41,6 +45,7 @@ impl MapSource {
         match self {
             MapSource::Robot => "robot map, rooms segmented by garvey",
             MapSource::Truth => "simulator truth",
+            MapSource::Depth => "a map built from depth by garvey, rooms segmented by garvey",
         }
     }
 
@@ -66,8 +71,9 @@ pub fn default_defects() -> RobotMapDefects {
 }
 
 /// The robot's floor map of `world` at `resolution_m`: the generator's plan for
-/// [`MapSource::Truth`], else the rasterised building with `defects` (seeded by `seed`)
-/// and the rooms [`segment`] finds in it.
+/// [`MapSource::Truth`], the rasterised building with `defects` (seeded by `seed`) and the
+/// rooms [`segment`] finds in it for [`MapSource::Robot`]; none for [`MapSource::Depth`],
+/// whose map the robot builds as it drives.
 pub fn robot_floor_map(
     world: &SimWorld,
     source: MapSource,
@@ -75,7 +81,7 @@ pub fn robot_floor_map(
     rooms: &SegmentConfig,
     resolution_m: f32,
     seed: u64,
-) -> FloorMap {
+) -> Option<FloorMap> {
     floor_map_from_plan(world.floor_map(resolution_m), source, defects, rooms, seed)
 }
 
@@ -87,13 +93,14 @@ pub fn floor_map_from_plan(
     defects: &RobotMapDefects,
     rooms: &SegmentConfig,
     seed: u64,
-) -> FloorMap {
+) -> Option<FloorMap> {
     match source {
-        MapSource::Truth => plan,
+        MapSource::Truth => Some(plan),
         MapSource::Robot => {
             let grid = robot_grid(&plan, defects, seed);
-            segment(&grid, rooms).floor_map(grid)
+            Some(segment(&grid, rooms).floor_map(grid))
         }
+        MapSource::Depth => None,
     }
 }
 
@@ -120,9 +127,9 @@ mod tests {
         let plan = world.floor_map(0.05);
         let defects = default_defects();
         let rooms = SegmentConfig::default();
-        let truth = robot_floor_map(&world, MapSource::Truth, &defects, &rooms, 0.05, 1);
+        let truth = robot_floor_map(&world, MapSource::Truth, &defects, &rooms, 0.05, 1).unwrap();
         assert_eq!(truth, plan);
-        let robot = robot_floor_map(&world, MapSource::Robot, &defects, &rooms, 0.05, 1);
+        let robot = robot_floor_map(&world, MapSource::Robot, &defects, &rooms, 0.05, 1).unwrap();
         assert_ne!(robot.grid, plan.grid, "the robot's map has defects");
         let (found, real) = (robot.rooms.rooms.len(), plan.rooms.rooms.len());
         assert!(
@@ -131,8 +138,9 @@ mod tests {
         );
         assert!(MapSource::Truth.origin().simulator_truth);
         assert!(!MapSource::Robot.origin().simulator_truth);
+        assert!(robot_floor_map(&world, MapSource::Depth, &defects, &rooms, 0.05, 1).is_none());
         assert_eq!(
-            robot,
+            Some(robot),
             robot_floor_map(&world, MapSource::Robot, &defects, &rooms, 0.05, 1),
             "seeded: the same map every run"
         );

@@ -30,8 +30,11 @@ use garvey_core::plugin::PluginSettings;
 use garvey_core::safety::{EmergencyStop, SafeDriveCommand, SensorHeartbeat};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
-use garvey_maps::SegmentConfig;
+use garvey_maps::live_map::{LiveMap, segment_after};
+use garvey_maps::mapping::MappingConfig;
 use garvey_maps::robot_map::RobotMapDefects;
+use garvey_maps::{SegmentConfig, Segmentation};
+use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -113,8 +116,14 @@ impl SimPluginConfig {
         }
     }
 
-    /// The floor map these settings hand the robot in `world` (mission seed `seed`).
-    pub fn robot_floor_map(&self, world: &SimWorld, resolution_m: f32, seed: u64) -> FloorMap {
+    /// The floor map these settings hand the robot in `world` (mission seed `seed`); none
+    /// with `map = "depth"`.
+    pub fn robot_floor_map(
+        &self,
+        world: &SimWorld,
+        resolution_m: f32,
+        seed: u64,
+    ) -> Option<FloorMap> {
         robot_floor_map(
             world,
             self.map,
@@ -355,8 +364,20 @@ impl Plugin for SimPlugin {
         // 5 cm cells: a 0.7 m chair in a 1.0 m doorway has 15 cm to spare each side,
         // which 10 cm cells quantise away.
         let seed = mission.as_ref().map_or(0, |m| m.seed);
-        app.insert_resource(self.config.robot_floor_map(&mapped, MAP_RESOLUTION_M, seed))
-            .insert_resource(self.config.map.origin());
+        match self.config.robot_floor_map(&mapped, MAP_RESOLUTION_M, seed) {
+            Some(map) => {
+                app.insert_resource(map);
+            }
+            // The search waits for the first map built from the frames.
+            None => {
+                app.insert_resource(SimLiveMap {
+                    live: LiveMap::new(MappingConfig::default(), DEPTH_MAP_EVERY_S),
+                    segmentation: None,
+                    rooms: self.config.rooms.clone(),
+                });
+            }
+        }
+        app.insert_resource(self.config.map.origin());
         let state = SimState {
             world: world.clone(),
             physics,
@@ -383,7 +404,7 @@ impl Plugin for SimPlugin {
         })
         .insert_resource(state)
         .insert_resource(SimRobot(robot))
-        .add_systems(Stage::Sense, Self::sense)
+        .add_systems(Stage::Sense, (Self::sense, build_map_from_depth).chain())
         .add_systems(Stage::Act, Self::act);
         Ok(())
     }
@@ -499,12 +520,58 @@ pub fn register(registry: &mut PluginRegistry) {
     });
 }
 
+/// How often the map built from depth (`map = "depth"`) is cut into rooms and handed
+/// over, mission seconds.
+const DEPTH_MAP_EVERY_S: f64 = 2.0;
+
+/// `map = "depth"`: the map the robot builds from the frames, and its last segmentation.
+#[derive(Resource)]
+struct SimLiveMap {
+    live: LiveMap,
+    segmentation: Option<Segmentation>,
+    rooms: SegmentConfig,
+}
+
+/// Sense, after the frame: folds it into the map being built and, every
+/// [`DEPTH_MAP_EVERY_S`], hands the map over as the floor map (in step, so runs stay
+/// deterministic; the ROS 2 bridge does this off its main loop).
+fn build_map_from_depth(
+    mut commands: Commands,
+    live: Option<ResMut<SimLiveMap>>,
+    clock: Res<MissionClock>,
+    latest: Res<LatestFrame>,
+    robots: Query<&RobotPose, With<Robot>>,
+) {
+    let Some(mut live) = live else { return };
+    let live = &mut *live;
+    if let Some(f) = &latest.0 {
+        let robot = robots.iter().next().map(|p| Vec2::new(p.0.x, p.0.y));
+        if let Err(e) = live.live.fold(f, robot) {
+            tracing::warn!("a frame not folded into the map built from depth: {e}");
+        }
+    }
+    let Some(grid) = live.live.take_due(clock.time_s) else {
+        return;
+    };
+    match segment_after(
+        grid,
+        &live.rooms,
+        live.segmentation.as_ref(),
+        "the map built from depth",
+    ) {
+        Ok((map, segmentation)) => {
+            live.segmentation = Some(segmentation);
+            commands.insert_resource(map);
+        }
+        Err(e) => tracing::debug!("{e}; the next one in {DEPTH_MAP_EVERY_S} s"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::testing::walled_room;
     use garvey_core::safety::DriveRequest;
-    use glam::Vec2;
 
     fn app_with(world: SimWorld, events: Vec<MissionEvent>) -> App {
         let mut app = App::new();
@@ -647,6 +714,54 @@ time_s = 60
         assert_eq!((frame.intrinsics.width, frame.intrinsics.height), (96, 72));
         let robot = app.world.resource::<SimRobot>().0;
         assert_eq!(app.world.get::<RobotPose>(robot).unwrap().0, start);
+    }
+
+    /// `map = "depth"`: no floor map at first; the first frame's depth gives one, with
+    /// the floor under the chair free and a room in it, named as built from depth.
+    #[test]
+    fn with_map_depth_the_floor_map_comes_from_the_frames() {
+        let text = r#"
+[mission]
+name = "t"
+seed = 4
+[world]
+building = "apartment"
+[robot.camera]
+width = 160
+height = 120
+rate_hz = 5.0
+[target]
+class = "keys"
+[budget]
+time_s = 60
+"#;
+        let m = garvey_core::mission::Mission::from_toml_str(text, "t.toml").unwrap();
+        let mut app = App::new();
+        app.insert_resource(ActiveMission {
+            file: m.file.clone(),
+            seed: 4,
+            origin: "t.toml".into(),
+        });
+        app.add_plugin(SimPlugin::new(SimPluginConfig {
+            map: MapSource::Depth,
+            ..SimPluginConfig::default()
+        }))
+        .unwrap();
+        assert!(!app.world.contains_resource::<FloorMap>());
+        assert!(
+            !app.world
+                .resource::<garvey_core::ecs::MapOrigin>()
+                .simulator_truth
+        );
+        app.update();
+        let map = app
+            .world
+            .get_resource::<FloorMap>()
+            .expect("a map from the first frame");
+        let start = app.world.resource::<WorldTruth>().building.start;
+        let (x, y) = map.grid.cell_of(Vec2::new(start.x, start.y)).unwrap();
+        assert_eq!(map.grid.get(x, y), garvey_core::ecs::CellState::Free);
+        assert!(!map.rooms.rooms.is_empty());
     }
 
     /// The scenario files' world options reach the generator.

@@ -83,6 +83,8 @@ pub enum MapChoice {
     Robot,
     /// The generator's plan (an ablation).
     Truth,
+    /// No map: garvey builds one from depth as the chair drives.
+    Depth,
 }
 
 impl MapChoice {
@@ -90,6 +92,7 @@ impl MapChoice {
         match self {
             MapChoice::Robot => MapSource::Robot,
             MapChoice::Truth => MapSource::Truth,
+            MapChoice::Depth => MapSource::Depth,
         }
     }
 }

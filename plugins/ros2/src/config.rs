@@ -3,7 +3,8 @@
 
 use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid};
 use garvey_core::safety::HARD_MAX_WATCHDOG_S;
-use garvey_maps::{SegmentConfig, Segmentation, nav2, rooms_file, segment};
+use garvey_maps::live_map::segment_after;
+use garvey_maps::{SegmentConfig, Segmentation, nav2, rooms_file};
 use ros2_client::QosProfile;
 use ros2_client::qos::{Durability, History, Reliability, WhenFull};
 use serde::{Deserialize, Serialize};
@@ -344,31 +345,23 @@ impl Ros2Config {
         source: &str,
         previous: Option<&Segmentation>,
     ) -> Result<(FloorMap, Option<Segmentation>), String> {
+        let Some(file) = &self.rooms else {
+            return segment_after(grid, &SegmentConfig::default(), previous, source)
+                .map(|(map, segmentation)| (map, Some(segmentation)));
+        };
         if !grid.cells.contains(&CellState::Free) {
             return Err(format!(
                 "{source}: the map has no free cell, so the chair has nowhere to drive"
             ));
         }
-        let (rooms, segmentation) = match &self.rooms {
-            Some(file) => {
-                let drawn = rooms_file::load_rooms(file).map_err(|e| format!("rooms: {e}"))?;
-                (rooms_file::apply(&grid, &drawn), None)
-            }
-            None => {
-                let next = segment(&grid, &SegmentConfig::default());
-                let next = match previous {
-                    Some(p) => garvey_maps::stable::relabel(p, next),
-                    None => next,
-                };
-                (next.graph.clone(), Some(next))
-            }
-        };
+        let drawn = rooms_file::load_rooms(file).map_err(|e| format!("rooms: {e}"))?;
+        let rooms = rooms_file::apply(&grid, &drawn);
         if rooms.rooms.is_empty() {
             return Err(format!(
                 "{source}: no room found in its free space (is the map all unknown?)"
             ));
         }
-        Ok((FloorMap { grid, rooms }, segmentation))
+        Ok((FloorMap { grid, rooms }, None))
     }
 
     /// QoS of a topic key: as configured, or its default (`TopicQos::default_for`).

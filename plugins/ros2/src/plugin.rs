@@ -28,7 +28,8 @@ use garvey_core::safety::{
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
 use garvey_maps::Segmentation;
-use garvey_maps::mapping::{MappingConfig, OccupancyMapper};
+use garvey_maps::live_map::LiveMap;
+use garvey_maps::mapping::MappingConfig;
 use garvey_ros_msgs::msgs::Time;
 use garvey_ros_msgs::scene;
 use garvey_ros_msgs::scene::world_views;
@@ -51,11 +52,8 @@ pub struct BridgeLink {
     segmentation: Option<Segmentation>,
     /// Whether a map from `/map` (or built from depth) is in the world.
     map_taken: bool,
-    /// The map being built from depth (`map_from_depth`), and the stamp of the last frame
-    /// folded in.
-    mapper: Option<(OccupancyMapper, Option<f64>)>,
-    /// When the map built from depth last went to be segmented, mission seconds.
-    last_map_submit_s: Option<f64>,
+    /// The map being built from depth (`map_from_depth`).
+    live_map: Option<LiveMap>,
 }
 
 /// What segmenting a `/map` gives: the floor map and its segmentation (none with a rooms
@@ -143,11 +141,10 @@ impl Plugin for Ros2Plugin {
             map_job: None,
             segmentation: None,
             map_taken: false,
-            mapper: self
+            live_map: self
                 .config
                 .map_from_depth
-                .then(|| (OccupancyMapper::growing(MappingConfig::default()), None)),
-            last_map_submit_s: None,
+                .then(|| LiveMap::new(MappingConfig::default(), self.config.map_update_s)),
         };
         // The robot entity and, unless some other plugin brings a floor plan, one open room.
         let pan_tilt_limits = app
@@ -346,25 +343,16 @@ pub fn ros2_map_system(
     if link.map_job.is_some() {
         return;
     }
-    let (grid, source) = if link.mapper.is_some() {
-        let due = link
-            .last_map_submit_s
-            .is_none_or(|t| clock.time_s - t >= link.config.map_update_s);
-        match link
-            .mapper
-            .as_ref()
-            .filter(|(_, seen)| due && seen.is_some())
-        {
-            Some((mapper, _)) => (mapper.to_grid(), "the map built from depth".to_string()),
+    let (grid, source) = match link.live_map.as_mut() {
+        Some(live) => match live.take_due(clock.time_s) {
+            Some(grid) => (grid, "the map built from depth".to_string()),
             None => return,
-        }
-    } else {
-        match link.shared.lock_inbox().map.take() {
+        },
+        None => match link.shared.lock_inbox().map.take() {
             Some(grid) => (grid, link.config.topics.map.clone()),
             None => return,
-        }
+        },
     };
-    link.last_map_submit_s = Some(clock.time_s);
     let config = link.config.clone();
     let previous = link.segmentation.clone();
     link.map_job = Some(std::thread::spawn(move || {
@@ -372,40 +360,19 @@ pub fn ros2_map_system(
     }));
 }
 
-/// `map_from_depth`: folds a new frame into the map being built, with the floor under the
-/// chair free. A frame the mapper refuses (bad intrinsics, a pose gone wrong) is skipped
-/// and reported once.
+/// `map_from_depth`: folds a new frame into the map being built. A frame the mapper
+/// refuses (bad intrinsics, a pose gone wrong) is skipped and reported.
 fn map_from_depth(link: &mut BridgeLink, frame: &RgbdFrame, pose: Option<Pose2>, now_s: f64) {
-    let Some((mapper, seen)) = link.mapper.as_mut() else {
+    let Some(live) = link.live_map.as_mut() else {
         return;
     };
-    if *seen == Some(frame.stamp_s) {
-        return;
-    }
-    let first = seen.is_none();
-    *seen = Some(frame.stamp_s);
-    let folded = mapper
-        .insert_frame(frame)
-        .map(|_| ())
-        .and_then(|()| match pose {
-            Some(p) => {
-                mapper.mark_footprint_free(glam::Vec2::new(p.x, p.y), FOOTPRINT_FREE_RADIUS_M)
-            }
-            None => Ok(()),
-        });
-    if let Err(e) = folded {
+    if let Err(e) = live.fold(frame, pose.map(|p| glam::Vec2::new(p.x, p.y))) {
         tracing::warn!(
             t = now_s,
             "a frame not folded into the map built from depth: {e}"
         );
-    } else if first {
-        tracing::info!("building the map from depth");
     }
 }
-
-/// The floor under the chair that a map built from depth counts as free, metres: the disc
-/// round its 1.1 x 0.7 m footprint.
-const FOOTPRINT_FREE_RADIUS_M: f32 = 0.65;
 
 /// A segmented `/map` into the world: the first as the floor map, later ones replacing it.
 fn take_map(
@@ -415,7 +382,7 @@ fn take_map(
     segmentation: Option<Segmentation>,
 ) {
     let update = link.map_taken;
-    let built = link.mapper.is_some();
+    let built = link.live_map.is_some();
     tracing::info!(
         rooms = map.rooms.rooms.len(),
         doorways = map.rooms.doorways.len(),
