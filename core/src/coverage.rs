@@ -256,12 +256,9 @@ mod tests {
     use crate::frames::{CameraFrames, CameraMount, Pose2};
     use crate::testing::two_room_map;
 
-    #[test]
-    fn looking_covers_the_room_in_view_only() {
-        let map = two_room_map();
-        let mut cov = CoverageGrid::new(&map, 0.2);
-        let model = DetectionModel::default();
-        let cam = CameraView {
+    /// A 320x240 camera at (2, 2) in room 0, facing +x, tilted down 0.6 rad.
+    fn camera_in_room_0() -> CameraView {
+        CameraView {
             intrinsics: CameraIntrinsics::zed2_like(320, 240),
             map_from_optical: CameraFrames::new(
                 Pose2::new(2.0, 2.0, 0.0),
@@ -270,7 +267,15 @@ mod tests {
                 -0.6,
             )
             .map_from_optical(),
-        };
+        }
+    }
+
+    #[test]
+    fn looking_covers_the_room_in_view_only() {
+        let map = two_room_map();
+        let mut cov = CoverageGrid::new(&map, 0.2);
+        let model = DetectionModel::default();
+        let cam = camera_in_room_0();
         assert_eq!(cov.room_coverage(RoomId(0)), 0.0);
         cov.observe(&cam, None, &model);
         let c0 = cov.room_coverage(RoomId(0));
@@ -292,16 +297,7 @@ mod tests {
     fn coverage_carries_over_to_a_map_that_grew_by_map_point() {
         let map = two_room_map();
         let mut cov = CoverageGrid::new(&map, 0.2);
-        let cam = CameraView {
-            intrinsics: CameraIntrinsics::zed2_like(320, 240),
-            map_from_optical: CameraFrames::new(
-                Pose2::new(2.0, 2.0, 0.0),
-                &CameraMount::default(),
-                0.0,
-                -0.6,
-            )
-            .map_from_optical(),
-        };
+        let cam = camera_in_room_0();
         cov.observe(&cam, None, &DetectionModel::default());
         // The same rooms on a grid that grew 1 m to the west (its origin moved).
         let mut grown = map.clone();

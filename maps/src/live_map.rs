@@ -1,6 +1,6 @@
 //! A floor map built while the robot drives, for a robot that was given none: each depth
-//! frame folded into an [`OccupancyMapper`], the floor under the chair counted free (the
-//! camera never sees its own footprint, and a map that leaves the chair in unknown space
+//! frame folded into an [`OccupancyMapper`], the floor under the chair's rectangle counted
+//! free (the camera never sees its own footprint, and a map that leaves the chair in unknown space
 //! has no route out), and every so often the map so far cut into rooms whose ids stay
 //! those of the rooms they overlap most in the last cut ([`crate::stable::relabel`]).
 //!
@@ -11,11 +11,13 @@
 use crate::mapping::{MappingConfig, MappingError, OccupancyMapper};
 use crate::{SegmentConfig, Segmentation, segment, stable};
 use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid, RgbdFrame};
+use garvey_core::frames::Pose2;
+#[cfg(test)]
 use glam::Vec2;
 
-/// The floor under the chair counted free, metres: the disc round its 1.1 x 0.7 m
-/// footprint.
-pub const FOOTPRINT_FREE_RADIUS_M: f32 = 0.65;
+/// The chair's rectangle, length x width, metres, whose floor counts as free wherever it
+/// stands (core's `NavProfile` default).
+pub const FOOTPRINT_M: [f32; 2] = [1.1, 0.7];
 
 /// The map being built and when it was last handed over.
 #[derive(Debug, Clone)]
@@ -43,7 +45,7 @@ impl LiveMap {
     /// Folds in a frame not folded before, with the chair at `robot`. Returns whether it
     /// was new; a frame the mapper refuses (bad intrinsics, a pose gone wrong) is an error
     /// and changes nothing else.
-    pub fn fold(&mut self, frame: &RgbdFrame, robot: Option<Vec2>) -> Result<bool, MappingError> {
+    pub fn fold(&mut self, frame: &RgbdFrame, robot: Option<Pose2>) -> Result<bool, MappingError> {
         if self.last_frame_s == Some(frame.stamp_s) {
             return Ok(false);
         }
@@ -51,7 +53,7 @@ impl LiveMap {
         self.mapper.insert_frame(frame)?;
         if let Some(p) = robot {
             self.mapper
-                .mark_footprint_free(p, FOOTPRINT_FREE_RADIUS_M)?;
+                .mark_footprint_free(p, FOOTPRINT_M[0], FOOTPRINT_M[1])?;
         }
         Ok(true)
     }
@@ -99,7 +101,7 @@ pub fn segment_after(
 mod tests {
     use super::*;
     use garvey_core::ecs::CameraIntrinsics;
-    use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
+    use garvey_core::frames::{CameraFrames, CameraMount};
 
     /// A frame of a wall `depth` ahead everywhere, the chair at `x` facing +x.
     fn frame(stamp_s: f64, x: f32, depth: f32) -> RgbdFrame {
@@ -117,9 +119,14 @@ mod tests {
     fn frames_fold_in_once_and_the_map_is_handed_over_every_so_often() {
         let mut live = LiveMap::new(MappingConfig::default(), 2.0);
         assert!(live.take_due(0.0).is_none(), "no frame yet");
-        assert!(live.fold(&frame(0.0, 0.0, 2.0), Some(Vec2::ZERO)).unwrap());
         assert!(
-            !live.fold(&frame(0.0, 0.0, 2.0), Some(Vec2::ZERO)).unwrap(),
+            live.fold(&frame(0.0, 0.0, 2.0), Some(Pose2::new(0.0, 0.0, 0.0)))
+                .unwrap()
+        );
+        assert!(
+            !live
+                .fold(&frame(0.0, 0.0, 2.0), Some(Pose2::new(0.0, 0.0, 0.0)))
+                .unwrap(),
             "seen"
         );
         let grid = live.take_due(0.0).expect("due with its first frame");
@@ -131,7 +138,7 @@ mod tests {
         let (map, seg) = segment_after(grid, &SegmentConfig::default(), None, "test").unwrap();
         assert!(!map.rooms.rooms.is_empty());
         // The chair drives on: the next cut keeps the first room's id where they overlap.
-        live.fold(&frame(1.0, 1.0, 2.0), Some(Vec2::new(1.0, 0.0)))
+        live.fold(&frame(1.0, 1.0, 2.0), Some(Pose2::new(1.0, 0.0, 0.0)))
             .unwrap();
         let (next, _) = segment_after(
             live.take_due(4.0).unwrap(),

@@ -11,6 +11,7 @@
 //! Pure: no ECS, no I/O. The result is core's [`OccupancyGrid`] by two log-odds thresholds.
 
 use garvey_core::ecs::{CellState, OccupancyGrid, RgbdFrame};
+use garvey_core::frames::Pose2;
 use glam::{I64Vec2, IVec2, Vec2, Vec3};
 
 /// How depth becomes occupancy. The defaults suit the wheelchair (camera about 1.2 m up,
@@ -249,21 +250,31 @@ impl OccupancyMapper {
             && (c.obstacle_min_height_m..=c.obstacle_max_height_m).contains(&hit.z)
     }
 
-    /// Marks the floor under the robot free (a disc of `radius_m` around `center`): the
-    /// chair stands there, though the camera never sees its own footprint. Without it a map
-    /// built from depth alone has the chair in unknown space, from which no route leaves.
-    /// A point outside a fixed-extent grid, or one that is not finite, marks nothing.
-    pub fn mark_footprint_free(&mut self, center: Vec2, radius_m: f32) -> Result<(), MappingError> {
-        if !(center.is_finite() && radius_m.is_finite() && radius_m > 0.0) {
+    /// Marks the floor under the robot free: the cells whose centres lie in its
+    /// `length` x `width` rectangle at `pose` (centred on base_link). The chair stands
+    /// there, so nothing else can, though the camera never sees its own footprint; without
+    /// it a map built from depth alone has the chair in unknown space, from which no route
+    /// leaves. Only the rectangle: a disc round it would erase furniture beside the chair.
+    /// A pose that is not finite is refused.
+    pub fn mark_footprint_free(
+        &mut self,
+        pose: Pose2,
+        length_m: f32,
+        width_m: f32,
+    ) -> Result<(), MappingError> {
+        let center = Vec2::new(pose.x, pose.y);
+        if !(center.is_finite() && pose.yaw.is_finite() && length_m > 0.0 && width_m > 0.0) {
             return Err(MappingError::Pose(format!(
-                "footprint at {center} radius {radius_m}"
+                "footprint {length_m} x {width_m} m at {pose:?}"
             )));
         }
         if self.extent == Extent::Growing {
             self.grow_to_hold(center)?;
         }
         let c = self.config;
-        let r = (radius_m / c.resolution_m).ceil() as i64;
+        let half = Vec2::new(length_m, width_m) * 0.5;
+        let r = (half.length() / c.resolution_m).ceil() as i64;
+        let (sin, cos) = pose.yaw.sin_cos();
         let inv = 1.0 / c.resolution_m;
         let q = ((center - self.origin) * inv).floor();
         for dy in -r..=r {
@@ -273,7 +284,9 @@ impl OccupancyMapper {
                     continue;
                 }
                 let p = self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * c.resolution_m;
-                if p.distance(center) <= radius_m {
+                let d = p - center;
+                let local = Vec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y);
+                if local.abs().cmple(half).all() {
                     let i = y as usize * self.width + x as usize;
                     self.log_odds[i] = c.min_log_odds;
                 }
@@ -878,16 +891,21 @@ mod tests {
     #[test]
     fn the_footprint_is_marked_free_and_a_bad_one_refused() {
         let mut m = OccupancyMapper::growing(MappingConfig::default());
-        m.mark_footprint_free(Vec2::new(1.0, 2.0), 0.5).unwrap();
+        // The chair at (1, 2) facing +y: 1.1 m along y, 0.7 m along x.
+        let pose = Pose2::new(1.0, 2.0, std::f32::consts::FRAC_PI_2);
+        m.mark_footprint_free(pose, 1.1, 0.7).unwrap();
         let g = m.to_grid();
-        let (x, y) = g.cell_of(Vec2::new(1.0, 2.0)).unwrap();
-        assert_eq!(g.get(x, y), CellState::Free);
-        let (x, y) = g.cell_of(Vec2::new(1.4, 2.0)).unwrap();
-        assert_eq!(g.get(x, y), CellState::Free);
-        let (x, y) = g.cell_of(Vec2::new(1.6, 2.0)).unwrap();
-        assert_eq!(g.get(x, y), CellState::Unknown);
+        let at = |x: f32, y: f32| {
+            let (i, j) = g.cell_of(Vec2::new(x, y)).unwrap();
+            g.get(i, j)
+        };
+        assert_eq!(at(1.0, 2.0), CellState::Free);
+        assert_eq!(at(1.0, 2.5), CellState::Free, "along its length");
+        assert_eq!(at(1.3, 2.0), CellState::Free, "across its width");
+        assert_eq!(at(1.45, 2.0), CellState::Unknown, "beside it: not touched");
+        assert_eq!(at(1.0, 2.65), CellState::Unknown, "beyond its front");
         assert!(
-            m.mark_footprint_free(Vec2::new(f32::NAN, 0.0), 0.5)
+            m.mark_footprint_free(Pose2::new(f32::NAN, 0.0, 0.0), 1.1, 0.7)
                 .is_err()
         );
     }

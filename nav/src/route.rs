@@ -20,6 +20,7 @@
 use crate::footprint_guard::footprint_clearance_m;
 use crate::nav_grid::{NavError, NavGrid};
 use garvey_core::frames::Pose2;
+use garvey_core::geometry::point_segment_distance;
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
@@ -701,7 +702,7 @@ pub fn blocked_ahead(
     let here = Vec2::new(pose.x, pose.y);
     // The leg the chair is on: the one whose segment passes nearest to it.
     let nearest = (0..points.len().saturating_sub(1)).min_by(|&a, &b| {
-        let d = |i: usize| distance_to_segment(here, points[i], points[i + 1]);
+        let d = |i: usize| point_segment_distance(here, points[i], points[i + 1]);
         d(a).total_cmp(&d(b))
     });
     let Some(first) = nearest else {
@@ -729,16 +730,6 @@ pub fn blocked_ahead(
                 && footprint_clearance_m(nav, Pose2::new(q.x, q.y, yaw), len, wid) < need_m
         })
     })
-}
-
-fn distance_to_segment(p: Vec2, a: Vec2, b: Vec2) -> f32 {
-    let ab = b - a;
-    let t = if ab.length_squared() > 0.0 {
-        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    p.distance(a + ab * t)
 }
 
 #[cfg(test)]

@@ -54,6 +54,7 @@ impl MapSource {
         MapOrigin {
             description: self.describe().into(),
             simulator_truth: self == MapSource::Truth,
+            grows: self == MapSource::Depth,
         }
     }
 }

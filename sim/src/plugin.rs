@@ -34,7 +34,6 @@ use garvey_maps::live_map::{LiveMap, segment_after};
 use garvey_maps::mapping::MappingConfig;
 use garvey_maps::robot_map::RobotMapDefects;
 use garvey_maps::{SegmentConfig, Segmentation};
-use glam::Vec2;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -545,7 +544,7 @@ fn build_map_from_depth(
     let Some(mut live) = live else { return };
     let live = &mut *live;
     if let Some(f) = &latest.0 {
-        let robot = robots.iter().next().map(|p| Vec2::new(p.0.x, p.0.y));
+        let robot = robots.iter().next().map(|p| p.0);
         if let Err(e) = live.live.fold(f, robot) {
             tracing::warn!("a frame not folded into the map built from depth: {e}");
         }
@@ -572,6 +571,7 @@ mod tests {
     use super::*;
     use crate::testing::walled_room;
     use garvey_core::safety::DriveRequest;
+    use glam::Vec2;
 
     fn app_with(world: SimWorld, events: Vec<MissionEvent>) -> App {
         let mut app = App::new();
@@ -679,32 +679,28 @@ mod tests {
         assert!((s.state.pan_rad - 1.0).abs() < 1e-4 && (s.state.tilt_rad + 0.3).abs() < 1e-4);
     }
 
-    #[test]
-    fn builds_the_mission_building_with_its_camera_and_floor_map() {
-        let text = r#"
-[mission]
-name = "t"
-seed = 4
-[world]
-building = "apartment"
-[robot.camera]
-width = 96
-height = 72
-rate_hz = 10.0
-[target]
-class = "keys"
-[budget]
-time_s = 60
-"#;
-        let m = garvey_core::mission::Mission::from_toml_str(text, "t.toml").unwrap();
+    /// An app with the simulator on apartment seed 4 (the keys, a 60 s budget) and a
+    /// `width` x `height` camera at 10 Hz.
+    fn apartment_4_app(width: u32, height: u32, config: SimPluginConfig) -> App {
+        let text = format!(
+            "[mission]\nname = \"t\"\nseed = 4\n[world]\nbuilding = \"apartment\"\n\
+             [robot.camera]\nwidth = {width}\nheight = {height}\nrate_hz = 10.0\n\
+             [target]\nclass = \"keys\"\n[budget]\ntime_s = 60\n"
+        );
+        let m = garvey_core::mission::Mission::from_toml_str(&text, "t.toml").unwrap();
         let mut app = App::new();
         app.insert_resource(ActiveMission {
             file: m.file.clone(),
             seed: 4,
             origin: "t.toml".into(),
         });
-        app.add_plugin(SimPlugin::new(SimPluginConfig::default()))
-            .unwrap();
+        app.add_plugin(SimPlugin::new(config)).unwrap();
+        app
+    }
+
+    #[test]
+    fn builds_the_mission_building_with_its_camera_and_floor_map() {
+        let mut app = apartment_4_app(96, 72, SimPluginConfig::default());
         assert!(app.world.contains_resource::<garvey_core::ecs::FloorMap>());
         app.update();
         let truth = app.world.resource::<WorldTruth>();
@@ -720,33 +716,14 @@ time_s = 60
     /// the floor under the chair free and a room in it, named as built from depth.
     #[test]
     fn with_map_depth_the_floor_map_comes_from_the_frames() {
-        let text = r#"
-[mission]
-name = "t"
-seed = 4
-[world]
-building = "apartment"
-[robot.camera]
-width = 160
-height = 120
-rate_hz = 5.0
-[target]
-class = "keys"
-[budget]
-time_s = 60
-"#;
-        let m = garvey_core::mission::Mission::from_toml_str(text, "t.toml").unwrap();
-        let mut app = App::new();
-        app.insert_resource(ActiveMission {
-            file: m.file.clone(),
-            seed: 4,
-            origin: "t.toml".into(),
-        });
-        app.add_plugin(SimPlugin::new(SimPluginConfig {
-            map: MapSource::Depth,
-            ..SimPluginConfig::default()
-        }))
-        .unwrap();
+        let mut app = apartment_4_app(
+            160,
+            120,
+            SimPluginConfig {
+                map: MapSource::Depth,
+                ..SimPluginConfig::default()
+            },
+        );
         assert!(!app.world.contains_resource::<FloorMap>());
         assert!(
             !app.world

@@ -167,6 +167,10 @@ pub struct MapOrigin {
     pub description: String,
     /// The generator's own plan: an ablation, named as such wherever results are shown.
     pub simulator_truth: bool,
+    /// The map is being built as the robot drives: updates will come, so planners wait
+    /// for the floor it does not hold yet instead of giving up on it.
+    #[serde(default)]
+    pub grows: bool,
 }
 
 impl FloorMap {

@@ -9,4 +9,7 @@ mod polygon;
 
 pub use aabb::Aabb;
 pub use oriented_box::OrientedBox;
-pub use polygon::{convex_polygon_area, convex_polygon_distance, convex_polygon_intersection};
+pub use polygon::{
+    convex_polygon_area, convex_polygon_distance, convex_polygon_intersection,
+    point_segment_distance,
+};

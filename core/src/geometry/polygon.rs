@@ -61,7 +61,7 @@ pub fn convex_polygon_intersection(subject: &[Vec2], clip: &[Vec2]) -> Vec<Vec2>
 }
 
 /// Distance from point `p` to segment `a`-`b`.
-fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;
     let t = if ab.length_squared() > 0.0 {
         ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)

@@ -191,6 +191,7 @@ impl Plugin for Ros2Plugin {
                             .display()
                     ),
                     simulator_truth: false,
+                    grows: false,
                 });
             }
             // The search waits for the map `/map` brings (`ros2_map_system`).
@@ -205,6 +206,7 @@ impl Plugin for Ros2Plugin {
                     .insert_resource(MapOrigin {
                         description: "no map: one open room".into(),
                         simulator_truth: false,
+                        grows: false,
                     });
             }
             None => {}
@@ -366,7 +368,7 @@ fn map_from_depth(link: &mut BridgeLink, frame: &RgbdFrame, pose: Option<Pose2>,
     let Some(live) = link.live_map.as_mut() else {
         return;
     };
-    if let Err(e) = live.fold(frame, pose.map(|p| glam::Vec2::new(p.x, p.y))) {
+    if let Err(e) = live.fold(frame, pose) {
         tracing::warn!(
             t = now_s,
             "a frame not folded into the map built from depth: {e}"
@@ -413,6 +415,7 @@ fn take_map(
     commands.insert_resource(MapOrigin {
         description,
         simulator_truth: false,
+        grows: built,
     });
     commands.insert_resource(map);
     link.segmentation = segmentation;

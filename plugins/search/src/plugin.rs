@@ -33,7 +33,7 @@ use garvey_core::ecs::{
     RobotPose, Room, RoomId, SceneBelief, SearchGoal, SearchIntent, SearchPhase, SearchView,
     SurfaceBelief, TargetBelief, TargetFound,
 };
-use garvey_core::ecs::{Leg, Route};
+use garvey_core::ecs::{Leg, MapOrigin, Route};
 use garvey_core::frames::Pose2;
 use garvey_core::frames::wrap_angle;
 use garvey_core::mission::ActiveMission;
@@ -328,6 +328,11 @@ pub struct SearchRuntime {
     pub live_obstacles: Option<Vec<Vec2>>,
     /// Floor map updates taken since the start.
     pub map_updates: u32,
+    /// Whether the map is being built as the chair drives (`MapOrigin::grows`).
+    pub map_grows: bool,
+    /// No approach to the target on the map as it was: the update count it waits past,
+    /// and how many times it has waited.
+    pub approach_waits_for_map: Option<(u32, u32)>,
     /// Last time the current action was re-evaluated.
     pub last_replan_s: f64,
     /// Actions chosen so far, with the time (for reports).
@@ -514,6 +519,8 @@ pub fn init_runtime(
         live_obstacles_changed: false,
         live_obstacles: None,
         map_updates: 0,
+        map_grows: false,
+        approach_waits_for_map: None,
         last_replan_s: f64::MIN,
         decisions: Vec::new(),
         stalled_since_s: None,
@@ -527,6 +534,10 @@ pub fn init_runtime(
     };
     Ok((runtime, view))
 }
+
+/// How many map updates an approach that found no route waits for before the target
+/// counts as unreachable (a map built from depth: 2 s each).
+const APPROACH_MAP_WAITS: u32 = 5;
 
 /// Where each room of a map is looked around from, from the chair at `start`.
 struct RoomPoses {
@@ -600,7 +611,7 @@ fn adopt_map(rt: &mut SearchRuntime, view: &mut SearchView, map: &FloorMap, pose
     rt.rooms = map.rooms.clone();
     view.coverage = view.coverage.carried_over(map);
     rt.map_updates += 1;
-    tracing::info!(
+    tracing::debug!(
         rooms = map.rooms.rooms.len(),
         unreachable = rt.unreachable_rooms.len(),
         "search on the updated floor map"
@@ -672,7 +683,11 @@ fn update_target_belief(
     goal: Option<Res<SearchGoal>>,
     map: Option<Res<FloorMap>>,
     mission: Option<Res<ActiveMission>>,
-    (frame, live): (Res<LatestFrame>, Option<Res<LiveObstacles>>),
+    (frame, live, origin): (
+        Res<LatestFrame>,
+        Option<Res<LiveObstacles>>,
+        Option<Res<MapOrigin>>,
+    ),
     clock: Res<MissionClock>,
     robots: Query<&RobotPose, With<Robot>>,
     objects: Query<&DetectedObject>,
@@ -725,6 +740,7 @@ fn update_target_belief(
     if map.is_changed() {
         adopt_map(rt, view, &map, pose.0, clock.time_s);
     }
+    rt.map_grows = origin.is_some_and(|o| o.grows);
     if rt.profile.depth_obstacles
         && let Some(live) = live.as_deref()
     {
@@ -921,6 +937,14 @@ fn plan_and_request(
     // how the approach went).
     if let Some(found) = rt.found {
         let t = Vec2::new(found.position.x, found.position.y);
+        // On a map still being built, wait for the next update before planning again.
+        if rt.approach.is_none()
+            && let Some((updates, _)) = rt.approach_waits_for_map
+            && updates == rt.map_updates
+        {
+            ask(NavCommand::Stop);
+            return;
+        }
         if rt.approach.is_none() {
             rt.approach_attempts += 1;
             match approach_path(rt, pose, t) {
@@ -934,6 +958,15 @@ fn plan_and_request(
                     rt.approach = Some((id, route));
                 }
                 Err(reason) => {
+                    // A map built as the chair drives (updates are coming) may not hold
+                    // the floor by the target yet: the camera is on it, so wait for the
+                    // next update or two before giving up.
+                    let waits = rt.approach_waits_for_map.map_or(0, |(_, n)| n);
+                    if rt.map_grows && waits < APPROACH_MAP_WAITS {
+                        rt.approach_waits_for_map = Some((rt.map_updates, waits + 1));
+                        ask(NavCommand::Stop);
+                        return;
+                    }
                     end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
                     ask(NavCommand::Stop);
                     return;
