@@ -1,6 +1,6 @@
 //! A floor map built while the robot drives, for a robot that was given none: each depth
-//! frame folded into an [`OccupancyMapper`], the floor under the chair's rectangle counted
-//! free (the camera never sees its own footprint, and a map that leaves the chair in unknown space
+//! frame folded into an [`OccupancyMapper`], the floor round the chair counted free (the
+//! camera never sees its own footprint, and a map that leaves the chair in unknown space
 //! has no route out), and every so often the map so far cut into rooms whose ids stay
 //! those of the rooms they overlap most in the last cut ([`crate::stable::relabel`]).
 //!
@@ -12,12 +12,16 @@ use crate::mapping::{MappingConfig, MappingError, OccupancyMapper};
 use crate::{SegmentConfig, Segmentation, segment, stable};
 use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid, RgbdFrame};
 use garvey_core::frames::Pose2;
-#[cfg(test)]
 use glam::Vec2;
 
-/// The chair's rectangle, length x width, metres, whose floor counts as free wherever it
-/// stands (core's `NavProfile` default).
-pub const FOOTPRINT_M: [f32; 2] = [1.1, 0.7];
+/// The floor within this of the chair's centre counts as free, metres: the disc its
+/// 1.1 x 0.7 m rectangle turns in (half its diagonal). The camera does not see the floor
+/// just in front of the chair (below the image's lower edge), so with the rectangle alone
+/// no route left the start of a map built from depth, and the chair could not turn where
+/// it stood (tried: on training seeds 100001-100030 the search then waited for a
+/// reachable room for the whole budget). The price: furniture that stands within the
+/// disc but outside the chair is erased until the camera sees it again.
+pub const FOOTPRINT_FREE_RADIUS_M: f32 = 0.65;
 
 /// The map being built and when it was last handed over.
 #[derive(Debug, Clone)]
@@ -53,7 +57,7 @@ impl LiveMap {
         self.mapper.insert_frame(frame)?;
         if let Some(p) = robot {
             self.mapper
-                .mark_footprint_free(p, FOOTPRINT_M[0], FOOTPRINT_M[1])?;
+                .mark_free_disc(Vec2::new(p.x, p.y), FOOTPRINT_FREE_RADIUS_M)?;
         }
         Ok(true)
     }

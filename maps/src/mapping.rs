@@ -295,6 +295,35 @@ impl OccupancyMapper {
         Ok(())
     }
 
+    /// Marks a disc of floor free (the cells whose centres lie within `radius_m` of
+    /// `center`): where the robot is known to have room, such as the spot it starts from.
+    pub fn mark_free_disc(&mut self, center: Vec2, radius_m: f32) -> Result<(), MappingError> {
+        if !(center.is_finite() && radius_m.is_finite() && radius_m > 0.0) {
+            return Err(MappingError::Pose(format!(
+                "disc at {center} radius {radius_m}"
+            )));
+        }
+        if self.extent == Extent::Growing {
+            self.grow_to_hold(center)?;
+        }
+        let c = self.config;
+        let r = (radius_m / c.resolution_m).ceil() as i64;
+        let q = ((center - self.origin) / c.resolution_m).floor();
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (q.x as i64 + dx, q.y as i64 + dy);
+                if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
+                    continue;
+                }
+                let p = self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * c.resolution_m;
+                if p.distance(center) <= radius_m {
+                    self.log_odds[y as usize * self.width + x as usize] = c.min_log_odds;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The map as core's grid: free, occupied or unknown by the log-odds thresholds.
     pub fn to_grid(&self) -> OccupancyGrid {
         let c = &self.config;
@@ -904,6 +933,12 @@ mod tests {
         assert_eq!(at(1.3, 2.0), CellState::Free, "across its width");
         assert_eq!(at(1.45, 2.0), CellState::Unknown, "beside it: not touched");
         assert_eq!(at(1.0, 2.65), CellState::Unknown, "beyond its front");
+        // A disc round it (the floor it turns in) reaches beside it too.
+        m.mark_free_disc(Vec2::new(1.0, 2.0), 0.65).unwrap();
+        let g = m.to_grid();
+        let (i, j) = g.cell_of(Vec2::new(1.5, 2.0)).unwrap();
+        assert_eq!(g.get(i, j), CellState::Free);
+        assert!(m.mark_free_disc(Vec2::ZERO, f32::NAN).is_err());
         assert!(
             m.mark_footprint_free(Pose2::new(f32::NAN, 0.0, 0.0), 1.1, 0.7)
                 .is_err()

@@ -710,6 +710,21 @@ fn update_target_belief(
         (Some(r), Some(v)) => (r, v),
         _ => {
             let Some(mut pending) = pending else { return };
+            // A map still being built may not yet hold a room the chair can reach from
+            // where it stands (the first frames): wait for one that does.
+            let profile_now = profile.as_deref().copied().unwrap_or_default();
+            if origin.as_ref().is_some_and(|o| o.grows)
+                && let Err(e) = room_poses(
+                    &NavGrid::new(&map.grid, profile_now.clearance_m, false),
+                    &map,
+                    pose.0,
+                    &pending.config,
+                    profile_now.clearance_m,
+                )
+            {
+                tracing::debug!("waiting for the map to grow: {e}");
+                return;
+            }
             let Some(policy) = pending.policy.take() else {
                 return;
             };
