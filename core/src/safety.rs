@@ -789,6 +789,8 @@ mod tests {
         let mut world = World::new();
         let mut schedule = Schedule::default();
         install(&mut world, &mut schedule);
+        // As `App::new` orders them: the inputs are taken (end of Sense) before the governor.
+        schedule.configure_sets(SafetyInputSet.before(SafetyGovernorSet));
         let mut drive = |world: &mut World, now: f64, dt: f64, stopped: bool| {
             let mut clock = world.resource_mut::<MissionClock>();
             clock.time_s = now;

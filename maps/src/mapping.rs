@@ -252,10 +252,8 @@ impl OccupancyMapper {
 
     /// Marks the floor under the robot free: the cells whose centres lie in its
     /// `length` x `width` rectangle at `pose` (centred on base_link). The chair stands
-    /// there, so nothing else can, though the camera never sees its own footprint; without
-    /// it a map built from depth alone has the chair in unknown space, from which no route
-    /// leaves. Only the rectangle: a disc round it would erase furniture beside the chair.
-    /// A pose that is not finite is refused.
+    /// there, so nothing else can, though the camera never sees its own footprint. A pose
+    /// that is not finite is refused.
     pub fn mark_footprint_free(
         &mut self,
         pose: Pose2,
@@ -268,46 +266,40 @@ impl OccupancyMapper {
                 "footprint {length_m} x {width_m} m at {pose:?}"
             )));
         }
-        if self.extent == Extent::Growing {
-            self.grow_to_hold(center)?;
-        }
-        let c = self.config;
         let half = Vec2::new(length_m, width_m) * 0.5;
-        let r = (half.length() / c.resolution_m).ceil() as i64;
         let (sin, cos) = pose.yaw.sin_cos();
-        let inv = 1.0 / c.resolution_m;
-        let q = ((center - self.origin) * inv).floor();
-        for dy in -r..=r {
-            for dx in -r..=r {
-                let (x, y) = (q.x as i64 + dx, q.y as i64 + dy);
-                if x < 0 || y < 0 || x >= self.width as i64 || y >= self.height as i64 {
-                    continue;
-                }
-                let p = self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * c.resolution_m;
-                let d = p - center;
-                let local = Vec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y);
-                if local.abs().cmple(half).all() {
-                    let i = y as usize * self.width + x as usize;
-                    self.log_odds[i] = c.min_log_odds;
-                }
-            }
-        }
-        Ok(())
+        self.mark_free_where(center, half.length(), |d| {
+            Vec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y)
+                .abs()
+                .cmple(half)
+                .all()
+        })
     }
 
     /// Marks a disc of floor free (the cells whose centres lie within `radius_m` of
-    /// `center`): where the robot is known to have room, such as the spot it starts from.
+    /// `center`): where the robot is known to have room, such as the disc it turns in.
     pub fn mark_free_disc(&mut self, center: Vec2, radius_m: f32) -> Result<(), MappingError> {
         if !(center.is_finite() && radius_m.is_finite() && radius_m > 0.0) {
             return Err(MappingError::Pose(format!(
                 "disc at {center} radius {radius_m}"
             )));
         }
+        self.mark_free_where(center, radius_m, |d| d.length() <= radius_m)
+    }
+
+    /// Sets every cell within `reach_m` of `center` whose centre's offset from it passes
+    /// `inside` to the free end of the log-odds (growing the grid to hold it).
+    fn mark_free_where(
+        &mut self,
+        center: Vec2,
+        reach_m: f32,
+        inside: impl Fn(Vec2) -> bool,
+    ) -> Result<(), MappingError> {
         if self.extent == Extent::Growing {
             self.grow_to_hold(center)?;
         }
         let c = self.config;
-        let r = (radius_m / c.resolution_m).ceil() as i64;
+        let r = (reach_m / c.resolution_m).ceil() as i64;
         let q = ((center - self.origin) / c.resolution_m).floor();
         for dy in -r..=r {
             for dx in -r..=r {
@@ -316,7 +308,7 @@ impl OccupancyMapper {
                     continue;
                 }
                 let p = self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * c.resolution_m;
-                if p.distance(center) <= radius_m {
+                if inside(p - center) {
                     self.log_odds[y as usize * self.width + x as usize] = c.min_log_odds;
                 }
             }
