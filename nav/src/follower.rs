@@ -293,42 +293,6 @@ pub fn obstacle_ahead_m(frame: &RgbdFrame, config: &FollowerConfig, stride: usiz
     nearest.map(|n| n.max(0.0))
 }
 
-/// Map points of obstacles in the depth image: pixels (every `stride`-th) nearer than
-/// `max_range_m` whose point is above the floor (0.12 m, clear of depth noise) and below
-/// `max_height_m` (what the chair and its occupant can hit). They go into the navigation
-/// grid, so things the map lacks (a shelf hung above the mapping height) are avoided.
-pub fn depth_obstacle_points(
-    frame: &RgbdFrame,
-    stride: usize,
-    max_range_m: f32,
-    max_height_m: f32,
-) -> Vec<glam::Vec2> {
-    let k = frame.intrinsics;
-    let map_from_optical = frame.frames.map_from_optical();
-    let (w, h) = (k.width as usize, k.height as usize);
-    let stride = stride.max(1);
-    let mut out = Vec::new();
-    for v in (0..h).step_by(stride) {
-        for u in (0..w).step_by(stride) {
-            let Some(&d) = frame.depth_m.get(v * w + u) else {
-                continue;
-            };
-            if !d.is_finite() || d <= 0.0 || d > max_range_m {
-                continue;
-            }
-            let p = map_from_optical.transform_point(Vec3::new(
-                (u as f32 - k.cx) * d / k.fx,
-                (v as f32 - k.cy) * d / k.fy,
-                d,
-            ));
-            if p.z >= 0.12 && p.z <= max_height_m {
-                out.push(glam::Vec2::new(p.x, p.y));
-            }
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
