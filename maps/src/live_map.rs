@@ -19,8 +19,9 @@ use glam::Vec2;
 /// just in front of the chair (below the image's lower edge), so with the rectangle alone
 /// no route left the start of a map built from depth, and the chair could not turn where
 /// it stood (tried: on training seeds 100001-100030 the search then waited for a
-/// reachable room for the whole budget). The price: furniture that stands within the
-/// disc but outside the chair is erased until the camera sees it again.
+/// reachable room for the whole budget). Only cells not seen occupied are marked: when
+/// the disc erased what the camera had seen, the chair turned into a door jamb beside it
+/// (training seed 100002).
 pub const FOOTPRINT_FREE_RADIUS_M: f32 = 0.65;
 
 /// The map being built and when it was last handed over.

@@ -268,7 +268,7 @@ impl OccupancyMapper {
         }
         let half = Vec2::new(length_m, width_m) * 0.5;
         let (sin, cos) = pose.yaw.sin_cos();
-        self.mark_free_where(center, half.length(), |d| {
+        self.mark_free_where(center, half.length(), true, |d| {
             Vec2::new(cos * d.x + sin * d.y, -sin * d.x + cos * d.y)
                 .abs()
                 .cmple(half)
@@ -277,22 +277,26 @@ impl OccupancyMapper {
     }
 
     /// Marks a disc of floor free (the cells whose centres lie within `radius_m` of
-    /// `center`): where the robot is known to have room, such as the disc it turns in.
+    /// `center`) where nothing was seen in it: room the robot may assume it has, such as
+    /// the disc it turns in. Cells already occupied stay so: a door jamb beside the chair,
+    /// erased, let it turn into the jamb.
     pub fn mark_free_disc(&mut self, center: Vec2, radius_m: f32) -> Result<(), MappingError> {
         if !(center.is_finite() && radius_m.is_finite() && radius_m > 0.0) {
             return Err(MappingError::Pose(format!(
                 "disc at {center} radius {radius_m}"
             )));
         }
-        self.mark_free_where(center, radius_m, |d| d.length() <= radius_m)
+        self.mark_free_where(center, radius_m, false, |d| d.length() <= radius_m)
     }
 
     /// Sets every cell within `reach_m` of `center` whose centre's offset from it passes
-    /// `inside` to the free end of the log-odds (growing the grid to hold it).
+    /// `inside` to the free end of the log-odds (growing the grid to hold it); cells with
+    /// any evidence of an obstacle (log-odds above 0) too only if `over_occupied`.
     fn mark_free_where(
         &mut self,
         center: Vec2,
         reach_m: f32,
+        over_occupied: bool,
         inside: impl Fn(Vec2) -> bool,
     ) -> Result<(), MappingError> {
         if self.extent == Extent::Growing {
@@ -308,8 +312,9 @@ impl OccupancyMapper {
                     continue;
                 }
                 let p = self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * c.resolution_m;
-                if inside(p - center) {
-                    self.log_odds[y as usize * self.width + x as usize] = c.min_log_odds;
+                let l = &mut self.log_odds[y as usize * self.width + x as usize];
+                if inside(p - center) && (over_occupied || *l <= 0.0) {
+                    *l = c.min_log_odds;
                 }
             }
         }
@@ -925,11 +930,32 @@ mod tests {
         assert_eq!(at(1.3, 2.0), CellState::Free, "across its width");
         assert_eq!(at(1.45, 2.0), CellState::Unknown, "beside it: not touched");
         assert_eq!(at(1.0, 2.65), CellState::Unknown, "beyond its front");
-        // A disc round it (the floor it turns in) reaches beside it too.
+        // A disc round it (the floor it turns in) reaches beside it too, but leaves what
+        // was seen there: a jamb at (1.0, 1.4), a hint of one at (0.5, 2.0).
+        let (i, j) = g.cell_of(Vec2::new(1.0, 1.4)).unwrap();
+        m.log_odds[j * m.width + i] = m.config.occupied_log_odds;
+        let (i, j) = g.cell_of(Vec2::new(0.5, 2.0)).unwrap();
+        m.log_odds[j * m.width + i] = 0.1;
         m.mark_free_disc(Vec2::new(1.0, 2.0), 0.65).unwrap();
         let g = m.to_grid();
-        let (i, j) = g.cell_of(Vec2::new(1.5, 2.0)).unwrap();
-        assert_eq!(g.get(i, j), CellState::Free);
+        let at = |x: f32, y: f32| {
+            let (i, j) = g.cell_of(Vec2::new(x, y)).unwrap();
+            g.get(i, j)
+        };
+        assert_eq!(at(1.5, 2.0), CellState::Free);
+        assert_eq!(at(1.0, 1.4), CellState::Occupied, "seen: kept");
+        assert!(m.log_odds[j * m.width + i] > 0.0, "a hint kept too");
+        // The chair standing on it is proof enough that it is free.
+        m.mark_footprint_free(Pose2::new(1.0, 1.6, 0.0), 1.1, 0.7)
+            .unwrap();
+        assert_eq!(
+            {
+                let g = m.to_grid();
+                let (i, j) = g.cell_of(Vec2::new(1.0, 1.4)).unwrap();
+                g.get(i, j)
+            },
+            CellState::Free
+        );
         assert!(m.mark_free_disc(Vec2::ZERO, f32::NAN).is_err());
         assert!(
             m.mark_footprint_free(Pose2::new(f32::NAN, 0.0, 0.0), 1.1, 0.7)

@@ -505,7 +505,12 @@ impl SimPlugin {
             state.pan_tilt.step(h);
             state.physics.step(h, lin, ang);
         }
-        status.collisions += state.physics.collisions() - before;
+        let new = state.physics.collisions() - before;
+        if new > 0 {
+            let p = state.physics.pose();
+            tracing::debug!(x = p.x, y = p.y, yaw = p.yaw, lin, ang, "collision");
+        }
+        status.collisions += new;
         status.distance_m = state.physics.distance_m();
     }
 }

@@ -150,12 +150,21 @@ pub enum ActionKind {
         /// The room it stands in.
         room: RoomId,
     },
+    /// Drive to the edge of the known floor and look around there (offered only while
+    /// the map is being built, once no room or surface is left to search).
+    Explore {
+        /// The frontier's centre, map centimetres (whole numbers keep the kind `Ord`).
+        frontier_cm: [i32; 2],
+    },
 }
 
 impl ActionKind {
     /// A look-around (from a vantage pose or from here), as opposed to an inspection.
     pub fn is_look_around(&self) -> bool {
-        matches!(self, Self::LookAround { .. } | Self::LookHere { .. })
+        matches!(
+            self,
+            Self::LookAround { .. } | Self::LookHere { .. } | Self::Explore { .. }
+        )
     }
 }
 

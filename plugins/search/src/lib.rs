@@ -7,6 +7,8 @@
 //! - [`priors`]: P(target | scene) and P(target on support | scene), learned by counting
 //!   over generated training worlds, stored with provenance in `assets/priors.toml`.
 //! - [`belief`]: the target belief over rooms and surfaces, with negative evidence.
+//! - [`frontier`]: frontiers of a map being built (free next to unknown), with a pose
+//!   to look from each: what the runner explores when nothing known is left to search.
 //! - [`planner`]: the candidate actions every policy is offered, with gains and costs.
 //! - [`policies`]: the built-in [`garvey_core::SearchPolicy`]s, `indirect`, `exhaustive`
 //!   and `random`, one module each.
@@ -19,6 +21,7 @@
 //! ground-truth scene oracle and the counting of the priors live in garvey-eval.
 
 pub mod belief;
+pub mod frontier;
 pub mod planner;
 pub mod plugin;
 pub mod policies;

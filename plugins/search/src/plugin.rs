@@ -20,6 +20,7 @@
 //! (coverage, surfaces, the detection model).
 
 use crate::belief::{BeliefSnapshot, TargetBeliefModel};
+use crate::frontier::{self, Frontier, FrontierConfig};
 use crate::planner::{self, ActionKind, Candidate, CandidateInputs, PlannerConfig};
 use crate::priors::{PriorsOverride, ScenePriors};
 use bevy_ecs::prelude::*;
@@ -33,7 +34,7 @@ use garvey_core::ecs::{
     RobotPose, Room, RoomId, SceneBelief, SearchGoal, SearchIntent, SearchPhase, SearchView,
     SurfaceBelief, TargetBelief, TargetFound,
 };
-use garvey_core::ecs::{Leg, MapOrigin, Route};
+use garvey_core::ecs::{Leg, MapOrigin, OccupancyGrid, Route};
 use garvey_core::frames::Pose2;
 use garvey_core::frames::wrap_angle;
 use garvey_core::mission::ActiveMission;
@@ -76,6 +77,8 @@ pub struct SearchConfig {
     pub detection: DetectionModel,
     /// The runner's own tuning: replanning, switching, passes, trail, fallbacks.
     pub tuning: SearchTuning,
+    /// Frontier exploration, where the map is being built as the chair drives.
+    pub frontier: FrontierConfig,
     /// A search policy's own settings (`[plugins.planner.policy]`), read by the policy
     /// (`PluginSettings::section("policy")`); the built-in ones need none.
     pub policy: Option<toml::Table>,
@@ -96,6 +99,7 @@ impl Default for SearchConfig {
             route: RouteConfig::default(),
             detection: DetectionModel::default(),
             tuning: SearchTuning::default(),
+            frontier: FrontierConfig::default(),
             policy: None,
         }
     }
@@ -330,6 +334,16 @@ pub struct SearchRuntime {
     pub map_updates: u32,
     /// Whether the map is being built as the chair drives (`MapOrigin::grows`).
     pub map_grows: bool,
+    /// The floor map's grid as last taken, unknown cells and all: where its frontiers are.
+    pub known: OccupancyGrid,
+    /// Frontier centres explored (or given up on): not explored again
+    /// (`FrontierConfig::explored_radius_m`).
+    pub explored: Vec<Vec2>,
+    /// The approach under way drives to the frontier nearest a target that no route
+    /// reaches yet, not to the target.
+    pub approach_to_frontier: bool,
+    /// Such approaches so far (at most `FRONTIER_APPROACHES`).
+    pub frontier_approaches: u32,
     /// No approach to the target on the map as it was: the update count it waits past,
     /// and how many times it has waited.
     pub approach_waits_for_map: Option<(u32, u32)>,
@@ -520,6 +534,10 @@ pub fn init_runtime(
         live_obstacles: None,
         map_updates: 0,
         map_grows: false,
+        known: map.grid.clone(),
+        explored: Vec::new(),
+        approach_to_frontier: false,
+        frontier_approaches: 0,
         approach_waits_for_map: None,
         last_replan_s: f64::MIN,
         decisions: Vec::new(),
@@ -535,9 +553,33 @@ pub fn init_runtime(
     Ok((runtime, view))
 }
 
-/// How many map updates an approach that found no route waits for before the target
-/// counts as unreachable (a map built from depth: 2 s each).
+/// How many map updates an approach that found no route waits for before it drives
+/// towards the frontier nearest the target (a map built from depth: 2 s each).
 const APPROACH_MAP_WAITS: u32 = 5;
+
+/// Drives towards the frontier nearest a target no route reaches, before the target
+/// counts as unreachable.
+const FRONTIER_APPROACHES: u32 = 4;
+
+/// A route to the frontier nearest the target `t`, ending facing it, where the map is
+/// being built and that frontier is nearer the target than the chair by half a metre.
+fn route_towards_frontier(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Option<Route> {
+    if !rt.map_grows || rt.frontier_approaches >= FRONTIER_APPROACHES {
+        return None;
+    }
+    let p = Vec2::new(pose.x, pose.y);
+    let field = rt.nav.distance_field(p, 0.8).ok()?;
+    let here = p.distance(t);
+    let nearest = frontier::frontiers(&rt.known, &rt.nav, &field, &[], &rt.config.frontier)
+        .into_iter()
+        .filter(|f| f.goal.distance(t) < here - 0.5)
+        .min_by(|a, b| a.center.distance(t).total_cmp(&b.center.distance(t)))?;
+    let d = t - nearest.goal;
+    let route = plan_route(rt, pose, nearest.goal, Some(d.y.atan2(d.x))).ok()?;
+    rt.frontier_approaches += 1;
+    rt.approach_to_frontier = true;
+    Some(route)
+}
 
 /// Where each room of a map is looked around from, from the chair at `start`.
 struct RoomPoses {
@@ -609,6 +651,7 @@ fn adopt_map(rt: &mut SearchRuntime, view: &mut SearchView, map: &FloorMap, pose
     rt.unreachable_rooms = poses.unreachable_rooms;
     rt.entries = poses.entries;
     rt.rooms = map.rooms.clone();
+    rt.known = map.grid.clone();
     view.coverage = view.coverage.carried_over(map);
     rt.map_updates += 1;
     tracing::debug!(
@@ -982,9 +1025,28 @@ fn plan_and_request(
                         ask(NavCommand::Stop);
                         return;
                     }
-                    end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
-                    ask(NavCommand::Stop);
-                    return;
+                    // Still no floor to it: drive to the frontier nearest it, from where
+                    // the camera maps the rest of the way.
+                    if let Some(route) = route_towards_frontier(rt, pose, t) {
+                        let end = route.end();
+                        rt.decisions.push((
+                            now,
+                            format!(
+                                "no route to the target yet: towards the frontier at ({:.2}, {:.2})",
+                                end.x, end.y
+                            ),
+                        ));
+                        goals.write(NavigationGoal {
+                            pose: end,
+                            reason: "approach the target: map the way to it".into(),
+                        });
+                        let id = new_route_id(rt);
+                        rt.approach = Some((id, route));
+                    } else {
+                        end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
+                        ask(NavCommand::Stop);
+                        return;
+                    }
                 }
             }
         }
@@ -1140,6 +1202,23 @@ fn decide_next(
         } else {
             rt.policy.choose(&policy_view)
         };
+        // Nothing to search on the map so far, and the map is being built: the nearest
+        // frontier, before the known rooms are searched again.
+        if choice.is_none()
+            && rt.current.is_none()
+            && rt.map_grows
+            && let Some(f) = frontier::frontiers(
+                &rt.known,
+                &rt.nav,
+                &field,
+                &rt.explored,
+                &rt.config.frontier,
+            )
+            .first()
+        {
+            begin_exploring(rt, *f, pose, now, goals, inputs.pan_tilt);
+            return None;
+        }
         match (choice, rt.current.as_ref()) {
             (None, None) if rt.passes < rt.config.tuning.max_passes && now + 30.0 < time_budget => {
                 // Nothing worth doing by the model's reckoning, but time is left: doubt the
@@ -1260,7 +1339,9 @@ fn decide_next(
                                     .get_mut(&room)
                                     .and_then(Vec::pop)
                                     .map(|p| (room, p)),
-                                ActionKind::Inspect { .. } | ActionKind::LookHere { .. } => None,
+                                ActionKind::Inspect { .. }
+                                | ActionKind::LookHere { .. }
+                                | ActionKind::Explore { .. } => None,
                             };
                             if let Some((room, entry)) = fallback {
                                 // Look around from inside a doorway instead.
@@ -1388,6 +1469,20 @@ fn judge_approach(
     nav: NavStatus,
 ) -> Option<MissionOutcome> {
     let found = rt.found?;
+    if rt.approach_to_frontier {
+        // At the frontier (or as near as the chair got): plan the approach again once the
+        // map has taken what the camera sees from there.
+        if matches!(
+            nav,
+            NavStatus::Arrived | NavStatus::GaveUp | NavStatus::OffRoute
+        ) {
+            rt.approach = None;
+            rt.approach_to_frontier = false;
+            rt.stalled_since_s = None;
+            rt.approach_waits_for_map = Some((rt.map_updates, 0));
+        }
+        return None;
+    }
     let t = Vec2::new(found.position.x, found.position.y);
     let p = Vec2::new(pose.x, pose.y);
     let arrived = match nav {
@@ -1545,7 +1640,11 @@ fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> 
     } = action.phase
     {
         match action.candidate.kind {
-            ActionKind::LookAround { .. } | ActionKind::LookHere { .. } if !pan_tilt => {
+            ActionKind::LookAround { .. }
+            | ActionKind::LookHere { .. }
+            | ActionKind::Explore { .. }
+                if !pan_tilt =>
+            {
                 let turned = turned_rad + wrap_angle(pose.yaw - last_yaw).abs();
                 action.phase = Phase::Dwell {
                     since_s,
@@ -1560,7 +1659,9 @@ fn dwell_step(rt: &mut SearchRuntime, pose: Pose2, now: f64, pan_tilt: bool) -> 
                     };
                 }
             }
-            ActionKind::LookAround { .. } | ActionKind::LookHere { .. } => {
+            ActionKind::LookAround { .. }
+            | ActionKind::LookHere { .. }
+            | ActionKind::Explore { .. } => {
                 if now - since_s >= cfg.look_around_s as f64 {
                     step.finished = Some(action.candidate.kind);
                 }
@@ -1852,6 +1953,73 @@ fn describe(c: &Candidate) -> String {
         ActionKind::Inspect { surface, room } => {
             format!("inspect surface {} in room {}", surface.0, room.0)
         }
+        ActionKind::Explore {
+            frontier_cm: [x, y],
+        } => format!(
+            "explore the frontier at ({:.2}, {:.2})",
+            x as f32 / 100.0,
+            y as f32 / 100.0
+        ),
+    }
+}
+
+/// Starts driving to a frontier's pose to look around there. The frontier counts as
+/// explored once looked at from there, or when no route reaches it (a look that revealed
+/// nothing new does not bring the chair back); left for a room the map revealed on the
+/// way, it stays a frontier.
+fn begin_exploring(
+    rt: &mut SearchRuntime,
+    f: Frontier,
+    pose: Pose2,
+    now: f64,
+    goals: &mut MessageWriter<NavigationGoal>,
+    pan_tilt: bool,
+) {
+    let kind = ActionKind::Explore {
+        frontier_cm: [
+            (f.center.x * 100.0).round() as i32,
+            (f.center.y * 100.0).round() as i32,
+        ],
+    };
+    let at = Pose2::new(f.goal.x, f.goal.y, f.yaw);
+    let dwell_s = if pan_tilt {
+        rt.config.planning.look_around_s
+    } else {
+        rt.config.planning.look_around_fixed_s
+    };
+    let candidate = Candidate {
+        kind,
+        pose: at,
+        gain: 0.0,
+        travel_m: f.travel_m,
+        dwell_s,
+    };
+    match plan_route(rt, pose, f.goal, Some(f.yaw)) {
+        Ok(route) => {
+            let why = describe(&candidate);
+            rt.decisions.push((now, why.clone()));
+            rt.looked_from.push(f.goal);
+            goals.write(NavigationGoal {
+                pose: at,
+                reason: why,
+            });
+            let route_id = new_route_id(rt);
+            rt.current = Some(ActiveAction {
+                candidate,
+                promised_pose: at,
+                route,
+                route_id,
+                replans: 0,
+                phase: Phase::Travel,
+                blocked_since_s: None,
+                started_s: now,
+            });
+        }
+        Err(e) => {
+            rt.decisions
+                .push((now, format!("cannot {}: {e}", describe(&candidate))));
+            rt.explored.push(f.center);
+        }
     }
 }
 
@@ -1878,6 +2046,12 @@ fn mark_done(rt: &mut SearchRuntime, kind: &ActionKind, by: u32) {
         ActionKind::Inspect { surface, .. } => {
             let e = rt.inspections.entry(*surface).or_default();
             *e = e.saturating_add(by);
+        }
+        ActionKind::Explore {
+            frontier_cm: [x, y],
+        } => {
+            rt.explored
+                .push(Vec2::new(*x as f32 / 100.0, *y as f32 / 100.0));
         }
         // Counted in `looked_from` when chosen.
         ActionKind::LookHere { .. } => {}
