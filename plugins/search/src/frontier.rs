@@ -17,8 +17,14 @@ pub struct FrontierConfig {
     /// A stretch shorter than this is noise (a gap between two depth rays), metres of
     /// frontier cells.
     pub min_length_m: f32,
-    /// The pose to look from is the reachable drivable cell nearest the frontier within
-    /// this much beyond the chair's clearance, metres.
+    /// Longer stretches are explored in pieces of at most this, metres: the edge of a
+    /// cone of floor seen through a doorway runs from the doorway deep into the room, and
+    /// its middle, seen from the doorway's side, looked at the same cone again.
+    pub max_length_m: f32,
+    /// The pose to look from is a reachable drivable cell within this much beyond
+    /// `turn_clearance_m` of the frontier: the nearest with room to turn in place, else
+    /// (2 m counted against it) the nearest, metres. From 2.7 m the camera still sees
+    /// through a doorway, where a pose squeezed into it had no route.
     pub reach_m: f32,
     /// A frontier within this of one explored before is not explored again (the camera
     /// could not see past it from there: under furniture, beyond its range), metres.
@@ -29,7 +35,8 @@ impl Default for FrontierConfig {
     fn default() -> Self {
         Self {
             min_length_m: 0.5,
-            reach_m: 1.0,
+            max_length_m: 2.0,
+            reach_m: 2.0,
             explored_radius_m: 1.0,
         }
     }
@@ -102,8 +109,28 @@ pub fn stretches(grid: &OccupancyGrid) -> Vec<Vec<(usize, usize)>> {
     out
 }
 
-/// The reachable drivable cell nearest `p` within `radius_m`.
-fn nearest_reachable(nav: &NavGrid, field: &DistanceField, p: Vec2, radius_m: f32) -> Option<Cell> {
+/// Whether no occupied cell of `grid` lies on the segment from `a` to `b`.
+fn in_sight(grid: &OccupancyGrid, a: Vec2, b: Vec2) -> bool {
+    let steps = (a.distance(b) / (0.5 * grid.resolution_m)).ceil().max(1.0) as usize;
+    (0..=steps).all(|i| {
+        let q = a.lerp(b, i as f32 / steps as f32);
+        grid.cell_of(q)
+            .is_none_or(|(x, y)| grid.get(x, y) != CellState::Occupied)
+    })
+}
+
+/// The reachable drivable cell within `radius_m` of `p` that sees it, nearest it, a cell
+/// without `turn_clearance_m` of room to turn in counting 2 m farther: a goal the route
+/// planner's footprint can reach and turn at (goals squeezed beside a doorway had no
+/// route).
+fn look_from(
+    grid: &OccupancyGrid,
+    nav: &NavGrid,
+    field: &DistanceField,
+    p: Vec2,
+    radius_m: f32,
+    turn_clearance_m: f32,
+) -> Option<Cell> {
     let c0 = nav.cell_of(p)?;
     let r = (radius_m / nav.resolution_m).ceil() as i64;
     let mut best: Option<(f32, Cell)> = None;
@@ -115,28 +142,58 @@ fn nearest_reachable(nav: &NavGrid, field: &DistanceField, p: Vec2, radius_m: f3
             }
             let c = (x as usize, y as usize);
             let d = nav.center_of(c).distance(p);
-            if d > radius_m || best.is_some_and(|(bd, _)| d >= bd) {
+            if d > radius_m || !nav.is_drivable(c) || field.to_cell(c).is_none() {
                 continue;
             }
-            if nav.is_drivable(c) && field.to_cell(c).is_some() {
-                best = Some((d, c));
+            let cramped = nav.obstacle_distance(c) < turn_clearance_m;
+            let score = d + if cramped { 2.0 } else { 0.0 };
+            if best.is_none_or(|(s, _)| score < s) && in_sight(grid, nav.center_of(c), p) {
+                best = Some((score, c));
             }
         }
     }
     best.map(|(_, c)| c)
 }
 
+/// `stretch` (in breadth-first order) cut into pieces of at most `max_cells`, a short
+/// last piece joined to the one before it.
+fn pieces(
+    stretch: Vec<(usize, usize)>,
+    max_cells: usize,
+    min_cells: usize,
+) -> Vec<Vec<(usize, usize)>> {
+    let mut out: Vec<Vec<(usize, usize)>> = stretch
+        .chunks(max_cells.max(1))
+        .map(<[_]>::to_vec)
+        .collect();
+    if out.len() > 1 && out.last().is_some_and(|p| p.len() < min_cells) {
+        let last = out.pop().unwrap_or_default();
+        if let Some(prev) = out.last_mut() {
+            prev.extend(last);
+        }
+    }
+    out
+}
+
 /// The frontiers of `grid` long enough to explore, each with a reachable pose to look
-/// from, not within `explored_radius_m` of `explored`; nearest (by travel) first.
+/// from (with `turn_clearance_m` of room to turn where there is any), not within
+/// `explored_radius_m` of `explored`; nearest (by travel) first.
 pub fn frontiers(
     grid: &OccupancyGrid,
     nav: &NavGrid,
     field: &DistanceField,
     explored: &[Vec2],
     cfg: &FrontierConfig,
+    turn_clearance_m: f32,
 ) -> Vec<Frontier> {
     let mut out = Vec::new();
-    for cells in stretches(grid) {
+    let cells_of = |m: f32| (m / grid.resolution_m).round() as usize;
+    let (max_cells, min_cells) = (cells_of(cfg.max_length_m), cells_of(cfg.min_length_m));
+    for cells in stretches(grid)
+        .into_iter()
+        .filter(|s| s.len() >= min_cells)
+        .flat_map(|s| pieces(s, max_cells, min_cells))
+    {
         let length_m = cells.len() as f32 * grid.resolution_m;
         if length_m < cfg.min_length_m {
             continue;
@@ -154,8 +211,8 @@ pub fn frontiers(
         {
             continue;
         }
-        let Some(cell) = nearest_reachable(nav, field, center, nav.clearance_m + cfg.reach_m)
-        else {
+        let radius_m = turn_clearance_m.max(nav.clearance_m) + cfg.reach_m;
+        let Some(cell) = look_from(grid, nav, field, center, radius_m, turn_clearance_m) else {
             continue;
         };
         let Some(travel_m) = field.to_cell(cell) else {
@@ -204,17 +261,28 @@ mod tests {
         let g = half_known();
         let nav = NavGrid::new(&g, 0.35, false);
         let field = nav.distance_field(Vec2::new(1.0, 2.0), 0.5).unwrap();
-        let f = frontiers(&g, &nav, &field, &[], &FrontierConfig::default());
+        let whole = FrontierConfig {
+            max_length_m: 5.0,
+            ..Default::default()
+        };
+        let f = frontiers(&g, &nav, &field, &[], &whole, 0.72);
         assert_eq!(f.len(), 1, "{f:?}");
         let f = f[0];
         // The column x = 2.95 m, y from 0.15 to 3.95 m.
         assert!((f.center.x - 2.95).abs() < 1e-3, "{f:?}");
         assert!((f.length_m - 3.9).abs() < 0.05, "{f:?}");
-        // Looked at from a drivable cell inside the known floor, facing +x.
-        assert!(f.goal.x < 2.95 && f.goal.x > 2.95 - 0.35 - 1.0, "{f:?}");
-        assert!(nav.is_drivable_at(f.goal));
+        // Looked at from inside the known floor, with room to turn, facing +x.
+        assert!(f.goal.x < 2.95 && f.goal.x > 2.95 - 0.72 - 2.0, "{f:?}");
+        assert!(nav.obstacle_distance_at(f.goal) >= 0.72, "{f:?}");
         assert!(f.yaw.abs() < 0.3, "{f:?}");
         assert!(f.travel_m > 1.0, "{f:?}");
+        // By default in pieces of at most 2 m, each looked at from near its own middle.
+        let f = frontiers(&g, &nav, &field, &[], &FrontierConfig::default(), 0.72);
+        assert_eq!(f.len(), 2, "{f:?}");
+        let mut ys: Vec<f32> = f.iter().map(|f| f.center.y).collect();
+        ys.sort_by(f32::total_cmp);
+        assert!(ys[0] < 1.5 && ys[1] > 2.5, "{f:?}");
+        assert!(f.iter().all(|f| f.length_m <= 2.0 + 1e-3), "{f:?}");
     }
 
     #[test]
@@ -222,23 +290,26 @@ mod tests {
         let g = half_known();
         let nav = NavGrid::new(&g, 0.35, false);
         let field = nav.distance_field(Vec2::new(1.0, 2.0), 0.5).unwrap();
-        let cfg = FrontierConfig::default();
-        let center = frontiers(&g, &nav, &field, &[], &cfg)[0].center;
-        assert!(frontiers(&g, &nav, &field, &[center + Vec2::Y * 0.5], &cfg).is_empty());
+        let cfg = FrontierConfig {
+            max_length_m: 5.0,
+            ..Default::default()
+        };
+        let center = frontiers(&g, &nav, &field, &[], &cfg, 0.72)[0].center;
+        assert!(frontiers(&g, &nav, &field, &[center + Vec2::Y * 0.5], &cfg, 0.72).is_empty());
         // Longer than the whole stretch: nothing.
         let long = FrontierConfig {
             min_length_m: 5.0,
             ..cfg
         };
-        assert!(frontiers(&g, &nav, &field, &[], &long).is_empty());
-        // A wall at x = 1.5 m cuts the chair off from the frontier.
+        assert!(frontiers(&g, &nav, &field, &[], &long, 0.72).is_empty());
+        // A wall at x = 1.5 m cuts the chair off from the frontier (and hides it).
         let mut walled = g.clone();
         for y in 0..40 {
             walled.set(15, y, CellState::Occupied);
         }
         let nav = NavGrid::new(&walled, 0.35, false);
         let field = nav.distance_field(Vec2::new(0.7, 2.0), 0.5).unwrap();
-        assert!(frontiers(&walled, &nav, &field, &[], &cfg).is_empty());
+        assert!(frontiers(&walled, &nav, &field, &[], &cfg, 0.72).is_empty());
     }
 
     #[test]

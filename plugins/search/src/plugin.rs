@@ -336,9 +336,12 @@ pub struct SearchRuntime {
     pub map_grows: bool,
     /// The floor map's grid as last taken, unknown cells and all: where its frontiers are.
     pub known: OccupancyGrid,
-    /// Frontier centres explored (or given up on): not explored again
-    /// (`FrontierConfig::explored_radius_m`).
+    /// Frontier centres explored: not explored again (`FrontierConfig::explored_radius_m`).
     pub explored: Vec<Vec2>,
+    /// Frontier centres no route reached: how often, and the map update of the last
+    /// time. Tried again after the next update (the chair stood where no route left, or
+    /// the map lacked the floor), given up after `FRONTIER_ROUTE_FAILURES`.
+    pub frontier_failures: Vec<(Vec2, u32, u32)>,
     /// The approach under way drives to the frontier nearest a target that no route
     /// reaches yet, not to the target.
     pub approach_to_frontier: bool,
@@ -536,6 +539,7 @@ pub fn init_runtime(
         map_grows: false,
         known: map.grid.clone(),
         explored: Vec::new(),
+        frontier_failures: Vec::new(),
         approach_to_frontier: false,
         frontier_approaches: 0,
         approach_waits_for_map: None,
@@ -570,10 +574,17 @@ fn route_towards_frontier(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Optio
     let p = Vec2::new(pose.x, pose.y);
     let field = rt.nav.distance_field(p, 0.8).ok()?;
     let here = p.distance(t);
-    let nearest = frontier::frontiers(&rt.known, &rt.nav, &field, &[], &rt.config.frontier)
-        .into_iter()
-        .filter(|f| f.goal.distance(t) < here - 0.5)
-        .min_by(|a, b| a.center.distance(t).total_cmp(&b.center.distance(t)))?;
+    let nearest = frontier::frontiers(
+        &rt.known,
+        &rt.nav,
+        &field,
+        &[],
+        &rt.config.frontier,
+        rt.config.planning.turn_clearance_m,
+    )
+    .into_iter()
+    .filter(|f| f.goal.distance(t) < here - 0.5)
+    .min_by(|a, b| a.center.distance(t).total_cmp(&b.center.distance(t)))?;
     let d = t - nearest.goal;
     let route = plan_route(rt, pose, nearest.goal, Some(d.y.atan2(d.x))).ok()?;
     rt.frontier_approaches += 1;
@@ -1204,20 +1215,22 @@ fn decide_next(
         };
         // Nothing to search on the map so far, and the map is being built: the nearest
         // frontier, before the known rooms are searched again.
-        if choice.is_none()
-            && rt.current.is_none()
-            && rt.map_grows
-            && let Some(f) = frontier::frontiers(
+        if choice.is_none() && rt.current.is_none() && rt.map_grows {
+            let near = frontier::frontiers(
                 &rt.known,
                 &rt.nav,
                 &field,
-                &rt.explored,
+                &frontiers_left_out(rt),
                 &rt.config.frontier,
-            )
-            .first()
-        {
-            begin_exploring(rt, *f, pose, now, goals, inputs.pan_tilt);
-            return None;
+                rt.config.planning.turn_clearance_m,
+            );
+            // The first few the route planner reaches (one per tick would leave the
+            // chair standing while it works through those it cannot).
+            for f in near.into_iter().take(3) {
+                if begin_exploring(rt, f, pose, now, goals, inputs.pan_tilt) {
+                    return None;
+                }
+            }
         }
         match (choice, rt.current.as_ref()) {
             (None, None) if rt.passes < rt.config.tuning.max_passes && now + 30.0 < time_budget => {
@@ -1963,10 +1976,39 @@ fn describe(c: &Candidate) -> String {
     }
 }
 
+/// Routes to one frontier that fail this many times give it up.
+const FRONTIER_ROUTE_FAILURES: u32 = 3;
+
+/// Frontiers not to offer now: explored ones, and those no route reached on this map
+/// update or too often.
+fn frontiers_left_out(rt: &SearchRuntime) -> Vec<Vec2> {
+    let failed = rt
+        .frontier_failures
+        .iter()
+        .filter(|(_, n, update)| *n >= FRONTIER_ROUTE_FAILURES || *update == rt.map_updates)
+        .map(|(p, _, _)| *p);
+    rt.explored.iter().copied().chain(failed).collect()
+}
+
+/// Counts a route to the frontier at `center` that failed (the same frontier: within
+/// `explored_radius_m`, its centre moves a little as the map grows).
+fn note_frontier_failure(rt: &mut SearchRuntime, center: Vec2) {
+    let radius = rt.config.frontier.explored_radius_m;
+    let update = rt.map_updates;
+    match rt
+        .frontier_failures
+        .iter_mut()
+        .find(|(p, _, _)| p.distance(center) < radius)
+    {
+        Some(entry) => *entry = (center, entry.1 + 1, update),
+        None => rt.frontier_failures.push((center, 1, update)),
+    }
+}
+
 /// Starts driving to a frontier's pose to look around there. The frontier counts as
-/// explored once looked at from there, or when no route reaches it (a look that revealed
+/// explored once looked at from there (a look that revealed
 /// nothing new does not bring the chair back); left for a room the map revealed on the
-/// way, it stays a frontier.
+/// way, it stays a frontier. False when no route reaches it (`note_frontier_failure`).
 fn begin_exploring(
     rt: &mut SearchRuntime,
     f: Frontier,
@@ -1974,7 +2016,7 @@ fn begin_exploring(
     now: f64,
     goals: &mut MessageWriter<NavigationGoal>,
     pan_tilt: bool,
-) {
+) -> bool {
     let kind = ActionKind::Explore {
         frontier_cm: [
             (f.center.x * 100.0).round() as i32,
@@ -2014,11 +2056,13 @@ fn begin_exploring(
                 blocked_since_s: None,
                 started_s: now,
             });
+            true
         }
         Err(e) => {
             rt.decisions
                 .push((now, format!("cannot {}: {e}", describe(&candidate))));
-            rt.explored.push(f.center);
+            note_frontier_failure(rt, f.center);
+            false
         }
     }
 }
