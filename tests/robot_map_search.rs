@@ -47,3 +47,72 @@ map = "robot"
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["map"], "simulator truth");
 }
+
+/// No map at all (`map = "depth"`, training seed 100014): the keys are seen from the
+/// corridor before the map holds any floor round them. The chair drives to the frontier
+/// of its map nearest them, the camera maps the rest of the way, and it reaches them
+/// (before frontiers it gave up at 14.8 s: "target unreachable").
+#[test]
+fn on_a_map_built_from_depth_a_target_seen_beyond_the_known_floor_is_reached_via_a_frontier() {
+    let dir = tempfile::tempdir().unwrap();
+    let mission = dir.path().join("depth_keys.toml");
+    std::fs::write(
+        &mission,
+        r#"[mission]
+name = "depth_keys"
+seed = 100014
+
+[world]
+building = "apartment"
+
+[target]
+class = "keys"
+
+[plugins]
+world = { use = "sim", map = "depth" }
+perception = "oracle"
+scene = "soor"
+planner = "indirect"
+viewpoint = "nbv"
+
+[robot.camera]
+width = 640
+height = 480
+
+[budget]
+time_s = 120
+
+[pass]
+expect = "found"
+max_collisions = 0
+"#,
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_garvey"))
+        .args(["mission", "--no-plots", "--report"])
+        .arg(dir.path().join("report"))
+        .arg(&mission)
+        .output()
+        .expect("garvey runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(dir.path().join("report/report.json")).expect("report.json"),
+    )
+    .unwrap();
+    let reasons: Vec<&str> = report["trace"]["decisions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|d| d["reason"].as_str())
+        .collect();
+    assert!(
+        reasons.iter().any(|r| r.contains("map the way to it")),
+        "{reasons:#?}"
+    );
+    assert_eq!(report["collisions"], 0);
+}
