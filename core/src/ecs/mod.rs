@@ -24,8 +24,8 @@ pub use messages::{
 };
 pub use mission_state::{MissionOutcome, MissionStatus};
 pub use nav::{
-    FollowRoute, Leg, LiveObstacles, NavCommand, NavFeedback, NavProfile, NavRequest, NavStatus,
-    Route,
+    ExternalGoalState, ExternalNavGoal, ExternalNavProgress, ExternalVelocity, FollowRoute, Leg,
+    LiveObstacles, NavCommand, NavFeedback, NavProfile, NavRequest, NavStatus, Route,
 };
 pub use objects::{DetectedObject, ObjectId, TargetOrigin};
 pub use robot::{BaseVelocity, PanTiltLimits, PanTiltState, Robot, RobotPose};

@@ -230,3 +230,55 @@ impl Default for NavProfile {
         }
     }
 }
+
+/// A goal handed to an external navigator (Nav2's `NavigateToPose`, through the ROS 2
+/// bridge) instead of driven by garvey's route follower: written by the navigation plugin
+/// with `navigator = "nav2"` every tick in `NavSet`, read by the bridge, which sends a
+/// new goal when `id` changes and cancels the one under way when `goal` is `None`.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExternalNavGoal {
+    /// The goal to navigate to now (its id: the planner's route id), if any.
+    pub goal: Option<(u64, crate::frames::Pose2)>,
+}
+
+/// Where an external navigator's goal stands.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ExternalGoalState {
+    /// Sent, not yet accepted.
+    #[default]
+    Sent,
+    /// Accepted and under way.
+    Active,
+    /// Reached.
+    Succeeded,
+    /// Given up by the navigator (no path, recoveries exhausted).
+    Aborted,
+    /// Refused by the navigator.
+    Rejected,
+    /// Cancelled: by garvey (a new goal, a stop, the e-stop) or by the navigator.
+    Canceled,
+}
+
+/// What the external navigator last said of a goal: written by the bridge in `Sense`.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExternalNavProgress {
+    /// The goal it is about ([`ExternalNavGoal::goal`]'s id).
+    pub id: u64,
+    /// Its state.
+    pub state: ExternalGoalState,
+    /// Metres left, from the navigator's feedback.
+    pub distance_remaining_m: Option<f32>,
+}
+
+/// The external navigator's velocity command (Nav2's controller output, `cmd_vel_nav`):
+/// written by the bridge in `Sense`. The navigation plugin passes it on as its
+/// `DriveRequest`, so the safety governor limits it like any other.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct ExternalVelocity {
+    /// Forward speed, m/s.
+    pub linear_mps: f32,
+    /// Turn rate, rad/s.
+    pub angular_rps: f32,
+    /// Mission seconds it arrived (older than the navigation plugin's timeout: zero).
+    pub stamp_s: f64,
+}

@@ -5,10 +5,13 @@
 //! Depends on garvey-core and the garvey-nav library only.
 //!
 //! - [`drive`]: one tick's command executed, pure: route following and the footprint guard.
+//! - [`nav2_goals`]: a route handed to Nav2 instead (`navigator = "nav2"`), pure: the
+//!   goal, the status the planner reads and the velocity passed on.
 //! - [`NavigationPlugin`]: `navigation = "follower"` (the default), its settings
 //!   (`[plugins.navigation]`) and its systems.
 
 pub mod drive;
+pub mod nav2_goals;
 mod plugin;
 
-pub use plugin::{NavigationConfig, NavigationPlugin, register};
+pub use plugin::{NavigationConfig, NavigationPlugin, Navigator, register};

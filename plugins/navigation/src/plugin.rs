@@ -5,10 +5,11 @@
 //! the [`NavFeedback`].
 
 use crate::drive::{GuardInputs, execute};
+use crate::nav2_goals::follow_externally;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    FloorMap, LatestFrame, LiveObstacles, MissionClock, NavCommand, NavFeedback, NavProfile,
-    NavRequest, Robot, RobotPose,
+    ExternalNavGoal, ExternalNavProgress, ExternalVelocity, FloorMap, LatestFrame, LiveObstacles,
+    MissionClock, NavCommand, NavFeedback, NavProfile, NavRequest, Robot, RobotPose,
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
@@ -19,6 +20,20 @@ use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::obstacle_layer::{ObstacleLayer, ObstacleLayerConfig};
 use glam::Vec2;
 use serde::{Deserialize, Serialize};
+
+/// Who drives a route.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Navigator {
+    /// garvey's route follower and footprint guard.
+    #[default]
+    Garvey,
+    /// Nav2, through the ROS 2 bridge's `NavigateToPose` client (`[plugins.ros2]
+    /// navigate_to_pose = true`): each route becomes a goal at its end, and Nav2's
+    /// velocity (`cmd_vel_nav`) the drive request, which the safety governor limits.
+    /// Stops and turns in place stay garvey's, and cancel the goal.
+    Nav2,
+}
 
 /// Settings of the navigation slot (`[plugins.navigation]`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -36,6 +51,10 @@ pub struct NavigationConfig {
     pub depth_obstacles: bool,
     /// The live layer: decay time, range, heights (see `garvey_nav::obstacle_layer`).
     pub obstacle_layer: ObstacleLayerConfig,
+    /// Who drives routes: `garvey` (the default) or `nav2`.
+    pub navigator: Navigator,
+    /// With `navigator = "nav2"`: a velocity from Nav2 older than this is zero, seconds.
+    pub nav2_velocity_timeout_s: f64,
     /// Path following.
     pub follower: FollowerConfig,
     /// The footprint guard: every command is rolled out with the chair's rectangle
@@ -50,6 +69,8 @@ impl Default for NavigationConfig {
             off_route_m: 0.3,
             depth_obstacles: false,
             obstacle_layer: ObstacleLayerConfig::default(),
+            navigator: Navigator::Garvey,
+            nav2_velocity_timeout_s: 0.5,
             follower: FollowerConfig::default(),
             guard: GuardConfig::default(),
         }
@@ -98,6 +119,15 @@ impl NavigationConfig {
             return Err(bad(
                 "guard.margin_m",
                 format!("must be 0 or more, got {}", config.guard.margin_m),
+            ));
+        }
+        if !(config.nav2_velocity_timeout_s > 0.0 && config.nav2_velocity_timeout_s <= 1.0) {
+            return Err(bad(
+                "nav2_velocity_timeout_s",
+                format!(
+                    "must be within 0..1 s (the safety watchdog's order), got {}",
+                    config.nav2_velocity_timeout_s
+                ),
             ));
         }
         if let Err((field, why)) = config.obstacle_layer.check() {
@@ -153,6 +183,11 @@ impl Plugin for NavigationPlugin {
             last_frame_s: None,
         });
         app.insert_resource(LiveObstacles::default());
+        if self.config.navigator == Navigator::Nav2 {
+            app.insert_resource(ExternalNavGoal::default());
+            app.insert_resource(ExternalNavProgress::default());
+            app.insert_resource(ExternalVelocity::default());
+        }
         app.add_systems_in_set(NavSet, drive_request);
         Ok(())
     }
@@ -181,6 +216,11 @@ fn drive_request(
     (frame, mut live): (Res<LatestFrame>, ResMut<LiveObstacles>),
     robots: Query<&RobotPose, With<Robot>>,
     (last_command, limits): (Option<Res<SafeDriveCommand>>, Option<Res<SafetyLimits>>),
+    external: (
+        Option<ResMut<ExternalNavGoal>>,
+        Option<Res<ExternalNavProgress>>,
+        Option<Res<ExternalVelocity>>,
+    ),
 ) {
     let now = clock.time_s;
     let state = &mut *state;
@@ -214,6 +254,28 @@ fn drive_request(
         stamp_s: now,
         ..NavFeedback::default()
     };
+    // With Nav2 driving, a route is its goal (and nothing else is: the goal is cancelled).
+    let (mut external_goal, progress, velocity) = external;
+    if cfg.navigator == Navigator::Nav2
+        && let Some(goal) = external_goal.as_mut()
+    {
+        goal.goal = None;
+        if let NavCommand::Follow(r) = command {
+            let step = follow_externally(
+                r,
+                &progress.as_deref().copied().unwrap_or_default(),
+                &velocity.as_deref().copied().unwrap_or_default(),
+                now,
+                cfg.nav2_velocity_timeout_s,
+            );
+            goal.goal = step.goal;
+            feedback.route_id = Some(r.id);
+            feedback.status = step.status;
+            feedback.remaining_m = step.remaining_m;
+            request_drive(&mut commands, step.twist, now);
+            return;
+        }
+    }
     let (Some(grid), Some(pose)) = (state.grid.as_mut(), pose) else {
         request_drive(&mut commands, Twist::default(), now);
         return;
@@ -358,6 +420,66 @@ mod tests {
         assert_eq!(app.world.resource::<NavFeedback>().status, NavStatus::Idle);
     }
 
+    /// `navigator = "nav2"`: the route is Nav2's goal, Nav2's velocity the drive request
+    /// while the goal is under way, and a stop cancels the goal.
+    #[test]
+    fn with_nav2_a_route_is_a_goal_and_its_velocity_the_drive_request() {
+        use garvey_core::ecs::{ExternalGoalState, ExternalNavGoal, ExternalVelocity};
+        let mut app = App::new();
+        app.insert_resource(two_room_map());
+        app.add_plugin(NavigationPlugin {
+            config: NavigationConfig {
+                navigator: Navigator::Nav2,
+                ..NavigationConfig::default()
+            },
+        })
+        .unwrap();
+        app.world
+            .spawn((Robot::default(), RobotPose(Pose2::new(1.0, 2.0, 0.0))));
+        app.insert_resource(follow(0.0));
+        app.update();
+        let goal = app.world.resource::<ExternalNavGoal>().goal;
+        assert_eq!(goal, Some((7, Pose2::new(3.0, 2.0, 0.0))));
+        let drive = *app.world.resource::<DriveRequest>();
+        assert_eq!(
+            (drive.linear_mps, drive.angular_rps),
+            (0.0, 0.0),
+            "not accepted yet"
+        );
+        // Accepted, and Nav2's controller says 0.3 m/s (for the next tick's time).
+        let next = |app: &App| {
+            let c = app.world.resource::<MissionClock>();
+            c.time_s + c.dt_s
+        };
+        let now = next(&app);
+        app.insert_resource(ExternalNavProgress {
+            id: 7,
+            state: ExternalGoalState::Active,
+            distance_remaining_m: Some(1.2),
+        });
+        app.insert_resource(ExternalVelocity {
+            linear_mps: 0.3,
+            angular_rps: 0.0,
+            stamp_s: now,
+        });
+        app.insert_resource(follow(now));
+        app.update();
+        let drive = *app.world.resource::<DriveRequest>();
+        assert_eq!(drive.linear_mps, 0.3);
+        let fb = *app.world.resource::<NavFeedback>();
+        assert_eq!((fb.status, fb.remaining_m), (NavStatus::Driving, 1.2));
+        // The planner stops: the goal is withdrawn.
+        let now = next(&app);
+        app.insert_resource(NavRequest {
+            stamp_s: now,
+            command: NavCommand::Stop,
+        });
+        app.update();
+        assert_eq!(app.world.resource::<ExternalNavGoal>().goal, None);
+        let drive = *app.world.resource::<DriveRequest>();
+        assert_eq!((drive.linear_mps, drive.angular_rps), (0.0, 0.0));
+    }
+
     #[test]
     fn the_profile_is_published_when_built() {
         let app = app();
@@ -393,6 +515,7 @@ mod tests {
             ),
             ("guard = { footprint_m = [1.1, 0.0] }", "guard.footprint_m"),
             ("guard = { margin_m = -0.1 }", "guard.margin_m"),
+            ("nav2_velocity_timeout_s = 5.0", "nav2_velocity_timeout_s"),
         ] {
             let e = parse(text).unwrap_err().to_string();
             assert!(

@@ -16,8 +16,9 @@
 
 use crate::config::{PanTiltMessage, PoseSource, Ros2Config};
 use crate::map_topic::grid_of_message;
+use crate::nav2_client::{Nav2Goals, create_client, goal_frame};
 use crate::output_guard::{OutputLimiter, StopInputs, forced_stop, newest};
-use garvey_core::ecs::OccupancyGrid;
+use garvey_core::ecs::{ExternalNavProgress, OccupancyGrid};
 use garvey_core::frames::Pose2;
 use garvey_core::safety::SafetyLimits;
 use garvey_core::shutdown::stop_requested;
@@ -110,6 +111,10 @@ pub struct BridgeCounters {
     /// `/map` messages after the first that replaced the floor map (the newest waiting
     /// one, each time segmenting finished).
     pub map_updates_applied: u64,
+    /// `NavigateToPose` goals sent (with `navigate_to_pose`).
+    pub nav2_goals_sent: u64,
+    /// `NavigateToPose` goals cancelled: withdrawn, replaced or stopped.
+    pub nav2_goals_canceled: u64,
 }
 
 /// Written by the I/O thread, read by the ECS side.
@@ -134,6 +139,10 @@ pub struct Inbox {
     pub estop_heartbeat_silent: bool,
     /// The newest `/map` not yet taken by the main loop (with `map_topic`).
     pub map: Option<OccupancyGrid>,
+    /// What Nav2 last said of the goal (with `navigate_to_pose`).
+    pub nav2: Option<ExternalNavProgress>,
+    /// Nav2's newest velocity command (forward, turn) and when it arrived.
+    pub nav2_velocity: Option<((f32, f32), Instant)>,
 }
 
 /// Written by the ECS side, published by the I/O thread.
@@ -147,6 +156,9 @@ pub struct Outbox {
     pub markers: Option<MarkerArray>,
     /// Status JSON to publish once.
     pub status: Option<String>,
+    /// The goal Nav2 should be navigating to now, with its id (with `navigate_to_pose`;
+    /// `None` cancels the one under way).
+    pub nav_goal: Option<(u64, Pose2)>,
 }
 
 /// State shared between the ECS side and the I/O thread.
@@ -256,6 +268,7 @@ struct Subscriptions {
     tf: Option<(String, Subscription<TFMessage>)>,
     estop: (String, Subscription<Bool>),
     map: Option<(String, Subscription<OccupancyGridMessage>)>,
+    cmd_vel_nav: Option<(String, Subscription<Twist>)>,
 }
 
 struct Publishers {
@@ -348,6 +361,17 @@ impl Bridge {
             tf: None,
             estop: subscribe::<Bool>(&mut node, config, "estop", &t.estop)?,
             map: None,
+            cmd_vel_nav: None,
+        };
+        let nav2 = if config.navigate_to_pose {
+            subs.cmd_vel_nav = Some(subscribe(&mut node, config, "cmd_vel_nav", &t.cmd_vel_nav)?);
+            let client = create_client(&mut node, config).map_err(|m| BridgeError::Dds {
+                what: "the NavigateToPose client".into(),
+                message: m,
+            })?;
+            Some(Nav2Goals::new(client, goal_frame(config)))
+        } else {
+            None
         };
         if config.map_topic {
             subs.map = Some(subscribe(&mut node, config, "map", &t.map)?);
@@ -424,7 +448,7 @@ impl Bridge {
         threads.push(
             std::thread::Builder::new()
                 .name("garvey-ros2-io".into())
-                .spawn(move || io_loop(node, subs, pubs, io_shared, io_config, limits))
+                .spawn(move || io_loop(node, subs, pubs, nav2, io_shared, io_config, limits))
                 .map_err(|e| dds_err("I/O thread")(e.to_string()))?,
         );
         Ok(Self { shared, threads })
@@ -550,6 +574,7 @@ fn io_loop(
     node: Node,
     subs: Subscriptions,
     pubs: Publishers,
+    mut nav2: Option<Nav2Goals>,
     shared: Arc<Shared>,
     config: Ros2Config,
     limits: SafetyLimits,
@@ -582,6 +607,10 @@ fn io_loop(
         let now = Instant::now();
         let forced = decide_stop(&shared, &mut st, &config, now);
         publish_cmd_vel(&pubs, &shared, &mut st, forced, now);
+        if let Some(nav2) = nav2.as_mut() {
+            // A forced stop cancels Nav2's goal in the same cycle as the zero.
+            nav2_cycle(nav2, &subs, &shared, &mut st, forced.is_some());
+        }
         if take_frames(&subs, &shared, &mut st, &config) {
             shared.frame_ready.notify_all();
         }
@@ -740,6 +769,32 @@ fn publish_cmd_vel(
         }
         Err(e) => tracing::warn!("cmd_vel publish failed: {e:?}"),
     }
+}
+
+/// Nav2's velocity in, the goal the main loop wants out (cancelled when `forced`), and
+/// what Nav2 said of it into the inbox.
+fn nav2_cycle(
+    nav2: &mut Nav2Goals,
+    subs: &Subscriptions,
+    shared: &Shared,
+    st: &mut IoState,
+    forced: bool,
+) {
+    if let Some((topic, sub)) = &subs.cmd_vel_nav
+        && let Some(t) = take_all(sub, topic, &mut st.log, shared)
+            .into_iter()
+            .filter(|t: &Twist| t.linear.x.is_finite() && t.angular.z.is_finite())
+            .last()
+    {
+        shared.lock_inbox().nav2_velocity =
+            Some(((t.linear.x as f32, t.angular.z as f32), Instant::now()));
+    }
+    let wants = shared.lock_outbox().nav_goal;
+    let (progress, events) = nav2.cycle(wants, forced);
+    let mut inbox = shared.lock_inbox();
+    inbox.nav2 = progress;
+    inbox.counters.nav2_goals_sent += events.sent as u64;
+    inbox.counters.nav2_goals_canceled += events.canceled as u64;
 }
 
 /// Camera info, then the newest images of each topic, paired into frames for the main

@@ -69,6 +69,12 @@ pub struct TopicNames {
     pub status: String,
     /// The building's map in (nav_msgs/OccupancyGrid, when `map_topic = true`).
     pub map: String,
+    /// Nav2's `NavigateToPose` action (with `navigate_to_pose = true`).
+    pub navigate_to_pose: String,
+    /// Nav2's velocity command in (geometry_msgs/Twist, with `navigate_to_pose = true`):
+    /// remap the controller server's (or velocity smoother's) output here, so that garvey,
+    /// the only publisher on `cmd_vel`, passes it on through its limits and stops.
+    pub cmd_vel_nav: String,
 }
 
 impl Default for TopicNames {
@@ -92,6 +98,8 @@ impl Default for TopicNames {
             markers: "/garvey/markers".into(),
             status: "/garvey/status".into(),
             map: "/map".into(),
+            navigate_to_pose: "/navigate_to_pose".into(),
+            cmd_vel_nav: "/cmd_vel_nav".into(),
         }
     }
 }
@@ -261,6 +269,35 @@ pub struct Ros2Config {
     pub map_from_depth: bool,
     /// How often a map built from depth replaces the floor map, seconds.
     pub map_update_s: f64,
+    /// Drive routes with Nav2: a `NavigateToPose` client on `topics.navigate_to_pose` and
+    /// Nav2's velocity taken from `topics.cmd_vel_nav`, for `[plugins.navigation]
+    /// navigator = "nav2"`. The e-stop, a silent sensor, a stalled loop and a stop signal
+    /// cancel the goal under way, as well as forcing zero on `cmd_vel`.
+    pub navigate_to_pose: bool,
+    /// The DDS mapping of ROS 2 services (the action's goal, cancel and result services):
+    /// `enhanced` for rmw_fastrtps (ROS 2's default), `cyclone` for rmw_cyclonedds.
+    pub service_mapping: ServiceMappingName,
+}
+
+/// How the action's services map onto DDS (ros2-client's `ServiceMapping`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ServiceMappingName {
+    /// rmw_fastrtps.
+    #[default]
+    Enhanced,
+    /// rmw_cyclonedds.
+    Cyclone,
+}
+
+impl ServiceMappingName {
+    /// ros2-client's mapping.
+    pub fn mapping(self) -> ros2_client::ServiceMapping {
+        match self {
+            Self::Enhanced => ros2_client::ServiceMapping::Enhanced,
+            Self::Cyclone => ros2_client::ServiceMapping::Cyclone,
+        }
+    }
 }
 
 impl Default for Ros2Config {
@@ -292,6 +329,8 @@ impl Default for Ros2Config {
             rooms: None,
             map_from_depth: false,
             map_update_s: 2.0,
+            navigate_to_pose: false,
+            service_mapping: ServiceMappingName::Enhanced,
         }
     }
 }
@@ -309,6 +348,7 @@ pub const QOS_KEYS: &[&str] = &[
     "markers",
     "status",
     "map",
+    "cmd_vel_nav",
 ];
 
 impl Ros2Config {

@@ -6,6 +6,7 @@
 //! - [`bridge`]: the DDS threads: subscriptions, decoding, pairing, the safety timer,
 //!   publications.
 //! - [`map_topic`]: `/map` (nav_msgs/OccupancyGrid) checked and turned into a grid.
+//! - [`nav2_client`]: Nav2's `NavigateToPose` action client (`navigate_to_pose = true`).
 //! - [`output_guard`]: the I/O thread's own rules: when to force zero, the clamp and ramp
 //!   of what it publishes, which queued images to decode.
 //! - [`plugin`]: [`Ros2Plugin`], the bridge as the `Sense` provider and `Act` consumer.
@@ -16,6 +17,7 @@
 pub mod bridge;
 pub mod config;
 pub mod map_topic;
+pub mod nav2_client;
 pub mod output_guard;
 pub mod plugin;
 

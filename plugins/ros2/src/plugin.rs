@@ -18,7 +18,9 @@ use garvey_core::ecs::{
     MissionOutcome, MissionStatus, PanTiltState, RgbdFrame, Robot, RobotPose, Room, SceneBelief,
     ViewRequest,
 };
-use garvey_core::ecs::{FloorMap, MapOrigin};
+use garvey_core::ecs::{
+    ExternalNavGoal, ExternalNavProgress, ExternalVelocity, FloorMap, MapOrigin,
+};
 use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
 use garvey_core::mission::ActiveMission;
 use garvey_core::safety::{
@@ -248,6 +250,10 @@ pub fn ros2_sense_system(
     mut robots: RobotQuery,
     mut commands: Commands,
     (mut status, mut ended): (ResMut<MissionStatus>, MessageWriter<MissionEnded>),
+    nav2: (
+        Option<ResMut<ExternalNavProgress>>,
+        Option<ResMut<ExternalVelocity>>,
+    ),
 ) {
     let now = Instant::now();
     let now_s = link.mission_s(now);
@@ -261,7 +267,7 @@ pub fn ros2_sense_system(
         status.outcome = Some(outcome.clone());
         ended.write(MissionEnded { outcome });
     }
-    let (frame, pose, last_camera, last_odometry, estop_latched) = {
+    let (frame, pose, last_camera, last_odometry, estop_latched, nav2_progress, nav2_velocity) = {
         let mut inbox = link.shared.lock_inbox();
         (
             inbox.frames.pop_front(),
@@ -269,8 +275,22 @@ pub fn ros2_sense_system(
             inbox.last_camera,
             inbox.last_odometry,
             inbox.estop || inbox.estop_heartbeat_silent,
+            inbox.nav2,
+            inbox.nav2_velocity,
         )
     };
+    // Nav2's word on its goal and its velocity, for the navigation plugin (`nav2`).
+    let (progress_out, velocity_out) = nav2;
+    if let (Some(mut out), Some(p)) = (progress_out, nav2_progress) {
+        *out = p;
+    }
+    if let (Some(mut out), Some(((linear_mps, angular_rps), t))) = (velocity_out, nav2_velocity) {
+        *out = ExternalVelocity {
+            linear_mps,
+            angular_rps,
+            stamp_s: link.mission_s(t),
+        };
+    }
     heartbeat.camera_s = last_camera.map(|t| link.mission_s(t));
     heartbeat.odometry_s = last_odometry.map(|t| link.mission_s(t));
     estop.0 = estop_latched;
@@ -441,6 +461,7 @@ pub fn ros2_act_system(
     rooms: Query<(&Room, &SceneBelief)>,
     taxonomy: Res<Taxonomy>,
     clock: Res<MissionClock>,
+    nav_goal: Option<Res<ExternalNavGoal>>,
 ) {
     let now = Instant::now();
     let view = views.read().last().copied();
@@ -493,6 +514,7 @@ pub fn ros2_act_system(
     };
     let mut out = link.shared.lock_outbox();
     out.command = Some(((command.linear_mps(), command.angular_rps()), now));
+    out.nav_goal = nav_goal.and_then(|g| g.goal);
     if target.is_some() {
         out.pan_tilt = target;
     }
