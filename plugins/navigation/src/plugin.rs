@@ -204,6 +204,13 @@ struct NavState {
     last_frame_s: Option<f64>,
 }
 
+/// With `navigator = "nav2"`: the goal written for the bridge, and what Nav2 said back.
+type ExternalNavigator<'w> = (
+    Option<ResMut<'w, ExternalNavGoal>>,
+    Option<Res<'w, ExternalNavProgress>>,
+    Option<Res<'w, ExternalVelocity>>,
+);
+
 /// `NavSet`: the planner's request of this tick, driven and guarded.
 #[allow(clippy::too_many_arguments)]
 fn drive_request(
@@ -216,11 +223,7 @@ fn drive_request(
     (frame, mut live): (Res<LatestFrame>, ResMut<LiveObstacles>),
     robots: Query<&RobotPose, With<Robot>>,
     (last_command, limits): (Option<Res<SafeDriveCommand>>, Option<Res<SafetyLimits>>),
-    external: (
-        Option<ResMut<ExternalNavGoal>>,
-        Option<Res<ExternalNavProgress>>,
-        Option<Res<ExternalVelocity>>,
-    ),
+    external: ExternalNavigator,
 ) {
     let now = clock.time_s;
     let state = &mut *state;

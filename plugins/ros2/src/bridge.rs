@@ -780,14 +780,19 @@ fn nav2_cycle(
     st: &mut IoState,
     forced: bool,
 ) {
-    if let Some((topic, sub)) = &subs.cmd_vel_nav
-        && let Some(t) = take_all(sub, topic, &mut st.log, shared)
-            .into_iter()
-            .filter(|t: &Twist| t.linear.x.is_finite() && t.angular.z.is_finite())
-            .last()
-    {
-        shared.lock_inbox().nav2_velocity =
-            Some(((t.linear.x as f32, t.angular.z as f32), Instant::now()));
+    if let Some((topic, sub)) = &subs.cmd_vel_nav {
+        let mut newest = None;
+        drain(sub, topic, &mut st.log, shared, |t: Twist| {
+            let (v, w) = (t.linear.x as f32, t.angular.z as f32);
+            if !(v.is_finite() && w.is_finite()) {
+                return Err(("twist", format!("non-finite velocity ({v}, {w})")));
+            }
+            newest = Some((v, w));
+            Ok(())
+        });
+        if let Some(vw) = newest {
+            shared.lock_inbox().nav2_velocity = Some((vw, Instant::now()));
+        }
     }
     let wants = shared.lock_outbox().nav_goal;
     let (progress, events) = nav2.cycle(wants, forced);

@@ -6,7 +6,8 @@
 //!
 //! Checked: a goal goes out at the pose the main loop asked for, in the pose's frame;
 //! acceptance, feedback and the result come back as core's `ExternalNavProgress`; Nav2's
-//! velocity on `cmd_vel_nav` comes back for the governor; a new goal id is a new goal; and
+//! velocity on `cmd_vel_nav` comes back for the governor (a NaN one is counted as bad
+//! input and passed over); a new goal id is a new goal; and
 //! the e-stop cancels the goal under way while `cmd_vel` goes to zero.
 
 use garvey_core::ecs::{CameraIntrinsics, ExternalGoalState};
@@ -174,6 +175,10 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
         let now = Instant::now();
         if now - last_sensors > Duration::from_millis(60) {
             sensors.publish();
+            if phase == 0 {
+                // Bad input, counted and passed over.
+                let _ = cmd_vel_nav.publish(Twist::planar(f64::NAN, 0.0));
+            }
             let _ = cmd_vel_nav.publish(Twist::planar(0.3, 0.05));
             last_sensors = now;
         }
@@ -293,6 +298,11 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
     assert_eq!(inbox.counters.nav2_goals_sent, 2);
     assert_eq!(inbox.counters.nav2_goals_canceled, 1);
     assert_eq!(inbox.forced_stop, Some("emergency_stop"));
+    assert!(
+        inbox.counters.bad_input.contains_key("/cmd_vel_nav twist"),
+        "{:?}",
+        inbox.counters.bad_input
+    );
     drop(inbox);
     eprintln!("e-stop: cancel after {cancelled:?}, zero after {zero:?}");
 }
