@@ -1,6 +1,7 @@
 //! The one map drawer: a building's floor plan from its ground truth ([`BuildingTruth`])
 //! as a PNG, for `garvey sim map` ([`draw_map`]) and, with the mission drawn over it, for
-//! a simulated mission's `map.png` ([`draw_mission_map`]).
+//! a simulated mission's `map.png` ([`draw_mission_map`]); and the map the robot planned on
+//! where that was not the truth, `robot_map.png` ([`draw_robot_map`]).
 //!
 //! The plan: rooms tinted and labelled with their true scene class, walls, doorways,
 //! furniture footprints coloured by class kind, the targets marked and named, the start
@@ -11,7 +12,7 @@
 use crate::fonts::{FONT_NAME, register_font_once};
 use crate::report::MissionReport;
 use bevy_ecs::prelude::World;
-use garvey_core::ecs::{BuildingTruth, RoomId, WorldTruth};
+use garvey_core::ecs::{BuildingTruth, CellState, FloorMap, RoomId, WorldTruth};
 use garvey_core::taxonomy::{ObjectKind, Taxonomy};
 use glam::Vec2;
 use plotters::coord::Shift;
@@ -548,6 +549,144 @@ pub fn draw_mission_map(
     canvas.present()
 }
 
+/// Draws the floor map the robot planned on at the end of the mission (`robot_map.png`):
+/// its free floor tinted by the room garvey put it in, occupied cells black, unknown
+/// grey, the doorways, the path driven and where the target was found. Nothing is
+/// written, and `Ok(false)` returned, when that map is the simulator's truth (`map.png`
+/// shows it) or there is none.
+pub fn draw_robot_map(
+    world: &World,
+    report: &MissionReport,
+    path: &Path,
+) -> Result<bool, DrawError> {
+    let err = |m: String| DrawError {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let Some(map) = world.get_resource::<FloorMap>() else {
+        return Ok(false);
+    };
+    if report.map.as_ref().is_none_or(|m| m.simulator_truth) {
+        return Ok(false);
+    }
+    if !register_font_once() {
+        return Err(err("the embedded font could not be loaded".into()));
+    }
+    let g = &map.grid;
+    // The known cells and 0.5 m round them (a map grown from depth is mostly unknown).
+    let known = (0..g.height)
+        .flat_map(|y| (0..g.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| g.get(x, y) != CellState::Unknown);
+    let (mut lo, mut hi) = ((g.width, g.height), (0, 0));
+    for (x, y) in known {
+        lo = (lo.0.min(x), lo.1.min(y));
+        hi = (hi.0.max(x), hi.1.max(y));
+    }
+    if lo.0 > hi.0 {
+        (lo, hi) = (
+            (0, 0),
+            (g.width.saturating_sub(1), g.height.saturating_sub(1)),
+        );
+    }
+    let pad = (0.5 / g.resolution_m).ceil() as usize;
+    let (x0, y0) = (lo.0.saturating_sub(pad), lo.1.saturating_sub(pad));
+    let (x1, y1) = (
+        (hi.0 + pad).min(g.width.saturating_sub(1)),
+        (hi.1 + pad).min(g.height.saturating_sub(1)),
+    );
+    let (cols, rows) = (x1 + 1 - x0, y1 + 1 - y0);
+    // Whole pixels per cell, the picture at most about 1200 pixels across.
+    let k = (1200 / cols.max(rows).max(1)).clamp(1, 8) as i32;
+    let (margin, title_h) = (20, 36);
+    let (w, h) = (cols as i32 * k, rows as i32 * k);
+    let corner = g.origin + Vec2::new(x0 as f32, y0 as f32) * g.resolution_m;
+    let root = BitMapBackend::new(
+        path,
+        ((w + 2 * margin) as u32, (h + 2 * margin + title_h) as u32),
+    )
+    .into_drawing_area();
+    let e = |x: &dyn std::fmt::Display| err(x.to_string());
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let px = |p: Vec2| -> (i32, i32) {
+        let c = (p - corner) / g.resolution_m;
+        (
+            margin + (c.x * k as f32).round() as i32,
+            title_h + margin + h - (c.y * k as f32).round() as i32,
+        )
+    };
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let colour = match g.get(x, y) {
+                CellState::Occupied => RGBColor(25, 25, 25),
+                CellState::Unknown => RGBColor(170, 170, 170),
+                CellState::Free => match map.rooms.room_at(g.center_of(x, y)) {
+                    Some(r) => ROOM_TINTS[r.0 as usize % ROOM_TINTS.len()],
+                    None => WHITE,
+                },
+            };
+            let (px0, py0) = (
+                margin + (x - x0) as i32 * k,
+                title_h + margin + h - ((y - y0) as i32 + 1) * k,
+            );
+            root.draw(&Rectangle::new(
+                [(px0, py0), (px0 + k, py0 + k)],
+                colour.filled(),
+            ))
+            .map_err(|x| e(&x))?;
+        }
+    }
+    let font = |size: f64| (FONT_NAME, size).into_font();
+    for d in &map.rooms.doorways {
+        root.draw(&Circle::new(
+            px(d.center),
+            3 * k,
+            RGBColor(240, 140, 0).stroke_width(2),
+        ))
+        .map_err(|x| e(&x))?;
+    }
+    for r in &map.rooms.rooms {
+        let (x, y) = px(r.centroid());
+        root.draw(&Text::new(
+            format!("{}", r.id.0),
+            (x, y),
+            font(14.0).color(&BLACK),
+        ))
+        .map_err(|x| e(&x))?;
+    }
+    let points: Vec<(i32, i32)> = report
+        .trace
+        .samples
+        .iter()
+        .map(|s| px(Vec2::new(s.pose.x, s.pose.y)))
+        .collect();
+    if points.len() > 1 {
+        root.draw(&PathElement::new(
+            points,
+            RGBColor(0, 90, 200).stroke_width(2),
+        ))
+        .map_err(|x| e(&x))?;
+    }
+    if let Some(f) = report.found_at {
+        let at = px(Vec2::new(f.position[0], f.position[1]));
+        root.draw(&Cross::new(at, 8, ShapeStyle::from(&RED).stroke_width(3)))
+            .map_err(|x| e(&x))?;
+    }
+    let origin = report.map.as_ref().map_or("", |m| m.description.as_str());
+    root.draw(&Text::new(
+        format!(
+            "{} seed {}: the robot's map at the end ({origin}), {} rooms",
+            report.scenario,
+            report.seed,
+            map.rooms.rooms.len()
+        ),
+        (margin, 10),
+        font(18.0).color(&BLACK),
+    ))
+    .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(true)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -613,6 +752,28 @@ mod tests {
             ],
             start: Pose2::new(0.8, 1.5, 0.0),
         }
+    }
+
+    #[test]
+    fn the_robots_own_map_is_drawn_and_the_truth_is_not() {
+        use garvey_core::ecs::{FloorMap, MapOrigin};
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("robot_map.png");
+        let mut world = World::new();
+        world.insert_resource(FloorMap::open(3.0));
+        let mut report = crate::plots::tests::synthetic_report();
+        report.map = Some(MapOrigin {
+            description: "a map built from depth by garvey".into(),
+            simulator_truth: false,
+            grows: true,
+        });
+        assert!(draw_robot_map(&world, &report, &path).unwrap());
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+        std::fs::remove_file(&path).unwrap();
+        report.map.as_mut().unwrap().simulator_truth = true;
+        assert!(!draw_robot_map(&world, &report, &path).unwrap());
+        assert!(!path.exists());
     }
 
     #[test]

@@ -257,7 +257,7 @@ pub fn draw_target(report: &MissionReport, path: &Path) -> Result<(), PlotError>
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::report::{MissionReport, RoomSummary, WallClock};
     use crate::trace::{BeliefSample, FoundAt, MissionTrace, TraceSample};

@@ -158,6 +158,19 @@ pub fn run(args: &MissionArgs, cli: &Cli) -> Result<(), CliError> {
             garvey_mission::map_drawing::draw_mission_map(&app.world, &report, &taxonomy, tmp)
                 .map_err(anyhow::Error::from)
         })?;
+        // The map garvey built or was handed, where it was not the generator's plan.
+        let robot_map = report_dir.join("robot_map.png");
+        let wanted = report.map.as_ref().is_some_and(|m| !m.simulator_truth);
+        if wanted {
+            replace_atomically(&robot_map, |tmp| {
+                garvey_mission::map_drawing::draw_robot_map(&app.world, &report, tmp)
+                    .map(|_| ())
+                    .map_err(anyhow::Error::from)
+            })?;
+        } else {
+            // Not this run's: one left by an earlier run in the same folder would mislead.
+            let _ = std::fs::remove_file(&robot_map);
+        }
     }
     if cli.json {
         let mut v = serde_json::to_value(&report).map_err(anyhow::Error::from)?;
