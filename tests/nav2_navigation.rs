@@ -1,23 +1,28 @@
-//! The bridge's `NavigateToPose` client against a stand-in Nav2 action server
-//! (ros2-client's `ActionServer`, on a participant of its own in this process, loopback),
-//! with a ZED-like camera and odometry published by the test so that no sensor watchdog
-//! fires. The server answers as Jazzy's Nav2 does (a result with an error code and
-//! message, which the bridge reads past).
+//! Nav2 driving, end to end: a planner's route goes through the navigation plugin
+//! (`navigator = "nav2"`) and the ROS 2 bridge (`navigate_to_pose = true`) to a stand-in
+//! Nav2 action server (ros2-client's `ActionServer`, on a participant of its own in this
+//! process, loopback), with a ZED-like camera and odometry published by the test so that
+//! no sensor watchdog fires. The server answers as Jazzy's Nav2 does (a result with an
+//! error code and message, which the bridge reads past).
 //!
-//! Checked: a goal goes out at the pose the main loop asked for, in the pose's frame;
-//! acceptance, feedback and the result come back as core's `ExternalNavProgress`; Nav2's
-//! velocity on `cmd_vel_nav` comes back for the governor (a NaN one is counted as bad
-//! input and passed over); a new goal id is a new goal; and
-//! the e-stop cancels the goal under way while `cmd_vel` goes to zero.
+//! Checked: a goal goes out at the route's end, in the pose's frame; acceptance, feedback
+//! and the result reach the planner as `ExternalNavProgress` and `NavFeedback`; Nav2's
+//! velocity on `cmd_vel_nav` comes out on `cmd_vel` through the safety governor (a NaN one
+//! is counted as bad input and passed over); a new route is a new goal; and the e-stop
+//! cancels the goal under way while `cmd_vel` goes to zero.
 
-use garvey_core::ecs::{CameraIntrinsics, ExternalGoalState};
+use garvey_core::ecs::{
+    CameraIntrinsics, ExternalGoalState, ExternalNavProgress, FollowRoute, Leg, MissionClock,
+    NavCommand, NavFeedback, NavRequest, NavStatus, Route,
+};
 use garvey_core::frames::Pose2;
-use garvey_core::safety::SafetyLimits;
+use garvey_core::prelude::*;
+use garvey_navigation::{NavigationConfig, NavigationPlugin, Navigator};
 use garvey_ros_msgs::image::{camera_info, depth_image, rgb_image};
 use garvey_ros_msgs::msgs::{Bool, Header, Odometry, RosMessage, Time, Twist};
-use garvey_ros2::Ros2Config;
-use garvey_ros2::bridge::Bridge;
 use garvey_ros2::nav2_client::{NavigateToPoseFeedback, NavigateToPoseGoal};
+use garvey_ros2::plugin::BridgeLink;
+use garvey_ros2::{Ros2Config, Ros2Plugin};
 use ros2_client::action::{
     ActionServerQosPolicies, GetResultResponse, GoalStatusEnum, SendGoalResponse,
 };
@@ -118,8 +123,86 @@ impl Sensors {
     }
 }
 
+/// The route the stand-in planner asks to be driven: its id (a new one is a new route).
+#[derive(Resource)]
+struct PlannedRoute(u64);
+
+/// A planner that wants one route, from the origin to (2, 1) facing 0.5 rad, every tick.
+fn stand_in_planner(
+    clock: Res<MissionClock>,
+    route: Res<PlannedRoute>,
+    mut request: ResMut<NavRequest>,
+) {
+    *request = NavRequest {
+        stamp_s: clock.time_s,
+        command: NavCommand::Follow(FollowRoute {
+            id: route.0,
+            route: Route {
+                start: Pose2::new(0.0, 0.0, 0.0),
+                legs: vec![
+                    Leg::Drive {
+                        to: glam::Vec2::new(2.0, 1.0),
+                        reverse: false,
+                    },
+                    Leg::Turn { yaw: 0.5 },
+                ],
+                cost_s: 6.0,
+            },
+            guard_stops: true,
+            give_up: false,
+        }),
+    };
+}
+
+/// The stand-in Nav2: accepts every goal, asks for its result, feeds back 1.25 m left.
+struct StandIn {
+    server: ros2_client::ActionServer<NavigateToPoseGoal, JazzyResult, NavigateToPoseFeedback>,
+    goals: Vec<NavigateToPoseGoal>,
+    result_requests: Vec<ros2_client::RmwRequestId>,
+}
+
+impl StandIn {
+    fn serve(&mut self) {
+        while let Ok(Some((request, goal))) = self.server.receive_goal() {
+            self.goals.push(goal.goal.clone());
+            self.server
+                .send_goal_response(
+                    request,
+                    SendGoalResponse {
+                        accepted: true,
+                        stamp: ros2_client::builtin_interfaces::Time::ZERO,
+                    },
+                )
+                .unwrap();
+            let _ = self.server.send_feedback(
+                goal.goal_id,
+                NavigateToPoseFeedback {
+                    distance_remaining: 1.25,
+                    ..Default::default()
+                },
+            );
+        }
+        while let Ok(Some((request, _))) = self.server.receive_result_request() {
+            self.result_requests.push(request);
+        }
+    }
+
+    fn succeed_the_first(&mut self) {
+        let request = self.result_requests.remove(0);
+        self.server
+            .send_result(
+                request,
+                GetResultResponse {
+                    status: GoalStatusEnum::Succeeded,
+                    result: JazzyResult::default(),
+                },
+            )
+            .unwrap();
+    }
+}
+
 #[test]
-fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
+fn a_route_is_a_nav2_goal_its_velocity_goes_through_the_governor_and_the_estop_cancels_it() {
     let domain = 200 + (std::process::id() % 30) as u16;
     let config = Ros2Config {
         domain_id: domain,
@@ -127,8 +210,18 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
         navigate_to_pose: true,
         ..Ros2Config::default()
     };
-    let bridge = Bridge::start(&config, &SafetyLimits::default()).unwrap();
-    let shared = bridge.shared.clone();
+    let mut app = App::new();
+    app.add_plugin(Ros2Plugin::new(config.clone())).unwrap();
+    app.add_plugin(NavigationPlugin {
+        config: NavigationConfig {
+            navigator: Navigator::Nav2,
+            ..NavigationConfig::default()
+        },
+    })
+    .unwrap();
+    app.insert_resource(PlannedRoute(1));
+    app.add_systems_in_set(PlannerSet, stand_in_planner);
+    let shared = app.world.resource::<BridgeLink>().shared.clone();
 
     let mut n = node(domain, "nav2_standin");
     let reliable = config.qos_of("cmd_vel");
@@ -146,6 +239,11 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
             },
         )
         .unwrap();
+    let mut nav2 = StandIn {
+        server,
+        goals: Vec::new(),
+        result_requests: Vec::new(),
+    };
     let sensors = Sensors::new(&mut n, &config);
     let estop = publisher::<Bool>(&mut n, &config.topics.estop, &config.qos_of("estop"));
     let cmd_vel_nav = publisher::<Twist>(&mut n, &config.topics.cmd_vel_nav, &reliable);
@@ -162,16 +260,12 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
     let spinner = n.spinner().unwrap();
     std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
 
-    let goal_pose = Pose2::new(2.0, 1.0, 0.5);
     let mut phase = 0;
-    let mut goals = Vec::new();
-    let mut result_requests = Vec::new();
-    let mut estop_at = None;
-    let mut cancelled_after = None;
-    let mut zero_after = None;
+    let mut fastest = 0.0f64;
+    let (mut estop_at, mut cancelled_after, mut zero_after) = (None, None, None);
     let start = Instant::now();
     let mut last_sensors = start - Duration::from_secs(1);
-    while start.elapsed() < Duration::from_secs(20) && phase < 5 {
+    while start.elapsed() < Duration::from_secs(30) && phase < 5 {
         let now = Instant::now();
         if now - last_sensors > Duration::from_millis(60) {
             sensors.publish();
@@ -182,80 +276,47 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
             let _ = cmd_vel_nav.publish(Twist::planar(0.3, 0.05));
             last_sensors = now;
         }
-        {
-            // The main loop: alive (a fresh command), and the goal it wants.
-            let mut out = shared.lock_outbox();
-            out.command = Some(((0.0, 0.0), now));
-            out.nav_goal = Some((if phase < 3 { 1 } else { 2 }, goal_pose));
+        // The main loop, at the camera's pace; the planner's route 2 from phase 3 on.
+        app.world.resource_mut::<PlannedRoute>().0 = if phase < 3 { 1 } else { 2 };
+        app.world
+            .resource::<BridgeLink>()
+            .wait_for_frame(Duration::from_millis(30));
+        app.update();
+        nav2.serve();
+        if phase < 4 {
+            while let Ok(Some((t, _))) = cmd_vel.take() {
+                fastest = fastest.max(t.linear.x);
+            }
         }
-        // The stand-in server: accept every goal, ask for its result, feed back 1.25 m.
-        while let Ok(Some((request, goal))) = server.receive_goal() {
-            goals.push(goal.goal.clone());
-            server
-                .send_goal_response(
-                    request,
-                    SendGoalResponse {
-                        accepted: true,
-                        stamp: ros2_client::builtin_interfaces::Time::ZERO,
-                    },
-                )
-                .unwrap();
-            let _ = server.send_feedback(
-                goal.goal_id,
-                NavigateToPoseFeedback {
-                    distance_remaining: 1.25,
-                    ..Default::default()
-                },
-            );
-        }
-        while let Ok(Some((request, _))) = server.receive_result_request() {
-            result_requests.push(request);
-        }
-        let (progress, velocity, counters) = {
-            let inbox = shared.lock_inbox();
-            (inbox.nav2, inbox.nav2_velocity, inbox.counters.clone())
-        };
+        let progress = *app.world.resource::<ExternalNavProgress>();
+        let feedback = *app.world.resource::<NavFeedback>();
         match phase {
-            // Goal 1 accepted, its feedback and Nav2's velocity back in the inbox.
-            0 if progress.is_some_and(|p| {
-                p.id == 1
-                    && p.state == ExternalGoalState::Active
-                    && p.distance_remaining_m == Some(1.25)
-            }) && velocity.is_some_and(|(v, _)| (v.0 - 0.3).abs() < 1e-6)
-                && !result_requests.is_empty() =>
+            // Goal 1 accepted, 1.25 m left as the planner hears it, and Nav2's 0.3 m/s out
+            // on cmd_vel once the governor's ramp allows.
+            0 if progress.id == 1
+                && progress.state == ExternalGoalState::Active
+                && feedback.status == NavStatus::Driving
+                && feedback.remaining_m == 1.25
+                && fastest > 0.29
+                && !nav2.result_requests.is_empty() =>
             {
+                nav2.succeed_the_first();
                 phase = 1;
             }
-            // Nav2 reaches it.
-            1 => {
-                let request = result_requests.remove(0);
-                server
-                    .send_result(
-                        request,
-                        GetResultResponse {
-                            status: GoalStatusEnum::Succeeded,
-                            result: JazzyResult::default(),
-                        },
-                    )
-                    .unwrap();
-                phase = 2;
-            }
-            2 if progress.is_some_and(|p| p.id == 1 && p.state == ExternalGoalState::Succeeded) => {
-                assert_eq!(
-                    counters.nav2_goals_sent, 1,
-                    "a finished goal is not sent again"
-                );
+            1 if progress.id == 1 && progress.state == ExternalGoalState::Succeeded => {
+                assert_eq!(feedback.status, NavStatus::Arrived);
+                assert_eq!(nav2.goals.len(), 1, "a finished goal is not sent again");
                 phase = 3;
             }
-            // A new route: goal 2, accepted; then the e-stop.
-            3 if progress.is_some_and(|p| p.id == 2 && p.state == ExternalGoalState::Active) => {
+            // A new route is a new goal; once it is under way, the e-stop.
+            3 if progress.id == 2 && progress.state == ExternalGoalState::Active => {
                 estop.publish(Bool { data: true }).unwrap();
                 estop_at = Some(Instant::now());
                 while cmd_vel.take().ok().flatten().is_some() {}
                 phase = 4;
             }
             4 => {
-                if let Ok(Some(_)) = server.receive_cancel_request() {
+                if let Ok(Some(_)) = nav2.server.receive_cancel_request() {
                     cancelled_after.get_or_insert(estop_at.unwrap().elapsed());
                 }
                 while let Ok(Some((t, _))) = cmd_vel.take() {
@@ -269,20 +330,23 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
             }
             _ => {}
         }
-        std::thread::sleep(Duration::from_millis(10));
     }
     assert_eq!(
         phase,
         5,
-        "stuck in phase {phase}: {:?}",
-        shared.lock_inbox().nav2
+        "stuck in phase {phase}: {:?}, cmd_vel up to {fastest}",
+        app.world.resource::<ExternalNavProgress>()
     );
-    // Both goals at the pose asked for, in the odometry frame.
-    assert_eq!(goals.len(), 2, "{goals:?}");
-    let g = &goals[0];
+    // Both goals at the route's end, in the odometry frame.
+    assert_eq!(nav2.goals.len(), 2, "{:?}", nav2.goals);
+    let g = &nav2.goals[0];
     assert_eq!(g.pose.header.frame_id, "odom");
     assert_eq!((g.pose.pose.position.x, g.pose.pose.position.y), (2.0, 1.0));
     assert!((g.pose.pose.orientation.z - 0.25f64.sin()).abs() < 1e-6);
+    assert!(
+        fastest <= 0.3 + 1e-6,
+        "cmd_vel {fastest}: no faster than Nav2 asked"
+    );
     let (cancelled, zero) = (cancelled_after.unwrap(), zero_after.unwrap());
     assert!(
         cancelled < Duration::from_millis(500),
@@ -292,9 +356,14 @@ fn a_route_goes_to_nav2_as_a_goal_and_the_estop_cancels_it_with_a_zero() {
         zero < Duration::from_millis(500),
         "zero {zero:?} after the e-stop"
     );
-    let inbox = shared.lock_inbox();
-    let p = inbox.nav2.unwrap();
+    // A few more ticks: the planner hears of the cancel.
+    for _ in 0..5 {
+        app.update();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let p = *app.world.resource::<ExternalNavProgress>();
     assert_eq!((p.id, p.state), (2, ExternalGoalState::Canceled));
+    let inbox = shared.lock_inbox();
     assert_eq!(inbox.counters.nav2_goals_sent, 2);
     assert_eq!(inbox.counters.nav2_goals_canceled, 1);
     assert_eq!(inbox.forced_stop, Some("emergency_stop"));
