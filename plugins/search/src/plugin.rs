@@ -1327,23 +1327,7 @@ fn decide_next(
                     });
                     match planned {
                         Ok(route) => {
-                            let why = describe(&new);
-                            rt.decisions.push((now, why.clone()));
-                            goals.write(NavigationGoal {
-                                pose: new.pose,
-                                reason: why,
-                            });
-                            let route_id = new_route_id(rt);
-                            rt.current = Some(ActiveAction {
-                                candidate: new,
-                                promised_pose,
-                                route,
-                                route_id,
-                                replans: 0,
-                                phase: Phase::Travel,
-                                blocked_since_s: None,
-                                started_s: now,
-                            });
+                            start_travel(rt, new, promised_pose, route, now, goals);
                         }
                         Err(e) => {
                             let fallback = match new.kind {
@@ -1976,6 +1960,35 @@ fn describe(c: &Candidate) -> String {
     }
 }
 
+/// `candidate` becomes the current action, travelling along `route`: the decision is
+/// recorded and announced as a navigation goal.
+fn start_travel(
+    rt: &mut SearchRuntime,
+    candidate: Candidate,
+    promised_pose: Pose2,
+    route: Route,
+    now: f64,
+    goals: &mut MessageWriter<NavigationGoal>,
+) {
+    let why = describe(&candidate);
+    rt.decisions.push((now, why.clone()));
+    goals.write(NavigationGoal {
+        pose: candidate.pose,
+        reason: why,
+    });
+    let route_id = new_route_id(rt);
+    rt.current = Some(ActiveAction {
+        candidate,
+        promised_pose,
+        route,
+        route_id,
+        replans: 0,
+        phase: Phase::Travel,
+        blocked_since_s: None,
+        started_s: now,
+    });
+}
+
 /// Routes to one frontier that fail this many times give it up.
 const FRONTIER_ROUTE_FAILURES: u32 = 3;
 
@@ -2006,9 +2019,9 @@ fn note_frontier_failure(rt: &mut SearchRuntime, center: Vec2) {
 }
 
 /// Starts driving to a frontier's pose to look around there. The frontier counts as
-/// explored once looked at from there (a look that revealed
-/// nothing new does not bring the chair back); left for a room the map revealed on the
-/// way, it stays a frontier. False when no route reaches it (`note_frontier_failure`).
+/// explored once looked at from there (a look that revealed nothing new does not bring
+/// the chair back); left for a room the map revealed on the way, it stays a frontier.
+/// False when no route reaches it (`note_frontier_failure`).
 fn begin_exploring(
     rt: &mut SearchRuntime,
     f: Frontier,
@@ -2038,24 +2051,8 @@ fn begin_exploring(
     };
     match plan_route(rt, pose, f.goal, Some(f.yaw)) {
         Ok(route) => {
-            let why = describe(&candidate);
-            rt.decisions.push((now, why.clone()));
             rt.looked_from.push(f.goal);
-            goals.write(NavigationGoal {
-                pose: at,
-                reason: why,
-            });
-            let route_id = new_route_id(rt);
-            rt.current = Some(ActiveAction {
-                candidate,
-                promised_pose: at,
-                route,
-                route_id,
-                replans: 0,
-                phase: Phase::Travel,
-                blocked_since_s: None,
-                started_s: now,
-            });
+            start_travel(rt, candidate, at, route, now, goals);
             true
         }
         Err(e) => {
