@@ -8,8 +8,9 @@
 //! Checked: a goal goes out at the route's end, in the pose's frame; acceptance, feedback
 //! and the result reach the planner as `ExternalNavProgress` and `NavFeedback`; Nav2's
 //! velocity on `cmd_vel_nav` comes out on `cmd_vel` through the safety governor (a NaN one
-//! is counted as bad input and passed over); a new route is a new goal; and the e-stop
-//! cancels the goal under way while `cmd_vel` goes to zero.
+//! is counted as bad input and passed over); a new route is a new goal; the e-stop
+//! cancels the goal under way while `cmd_vel` goes to zero; and once it is released the
+//! goal is sent again.
 
 use garvey_core::ecs::{
     CameraIntrinsics, ExternalGoalState, ExternalNavProgress, FollowRoute, Leg, MissionClock,
@@ -373,5 +374,21 @@ fn a_route_is_a_nav2_goal_its_velocity_goes_through_the_governor_and_the_estop_c
         inbox.counters.bad_input
     );
     drop(inbox);
+    // Released: the route the planner still wants is sent again.
+    estop.publish(Bool { data: false }).unwrap();
+    let released = Instant::now();
+    while nav2.goals.len() < 3 && released.elapsed() < Duration::from_secs(5) {
+        sensors.publish();
+        app.world
+            .resource::<BridgeLink>()
+            .wait_for_frame(Duration::from_millis(30));
+        app.update();
+        nav2.serve();
+    }
+    assert_eq!(
+        nav2.goals.len(),
+        3,
+        "the stopped goal is sent again after the release"
+    );
     eprintln!("e-stop: cancel after {cancelled:?}, zero after {zero:?}");
 }
