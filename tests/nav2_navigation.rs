@@ -160,6 +160,9 @@ struct StandIn {
     server: ros2_client::ActionServer<NavigateToPoseGoal, JazzyResult, NavigateToPoseFeedback>,
     goals: Vec<NavigateToPoseGoal>,
     result_requests: Vec<ros2_client::RmwRequestId>,
+    /// The goal under way: its feedback goes out on every call, so that a feedback
+    /// subscription that matches late still hears it.
+    active: Option<ros2_client::action::GoalId>,
 }
 
 impl StandIn {
@@ -175,8 +178,11 @@ impl StandIn {
                     },
                 )
                 .unwrap();
+            self.active = Some(goal.goal_id);
+        }
+        if let Some(goal_id) = self.active {
             let _ = self.server.send_feedback(
-                goal.goal_id,
+                goal_id,
                 NavigateToPoseFeedback {
                     distance_remaining: 1.25,
                     ..Default::default()
@@ -189,6 +195,7 @@ impl StandIn {
     }
 
     fn succeed_the_first(&mut self) {
+        self.active = None;
         let request = self.result_requests.remove(0);
         self.server
             .send_result(
@@ -244,6 +251,7 @@ fn a_route_is_a_nav2_goal_its_velocity_goes_through_the_governor_and_the_estop_c
         server,
         goals: Vec::new(),
         result_requests: Vec::new(),
+        active: None,
     };
     let sensors = Sensors::new(&mut n, &config);
     let estop = publisher::<Bool>(&mut n, &config.topics.estop, &config.qos_of("estop"));
