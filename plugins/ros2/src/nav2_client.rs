@@ -89,7 +89,6 @@ pub fn goal_frame(config: &Ros2Config) -> String {
 
 /// A planar pose as a goal in `frame` (stamp zero: Nav2 takes the latest transform).
 pub fn goal_of(pose: Pose2, frame: &str) -> NavigateToPoseGoal {
-    let half = 0.5 * pose.yaw as f64;
     NavigateToPoseGoal {
         pose: PoseStamped {
             header: Header {
@@ -102,12 +101,7 @@ pub fn goal_of(pose: Pose2, frame: &str) -> NavigateToPoseGoal {
                     y: pose.y as f64,
                     z: 0.0,
                 },
-                orientation: Quaternion {
-                    x: 0.0,
-                    y: 0.0,
-                    z: half.sin(),
-                    w: half.cos(),
-                },
+                orientation: Quaternion::from_yaw(pose.yaw as f64),
             },
         },
         behavior_tree: String::new(),
@@ -117,11 +111,17 @@ pub fn goal_of(pose: Pose2, frame: &str) -> NavigateToPoseGoal {
 /// The goal under way and what is known of it.
 #[derive(Debug, Clone)]
 struct Current {
+    /// garvey's id of the goal (the planner's route id).
     id: u64,
+    /// The action's id of it.
     goal_id: GoalId,
+    /// The send-goal request, until its response is read.
     goal_request: Option<RmwRequestId>,
+    /// The get-result request, once accepted and until the result is read.
     result_request: Option<RmwRequestId>,
+    /// Where it stands.
     state: ExternalGoalState,
+    /// Metres left, from the last feedback.
     remaining_m: Option<f32>,
 }
 

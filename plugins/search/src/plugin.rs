@@ -338,10 +338,10 @@ pub struct SearchRuntime {
     pub known: OccupancyGrid,
     /// Frontier centres explored: not explored again (`FrontierConfig::explored_radius_m`).
     pub explored: Vec<Vec2>,
-    /// Frontier centres no route reached: how often, and the map update of the last
-    /// time. Tried again after the next update (the chair stood where no route left, or
-    /// the map lacked the floor), given up after `FRONTIER_ROUTE_FAILURES`.
-    pub frontier_failures: Vec<(Vec2, u32, u32)>,
+    /// Frontiers no route reached: tried again after the next map update (the chair
+    /// stood where no route left, or the map lacked the floor), given up after
+    /// `FRONTIER_ROUTE_FAILURES`.
+    pub frontier_failures: Vec<FrontierFailure>,
     /// The approach under way drives to the frontier nearest a target that no route
     /// reaches yet, not to the target.
     pub approach_to_frontier: bool,
@@ -372,6 +372,17 @@ pub struct SearchRuntime {
     /// Poses the chair has driven through, oldest first, about `SearchTuning::trail_step_m` apart:
     /// the way back out of a gap no new route leaves (see `retrace_then_plan`).
     pub trail: std::collections::VecDeque<Pose2>,
+}
+
+/// A frontier no route has reached so far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrontierFailure {
+    /// Its centre when a route last failed, map metres.
+    pub center: Vec2,
+    /// Routes that failed.
+    pub routes_failed: u32,
+    /// The map update (`SearchRuntime::map_updates`) of the last failure.
+    pub map_update: u32,
 }
 
 /// The search runner, with the policy it runs.
@@ -1998,8 +2009,8 @@ fn frontiers_left_out(rt: &SearchRuntime) -> Vec<Vec2> {
     let failed = rt
         .frontier_failures
         .iter()
-        .filter(|(_, n, update)| *n >= FRONTIER_ROUTE_FAILURES || *update == rt.map_updates)
-        .map(|(p, _, _)| *p);
+        .filter(|f| f.routes_failed >= FRONTIER_ROUTE_FAILURES || f.map_update == rt.map_updates)
+        .map(|f| f.center);
     rt.explored.iter().copied().chain(failed).collect()
 }
 
@@ -2007,14 +2018,24 @@ fn frontiers_left_out(rt: &SearchRuntime) -> Vec<Vec2> {
 /// `explored_radius_m`, its centre moves a little as the map grows).
 fn note_frontier_failure(rt: &mut SearchRuntime, center: Vec2) {
     let radius = rt.config.frontier.explored_radius_m;
-    let update = rt.map_updates;
+    let map_update = rt.map_updates;
     match rt
         .frontier_failures
         .iter_mut()
-        .find(|(p, _, _)| p.distance(center) < radius)
+        .find(|f| f.center.distance(center) < radius)
     {
-        Some(entry) => *entry = (center, entry.1 + 1, update),
-        None => rt.frontier_failures.push((center, 1, update)),
+        Some(f) => {
+            *f = FrontierFailure {
+                center,
+                routes_failed: f.routes_failed + 1,
+                map_update,
+            }
+        }
+        None => rt.frontier_failures.push(FrontierFailure {
+            center,
+            routes_failed: 1,
+            map_update,
+        }),
     }
 }
 
