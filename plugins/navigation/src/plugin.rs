@@ -8,8 +8,9 @@ use crate::drive::{GuardInputs, execute};
 use crate::nav2_goals::follow_externally;
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    ExternalNavGoal, ExternalNavProgress, ExternalVelocity, FloorMap, LatestFrame, LiveObstacles,
-    MissionClock, NavCommand, NavFeedback, NavProfile, NavRequest, Robot, RobotPose,
+    ExternalGoalState, ExternalNavGoal, ExternalNavProgress, ExternalVelocity, FloorMap,
+    LatestFrame, LiveObstacles, MissionClock, NavCommand, NavFeedback, NavProfile, NavRequest,
+    Robot, RobotPose,
 };
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::safety::{DriveRequest, SafeDriveCommand, SafetyLimits};
@@ -181,6 +182,7 @@ impl Plugin for NavigationPlugin {
             layer: None,
             follower: None,
             last_frame_s: None,
+            nav2_unanswered: None,
         });
         app.insert_resource(LiveObstacles::default());
         if self.config.navigator == Navigator::Nav2 {
@@ -202,6 +204,37 @@ struct NavState {
     layer: Option<ObstacleLayer>,
     follower: Option<(u64, RouteFollower)>,
     last_frame_s: Option<f64>,
+    /// With Nav2: the goal Nav2 has not answered yet, since when, and whether that was
+    /// reported.
+    nav2_unanswered: Option<(u64, f64, bool)>,
+}
+
+/// A Nav2 goal unanswered this long is reported (the bridge's `navigate_to_pose` off, or
+/// no Nav2 running), seconds.
+const NAV2_SILENT_WARN_S: f64 = 5.0;
+
+/// Reports once a goal Nav2 has not heard of within [`NAV2_SILENT_WARN_S`].
+fn watch_nav2_answer(
+    unanswered: &mut Option<(u64, f64, bool)>,
+    goal: u64,
+    answered: bool,
+    now: f64,
+) {
+    if answered {
+        *unanswered = None;
+        return;
+    }
+    let (id, since, reported) = unanswered.get_or_insert((goal, now, false));
+    if *id != goal {
+        *unanswered = Some((goal, now, false));
+    } else if !*reported && now - *since >= NAV2_SILENT_WARN_S {
+        *reported = true;
+        tracing::warn!(
+            goal,
+            "Nav2 has not answered the NavigateToPose goal in {NAV2_SILENT_WARN_S} s: is \
+             `navigate_to_pose = true` set for the ROS 2 bridge, and is Nav2's navigator up?"
+        );
+    }
 }
 
 /// With `navigator = "nav2"`: the goal written for the bridge, and what Nav2 said back.
@@ -264,9 +297,12 @@ fn drive_request(
     {
         goal.goal = None;
         if let NavCommand::Follow(r) = command {
+            let progress = progress.as_deref().copied().unwrap_or_default();
+            let answered = progress.id == r.id && progress.state != ExternalGoalState::Sent;
+            watch_nav2_answer(&mut state.nav2_unanswered, r.id, answered, now);
             let step = follow_externally(
                 r,
-                &progress.as_deref().copied().unwrap_or_default(),
+                &progress,
                 &velocity.as_deref().copied().unwrap_or_default(),
                 now,
                 cfg.nav2_velocity_timeout_s,
@@ -481,6 +517,21 @@ mod tests {
         assert_eq!(app.world.resource::<ExternalNavGoal>().goal, None);
         let drive = *app.world.resource::<DriveRequest>();
         assert_eq!((drive.linear_mps, drive.angular_rps), (0.0, 0.0));
+    }
+
+    #[test]
+    fn a_nav2_goal_unanswered_for_5_s_is_reported_once() {
+        let mut w = None;
+        watch_nav2_answer(&mut w, 3, false, 10.0);
+        watch_nav2_answer(&mut w, 3, false, 14.9);
+        assert_eq!(w, Some((3, 10.0, false)));
+        watch_nav2_answer(&mut w, 3, false, 15.0);
+        assert_eq!(w, Some((3, 10.0, true)), "reported");
+        // A new goal starts the wait again; an answer ends it.
+        watch_nav2_answer(&mut w, 4, false, 16.0);
+        assert_eq!(w, Some((4, 16.0, false)));
+        watch_nav2_answer(&mut w, 4, true, 16.5);
+        assert_eq!(w, None);
     }
 
     #[test]
