@@ -1,7 +1,9 @@
 //! Search on a map garvey segmented itself: `garvey batch --map robot` hands the planner
 //! the simulator's robot map (rasterised, with SLAM-like defects) and the rooms garvey
 //! found in it; the batch names the map it ran on, and the chair finds the keys without
-//! a collision. Training seeds: the evaluation seeds are never tuned on.
+//! a collision. Training seeds: the evaluation seeds are never tuned on. Seed 100029
+//! starts beside an unknown speck of the robot map; before such specks counted as floor
+//! (`garvey_maps::holes`) the chair had no way out: "target unreachable" at 0.2 s.
 
 use std::process::Command;
 
@@ -16,7 +18,7 @@ name = "robot_map"
 building = "apartment"
 target = "keys"
 budget_s = 300
-seeds = [100003, 100004]
+seeds = [100003, 100004, 100029]
 perception = "oracle"
 map = "robot"
 "#,

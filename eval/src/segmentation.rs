@@ -51,7 +51,9 @@ pub fn score_building(
     let world = generate(&BuildingSpec::new(kind, seed), taxonomy)
         .map_err(|e| format!("building seed {seed}: {e}"))?;
     let truth = world.floor_map(MAP_RESOLUTION_M);
-    let grid = robot_grid(&truth, defects, seed);
+    let mut grid = robot_grid(&truth, defects, seed);
+    // As every map handed to garvey is (`garvey_maps::holes`).
+    garvey_maps::holes::fill_small_holes(&mut grid, garvey_maps::holes::MAX_HOLE_M2);
     let found = segment(&grid, config);
     Ok(score(&found, &truth.grid, &truth.rooms))
 }

@@ -13,12 +13,14 @@
 //!   for a robot without a map.
 //! - [`live_map`]: a map built as the robot drives (frames folded in, the chair's floor
 //!   free, rooms cut again every so often with their ids kept).
+//! - [`holes`]: small unknown specks of a given map counted as floor.
 //! - [`robot_map`]: a true grid made to look like a SLAM map (noise, holes, closed doors).
 //!
 //! Every module is pure: no ECS, no I/O except `nav2` and `rooms_file`'s loaders.
 
 pub mod draw;
 pub mod error;
+pub mod holes;
 pub mod live_map;
 pub mod mapping;
 pub mod nav2;

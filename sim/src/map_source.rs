@@ -10,6 +10,7 @@
 
 use crate::world::SimWorld;
 use garvey_core::ecs::{FloorMap, MapOrigin, OccupancyGrid};
+use garvey_maps::holes::{MAX_HOLE_M2, fill_small_holes};
 use garvey_maps::robot_map::{RobotMapDefects, degrade};
 use garvey_maps::{SegmentConfig, segment};
 use serde::{Deserialize, Serialize};
@@ -98,7 +99,8 @@ pub fn floor_map_from_plan(
     match source {
         MapSource::Truth => Some(plan),
         MapSource::Robot => {
-            let grid = robot_grid(&plan, defects, seed);
+            let mut grid = robot_grid(&plan, defects, seed);
+            fill_small_holes(&mut grid, MAX_HOLE_M2);
             Some(segment(&grid, rooms).floor_map(grid))
         }
         MapSource::Depth => None,

@@ -86,7 +86,9 @@ fn segment_map(args: &SegmentArgs, cli: &Cli) -> Result<(), CliError> {
             args.door_closing_radius_m
         )));
     }
-    let grid = nav2::load_map(&args.map).map_err(|e| CliError::BadInput(e.into()))?;
+    let mut grid = nav2::load_map(&args.map).map_err(|e| CliError::BadInput(e.into()))?;
+    // As the robot takes a map file (`garvey_maps::holes`).
+    garvey_maps::holes::fill_small_holes(&mut grid, garvey_maps::holes::MAX_HOLE_M2);
     if !grid.cells.contains(&garvey_core::ecs::CellState::Free) {
         return Err(CliError::BadInput(anyhow::anyhow!(
             "{}: the map has no free cell, so it has no floor to find rooms in",

@@ -3,6 +3,7 @@
 
 use garvey_core::ecs::{CellState, FloorMap, OccupancyGrid};
 use garvey_core::safety::HARD_MAX_WATCHDOG_S;
+use garvey_maps::holes::{MAX_HOLE_M2, fill_small_holes};
 use garvey_maps::live_map::segment_after;
 use garvey_maps::{SegmentConfig, Segmentation, nav2, rooms_file};
 use ros2_client::QosProfile;
@@ -364,7 +365,8 @@ impl Ros2Config {
             }
             return Ok(None);
         };
-        let grid = nav2::load_map(path).map_err(|e| format!("map: {e}"))?;
+        let mut grid = nav2::load_map(path).map_err(|e| format!("map: {e}"))?;
+        fill_small_holes(&mut grid, MAX_HOLE_M2);
         self.floor_map_of(grid, &path.display().to_string())
             .map(Some)
             .map_err(|e| format!("map: {e}"))

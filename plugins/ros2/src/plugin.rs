@@ -30,6 +30,7 @@ use garvey_core::safety::{
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, CoreError, Plugin, PluginRegistry, Stage};
 use garvey_maps::Segmentation;
+use garvey_maps::holes::{MAX_HOLE_M2, fill_small_holes};
 use garvey_maps::live_map::LiveMap;
 use garvey_maps::mapping::MappingConfig;
 use garvey_ros_msgs::msgs::Time;
@@ -365,19 +366,23 @@ pub fn ros2_map_system(
     if link.map_job.is_some() {
         return;
     }
-    let (grid, source) = match link.live_map.as_mut() {
+    let (mut grid, source, whole) = match link.live_map.as_mut() {
         Some(live) => match live.take_due(clock.time_s) {
-            Some(grid) => (grid, "the map built from depth".to_string()),
+            Some(grid) => (grid, "the map built from depth".to_string(), false),
             None => return,
         },
         None => match link.shared.lock_inbox().map.take() {
-            Some(grid) => (grid, link.config.topics.map.clone()),
+            Some(grid) => (grid, link.config.topics.map.clone(), true),
             None => return,
         },
     };
     let config = link.config.clone();
     let previous = link.segmentation.clone();
     link.map_job = Some(std::thread::spawn(move || {
+        if whole {
+            // A map handed over whole: its unknown specks are floor (`garvey_maps::holes`).
+            fill_small_holes(&mut grid, MAX_HOLE_M2);
+        }
         config.floor_map_after(grid, &source, previous.as_ref())
     }));
 }
