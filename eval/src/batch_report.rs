@@ -235,6 +235,12 @@ fn difference(a: &BatchIdentity, b: &BatchIdentity) -> Option<(String, String, S
         ("viewpoint", ea.viewpoint.clone(), eb.viewpoint.clone()),
         ("scene", ea.scene.clone(), eb.scene.clone()),
         ("map", ea.map.name().to_string(), eb.map.name().to_string()),
+        (
+            "placement",
+            ea.placement.name().into(),
+            eb.placement.name().into(),
+        ),
+        ("start", ea.start.name().into(), eb.start.name().into()),
         ("target", ea.target.clone(), eb.target.clone()),
         ("budget_s", ea.budget_s.to_string(), eb.budget_s.to_string()),
     ];
@@ -365,6 +371,8 @@ mod tests {
             map: Default::default(),
             map_defects: None,
             camera: None,
+            placement: Default::default(),
+            start: Default::default(),
         }
     }
 

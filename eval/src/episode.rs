@@ -29,6 +29,7 @@ use garvey_maps::robot_map::RobotMapDefects;
 use garvey_mission::runner::{MissionRun, run_measured};
 use garvey_nav::nav_grid::NavGrid;
 use garvey_nav::route::{RouteGoal, RoutePlanner};
+use garvey_sim::generate::{StartPlace, TargetPlacement};
 use garvey_sim::map_source::MapSource;
 use garvey_sim::world::SimWorld;
 use glam::Vec2;
@@ -65,6 +66,12 @@ pub struct EpisodeSpec {
     pub map_defects: Option<RobotMapDefects>,
     /// The camera, when not the mission default (`[robot.camera]`).
     pub camera: Option<CameraSection>,
+    /// Where the generator puts the target (`lost`: never where it is most likely).
+    #[serde(default)]
+    pub placement: TargetPlacement,
+    /// Where the chair starts (`random_room`, or the entrance).
+    #[serde(default)]
+    pub start: StartPlace,
 }
 
 impl EpisodeSpec {
@@ -81,7 +88,7 @@ impl EpisodeSpec {
         };
         format!(
             "[mission]\nname = \"batch-{b}-{target}\"\nseed = {seed}\n\n[world]\nbuilding = \"{b}\"\n\n\
-             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = {{ use = \"{world}\", map = \"{map}\"{defects} }}\nperception = \"{perception}\"\n\
+             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = {{ use = \"{world}\", map = \"{map}\"{defects}{generator} }}\nperception = \"{perception}\"\n\
              scene = \"{scene}\"\nplanner = \"{planner}\"\nviewpoint = \"{viewpoint}\"\n\n[budget]\ntime_s = {budget:?}\n{camera}",
             target = self.target,
             seed = self.seed,
@@ -92,6 +99,16 @@ impl EpisodeSpec {
                  door_closed_probability = {:?}, door_thickness_m = {:?} }}",
                 d.noise_cells, d.missing, d.missing_blob_radius_m, d.door_closed_probability, d.door_thickness_m
             )),
+            // Only when asked for: other world plugins than the simulator have no generator.
+            generator = [
+                (self.placement != TargetPlacement::default())
+                    .then(|| format!(", placement = \"{}\"", self.placement.name())),
+                (self.start != StartPlace::default())
+                    .then(|| format!(", start = \"{}\"", self.start.name())),
+            ]
+            .into_iter()
+            .flatten()
+            .collect::<String>(),
             perception = self.perception,
             scene = self.scene,
             planner = self.planner,
@@ -490,8 +507,14 @@ mod tests {
             map: Default::default(),
             map_defects: None,
             camera: None,
+            placement: Default::default(),
+            start: Default::default(),
         };
         let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
+        assert!(
+            !spec.mission_toml().contains("placement"),
+            "the defaults are left out"
+        );
         assert_eq!(m.file.mission.seed, 3);
         assert_eq!(m.plugin_settings("planner", "x").name, "indirect");
         assert_eq!(m.file.robot.camera, CameraSection::default());
@@ -506,5 +529,20 @@ mod tests {
         };
         let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
         assert_eq!(m.file.robot.camera, camera);
+        // A lost target and a random start reach the simulator's settings.
+        let spec = EpisodeSpec {
+            placement: TargetPlacement::Lost,
+            start: StartPlace::RandomRoom,
+            ..spec
+        };
+        let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
+        let active = ActiveMission {
+            file: m.file,
+            seed: 3,
+            origin: "t".into(),
+        };
+        let sim = garvey_sim::plugin::SimPluginConfig::of_mission(&active).unwrap();
+        assert_eq!(sim.placement, TargetPlacement::Lost);
+        assert_eq!(sim.start, StartPlace::RandomRoom);
     }
 }

@@ -9,7 +9,8 @@
 //! budget_s = 600
 //! seed_range = [1, 100]     # or seeds = [1, 5, 9]
 //! ```
-//! Optional: `name`, `description`, `planner`, `perception`, `viewpoint`, `scene`, `world`.
+//! Optional: `name`, `description`, `planner`, `perception`, `viewpoint`, `scene`, `world`,
+//! `map`, `map_defects`, `camera`, `placement` (`lost`) and `start` (`random_room`).
 
 use crate::episode::{EpisodeResult, EpisodeSpec, run_episode};
 use crate::metrics;
@@ -19,6 +20,7 @@ use garvey_core::plugin::PluginRegistry;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::toml_error::{config_error, config_error_at};
 use garvey_maps::robot_map::RobotMapDefects;
+use garvey_sim::generate::{StartPlace, TargetPlacement};
 use garvey_sim::map_source::MapSource;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -85,6 +87,14 @@ pub struct SuiteSection {
     /// mission default when absent.
     #[serde(default)]
     pub camera: Option<CameraSection>,
+    /// Where the target lies: `table` (the placement table's odds, the default) or
+    /// `lost` (never on the support, in the room, the table makes most likely: the first
+    /// place a person looks has been looked at).
+    #[serde(default)]
+    pub placement: TargetPlacement,
+    /// Where the chair starts: `entrance` (the default) or `random_room`.
+    #[serde(default)]
+    pub start: StartPlace,
 }
 
 fn d_planner() -> String {
@@ -207,6 +217,8 @@ impl Suite {
             map: choice.map.unwrap_or(s.map),
             map_defects: s.map_defects.clone(),
             camera: s.camera,
+            placement: s.placement,
+            start: s.start,
         }
     }
 }
@@ -547,5 +559,17 @@ mod tests {
         assert_eq!(a.seeds.len(), 100);
         let o = Suite::load(&root.join("offices_phone.toml")).unwrap();
         assert_eq!(o.seeds.len(), 50);
+        // The lost-object suites: one per target in apartments, three in offices.
+        let mut lost: Vec<_> = std::fs::read_dir(root.join("lost"))
+            .unwrap()
+            .map(|e| Suite::load(&e.unwrap().path()).unwrap())
+            .collect();
+        lost.sort_by(|a, b| a.name.cmp(&b.name));
+        assert_eq!(lost.len(), 9);
+        for s in &lost {
+            assert_eq!(s.section.placement, TargetPlacement::Lost, "{}", s.name);
+            assert_eq!(s.section.start, StartPlace::RandomRoom, "{}", s.name);
+            assert!(s.seeds.len() >= 50, "{}", s.name);
+        }
     }
 }

@@ -102,7 +102,15 @@ mod tests {
         for y in 1..39 {
             for x in 1..39 {
                 let wall = x == 1 || y == 1 || x == 38 || y == 38;
-                g.set(x, y, if wall { CellState::Occupied } else { CellState::Free });
+                g.set(
+                    x,
+                    y,
+                    if wall {
+                        CellState::Occupied
+                    } else {
+                        CellState::Free
+                    },
+                );
             }
         }
         g

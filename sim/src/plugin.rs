@@ -13,7 +13,7 @@
 //! active and releases it afterwards.
 
 use crate::camera::{RayScene, RenderSettings, RenderedFrame};
-use crate::generate::{BuildingSpec, TargetScene, generate};
+use crate::generate::{BuildingSpec, StartPlace, TargetPlacement, TargetScene, generate};
 use crate::ground_truth::{TruthSettings, frame_truth_with};
 use crate::map_source::{MapSource, robot_floor_map};
 use crate::physics::{PanTiltUnit, SimPhysics, WheelchairConfig};
@@ -65,6 +65,12 @@ pub struct SimPluginConfig {
     /// Generator: shuts every doorway of rooms of these scene classes (for unreachable
     /// targets).
     pub closed_scenes: Vec<String>,
+    /// Generator: `table` (the placement table's odds, the default) or `lost` (never on
+    /// the support, in the room, the table makes most likely).
+    pub placement: TargetPlacement,
+    /// Generator: `entrance` (the default) or `random_room` (a random spot, with room to
+    /// turn, of a random room the chair can reach).
+    pub start: StartPlace,
     /// The floor map the robot is handed: `robot` (the map a robot would have, with
     /// `map_defects`, rooms segmented by garvey) or `truth` (the generator's plan, named
     /// "simulator truth" in reports; still the default, see [`MapSource`]).
@@ -90,6 +96,8 @@ impl Default for SimPluginConfig {
             clutter: 1.0,
             target_scene: None,
             closed_scenes: Vec::new(),
+            placement: TargetPlacement::default(),
+            start: StartPlace::default(),
             map: MapSource::default(),
             map_defects: crate::map_source::default_defects(),
             rooms: SegmentConfig::default(),
@@ -275,6 +283,8 @@ pub fn world_for_mission_with(
         target_scene,
         closed_scenes,
         clutter: config.clutter,
+        placement: config.placement,
+        start: config.start,
     };
     generate(&spec, taxonomy).map_err(|e| CoreError::Plugin {
         plugin: SimPlugin::NAME.into(),

@@ -60,6 +60,57 @@ pub struct BuildingSpec {
     /// Clutter multiplier: 0 = bare furniture, 1 = typical, 3 = very cluttered. Scales
     /// the optional small things (on supports and on the floor); furniture stays.
     pub clutter: f32,
+    /// Where the targets lie: as the placement table says, or lost (never where the
+    /// table makes them most likely).
+    pub placement: TargetPlacement,
+    /// Where the chair starts: at the entrance, or in a random room.
+    pub start: StartPlace,
+}
+
+/// Where the generator puts the targets (`[plugins.world] placement`, a suite's
+/// `placement`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetPlacement {
+    /// By the placement table's weights.
+    #[default]
+    Table,
+    /// By the table's weights, but never on the support class, in the room, that holds
+    /// the most weight (the keys never in the corridor's key dish): a lost object, where
+    /// the first place a person looks has been looked at already.
+    Lost,
+}
+
+/// Where the chair starts (`[plugins.world] start`, a suite's `start`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartPlace {
+    /// At the building's entrance, facing in.
+    #[default]
+    Entrance,
+    /// In a room drawn at random among those the chair can reach from the entrance, at a
+    /// random spot where it can turn in place, facing a random way.
+    RandomRoom,
+}
+
+impl TargetPlacement {
+    /// Its name in settings.
+    pub fn name(self) -> &'static str {
+        match self {
+            TargetPlacement::Table => "table",
+            TargetPlacement::Lost => "lost",
+        }
+    }
+}
+
+impl StartPlace {
+    /// Its name in settings.
+    pub fn name(self) -> &'static str {
+        match self {
+            StartPlace::Entrance => "entrance",
+            StartPlace::RandomRoom => "random_room",
+        }
+    }
 }
 
 /// A target class pinned to a scene class.
@@ -82,6 +133,8 @@ impl BuildingSpec {
             target_scene: None,
             closed_scenes: Vec::new(),
             clutter: 1.0,
+            placement: TargetPlacement::Table,
+            start: StartPlace::Entrance,
         }
     }
 }
@@ -193,6 +246,12 @@ pub enum GenerateError {
     /// A non-finite number where a pose or size belongs.
     #[error("{0} is not a finite number")]
     NotFinite(String),
+    /// `start = "random_room"`, but no room has a spot the chair reaches from the
+    /// entrance with room to turn.
+    #[error(
+        "world.start = \"random_room\": no room has a spot the chair can reach from the entrance and turn in"
+    )]
+    NoStart,
 }
 
 /// Scene class ids for names (a mission's `world.scenes`); the error names the unknown
@@ -438,6 +497,7 @@ fn generate_plan(
         options.targets_per_class,
         true,
         pinned.as_ref(),
+        spec.placement == TargetPlacement::Lost,
         &mut target_rng,
     )?;
     let room_plans: Vec<RoomPlan> = plan
@@ -467,7 +527,7 @@ fn generate_plan(
         walls.push(building::door_panel(d, &plan.rooms[d.b.0 as usize]));
     }
     let objects = collect_objects(&ctxs, taxonomy, &mut walls)?;
-    let world = SimWorld {
+    let mut world = SimWorld {
         seed: spec.seed,
         kind: spec.kind,
         rooms: room_plans,
@@ -477,8 +537,46 @@ fn generate_plan(
         start,
         ceiling_m: building::WALL_HEIGHT_M,
     };
+    if spec.start == StartPlace::RandomRoom {
+        // Its own stream, so the building itself is the one the entrance start gets.
+        let mut rng = ChaCha8Rng::seed_from_u64(sub_seed(base, 5, 0));
+        world.start = random_start(&world, &mut rng).ok_or(GenerateError::NoStart)?;
+    }
     world.validate(taxonomy).map_err(GenerateError::NotFinite)?;
     Ok(world)
+}
+
+/// Clearance round a random start, metres: the chair's 1.1 x 0.7 m rectangle turns in a
+/// 0.65 m disc, and the route planner's margin comes on top.
+const START_CLEARANCE_M: f32 = 0.75;
+
+/// A start for [`StartPlace::RandomRoom`]: a room drawn uniformly among those with a cell
+/// the chair reaches from the entrance (through doorways, as viewpoints are reached) and
+/// has [`START_CLEARANCE_M`] round, then such a cell of it uniformly, facing a uniform
+/// heading. `None` when no room has one.
+fn random_start(world: &SimWorld, rng: &mut ChaCha8Rng) -> Option<garvey_core::frames::Pose2> {
+    let map = world.floor_map(0.05);
+    let reachable = world.reachable_cells(&map, 0.3);
+    let cramped = occupancy::inflate(&map.grid, START_CLEARANCE_M);
+    let g = &map.grid;
+    let mut cells_of_room: Vec<Vec<usize>> = vec![Vec::new(); world.rooms.len()];
+    let starts = (0..reachable.len()).filter(|&i| reachable[i] && !cramped[i]);
+    for i in starts {
+        let p = g.center_of(i % g.width, i / g.width);
+        if let Some(k) = world
+            .rooms
+            .iter()
+            .position(|r| p.cmpge(r.min).all() && p.cmple(r.max).all())
+        {
+            cells_of_room[k].push(i);
+        }
+    }
+    let rooms: Vec<&Vec<usize>> = cells_of_room.iter().filter(|c| !c.is_empty()).collect();
+    let cells = rooms.get(rng.random_range(0..rooms.len().max(1)))?;
+    let i = cells[rng.random_range(0..cells.len())];
+    let p = g.center_of(i % g.width, i / g.width);
+    let yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+    Some(garvey_core::frames::Pose2::new(p.x, p.y, yaw))
 }
 
 /// In the block of rooms forced side by side, the first conference room and classroom
@@ -798,6 +896,7 @@ pub fn try_generate_room(
         1,
         false,
         None,
+        false,
         &mut rng,
     )?;
     let material = layouts::wall_material(&mut rng);

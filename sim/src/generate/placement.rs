@@ -166,11 +166,34 @@ pub struct PinnedTarget {
     pub scene: String,
 }
 
+/// A lost target's candidates: those of the support class, in the room, whose
+/// candidates hold the most weight (ties: the first) are dropped, unless nothing with a
+/// positive weight would be left.
+fn drop_most_likely(candidates: &mut Vec<(usize, usize, usize, f32)>, rooms: &[RoomCtx]) {
+    let class = |c: &(usize, usize, usize, f32)| (c.0, rooms[c.0].placed[c.1].template.class);
+    let mut totals: Vec<((usize, &str), f32)> = Vec::new();
+    for c in candidates.iter().filter(|c| c.3 > 0.0) {
+        match totals.iter_mut().find(|t| t.0 == class(c)) {
+            Some(t) => t.1 += c.3,
+            None => totals.push((class(c), c.3)),
+        }
+    }
+    if totals.len() < 2 {
+        return;
+    }
+    let most = totals
+        .iter()
+        .fold(totals[0], |best, t| if t.1 > best.1 { *t } else { best })
+        .0;
+    candidates.retain(|c| class(c) != most);
+}
+
 /// Places `per_class` instances of every target class of the taxonomy on the rooms'
 /// supports. `scenes[i]` is room `i`'s scene class name. Unless `strict`, a target no
 /// support can take is left out instead of failing. A `pinned` target only considers
 /// the rooms of its scene class: the table's weights among their supports, or any of
-/// their supports when the table gives them none.
+/// their supports when the table gives them none. A `lost` target is never put on the
+/// support class, in the room, that the table makes most likely.
 #[allow(clippy::too_many_arguments)]
 pub fn place_targets(
     rooms: &mut [RoomCtx],
@@ -180,6 +203,7 @@ pub fn place_targets(
     per_class: u32,
     strict: bool,
     pinned: Option<&PinnedTarget>,
+    lost: bool,
     rng: &mut ChaCha8Rng,
 ) -> Result<(), GenerateError> {
     let mut targets: Vec<String> = taxonomy
@@ -196,7 +220,7 @@ pub fn place_targets(
             let only = pinned
                 .filter(|p| p.target == *target)
                 .map(|p| p.scene.as_str());
-            match place_one(rooms, scenes, target, table.rule(target), only, rng) {
+            match place_one(rooms, scenes, target, table.rule(target), only, lost, rng) {
                 // A single small room (a bathroom) may not hold all six targets.
                 Err(GenerateError::NoSupportFor(t)) if !strict => {
                     tracing::debug!("no free support for `{t}` in this room; left out");
@@ -214,6 +238,7 @@ fn place_one(
     target: &str,
     rule: Option<&TargetRule>,
     only_scene: Option<&str>,
+    lost: bool,
     rng: &mut ChaCha8Rng,
 ) -> Result<(), GenerateError> {
     // Candidates: (room, object, surface, weight), in a fixed order.
@@ -240,6 +265,9 @@ fn place_one(
             target: target.to_string(),
             scene: scene.to_string(),
         });
+    }
+    if lost {
+        drop_most_likely(&mut candidates, rooms);
     }
     let any_positive = candidates.iter().any(|c| c.3 > 0.0);
     if !any_positive && only_scene.is_some() {

@@ -727,3 +727,79 @@ fn lone_rooms_hold_the_entrance_key_dish_office_lockers_and_pillows() {
     let pillows = count("living_room", "pillow");
     assert!(pillows >= 10, "pillows in {pillows}/40 living rooms");
 }
+
+/// The room's scene and the support class a world's `target` lies on.
+fn where_target_lies(w: &SimWorld, t: &Taxonomy, target: &str) -> (String, String) {
+    let id = t.object_id(target).unwrap();
+    let o = w.objects.iter().find(|o| o.class == id).expect("placed");
+    let support = &w.objects[o.on.expect("on a support").0 as usize];
+    let scene = w.rooms[o.room.0 as usize].scene;
+    (
+        t.scene_name(scene).to_string(),
+        t.object_name(support.class).to_string(),
+    )
+}
+
+#[test]
+fn a_lost_target_is_never_where_the_table_makes_it_most_likely() {
+    let t = tax();
+    let mut in_dish = 0;
+    for seed in 1..=20 {
+        let table = BuildingSpec::new(BuildingKind::Apartment, seed);
+        let lost = BuildingSpec {
+            placement: TargetPlacement::Lost,
+            ..table.clone()
+        };
+        let (a, b) = (generate(&table, &t).unwrap(), generate(&lost, &t).unwrap());
+        // The key dish stands by the entrance, in the room every other one opens onto.
+        let spine = t.scene_name(a.rooms[0].scene).to_string();
+        let by_the_door = (spine, "key_dish".to_string());
+        in_dish += usize::from(where_target_lies(&a, &t, "keys") == by_the_door);
+        assert_ne!(
+            where_target_lies(&b, &t, "keys"),
+            by_the_door,
+            "seed {seed}"
+        );
+        // The building is the same; only the targets moved.
+        assert_eq!(a.rooms, b.rooms);
+        assert_eq!(a.start, b.start);
+    }
+    assert!(
+        in_dish >= 10,
+        "by the table the keys are mostly in the dish: {in_dish}/20"
+    );
+}
+
+#[test]
+fn a_random_start_is_in_some_room_the_chair_can_reach_and_turn_in() {
+    let t = tax();
+    let mut rooms_started = std::collections::BTreeSet::new();
+    for seed in 1..=12 {
+        let entrance = generate(&BuildingSpec::new(BuildingKind::Apartment, seed), &t).unwrap();
+        let spec = BuildingSpec {
+            start: StartPlace::RandomRoom,
+            ..BuildingSpec::new(BuildingKind::Apartment, seed)
+        };
+        let w = generate(&spec, &t).unwrap();
+        assert_eq!(w, generate(&spec, &t).unwrap(), "seeded");
+        assert_eq!(w.objects, entrance.objects, "the same building");
+        let p = Vec2::new(w.start.x, w.start.y);
+        let room = w.room_at(p).expect("inside a room");
+        rooms_started.insert(t.scene_name(room.scene).to_string());
+        // Reachable from the entrance with room to turn: the entrance's own flood fill
+        // reaches it.
+        let map = entrance.floor_map(0.05);
+        let reach = entrance.reachable_cells(&map, 0.3);
+        let (x, y) = map.grid.cell_of(p).unwrap();
+        assert!(
+            reach[y * map.grid.width + x],
+            "seed {seed}: start {p} not reachable"
+        );
+        let cramped = occupancy::inflate(&map.grid, START_CLEARANCE_M);
+        assert!(
+            !cramped[y * map.grid.width + x],
+            "seed {seed}: no room to turn at {p}"
+        );
+    }
+    assert!(rooms_started.len() >= 3, "starts in {rooms_started:?}");
+}
