@@ -285,6 +285,7 @@ pub fn world_for_mission_with(
         clutter: config.clutter,
         placement: config.placement,
         start: config.start,
+        target: taxonomy.object_id(mission.file.target.class.get_ref()).ok(),
     };
     generate(&spec, taxonomy).map_err(|e| CoreError::Plugin {
         plugin: SimPlugin::NAME.into(),

@@ -34,7 +34,9 @@ pub struct BatchArgs {
     /// Viewpoint selection: nbv or fixed (default: the suite's, else nbv).
     #[arg(long)]
     pub viewpoint: Option<String>,
-    /// Scene recognition: soor or oracle (default: soor when built in, else oracle).
+    /// Scene recognition: soor, oracle (true room classes: the upper bound), or the
+    /// baselines cooccurrence (which objects, not where) and bag_of_objects (default: soor
+    /// when built in, else oracle).
     #[arg(long)]
     pub scene: Option<String>,
     /// The floor map the robot is handed: robot (a robot's map, rooms segmented by

@@ -102,7 +102,18 @@ pub fn resolve_model_path(p: &Path) -> PathBuf {
 pub struct SoorPlugin {
     config: SoorConfig,
     classifier: Mutex<Option<SceneClassifier>>,
+    /// The name it was chosen by (`soor`, or a baseline's: [`SCENE_BASELINES`]).
+    name: &'static str,
 }
+
+/// The scene baselines a search is compared against, each this plugin with another
+/// embedded model: (name in mission files, default model). `cooccurrence` is the SOOR GRU
+/// on `Object(i) Object(j)` words only (what objects are in the room, not where), and
+/// `bag_of_objects` counts objects per class: what the 3D relations add to the search.
+pub const SCENE_BASELINES: [(&str, &str); 2] = [
+    ("cooccurrence", "assets/models/soor_cooccurrence.onnx"),
+    ("bag_of_objects", "assets/models/scene_bag_of_objects.onnx"),
+];
 
 /// The plugin's state in the world.
 #[derive(Resource)]
@@ -121,14 +132,24 @@ impl SoorPlugin {
 
     /// Loads the model named in `config`, checked against `taxonomy`.
     pub fn new(config: SoorConfig, taxonomy: &Taxonomy) -> Result<Self, CoreError> {
+        Self::named(Self::NAME, config, taxonomy)
+    }
+
+    /// [`SoorPlugin::new`], reported under `name` (a baseline of [`SCENE_BASELINES`]).
+    pub fn named(
+        name: &'static str,
+        config: SoorConfig,
+        taxonomy: &Taxonomy,
+    ) -> Result<Self, CoreError> {
         let path = resolve_model_path(&config.model);
         let classifier = SceneClassifier::load(&path, taxonomy).map_err(|e| CoreError::Plugin {
-            plugin: "scene = \"soor\"".into(),
+            plugin: format!("scene = \"{name}\""),
             message: e.to_string(),
         })?;
         Ok(Self {
             config,
             classifier: Mutex::new(Some(classifier)),
+            name,
         })
     }
 
@@ -345,7 +366,7 @@ pub fn room_frame(polygon: &[Vec2]) -> RigidTransform {
 
 impl Plugin for SoorPlugin {
     fn name(&self) -> &str {
-        "soor"
+        self.name
     }
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
@@ -377,17 +398,47 @@ impl Plugin for SoorPlugin {
     }
 }
 
-/// Registers `scene = "soor"`.
+/// Registers `scene = "soor"` and the baselines `cooccurrence` and `bag_of_objects`.
 pub fn register(registry: &mut PluginRegistry) {
     registry.register(SoorPlugin::ROLE, SoorPlugin::NAME, |s| {
         let config: SoorConfig = s.parse()?;
         Ok(Box::new(SoorPlugin::new(config, &Taxonomy::embedded())?))
     });
+    for (name, model) in SCENE_BASELINES {
+        registry.register(SoorPlugin::ROLE, name, move |s| {
+            let mut config: SoorConfig = s.parse()?;
+            if !s.table.contains_key("model") {
+                config.model = PathBuf::from(model);
+            }
+            Ok(Box::new(SoorPlugin::named(
+                name,
+                config,
+                &Taxonomy::embedded(),
+            )?))
+        });
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_scene_baselines_load_their_own_models_and_go_by_their_names() {
+        let mut registry = PluginRegistry::new();
+        register(&mut registry);
+        for (name, model) in SCENE_BASELINES {
+            let plugin = registry
+                .build(&garvey_core::plugin::PluginSettings::empty("scene", name))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(plugin.name(), name);
+            assert!(model.contains(name.split('_').next().unwrap()), "{model}");
+        }
+        let soor = registry
+            .build(&garvey_core::plugin::PluginSettings::empty("scene", "soor"))
+            .unwrap();
+        assert_eq!(soor.name(), "soor");
+    }
 
     #[test]
     fn room_frame_follows_the_longest_wall() {

@@ -65,6 +65,9 @@ pub struct BuildingSpec {
     pub placement: TargetPlacement,
     /// Where the chair starts: at the entrance, or in a random room.
     pub start: StartPlace,
+    /// The mission's target class: the one a lost placement keeps within the chair's
+    /// reach (every target, when absent).
+    pub target: Option<ObjectClassId>,
 }
 
 /// Where the generator puts the targets (`[plugins.world] placement`, a suite's
@@ -135,6 +138,7 @@ impl BuildingSpec {
             clutter: 1.0,
             placement: TargetPlacement::Table,
             start: StartPlace::Entrance,
+            target: None,
         }
     }
 }
@@ -483,23 +487,13 @@ fn generate_plan(
         )?;
         ctxs[i] = Some(ctx);
     }
-    let mut ctxs: Vec<RoomCtx> = ctxs.into_iter().flatten().collect();
+    let furnished: Vec<RoomCtx> = ctxs.into_iter().flatten().collect();
     let mut target_rng = ChaCha8Rng::seed_from_u64(sub_seed(base, 3, 0));
     let pinned = spec.target_scene.map(|t| placement::PinnedTarget {
         target: taxonomy.object_name(t.target).to_string(),
         scene: name_of(&t.scene),
     });
-    placement::place_targets(
-        &mut ctxs,
-        &scenes,
-        taxonomy,
-        table,
-        options.targets_per_class,
-        true,
-        pinned.as_ref(),
-        spec.placement == TargetPlacement::Lost,
-        &mut target_rng,
-    )?;
+    let lost = spec.placement == TargetPlacement::Lost;
     let room_plans: Vec<RoomPlan> = plan
         .rooms
         .iter()
@@ -522,20 +516,59 @@ fn generate_plan(
         .drain(..)
         .partition(|d| is_closed(d.a) || is_closed(d.b));
     plan.doorways = open;
-    let mut walls = plan.walls;
+    let mut base_walls = plan.walls;
     for d in &shut {
-        walls.push(building::door_panel(d, &plan.rooms[d.b.0 as usize]));
+        base_walls.push(building::door_panel(d, &plan.rooms[d.b.0 as usize]));
     }
-    let objects = collect_objects(&ctxs, taxonomy, &mut walls)?;
-    let mut world = SimWorld {
-        seed: spec.seed,
-        kind: spec.kind,
-        rooms: room_plans,
-        walls,
-        doorways: plan.doorways,
-        objects,
-        start,
-        ceiling_m: building::WALL_HEIGHT_M,
+    // Targets on the furnished rooms; a lost target whose support no chair gets near is
+    // placed again without that support.
+    let mut unreachable_supports: Vec<(usize, usize)> = Vec::new();
+    let mut tries = 0;
+    let mut world = loop {
+        tries += 1;
+        let mut ctxs = furnished.clone();
+        placement::place_targets(
+            &mut ctxs,
+            &scenes,
+            taxonomy,
+            table,
+            options.targets_per_class,
+            true,
+            pinned.as_ref(),
+            placement::Avoid {
+                most_likely: lost,
+                supports: &unreachable_supports,
+            },
+            &mut target_rng,
+        )?;
+        let mut walls = base_walls.clone();
+        let objects = collect_objects(&ctxs, taxonomy, &mut walls)?;
+        let world = SimWorld {
+            seed: spec.seed,
+            kind: spec.kind,
+            rooms: room_plans.clone(),
+            walls,
+            doorways: plan.doorways.clone(),
+            objects,
+            start,
+            ceiling_m: building::WALL_HEIGHT_M,
+        };
+        if !lost || tries >= LOST_PLACEMENT_TRIES {
+            break world;
+        }
+        // The mission's target (every target without one), but not one pinned to a scene:
+        // that stays where it was pinned.
+        let pinned_class = pinned
+            .as_ref()
+            .and_then(|p| taxonomy.object_id(&p.target).ok());
+        let checked =
+            |c: ObjectClassId| spec.target.is_none_or(|t| t == c) && Some(c) != pinned_class;
+        let mut far = supports_out_of_reach(&world, taxonomy, checked);
+        far.retain(|s| !unreachable_supports.contains(s));
+        if far.is_empty() {
+            break world;
+        }
+        unreachable_supports.extend(far);
     };
     if spec.start == StartPlace::RandomRoom {
         // Its own stream, so the building itself is the one the entrance start gets.
@@ -546,17 +579,95 @@ fn generate_plan(
     Ok(world)
 }
 
+/// Placements of lost targets tried, each without the supports found out of reach
+/// before, until one keeps what it has.
+const LOST_PLACEMENT_TRIES: usize = 24;
+
+/// Within reach of a target, metres: inside the search's 1.2 m.
+const REACH_M: f32 = 1.15;
+
+/// The supports, as (room index, index in the room's furniture), of the targets of the
+/// `checked` classes no pose within reach ([`REACH_M`]) of which the chair's rectangle
+/// has a route to from the start (the search's route planner on the true plan: what
+/// makes an episode valid).
+fn supports_out_of_reach(
+    world: &SimWorld,
+    taxonomy: &Taxonomy,
+    checked: impl Fn(ObjectClassId) -> bool,
+) -> Vec<(usize, usize)> {
+    use garvey_nav::{
+        nav_grid::NavGrid, route::RouteConfig, route::RouteGoal, route::RoutePlanner,
+    };
+    let map = world.floor_map(0.05);
+    let g = &map.grid;
+    // A disc's flood first, which is cheap: a route search that fails searches everything.
+    let reachable = world.reachable_cells(&map, START_ROUTE_CLEARANCE_M);
+    let disc_reaches = |t: Vec2| {
+        let r = (REACH_M / g.resolution_m).ceil() as i64;
+        let Some((cx, cy)) = g.cell_of(t) else {
+            return false;
+        };
+        (-r..=r).any(|dy| {
+            (-r..=r).any(|dx| {
+                let (x, y) = (cx as i64 + dx, cy as i64 + dy);
+                x >= 0
+                    && y >= 0
+                    && (x as usize) < g.width
+                    && (y as usize) < g.height
+                    && reachable[y as usize * g.width + x as usize]
+                    && g.center_of(x as usize, y as usize).distance(t) <= REACH_M
+            })
+        })
+    };
+    let profile = garvey_core::ecs::NavProfile::default();
+    let nav = NavGrid::new(g, profile.clearance_m, false);
+    let mut routes = RoutePlanner::new(&nav, profile.footprint_m, RouteConfig::default());
+    let first_of_room = |r: RoomId| world.objects.iter().position(|o| o.room == r).unwrap_or(0);
+    world
+        .objects
+        .iter()
+        .filter(|o| taxonomy.object(o.class).kind == ObjectKind::Target && checked(o.class))
+        .filter_map(|o| {
+            let position = Vec2::new(o.bbox.center.x, o.bbox.center.y);
+            let goal = RouteGoal {
+                position,
+                tolerance_m: REACH_M,
+                yaw: None,
+            };
+            let support = &world.objects[o.on?.0 as usize];
+            let far = !disc_reaches(position) || routes.plan(&nav, world.start, goal).is_err();
+            far.then(|| {
+                let r = support.room;
+                (r.0 as usize, support.id.0 as usize - first_of_room(r))
+            })
+        })
+        .collect()
+}
+
 /// Clearance round a random start, metres: the chair's 1.1 x 0.7 m rectangle turns in a
 /// 0.65 m disc, and the route planner's margin comes on top.
 const START_CLEARANCE_M: f32 = 0.75;
 
+/// Clearance of the way from the entrance to a random start, metres: the chair's half
+/// width (0.35 m) and the route planner's margin (0.075 m).
+const START_ROUTE_CLEARANCE_M: f32 = 0.425;
+
+/// Draws of a random start before the generator gives up.
+const START_DRAWS: usize = 32;
+
 /// A start for [`StartPlace::RandomRoom`]: a room drawn uniformly among those with a cell
-/// the chair reaches from the entrance (through doorways, as viewpoints are reached) and
-/// has [`START_CLEARANCE_M`] round, then such a cell of it uniformly, facing a uniform
-/// heading. `None` when no room has one.
+/// the chair reaches from the entrance (with [`START_ROUTE_CLEARANCE_M`]) and that has
+/// [`START_CLEARANCE_M`] round, then such a cell of it uniformly, facing a uniform
+/// heading; drawn again until the chair's rectangle has a route from it to the entrance
+/// (the search's route planner: a disc's way alone left 4 of 30 apartments, keys seeds
+/// 1-30, with a start no route leaves, and their episodes were not run). `None` when
+/// no draw has one.
 fn random_start(world: &SimWorld, rng: &mut ChaCha8Rng) -> Option<garvey_core::frames::Pose2> {
+    use garvey_nav::{
+        nav_grid::NavGrid, route::RouteConfig, route::RouteGoal, route::RoutePlanner,
+    };
     let map = world.floor_map(0.05);
-    let reachable = world.reachable_cells(&map, 0.3);
+    let reachable = world.reachable_cells(&map, START_ROUTE_CLEARANCE_M);
     let cramped = occupancy::inflate(&map.grid, START_CLEARANCE_M);
     let g = &map.grid;
     let mut cells_of_room: Vec<Vec<usize>> = vec![Vec::new(); world.rooms.len()];
@@ -572,11 +683,25 @@ fn random_start(world: &SimWorld, rng: &mut ChaCha8Rng) -> Option<garvey_core::f
         }
     }
     let rooms: Vec<&Vec<usize>> = cells_of_room.iter().filter(|c| !c.is_empty()).collect();
-    let cells = rooms.get(rng.random_range(0..rooms.len().max(1)))?;
-    let i = cells[rng.random_range(0..cells.len())];
-    let p = g.center_of(i % g.width, i / g.width);
-    let yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
-    Some(garvey_core::frames::Pose2::new(p.x, p.y, yaw))
+    if rooms.is_empty() {
+        return None;
+    }
+    let profile = garvey_core::ecs::NavProfile::default();
+    let nav = NavGrid::new(g, profile.clearance_m, false);
+    let mut routes = RoutePlanner::new(&nav, profile.footprint_m, RouteConfig::default());
+    let home = RouteGoal {
+        position: Vec2::new(world.start.x, world.start.y),
+        tolerance_m: 0.5,
+        yaw: None,
+    };
+    (0..START_DRAWS).find_map(|_| {
+        let cells = rooms[rng.random_range(0..rooms.len())];
+        let i = cells[rng.random_range(0..cells.len())];
+        let p = g.center_of(i % g.width, i / g.width);
+        let yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+        let pose = garvey_core::frames::Pose2::new(p.x, p.y, yaw);
+        routes.plan(&nav, pose, home).is_ok().then_some(pose)
+    })
 }
 
 /// In the block of rooms forced side by side, the first conference room and classroom
@@ -896,7 +1021,7 @@ pub fn try_generate_room(
         1,
         false,
         None,
-        false,
+        placement::Avoid::default(),
         &mut rng,
     )?;
     let material = layouts::wall_material(&mut rng);

@@ -166,6 +166,48 @@ pub struct PinnedTarget {
     pub scene: String,
 }
 
+/// Puts `template` on one of `candidates` (room, object, surface, weight), drawn by
+/// weight, the next draw when a surface has no room. Whether one took it.
+fn place_weighted(
+    rooms: &mut [RoomCtx],
+    mut candidates: Vec<(usize, usize, usize, f32)>,
+    template: &furniture::Template,
+    rng: &mut ChaCha8Rng,
+) -> bool {
+    while !candidates.is_empty() {
+        let total: f32 = candidates.iter().map(|c| c.3).sum();
+        if total <= 0.0 {
+            break;
+        }
+        let mut pick = rng.random::<f32>() * total;
+        let mut k = candidates.len() - 1;
+        for (j, c) in candidates.iter().enumerate() {
+            if pick < c.3 {
+                k = j;
+                break;
+            }
+            pick -= c.3;
+        }
+        let (r, i, s, _) = candidates[k];
+        if rooms[r].place_on(i, s, template.clone(), 12).is_some() {
+            return true;
+        }
+        candidates.remove(k);
+    }
+    false
+}
+
+/// Supports a placement stays off.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Avoid<'a> {
+    /// A lost target: never on the support class, in the room, the table makes most
+    /// likely.
+    pub most_likely: bool,
+    /// These supports (room index, index in the room's furniture): out of the chair's
+    /// reach, found on an earlier try.
+    pub supports: &'a [(usize, usize)],
+}
+
 /// A lost target's candidates: those of the support class, in the room, whose
 /// candidates hold the most weight (ties: the first) are dropped, unless nothing with a
 /// positive weight would be left.
@@ -192,8 +234,8 @@ fn drop_most_likely(candidates: &mut Vec<(usize, usize, usize, f32)>, rooms: &[R
 /// supports. `scenes[i]` is room `i`'s scene class name. Unless `strict`, a target no
 /// support can take is left out instead of failing. A `pinned` target only considers
 /// the rooms of its scene class: the table's weights among their supports, or any of
-/// their supports when the table gives them none. A `lost` target is never put on the
-/// support class, in the room, that the table makes most likely.
+/// their supports when the table gives them none. `avoid` keeps targets off supports
+/// (a lost target's most likely one, those out of reach).
 #[allow(clippy::too_many_arguments)]
 pub fn place_targets(
     rooms: &mut [RoomCtx],
@@ -203,7 +245,7 @@ pub fn place_targets(
     per_class: u32,
     strict: bool,
     pinned: Option<&PinnedTarget>,
-    lost: bool,
+    avoid: Avoid,
     rng: &mut ChaCha8Rng,
 ) -> Result<(), GenerateError> {
     let mut targets: Vec<String> = taxonomy
@@ -220,7 +262,7 @@ pub fn place_targets(
             let only = pinned
                 .filter(|p| p.target == *target)
                 .map(|p| p.scene.as_str());
-            match place_one(rooms, scenes, target, table.rule(target), only, lost, rng) {
+            match place_one(rooms, scenes, target, table.rule(target), only, avoid, rng) {
                 // A single small room (a bathroom) may not hold all six targets.
                 Err(GenerateError::NoSupportFor(t)) if !strict => {
                     tracing::debug!("no free support for `{t}` in this room; left out");
@@ -238,7 +280,7 @@ fn place_one(
     target: &str,
     rule: Option<&TargetRule>,
     only_scene: Option<&str>,
-    lost: bool,
+    avoid: Avoid,
     rng: &mut ChaCha8Rng,
 ) -> Result<(), GenerateError> {
     // Candidates: (room, object, surface, weight), in a fixed order.
@@ -266,7 +308,14 @@ fn place_one(
             scene: scene.to_string(),
         });
     }
-    if lost {
+    // The supports out of reach last: only when nothing else can take it.
+    let (mut candidates, mut out_of_reach): (Vec<_>, Vec<_>) = candidates
+        .into_iter()
+        .partition(|c| !avoid.supports.contains(&(c.0, c.1)));
+    if !candidates.iter().any(|c| c.3 > 0.0) {
+        candidates.append(&mut out_of_reach);
+    }
+    if avoid.most_likely {
         drop_most_likely(&mut candidates, rooms);
     }
     let any_positive = candidates.iter().any(|c| c.3 > 0.0);
@@ -285,25 +334,10 @@ fn place_one(
     }
     let template = furniture::build(target, rng, &SizeHint::default())
         .ok_or_else(|| GenerateError::MissingClass(target.to_string()))?;
-    while !candidates.is_empty() {
-        let total: f32 = candidates.iter().map(|c| c.3).sum();
-        if total <= 0.0 {
-            break;
-        }
-        let mut pick = rng.random::<f32>() * total;
-        let mut k = candidates.len() - 1;
-        for (j, c) in candidates.iter().enumerate() {
-            if pick < c.3 {
-                k = j;
-                break;
-            }
-            pick -= c.3;
-        }
-        let (r, i, s, _) = candidates[k];
-        if rooms[r].place_on(i, s, template.clone(), 12).is_some() {
-            return Ok(());
-        }
-        candidates.remove(k);
+    if place_weighted(rooms, candidates, &template, rng)
+        || place_weighted(rooms, out_of_reach, &template, rng)
+    {
+        return Ok(());
     }
     if let Some(scene) = only_scene {
         // Every surface of the pinned rooms is taken (a bathroom's sink rim under towels

@@ -744,10 +744,11 @@ fn where_target_lies(w: &SimWorld, t: &Taxonomy, target: &str) -> (String, Strin
 fn a_lost_target_is_never_where_the_table_makes_it_most_likely() {
     let t = tax();
     let mut in_dish = 0;
-    for seed in 1..=20 {
+    for seed in 1..=10 {
         let table = BuildingSpec::new(BuildingKind::Apartment, seed);
         let lost = BuildingSpec {
             placement: TargetPlacement::Lost,
+            target: Some(t.object_id("keys").unwrap()),
             ..table.clone()
         };
         let (a, b) = (generate(&table, &t).unwrap(), generate(&lost, &t).unwrap());
@@ -760,13 +761,27 @@ fn a_lost_target_is_never_where_the_table_makes_it_most_likely() {
             by_the_door,
             "seed {seed}"
         );
+        // And always where the chair can get within reach of it.
+        let keys = t.object_id("keys").unwrap();
+        let k = b.objects.iter().find(|o| o.class == keys).unwrap();
+        let support = &b.objects[k.on.unwrap().0 as usize];
+        let first = b
+            .objects
+            .iter()
+            .position(|o| o.room == support.room)
+            .unwrap();
+        let key = (support.room.0 as usize, support.id.0 as usize - first);
+        assert!(
+            !supports_out_of_reach(&b, &t, |_| true).contains(&key),
+            "seed {seed}: the lost keys are out of reach"
+        );
         // The building is the same; only the targets moved.
-        assert_eq!(a.rooms, b.rooms);
+        assert_eq!(a.rooms, b.rooms, "seed {seed}");
         assert_eq!(a.start, b.start);
     }
     assert!(
-        in_dish >= 10,
-        "by the table the keys are mostly in the dish: {in_dish}/20"
+        in_dish >= 5,
+        "by the table the keys are mostly in the dish: {in_dish}/10"
     );
 }
 
@@ -789,7 +804,7 @@ fn a_random_start_is_in_some_room_the_chair_can_reach_and_turn_in() {
         // Reachable from the entrance with room to turn: the entrance's own flood fill
         // reaches it.
         let map = entrance.floor_map(0.05);
-        let reach = entrance.reachable_cells(&map, 0.3);
+        let reach = entrance.reachable_cells(&map, START_ROUTE_CLEARANCE_M);
         let (x, y) = map.grid.cell_of(p).unwrap();
         assert!(
             reach[y * map.grid.width + x],

@@ -164,6 +164,7 @@ pub(crate) fn boxes_overlap(a: &OrientedBox, b: &OrientedBox, margin_m: f32) -> 
 }
 
 /// Everything a grammar needs to lay out one room.
+#[derive(Clone)]
 pub struct RoomCtx {
     /// Clear floor rectangle (inside the walls), min corner.
     pub min: Vec2,
