@@ -50,6 +50,8 @@ fn main() {
         world: arg(4, "kinematic"),
         map: Default::default(),
         map_defects: None,
+        placement: Default::default(),
+        start: Default::default(),
         camera: std::env::var("TRACE_CAMERA").ok().map(|wh| {
             let (w, h) = wh.split_once('x').expect("TRACE_CAMERA=WIDTHxHEIGHT");
             garvey_core::mission::CameraSection {

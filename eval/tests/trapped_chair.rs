@@ -32,6 +32,8 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
         map: Default::default(),
         map_defects: None,
         camera: None,
+        placement: Default::default(),
+        start: Default::default(),
     };
     let mut registry = garvey_core::PluginRegistry::new();
     garvey_sim::register(&mut registry);
