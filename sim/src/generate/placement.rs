@@ -308,15 +308,17 @@ fn place_one(
             scene: scene.to_string(),
         });
     }
+    // The most likely support first, so that one set aside as out of reach does not
+    // make the next one the most likely.
+    if avoid.most_likely {
+        drop_most_likely(&mut candidates, rooms);
+    }
     // The supports out of reach last: only when nothing else can take it.
     let (mut candidates, mut out_of_reach): (Vec<_>, Vec<_>) = candidates
         .into_iter()
         .partition(|c| !avoid.supports.contains(&(c.0, c.1)));
     if !candidates.iter().any(|c| c.3 > 0.0) {
         candidates.append(&mut out_of_reach);
-    }
-    if avoid.most_likely {
-        drop_most_likely(&mut candidates, rooms);
     }
     let any_positive = candidates.iter().any(|c| c.3 > 0.0);
     if !any_positive && only_scene.is_some() {
