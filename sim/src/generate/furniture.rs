@@ -17,18 +17,9 @@ use glam::{Quat, Vec2, Vec3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-/// Every class the library can build, in taxonomy order.
-pub const LIBRARY_CLASSES: &[&str] = &[
-    "bathtub",
-    "bed",
-    "bookshelf",
-    "chair",
-    "desk",
-    "dresser",
-    "night_stand",
-    "sofa",
-    "table",
-    "toilet",
+/// The classes the library builds besides the ten Frustum PointNet classes (which come
+/// first in the taxonomy), in taxonomy order.
+const MORE_LIBRARY_CLASSES: &[&str] = &[
     "sofa_chair",
     "coffee_table",
     "end_table",
@@ -457,9 +448,18 @@ pub fn part_bounds(p: &Part) -> (Vec3, Vec3) {
     }
 }
 
+/// Every class the library can build, in taxonomy order: the ten Frustum PointNet
+/// classes, then the others.
+pub fn library_classes() -> impl Iterator<Item = &'static str> {
+    FRUSTUM_POINTNET_CLASSES
+        .iter()
+        .chain(MORE_LIBRARY_CLASSES)
+        .copied()
+}
+
 /// Builds one instance of `class`. Returns `None` for a class the library does not know.
 pub fn build(class: &str, rng: &mut ChaCha8Rng, hint: &SizeHint) -> Option<Template> {
-    let name = LIBRARY_CLASSES.iter().copied().find(|c| *c == class)?;
+    let name = library_classes().find(|c| *c == class)?;
     let mean = sunrgbd_mean_size(name);
     // Size: the hint, else the SUN RGB-D mean (or the class's own mean) varied per instance.
     let pick = |rng: &mut ChaCha8Rng, hinted: Option<f32>, own: f32, rel: f32| {
@@ -1540,16 +1540,13 @@ mod tests {
     #[test]
     fn library_covers_every_taxonomy_class() {
         let t = Taxonomy::embedded();
-        assert!(LIBRARY_CLASSES.len() >= 40);
+        let library: Vec<&str> = library_classes().collect();
+        assert!(library.len() >= 40);
         for o in t.objects() {
-            assert!(
-                LIBRARY_CLASSES.contains(&o.name.as_str()),
-                "{} missing",
-                o.name
-            );
+            assert!(library.contains(&o.name.as_str()), "{} missing", o.name);
         }
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        for c in LIBRARY_CLASSES {
+        for c in library {
             let tpl = build(c, &mut rng, &SizeHint::default()).unwrap();
             assert!(!tpl.parts.is_empty(), "{c}");
             assert!(tpl.size.min_element() > 0.0, "{c}: {:?}", tpl.size);
