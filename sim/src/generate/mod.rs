@@ -19,6 +19,7 @@ pub mod furniture;
 pub mod layouts;
 mod occupancy;
 pub mod placement;
+pub mod reach;
 pub mod viewpoints;
 
 pub use placement::PlacementTable;
@@ -34,6 +35,7 @@ use layouts::{DoorSlot, LayoutError, RoomCtx};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use reach::ChairReach;
 
 /// What building to generate.
 #[derive(Debug, Clone, PartialEq)]
@@ -523,6 +525,8 @@ fn generate_plan(
     // Targets on the furnished rooms; a lost target whose support no chair gets near is
     // placed again without that support.
     let mut unreachable_supports: Vec<(usize, usize)> = Vec::new();
+    // Built once: moving the targets changes none of it.
+    let mut reach: Option<ChairReach> = None;
     let mut tries = 0;
     let mut world = loop {
         tries += 1;
@@ -563,7 +567,8 @@ fn generate_plan(
             .and_then(|p| taxonomy.object_id(&p.target).ok());
         let checked =
             |c: ObjectClassId| spec.target.is_none_or(|t| t == c) && Some(c) != pinned_class;
-        let mut far = supports_out_of_reach(&world, taxonomy, checked);
+        let reach = reach.get_or_insert_with(|| ChairReach::new(&world));
+        let mut far = supports_out_of_reach(&world, reach, taxonomy, checked);
         far.retain(|s| !unreachable_supports.contains(s));
         if far.is_empty() {
             break world;
@@ -573,7 +578,8 @@ fn generate_plan(
     if spec.start == StartPlace::RandomRoom {
         // Its own stream, so the building itself is the one the entrance start gets.
         let mut rng = ChaCha8Rng::seed_from_u64(sub_seed(base, 5, 0));
-        world.start = random_start(&world, &mut rng).ok_or(GenerateError::NoStart)?;
+        let reach = reach.get_or_insert_with(|| ChairReach::new(&world));
+        world.start = random_start(&world, reach, &mut rng).ok_or(GenerateError::NoStart)?;
     }
     world.validate(taxonomy).map_err(GenerateError::NotFinite)?;
     Ok(world)
@@ -592,51 +598,19 @@ const REACH_M: f32 = 1.15;
 /// makes an episode valid).
 fn supports_out_of_reach(
     world: &SimWorld,
+    reach: &mut ChairReach,
     taxonomy: &Taxonomy,
     checked: impl Fn(ObjectClassId) -> bool,
 ) -> Vec<(usize, usize)> {
-    use garvey_nav::{
-        nav_grid::NavGrid, route::RouteConfig, route::RouteGoal, route::RoutePlanner,
-    };
-    let map = world.floor_map(0.05);
-    let g = &map.grid;
-    // A disc's flood first, which is cheap: a route search that fails searches everything.
-    let reachable = world.reachable_cells(&map, START_ROUTE_CLEARANCE_M);
-    let disc_reaches = |t: Vec2| {
-        let r = (REACH_M / g.resolution_m).ceil() as i64;
-        let Some((cx, cy)) = g.cell_of(t) else {
-            return false;
-        };
-        (-r..=r).any(|dy| {
-            (-r..=r).any(|dx| {
-                let (x, y) = (cx as i64 + dx, cy as i64 + dy);
-                x >= 0
-                    && y >= 0
-                    && (x as usize) < g.width
-                    && (y as usize) < g.height
-                    && reachable[y as usize * g.width + x as usize]
-                    && g.center_of(x as usize, y as usize).distance(t) <= REACH_M
-            })
-        })
-    };
-    let profile = garvey_core::ecs::NavProfile::default();
-    let nav = NavGrid::new(g, profile.clearance_m, false);
-    let mut routes = RoutePlanner::new(&nav, profile.footprint_m, RouteConfig::default());
     let first_of_room = |r: RoomId| world.objects.iter().position(|o| o.room == r).unwrap_or(0);
     world
         .objects
         .iter()
         .filter(|o| taxonomy.object(o.class).kind == ObjectKind::Target && checked(o.class))
         .filter_map(|o| {
-            let position = Vec2::new(o.bbox.center.x, o.bbox.center.y);
-            let goal = RouteGoal {
-                position,
-                tolerance_m: REACH_M,
-                yaw: None,
-            };
             let support = &world.objects[o.on?.0 as usize];
-            let far = !disc_reaches(position) || routes.plan(&nav, world.start, goal).is_err();
-            far.then(|| {
+            let position = Vec2::new(o.bbox.center.x, o.bbox.center.y);
+            (!reach.within_reach(position, REACH_M)).then(|| {
                 let r = support.room;
                 (r.0 as usize, support.id.0 as usize - first_of_room(r))
             })
@@ -648,30 +622,25 @@ fn supports_out_of_reach(
 /// 0.65 m disc, and the route planner's margin comes on top.
 const START_CLEARANCE_M: f32 = 0.75;
 
-/// Clearance of the way from the entrance to a random start, metres: the chair's half
-/// width (0.35 m) and the route planner's margin (0.075 m).
-const START_ROUTE_CLEARANCE_M: f32 = 0.425;
-
 /// Draws of a random start before the generator gives up.
 const START_DRAWS: usize = 32;
 
 /// A start for [`StartPlace::RandomRoom`]: a room drawn uniformly among those with a cell
-/// the chair reaches from the entrance (with [`START_ROUTE_CLEARANCE_M`]) and that has
-/// [`START_CLEARANCE_M`] round, then such a cell of it uniformly, facing a uniform
+/// the chair reaches from the entrance (a disc of [`reach::ROUTE_CLEARANCE_M`]) and that
+/// has [`START_CLEARANCE_M`] round, then such a cell of it uniformly, facing a uniform
 /// heading; drawn again until the chair's rectangle has a route from it to the entrance
 /// (the search's route planner: a disc's way alone left 4 of 30 apartments, keys seeds
 /// 1-30, with a start no route leaves, and their episodes were not run). `None` when
 /// no draw has one.
-fn random_start(world: &SimWorld, rng: &mut ChaCha8Rng) -> Option<garvey_core::frames::Pose2> {
-    use garvey_nav::{
-        nav_grid::NavGrid, route::RouteConfig, route::RouteGoal, route::RoutePlanner,
-    };
-    let map = world.floor_map(0.05);
-    let reachable = world.reachable_cells(&map, START_ROUTE_CLEARANCE_M);
-    let cramped = occupancy::inflate(&map.grid, START_CLEARANCE_M);
-    let g = &map.grid;
-    let mut cells_of_room: Vec<Vec<usize>> = vec![Vec::new(); world.rooms.len()];
-    let starts = (0..reachable.len()).filter(|&i| reachable[i] && !cramped[i]);
+fn random_start(
+    world: &SimWorld,
+    reach: &mut ChairReach,
+    rng: &mut ChaCha8Rng,
+) -> Option<garvey_core::frames::Pose2> {
+    let cramped = occupancy::inflate(&reach.map.grid, START_CLEARANCE_M);
+    let g = &reach.map.grid;
+    let mut spots_of_room: Vec<Vec<Vec2>> = vec![Vec::new(); world.rooms.len()];
+    let starts = (0..reach.reachable.len()).filter(|&i| reach.reachable[i] && !cramped[i]);
     for i in starts {
         let p = g.center_of(i % g.width, i / g.width);
         if let Some(k) = world
@@ -679,28 +648,23 @@ fn random_start(world: &SimWorld, rng: &mut ChaCha8Rng) -> Option<garvey_core::f
             .iter()
             .position(|r| p.cmpge(r.min).all() && p.cmple(r.max).all())
         {
-            cells_of_room[k].push(i);
+            spots_of_room[k].push(p);
         }
     }
-    let rooms: Vec<&Vec<usize>> = cells_of_room.iter().filter(|c| !c.is_empty()).collect();
+    let rooms: Vec<Vec<Vec2>> = spots_of_room
+        .into_iter()
+        .filter(|c| !c.is_empty())
+        .collect();
     if rooms.is_empty() {
         return None;
     }
-    let profile = garvey_core::ecs::NavProfile::default();
-    let nav = NavGrid::new(g, profile.clearance_m, false);
-    let mut routes = RoutePlanner::new(&nav, profile.footprint_m, RouteConfig::default());
-    let home = RouteGoal {
-        position: Vec2::new(world.start.x, world.start.y),
-        tolerance_m: 0.5,
-        yaw: None,
-    };
+    let home = Vec2::new(world.start.x, world.start.y);
     (0..START_DRAWS).find_map(|_| {
-        let cells = rooms[rng.random_range(0..rooms.len())];
-        let i = cells[rng.random_range(0..cells.len())];
-        let p = g.center_of(i % g.width, i / g.width);
+        let spots = &rooms[rng.random_range(0..rooms.len())];
+        let p = spots[rng.random_range(0..spots.len())];
         let yaw = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
         let pose = garvey_core::frames::Pose2::new(p.x, p.y, yaw);
-        routes.plan(&nav, pose, home).is_ok().then_some(pose)
+        reach.has_route(pose, home, 0.5).then_some(pose)
     })
 }
 

@@ -772,7 +772,7 @@ fn a_lost_target_is_never_where_the_table_makes_it_most_likely() {
             .unwrap();
         let key = (support.room.0 as usize, support.id.0 as usize - first);
         assert!(
-            !supports_out_of_reach(&b, &t, |_| true).contains(&key),
+            !supports_out_of_reach(&b, &mut ChairReach::new(&b), &t, |_| true).contains(&key),
             "seed {seed}: the lost keys are out of reach"
         );
         // The building is the same; only the targets moved.
@@ -804,7 +804,7 @@ fn a_random_start_is_in_some_room_the_chair_can_reach_and_turn_in() {
         // Reachable from the entrance with room to turn: the entrance's own flood fill
         // reaches it.
         let map = entrance.floor_map(0.05);
-        let reach = entrance.reachable_cells(&map, START_ROUTE_CLEARANCE_M);
+        let reach = entrance.reachable_cells(&map, reach::ROUTE_CLEARANCE_M);
         let (x, y) = map.grid.cell_of(p).unwrap();
         assert!(
             reach[y * map.grid.width + x],
