@@ -207,6 +207,16 @@ impl CoverageGrid {
         self.seen[c.y as usize * self.width + c.x as usize]
     }
 
+    /// Whether a map point is some room's free floor (the cells [`Self::seen_at`] can
+    /// ever turn true in).
+    pub fn room_floor_at(&self, p: Vec2) -> bool {
+        let c = (p - self.origin) / self.resolution_m;
+        if c.x < 0.0 || c.y < 0.0 || c.x as usize >= self.width || c.y as usize >= self.height {
+            return false;
+        }
+        self.room_of[c.y as usize * self.width + c.x as usize].is_some()
+    }
+
     /// Best detection probability at a map point so far.
     pub fn best_pd_at(&self, p: Vec2) -> f32 {
         let c = (p - self.origin) / self.resolution_m;

@@ -29,6 +29,10 @@ pub struct ActionOffer {
     /// Offer a look-around from where the chair stands at later decision points too (every
     /// policy is offered one first), away from where it looked around before.
     pub look_here_again: bool,
+    /// Offer [`crate::ecs::ActionKind::Explore`] actions at the edges of the floor the
+    /// camera has not had in view yet (coverage frontiers), on a given map as on one being
+    /// built: what a geometry-only explorer drives to instead of rooms.
+    pub explore_unseen_floor: bool,
 }
 
 impl ActionOffer {
@@ -41,6 +45,7 @@ impl ActionOffer {
         min_gain: 0.0,
         reconsider_while_travelling: false,
         look_here_again: false,
+        explore_unseen_floor: false,
     };
 }
 

@@ -27,7 +27,7 @@ pub struct MissionArgs {
     /// Perception plugin, overriding the file (onnx, oracle, ...).
     #[arg(long)]
     pub perception: Option<String>,
-    /// Planner plugin, overriding the file (indirect, exhaustive, random).
+    /// Planner plugin, overriding the file (indirect, exhaustive, frontier, random).
     #[arg(long)]
     pub planner: Option<String>,
     /// Viewpoint plugin, overriding the file (nbv, fixed).

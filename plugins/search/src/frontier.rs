@@ -3,7 +3,11 @@
 //! look from. Where the map grows as the chair drives, the search runner explores the
 //! nearest frontier when no room or surface is left to search, and drives towards the
 //! frontier nearest a target it saw but has no route to yet.
+//!
+//! The same frontiers over what the camera has had in view ([`unseen_floor`]) are where
+//! the geometry-only `frontier` planner drives to, on any map.
 
+use garvey_core::coverage::CoverageGrid;
 use garvey_core::ecs::{CellState, OccupancyGrid};
 use garvey_nav::nav_grid::{Cell, DistanceField, NavGrid};
 use glam::Vec2;
@@ -232,6 +236,26 @@ pub fn frontiers(
     out
 }
 
+/// `known` with every free cell of some room's floor whose floor the camera has not had
+/// in view (`coverage`) marked unknown: its frontiers are the edges of the floor seen so
+/// far, where a coverage explorer looks next. Free cells outside every room (no coverage
+/// cell can ever see them) stay free, or they would be frontiers for ever.
+pub fn unseen_floor(known: &OccupancyGrid, coverage: &CoverageGrid) -> OccupancyGrid {
+    let mut out = known.clone();
+    for y in 0..known.height {
+        for x in 0..known.width {
+            let p = known.center_of(x, y);
+            if known.get(x, y) == CellState::Free
+                && coverage.room_floor_at(p)
+                && !coverage.seen_at(p)
+            {
+                out.set(x, y, CellState::Unknown);
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -310,6 +334,46 @@ mod tests {
         let nav = NavGrid::new(&walled, 0.35, false);
         let field = nav.distance_field(Vec2::new(0.7, 2.0), 0.5).unwrap();
         assert!(frontiers(&walled, &nav, &field, &[], &cfg, 0.72).is_empty());
+    }
+
+    #[test]
+    fn the_floor_not_yet_in_view_has_a_frontier_at_the_edge_of_what_was_seen() {
+        use garvey_core::detection_model::{CameraView, DetectionModel};
+        use garvey_core::ecs::CameraIntrinsics;
+        use garvey_core::frames::{CameraFrames, CameraMount, Pose2};
+        let map = garvey_core::testing::two_room_map();
+        let mut coverage = CoverageGrid::new(&map, 0.2);
+        let nav = NavGrid::new(&map.grid, 0.35, false);
+        let field = nav.distance_field(Vec2::new(1.0, 2.0), 0.5).unwrap();
+        // Nothing seen yet: all the room floor is unknown, and no free cell borders it.
+        let none = unseen_floor(&map.grid, &coverage);
+        assert!(stretches(&none).is_empty());
+        // A camera in room 0 at (1, 2) facing room 1 across the doorway.
+        let camera = CameraView {
+            intrinsics: CameraIntrinsics::zed2_like(320, 240),
+            map_from_optical: CameraFrames::new(
+                Pose2::new(1.0, 2.0, 0.0),
+                &CameraMount::default(),
+                0.0,
+                -0.3,
+            )
+            .map_from_optical(),
+        };
+        coverage.observe(&camera, None, &DetectionModel::default());
+        let grid = unseen_floor(&map.grid, &coverage);
+        assert_eq!(grid.get(0, 0), map.grid.get(0, 0), "walls stay walls");
+        let f = frontiers(&grid, &nav, &field, &[], &FrontierConfig::default(), 0.72);
+        assert!(!f.is_empty());
+        // Each one lies on floor in view, next to floor out of it, and is looked at from
+        // drivable floor.
+        for f in &f {
+            assert!(coverage.seen_at(f.center), "{f:?}");
+            assert!(nav.is_drivable(nav.cell_of(f.goal).unwrap()), "{f:?}");
+        }
+        // The near edge of the view in room 0 (the floor at the camera's feet and behind
+        // it is unseen), and the far side of the doorway in room 1.
+        assert!(f.iter().any(|f| f.center.x < 2.5), "{f:?}");
+        assert!(f.iter().any(|f| f.center.x > 4.0), "{f:?}");
     }
 
     #[test]

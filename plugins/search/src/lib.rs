@@ -8,10 +8,11 @@
 //!   over generated training worlds, stored with provenance in `assets/priors.toml`.
 //! - [`belief`]: the target belief over rooms and surfaces, with negative evidence.
 //! - [`frontier`]: frontiers of a map being built (free next to unknown), with a pose
-//!   to look from each: what the runner explores when nothing known is left to search.
+//!   to look from each: what the runner explores when nothing known is left to search;
+//!   and the frontiers of the floor the camera has not had in view, for `frontier`.
 //! - [`planner`]: the candidate actions every policy is offered, with gains and costs.
-//! - [`policies`]: the built-in [`garvey_core::SearchPolicy`]s, `indirect`, `exhaustive`
-//!   and `random`, one module each.
+//! - [`policies`]: the built-in [`garvey_core::SearchPolicy`]s, `indirect`, `exhaustive`,
+//!   `frontier` and `random`, one module each.
 //!
 //! ECS glue:
 //! - [`plugin`]: [`SearchPlugin`], the search runner behind the role `planner`: it runs
@@ -29,7 +30,7 @@ pub mod priors;
 
 pub use plugin::{SearchConfig, SearchPlugin, SearchRuntime, SearchTuning};
 
-/// Registers the planners (`indirect`, `exhaustive`, `random`).
+/// Registers the planners (`indirect`, `exhaustive`, `frontier`, `random`).
 pub fn register(registry: &mut garvey_core::PluginRegistry) {
     plugin::register(registry);
 }

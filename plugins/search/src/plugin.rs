@@ -1,6 +1,6 @@
 //! [`SearchPlugin`]: the search runner behind the planner slot. It runs whichever
-//! [`SearchPolicy`] the slot names (`planner = "indirect" | "exhaustive" | "random"`, or one
-//! registered by another crate with `PluginRegistry::register_policy`).
+//! [`SearchPolicy`] the slot names (`planner = "indirect" | "exhaustive" | "frontier" |
+//! "random"`, or one registered by another crate with `PluginRegistry::register_policy`).
 //!
 //! - `Stage::Understand`: folds detected support surfaces, the new frame's negative
 //!   evidence and the rooms' scene beliefs into the target belief (core's
@@ -41,7 +41,7 @@ use garvey_core::mission::ActiveMission;
 use garvey_core::plugin::{Plugin, PluginRegistry, PluginSettings};
 use garvey_core::taxonomy::Taxonomy;
 use garvey_core::{App, NavFeedbackSet, PlannerSet, PolicyView, SearchPolicy, Stage};
-use garvey_nav::nav_grid::{NavError, NavGrid};
+use garvey_nav::nav_grid::{DistanceField, NavError, NavGrid};
 use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner, blocked_ahead};
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -418,7 +418,7 @@ impl SearchPlugin {
 }
 
 /// Registers the search runner and the built-in policies (`indirect`, `exhaustive`,
-/// `random`) under the role `planner`.
+/// `frontier`, `random`) under the role `planner`.
 pub fn register(registry: &mut PluginRegistry) {
     registry.set_policy_runner(|policy, s| {
         Ok(Box::new(SearchPlugin::from_settings(policy, s)?) as Box<dyn Plugin>)
@@ -1205,6 +1205,15 @@ fn decide_next(
             };
             planner::candidates(&offer, &inp, &rt.config.planning)
         };
+        let mut cands = cands;
+        if offer.explore_unseen_floor {
+            cands.extend(unseen_floor_candidates(
+                rt,
+                &view.coverage,
+                &field,
+                inputs.pan_tilt,
+            ));
+        }
         let policy_view = PolicyView {
             now_s: now,
             robot: pose,
@@ -1302,10 +1311,7 @@ fn decide_next(
                     let goal = Vec2::new(new.pose.x, new.pose.y);
                     let promised_pose = new.pose;
                     let mut new = new;
-                    if matches!(
-                        new.kind,
-                        ActionKind::LookAround { .. } | ActionKind::LookHere { .. }
-                    ) {
+                    if new.kind.is_look_around() {
                         rt.looked_from.push(goal);
                     }
                     let planned = if matches!(new.kind, ActionKind::LookHere { .. }) {
@@ -2039,6 +2045,49 @@ fn note_frontier_failure(rt: &mut SearchRuntime, center: Vec2) {
     }
 }
 
+/// [`ActionOffer::explore_unseen_floor`]: an `Explore` action per frontier of the floor
+/// the camera has not had in view, nearest first, left out where explored before or no
+/// route reached.
+fn unseen_floor_candidates(
+    rt: &SearchRuntime,
+    coverage: &CoverageGrid,
+    field: &DistanceField,
+    pan_tilt: bool,
+) -> Vec<Candidate> {
+    let dwell_s = if pan_tilt {
+        rt.config.planning.look_around_s
+    } else {
+        rt.config.planning.look_around_fixed_s
+    };
+    frontier::frontiers(
+        &frontier::unseen_floor(&rt.known, coverage),
+        &rt.nav,
+        field,
+        &frontiers_left_out(rt),
+        &rt.config.frontier,
+        rt.config.planning.turn_clearance_m,
+    )
+    .into_iter()
+    .map(|f| explore_candidate(&f, dwell_s))
+    .collect()
+}
+
+/// The `Explore` action that looks around from `f`'s pose.
+fn explore_candidate(f: &Frontier, dwell_s: f32) -> Candidate {
+    Candidate {
+        kind: ActionKind::Explore {
+            frontier_cm: [
+                (f.center.x * 100.0).round() as i32,
+                (f.center.y * 100.0).round() as i32,
+            ],
+        },
+        pose: Pose2::new(f.goal.x, f.goal.y, f.yaw),
+        gain: 0.0,
+        travel_m: f.travel_m,
+        dwell_s,
+    }
+}
+
 /// Starts driving to a frontier's pose to look around there. The frontier counts as
 /// explored once looked at from there (a look that revealed nothing new does not bring
 /// the chair back); left for a room the map revealed on the way, it stays a frontier.
@@ -2051,25 +2100,13 @@ fn begin_exploring(
     goals: &mut MessageWriter<NavigationGoal>,
     pan_tilt: bool,
 ) -> bool {
-    let kind = ActionKind::Explore {
-        frontier_cm: [
-            (f.center.x * 100.0).round() as i32,
-            (f.center.y * 100.0).round() as i32,
-        ],
-    };
-    let at = Pose2::new(f.goal.x, f.goal.y, f.yaw);
     let dwell_s = if pan_tilt {
         rt.config.planning.look_around_s
     } else {
         rt.config.planning.look_around_fixed_s
     };
-    let candidate = Candidate {
-        kind,
-        pose: at,
-        gain: 0.0,
-        travel_m: f.travel_m,
-        dwell_s,
-    };
+    let candidate = explore_candidate(&f, dwell_s);
+    let at = candidate.pose;
     match plan_route(rt, pose, f.goal, Some(f.yaw)) {
         Ok(route) => {
             rt.looked_from.push(f.goal);

@@ -18,13 +18,18 @@ impl SearchPolicy for ExhaustivePolicy {
     }
 
     fn choose(&mut self, view: &PolicyView) -> Option<usize> {
-        let cands = view.candidates;
-        // Ties by kind, so the order does not depend on how the candidates were listed.
-        (0..cands.len()).min_by(|&a, &b| {
-            cands[a]
-                .travel_m
-                .total_cmp(&cands[b].travel_m)
-                .then(cands[a].kind.cmp(&cands[b].kind))
-        })
+        nearest(view)
     }
+}
+
+/// The candidate with the least travel; ties by kind, so the order does not depend on how
+/// the candidates were listed.
+pub(crate) fn nearest(view: &PolicyView) -> Option<usize> {
+    let cands = view.candidates;
+    (0..cands.len()).min_by(|&a, &b| {
+        cands[a]
+            .travel_m
+            .total_cmp(&cands[b].travel_m)
+            .then(cands[a].kind.cmp(&cands[b].kind))
+    })
 }

@@ -40,6 +40,7 @@ impl SearchPolicy for IndirectPolicy {
             min_gain: self.config.min_gain,
             reconsider_while_travelling: true,
             look_here_again: true,
+            explore_unseen_floor: false,
         }
     }
 

@@ -4,13 +4,17 @@
 //!
 //! - [`indirect`]: Garvey's indirect search, gain per second over a short horizon.
 //! - [`exhaustive`]: nearest first, every room and every discovered surface once.
+//! - [`frontier`]: nearest first, the edges of the floor not yet in view and every
+//!   discovered surface once, with no rooms.
 //! - [`random`]: a random remaining room or surface.
 
 pub mod exhaustive;
+pub mod frontier;
 pub mod indirect;
 pub mod random;
 
 pub use exhaustive::ExhaustivePolicy;
+pub use frontier::FrontierPolicy;
 pub use indirect::IndirectPolicy;
 pub use random::RandomPolicy;
 
@@ -18,7 +22,7 @@ use crate::plugin::SearchConfig;
 use garvey_core::PluginRegistry;
 use garvey_core::SearchPolicy;
 
-/// Registers `indirect`, `exhaustive` and `random` as search policies. Each reads what it
+/// Registers `indirect`, `exhaustive`, `frontier` and `random` as search policies. Each reads what it
 /// needs of the planner slot's settings (`horizon`, `planning`, `seed`).
 pub fn register(registry: &mut PluginRegistry) {
     registry.register_policy(IndirectPolicy::NAME, |s| {
@@ -26,6 +30,7 @@ pub fn register(registry: &mut PluginRegistry) {
         Ok(Box::new(IndirectPolicy::new(config.planning)) as Box<dyn SearchPolicy>)
     });
     registry.register_policy(ExhaustivePolicy::NAME, |_| Ok(Box::new(ExhaustivePolicy)));
+    registry.register_policy(FrontierPolicy::NAME, |_| Ok(Box::new(FrontierPolicy)));
     registry.register_policy(RandomPolicy::NAME, |s| {
         let config = SearchConfig::from_settings(s)?;
         Ok(Box::new(RandomPolicy::new(config.seed)) as Box<dyn SearchPolicy>)
@@ -92,6 +97,30 @@ mod tests {
         assert_eq!(choose(&mut IndirectPolicy::new(cfg), &[], &cfg), None);
         let r = choose(&mut RandomPolicy::new(1), &cands, &cfg).unwrap();
         assert!(r < 2);
+    }
+
+    #[test]
+    fn frontier_knows_no_rooms_and_takes_the_nearest_unseen_floor_or_surface() {
+        let offer = FrontierPolicy.offer();
+        assert_eq!(offer.looks_per_room, 0);
+        assert!(offer.explore_unseen_floor && !offer.expected_gains);
+        let cfg = PlannerConfig::default();
+        let explore = |x: i32, travel_m: f32| Candidate {
+            kind: ActionKind::Explore {
+                frontier_cm: [x, 0],
+            },
+            ..cand(0, x as f32 / 100.0, 0.0, travel_m)
+        };
+        let surface = Candidate {
+            kind: ActionKind::Inspect {
+                surface: ObjectId(3),
+                room: RoomId(0),
+            },
+            ..cand(0, 2.0, 1.0, 2.0)
+        };
+        let cands = [explore(400, 4.0), surface, explore(150, 1.5)];
+        assert_eq!(choose(&mut FrontierPolicy, &cands, &cfg), Some(2));
+        assert_eq!(choose(&mut FrontierPolicy, &cands[..2], &cfg), Some(1));
     }
 
     #[test]
