@@ -16,7 +16,7 @@ fn merged_shards_equal_one_run_and_the_report_is_written() {
     let suite = small_suite(dir.path(), "three", &[1, 5, 6]);
     let suite = suite.to_str().unwrap();
     let args = |extra: &[&'static str]| {
-        let mut a = vec!["--suite", suite, "--compare", "exhaustive"];
+        let mut a = vec!["--suite", suite, "--compare", "exhaustive,frontier"];
         a.extend_from_slice(&FAST);
         a.extend_from_slice(extra);
         a
@@ -37,6 +37,14 @@ fn merged_shards_equal_one_run_and_the_report_is_written() {
         whole["compare"]["differences"]["spl"].is_number(),
         "{whole}"
     );
+    // Both baselines, each with its episodes and its ratios.
+    assert_eq!(whole["baselines"][0]["planner"], "exhaustive", "{whole}");
+    assert_eq!(whole["baselines"][1]["planner"], "frontier", "{whole}");
+    assert_eq!(
+        whole["baselines"][1]["results"].as_array().map(Vec::len),
+        Some(3)
+    );
+    assert!(whole["baselines"][1]["ratios"]["mean_time_s"].is_number());
 
     let mut files = Vec::new();
     for shard in ["1/2", "2/2"] {

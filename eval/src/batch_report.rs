@@ -2,7 +2,7 @@
 //! of shards' JSON back into the JSON of one run.
 //!
 //! Beside the figures, the JSON carries what the batch *was* (`run`: the suite, all of its
-//! seeds, the episode settings and the baseline planner) and which shard it is (`shard`,
+//! seeds, the episode settings and the baseline planners) and which shard it is (`shard`,
 //! null for a whole batch). A merge checks that every file is a shard of the same batch,
 //! that no seed is in two files and that every seed is in one, then recomputes every
 //! figure from the episodes with [`BatchSummary::from_results`], so merged shards print
@@ -26,8 +26,25 @@ pub struct BatchIdentity {
     pub seeds: Vec<u64>,
     /// The episode of the first seed: building, target, budget and plugins.
     pub episode: EpisodeSpec,
-    /// The baseline planner (`--compare`), when there is one.
-    pub compare: Option<String>,
+    /// The baseline planners (`--compare`), in the order given; none, one or several.
+    /// Files of older garveys name one or none (`"exhaustive"`, `null`).
+    #[serde(deserialize_with = "one_or_many")]
+    pub compare: Vec<String>,
+}
+
+/// `null`, one name or a list of names.
+fn one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<String>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Names {
+        One(String),
+        Many(Vec<String>),
+    }
+    Ok(match Option::<Names>::deserialize(d)? {
+        None => Vec::new(),
+        Some(Names::One(n)) => vec![n],
+        Some(Names::Many(v)) => v,
+    })
 }
 
 /// One batch, whole, a shard of one, or merged shards.
@@ -39,8 +56,8 @@ pub struct BatchRun {
     pub shard: Option<Shard>,
     /// The planner's figures.
     pub main: BatchSummary,
-    /// The baseline's figures, on the same seeds.
-    pub compare: Option<BatchSummary>,
+    /// Each baseline's figures, on the same seeds, in `identity.compare`'s order.
+    pub compare: Vec<BatchSummary>,
 }
 
 /// Why shards could not be merged; each names the file at fault.
@@ -162,13 +179,26 @@ impl BatchRun {
         v["results"] = json!(m.results);
         v["run"] = json!(self.identity);
         v["shard"] = json!(self.shard);
-        if let Some(b) = &self.compare {
-            let mut c = Value::Object(figures(b));
-            let vs = against(m, b);
-            c["ratios"] = vs["ratios"].clone();
-            c["differences"] = vs["differences"].clone();
-            c["results"] = json!(b.results);
+        let baselines: Vec<Value> = self
+            .compare
+            .iter()
+            .map(|b| {
+                let mut c = Value::Object(figures(b));
+                let vs = against(m, b);
+                c["ratios"] = vs["ratios"].clone();
+                c["differences"] = vs["differences"].clone();
+                c["results"] = json!(b.results);
+                c
+            })
+            .collect();
+        // `compare` is the first baseline without its episodes, for scripts that read one.
+        if let Some(first) = baselines.first() {
+            let mut c = first.clone();
+            if let Value::Object(m) = &mut c {
+                m.remove("results");
+            }
             v["compare"] = c;
+            v["baselines"] = Value::Array(baselines);
         }
         v
     }
@@ -200,16 +230,32 @@ impl BatchRun {
             ))
         };
         let main = summary(v, &identity.episode)?;
-        let compare = match &identity.compare {
-            Some(planner) => Some(summary(
-                &field(v, "compare")?,
-                &EpisodeSpec {
+        // Older files hold their one baseline, episodes and all, under `compare`.
+        let baselines = match v.get("baselines") {
+            Some(Value::Array(b)) => b.clone(),
+            Some(_) => return Err(bad("`baselines` is not a list".into())),
+            None if identity.compare.is_empty() => Vec::new(),
+            None => vec![field(v, "compare")?],
+        };
+        if baselines.len() != identity.compare.len() {
+            return Err(bad(format!(
+                "{} baselines for the {} planners `run.compare` names",
+                baselines.len(),
+                identity.compare.len()
+            )));
+        }
+        let compare = identity
+            .compare
+            .iter()
+            .zip(&baselines)
+            .map(|(planner, b)| {
+                let spec = EpisodeSpec {
                     planner: planner.clone(),
                     ..identity.episode.clone()
-                },
-            )?),
-            None => None,
-        };
+                };
+                summary(b, &spec)
+            })
+            .collect::<Result<_, _>>()?;
         Ok(Self {
             identity,
             shard,
@@ -222,7 +268,13 @@ impl BatchRun {
 /// The first field in which `b` is of another batch than `a`: name and both values.
 fn difference(a: &BatchIdentity, b: &BatchIdentity) -> Option<(String, String, String)> {
     let (ea, eb) = (&a.episode, &b.episode);
-    let name = |c: &Option<String>| c.clone().unwrap_or_else(|| "none".into());
+    let name = |c: &[String]| {
+        if c.is_empty() {
+            "none".to_string()
+        } else {
+            c.join(", ")
+        }
+    };
     let seeds = |i: &BatchIdentity| match (i.seeds.first(), i.seeds.last()) {
         (Some(f), Some(l)) => format!("{} seeds, {f} to {l}", i.seeds.len()),
         _ => "no seeds".into(),
@@ -316,12 +368,13 @@ pub fn merge(files: &[(String, Value)]) -> Result<BatchRun, MergeError> {
             seeds,
         });
     }
-    let wall_s = |pick: &dyn Fn(&BatchRun) -> Option<&BatchSummary>| {
+    type Pick<'a> = &'a dyn Fn(&BatchRun) -> Option<&BatchSummary>;
+    let wall_s = |pick: Pick| {
         runs.iter()
             .filter_map(|r| pick(r).map(|s| s.wall_s))
             .fold(0.0, f64::max)
     };
-    let together = |pick: &dyn Fn(&BatchRun) -> Option<&BatchSummary>, spec: &EpisodeSpec| {
+    let together = |pick: Pick, spec: &EpisodeSpec| {
         let mut results: Vec<EpisodeResult> = runs
             .iter()
             .filter_map(pick)
@@ -337,13 +390,18 @@ pub fn merge(files: &[(String, Value)]) -> Result<BatchRun, MergeError> {
         BatchSummary::from_results(&identity.suite, spec, results, wall_s(pick))
     };
     let main = together(&|r| Some(&r.main), &identity.episode);
-    let compare = identity.compare.as_ref().map(|planner| {
-        let spec = EpisodeSpec {
-            planner: planner.clone(),
-            ..identity.episode.clone()
-        };
-        together(&|r| r.compare.as_ref(), &spec)
-    });
+    let compare = identity
+        .compare
+        .iter()
+        .enumerate()
+        .map(|(k, planner)| {
+            let spec = EpisodeSpec {
+                planner: planner.clone(),
+                ..identity.episode.clone()
+            };
+            together(&|r| r.compare.get(k), &spec)
+        })
+        .collect();
     Ok(BatchRun {
         identity,
         shard: None,
@@ -422,11 +480,11 @@ mod tests {
                 suite: "six".into(),
                 seeds: all,
                 episode: spec("indirect"),
-                compare: Some("exhaustive".into()),
+                compare: vec!["exhaustive".into(), "frontier".into()],
             },
             shard,
             main: run("indirect", 1.0),
-            compare: Some(run("exhaustive", 2.0)),
+            compare: vec![run("exhaustive", 2.0), run("frontier", 4.0)],
         }
     }
 
@@ -470,9 +528,34 @@ mod tests {
         assert_eq!(d["spl"], 0.0);
         assert_eq!(j["compare"]["ratios"]["mean_time_s"], 0.5);
         assert_eq!(j["compare"]["ratios"]["p90_time_s"], 0.5);
+        // Every baseline, each with its own ratios; `compare` is the first.
+        assert_eq!(j["baselines"][0]["planner"], "exhaustive");
+        assert_eq!(j["baselines"][1]["planner"], "frontier");
+        assert_eq!(j["baselines"][1]["ratios"]["mean_time_s"], 0.25);
+        assert!(j["compare"].get("results").is_none());
         // A whole batch's JSON merges into itself.
         let again = merge(&[("whole.json".into(), j.clone())]).unwrap();
         assert_eq!(timeless(again.to_json()), timeless(j));
+    }
+
+    #[test]
+    fn a_file_of_an_older_garvey_with_one_baseline_under_compare_is_read() {
+        let mut run = batch(None);
+        run.identity.compare.truncate(1);
+        run.compare.truncate(1);
+        let mut old = run.to_json();
+        let first = old["baselines"][0].clone();
+        old["compare"] = first;
+        old["run"]["compare"] = json!("exhaustive");
+        if let Value::Object(m) = &mut old {
+            m.remove("baselines");
+        }
+        let back = BatchRun::from_json("old.json", &old).unwrap();
+        assert_eq!(back.identity.compare, vec!["exhaustive".to_string()]);
+        assert_eq!(back.compare[0].results, run.compare[0].results);
+        old["run"]["compare"] = Value::Null;
+        let none = BatchRun::from_json("old.json", &old).unwrap();
+        assert!(none.compare.is_empty());
     }
 
     #[test]

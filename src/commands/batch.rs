@@ -1,6 +1,6 @@
 //! `garvey batch --suite FILE`: runs a suite of seeded episodes in parallel and prints
 //! success rate, SPL and time-SPL, mean path length, mean and percentile time to find and
-//! collisions, optionally against a baseline planner (`--compare exhaustive`). A batch
+//! collisions, optionally against baseline planners (`--compare exhaustive,frontier`). A batch
 //! can be split (`--shard I/N`) and merged back (`--merge A.json B.json ...`), and
 //! `--report DIR` writes its JSON and the share found over time as a plot. The figures,
 //! the JSON and the merge are garvey-eval's (`metrics`, `batch_report`, `shard`); this
@@ -25,7 +25,8 @@ pub struct BatchArgs {
     /// table with a mission's `[robot.camera]` fields). Not with --merge.
     #[arg(long, required_unless_present = "merge")]
     pub suite: Option<PathBuf>,
-    /// Planner: indirect, exhaustive or random (default: the suite's, else indirect).
+    /// Planner: indirect, exhaustive, frontier or random (default: the suite's, else
+    /// indirect).
     #[arg(long)]
     pub planner: Option<String>,
     /// Perception: oracle or onnx (default: the suite's, else oracle).
@@ -47,11 +48,12 @@ pub struct BatchArgs {
     /// Parallel episodes (default: the number of CPUs).
     #[arg(long)]
     pub jobs: Option<usize>,
-    /// Also run this planner on the same seeds and print ratios against it (mean and
+    /// Also run these planners on the same seeds and print ratios against each (mean and
     /// p50/p90 time, path, SPL and time-SPL; differences of success rate, SPL and
-    /// time-SPL).
-    #[arg(long, value_name = "PLANNER")]
-    pub compare: Option<String>,
+    /// time-SPL): `--compare exhaustive,frontier`. The JSON has them all under
+    /// `baselines` (and the first under `compare`).
+    #[arg(long, value_name = "PLANNER", value_delimiter = ',')]
+    pub compare: Vec<String>,
     /// Only the first N seeds of the suite (applied before --shard).
     #[arg(long)]
     pub limit: Option<usize>,
@@ -73,7 +75,7 @@ pub struct BatchArgs {
     pub merge: Vec<PathBuf>,
     /// Also write DIR/summary.json (what --json prints) and DIR/found_share.png (the
     /// cumulative share of valid episodes found against mission time, one line per
-    /// planner: this one and --compare's). Works with --merge too.
+    /// planner: this one and each of --compare's). Works with --merge too.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
 }
@@ -192,16 +194,17 @@ fn run_suite_args(args: &BatchArgs, suite_path: &Path, quiet: bool) -> Result<Ba
         suite.seeds = shard.seeds(&suite.seeds);
     }
     let main = run_or_empty(&suite, &identity, &choices, jobs, quiet)?;
-    let compare = match &args.compare {
-        Some(p) => {
+    let compare = args
+        .compare
+        .iter()
+        .map(|p| {
             let base = PluginChoices {
                 planner: Some(p.clone()),
                 ..choices.clone()
             };
-            Some(run_or_empty(&suite, &identity, &base, jobs, quiet)?)
-        }
-        None => None,
-    };
+            run_or_empty(&suite, &identity, &base, jobs, quiet)
+        })
+        .collect::<Result<_, _>>()?;
     Ok(BatchRun {
         identity,
         shard: args.shard,
@@ -258,7 +261,7 @@ fn write_report(dir: &Path, run: &BatchRun) -> Result<(), CliError> {
         points: found_share_steps(&s.results, end_s),
     };
     let lines: Vec<ShareLine> = std::iter::once(&run.main)
-        .chain(run.compare.as_ref())
+        .chain(&run.compare)
         .map(line)
         .collect();
     let title = format!(
@@ -337,8 +340,10 @@ fn print_against(main: &BatchSummary, b: &BatchSummary) {
 
 fn print_text(run: &BatchRun) {
     print_summary(&run.main, run.shard);
-    if let Some(b) = &run.compare {
+    for b in &run.compare {
         print_summary(b, run.shard);
+    }
+    for b in &run.compare {
         print_against(&run.main, b);
     }
     if let Some(sh) = run.shard {
@@ -367,7 +372,7 @@ pub fn run(args: &BatchArgs, cli: &Cli) -> Result<(), CliError> {
             println!("report: {}", dir.display());
         }
     }
-    let crashed = run.main.failed.len() + run.compare.as_ref().map_or(0, |b| b.failed.len());
+    let crashed = run.main.failed.len() + run.compare.iter().map(|b| b.failed.len()).sum::<usize>();
     if crashed > 0 {
         return Err(CliError::GoalFailed(format!(
             "{crashed} episodes crashed or could not start"
