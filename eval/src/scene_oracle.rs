@@ -134,7 +134,7 @@ fn reveal_scenes(
     observed.extend(objects.iter().filter_map(|o| {
         o.room.or_else(|| {
             map.rooms
-                .room_at(Vec2::new(o.bbox.center.x, o.bbox.center.y))
+                .room_of_object(Vec2::new(o.bbox.center.x, o.bbox.center.y))
         })
     }));
     for (room, mut belief) in &mut rooms {

@@ -106,7 +106,26 @@ impl RoomRegion {
     pub fn centroid(&self) -> Vec2 {
         self.polygon.iter().copied().sum::<Vec2>() / self.polygon.len().max(1) as f32
     }
+
+    /// Distance from a map point to the polygon's outline, metres (0 on it).
+    pub fn distance_to_outline(&self, p: Vec2) -> f32 {
+        let n = self.polygon.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (self.polygon[i], self.polygon[(i + 1) % n]);
+                let ab = b - a;
+                let t = ((p - a).dot(ab) / ab.length_squared().max(1e-12)).clamp(0.0, 1.0);
+                p.distance(a + ab * t)
+            })
+            .fold(f32::INFINITY, f32::min)
+    }
 }
+
+/// How far outside every room an object's centre may lie and still belong to the nearest
+/// room, metres. Rooms segmented from a robot's map cover its free floor only: a sofa, a
+/// counter or a bed against the wall stands on cells the map has occupied, outside the
+/// polygon, its centre up to about a metre from the floor beside it.
+pub const OBJECT_ROOM_REACH_M: f32 = 1.2;
 
 /// A doorway joining two rooms.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -134,6 +153,20 @@ impl RoomGraph {
     /// The room holding a map point.
     pub fn room_at(&self, p: Vec2) -> Option<RoomId> {
         self.rooms.iter().find(|r| r.contains(p)).map(|r| r.id)
+    }
+
+    /// The room an object centred at `p` belongs to: the room holding it, else the room
+    /// whose outline is nearest, within [`OBJECT_ROOM_REACH_M`] (furniture standing on
+    /// the occupied cells of a robot's map, outside the rooms segmented from its floor).
+    pub fn room_of_object(&self, p: Vec2) -> Option<RoomId> {
+        self.room_at(p).or_else(|| {
+            self.rooms
+                .iter()
+                .map(|r| (r.distance_to_outline(p), r.id))
+                .filter(|(d, _)| *d <= OBJECT_ROOM_REACH_M)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, id)| id)
+        })
     }
 
     /// Rooms one doorway away from `room`.
@@ -247,6 +280,13 @@ mod tests {
         assert_eq!(g.room_at(Vec2::new(1.0, 1.0)), Some(RoomId(0)));
         assert_eq!(g.room_at(Vec2::new(5.0, 1.0)), Some(RoomId(1)));
         assert_eq!(g.room_at(Vec2::new(9.0, 1.0)), None);
+        // Outside every room: an object belongs to the nearest within reach.
+        assert_eq!(g.room_of_object(Vec2::new(1.0, 1.0)), Some(RoomId(0)));
+        assert_eq!(g.room_of_object(Vec2::new(8.5, 1.0)), Some(RoomId(1)));
+        assert_eq!(
+            g.room_of_object(Vec2::new(8.0 + OBJECT_ROOM_REACH_M + 0.1, 1.0)),
+            None
+        );
         assert_eq!(g.neighbours(RoomId(1)).collect::<Vec<_>>(), vec![RoomId(0)]);
         let grid = OccupancyGrid::filled(Vec2::new(-1.0, -1.0), 0.5, 10, 10, CellState::Free);
         assert_eq!(grid.cell_of(Vec2::new(0.1, -0.9)), Some((2, 0)));

@@ -252,7 +252,10 @@ impl PerceptionPlugin {
                 commands.entity(e).despawn();
             }
         }
-        let room_of = |p: glam::Vec3| map.as_ref().and_then(|m| m.rooms.room_at(p.truncate()));
+        let room_of = |p: glam::Vec3| {
+            map.as_ref()
+                .and_then(|m| m.rooms.room_of_object(p.truncate()))
+        };
         for id in update.created.iter().chain(&update.updated) {
             let Some(o) = state.fusion.get(*id) else {
                 continue;

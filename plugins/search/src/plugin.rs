@@ -858,7 +858,7 @@ fn update_target_belief(
             continue;
         }
         let c = Vec2::new(o.bbox.center.x, o.bbox.center.y);
-        let Some(room) = o.room.or_else(|| map.rooms.room_at(c)) else {
+        let Some(room) = o.room.or_else(|| map.rooms.room_of_object(c)) else {
             continue;
         };
         rt.belief.upsert_surface(o.id, room, o.class, o.bbox);
@@ -893,7 +893,7 @@ fn update_target_belief(
         // Positive evidence: the belief collapses onto the detection.
         let room = map
             .rooms
-            .room_at(Vec2::new(found.position.x, found.position.y));
+            .room_of_object(Vec2::new(found.position.x, found.position.y));
         belief_out.rooms = room_ids
             .iter()
             .map(|r| (*r, if Some(*r) == room { 1.0 } else { 0.0 }))

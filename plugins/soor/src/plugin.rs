@@ -238,7 +238,7 @@ impl SoorPlugin {
                     continue;
                 }
                 let c = d.bbox_map.center;
-                if let Some(room) = map.rooms.room_at(Vec2::new(c.x, c.y)) {
+                if let Some(room) = map.rooms.room_of_object(Vec2::new(c.x, c.y)) {
                     groups
                         .entry(room)
                         .or_default()
