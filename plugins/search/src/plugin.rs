@@ -1186,7 +1186,7 @@ fn decide_next(
                     })
             })
             .map(|room| (room, pose));
-        let cands = {
+        let mut cands = {
             let inp = CandidateInputs {
                 nav: &rt.nav,
                 field: &field,
@@ -1205,7 +1205,6 @@ fn decide_next(
             };
             planner::candidates(&offer, &inp, &rt.config.planning)
         };
-        let mut cands = cands;
         if offer.explore_unseen_floor {
             cands.extend(unseen_floor_candidates(
                 rt,
