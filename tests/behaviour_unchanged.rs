@@ -18,9 +18,6 @@
 //! 1.23 m dresser above the 1.2 m camera (one grazing frame had counted as found at 145 s),
 //! now not found; offices all 5 valid ones still found, 0.2-3.2 s later. The office seeds
 //! 1, 6 and 9 (the `--ignored` test) were not rerun then and keep the runs from before #22.
-//! With #24's rule that an object outside every room belongs to the nearest one within
-//! 1.2 m (`RoomGraph::room_of_object`), apartment seed 4 (not found either way) drives
-//! 146.1958 m instead of 146.1946 m; every other episode is as it was.
 
 use std::process::Command;
 

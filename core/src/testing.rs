@@ -38,6 +38,7 @@ pub fn two_room_map() -> FloorMap {
         rooms: RoomGraph {
             rooms: vec![square(0, 0.0), square(1, 4.0)],
             doorways: vec![],
+            floor_only: false,
         },
     }
 }

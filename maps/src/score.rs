@@ -254,6 +254,7 @@ mod tests {
                 center: Vec2::new(3.25, 1.45),
                 width_m: 0.9,
             }],
+            floor_only: false,
         }
     }
 
@@ -286,6 +287,7 @@ mod tests {
         let one = RoomGraph {
             rooms: vec![rect(0, 0.0, 0.0, 6.5, 3.4)],
             doorways: vec![],
+            floor_only: false,
         };
         let s = score(&segment(&g, &SegmentConfig::default()), &g, &one);
         assert_eq!(s.split_or_merged, 1.0);

@@ -408,7 +408,11 @@ pub(crate) fn from_labels(
             .zip(&grid.cells)
             .map(|(&l, &c)| (l != NONE && c == CellState::Free).then_some(RoomId(l as u16)))
             .collect(),
-        graph: RoomGraph { rooms, doorways },
+        graph: RoomGraph {
+            rooms,
+            doorways,
+            floor_only: true,
+        },
         next_id: count as u16,
     }
 }

@@ -79,6 +79,7 @@ fn truth() -> RoomGraph {
     RoomGraph {
         rooms: (0..3).map(rect).collect(),
         doorways: (0..3).map(door).collect(),
+        floor_only: false,
     }
 }
 

@@ -147,6 +147,12 @@ pub struct RoomGraph {
     pub rooms: Vec<RoomRegion>,
     /// Every doorway.
     pub doorways: Vec<Doorway>,
+    /// The rooms cover only the free floor (segmented from an occupancy map), so furniture
+    /// standing on its occupied cells lies outside them: [`Self::room_of_object`] gives
+    /// such an object the room beside it. False for rooms that take in their furniture
+    /// (the generator's plan).
+    #[serde(default)]
+    pub floor_only: bool,
 }
 
 impl RoomGraph {
@@ -155,11 +161,15 @@ impl RoomGraph {
         self.rooms.iter().find(|r| r.contains(p)).map(|r| r.id)
     }
 
-    /// The room an object centred at `p` belongs to: the room holding it, else the room
-    /// whose outline is nearest, within [`OBJECT_ROOM_REACH_M`] (furniture standing on
-    /// the occupied cells of a robot's map, outside the rooms segmented from its floor).
+    /// The room an object centred at `p` belongs to: the room holding it, else, where the
+    /// rooms cover only the free floor ([`Self::floor_only`]), the room whose outline is
+    /// nearest within [`OBJECT_ROOM_REACH_M`] (furniture standing on the occupied cells of
+    /// a robot's map, outside the rooms segmented from its floor).
     pub fn room_of_object(&self, p: Vec2) -> Option<RoomId> {
         self.room_at(p).or_else(|| {
+            if !self.floor_only {
+                return None;
+            }
             self.rooms
                 .iter()
                 .map(|r| (r.distance_to_outline(p), r.id))
@@ -238,6 +248,7 @@ impl FloorMap {
                     polygon: corners.map(|(x, y)| Vec2::new(x, y)).to_vec(),
                 }],
                 doorways: Vec::new(),
+                floor_only: false,
             },
         }
     }
@@ -276,11 +287,19 @@ mod tests {
                 center: Vec2::new(4.0, 2.0),
                 width_m: 0.9,
             }],
+            floor_only: false,
         };
         assert_eq!(g.room_at(Vec2::new(1.0, 1.0)), Some(RoomId(0)));
         assert_eq!(g.room_at(Vec2::new(5.0, 1.0)), Some(RoomId(1)));
         assert_eq!(g.room_at(Vec2::new(9.0, 1.0)), None);
-        // Outside every room: an object belongs to the nearest within reach.
+        // Rooms that take in their furniture: outside them is in no room.
+        assert_eq!(g.room_of_object(Vec2::new(8.5, 1.0)), None);
+        // Rooms of the free floor only: outside every room, an object belongs to the
+        // nearest within reach.
+        let g = RoomGraph {
+            floor_only: true,
+            ..g
+        };
         assert_eq!(g.room_of_object(Vec2::new(1.0, 1.0)), Some(RoomId(0)));
         assert_eq!(g.room_of_object(Vec2::new(8.5, 1.0)), Some(RoomId(1)));
         assert_eq!(

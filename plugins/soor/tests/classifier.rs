@@ -128,6 +128,7 @@ fn the_plugin_classifies_rooms_and_fuses_beliefs() {
                 },
             ],
             doorways: vec![],
+            floor_only: false,
         },
     });
     let config = SoorConfig {
@@ -202,6 +203,7 @@ fn object_memory_beliefs_classify_everything_seen_in_the_room() {
                 polygon: polygon.clone(),
             }],
             doorways: vec![],
+            floor_only: false,
         },
     });
     let config = SoorConfig {

@@ -224,6 +224,7 @@ mod tests {
                     ],
                 }],
                 doorways: vec![],
+                floor_only: false,
             },
         }
     }

@@ -85,6 +85,8 @@ impl SimWorld {
                 })
                 .collect(),
             doorways: self.doorways.clone(),
+            // The plan's rooms run wall to wall, furniture and all.
+            floor_only: false,
         };
         FloorMap { grid, rooms }
     }
