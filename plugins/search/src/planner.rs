@@ -58,6 +58,18 @@ pub struct PlannerConfig {
     pub turn_clearance_m: f32,
 }
 
+impl PlannerConfig {
+    /// How long a look-around dwells: the pan-tilt sweeps in `look_around_s`; a fixed
+    /// camera turns the whole chair, in `look_around_fixed_s`.
+    pub fn look_around_dwell_s(&self, pan_tilt: bool) -> f32 {
+        if pan_tilt {
+            self.look_around_s
+        } else {
+            self.look_around_fixed_s
+        }
+    }
+}
+
 impl Default for PlannerConfig {
     fn default() -> Self {
         Self {
@@ -349,11 +361,7 @@ pub fn candidates(
     cfg: &PlannerConfig,
 ) -> Vec<Candidate> {
     let mut out = Vec::new();
-    let look_s = if inp.pan_tilt {
-        cfg.look_around_s
-    } else {
-        cfg.look_around_fixed_s
-    };
+    let look_s = cfg.look_around_dwell_s(inp.pan_tilt);
     for (&room, &pose) in inp.vantages {
         let looks = inp.looks.get(&room).copied().unwrap_or(0);
         if looks >= offer.looks_per_room {

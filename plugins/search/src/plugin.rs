@@ -2053,11 +2053,7 @@ fn unseen_floor_candidates(
     field: &DistanceField,
     pan_tilt: bool,
 ) -> Vec<Candidate> {
-    let dwell_s = if pan_tilt {
-        rt.config.planning.look_around_s
-    } else {
-        rt.config.planning.look_around_fixed_s
-    };
+    let dwell_s = rt.config.planning.look_around_dwell_s(pan_tilt);
     frontier::frontiers(
         &frontier::unseen_floor(&rt.known, coverage),
         &rt.nav,
@@ -2099,11 +2095,7 @@ fn begin_exploring(
     goals: &mut MessageWriter<NavigationGoal>,
     pan_tilt: bool,
 ) -> bool {
-    let dwell_s = if pan_tilt {
-        rt.config.planning.look_around_s
-    } else {
-        rt.config.planning.look_around_fixed_s
-    };
+    let dwell_s = rt.config.planning.look_around_dwell_s(pan_tilt);
     let candidate = explore_candidate(&f, dwell_s);
     let at = candidate.pose;
     match plan_route(rt, pose, f.goal, Some(f.yaw)) {
