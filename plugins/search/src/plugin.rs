@@ -2077,7 +2077,8 @@ fn explore_candidate(f: &Frontier, dwell_s: f32) -> Candidate {
             ],
         },
         pose: Pose2::new(f.goal.x, f.goal.y, f.yaw),
-        gain: 0.0,
+        // As every action offered without expected gains (`ActionOffer::expected_gains`).
+        gain: 1.0,
         travel_m: f.travel_m,
         dwell_s,
     }
