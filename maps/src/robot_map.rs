@@ -52,7 +52,7 @@ pub fn degrade(
             close_door(&mut out, grid, d, defects.door_thickness_m);
         }
     }
-    add_edge_noise(&mut out, defects.noise_cells, &mut rng);
+    add_edge_noise(&mut out, doorways, defects.noise_cells, &mut rng);
     punch_unknown(
         &mut out,
         defects.missing,
@@ -104,17 +104,28 @@ fn free_at(grid: &OccupancyGrid, x: i64, y: i64) -> bool {
 }
 
 /// Each free cell with an occupied 8-neighbour (in the grid as it was) becomes occupied
-/// with probability `p`.
-fn add_edge_noise(grid: &mut OccupancyGrid, p: f32, rng: &mut impl Rng) {
+/// with probability `p`, except in a doorway's opening (within half its width and a cell
+/// of its centre): the robot drives through its doors, and every pass's rays clear them,
+/// so SLAM leaves them clean where a wall seen at a grazing angle comes out ragged.
+fn add_edge_noise(grid: &mut OccupancyGrid, doorways: &[Doorway], p: f32, rng: &mut impl Rng) {
     if p <= 0.0 {
         return;
     }
     let before = grid.clone();
+    let in_doorway = |x: usize, y: usize| {
+        let c = before.center_of(x, y);
+        doorways
+            .iter()
+            .any(|d| c.distance(d.center) <= d.width_m * 0.5 + before.resolution_m)
+    };
     for y in 0..grid.height {
         for x in 0..grid.width {
+            // Drawn for every edge cell, so that a doorway leaves the rest of the map as
+            // it was.
             if before.get(x, y) == CellState::Free
                 && near_obstacle(&before, x, y)
                 && rng.random::<f32>() < p
+                && !in_doorway(x, y)
             {
                 grid.set(x, y, CellState::Occupied);
             }
@@ -222,5 +233,38 @@ mod tests {
         assert!((0.045..0.08).contains(&unknown), "{unknown}");
         let noise = count(&a, CellState::Occupied) - count(&g, CellState::Occupied);
         assert!(noise > 100, "{noise}");
+    }
+
+    #[test]
+    fn edge_noise_spares_the_doorway_and_nothing_else() {
+        let g = two_rooms();
+        let defects = RobotMapDefects {
+            noise_cells: 1.0,
+            ..Default::default()
+        };
+        let spared = degrade(&g, &[door()], &defects, 3);
+        let all = degrade(&g, &[], &defects, 3);
+        // The opening (0.9 m, along y at x = 3.25) keeps its width.
+        let free_across = |m: &OccupancyGrid| {
+            (0..m.height)
+                .filter(|&y| {
+                    m.get(m.cell_of(Vec2::new(3.25, 0.0)).unwrap().0, y) == CellState::Free
+                })
+                .count()
+        };
+        assert_eq!(free_across(&spared), free_across(&g));
+        assert!(free_across(&all) < free_across(&g));
+        // Away from the door the noise is the same.
+        let far = |m: &OccupancyGrid| {
+            (0..m.cells.len())
+                .filter(|&i| {
+                    m.center_of(i % m.width, i / m.width)
+                        .distance(door().center)
+                        > 0.6
+                })
+                .map(|i| m.cells[i])
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(far(&spared), far(&all));
     }
 }

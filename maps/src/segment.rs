@@ -9,9 +9,13 @@
 //!    from any obstacle, split into 4-connected pieces; a door narrower than twice the
 //!    radius has no seed cell in it, so it separates the rooms either side. Seeds smaller
 //!    than [`SegmentConfig::min_seed_area_m2`] (gaps between furniture) are dropped;
-//! 3. the seeds grow back over all free cells, widest space first (a priority flood on the
+//! 3. the seeds grow back over the free cells, widest space first (a priority flood on the
 //!    distance, ties first come first served), so two rooms meet at the narrowest point
-//!    between them: the door. Free space no seed reaches is a room of its own;
+//!    between them: the door. They grow first with the doors shut ([`shut_doors`]: short,
+//!    narrow openings in walls), so that a seed cannot flood through a door into a room
+//!    whose furniture leaves it no seed of its own (a dining room round its table); free
+//!    space no seed reaches then is a room of its own, and the doors' cells are shared out
+//!    last;
 //! 4. rooms smaller than [`SegmentConfig::min_room_area_m2`] join the neighbour they share
 //!    the longest border with; such a room with no neighbour is dropped (left unlabelled);
 //! 5. outlines: each room's outer boundary as a rectilinear polygon (furniture inside);
@@ -51,7 +55,8 @@ pub struct SegmentConfig {
     /// Two rooms that meet along a border wider than this, or through two or more
     /// separate openings, are one room cut apart by furniture (rows of desks, a table
     /// island) and are joined: doors are narrower, and two rooms rarely share two doors.
-    /// Metres; 0 turns it off.
+    /// Also the widest opening in a wall shut while the rooms grow. Metres; 0 turns both
+    /// off.
     pub max_doorway_width_m: f32,
 }
 
@@ -121,13 +126,22 @@ pub fn segment(grid: &OccupancyGrid, config: &SegmentConfig) -> Segmentation {
     let free = floor_mask(grid, (config.max_hole_area_m2 / cell_area) as usize);
     let d2 = raster::squared_distance(&free, w, h);
     let mut labels = seeds(&free, &d2, grid, config);
+    // Rooms grow with their doors shut, so that none floods through a door into a room
+    // whose core is small (a dining room round its table); the doors' cells are shared
+    // out afterwards, at the narrowest place as before.
+    let shut = shut_doors(grid, &free, config.max_doorway_width_m, Jambs::Either);
+    flood(&shut, &d2, &mut labels, w, h);
+    label_unreached(&shut, &mut labels, w, h);
     flood(&free, &d2, &mut labels, w, h);
-    label_unreached(&free, &mut labels, w, h);
     let min_cells = (config.min_room_area_m2 / cell_area).ceil() as usize;
     merge_small_rooms(&mut labels, w, h, min_cells);
     let min_door_cells = config.min_doorway_width_m / grid.resolution_m;
+    // Only an opening with a wall's end on both sides keeps two rooms apart on its own: a
+    // gap between furniture and a wall's end may be a wall niche.
+    let walled = shut_doors(grid, &free, config.max_doorway_width_m, Jambs::Both);
     join_open_borders(
         grid,
+        &walled,
         &mut labels,
         min_door_cells,
         config.max_doorway_width_m,
@@ -137,11 +151,13 @@ pub fn segment(grid: &OccupancyGrid, config: &SegmentConfig) -> Segmentation {
 }
 
 /// Joins the rooms that meet wider than a door or through several openings (see
-/// [`SegmentConfig::max_doorway_width_m`]). The pairs are judged once, on the rooms as
+/// [`SegmentConfig::max_doorway_width_m`]); a border counts as a door where it lies in a
+/// thin wall ([`in_a_wall`]) or in an opening `walled` shut (a wall's end either side). The pairs are judged once, on the rooms as
 /// segmented: judged again after a join, a room with doors to two rooms just joined would
 /// seem to have two openings to them, and joins would cascade through a building.
 fn join_open_borders(
     grid: &OccupancyGrid,
+    shut: &[bool],
     labels: &mut [u32],
     min_door_cells: f32,
     max_door_m: f32,
@@ -155,7 +171,7 @@ fn join_open_borders(
             let e = openings.entry((link.a, link.b)).or_default();
             e.0 += 1;
             // A gap between furniture is no door: count it as wide as can be.
-            let width = if in_a_wall(grid, &link) {
+            let width = if in_a_wall(grid, &link) || in_a_door(grid, shut, &link) {
                 d.width_m
             } else {
                 f32::INFINITY
@@ -213,6 +229,159 @@ fn floor_mask(grid: &OccupancyGrid, max_hole_cells: usize) -> Vec<bool> {
         }
     }
     floor
+}
+
+/// The floor with its doorways shut: `free` less the cells of every opening in a wall. An
+/// opening is a passage narrow and short: across it, free cells between blocked cells at
+/// most `max_door_m` apart; through it, at most [`WALL_MAX_THICKNESS_M`] of such cells,
+/// with wider floor on both sides. A gap between desks or cabinets is as narrow but
+/// longer, or closed at one end, and stays open. `max_door_m` 0 shuts nothing.
+fn shut_doors(grid: &OccupancyGrid, free: &[bool], max_door_m: f32, jambs: Jambs) -> Vec<bool> {
+    let mut shut = free.to_vec();
+    let max_cells = (max_door_m / grid.resolution_m).round() as usize;
+    if max_cells == 0 {
+        return shut;
+    }
+    let (w, h) = (grid.width, grid.height);
+    let depth = (WALL_MAX_THICKNESS_M / grid.resolution_m).round() as usize;
+    let rows = Lines {
+        w,
+        h,
+        along_x: true,
+    };
+    let columns = Lines {
+        w,
+        h,
+        along_x: false,
+    };
+    for (across, through) in [(rows, columns), (columns, rows)] {
+        let narrow = runs_of(free, across, |run| match (run.before, run.after) {
+            (Some(a), Some(b)) => {
+                let (wa, wb) = (wall_from(grid, a, b), wall_from(grid, b, a));
+                let walled = match jambs {
+                    Jambs::Either => wa || wb,
+                    Jambs::Both => wa && wb,
+                };
+                run.len <= max_cells && walled
+            }
+            _ => false,
+        });
+        let opens = |cell: Option<usize>| cell.is_some_and(|i| free[i] && !narrow[i]);
+        // Walls are two cells or more through; one row is an obstacle's corner.
+        let door = runs_of(&narrow, through, |run| {
+            (2..=depth).contains(&run.len) && opens(run.before) && opens(run.after)
+        });
+        for (s, d) in shut.iter_mut().zip(door) {
+            *s &= !d;
+        }
+    }
+    shut
+}
+
+/// Which of an opening's two jambs [`shut_doors`] wants to be a wall's end.
+#[derive(Clone, Copy)]
+enum Jambs {
+    Either,
+    Both,
+}
+
+/// Whether the jamb `cell` is a wall's end, as beside a door: it continues as an
+/// obstacle away from `other` (the far side of the opening) for [`WALL_MIN_RUN_M`] (noise
+/// may notch it), and its first 0.1 m is at most [`WALL_MAX_THICKNESS_M`] through, so
+/// that a table's or a chair's side is no jamb though a cabinet may stand a little way
+/// along the wall.
+fn wall_from(grid: &OccupancyGrid, cell: usize, other: usize) -> bool {
+    let w = grid.width as i64;
+    let (x, y) = ((cell as i64) % w, (cell as i64) / w);
+    let (ox, oy) = ((other as i64) % w, (other as i64) / w);
+    let (dx, dy) = ((x - ox).signum(), (y - oy).signum());
+    let blocked = |cx: i64, cy: i64| {
+        cx < 0
+            || cy < 0
+            || cx >= w
+            || cy >= grid.height as i64
+            || grid.get(cx as usize, cy as usize) != CellState::Free
+    };
+    let cells = |m: f32| (m / grid.resolution_m).round() as i64;
+    let run = cells(WALL_MIN_RUN_M);
+    let along = (0..run).filter(|k| blocked(x + k * dx, y + k * dy)).count() as i64;
+    let thick = cells(WALL_MAX_THICKNESS_M);
+    let (px, py) = (dy, dx); // through the wall
+    let thin = (0..cells(0.1).max(1)).all(|k| {
+        let (cx, cy) = (x + k * dx, y + k * dy);
+        let extent = |s: i64| {
+            (1..=thick + 1)
+                .take_while(|&j| blocked(cx + s * j * px, cy + s * j * py))
+                .count() as i64
+        };
+        blocked(cx, cy) && 1 + extent(1) + extent(-1) <= thick
+    });
+    along * 5 >= run * 4 && thin
+}
+
+/// The rows (`along_x`) or the columns of a `w x h` grid.
+#[derive(Clone, Copy)]
+struct Lines {
+    w: usize,
+    h: usize,
+    along_x: bool,
+}
+
+impl Lines {
+    /// (number of lines, cells per line)
+    fn shape(self) -> (usize, usize) {
+        if self.along_x {
+            (self.h, self.w)
+        } else {
+            (self.w, self.h)
+        }
+    }
+
+    fn cell(self, line: usize, k: usize) -> usize {
+        if self.along_x {
+            line * self.w + k
+        } else {
+            k * self.w + line
+        }
+    }
+}
+
+/// A run of set cells along a line, for [`runs_of`]'s test.
+struct Run {
+    len: usize,
+    /// The cells just before and after it, where the line has them.
+    before: Option<usize>,
+    after: Option<usize>,
+}
+
+/// The cells of the runs of `mask` along `lines` that pass `keep`.
+fn runs_of(mask: &[bool], lines: Lines, keep: impl Fn(&Run) -> bool) -> Vec<bool> {
+    let mut out = vec![false; mask.len()];
+    let (count, len) = lines.shape();
+    for line in 0..count {
+        let mut k = 0;
+        while k < len {
+            if !mask[lines.cell(line, k)] {
+                k += 1;
+                continue;
+            }
+            let a = k;
+            while k < len && mask[lines.cell(line, k)] {
+                k += 1;
+            }
+            let before = (a > 0).then(|| lines.cell(line, a - 1));
+            let after = (k < len).then(|| lines.cell(line, k));
+            let run = Run {
+                len: k - a,
+                before,
+                after,
+            };
+            if keep(&run) {
+                (a..k).for_each(|j| out[lines.cell(line, j)] = true);
+            }
+        }
+    }
+    out
 }
 
 /// Room cores: cells farther than the closing radius from any obstacle, in 4-connected
@@ -441,6 +610,13 @@ fn in_a_wall(grid: &OccupancyGrid, link: &raster::Link) -> bool {
     };
     ends.iter()
         .any(|&(x, y, dx, dy)| thin_wall_from(grid, x, y, dx, dy))
+}
+
+/// Whether most of a piece of border lies in an opening [`shut_doors`] found (one whose
+/// jambs have furniture against them, which [`in_a_wall`] takes for thick blocks).
+fn in_a_door(grid: &OccupancyGrid, shut: &[bool], link: &raster::Link) -> bool {
+    let is_door = |&&i: &&usize| grid.cells[i] == CellState::Free && !shut[i];
+    link.cells.iter().filter(is_door).count() * 2 > link.cells.len()
 }
 
 /// The longest a wall may be through, metres: 0.1 m walls read a cell or two thicker.
@@ -718,6 +894,57 @@ pub(crate) mod tests {
                 .len(),
             2
         );
+    }
+
+    /// A corridor and, through a 1.0 m door in a 0.1 m wall, a 4 x 4 m room whose table
+    /// leaves 0.9 m around it and whose cabinets stand 0.15 m either side of the door.
+    fn corridor_and_a_room_round_its_table() -> OccupancyGrid {
+        let mut g = carve(
+            8.4,
+            6.3,
+            &[
+                [0.2, 4.2, 8.2, 6.1],
+                [0.2, 0.2, 4.2, 4.1],
+                [1.5, 4.0, 2.5, 4.3],
+            ],
+        );
+        fill(&mut g, [1.1, 1.1, 3.3, 3.2], CellState::Occupied);
+        fill(&mut g, [0.8, 3.8, 1.35, 4.1], CellState::Occupied);
+        fill(&mut g, [2.65, 3.8, 3.2, 4.1], CellState::Occupied);
+        g
+    }
+
+    #[test]
+    fn a_room_with_no_core_of_its_own_is_not_flooded_through_its_door() {
+        let g = corridor_and_a_room_round_its_table();
+        let s = segment(&g, &SegmentConfig::default());
+        assert_eq!(s.graph.rooms.len(), 2, "{:?}", s.graph.doorways);
+        assert_eq!(s.graph.doorways.len(), 1);
+        let d = &s.graph.doorways[0];
+        assert!(d.center.distance(Vec2::new(2.0, 4.15)) < 0.2, "{d:?}");
+        let (corridor, room) = (
+            s.label_at(Vec2::new(6.0, 5.0)),
+            s.label_at(Vec2::new(0.5, 0.5)),
+        );
+        assert!(corridor.is_some() && room.is_some() && corridor != room);
+        assert_eq!(s.label_at(Vec2::new(3.9, 3.6)), room, "the room is whole");
+    }
+
+    #[test]
+    fn doors_are_shut_only_in_walls() {
+        let g = corridor_and_a_room_round_its_table();
+        let free: Vec<bool> = g.cells.iter().map(|&c| c == CellState::Free).collect();
+        let shut = shut_doors(&g, &free, 1.3, Jambs::Both);
+        let is_shut = |x: f32, y: f32| {
+            let (cx, cy) = g.cell_of(Vec2::new(x, y)).unwrap();
+            free[cy * g.width + cx] && !shut[cy * g.width + cx]
+        };
+        assert!(is_shut(2.0, 4.15), "the door in the wall");
+        assert!(
+            !is_shut(0.65, 2.0),
+            "the gap between the table and the wall"
+        );
+        assert!(!is_shut(2.0, 3.95), "the gap between the cabinets");
     }
 
     #[test]

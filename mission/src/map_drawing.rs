@@ -420,6 +420,24 @@ fn hsl_to_rgb(h: f64, s: f64, l: f64) -> (u8, u8, u8) {
     )
 }
 
+/// The plan's room of each room of the robot's floor map (the same id on the plan itself;
+/// the plan's room holding most of it on a map garvey segmented); every plan room its own
+/// where the world has no floor map.
+fn plan_rooms_of_map_rooms(world: &World, building: &BuildingTruth) -> BTreeMap<u16, RoomId> {
+    match world.get_resource::<FloorMap>() {
+        Some(map) if !map.rooms.floor_only => {
+            map.rooms.rooms.iter().map(|r| (r.id.0, r.id)).collect()
+        }
+        Some(map) => map
+            .rooms
+            .rooms
+            .iter()
+            .filter_map(|r| Some((r.id.0, building.room_matching(r)?.id)))
+            .collect(),
+        None => building.rooms.iter().map(|r| (r.id.0, r.id)).collect(),
+    }
+}
+
 /// Draws `map.png`: rooms coloured by believed class and labelled "believed / true",
 /// walls and furniture, the path driven, the pan-tilt view cones at decision points,
 /// detected objects as boxes, the target's true position and where it was found.
@@ -450,12 +468,19 @@ pub fn draw_mission_map(
         report.time_s,
         report.path_m
     ));
+    let plan_room = plan_rooms_of_map_rooms(world, building);
     for r in &report.rooms {
+        // The plan is drawn: a room garvey segmented is shown on the plan's room that
+        // holds most of it.
+        let Some(&plan_id) = plan_room.get(&r.id) else {
+            continue;
+        };
         let believed = r.believed_class.as_deref();
         if let Some(class) = believed.and_then(|b| taxonomy.scene_id(b).ok()) {
             style
                 .room_tints
-                .insert(RoomId(r.id), scene_tint(class.0 as usize));
+                .entry(plan_id)
+                .or_insert(scene_tint(class.0 as usize));
         }
         let truth = r.true_class.as_deref().unwrap_or("?");
         let label = match believed {
@@ -465,7 +490,11 @@ pub fn draw_mission_map(
             Some(b) => format!("{}: {b} ({:.2}) / true {truth}", r.id, r.confidence),
             None => format!("{}: unseen / true {truth}", r.id),
         };
-        style.room_labels.insert(RoomId(r.id), label);
+        style
+            .room_labels
+            .entry(plan_id)
+            .and_modify(|l| *l = format!("{l}; {label}"))
+            .or_insert(label);
     }
     let canvas: MapCanvas = draw_floor_plan(building, taxonomy, path, &style)?;
     let font = |size: f64| (canvas.font_name(), size).into_font();
