@@ -57,8 +57,8 @@ pub struct EpisodeSpec {
     pub scene: String,
     /// World plugin.
     pub world: String,
-    /// The floor map the robot is handed: garvey's own rooms on a robot map (`robot`) or
-    /// the generator's plan (`truth`, the default for now).
+    /// The floor map the robot is handed: garvey's own rooms on a robot map (`robot`, the
+    /// default) or the generator's plan (`truth`, an ablation).
     #[serde(default)]
     pub map: MapSource,
     /// The robot map's defects, when not the simulator's default.

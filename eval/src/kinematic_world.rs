@@ -44,7 +44,7 @@ pub struct KinematicConfig {
     /// Footprint width, metres.
     pub width_m: f32,
     /// The floor map the robot is handed (as the simulator's `map`): `robot` (rooms
-    /// segmented by garvey) or `truth` (the default). Collisions are always counted on
+    /// segmented by garvey; the default) or `truth`. Collisions are always counted on
     /// the truth.
     pub map: MapSource,
 }

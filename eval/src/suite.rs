@@ -74,7 +74,7 @@ pub struct SuiteSection {
     #[serde(default = "d_world")]
     pub world: String,
     /// The floor map the robot is handed: `robot` (a robot map, rooms segmented by
-    /// garvey) or `truth` (the generator's plan; the default for now, see
+    /// garvey; the default) or `truth` (the generator's plan, an ablation; see
     /// `garvey_sim::map_source`).
     #[serde(default)]
     pub map: MapSource,

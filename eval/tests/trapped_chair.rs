@@ -9,7 +9,8 @@
 //! Since then the planner looks around from the start first and finds those keys at once,
 //! so the test runs the planner and viewpoint as they were when the chair got trapped: no
 //! look-around from where it stands, no pan sweep during look-arounds, and the detection
-//! model's old 10-pixel floor.
+//! model's old 10-pixel floor, on the generator's plan (`map = "truth"`), where it was
+//! trapped: on the robot map, now the default, the chair takes other routes.
 
 use garvey_core::ecs::MissionOutcome;
 use garvey_core::mission::{BuildingKind, Mission};
@@ -29,7 +30,7 @@ fn a_trapped_chair_backs_out_along_its_trail_and_finds_the_keys() {
         viewpoint: "nbv".into(),
         scene: "oracle".into(),
         world: "sim".into(),
-        map: Default::default(),
+        map: garvey_sim::map_source::MapSource::Truth,
         map_defects: None,
         camera: None,
         placement: Default::default(),

@@ -234,7 +234,8 @@ fn floor_mask(grid: &OccupancyGrid, max_hole_cells: usize) -> Vec<bool> {
 /// The floor with its doorways shut: `free` less the cells of every opening in a wall. An
 /// opening is a passage narrow and short: across it, free cells between blocked cells at
 /// most `max_door_m` apart; through it, at most [`WALL_MAX_THICKNESS_M`] of such cells,
-/// with wider floor on both sides. A gap between desks or cabinets is as narrow but
+/// with wider floor on both sides, and a wall's end ([`wall_from`]) as its jamb on
+/// either side or on both (`jambs`). A gap between desks or cabinets is as narrow but
 /// longer, or closed at one end, and stays open. `max_door_m` 0 shuts nothing.
 fn shut_doors(grid: &OccupancyGrid, free: &[bool], max_door_m: f32, jambs: Jambs) -> Vec<bool> {
     let mut shut = free.to_vec();

@@ -4,9 +4,8 @@
 //! segmentation), as it must on the real chair; or the generator's own plan, exact rooms
 //! and doorways (`map = "truth"`), named as "simulator truth" in reports.
 //!
-//! The default is still `truth`: on robot maps the search does not yet meet its goal
-//! (within 2 points of success and 1.15x of time of the true plan; see docs/DESIGN.md,
-//! "Maps and rooms"), so scenarios and suites run on robot maps only when they ask.
+//! The default is `robot`: scenarios and suites find their own rooms, as on the chair, and
+//! `truth` is the ablation (figures for both in docs/DESIGN.md, "Maps and rooms").
 
 use crate::world::SimWorld;
 use garvey_core::ecs::{FloorMap, MapOrigin, OccupancyGrid};
@@ -20,11 +19,11 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum MapSource {
     /// The map a robot would have after SLAM, with `map_defects`; rooms and doorways are
-    /// segmented from it (`rooms`).
-    Robot,
-    /// The generator's plan: its walls, room rectangles and doorways, exact. The default
-    /// until search on robot maps meets its goal.
+    /// segmented from it (`rooms`). The default.
     #[default]
+    Robot,
+    /// The generator's plan: its walls, room rectangles and doorways, exact: an ablation,
+    /// like the oracle detector.
     Truth,
     /// No map at all: garvey builds one from the camera's depth as the chair drives
     /// (`garvey_maps::live_map`), and cuts it into rooms again every 2 s.

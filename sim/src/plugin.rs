@@ -72,8 +72,8 @@ pub struct SimPluginConfig {
     /// turn, of a random room the chair can reach).
     pub start: StartPlace,
     /// The floor map the robot is handed: `robot` (the map a robot would have, with
-    /// `map_defects`, rooms segmented by garvey) or `truth` (the generator's plan, named
-    /// "simulator truth" in reports; still the default, see [`MapSource`]).
+    /// `map_defects`, rooms segmented by garvey; the default) or `truth` (the generator's
+    /// plan, named "simulator truth" in reports, an ablation; see [`MapSource`]).
     pub map: MapSource,
     /// SLAM-like defects of the `robot` map (see [`crate::map_source::default_defects`]).
     pub map_defects: RobotMapDefects,

@@ -41,8 +41,8 @@ pub struct BatchArgs {
     #[arg(long)]
     pub scene: Option<String>,
     /// The floor map the robot is handed: robot (a robot's map, rooms segmented by
-    /// garvey) or truth (the generator's plan; summaries say "simulator truth"). Default:
-    /// the suite's, else truth.
+    /// garvey) or truth (the generator's plan, an ablation; summaries say "simulator
+    /// truth"). Default: the suite's, else robot.
     #[arg(long, value_enum)]
     pub map: Option<MapChoice>,
     /// Parallel episodes (default: the number of CPUs).
