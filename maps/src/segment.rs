@@ -296,26 +296,16 @@ fn wall_from(grid: &OccupancyGrid, cell: usize, other: usize) -> bool {
     let (x, y) = ((cell as i64) % w, (cell as i64) / w);
     let (ox, oy) = ((other as i64) % w, (other as i64) / w);
     let (dx, dy) = ((x - ox).signum(), (y - oy).signum());
-    let blocked = |cx: i64, cy: i64| {
-        cx < 0
-            || cy < 0
-            || cx >= w
-            || cy >= grid.height as i64
-            || grid.get(cx as usize, cy as usize) != CellState::Free
-    };
     let cells = |m: f32| (m / grid.resolution_m).round() as i64;
     let run = cells(WALL_MIN_RUN_M);
-    let along = (0..run).filter(|k| blocked(x + k * dx, y + k * dy)).count() as i64;
+    let along = (0..run)
+        .filter(|k| blocked_at(grid, x + k * dx, y + k * dy))
+        .count() as i64;
     let thick = cells(WALL_MAX_THICKNESS_M);
     let (px, py) = (dy, dx); // through the wall
     let thin = (0..cells(0.1).max(1)).all(|k| {
         let (cx, cy) = (x + k * dx, y + k * dy);
-        let extent = |s: i64| {
-            (1..=thick + 1)
-                .take_while(|&j| blocked(cx + s * j * px, cy + s * j * py))
-                .count() as i64
-        };
-        blocked(cx, cy) && 1 + extent(1) + extent(-1) <= thick
+        blocked_at(grid, cx, cy) && thickness(grid, (cx, cy), (px, py), thick) <= thick
     });
     along * 5 >= run * 4 && thin
 }
@@ -626,13 +616,7 @@ const WALL_MAX_THICKNESS_M: f32 = 0.3;
 const WALL_MIN_RUN_M: f32 = 0.4;
 
 fn thin_wall_from(grid: &OccupancyGrid, x: i64, y: i64, dx: i64, dy: i64) -> bool {
-    let blocked = |x: i64, y: i64| {
-        x < 0
-            || y < 0
-            || x >= grid.width as i64
-            || y >= grid.height as i64
-            || grid.get(x as usize, y as usize) != CellState::Free
-    };
+    let blocked = |x: i64, y: i64| blocked_at(grid, x, y);
     let cells = |m: f32| (m / grid.resolution_m).round() as i64;
     // The jamb: the first blocked cell within 0.3 m beyond the end.
     let Some(k0) = (1..=cells(0.3)).find(|&k| blocked(x + k * dx, y + k * dy)) else {
@@ -649,17 +633,32 @@ fn thin_wall_from(grid: &OccupancyGrid, x: i64, y: i64, dx: i64, dy: i64) -> boo
             continue;
         }
         blocked_along += 1;
-        let extent = |s: i64| {
-            (1..=thick + 1)
-                .take_while(|&j| blocked(cx + s * j * px, cy + s * j * py))
-                .count() as i64
-        };
-        if 1 + extent(1) + extent(-1) <= thick {
+        if thickness(grid, (cx, cy), (px, py), thick) <= thick {
             thin += 1;
         }
     }
     // Noise may notch a wall: most of the run blocked, most of it thin.
     blocked_along * 5 >= run * 4 && thin * 3 >= run * 2
+}
+
+/// Whether (x, y) is off the floor: not free, or outside the grid.
+fn blocked_at(grid: &OccupancyGrid, x: i64, y: i64) -> bool {
+    x < 0
+        || y < 0
+        || x >= grid.width as i64
+        || y >= grid.height as i64
+        || grid.get(x as usize, y as usize) != CellState::Free
+}
+
+/// The blocked cells in a line through `at` along `dir` (the cell itself and up to
+/// `max + 1` either side, enough to tell more than `max`).
+fn thickness(grid: &OccupancyGrid, at: (i64, i64), dir: (i64, i64), max: i64) -> i64 {
+    let extent = |s: i64| {
+        (1..=max + 1)
+            .take_while(|&j| blocked_at(grid, at.0 + s * j * dir.0, at.1 + s * j * dir.1))
+            .count() as i64
+    };
+    1 + extent(1) + extent(-1)
 }
 
 /// A doorway from a piece of border: centred on its cells, as wide as their longer extent.
