@@ -784,6 +784,38 @@ mod tests {
     }
 
     #[test]
+    fn segmented_rooms_are_drawn_on_the_plan_room_that_holds_them() {
+        use garvey_core::ecs::{RoomGraph, RoomRegion};
+        let t = Taxonomy::embedded();
+        let plan = building(&t);
+        let rect = |id: u16, x: f32| RoomRegion {
+            id: RoomId(id),
+            polygon: vec![
+                Vec2::new(x + 0.2, 0.2),
+                Vec2::new(x + 3.8, 0.2),
+                Vec2::new(x + 3.8, 2.8),
+                Vec2::new(x + 0.2, 2.8),
+            ],
+        };
+        // garvey's room 0 is the kitchen (the plan's 1), its room 1 the corridor.
+        let mut map = FloorMap::open(3.0);
+        map.rooms = RoomGraph {
+            rooms: vec![rect(0, 4.1), rect(1, 0.0)],
+            doorways: vec![],
+            floor_only: true,
+        };
+        let mut world = World::new();
+        world.insert_resource(map.clone());
+        let found = plan_rooms_of_map_rooms(&world, &plan);
+        assert_eq!(found, BTreeMap::from([(0, RoomId(1)), (1, RoomId(0))]));
+        // Rooms that are the plan's own keep their ids.
+        map.rooms.floor_only = false;
+        world.insert_resource(map);
+        let same = plan_rooms_of_map_rooms(&world, &plan);
+        assert_eq!(same, BTreeMap::from([(0, RoomId(0)), (1, RoomId(1))]));
+    }
+
+    #[test]
     fn the_robots_own_map_is_drawn_and_the_truth_is_not() {
         use garvey_core::ecs::{FloorMap, MapOrigin};
         let dir = tempfile::tempdir().unwrap();
