@@ -129,19 +129,18 @@ pub fn segment(grid: &OccupancyGrid, config: &SegmentConfig) -> Segmentation {
     // Rooms grow with their doors shut, so that none floods through a door into a room
     // whose core is small (a dining room round its table); the doors' cells are shared
     // out afterwards, at the narrowest place as before.
-    let shut = shut_doors(grid, &free, config.max_doorway_width_m, Jambs::Either);
-    flood(&shut, &d2, &mut labels, w, h);
-    label_unreached(&shut, &mut labels, w, h);
+    let doors = shut_doors(grid, &free, config.max_doorway_width_m);
+    flood(&doors.either, &d2, &mut labels, w, h);
+    label_unreached(&doors.either, &mut labels, w, h);
     flood(&free, &d2, &mut labels, w, h);
     let min_cells = (config.min_room_area_m2 / cell_area).ceil() as usize;
     merge_small_rooms(&mut labels, w, h, min_cells);
     let min_door_cells = config.min_doorway_width_m / grid.resolution_m;
     // Only an opening with a wall's end on both sides keeps two rooms apart on its own: a
     // gap between furniture and a wall's end may be a wall niche.
-    let walled = shut_doors(grid, &free, config.max_doorway_width_m, Jambs::Both);
     join_open_borders(
         grid,
-        &walled,
+        &doors.both,
         &mut labels,
         min_door_cells,
         config.max_doorway_width_m,
@@ -231,17 +230,20 @@ fn floor_mask(grid: &OccupancyGrid, max_hole_cells: usize) -> Vec<bool> {
     floor
 }
 
-/// The floor with its doorways shut: `free` less the cells of every opening in a wall. An
-/// opening is a passage narrow and short: across it, free cells between blocked cells at
-/// most `max_door_m` apart; through it, at most [`WALL_MAX_THICKNESS_M`] of such cells,
-/// with wider floor on both sides, and a wall's end ([`wall_from`]) as its jamb on
-/// either side or on both (`jambs`). A gap between desks or cabinets is as narrow but
+/// The floor with its doorways shut, two ways: `free` less the cells of every opening
+/// in a wall with a wall's end ([`wall_from`]) as its jamb on either side, and on both.
+/// An opening is a passage narrow and short: across it, free cells between blocked cells
+/// at most `max_door_m` apart; through it, at most [`WALL_MAX_THICKNESS_M`] of such cells,
+/// with wider floor on both sides. A gap between desks or cabinets is as narrow but
 /// longer, or closed at one end, and stays open. `max_door_m` 0 shuts nothing.
-fn shut_doors(grid: &OccupancyGrid, free: &[bool], max_door_m: f32, jambs: Jambs) -> Vec<bool> {
-    let mut shut = free.to_vec();
+fn shut_doors(grid: &OccupancyGrid, free: &[bool], max_door_m: f32) -> ShutDoors {
+    let mut doors = ShutDoors {
+        either: free.to_vec(),
+        both: free.to_vec(),
+    };
     let max_cells = (max_door_m / grid.resolution_m).round() as usize;
     if max_cells == 0 {
-        return shut;
+        return doors;
     }
     let (w, h) = (grid.width, grid.height);
     let depth = (WALL_MAX_THICKNESS_M / grid.resolution_m).round() as usize;
@@ -256,34 +258,34 @@ fn shut_doors(grid: &OccupancyGrid, free: &[bool], max_door_m: f32, jambs: Jambs
         along_x: false,
     };
     for (across, through) in [(rows, columns), (columns, rows)] {
-        let narrow = runs_of(free, across, |run| match (run.before, run.after) {
-            (Some(a), Some(b)) => {
-                let (wa, wb) = (wall_from(grid, a, b), wall_from(grid, b, a));
-                let walled = match jambs {
-                    Jambs::Either => wa || wb,
-                    Jambs::Both => wa && wb,
-                };
-                run.len <= max_cells && walled
+        // How many of a narrow run's jambs are a wall's end (0 for a run too wide).
+        let wall_ends = runs_of(free, across, |run| match (run.before, run.after) {
+            (Some(a), Some(b)) if run.len <= max_cells => {
+                u8::from(wall_from(grid, a, b)) + u8::from(wall_from(grid, b, a))
             }
-            _ => false,
+            _ => 0,
         });
-        let opens = |cell: Option<usize>| cell.is_some_and(|i| free[i] && !narrow[i]);
-        // Walls are two cells or more through; one row is an obstacle's corner.
-        let door = runs_of(&narrow, through, |run| {
-            (2..=depth).contains(&run.len) && opens(run.before) && opens(run.after)
-        });
-        for (s, d) in shut.iter_mut().zip(door) {
-            *s &= !d;
+        for (shut, ends) in [(&mut doors.either, 1), (&mut doors.both, 2)] {
+            let narrow: Vec<bool> = wall_ends.iter().map(|&n| n >= ends).collect();
+            let opens = |cell: Option<usize>| cell.is_some_and(|i| free[i] && !narrow[i]);
+            // Walls are two cells or more through; one row is an obstacle's corner.
+            let door = runs_of(&narrow, through, |run| {
+                (2..=depth).contains(&run.len) && opens(run.before) && opens(run.after)
+            });
+            for (s, d) in shut.iter_mut().zip(door) {
+                *s &= !d;
+            }
         }
     }
-    shut
+    doors
 }
 
-/// Which of an opening's two jambs [`shut_doors`] wants to be a wall's end.
-#[derive(Clone, Copy)]
-enum Jambs {
-    Either,
-    Both,
+/// [`shut_doors`]' two floors.
+struct ShutDoors {
+    /// Openings with a wall's end on either side shut.
+    either: Vec<bool>,
+    /// Only openings with a wall's end on both sides shut.
+    both: Vec<bool>,
 }
 
 /// Whether the jamb `cell` is a wall's end, as beside a door: it continues as an
@@ -345,9 +347,10 @@ struct Run {
     after: Option<usize>,
 }
 
-/// The cells of the runs of `mask` along `lines` that pass `keep`.
-fn runs_of(mask: &[bool], lines: Lines, keep: impl Fn(&Run) -> bool) -> Vec<bool> {
-    let mut out = vec![false; mask.len()];
+/// `value` of each run of `mask` along `lines`, on the run's cells (the default
+/// elsewhere).
+fn runs_of<T: Copy + Default>(mask: &[bool], lines: Lines, value: impl Fn(&Run) -> T) -> Vec<T> {
+    let mut out = vec![T::default(); mask.len()];
     let (count, len) = lines.shape();
     for line in 0..count {
         let mut k = 0;
@@ -367,9 +370,8 @@ fn runs_of(mask: &[bool], lines: Lines, keep: impl Fn(&Run) -> bool) -> Vec<bool
                 before,
                 after,
             };
-            if keep(&run) {
-                (a..k).for_each(|j| out[lines.cell(line, j)] = true);
-            }
+            let v = value(&run);
+            (a..k).for_each(|j| out[lines.cell(line, j)] = v);
         }
     }
     out
@@ -934,7 +936,7 @@ pub(crate) mod tests {
     fn doors_are_shut_only_in_walls() {
         let g = corridor_and_a_room_round_its_table();
         let free: Vec<bool> = g.cells.iter().map(|&c| c == CellState::Free).collect();
-        let shut = shut_doors(&g, &free, 1.3, Jambs::Both);
+        let shut = shut_doors(&g, &free, 1.3).both;
         let is_shut = |x: f32, y: f32| {
             let (cx, cy) = g.cell_of(Vec2::new(x, y)).unwrap();
             free[cy * g.width + cx] && !shut[cy * g.width + cx]
