@@ -195,3 +195,32 @@ fn a_frame_without_valid_depth_gives_no_target_and_no_crash() {
     let (found, _, _) = det.detect(&frame).unwrap();
     assert!(found.is_empty());
 }
+
+#[test]
+fn a_verifier_whose_classes_are_not_the_detectors_is_refused_naming_it() {
+    let taxonomy = Taxonomy::embedded();
+    let src = garvey_perception::pipeline::resolve_model_path(std::path::Path::new(
+        "assets/models/target_verifier.onnx",
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("my_verifier.onnx");
+    std::fs::copy(&src, &model).unwrap();
+    let sidecar = std::fs::read_to_string(src.with_extension("toml")).unwrap();
+    // The detector's classes in another order: each crop's probabilities would be read
+    // as the wrong targets.
+    let swapped = sidecar.replacen("\"keys\", \"phone\"", "\"phone\", \"keys\"", 1);
+    assert_ne!(swapped, sidecar, "the sidecar lists keys, then phone");
+    std::fs::write(dir.path().join("my_verifier.toml"), swapped).unwrap();
+    let config = TargetDetectorConfig {
+        verifier: Some(model),
+        ..Default::default()
+    };
+    let err = TargetDetector::load(&config, &taxonomy)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("my_verifier.onnx") && err.contains("background"),
+        "{err}"
+    );
+}

@@ -14,9 +14,16 @@ pub struct TargetEvalArgs {
     /// With --targets: the target detector (a sidecar `.toml` must sit beside it).
     #[arg(long, default_value = "assets/models/target_detector.onnx")]
     pub target_model: PathBuf,
-    /// With --targets: peak score threshold (default: the sidecar's).
+    /// With --targets: score threshold of a hit, the verifier's probability (default: the
+    /// sidecar's per class).
     #[arg(long)]
     pub target_threshold: Option<f32>,
+    /// With --targets: the second stage that checks each peak on a closer crop.
+    #[arg(long, default_value = "assets/models/target_verifier.onnx")]
+    pub target_verifier: PathBuf,
+    /// With --targets: run the first stage alone, at its own sidecar's thresholds.
+    #[arg(long)]
+    pub no_verifier: bool,
     /// With --targets: the headline counts targets with at least this many visible pixels.
     #[arg(long, default_value_t = 16)]
     pub min_pixels: u32,
@@ -47,6 +54,7 @@ pub fn run(
     let config = TargetDetectorConfig {
         model: args.target_model.clone(),
         score_threshold: args.target_threshold,
+        verifier: (!args.no_verifier).then(|| args.target_verifier.clone()),
         ..Default::default()
     };
     let mut detector = TargetDetector::load(&config, &taxonomy).map_err(anyhow::Error::from)?;

@@ -36,6 +36,18 @@ fn close_look(c: &mut Criterion) {
         }
     };
     let frame = table_top();
+    // The first stage alone, for the verifier's share of the look.
+    let first_only = TargetDetectorConfig {
+        verifier: None,
+        ..Default::default()
+    };
+    if let Ok(mut first) = TargetDetector::load(&first_only, &taxonomy) {
+        c.bench_function("close_look/640x480 first stage only", |b| {
+            b.iter(|| black_box(first.detect_2d(black_box(&frame)).expect("detects")))
+        });
+    }
+    let (proposals, _) = det.detect_2d(&frame).expect("detects");
+    eprintln!("{} hits on the bench frame", proposals.len());
     let mut fusion = ObjectFusion::new(FusionConfig::default());
     let mut stamp = 0.0;
     c.bench_function("close_look/640x480", |b| {

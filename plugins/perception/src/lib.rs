@@ -26,6 +26,7 @@ pub mod plugin;
 pub mod proposals;
 pub mod target_detector;
 pub mod target_eval;
+pub mod target_verifier;
 
 pub use error::PerceptionError;
 pub use plugin::{PerceptionPlugin, PerceptionStats, register};

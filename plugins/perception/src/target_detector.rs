@@ -4,14 +4,16 @@
 //! the few it has at the furniture detector's 320x240.
 //!
 //! Per frame: the whole frame, zero-padded to the model's multiple of 16, goes through
-//! one session run; [`decode_peaks`] keeps the local
-//! maxima of each class heatmap above the score threshold; [`lift_target`] puts each box
+//! one session run; [`decode_peaks`] keeps the local maxima of each class heatmap above
+//! a low threshold, and the verifier ([`crate::target_verifier`]) keeps those it
+//! confirms on a closer crop, one per object; [`lift_target`] puts each box
 //! into the map from the median valid depth inside it. The 3D detections then go through
 //! the same fusion as furniture, and a target counts as found only once fusion has
 //! confirmed it over frames (see `docs/DESIGN.md`, "Finding the target").
 
 use crate::detector::Detection3d;
 use crate::error::PerceptionError;
+use crate::target_verifier::TargetVerifier;
 use garvey_core::ecs::RgbdFrame;
 use garvey_core::geometry::OrientedBox;
 use garvey_core::taxonomy::{ObjectClassId, ObjectKind, Taxonomy};
@@ -29,9 +31,14 @@ pub struct TargetDetectorConfig {
     /// The model; relative paths are tried from the working directory, then from the
     /// garvey source tree.
     pub model: PathBuf,
-    /// Peak score threshold; `None` takes the sidecar's (chosen on validation data for at
-    /// most 1 false target per 100 frames).
+    /// Score threshold of a hit (the verifier's probability when there is a verifier, else
+    /// the peak's); `None` takes the sidecar's per class (chosen on validation looks for at
+    /// most 1 false target of the class per 100 looks).
     pub score_threshold: Option<f32>,
+    /// The second stage that looks again at each low-threshold peak
+    /// ([`crate::target_verifier`]); `None` runs the first stage alone at its own
+    /// thresholds. Relative paths resolve as `model` does.
+    pub verifier: Option<PathBuf>,
     /// Depth beyond this is not used to place a target, metres.
     pub max_depth_m: f32,
     /// Threads inside one ONNX operator.
@@ -43,6 +50,7 @@ impl Default for TargetDetectorConfig {
         Self {
             model: PathBuf::from("assets/models/target_detector.onnx"),
             score_threshold: None,
+            verifier: Some(PathBuf::from("assets/models/target_verifier.onnx")),
             max_depth_m: 6.0,
             intra_threads: 2,
         }
@@ -201,8 +209,10 @@ pub struct TargetDetector {
     sizes: Vec<Vec3>,
     stride: usize,
     multiple: usize,
-    /// Peak threshold per class.
+    /// Final score threshold per class.
     thresholds: Vec<f32>,
+    /// The second stage, with the first stage's peak threshold for it.
+    verifier: Option<TargetVerifier>,
     config: TargetDetectorConfig,
     buffer: Vec<f32>,
     /// A frame size already refused (said once, then skipped quietly).
@@ -272,7 +282,16 @@ impl TargetDetector {
                 format!("sidecar [config] stride {stride} and crop_multiple {multiple} do not fit"),
             ));
         }
-        // One threshold from the mission file, else the sidecar's per class, else its one.
+        let verifier = match &config.verifier {
+            Some(p) => Some(TargetVerifier::load(
+                p,
+                &model.sidecar.classes,
+                config.intra_threads,
+            )?),
+            None => None,
+        };
+        // One threshold from the mission file, else the verifier's per class, else the
+        // detector sidecar's per class, else its one.
         let single = model
             .sidecar
             .threshold_f64("score_threshold")
@@ -283,6 +302,10 @@ impl TargetDetector {
             model.sidecar.threshold_list("class_thresholds"),
         ) {
             (Some(t), _) => vec![t; classes.len()],
+            (None, _) if verifier.is_some() => verifier
+                .as_ref()
+                .map(|v| v.class_thresholds.clone())
+                .unwrap_or_default(),
             (None, Some(list)) if list.len() == classes.len() => {
                 list.iter().map(|v| *v as f32).collect()
             }
@@ -305,6 +328,7 @@ impl TargetDetector {
             stride,
             multiple,
             thresholds,
+            verifier,
             config: config.clone(),
             buffer: Vec::new(),
             refused: None,
@@ -391,8 +415,12 @@ impl TargetDetector {
                 ),
             });
         }
-        let mut hits = decode_peaks(heat, size, offset, shape, &self.thresholds);
-        let ms = started.elapsed().as_secs_f64() * 1e3;
+        let peak_thresholds = match &self.verifier {
+            Some(v) => vec![v.proposal_threshold; shape.classes],
+            None => self.thresholds.clone(),
+        };
+        let mut hits = decode_peaks(heat, size, offset, shape, &peak_thresholds);
+        drop(outputs);
         // Peaks in the padding are dropped.
         hits.retain(|hit| {
             let (cx, cy) = (
@@ -401,6 +429,10 @@ impl TargetDetector {
             );
             cx < w as f32 && cy < h as f32
         });
+        if let Some(verifier) = &mut self.verifier {
+            hits = verifier.verify(frame, hits, &self.thresholds)?;
+        }
+        let ms = started.elapsed().as_secs_f64() * 1e3;
         Ok((hits, ms))
     }
 

@@ -1,0 +1,566 @@
+#!/usr/bin/env python3
+"""Train the target verifier: the second stage of garvey's target detector.
+
+The first stage (target_detector.onnx, a tiny CenterNet over the whole native-resolution
+frame) finds nearly every target at a low peak threshold, but also fires on coins, pens,
+books and remotes beside phones: at the 0.2 threshold it keeps 87 % of the targets with
+10 false peaks per frame. The verifier looks again at each of its peaks, in a crop cut
+around the peak's box and resampled to 48 x 48, and says which of the six targets it is,
+or that it is none ("background"). It sees the object large and its surroundings, which
+the heatmap head's few channels do not.
+
+The crop rule, shared with the Rust side (`plugins/perception/src/target_verifier.rs`):
+
+    s     = max(box width, box height)
+    side  = clamp(2.5 * s, 32, 320) pixels, centred on the box centre
+    pixel (u, v) of the 48 x 48 crop = bilinear sample of the frame at
+          x0 + (u + 0.5) * side / 48 - 0.5,  y0 + (v + 0.5) * side / 48 - 0.5
+          (neighbours outside the frame are black)
+
+Training crops, from the train split of a `garvey sim export-targets` directory:
+- the first stage's own peaks at --proposal-threshold (its hard negatives, and its hits),
+  labelled with the class of the target they match (evaluate.py's rule, any class) or
+  background;
+- every labelled target of >= 4 pixels, --positive-copies times, with its box jittered
+  the way the first stage's boxes are off;
+- the distractors' boxes and random spots, as background.
+
+One command reproduces it (reuses train.py's frame caches in --frames-dir):
+
+    nice -n 10 python training/targets/verifier.py --data /work/data/targets/sim2 \
+        --frames-dir /work/data/targets/work2 --work-dir /work/data/targets/verifier
+
+At the end: the cascade on the val split (proposals -> verifier -> class-agnostic NMS),
+per-class thresholds (the lowest with at most --max-false false detections of the class
+per 100 looks), OUT_DIR/target_verifier.onnx and its sidecar target_verifier.toml.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent.parent
+sys.path.insert(0, str(HERE))
+import data as ds  # noqa: E402
+import evaluate as ev  # noqa: E402
+
+NAME = "target_verifier"
+CROP = 48
+SIDE_FACTOR = 2.5
+SIDE_MIN = 32.0
+SIDE_MAX = 320.0
+MAX_PROPOSALS = 24
+LOG_PATH: Path | None = None
+
+
+def log(msg: str):
+    line = time.strftime("%Y-%m-%d %H:%M:%S ") + msg
+    print(line, flush=True)
+    if LOG_PATH:
+        with open(LOG_PATH, "a") as f:
+            f.write(line + "\n")
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", type=Path, required=True, help="a `garvey sim export-targets` directory")
+    p.add_argument("--frames-dir", type=Path, required=True,
+                   help="where train.py keeps (or this run makes) the frames_<split>.npy caches")
+    p.add_argument("--work-dir", type=Path, default=Path("/work/data/targets/verifier"))
+    p.add_argument("--out-dir", type=Path, default=REPO / "assets" / "models")
+    p.add_argument("--proposal-model", type=Path, default=REPO / "assets" / "models" / "target_detector.onnx")
+    p.add_argument("--proposal-threshold", type=float, default=0.12)
+    p.add_argument("--max-proposals", type=int, default=16,
+                   help="the first stage's best peaks looked at per frame (training crops take up to 24)")
+    p.add_argument("--positive-copies", type=int, default=3)
+    p.add_argument("--steps", type=int, default=4000)
+    p.add_argument("--time-budget-min", type=float, default=40.0)
+    p.add_argument("--batch", type=int, default=192)
+    p.add_argument("--lr", type=float, default=3e-3)
+    p.add_argument("--widths", default="24,48,96")
+    p.add_argument("--max-false", type=float, default=1.0, help="false detections of a class per 100 looks")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--eval-every", type=int, default=500)
+    p.add_argument("--export-only", action="store_true")
+    p.add_argument("--resume", action="store_true",
+                   help="start from WORK_DIR/ckpt.pt (a new schedule of --steps / --time-budget-min; lower --lr)")
+    return p.parse_args(argv)
+
+
+# ---------------------------------------------------------------- crops (the shared rule)
+
+def crop_window(box):
+    """(x0, y0, side) of the crop around a box x1 y1 x2 y2."""
+    s = max(box[2] - box[0], box[3] - box[1])
+    side = float(np.clip(SIDE_FACTOR * s, SIDE_MIN, SIDE_MAX))
+    cx, cy = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
+    return cx - side / 2, cy - side / 2, side
+
+
+def cut(image: np.ndarray, box) -> np.ndarray:
+    """The 48 x 48 x 3 uint8 crop of `image` [H, W, 3] around `box` (see the module doc)."""
+    h, w = image.shape[:2]
+    x0, y0, side = crop_window(box)
+    t = (np.arange(CROP) + 0.5) * side / CROP - 0.5
+    xs, ys = x0 + t, y0 + t
+    xf, yf = np.floor(xs), np.floor(ys)
+    ax, ay = (xs - xf)[None, :, None], (ys - yf)[:, None, None]
+    xi, yi = xf.astype(np.int64), yf.astype(np.int64)
+    out = np.zeros((CROP, CROP, 3), np.float32)
+    for dy, wy in ((0, 1 - ay), (1, ay)):
+        for dx, wx in ((0, 1 - ax), (1, ax)):
+            yy, xx = yi + dy, xi + dx
+            okx, oky = (xx >= 0) & (xx < w), (yy >= 0) & (yy < h)
+            px = image[np.clip(yy, 0, h - 1)][:, np.clip(xx, 0, w - 1)].astype(np.float32)
+            px *= (oky[:, None] & okx[None, :])[:, :, None]
+            out += wx * wy * px
+    return np.clip(np.round(out), 0, 255).astype(np.uint8)
+
+
+# ---------------------------------------------------------------- first stage
+
+def ort_session(path: Path, threads: int):
+    import onnxruntime as ort
+
+    o = ort.SessionOptions()
+    o.intra_op_num_threads = threads
+    o.inter_op_num_threads = 1
+    return ort.InferenceSession(str(path), o, providers=["CPUExecutionProvider"])
+
+
+def peaks(heat, size, offset, min_score, stride=4, limit=MAX_PROPOSALS):
+    """The Rust decode_peaks: 3x3 local maxima per class at or above min_score, the
+    `limit` best. Returns (classes, scores, boxes)."""
+    c, hh, ww = heat.shape
+    pad = np.pad(heat, ((0, 0), (1, 1), (1, 1)), constant_values=-1.0)
+    m = np.max(np.stack([pad[:, dy:dy + hh, dx:dx + ww] for dy in range(3) for dx in range(3)]), 0)
+    keep = (heat >= m) & (heat >= min_score)
+    ci, yi, xi = np.nonzero(keep)
+    s = heat[ci, yi, xi]
+    order = np.argsort(-s, kind="stable")[:limit]
+    ci, yi, xi, s = ci[order], yi[order], xi[order], s[order]
+    cx = (xi + offset[0, yi, xi]) * stride
+    cy = (yi + offset[1, yi, xi]) * stride
+    bw, bh = size[0, yi, xi], size[1, yi, xi]
+    boxes = np.stack([cx - bw / 2, cy - bh / 2, cx + bw / 2, cy + bh / 2], 1).astype(np.float32)
+    return ci, s.astype(np.float32), boxes
+
+
+def proposals(session, images, min_score):
+    out = []
+    t0 = time.time()
+    for i in range(len(images)):
+        x = np.ascontiguousarray(np.asarray(images[i]).transpose(2, 0, 1)[None], dtype=np.float32) / 255.0
+        heat, size, offset = session.run(["heatmap", "size", "offset"], {"image": x})
+        out.append(peaks(heat[0], size[0], offset[0], min_score))
+        if (i + 1) % 1000 == 0:
+            log(f"  proposals {i + 1}/{len(images)} ({time.time() - t0:.0f} s)")
+    return out
+
+
+def match_any(box, frame):
+    """Index of the labelled target a box lies on (evaluate.py's rule, any class), or -1."""
+    gt = frame.boxes
+    if not len(gt):
+        return -1
+    gc = np.stack([(gt[:, 0] + gt[:, 2]) / 2, (gt[:, 1] + gt[:, 3]) / 2], 1)
+    radius = np.maximum(6.0, 0.5 * np.hypot(gt[:, 2] - gt[:, 0], gt[:, 3] - gt[:, 1]))
+    o = ev.iou(box, gt)
+    c = np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2])
+    d = np.hypot(gc[:, 0] - c[0], gc[:, 1] - c[1])
+    hit = (o >= 0.3) | (d <= radius)
+    if not hit.any():
+        return -1
+    idx = np.flatnonzero(hit)
+    return int(idx[np.lexsort((d[idx], -o[idx]))[0]])
+
+
+# ---------------------------------------------------------------- training set
+
+def jitter(box, rng, pos=0.2, scale=(0.7, 1.4)):
+    w, h = box[2] - box[0], box[3] - box[1]
+    s = max(w, h)
+    cx = (box[0] + box[2]) / 2 + rng.uniform(-pos, pos) * s
+    cy = (box[1] + box[3]) / 2 + rng.uniform(-pos, pos) * s
+    k = rng.uniform(*scale)
+    return np.array([cx - w * k / 2, cy - h * k / 2, cx + w * k / 2, cy + h * k / 2], np.float32)
+
+
+def build_set(frames, images, props, num_classes, copies, rng):
+    """Crops [n, 48, 48, 3] uint8, labels [n] (num_classes = background), and group
+    [n] (0 target, 1 the first stage's false peaks, 2 distractors and random spots)."""
+    bg = num_classes
+    crops, labels, groups = [], [], []
+
+    def add(img, box, label, group):
+        crops.append(cut(img, box))
+        labels.append(label)
+        groups.append(group)
+
+    t0 = time.time()
+    for fi, f in enumerate(frames):
+        img = np.asarray(images[fi])
+        for ti in range(len(f.classes)):
+            if f.pixels[ti] >= ds.MIN_PIXELS:
+                for _ in range(copies):
+                    add(img, jitter(f.boxes[ti], rng), int(f.classes[ti]), 0)
+        _, _, boxes = props[fi]
+        for b in boxes:
+            t = match_any(b, f)
+            if t < 0:
+                add(img, b, bg, 1)
+            elif f.pixels[t] >= ds.MIN_PIXELS:
+                add(img, b, int(f.classes[t]), 0)
+        for kind, b in f.negatives:
+            if kind == "distractor":
+                add(img, jitter(np.array(b, np.float32), rng), bg, 2)
+        for _ in range(2):
+            s = rng.uniform(4, 60)
+            cx, cy = rng.uniform(0, img.shape[1]), rng.uniform(0, img.shape[0])
+            b = np.array([cx - s / 2, cy - s / 2, cx + s / 2, cy + s / 2], np.float32)
+            if match_any(b, f) < 0:
+                add(img, b, bg, 2)
+        if (fi + 1) % 1000 == 0:
+            log(f"  crops of {fi + 1}/{len(frames)} frames: {len(crops)} ({time.time() - t0:.0f} s)")
+    return np.stack(crops), np.array(labels, np.int64), np.array(groups, np.int64)
+
+
+# ---------------------------------------------------------------- the model
+
+def build_model(num_classes: int, widths, torch):
+    nn = torch.nn
+    layers, c = [], 3
+    for w in widths:
+        layers += [nn.Conv2d(c, w, 3, 1, 1, bias=False), nn.BatchNorm2d(w), nn.ReLU(inplace=True),
+                   nn.Conv2d(w, w, 3, 2, 1, bias=False), nn.BatchNorm2d(w), nn.ReLU(inplace=True)]
+        c = w
+    layers += [nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(c, num_classes + 1)]
+
+    class Verifier(nn.Module):
+        def __init__(self):
+            super().__init__()
+            self.body = nn.Sequential(*layers)
+
+        def forward(self, crops):
+            # RGB 0..1 in; the graph normalises and gives class probabilities.
+            return torch.softmax(self.body((crops - 0.45) / 0.25), dim=1)
+
+        def logits(self, crops):
+            return self.body((crops - 0.45) / 0.25)
+
+    return Verifier()
+
+
+def augment(x, rng, torch):
+    n = x.shape[0]
+    flip = torch.from_numpy(rng.random(n) < 0.5)
+    x[flip] = x[flip].flip(3)
+    g = torch.from_numpy(rng.uniform(0.65, 1.35, (n, 1, 1, 1)).astype(np.float32))
+    con = torch.from_numpy(rng.uniform(0.7, 1.3, (n, 1, 1, 1)).astype(np.float32))
+    col = torch.from_numpy(rng.uniform(0.88, 1.12, (n, 3, 1, 1)).astype(np.float32))
+    sig = torch.from_numpy(rng.uniform(0.0, 0.03, (n, 1, 1, 1)).astype(np.float32))
+    mean = x.mean(dim=(1, 2, 3), keepdim=True)
+    x = ((x - mean) * con + mean) * g * col
+    x = x + torch.randn(x.shape, generator=torch.Generator().manual_seed(int(rng.integers(2 ** 31)))) * sig
+    return x.clamp_(0.0, 1.0)
+
+
+def to_tensor(crops, torch):
+    return torch.from_numpy(np.ascontiguousarray(crops)).permute(0, 3, 1, 2).float().div_(255.0)
+
+
+def predict(model, crops, torch, batch=512):
+    model.eval()
+    out = []
+    with torch.no_grad():
+        for i in range(0, len(crops), batch):
+            out.append(model(to_tensor(crops[i:i + batch], torch)).numpy())
+    model.train()
+    return np.concatenate(out) if out else np.zeros((0, 1), np.float32)
+
+
+# ---------------------------------------------------------------- the cascade on val
+
+def cascade(props, probs_per_frame, num_classes):
+    """Per frame: each peak re-classed by the verifier (its best target class, scored by
+    that probability), then class-agnostic NMS (a box whose centre lies in a better one's
+    box, or IoU >= 0.3, is dropped). Returns evaluate.py's (classes, scores, boxes)."""
+    out = []
+    for (_, _, boxes), probs in zip(props, probs_per_frame):
+        if not len(boxes):
+            out.append((np.zeros(0, int), np.zeros(0, np.float32), np.zeros((0, 4), np.float32)))
+            continue
+        cls = probs[:, :num_classes].argmax(1)
+        sc = probs[np.arange(len(cls)), cls]
+        keep = []
+        for k in np.argsort(-sc, kind="stable"):
+            b = boxes[k]
+            c = ((b[0] + b[2]) / 2, (b[1] + b[3]) / 2)
+            dup = False
+            for j in keep:
+                a = boxes[j]
+                inside = a[0] <= c[0] <= a[2] and a[1] <= c[1] <= a[3]
+                if inside or ev.iou(a, b[None])[0] >= 0.3:
+                    dup = True
+                    break
+            if not dup:
+                keep.append(k)
+        keep = np.array(keep, int)
+        out.append((cls[keep], sc[keep], boxes[keep]))
+    return out
+
+
+def per_class_false(dets, frames, num_classes, threshold):
+    """Recall (primary) per class and false detections per class per 100 looks, all
+    detections at or above one threshold."""
+    fp = np.zeros(num_classes)
+    for (cls, sc, boxes), f in zip(dets, frames):
+        keep = sc >= threshold
+        for c in range(num_classes):
+            sel = keep & (cls == c)
+            m, t, p = ev.match((cls[sel], sc[sel], boxes[sel]), f, 0.0)
+            fp[c] += p
+    return fp * 100.0 / max(len(frames), 1)
+
+
+# Finer near the top, where label smoothing (0.05) puts the confident probabilities.
+GRID = [round(0.3 + 0.05 * i, 3) for i in range(12)] + [round(0.9 + 0.005 * i, 3) for i in range(20)]
+
+
+def choose(dets, frames, classes, max_false):
+    """Per class, the lowest grid threshold with at most max_false false detections of the
+    class per 100 looks; and the val metrics with those thresholds."""
+    n = len(classes)
+    table = {t: per_class_false(dets, frames, n, t) for t in GRID}
+    chosen = []
+    for c in range(n):
+        ok = [t for t in GRID if table[t][c] <= max_false]
+        chosen.append(min(ok) if ok else GRID[-1])
+    thr = np.array(chosen, np.float32)
+    applied = []
+    for cls, sc, boxes in dets:
+        keep = sc >= thr[cls] if len(cls) else np.zeros(0, bool)
+        applied.append((cls[keep], sc[keep], boxes[keep]))
+    m = ev.metrics_at(applied, frames, classes, 0.0)
+    m["false_per_100_looks_by_class"] = {c: float(table[chosen[i]][i]) for i, c in enumerate(classes)}
+    m["false_per_100_looks"] = float(sum(m["false_per_100_looks_by_class"].values()))
+    return chosen, m
+
+
+def evaluate_cascade(model, frames, images, props, classes, torch, max_false):
+    crops, owners = [], []
+    for fi, (_, _, boxes) in enumerate(props):
+        img = np.asarray(images[fi])
+        for b in boxes:
+            crops.append(cut(img, b))
+            owners.append(fi)
+    probs = predict(model, np.stack(crops), torch) if crops else np.zeros((0, len(classes) + 1))
+    owners = np.array(owners, int)
+    per_frame = [probs[owners == fi] for fi in range(len(props))]
+    dets = cascade(props, per_frame, len(classes))
+    return choose(dets, frames, classes, max_false)
+
+
+# ---------------------------------------------------------------- main
+
+def cached_props(session, images, split, work, threshold):
+    path = work / f"proposals_{split}_{threshold:g}.npz"
+    if path.exists():
+        z = np.load(path, allow_pickle=True)
+        return list(z["props"])
+    props = proposals(session, images, threshold)
+    arr = np.empty(len(props), dtype=object)
+    for i, p in enumerate(props):
+        arr[i] = p
+    np.savez(path, props=arr)
+    return props
+
+
+def main(argv=None):
+    global LOG_PATH
+    a = parse_args(argv)
+    a.work_dir.mkdir(parents=True, exist_ok=True)
+    LOG_PATH = a.work_dir / "train.log"
+    import torch
+
+    torch.set_num_threads(a.threads)
+    torch.manual_seed(a.seed)
+    rng = np.random.default_rng(a.seed)
+    info, classes, splits = ds.read_dataset(a.data)
+    w, h = info["width"], info["height"]
+    imgs = {s: ds.frame_cache(a.data, splits[s], a.frames_dir, s, w, h) for s in ("train", "val")}
+    session = ort_session(a.proposal_model, a.threads)
+    props = {s: cached_props(session, imgs[s], s, a.work_dir, a.proposal_threshold) for s in ("train", "val")}
+    for s in ("train", "val"):
+        log(f"{s}: {len(props[s])} frames, {np.mean([len(p[0]) for p in props[s]]):.1f} proposals per frame "
+            f"at {a.proposal_threshold}")
+    # Evaluated as the Rust side runs it: the best --max-proposals peaks of each frame.
+    val_props = [(c[:a.max_proposals], s[:a.max_proposals], b[:a.max_proposals]) for c, s, b in props["val"]]
+    widths = [int(x) for x in a.widths.split(",")]
+    model = build_model(len(classes), widths, torch)
+    ckpt = a.work_dir / "ckpt.pt"
+    if a.export_only or a.resume:
+        model.load_state_dict(torch.load(ckpt)["model"])
+    if not a.export_only:
+        set_path = a.work_dir / "train_set.npz"
+        if set_path.exists():
+            z = np.load(set_path)
+            crops, labels, groups = z["crops"], z["labels"], z["groups"]
+        else:
+            crops, labels, groups = build_set(splits["train"], imgs["train"], props["train"], len(classes),
+                                              a.positive_copies, rng)
+            np.savez(set_path, crops=crops, labels=labels, groups=groups)
+        log(f"train set: {len(labels)} crops; by group {np.bincount(groups).tolist()}; "
+            f"by label {np.bincount(labels, minlength=len(classes) + 1).tolist()}")
+        train(model, crops, labels, groups, a, rng, torch, classes, splits["val"], imgs["val"], val_props)
+        torch.save({"model": model.state_dict(), "widths": widths}, ckpt)
+    chosen, m = evaluate_cascade(model, splits["val"], imgs["val"], val_props, classes, torch, a.max_false)
+    log("val cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
+    log("class thresholds " + json.dumps(dict(zip(classes, chosen))))
+    export(model, classes, chosen, m, a, info, splits, argv, torch)
+
+
+def train(model, crops, labels, groups, a, rng, torch, classes, val_frames, val_images, val_props):
+    opt = torch.optim.AdamW(model.parameters(), lr=a.lr, weight_decay=1e-4)
+    by_group = [np.flatnonzero(groups == g) for g in range(3)]
+    share = np.array([0.45, 0.4, 0.15])
+    t0 = time.time()
+    budget = a.time_budget_min * 60
+    step = 0
+    nn = torch.nn
+    loss_fn = nn.CrossEntropyLoss(label_smoothing=0.05)
+    while step < a.steps:
+        elapsed = time.time() - t0
+        if elapsed > budget:
+            log(f"time budget reached at step {step}")
+            break
+        progress = max(step / a.steps, elapsed / budget)
+        lr = a.lr * (min(1.0, (step + 1) / 200)) * 0.5 * (1 + math.cos(math.pi * min(progress, 1.0)))
+        for g in opt.param_groups:
+            g["lr"] = lr
+        counts = rng.multinomial(a.batch, share)
+        idx = np.concatenate([rng.choice(by_group[g], counts[g]) for g in range(3) if len(by_group[g])])
+        x = augment(to_tensor(crops[idx], torch), rng, torch)
+        y = torch.from_numpy(labels[idx])
+        loss = loss_fn(model.logits(x), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        step += 1
+        if step % 50 == 0:
+            log(f"step {step} loss {loss.item():.4f} lr {lr:.2e} {step / (time.time() - t0):.2f} steps/s")
+        if step % a.eval_every == 0:
+            chosen, m = evaluate_cascade(model, val_frames, val_images, val_props, classes, torch, a.max_false)
+            log(f"eval step {step}: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}"
+                + " thresholds " + json.dumps(chosen))
+            torch.save({"model": model.state_dict()}, a.work_dir / "ckpt.pt")
+
+
+def export(model, classes, chosen, m, a, info, splits, argv, torch):
+    import onnx
+
+    a.out_dir.mkdir(parents=True, exist_ok=True)
+    path = a.out_dir / f"{NAME}.onnx"
+    model.eval()
+    dummy = torch.rand(4, 3, CROP, CROP)
+    torch.onnx.export(model, dummy, str(path), input_names=["crops"], output_names=["probs"],
+                      dynamic_axes={"crops": {0: "n"}, "probs": {0: "n"}}, opset_version=17, dynamo=False)
+    onnx.checker.check_model(onnx.load(str(path)))
+    sess = ort_session(path, 2)
+    with torch.no_grad():
+        ref = model(dummy).numpy()
+    got = sess.run(["probs"], {"crops": dummy.numpy()})[0]
+    diff = float(np.abs(ref - got).max())
+    x = np.random.rand(a.max_proposals, 3, CROP, CROP).astype(np.float32)
+    for _ in range(3):
+        sess.run(["probs"], {"crops": x})
+    t0 = time.time()
+    for _ in range(20):
+        sess.run(["probs"], {"crops": x})
+    ms = (time.time() - t0) / 20 * 1000
+    params = sum(p.numel() for p in model.parameters())
+    cmd = "python training/targets/verifier.py " + " ".join(shlex.quote(s) for s in (argv or sys.argv[1:]))
+    toml = [
+        f"# Sidecar of {NAME}.onnx (see docs/DATA.md, ONNX model contracts); written by training/targets/verifier.py.",
+        "format = 1",
+        "classes = " + json.dumps(classes + ["background"]),
+        "",
+        "[model]",
+        'name = "target-verifier"',
+        'kind = "crop-classifier"',
+        "opset = 17",
+        f'description = "the second stage of the target detector: a {params}-parameter CNN (batch norm) that '
+        f're-classes each first-stage peak from a {CROP}x{CROP} crop around it, or calls it background"',
+        "",
+        "[[inputs]]",
+        'name = "crops"',
+        'dtype = "float32"',
+        f'shape = ["n", 3, {CROP}, {CROP}]',
+        'description = "RGB, 0..1, CHW; the crop rule is [config]; the graph normalises"',
+        "",
+        "[[outputs]]",
+        'name = "probs"',
+        'dtype = "float32"',
+        f'shape = ["n", {len(classes) + 1}]',
+        'description = "softmax over the classes, background last"',
+        "",
+        "[thresholds]",
+        "class_thresholds = " + json.dumps(chosen),
+        f"proposal_threshold = {a.proposal_threshold}",
+        f"max_proposals = {a.max_proposals}",
+        f"max_false_per_100_looks = {a.max_false}",
+        "",
+        "[config]",
+        f"crop = {CROP}",
+        f"side_factor = {SIDE_FACTOR}",
+        f"side_min = {SIDE_MIN}",
+        f"side_max = {SIDE_MAX}",
+        'crop_rule = "square of side clamp(side_factor * max(w, h), side_min, side_max) on the box centre, '
+        'bilinear samples at x0 + (u + 0.5) * side / crop - 0.5, black outside the frame"',
+        'nms = "class-agnostic: a peak whose centre lies in a better one\'s box, or IoU >= 0.3, is dropped"',
+        "",
+        "[training]",
+        f'command = "{cmd}"',
+        f'description = "{a.data}: {sum(len(v) for v in splits.values())} frames, seeds '
+        f'{info["spec"]["first_seed"]}..{info["spec"]["first_seed"] + info["spec"]["units"] - 1}"',
+        f'proposal_model = "{a.proposal_model.name}"',
+        f"seed = {a.seed}",
+        "",
+        "[metrics]",
+        'split = "val"',
+        'primary = "targets with pixels >= 16 and distance <= 2.5 m"',
+        f"recall = {m['recall']:.4f}",
+        f"targets = {m['targets']}",
+        f"precision = {m['precision']:.4f}",
+        f"false_per_100_looks = {m['false_per_100_looks']:.3f}",
+        f"recall_all = {m['all']['recall']:.4f}",
+        f"params = {params}",
+        f"size_mb = {path.stat().st_size / 1e6:.4f}",
+        f"ort_ms_{a.max_proposals}_crops = {ms:.3f}",
+        f"ort_check_max_abs_diff = {diff:.3e}",
+        "",
+        "[metrics.recall_by_class]",
+    ]
+    toml += [f"{c} = {v if v is not None else 0:.4f}" for c, v in m["recall_by_class"].items()]
+    toml += ["", "[metrics.false_per_100_looks_by_class]"]
+    toml += [f"{c} = {v:.3f}" for c, v in m["false_per_100_looks_by_class"].items()]
+    toml += ["", "[metrics.recall_by_pixels]"]
+    toml += [f'"{k}" = {v if v is not None else 0:.4f}' for k, v in m["recall_by_pixels"].items()]
+    toml += ["", "[metrics.recall_by_distance]"]
+    toml += [f'"{k}" = {v if v is not None else 0:.4f}' for k, v in m["recall_by_distance"].items()]
+    (a.out_dir / f"{NAME}.toml").write_text("\n".join(toml) + "\n")
+    log(f"exported {path} ({path.stat().st_size / 1e6:.2f} MB, {ms:.1f} ms per {a.max_proposals} crops, "
+        f"max diff {diff:.1e})")
+
+
+if __name__ == "__main__":
+    main()
