@@ -56,12 +56,12 @@ fn committed_target_detector_finds_targets_in_held_out_looks() {
         )
         .unwrap()
     };
-    // At 0.3 the committed model found 0.69 of the validation targets (with 2.9 false
-    // detections per frame) and 0.39 of these 18; a broken input or decoding convention
+    // At a verifier probability of 0.3 the committed models found 10 of these 18 (with
+    // 48 false detections in 29 looks); a broken input, crop or decoding convention
     // finds next to none.
     let low = run(&mut detector_at(0.3));
-    // At its sidecar's thresholds it fired on 0-2 false targets of each class per 100
-    // validation looks.
+    // At the verifier sidecar's thresholds they fired on at most 1 false target of each
+    // class per 100 validation looks, and found 3 of these 18 and none false.
     let chosen = run(&mut detector());
     std::fs::remove_dir_all(&dir).ok();
     eprintln!(
@@ -71,6 +71,7 @@ fn committed_target_detector_finds_targets_in_held_out_looks() {
     assert!(low.recall.targets >= 10, "{low:?}");
     let recall = low.recall.recall.unwrap();
     assert!(recall >= 0.3, "recall at 0.3 {recall:.2}: {low:?}");
+    assert!(chosen.recall.found >= 2, "{chosen:?}");
     assert!(
         chosen.false_per_100_looks <= 10.0,
         "{} false targets in {} looks at the sidecar's thresholds",
