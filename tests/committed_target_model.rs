@@ -131,16 +131,23 @@ fn a_detected_target_is_placed_where_it_lies() {
     assert!(placed * 4 >= looked, "placed {placed} of {looked} looks");
 }
 
+/// A committed model copied as `name.onnx` into a fresh folder, and its sidecar's text
+/// (for the test to write, changed, as `name.toml`).
+fn copy_of(committed: &str, name: &str) -> (tempfile::TempDir, std::path::PathBuf, String) {
+    let src = garvey_perception::pipeline::resolve_model_path(std::path::Path::new(&format!(
+        "assets/models/{committed}.onnx"
+    )));
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join(format!("{name}.onnx"));
+    std::fs::copy(&src, &model).unwrap();
+    let sidecar = std::fs::read_to_string(src.with_extension("toml")).unwrap();
+    (dir, model, sidecar)
+}
+
 #[test]
 fn a_model_whose_classes_are_not_targets_is_refused_naming_it_and_the_class() {
     let taxonomy = Taxonomy::embedded();
-    let src = garvey_perception::pipeline::resolve_model_path(std::path::Path::new(
-        "assets/models/target_detector.onnx",
-    ));
-    let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("mine.onnx");
-    std::fs::copy(&src, &model).unwrap();
-    let sidecar = std::fs::read_to_string(src.with_extension("toml")).unwrap();
+    let (dir, model, sidecar) = copy_of("target_detector", "mine");
     for (wrong, says) in [
         ("table", "not a search target"),
         ("spoon", "not in the taxonomy"),
@@ -200,13 +207,7 @@ fn a_frame_without_valid_depth_gives_no_target_and_no_crash() {
 #[test]
 fn a_verifier_whose_classes_are_not_the_detectors_is_refused_naming_it() {
     let taxonomy = Taxonomy::embedded();
-    let src = garvey_perception::pipeline::resolve_model_path(std::path::Path::new(
-        "assets/models/target_verifier.onnx",
-    ));
-    let dir = tempfile::tempdir().unwrap();
-    let model = dir.path().join("my_verifier.onnx");
-    std::fs::copy(&src, &model).unwrap();
-    let sidecar = std::fs::read_to_string(src.with_extension("toml")).unwrap();
+    let (dir, model, sidecar) = copy_of("target_verifier", "my_verifier");
     // The detector's classes in another order: each crop's probabilities would be read
     // as the wrong targets.
     let swapped = sidecar.replacen("\"keys\", \"phone\"", "\"phone\", \"keys\"", 1);

@@ -130,6 +130,20 @@ def draw_gaussian(heat: np.ndarray, cx: int, cy: int, radius: int):
     np.maximum(region, g[radius - t:radius + b, radius - l:radius + r], out=region)
 
 
+def photometric_jitter(x, rng, torch, gain=(0.7, 1.3), contrast=(0.75, 1.3), colour=(0.9, 1.1), noise=0.02):
+    """Brightness, contrast, per-channel colour gain and Gaussian noise, per image of a
+    float 0..1 batch [n, 3, h, w]; the draws come from `rng` in this order."""
+    n = x.shape[0]
+    g = torch.from_numpy(rng.uniform(*gain, (n, 1, 1, 1)).astype(np.float32))
+    con = torch.from_numpy(rng.uniform(*contrast, (n, 1, 1, 1)).astype(np.float32))
+    col = torch.from_numpy(rng.uniform(*colour, (n, 3, 1, 1)).astype(np.float32))
+    sig = torch.from_numpy(rng.uniform(0.0, noise, (n, 1, 1, 1)).astype(np.float32))
+    mean = x.mean(dim=(1, 2, 3), keepdim=True)
+    x = ((x - mean) * con + mean) * g * col
+    x = x + torch.randn(x.shape, generator=torch.Generator().manual_seed(int(rng.integers(2 ** 31)))) * sig
+    return x.clamp_(0.0, 1.0)
+
+
 class Sampler:
     """Training crops: about `pos` of them centred (with jitter) on a target of >= 4
     pixels, classes drawn uniformly; `neg` on a distractor or a surface rectangle (hard
@@ -243,15 +257,7 @@ class Sampler:
                 ls.append((lw, lh))
                 off.append((ox, oy))
         x = torch.stack(imgs)
-        # Photometric jitter: brightness, contrast, per-channel colour gain, Gaussian noise.
-        g = torch.from_numpy(rng.uniform(0.7, 1.3, (n, 1, 1, 1)).astype(np.float32))
-        con = torch.from_numpy(rng.uniform(0.75, 1.3, (n, 1, 1, 1)).astype(np.float32))
-        col = torch.from_numpy(rng.uniform(0.9, 1.1, (n, 3, 1, 1)).astype(np.float32))
-        sig = torch.from_numpy(rng.uniform(0.0, 0.02, (n, 1, 1, 1)).astype(np.float32))
-        mean = x.mean(dim=(1, 2, 3), keepdim=True)
-        x = ((x - mean) * con + mean) * g * col
-        x = x + torch.randn(x.shape, generator=torch.Generator().manual_seed(int(rng.integers(2 ** 31)))) * sig
-        x = x.clamp_(0.0, 1.0)
+        x = photometric_jitter(x, rng, torch)
         batch = {
             "heat": torch.from_numpy(np.stack(heats)),
             "mask": torch.from_numpy(np.stack(masks)),

@@ -264,15 +264,7 @@ def augment(x, rng, torch):
     n = x.shape[0]
     flip = torch.from_numpy(rng.random(n) < 0.5)
     x[flip] = x[flip].flip(3)
-    g = torch.from_numpy(rng.uniform(0.65, 1.35, (n, 1, 1, 1)).astype(np.float32))
-    con = torch.from_numpy(rng.uniform(0.7, 1.3, (n, 1, 1, 1)).astype(np.float32))
-    col = torch.from_numpy(rng.uniform(0.88, 1.12, (n, 3, 1, 1)).astype(np.float32))
-    sig = torch.from_numpy(rng.uniform(0.0, 0.03, (n, 1, 1, 1)).astype(np.float32))
-    mean = x.mean(dim=(1, 2, 3), keepdim=True)
-    x = ((x - mean) * con + mean) * g * col
-    x = x + torch.randn(x.shape, generator=torch.Generator().manual_seed(int(rng.integers(2 ** 31)))) * sig
-    return x.clamp_(0.0, 1.0)
-
+    return ds.photometric_jitter(x, rng, torch, gain=(0.65, 1.35), contrast=(0.7, 1.3), colour=(0.88, 1.12), noise=0.03)
 
 def to_tensor(crops, torch):
     return torch.from_numpy(np.ascontiguousarray(crops)).permute(0, 3, 1, 2).float().div_(255.0)

@@ -219,7 +219,7 @@ pub struct TargetDetector {
     refused: Option<(u32, u32)>,
 }
 
-fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
+pub(crate) fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
     PerceptionError::Model {
         path: path.to_path_buf(),
         message: message.to_string(),

@@ -13,7 +13,8 @@
 //! threshold.
 
 use crate::error::PerceptionError;
-use crate::target_detector::TargetHit;
+use crate::target_detector::{TargetHit, model_error};
+use crate::target_eval::iou;
 use garvey_core::ecs::RgbdFrame;
 use garvey_onnx::ort::value::Tensor;
 use garvey_onnx::{ModelSession, output_tensor};
@@ -125,14 +126,6 @@ pub fn reclass(hits: &[TargetHit], probs: &[f32], classes: usize) -> Vec<TargetH
         .collect()
 }
 
-fn iou(a: &[f32; 4], b: &[f32; 4]) -> f32 {
-    let iw = (a[2].min(b[2]) - a[0].max(b[0])).max(0.0);
-    let ih = (a[3].min(b[3]) - a[1].max(b[1])).max(0.0);
-    let inter = iw * ih;
-    let union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter;
-    inter / union.max(1e-9)
-}
-
 /// One hit per object whatever its class: best score first, a hit whose centre lies in a
 /// kept hit's box, or that overlaps one at IoU >= 0.3, is dropped. (The first stage has a
 /// heatmap per class, so a phone also peaks in the remote's.)
@@ -165,13 +158,6 @@ pub struct TargetVerifier {
     /// Final score threshold per class, from the sidecar.
     pub class_thresholds: Vec<f32>,
     buffer: Vec<f32>,
-}
-
-fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
-    PerceptionError::Model {
-        path: path.to_path_buf(),
-        message: message.to_string(),
-    }
 }
 
 impl TargetVerifier {
