@@ -78,6 +78,10 @@ fn main() -> anyhow::Result<()> {
         .spawn()?;
     let deadline = Instant::now() + Duration::from_secs_f64(seconds + 20.0);
     let (mut latencies_ms, mut tick_ms) = (Vec::new(), Vec::new());
+    // When the mission ended, if it did: a mission over (a target found) stops planning,
+    // and the ticks after it are cheaper, so the figures say so.
+    let started = Instant::now();
+    let mut ended_after_s = None;
     while Instant::now() < deadline {
         let ready = app
             .world
@@ -92,6 +96,9 @@ fn main() -> anyhow::Result<()> {
             if let Some(f) = &app.world.resource::<LatestFrame>().0 {
                 latencies_ms.push((now_s - f.stamp_s) * 1e3);
             }
+        }
+        if ended_after_s.is_none() && app.world.resource::<MissionStatus>().is_over() {
+            ended_after_s = Some(started.elapsed().as_secs_f64());
         }
         if child.try_wait()?.is_some() {
             break;
@@ -139,6 +146,8 @@ fn main() -> anyhow::Result<()> {
             "latency_ms": { "p50": pct(&latencies_ms, 0.5), "p95": pct(&latencies_ms, 0.95), "max": latencies_ms.last() },
             "tick_ms": { "p50": pct(&tick_ms, 0.5), "p95": pct(&tick_ms, 0.95) },
             "plugins": app.plugin_names(),
+            "mission_outcome": app.world.resource::<MissionStatus>().outcome.as_ref().map(|o| format!("{o:?}")),
+            "mission_ended_after_s": ended_after_s,
         })
     );
     Ok(())

@@ -93,6 +93,9 @@ def parse_args(argv=None):
     p.add_argument("--export-only", action="store_true")
     p.add_argument("--resume", action="store_true",
                    help="start from WORK_DIR/ckpt.pt (a new schedule of --steps / --time-budget-min; lower --lr)")
+    p.add_argument("--init-onnx", type=Path,
+                   help="start from an exported verifier (the committed one when the checkpoints are gone); "
+                        "its batch norm is folded, so the statistics stay frozen")
     return p.parse_args(argv)
 
 
@@ -257,7 +260,52 @@ def build_model(num_classes: int, widths, torch):
         def logits(self, crops):
             return self.body((crops - 0.45) / 0.25)
 
+        def train(self, mode: bool = True):
+            # A model started from an ONNX export has its batch norm folded into the convs:
+            # its statistics stay frozen (identity), only the affine terms train.
+            super().train(mode)
+            if getattr(self, "frozen_bn", False):
+                for m in self.modules():
+                    if isinstance(m, nn.BatchNorm2d):
+                        m.eval()
+            return self
+
     return Verifier()
+
+
+def init_from_onnx(model, path: Path, torch):
+    """Load an exported verifier's weights: each ONNX Conv (batch norm folded in) into the
+    matching Conv2d, its bias into the BatchNorm after it as an identity with that shift,
+    the Gemm into the Linear. The batch norm statistics then stay frozen (frozen_bn)."""
+    import onnx
+    from onnx import numpy_helper
+
+    g = onnx.load(str(path)).graph
+    weights = {i.name: numpy_helper.to_array(i) for i in g.initializer}
+    convs = [n for n in g.node if n.op_type == "Conv"]
+    gemms = [n for n in g.node if n.op_type == "Gemm"]
+    nn = torch.nn
+    mods = list(model.body)
+    conv_mods = [(m, mods[i + 1]) for i, m in enumerate(mods) if isinstance(m, nn.Conv2d)]
+    linear = [m for m in mods if isinstance(m, nn.Linear)]
+    if len(convs) != len(conv_mods) or len(gemms) != 1 or len(linear) != 1:
+        sys.exit(f"{path}: {len(convs)} convs and {len(gemms)} gemms, but --widths makes "
+                 f"{len(conv_mods)} convs and one linear layer")
+    with torch.no_grad():
+        for node, (conv, bn) in zip(convs, conv_mods):
+            w, b = weights[node.input[1]], weights[node.input[2]]
+            if tuple(w.shape) != tuple(conv.weight.shape):
+                sys.exit(f"{path}: conv {node.name} has shape {w.shape}, the model wants {tuple(conv.weight.shape)}")
+            conv.weight.copy_(torch.from_numpy(w.copy()))
+            bn.running_mean.zero_()
+            bn.running_var.fill_(1.0 - bn.eps)
+            bn.weight.fill_(1.0)
+            bn.bias.copy_(torch.from_numpy(b.copy()))
+        gw, gb = weights[gemms[0].input[1]], weights[gemms[0].input[2]]
+        transposed = any(a.name == "transB" and a.i == 1 for a in gemms[0].attribute)
+        linear[0].weight.copy_(torch.from_numpy((gw if transposed else gw.T).copy()))
+        linear[0].bias.copy_(torch.from_numpy(gb.copy()))
+    model.frozen_bn = True
 
 
 def augment(x, rng, torch):
@@ -400,8 +448,13 @@ def main(argv=None):
     widths = [int(x) for x in a.widths.split(",")]
     model = build_model(len(classes), widths, torch)
     ckpt = a.work_dir / "ckpt.pt"
-    if a.export_only or a.resume:
-        model.load_state_dict(torch.load(ckpt)["model"])
+    if a.init_onnx and not a.resume:
+        init_from_onnx(model, a.init_onnx, torch)
+        log(f"started from {a.init_onnx} (batch norm frozen)")
+    elif a.export_only or a.resume:
+        state = torch.load(ckpt)
+        model.frozen_bn = state.get("frozen_bn", False)
+        model.load_state_dict(state["model"])
     if not a.export_only:
         set_path = a.work_dir / "train_set.npz"
         if set_path.exists():
@@ -414,7 +467,8 @@ def main(argv=None):
         log(f"train set: {len(labels)} crops; by group {np.bincount(groups).tolist()}; "
             f"by label {np.bincount(labels, minlength=len(classes) + 1).tolist()}")
         train(model, crops, labels, groups, a, rng, torch, classes, splits["val"], imgs["val"], val_props)
-        torch.save({"model": model.state_dict(), "widths": widths}, ckpt)
+        torch.save({"model": model.state_dict(), "widths": widths,
+                    "frozen_bn": getattr(model, "frozen_bn", False)}, ckpt)
     chosen, m = evaluate_cascade(model, splits["val"], imgs["val"], val_props, classes, torch, a.max_false)
     log("val cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
     log("class thresholds " + json.dumps(dict(zip(classes, chosen))))
@@ -454,7 +508,8 @@ def train(model, crops, labels, groups, a, rng, torch, classes, val_frames, val_
             chosen, m = evaluate_cascade(model, val_frames, val_images, val_props, classes, torch, a.max_false)
             log(f"eval step {step}: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}"
                 + " thresholds " + json.dumps(chosen))
-            torch.save({"model": model.state_dict()}, a.work_dir / "ckpt.pt")
+            torch.save({"model": model.state_dict(), "frozen_bn": getattr(model, "frozen_bn", False)},
+                       a.work_dir / "ckpt.pt")
 
 
 def export(model, classes, chosen, m, a, info, splits, argv, torch):

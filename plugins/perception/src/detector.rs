@@ -156,6 +156,9 @@ pub struct FrameDetections {
     pub latency: StageLatency,
     /// Warnings.
     pub warnings: FrameWarnings,
+    /// Classes this frame was not searched for (a stage skipped for its rate, such as the
+    /// target detector's `max_rate_hz`): fusion counts no miss for their objects.
+    pub not_looked_for: Vec<ObjectClassId>,
 }
 
 /// A 2D + 3D detector.

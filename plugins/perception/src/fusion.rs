@@ -196,18 +196,19 @@ impl ObjectFusion {
     /// Fuses one frame's detections at `stamp_s`, then removes stale unconfirmed objects.
     /// Without a view model no miss is counted.
     pub fn update(&mut self, stamp_s: f64, detections: &[FusionInput]) -> FusionUpdate {
-        self.update_in_view(stamp_s, detections, |_| false)
+        self.update_in_view(stamp_s, detections, |_, _| false)
     }
 
     /// [`update`](Self::update), with `in_view` saying whether the frame should have shown
-    /// an object with this box (in the image, near enough, not hidden): an object it
+    /// an object of this class with this box (in the image, near enough, not hidden, and
+    /// a class the detector looked for in this frame): an object it
     /// shows but no detection matched counts a miss, and objects detected in too few of
     /// the frames that should have shown them are removed.
     pub fn update_in_view(
         &mut self,
         stamp_s: f64,
         detections: &[FusionInput],
-        in_view: impl Fn(&OrientedBox) -> bool,
+        in_view: impl Fn(ObjectClassId, &OrientedBox) -> bool,
     ) -> FusionUpdate {
         let mut result = FusionUpdate {
             assignment: vec![ObjectId(u32::MAX); detections.len()],
@@ -292,7 +293,7 @@ impl ObjectFusion {
             result.assignment[di] = id;
         }
         for (o, used) in self.objects.iter_mut().zip(&obj_used) {
-            if !used && in_view(&o.bbox) {
+            if !used && in_view(o.class, &o.bbox) {
                 o.misses += 1;
             }
         }
@@ -469,15 +470,15 @@ mod tests {
     fn objects_seen_often_but_rarely_detected_are_removed_even_when_confirmed() {
         let mut f = ObjectFusion::new(FusionConfig::default());
         // A false positive detected twice (confirmed), then in view and not detected.
-        f.update_in_view(0.0, &[det(1, 2.0, 0.9)], |_| true);
-        f.update_in_view(0.1, &[det(1, 2.0, 0.9)], |_| true);
+        f.update_in_view(0.0, &[det(1, 2.0, 0.9)], |_, _| true);
+        f.update_in_view(0.1, &[det(1, 2.0, 0.9)], |_, _| true);
         assert!(f.objects()[0].confirmed);
         // A real object detected every other frame it is in view.
         let real = |hit: bool| if hit { vec![det(1, 6.0, 0.9)] } else { vec![] };
         let mut removed = Vec::new();
         for k in 0..12 {
             let dets = real(k % 2 == 0);
-            let u = f.update_in_view(0.2 + k as f64 * 0.1, &dets, |_| true);
+            let u = f.update_in_view(0.2 + k as f64 * 0.1, &dets, |_, _| true);
             removed.extend(u.removed);
         }
         assert_eq!(removed, vec![ObjectId(0)], "{:?}", f.objects());
@@ -486,8 +487,29 @@ mod tests {
         assert!((f.objects()[0].hit_ratio() - 0.5).abs() < 0.1);
         // Out of view nothing is missed.
         let before = f.objects()[0].misses;
-        f.update_in_view(5.0, &[], |_| false);
+        f.update_in_view(5.0, &[], |_, _| false);
         assert_eq!(f.objects()[0].misses, before);
+    }
+
+    #[test]
+    fn objects_of_a_class_the_frame_did_not_look_for_count_no_miss() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        // A target (class 7) and a chair (class 1), both in view of every frame.
+        f.update_in_view(0.0, &[det(7, 0.0, 0.9), det(1, 4.0, 0.9)], |_, _| true);
+        f.update_in_view(0.2, &[det(7, 0.0, 0.9), det(1, 4.0, 0.9)], |_, _| true);
+        // Ten frames the target detector skipped (its rate limit) and the furniture
+        // detector missed the chair in.
+        let not_looked_for = [ObjectClassId(7)];
+        for k in 0..10 {
+            let t = 0.3 + k as f64 * 0.07;
+            f.update_in_view(t, &[], |class, _| !not_looked_for.contains(&class));
+        }
+        let target = f.objects().iter().find(|o| o.class == ObjectClassId(7));
+        assert_eq!(target.map(|o| o.misses), Some(0), "{:?}", f.objects());
+        assert!(
+            f.objects().iter().all(|o| o.class != ObjectClassId(1)),
+            "the chair was missed in 10 frames"
+        );
     }
 
     #[test]

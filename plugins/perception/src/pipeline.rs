@@ -530,7 +530,10 @@ impl Detector for OnnxPipeline {
         out.latency.proposals_ms = prop;
         self.lift(frame, &proposals, &mut out)?;
         out.proposals = proposals;
-        if let Some(targets) = &mut self.targets {
+        let targets_due = self.targets.as_mut().map(|t| t.due(frame.stamp_s));
+        if let (Some(targets), Some(false)) = (&self.targets, targets_due) {
+            out.not_looked_for.extend_from_slice(targets.classes());
+        } else if let Some(targets) = &mut self.targets {
             let (found, no_depth, ms) = targets.detect(frame)?;
             out.latency.target_ms += ms;
             out.warnings.targets_without_depth += no_depth as u32;

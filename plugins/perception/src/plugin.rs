@@ -246,7 +246,9 @@ impl PerceptionPlugin {
         let view = FrameView::new(frame);
         let update = state
             .fusion
-            .update_in_view(frame.stamp_s, &inputs, |b| view.shows(b));
+            .update_in_view(frame.stamp_s, &inputs, |class, b| {
+                !detections.not_looked_for.contains(&class) && view.shows(b)
+            });
         for id in &update.removed {
             if let Some(e) = state.entities.remove(id) {
                 commands.entity(e).despawn();

@@ -43,6 +43,11 @@ pub struct TargetDetectorConfig {
     pub max_depth_m: f32,
     /// Threads inside one ONNX operator.
     pub intra_threads: usize,
+    /// The detector runs on at most this many frames a second and skips the rest (`None`:
+    /// every frame). Its 25-35 ms a frame on 2 cores, on every frame of a 15 Hz camera,
+    /// pushed the robot's tick past the frame period and frames queued up; 5 Hz is the
+    /// simulated camera's rate, and a close look holds the camera still for seconds.
+    pub max_rate_hz: Option<f32>,
 }
 
 impl Default for TargetDetectorConfig {
@@ -53,7 +58,19 @@ impl Default for TargetDetectorConfig {
             verifier: Some(PathBuf::from("assets/models/target_verifier.onnx")),
             max_depth_m: 6.0,
             intra_threads: 2,
+            max_rate_hz: Some(5.0),
         }
+    }
+}
+
+/// Whether a rate-limited stage runs on a frame at `now_s`, having last run at `last_s`:
+/// at least 0.8 of the period since (so a camera at exactly the rate, with jitter, keeps
+/// every frame, and a 15 Hz one gives every third to a 5 Hz stage). A clock that went
+/// back (a replay started again) runs it.
+pub fn rate_limit_due(last_s: Option<f64>, now_s: f64, max_rate_hz: Option<f32>) -> bool {
+    match (last_s, max_rate_hz) {
+        (Some(last), Some(rate)) => now_s < last || now_s - last >= 0.8 / rate as f64,
+        _ => true,
     }
 }
 
@@ -217,6 +234,8 @@ pub struct TargetDetector {
     buffer: Vec<f32>,
     /// A frame size already refused (said once, then skipped quietly).
     refused: Option<(u32, u32)>,
+    /// The stamp of the last frame the detector ran on (`max_rate_hz`).
+    last_run_s: Option<f64>,
 }
 
 pub(crate) fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
@@ -251,6 +270,16 @@ impl TargetDetector {
         taxonomy: &Taxonomy,
     ) -> Result<Self, PerceptionError> {
         let path = crate::pipeline::resolve_model_path(&config.model);
+        if let Some(rate) = config.max_rate_hz
+            && !(rate.is_finite() && rate > 0.0)
+        {
+            return Err(model_error(
+                &path,
+                format!(
+                    "targets.max_rate_hz must be a positive number of frames a second, not {rate}"
+                ),
+            ));
+        }
         let model = crate::pipeline::load_model(&path, config.intra_threads, Self::OUTPUTS)?;
         let mut classes = Vec::new();
         let mut sizes = Vec::new();
@@ -332,7 +361,18 @@ impl TargetDetector {
             config: config.clone(),
             buffer: Vec::new(),
             refused: None,
+            last_run_s: None,
         })
+    }
+
+    /// Whether the detector runs on the frame stamped `stamp_s` (`max_rate_hz`); a `true`
+    /// counts as a run.
+    pub fn due(&mut self, stamp_s: f64) -> bool {
+        let due = rate_limit_due(self.last_run_s, stamp_s, self.config.max_rate_hz);
+        if due {
+            self.last_run_s = Some(stamp_s);
+        }
+        due
     }
 
     /// The model's file name.
@@ -474,6 +514,30 @@ mod tests {
             cols,
             stride: 4.0,
         }
+    }
+
+    #[test]
+    fn a_rate_limited_detector_takes_every_frame_at_its_rate_and_every_third_at_three_times_it() {
+        let taken = |camera_hz: f64, limit: Option<f32>| {
+            let mut last = None;
+            (0..30)
+                .filter(|i| {
+                    // Stamps with a little jitter, as a real camera's.
+                    let t = *i as f64 / camera_hz + if i % 2 == 0 { 0.003 } else { -0.003 };
+                    let due = rate_limit_due(last, t, limit);
+                    if due {
+                        last = Some(t);
+                    }
+                    due
+                })
+                .count()
+        };
+        assert_eq!(taken(5.0, Some(5.0)), 30);
+        assert_eq!(taken(15.0, Some(5.0)), 10);
+        assert_eq!(taken(15.0, None), 30);
+        // A clock that went back (a replay started again) runs it at once.
+        assert!(rate_limit_due(Some(10.0), 2.0, Some(5.0)));
+        assert!(rate_limit_due(None, 0.0, Some(5.0)));
     }
 
     #[test]
