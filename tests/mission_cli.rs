@@ -140,11 +140,10 @@ fn unknown_plugin_lists_the_known_ones() {
 /// Goal 4 of #22: a simulated mission on the models (target detector included), recorded
 /// to MCAP and replayed through `garvey replay`, fuses the same objects where the live
 /// run did (the robot's pipeline sees the same frames, so the replay reports what the
-/// live run reported).
+/// live run reported). The replay takes each frame's camera from TF at the frame's stamp
+/// (pan and tilt included), and the bag has the first frame too (camera_info is written
+/// before the images).
 #[test]
-#[ignore = "#22 goal 4 is not met yet: the replay places objects in the bag's odometry frame \
-            with the camera not where the live run had it (objects 1-4 m off and up to 5 m high); \
-            run with --ignored"]
 fn replay_of_a_recorded_mission_reports_the_live_runs_detections() {
     let dir = tempfile::tempdir().unwrap();
     let bag = dir.path().join("mission.mcap");

@@ -7,7 +7,7 @@
 use crate::Cli;
 use crate::exit::CliError;
 use garvey_core::ecs::{CellState, RgbdFrame};
-use garvey_core::frames::{CameraFrames, CameraMount};
+use garvey_core::frames::CameraMount;
 use garvey_maps::mapping::{MappingConfig, OccupancyMapper};
 use garvey_maps::nav2;
 use garvey_record::reader::ReadEnd;
@@ -92,22 +92,15 @@ pub fn from_bag(args: &FromBagArgs, cli: &Cli) -> Result<(), CliError> {
     let summary = read_bag(&args.bag, &topics, args.pair_tolerance_s, |f| {
         let stamp = f.frame.stamp_s;
         bar.set_position(((stamp - t0) * 1000.0).max(0.0) as u64);
-        let Some(base) = track.base_at(stamp, args.max_pose_gap_s) else {
+        let Some((frames, assumed_mount)) = track.frames_at(stamp, args.max_pose_gap_s, &mount)
+        else {
             tally.skip("no pose near the frame's stamp");
             return true;
         };
-        let map_from_base = base.to_transform();
-        let frames = match track.camera_at(stamp, args.max_pose_gap_s) {
-            Some(base_from_camera) => {
-                CameraFrames::from_camera_link(map_from_base, map_from_base * base_from_camera)
-            }
-            None => {
-                // No camera TF (a third-party bag): the mount's pose at pan 0, tilt 0, as
-                // `garvey replay` assumes.
-                tally.default_mount += 1;
-                CameraFrames::new(base, &mount, 0.0, 0.0)
-            }
-        };
+        // No camera TF (a third-party bag): the mount's pose at pan 0, tilt 0, as
+        // `garvey replay` assumes then too.
+        tally.default_mount += assumed_mount as u64;
+        let base = frames.map_from_base.translation;
         let frame = RgbdFrame {
             stamp_s: stamp,
             intrinsics: f.frame.intrinsics,

@@ -18,7 +18,7 @@ use garvey_core::mission::{ActiveMission, Mission};
 use garvey_core::plugin::PluginSettings;
 use garvey_core::taxonomy::Taxonomy;
 use garvey_mission::runner::Runner;
-use garvey_record::replay::{BagTopics, read_bag};
+use garvey_record::replay::{BagTopics, read_bag, read_poses};
 use garvey_record::{RecordPlugin, install_ctrl_c_handler, stop_requested};
 use std::path::PathBuf;
 
@@ -43,6 +43,10 @@ pub struct ReplayArgs {
     /// Largest RGB/depth stamp difference of one frame, seconds.
     #[arg(long, default_value_t = 0.02)]
     pub pair_tolerance_s: f64,
+    /// A frame's pose (TF, else odometry) is looked up at its stamp: samples farther than
+    /// this are not used, seconds (then the newest pose read before the frame is).
+    #[arg(long, default_value_t = 0.2)]
+    pub max_pose_gap_s: f64,
     /// Print the beliefs at most this often, bag seconds.
     #[arg(long, default_value_t = 1.0)]
     pub print_every_s: f64,
@@ -145,6 +149,11 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
         );
     }
 
+    // Each frame's camera where it was at the frame's stamp: a recorder writes a frame's
+    // TF after its images, so the newest pose read before a frame is the previous tick's,
+    // and the pan-tilt's pose is in TF too.
+    let (track, _) = read_poses(&args.bag, &topics).map_err(|e| CliError::BadInput(e.into()))?;
+    let mut frames_without_camera_tf = 0u64;
     let mount = CameraMount::default();
     // The one runner ticks the app, once per paired frame, under the replay's budget.
     let mut runner = Runner::new(&mission.file.budget);
@@ -161,11 +170,17 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
             clock.dt_s = (t_s - clock.time_s).max(0.0);
             clock.time_s = t_s;
         }
-        let pose = f.pose.unwrap_or_default();
+        let (camera, assumed_mount) = track
+            .frames_at(f.frame.stamp_s, args.max_pose_gap_s, &mount)
+            .unwrap_or_else(|| {
+                let pose = f.pose.unwrap_or_default();
+                (CameraFrames::new(pose, &mount, 0.0, 0.0), true)
+            });
+        frames_without_camera_tf += assumed_mount as u64;
         app.world.resource_mut::<LatestFrame>().0 = Some(RgbdFrame {
             stamp_s: t_s,
             intrinsics: f.frame.intrinsics,
-            frames: CameraFrames::new(pose, &mount, 0.0, 0.0),
+            frames: camera,
             rgb: f.frame.rgb,
             depth_m: f.frame.depth_m,
         });
@@ -234,6 +249,7 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
                 "bag": args.bag,
                 "pipeline": pipeline,
                 "frames": frames,
+                "frames_without_camera_tf": frames_without_camera_tf,
                 "read": summary.read,
                 "stopped": summary.read.end_text(),
                 "topics": summary.topics,
@@ -251,6 +267,12 @@ pub fn run(args: &ReplayArgs, cli: &Cli) -> Result<(), CliError> {
         );
         for (topic, n) in &summary.topics {
             println!("  {topic}: {n} messages");
+        }
+        if frames_without_camera_tf > 0 {
+            println!(
+                "  {frames_without_camera_tf} frames without the camera's TF ({} -> {}) near their stamp: the camera taken at its mount's pose, pan 0, tilt 0",
+                topics.tf_child, topics.tf_camera
+            );
         }
         for (what, n) in &summary.bad_input {
             println!("  dropped {n}: {what}");

@@ -305,6 +305,9 @@ fn write_snapshot(
             stamp,
             frame_id: "camera_optical_frame".into(),
         };
+        // camera_info first: a reader pairs the images with the intrinsics it has, so the
+        // bag's first frame would otherwise be dropped ("depth intrinsics").
+        rec.write_ros(&t.camera_info, ns, &camera_info(optical.clone(), k))?;
         rec.write_ros(
             &t.rgb,
             ns,
@@ -313,9 +316,8 @@ fn write_snapshot(
         rec.write_ros(
             &t.depth,
             ns,
-            &depth_image(optical.clone(), k.width, k.height, &frame.depth_m),
+            &depth_image(optical, k.width, k.height, &frame.depth_m),
         )?;
-        rec.write_ros(&t.camera_info, ns, &camera_info(optical, k))?;
         let f = &frame.frames;
         let base_from_link = f.map_from_base.inverse() * f.map_from_camera_link;
         let link_from_optical = f.map_from_camera_link.inverse() * f.map_from_optical();

@@ -8,7 +8,7 @@
 
 use crate::error::RecordError;
 use crate::reader::{ReadReport, read_messages};
-use garvey_core::frames::{Pose2, RigidTransform, wrap_angle};
+use garvey_core::frames::{CameraFrames, CameraMount, Pose2, RigidTransform, wrap_angle};
 use garvey_ros_msgs::cdr;
 use garvey_ros_msgs::image::{decode_depth, decode_rgb, intrinsics};
 use garvey_ros_msgs::msgs::{CameraInfo, Image, Odometry, TFMessage};
@@ -284,6 +284,27 @@ impl PoseTrack {
         let (before, after) = around(&self.camera, stamp_s);
         nearest(before, after, stamp_s, max_gap_s)
     }
+
+    /// The camera's frames at `stamp_s`: the base from [`base_at`](Self::base_at), the
+    /// camera on it from TF ([`camera_at`](Self::camera_at), pan and tilt included), and
+    /// without camera TF (a third-party bag) `mount` at pan 0, tilt 0. The flag says the
+    /// mount was assumed. None without a base pose within `max_gap_s`.
+    pub fn frames_at(
+        &self,
+        stamp_s: f64,
+        max_gap_s: f64,
+        mount: &CameraMount,
+    ) -> Option<(CameraFrames, bool)> {
+        let base = self.base_at(stamp_s, max_gap_s)?;
+        let map_from_base = base.to_transform();
+        Some(match self.camera_at(stamp_s, max_gap_s) {
+            Some(base_from_camera) => (
+                CameraFrames::from_camera_link(map_from_base, map_from_base * base_from_camera),
+                false,
+            ),
+            None => (CameraFrames::new(base, mount, 0.0, 0.0), true),
+        })
+    }
 }
 
 /// A stamped sample of a track: (stamp, value).
@@ -468,6 +489,39 @@ mod tests {
         assert!((halfway.x - 0.25).abs() < 1e-4, "{halfway:?}");
         assert!(track.base_at(99.0, 0.1).is_none());
         assert!((track.base_at(99.95, 0.1).unwrap().x).abs() < 1e-6);
+        // Without camera TF the mount is assumed, and said to be.
+        let mount = CameraMount::default();
+        let (frames, assumed) = track.frames_at(100.0, 0.1, &mount).unwrap();
+        assert!(assumed);
+        assert_eq!(
+            frames,
+            CameraFrames::new(Pose2::default(), &mount, 0.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn a_frame_takes_its_camera_from_tf_with_the_pan_and_tilt() {
+        let mount = CameraMount::default();
+        let base = Pose2::new(1.0, 2.0, 0.5);
+        // The pan-tilt turned: camera_link on the base is the mount at pan 0.4, tilt -0.3.
+        let base_from_camera = mount.base_from_camera_link(0.4, -0.3);
+        let track = PoseTrack {
+            tf: vec![(10.0, base), (10.2, base)],
+            odom: Vec::new(),
+            camera: vec![(10.0, base_from_camera), (10.2, RigidTransform::IDENTITY)],
+        };
+        let (frames, assumed) = track.frames_at(10.05, 0.1, &mount).unwrap();
+        assert!(!assumed);
+        let expected = CameraFrames::new(base, &mount, 0.4, -0.3);
+        let d = frames.map_from_camera_link.translation - expected.map_from_camera_link.translation;
+        assert!(d.length() < 1e-5, "{frames:?} against {expected:?}");
+        assert!(
+            frames
+                .map_from_camera_link
+                .rotation
+                .abs_diff_eq(expected.map_from_camera_link.rotation, 1e-5)
+        );
+        assert!(track.frames_at(50.0, 0.1, &mount).is_none());
     }
 
     #[test]
