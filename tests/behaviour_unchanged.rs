@@ -18,6 +18,11 @@
 //! 1.23 m dresser above the 1.2 m camera (one grazing frame had counted as found at 145 s),
 //! now not found; offices all 5 valid ones still found, 0.2-3.2 s later. The office seeds
 //! 1, 6 and 9 (the `--ignored` test) were not rerun then and keep the runs from before #22.
+//! Regenerated with #23's settling room beliefs (`scene = "soor"` follows its memory
+//! classifications with a 2.5 s running mean, and a room's class changes only on a lead
+//! of 0.05): apartments seed 4 (not found either way) drives 154.2 m instead of 146.2 m,
+//! and offices seed 17 finds the phone at 96.2 s instead of 67.0 s; the other 35
+//! episodes are the same. Again the office seeds 1, 6 and 9 were not rerun.
 
 use std::process::Command;
 

@@ -146,6 +146,7 @@ fn reveal_scenes(
                 probabilities: oracle_belief(scene, n, truth.config.confidence),
                 evidence: 1.0,
                 frames: 1,
+                settled: Some(scene),
             };
         }
     }

@@ -276,12 +276,14 @@ pub(crate) mod tests {
                 time_s: t,
                 room: 0,
                 probabilities: p.clone(),
+                class: None,
             });
             p.swap(12, 2);
             trace.beliefs.push(BeliefSample {
                 time_s: t,
                 room: 1,
                 probabilities: p,
+                class: None,
             });
             trace.samples.push(TraceSample {
                 time_s: t,
@@ -324,6 +326,7 @@ pub(crate) mod tests {
                     believed_class: Some("kitchen".into()),
                     confidence: 0.8,
                     frames: 50,
+                    class_changes: 0,
                     visited: true,
                 },
                 RoomSummary {
@@ -332,6 +335,7 @@ pub(crate) mod tests {
                     believed_class: Some("living_room".into()),
                     confidence: 0.8,
                     frames: 50,
+                    class_changes: 0,
                     visited: true,
                 },
             ],
@@ -360,11 +364,13 @@ pub(crate) mod tests {
             time_s: late,
             room: 0,
             probabilities: vec![1.2; 21],
+            class: None,
         });
         report.trace.beliefs.push(BeliefSample {
             time_s: late,
             room: 0,
             probabilities: vec![f32::NAN, -0.5, 0.3],
+            class: None,
         });
         let time = time_axis_s(report.trace.beliefs.iter().map(|b| b.time_s), report.time_s);
         assert_eq!(time, 0.0..late);

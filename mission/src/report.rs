@@ -2,7 +2,7 @@
 //! summary plus the per-frame trace. Everything but the `wall` section is a pure function
 //! of scenario and seed, so two runs can be compared byte for byte.
 
-use crate::trace::{FoundAt, MissionTrace};
+use crate::trace::{BeliefSample, FoundAt, MissionTrace};
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
     BuildingTruth, DetectedObject, FOUND_RADIUS_M, FloorMap, MapOrigin, MissionOutcome,
@@ -83,6 +83,10 @@ pub struct RoomSummary {
     pub confidence: f32,
     /// Frames fused into the belief.
     pub frames: u32,
+    /// How often what the robot said the room was changed after the room's first 20
+    /// belief updates ([`class_changes_after`]); #23 asks for at most 2 % of them.
+    #[serde(default)]
+    pub class_changes: u32,
     /// Whether the robot drove into the room (rather than glimpsing it through a door).
     #[serde(default)]
     pub visited: bool,
@@ -132,6 +136,21 @@ pub struct UnseeableSurface {
 }
 
 /// The surfaces of the search's view whose top is at or above the camera.
+/// How often the class the robot said `room` was (the samples' `class`) changed after the
+/// room's first `skip` belief updates.
+pub fn class_changes_after(beliefs: &[BeliefSample], room: u16, skip: usize) -> u32 {
+    let classes: Vec<Option<u16>> = beliefs
+        .iter()
+        .filter(|b| b.room == room)
+        .map(|b| b.class)
+        .collect();
+    classes
+        .windows(2)
+        .skip(skip)
+        .filter(|w| w[0] != w[1])
+        .count() as u32
+}
+
 fn unseeable_surfaces(world: &mut World, taxonomy: &Taxonomy) -> Vec<UnseeableSurface> {
     let Some(camera_m) = world
         .query::<&Robot>()
@@ -250,13 +269,14 @@ impl MissionReport {
             .iter(world)
             .map(|(room, belief)| {
                 let has_evidence = belief.frames > 0;
-                let (top, p) = belief.top();
+                let (top, p) = belief.class();
                 RoomSummary {
                     id: room.id.0,
                     true_class: truth.room_classes.get(&room.id.0).cloned(),
                     believed_class: has_evidence.then(|| taxonomy.scene_name(top).to_string()),
                     confidence: if has_evidence { p } else { 0.0 },
                     frames: belief.frames,
+                    class_changes: class_changes_after(&trace.beliefs, room.id.0, 20),
                     visited: visited.contains(&room.id.0),
                 }
             })
@@ -269,6 +289,7 @@ impl MissionReport {
                     believed_class: None,
                     confidence: 0.0,
                     frames: 0,
+                    class_changes: 0,
                     visited: visited.contains(id),
                 });
             }
@@ -627,6 +648,23 @@ mod tests {
     use super::*;
     use crate::trace::TraceSample;
     use garvey_core::frames::Pose2;
+
+    #[test]
+    fn class_changes_count_only_after_the_rooms_first_updates() {
+        let sample = |room: u16, class: u16| BeliefSample {
+            time_s: 0.0,
+            room,
+            probabilities: Vec::new(),
+            class: Some(class),
+        };
+        // Room 0: flips every update for the first 20, then twice; room 1 always flips.
+        let mut beliefs: Vec<BeliefSample> = (0..21).map(|i| sample(0, i % 2)).collect();
+        beliefs.extend([0, 0, 3, 3, 0].map(|c| sample(0, c)));
+        beliefs.extend((0..30).map(|i| sample(1, i % 2)));
+        assert_eq!(class_changes_after(&beliefs, 0, 20), 2);
+        assert_eq!(class_changes_after(&beliefs, 1, 20), 9);
+        assert_eq!(class_changes_after(&beliefs, 7, 20), 0);
+    }
 
     /// A trace at 5 Hz that drives at `speed(t)`.
     fn trace(speed: impl Fn(f64) -> f32) -> MissionTrace {

@@ -64,6 +64,9 @@ pub struct BeliefSample {
     pub room: u16,
     /// Probability per scene class, taxonomy order.
     pub probabilities: Vec<f32>,
+    /// What the robot said the room was (`SceneBelief::class`, the settled class).
+    #[serde(default)]
+    pub class: Option<u16>,
 }
 
 /// A decision: a new navigation goal, with the camera pose when it was made.
@@ -156,6 +159,7 @@ fn record_trace(
             time_s: clock.time_s,
             room: room.id.0,
             probabilities: belief.probabilities.clone(),
+            class: Some(belief.class().0.0),
         });
     }
     if let Some(f) = found.read().last() {

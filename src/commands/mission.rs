@@ -266,7 +266,7 @@ fn progress_line(app: &garvey_core::App) -> String {
                     if b.frames == 0 {
                         format!("room {}: ?", id.0)
                     } else {
-                        let (c, p) = b.top();
+                        let (c, p) = b.class();
                         format!("room {}: {} {:.2}", id.0, taxonomy.scene_name(c), p)
                     }
                 })

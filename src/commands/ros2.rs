@@ -99,7 +99,7 @@ pub fn run(args: &Ros2Args, cli: &Cli) -> Result<(), CliError> {
     let beliefs: Vec<serde_json::Value> = rooms
         .iter(&app.world)
         .map(|(r, b)| {
-            let (c, p) = b.top();
+            let (c, p) = b.class();
             serde_json::json!({ "room": r.id.0, "scene": taxonomy.scene_name(c), "p": p, "frames": b.frames })
         })
         .collect();

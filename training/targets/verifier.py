@@ -94,8 +94,8 @@ def parse_args(argv=None):
     p.add_argument("--resume", action="store_true",
                    help="start from WORK_DIR/ckpt.pt (a new schedule of --steps / --time-budget-min; lower --lr)")
     p.add_argument("--init-onnx", type=Path,
-                   help="start from an exported verifier (the committed one when the checkpoints are gone); "
-                        "its batch norm is folded, so the statistics stay frozen")
+                   help="start from an exported verifier (the committed one when the checkpoints are gone): "
+                        "its folded batch norm is rebuilt from training crops")
     return p.parse_args(argv)
 
 
@@ -260,23 +260,17 @@ def build_model(num_classes: int, widths, torch):
         def logits(self, crops):
             return self.body((crops - 0.45) / 0.25)
 
-        def train(self, mode: bool = True):
-            # A model started from an ONNX export has its batch norm folded into the convs:
-            # its statistics stay frozen (identity), only the affine terms train.
-            super().train(mode)
-            if getattr(self, "frozen_bn", False):
-                for m in self.modules():
-                    if isinstance(m, nn.BatchNorm2d):
-                        m.eval()
-            return self
-
     return Verifier()
 
 
-def init_from_onnx(model, path: Path, torch):
-    """Load an exported verifier's weights: each ONNX Conv (batch norm folded in) into the
-    matching Conv2d, its bias into the BatchNorm after it as an identity with that shift,
-    the Gemm into the Linear. The batch norm statistics then stay frozen (frozen_bn)."""
+def init_from_onnx(model, path: Path, torch, crops):
+    """Load an exported verifier's weights, for machines without the checkpoints. The
+    export folds each batch norm into its conv, so each ONNX Conv's weight goes into the
+    matching Conv2d and its batch norm is rebuilt to give the same function on the data:
+    the conv's output mean and variance over `crops` (a sample of training crops) become
+    the running statistics and the scale, and mean + the folded bias the shift. The model
+    then computes what the export did (exactly in eval mode, nearly with batch statistics)
+    and trains as usual. The Gemm goes into the Linear."""
     import onnx
     from onnx import numpy_helper
 
@@ -291,21 +285,37 @@ def init_from_onnx(model, path: Path, torch):
     if len(convs) != len(conv_mods) or len(gemms) != 1 or len(linear) != 1:
         sys.exit(f"{path}: {len(convs)} convs and {len(gemms)} gemms, but --widths makes "
                  f"{len(conv_mods)} convs and one linear layer")
+    biases = []
     with torch.no_grad():
         for node, (conv, bn) in zip(convs, conv_mods):
             w, b = weights[node.input[1]], weights[node.input[2]]
             if tuple(w.shape) != tuple(conv.weight.shape):
                 sys.exit(f"{path}: conv {node.name} has shape {w.shape}, the model wants {tuple(conv.weight.shape)}")
             conv.weight.copy_(torch.from_numpy(w.copy()))
+            # Identity for now: the export's function, layer by layer, for the statistics.
             bn.running_mean.zero_()
             bn.running_var.fill_(1.0 - bn.eps)
             bn.weight.fill_(1.0)
             bn.bias.copy_(torch.from_numpy(b.copy()))
+            biases.append(torch.from_numpy(b.copy()))
         gw, gb = weights[gemms[0].input[1]], weights[gemms[0].input[2]]
         transposed = any(a.name == "transB" and a.i == 1 for a in gemms[0].attribute)
         linear[0].weight.copy_(torch.from_numpy((gw if transposed else gw.T).copy()))
         linear[0].bias.copy_(torch.from_numpy(gb.copy()))
-    model.frozen_bn = True
+        stats = []
+        hooks = [conv.register_forward_hook(
+            lambda _m, _i, out: stats.append((out.mean(dim=(0, 2, 3)), out.var(dim=(0, 2, 3)))))
+            for conv, _ in conv_mods]
+        model.eval()
+        model(to_tensor(crops, torch))
+        for h in hooks:
+            h.remove()
+        for (conv, bn), (mean, var), b in zip(conv_mods, stats, biases):
+            bn.running_mean.copy_(mean)
+            bn.running_var.copy_(var)
+            bn.weight.copy_(torch.sqrt(var + bn.eps))
+            bn.bias.copy_(mean + b)
+        model.train()
 
 
 def augment(x, rng, torch):
@@ -449,12 +459,12 @@ def main(argv=None):
     model = build_model(len(classes), widths, torch)
     ckpt = a.work_dir / "ckpt.pt"
     if a.init_onnx and not a.resume:
-        init_from_onnx(model, a.init_onnx, torch)
-        log(f"started from {a.init_onnx} (batch norm frozen)")
+        sample = rng.choice(len(props["train"]), 64, replace=False)
+        crops = np.stack([cut(imgs["train"][i], box) for i in sample for box in props["train"][i][2][:16]])
+        init_from_onnx(model, a.init_onnx, torch, crops)
+        log(f"started from {a.init_onnx} (batch norm rebuilt from {len(crops)} training crops)")
     elif a.export_only or a.resume:
-        state = torch.load(ckpt)
-        model.frozen_bn = state.get("frozen_bn", False)
-        model.load_state_dict(state["model"])
+        model.load_state_dict(torch.load(ckpt)["model"])
     if not a.export_only:
         set_path = a.work_dir / "train_set.npz"
         if set_path.exists():
@@ -467,8 +477,7 @@ def main(argv=None):
         log(f"train set: {len(labels)} crops; by group {np.bincount(groups).tolist()}; "
             f"by label {np.bincount(labels, minlength=len(classes) + 1).tolist()}")
         train(model, crops, labels, groups, a, rng, torch, classes, splits["val"], imgs["val"], val_props)
-        torch.save({"model": model.state_dict(), "widths": widths,
-                    "frozen_bn": getattr(model, "frozen_bn", False)}, ckpt)
+        torch.save({"model": model.state_dict(), "widths": widths}, ckpt)
     chosen, m = evaluate_cascade(model, splits["val"], imgs["val"], val_props, classes, torch, a.max_false)
     log("val cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
     log("class thresholds " + json.dumps(dict(zip(classes, chosen))))
@@ -508,8 +517,7 @@ def train(model, crops, labels, groups, a, rng, torch, classes, val_frames, val_
             chosen, m = evaluate_cascade(model, val_frames, val_images, val_props, classes, torch, a.max_false)
             log(f"eval step {step}: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}"
                 + " thresholds " + json.dumps(chosen))
-            torch.save({"model": model.state_dict(), "frozen_bn": getattr(model, "frozen_bn", False)},
-                       a.work_dir / "ckpt.pt")
+            torch.save({"model": model.state_dict()}, a.work_dir / "ckpt.pt")
 
 
 def export(model, classes, chosen, m, a, info, splits, argv, torch):

@@ -28,6 +28,12 @@ pub struct SceneBelief {
     pub evidence: f32,
     /// Frames fused.
     pub frames: u32,
+    /// The class the belief has settled on: it moves to another class only once that one
+    /// leads it by a margin ([`settle`](Self::settle)), so two close classes trading
+    /// places from frame to frame do not flip what the robot says the room is. None
+    /// until a belief-maker settles it; [`class`](Self::class) is then the top class.
+    #[serde(default)]
+    pub settled: Option<SceneClassId>,
 }
 
 impl SceneBelief {
@@ -37,6 +43,31 @@ impl SceneBelief {
             probabilities: vec![1.0 / num_scenes as f32; num_scenes],
             evidence: 0.0,
             frames: 0,
+            settled: None,
+        }
+    }
+
+    /// Moves the settled class to the top class when there is none yet, or when the top
+    /// class leads the settled one by more than `margin`.
+    pub fn settle(&mut self, margin: f32) {
+        let (top, p) = self.top();
+        let held = self
+            .settled
+            .and_then(|c| self.probabilities.get(c.0 as usize).copied());
+        if held.is_none_or(|q| p > q + margin) {
+            self.settled = Some(top);
+        }
+    }
+
+    /// What the robot says the room is: the settled class (else the top one) and its
+    /// probability.
+    pub fn class(&self) -> (SceneClassId, f32) {
+        match self
+            .settled
+            .and_then(|c| Some((c, *self.probabilities.get(c.0 as usize)?)))
+        {
+            Some(held) => held,
+            None => self.top(),
         }
     }
 
@@ -89,9 +120,27 @@ mod tests {
             probabilities: vec![0.1, 0.6, 0.3],
             evidence: 1.0,
             frames: 1,
+            settled: None,
         };
         assert_eq!(b.top().0, SceneClassId(1));
         assert_eq!(b.top_k(2)[1].0, SceneClassId(2));
         assert!(SceneBelief::uniform(4).entropy() > b.entropy());
+    }
+
+    #[test]
+    fn the_settled_class_moves_only_when_another_leads_it_by_the_margin() {
+        let mut b = SceneBelief::uniform(3);
+        b.probabilities = vec![0.5, 0.45, 0.05];
+        b.settle(0.05);
+        assert_eq!(b.class().0, SceneClassId(0));
+        // Class 1 edges ahead: not by the margin, so the room stays class 0.
+        b.probabilities = vec![0.46, 0.5, 0.04];
+        b.settle(0.05);
+        assert_eq!(b.class(), (SceneClassId(0), 0.46));
+        assert_eq!(b.top().0, SceneClassId(1));
+        // Now it leads by more: the room is class 1.
+        b.probabilities = vec![0.4, 0.56, 0.04];
+        b.settle(0.05);
+        assert_eq!(b.class().0, SceneClassId(1));
     }
 }

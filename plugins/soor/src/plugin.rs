@@ -75,6 +75,15 @@ pub struct SoorConfig {
     pub belief: BeliefSource,
     /// The belief fusion rule of `belief = "frames"`.
     pub fusion: FusionRule,
+    /// `belief = "object_memory"` follows the classification of the room's objects as a
+    /// running mean with this time constant, seconds (0: the latest classification alone).
+    /// The same memory classified from the next viewpoint, or with one false object more
+    /// or less, gives another answer; raw, the ONNX missions' rooms changed their top
+    /// class on 12-23 % of their frames.
+    pub settle_s: f32,
+    /// What the robot says a room is changes only when another class leads the one it
+    /// said by more than this (`SceneBelief::settle`).
+    pub settle_margin: f32,
 }
 
 impl Default for SoorConfig {
@@ -85,6 +94,8 @@ impl Default for SoorConfig {
             min_score: 0.3,
             belief: BeliefSource::default(),
             fusion: FusionRule::default(),
+            settle_s: 2.5,
+            settle_margin: 0.05,
         }
     }
 }
@@ -141,6 +152,17 @@ impl SoorPlugin {
         config: SoorConfig,
         taxonomy: &Taxonomy,
     ) -> Result<Self, CoreError> {
+        for (field, v) in [
+            ("settle_s", config.settle_s),
+            ("settle_margin", config.settle_margin),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CoreError::Plugin {
+                    plugin: format!("scene = \"{name}\""),
+                    message: format!("{field} must be a number of 0 or more, not {v}"),
+                });
+            }
+        }
         let path = resolve_model_path(&config.model);
         let classifier = SceneClassifier::load(&path, taxonomy).map_err(|e| CoreError::Plugin {
             plugin: format!("scene = \"{name}\""),
@@ -223,7 +245,8 @@ impl SoorPlugin {
         mut observed: MessageReader<ObjectsObserved>,
         mut scenes: MessageWriter<SceneObserved>,
         mut rooms: Query<(&Room, &mut SceneBelief)>,
-        memory: Query<&DetectedObject>,
+        // When each room's memory belief was last updated, for the running mean.
+        (memory, mut updated_s): (Query<&DetectedObject>, Local<BTreeMap<RoomId, f64>>),
     ) {
         let Some(map) = map else {
             observed.clear();
@@ -290,10 +313,14 @@ impl SoorPlugin {
                         continue;
                     }
                     if remembered.contains(room) {
-                        set_belief(&mut belief, &probs, objs.len());
+                        let dt = updated_s.get(room).map(|t| msg.stamp_s - t);
+                        let weight = memory_weight(dt, config.settle_s);
+                        set_belief(&mut belief, &probs, objs.len(), weight);
+                        updated_s.insert(*room, msg.stamp_s);
                     } else {
                         config.fusion.fuse(&mut belief, &probs, objs.len());
                     }
+                    belief.settle(config.settle_margin);
                 }
                 scenes.write(SceneObserved {
                     room: *room,
@@ -321,13 +348,37 @@ pub fn room_memory(
     v.into_iter().map(|o| (o.class.0, o.bbox)).collect()
 }
 
-/// `belief = "object_memory"`: the belief is the classification of everything seen in
-/// the room; `evidence` is the number of objects it rests on.
-pub fn set_belief(belief: &mut SceneBelief, probs: &[f32], objects: usize) {
+/// The weight of a room's new memory classification, `dt_s` after its last one (None: its
+/// first): 1 - exp(-dt / settle_s), so the running mean forgets at the same rate whatever
+/// the camera's frame rate; 1 for the first and when `settle_s` is 0.
+pub fn memory_weight(dt_s: Option<f64>, settle_s: f32) -> f32 {
+    match dt_s {
+        Some(dt) if settle_s > 0.0 => {
+            (1.0 - (-(dt.max(0.0) as f32) / settle_s).exp()).clamp(0.0, 1.0)
+        }
+        _ => 1.0,
+    }
+}
+
+/// `belief = "object_memory"`: the belief follows the classification of everything seen
+/// in the room, `weight` of the way from what it was (1: it becomes the classification);
+/// `evidence` is the number of objects it rests on.
+pub fn set_belief(belief: &mut SceneBelief, probs: &[f32], objects: usize, weight: f32) {
     if objects == 0 || probs.len() != belief.probabilities.len() {
         return;
     }
-    belief.probabilities.copy_from_slice(probs);
+    let w = if belief.frames == 0 {
+        1.0
+    } else {
+        weight.clamp(0.0, 1.0)
+    };
+    for (b, p) in belief.probabilities.iter_mut().zip(probs) {
+        *b += w * (p - *b);
+    }
+    let sum: f32 = belief.probabilities.iter().sum();
+    if sum > 0.0 {
+        belief.probabilities.iter_mut().for_each(|b| *b /= sum);
+    }
     belief.evidence = objects as f32;
     belief.frames += 1;
 }
@@ -422,6 +473,49 @@ pub fn register(registry: &mut PluginRegistry) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_memory_belief_follows_its_classifications_as_a_running_mean() {
+        // The first classification is taken whole; later ones move it by their weight.
+        assert_eq!(memory_weight(None, 2.5), 1.0);
+        assert_eq!(memory_weight(Some(0.2), 0.0), 1.0);
+        let w = memory_weight(Some(0.2), 2.5);
+        assert!((w - (1.0 - (-0.08f32).exp())).abs() < 1e-6, "{w}");
+        // Three frames at 15 Hz weigh what one frame at 5 Hz does.
+        let w15 = memory_weight(Some(1.0 / 15.0), 2.5);
+        assert!(((1.0 - w15).powi(3) - (1.0 - w)).abs() < 1e-3);
+        let mut b = SceneBelief::uniform(3);
+        set_belief(&mut b, &[0.8, 0.1, 0.1], 4, w);
+        assert!(
+            (b.probabilities[0] - 0.8).abs() < 1e-6,
+            "{:?}",
+            b.probabilities
+        );
+        // One view that calls it class 1 moves the belief, not its class.
+        set_belief(&mut b, &[0.1, 0.8, 0.1], 5, w);
+        b.settle(0.05);
+        assert_eq!(b.class().0, garvey_core::taxonomy::SceneClassId(0));
+        assert!((b.probabilities.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+        assert_eq!((b.frames, b.evidence), (2, 5.0));
+        // Sustained, it does.
+        for _ in 0..40 {
+            set_belief(&mut b, &[0.1, 0.8, 0.1], 5, w);
+            b.settle(0.05);
+        }
+        assert_eq!(b.class().0, garvey_core::taxonomy::SceneClassId(1));
+    }
+
+    #[test]
+    fn settle_settings_must_be_numbers_of_zero_or_more() {
+        let mut registry = PluginRegistry::new();
+        register(&mut registry);
+        let mut settings = garvey_core::plugin::PluginSettings::empty("scene", "soor");
+        settings
+            .table
+            .insert("settle_s".into(), toml::Value::Float(-1.0));
+        let err = registry.build(&settings).err().unwrap().to_string();
+        assert!(err.contains("settle_s") && err.contains("-1"), "{err}");
+    }
 
     #[test]
     fn the_scene_baselines_load_their_own_models_and_go_by_their_names() {
