@@ -342,6 +342,7 @@ pub(crate) mod tests {
             room_accuracy: Some(1.0),
             room_accuracy_seen: Some(1.0),
             objects: vec![],
+            object_census: None,
             target_position: Some([1.0, 2.0, 0.8]),
             target_reachable: Some(true),
             found_at: trace.found,

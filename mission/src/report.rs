@@ -92,6 +92,57 @@ pub struct RoomSummary {
     pub visited: bool,
 }
 
+/// The fused objects against the simulator's truth (#23: fusion should end with about as
+/// many objects as the world showed). A fused object is real when a true object of its
+/// class has its centre within `max(0.5 m, half the true box's footprint diagonal)` of it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ObjectCensus {
+    /// True objects some frame showed in view (`trace::in_view`).
+    pub in_view: u32,
+    /// Fused objects at the end.
+    pub fused: u32,
+    /// Fused objects that are a true object.
+    pub real: u32,
+    /// Distinct true objects among them (`real - distinct` are duplicates).
+    pub distinct: u32,
+    /// Fused objects with no true object of their class there.
+    pub false_objects: u32,
+}
+
+impl ObjectCensus {
+    /// Counts `fused` (class, centre) against `truth`.
+    pub fn count(
+        fused: &[ObjectSummary],
+        truth: &BuildingTruth,
+        taxonomy: &Taxonomy,
+        in_view: u32,
+    ) -> Self {
+        let mut matched = std::collections::BTreeSet::new();
+        let mut real = 0;
+        for o in fused {
+            let c = glam::Vec3::from(o.center);
+            let nearest = truth
+                .objects
+                .iter()
+                .filter(|t| taxonomy.object_name(t.class) == o.class)
+                .map(|t| (t, t.bbox.center.distance(c)))
+                .filter(|(t, d)| *d <= t.bbox.half_extents.truncate().length().max(0.5))
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((t, _)) = nearest {
+                real += 1;
+                matched.insert(t.id.0);
+            }
+        }
+        Self {
+            in_view,
+            fused: fused.len() as u32,
+            real,
+            distinct: matched.len() as u32,
+            false_objects: fused.len() as u32 - real,
+        }
+    }
+}
+
 /// One fused object in the summary.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ObjectSummary {
@@ -223,6 +274,9 @@ pub struct MissionReport {
     pub room_accuracy_seen: Option<f32>,
     /// Objects detected.
     pub objects: Vec<ObjectSummary>,
+    /// Those objects against the simulator's truth (simulation only).
+    #[serde(default)]
+    pub object_census: Option<ObjectCensus>,
     /// True target position (simulation).
     pub target_position: Option<[f32; 3]>,
     /// Whether the chair can drive within reach of the target (simulation; see
@@ -326,6 +380,14 @@ impl MissionReport {
             })
             .collect();
         objects.sort_by_key(|o| o.id);
+        let object_census = world.get_resource::<WorldTruth>().map(|t| {
+            ObjectCensus::count(
+                &objects,
+                &t.building,
+                &taxonomy,
+                trace.objects_in_view.unwrap_or(0),
+            )
+        });
         let unseeable_surfaces = unseeable_surfaces(world, &taxonomy);
         let outcome = status.outcome.clone().unwrap_or(MissionOutcome::Aborted {
             reason: "mission did not end".into(),
@@ -351,6 +413,7 @@ impl MissionReport {
             room_accuracy,
             room_accuracy_seen,
             objects,
+            object_census,
             target_position: truth.target_position,
             target_reachable: truth.target_reachable,
             found_true_target: match (truth.target_position, trace.found) {
@@ -485,9 +548,18 @@ impl MissionReport {
             *counts.entry(o.class.as_str()).or_default() += 1;
         }
         let listed: Vec<String> = counts.iter().map(|(c, n)| format!("{n} {c}")).collect();
+        let in_view = self
+            .object_census
+            .map(|c| {
+                format!(
+                    "; {} true objects were in view; of the fused, {} are {} true ones, {} false",
+                    c.in_view, c.real, c.distinct, c.false_objects
+                )
+            })
+            .unwrap_or_default();
         let _ = writeln!(
             s,
-            "  objects detected ({}): {}",
+            "  objects detected ({}{in_view}): {}",
             self.objects.len(),
             listed.join(", ")
         );

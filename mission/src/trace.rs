@@ -4,14 +4,15 @@
 
 use bevy_ecs::prelude::*;
 use garvey_core::ecs::{
-    DetectedObject, FloorMap, FrameCaptured, MissionClock, MissionStatus, NavigationGoal,
-    PanTiltState, Robot, RobotPose, Room, SceneBelief, SceneObserved, TargetBelief, TargetFound,
+    DetectedObject, FloorMap, FrameCaptured, LatestFrame, MissionClock, MissionStatus,
+    NavigationGoal, PanTiltState, Robot, RobotPose, Room, SceneBelief, SceneObserved, TargetBelief,
+    TargetFound, VisibleObject, WorldTruth,
 };
 use garvey_core::frames::Pose2;
 use garvey_core::prelude::{App, CoreError, Plugin, Stage};
 use garvey_core::safety::SafeDriveCommand;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// One sample per tick, so that a silent camera still leaves a record of what the base did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,7 +96,22 @@ pub struct MissionTrace {
     pub decisions: Vec<DecisionPoint>,
     /// Where and when the target was found.
     pub found: Option<FoundAt>,
+    /// The true objects some frame showed in view ([`in_view`]), by the simulator's
+    /// truth: what fusion should end with about as many objects as. None without truth.
+    #[serde(default)]
+    pub objects_in_view: Option<u32>,
 }
+
+/// Whether a frame showed a true object well enough for a detector to be asked to find
+/// it: its visible mask box at least `MIN_VIEW_SIDE_PX` on both sides (half the side
+/// fusion's view model expects of a 640-pixel-wide frame).
+pub fn in_view(o: &VisibleObject) -> bool {
+    let [x1, y1, x2, y2] = o.bbox_2d;
+    x2 - x1 >= MIN_VIEW_SIDE_PX && y2 - y1 >= MIN_VIEW_SIDE_PX && o.pixels > 0
+}
+
+/// See [`in_view`].
+pub const MIN_VIEW_SIDE_PX: f32 = 24.0;
 
 /// The target detection that ended the search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -118,7 +134,7 @@ impl Plugin for TracePlugin {
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
         app.init_resource::<MissionTrace>()
-            .add_systems(Stage::Record, record_trace);
+            .add_systems(Stage::Record, (record_trace, count_objects_in_view));
         Ok(())
     }
 }
@@ -190,4 +206,23 @@ fn record_trace(
         stop_reason: drive.stop_reason().map(|r| format!("{r:?}")),
     };
     trace.samples.push(sample);
+}
+
+/// Counts the distinct true objects the frames have shown in view (simulation only).
+fn count_objects_in_view(
+    truth: Option<Res<WorldTruth>>,
+    latest: Res<LatestFrame>,
+    mut frames: MessageReader<FrameCaptured>,
+    mut seen: Local<BTreeSet<u32>>,
+    mut trace: ResMut<MissionTrace>,
+) {
+    if frames.read().count() == 0 {
+        return;
+    }
+    let Some(truth) = truth else { return };
+    let Some(frame) = latest.0.as_ref().and_then(|f| truth.frame_at(f.stamp_s)) else {
+        return;
+    };
+    seen.extend(frame.objects.iter().filter(|o| in_view(o)).map(|o| o.id.0));
+    trace.objects_in_view = Some(seen.len() as u32);
 }

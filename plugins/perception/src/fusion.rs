@@ -48,6 +48,15 @@ pub struct FusionConfig {
     /// detector finds about half of the furniture it sees; a false positive comes back
     /// far less often).
     pub min_hit_ratio: f32,
+    /// Two boxes of one class are one thing when they overlap at this 3D IoU or more...
+    pub duplicate_iou: f32,
+    /// ...or when their centres are closer than this share of the smaller box's shorter
+    /// footprint side (two real chairs side by side are a chair's width apart). A
+    /// frame's duplicate detections go into one object, and objects that have drifted
+    /// into one another merge: with one-to-one matching, two proposals of one chair in
+    /// every frame kept two chairs, and ONNX missions ended with 3 fused objects for
+    /// every true one in view.
+    pub duplicate_side_fraction: f32,
 }
 
 impl Default for FusionConfig {
@@ -63,8 +72,45 @@ impl Default for FusionConfig {
             cross_class_iou: 0.45,
             min_expected_views: 4,
             min_hit_ratio: 0.25,
+            duplicate_iou: 0.4,
+            duplicate_side_fraction: 0.5,
         }
     }
+}
+
+/// Whether two boxes of one class are the same thing ([`FusionConfig::duplicate_iou`],
+/// [`FusionConfig::duplicate_side_fraction`]).
+pub fn same_thing(a: &OrientedBox, b: &OrientedBox, config: &FusionConfig) -> bool {
+    let side = |o: &OrientedBox| 2.0 * o.half_extents.x.min(o.half_extents.y);
+    let near = config.duplicate_side_fraction * side(a).min(side(b));
+    a.center_distance(b) < near || a.iou(b) >= config.duplicate_iou
+}
+
+/// For each detection, the better-scoring one of its class it duplicates (None: it stands
+/// on its own). Best first, so a chain of overlaps keeps its best box.
+pub fn duplicate_detections(
+    detections: &[FusionInput],
+    config: &FusionConfig,
+) -> Vec<Option<usize>> {
+    let mut order: Vec<usize> = (0..detections.len()).collect();
+    order.sort_by(|&a, &b| {
+        detections[b]
+            .score
+            .total_cmp(&detections[a].score)
+            .then(a.cmp(&b))
+    });
+    let mut of = vec![None; detections.len()];
+    let mut kept: Vec<usize> = Vec::new();
+    for i in order {
+        let d = &detections[i];
+        of[i] = kept.iter().copied().find(|&k| {
+            detections[k].class == d.class && same_thing(&detections[k].bbox, &d.bbox, config)
+        });
+        if of[i].is_none() {
+            kept.push(i);
+        }
+    }
+    of
 }
 
 /// One detection as fusion sees it.
@@ -216,11 +262,25 @@ impl ObjectFusion {
         };
         // Candidate pairs, best first; greedy one-to-one matching.
         let mut pairs: Vec<(f32, usize, usize)> = Vec::new();
-        let usable = |d: &FusionInput| {
+        let valid = |d: &FusionInput| {
             d.bbox.is_valid() && d.score.is_finite() && d.score >= self.config.min_score
         };
+        let valid_only: Vec<FusionInput> =
+            detections.iter().filter(|d| valid(d)).copied().collect();
+        let valid_index: Vec<usize> = (0..detections.len())
+            .filter(|&i| valid(&detections[i]))
+            .collect();
+        // A duplicate goes where the detection it duplicates goes.
+        let mut duplicate_of = vec![None; detections.len()];
+        for (k, of) in duplicate_detections(&valid_only, &self.config)
+            .into_iter()
+            .enumerate()
+        {
+            duplicate_of[valid_index[k]] = of.map(|j| valid_index[j]);
+        }
+        let usable = |di: usize, d: &FusionInput| valid(d) && duplicate_of[di].is_none();
         for (di, d) in detections.iter().enumerate() {
-            if !usable(d) {
+            if !usable(di, d) {
                 continue;
             }
             for (oi, o) in self.objects.iter().enumerate() {
@@ -270,7 +330,7 @@ impl ObjectFusion {
             result.assignment[di] = o.id;
         }
         for (di, d) in detections.iter().enumerate() {
-            if det_used[di] || !usable(d) {
+            if det_used[di] || !usable(di, d) {
                 continue;
             }
             let id = ObjectId(self.next_id);
@@ -292,11 +352,17 @@ impl ObjectFusion {
             result.created.push(id);
             result.assignment[di] = id;
         }
+        for (di, of) in duplicate_of.iter().enumerate() {
+            if let Some(k) = of {
+                result.assignment[di] = result.assignment[*k];
+            }
+        }
         for (o, used) in self.objects.iter_mut().zip(&obj_used) {
             if !used && in_view(o.class, &o.bbox) {
                 o.misses += 1;
             }
         }
+        self.merge_duplicates(&mut result);
         let stale = self.config.stale_after_s;
         let cfg = self.config;
         self.objects.retain(|o| {
@@ -309,6 +375,56 @@ impl ObjectFusion {
             keep
         });
         result
+    }
+}
+
+impl ObjectFusion {
+    /// Merges objects of one class that have come to be the same thing into the one seen
+    /// more often; the other is listed as removed (and its detections as going into the
+    /// one kept).
+    fn merge_duplicates(&mut self, result: &mut FusionUpdate) {
+        let cfg = self.config;
+        let mut i = 0;
+        while i < self.objects.len() {
+            let dup = (i + 1..self.objects.len()).find(|&j| {
+                self.objects[i].class == self.objects[j].class
+                    && same_thing(&self.objects[i].bbox, &self.objects[j].bbox, &cfg)
+            });
+            let Some(j) = dup else {
+                i += 1;
+                continue;
+            };
+            let (keep, gone) = if self.objects[j].observations > self.objects[i].observations {
+                (j, i)
+            } else {
+                (i, j)
+            };
+            let g = self.objects[gone].clone();
+            let k = &mut self.objects[keep];
+            let w = g.observations as f32 / (k.observations + g.observations).max(1) as f32;
+            k.bbox.center = k.bbox.center.lerp(g.bbox.center, w);
+            k.confidence = 1.0 - (1.0 - k.confidence) * (1.0 - g.confidence);
+            for (c, v) in &g.class_votes {
+                k.vote(*c, *v);
+            }
+            k.observations += g.observations;
+            k.misses += g.misses;
+            k.first_seen_s = k.first_seen_s.min(g.first_seen_s);
+            k.last_seen_s = k.last_seen_s.max(g.last_seen_s);
+            k.confirmed |= g.confirmed;
+            let kept_id = k.id;
+            for a in result.assignment.iter_mut().filter(|a| **a == g.id) {
+                *a = kept_id;
+            }
+            result.created.retain(|id| *id != g.id);
+            result.updated.retain(|id| *id != g.id);
+            if !result.updated.contains(&kept_id) && !result.created.contains(&kept_id) {
+                result.updated.push(kept_id);
+            }
+            result.removed.push(g.id);
+            self.objects.remove(gone);
+            // Look at the same slot again: what is there now may merge too.
+        }
     }
 }
 
@@ -422,12 +538,51 @@ mod tests {
     fn far_detections_make_new_objects_and_matching_is_one_to_one() {
         let mut f = ObjectFusion::new(FusionConfig::default());
         f.update(0.0, &[det(3, 0.0, 0.9), det(3, 5.0, 0.9)]);
-        // Two detections near the first object: only one may take it.
-        let u = f.update(0.1, &[det(3, 0.05, 0.9), det(3, 0.1, 0.9)]);
+        // Two detections within the first object's gate, of two things (0.45 m apart,
+        // IoU 0.38): only one may take it.
+        let u = f.update(0.1, &[det(3, 0.05, 0.9), det(3, 0.5, 0.9)]);
         assert_eq!(u.updated.len(), 1);
         assert_eq!(u.created.len(), 1);
         assert_eq!(u.assignment[0], ObjectId(0));
         assert_eq!(f.objects().len(), 3);
+    }
+
+    #[test]
+    fn duplicate_detections_of_one_thing_make_one_object_and_drifted_objects_merge() {
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        // Two boxes of one chair in every frame, a few cm apart.
+        for k in 0..5 {
+            let u = f.update(k as f64 * 0.2, &[det(3, 0.0, 0.9), det(3, 0.06, 0.7)]);
+            assert_eq!(u.assignment[0], u.assignment[1], "frame {k}");
+        }
+        assert_eq!(f.objects().len(), 1, "{:?}", f.objects());
+        assert_eq!(f.objects()[0].observations, 5);
+        // Duplicates made while the rule was off (as one-to-one matching alone made them):
+        // with it on they merge into the one seen more often, the other listed as removed.
+        let off = FusionConfig {
+            duplicate_iou: 2.0,
+            duplicate_side_fraction: 0.0,
+            ..FusionConfig::default()
+        };
+        let mut f = ObjectFusion::new(off);
+        f.update(0.0, &[det(3, 0.0, 0.9)]);
+        for k in 1..4 {
+            f.update(k as f64 * 0.2, &[det(3, 0.0, 0.9), det(3, 0.08, 0.8)]);
+        }
+        assert_eq!(f.objects().len(), 2);
+        f.config = FusionConfig::default();
+        let u = f.update(1.0, &[]);
+        assert_eq!(f.objects().len(), 1, "{:?}", f.objects());
+        assert_eq!(
+            (f.objects()[0].id, f.objects()[0].observations),
+            (ObjectId(0), 7)
+        );
+        assert_eq!(u.removed, vec![ObjectId(1)]);
+        assert_eq!(u.updated, vec![ObjectId(0)]);
+        // Different classes never merge.
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        f.update(0.0, &[det(3, 0.0, 0.9), det(4, 0.0, 0.9)]);
+        assert_eq!(f.objects().len(), 2);
     }
 
     #[test]
