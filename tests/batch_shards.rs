@@ -12,7 +12,8 @@ const FAST: [&str; 6] = ["--perception", "oracle", "--map", "truth", "--jobs", "
 #[test]
 fn merged_shards_equal_one_run_and_the_report_is_written() {
     let dir = tempfile::tempdir().unwrap();
-    // Seed 5's keys have no viewpoint: an invalid episode travels through the merge too.
+    // Seed 5's keys were out of the chair's reach until #21 kept a mission's target
+    // within it; invalid episodes through a merge are garvey-eval's batch_report test.
     let suite = small_suite(dir.path(), "three", &[1, 5, 6]);
     let suite = suite.to_str().unwrap();
     let args = |extra: &[&'static str]| {
@@ -22,7 +23,7 @@ fn merged_shards_equal_one_run_and_the_report_is_written() {
         a
     };
     let whole = batch_json(&args(&[]));
-    assert_eq!(whole["episodes"], 2, "{whole}");
+    assert_eq!(whole["episodes"], 3, "{whole}");
     assert_eq!(whole["shard"], serde_json::Value::Null);
     for key in ["p50_time_s", "p90_time_s", "time_spl"] {
         assert!(whole[key].is_number(), "{key}: {whole}");

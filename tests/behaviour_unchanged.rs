@@ -23,6 +23,14 @@
 //! of 0.05): apartments seed 4 (not found either way) drives 154.2 m instead of 146.2 m,
 //! and offices seed 17 finds the phone at 96.2 s instead of 67.0 s; the other 35
 //! episodes are the same. Again the office seeds 1, 6 and 9 were not rerun.
+//! Regenerated with #21's reach rule (a mission's target lies where the chair can get
+//! within reach of it by the plain table too, as when lost): the 14 episodes that were
+//! invalid (no drivable pose within reach of the target) now run, apartments seeds 5 and
+//! 15 (found at 5.8 s and 28.4 s) and offices seeds 4, 5, 7, 11-16, 18-20 (8 found; 4, 13
+//! and 16 end "nothing left to search", 12 at the 900 s budget: failures the invalid
+//! episodes hid). The office ones of 200 s or more (4, 11, 12, 13, 15, 16, 19) joined
+//! the `--ignored` test. Seeds 1, 6 and 9 had the phone in reach, so their worlds are
+//! the same and were not rerun.
 
 use std::process::Command;
 
@@ -126,8 +134,8 @@ fn check(suite: &str, seeds: &[u64]) {
     assert!(diff.is_empty(), "{suite}:\n{}", diff.join("\n"));
 }
 
-/// The long office searches, run with `--ignored`.
-const LONG_OFFICE_SEEDS: [u64; 3] = [1, 6, 9];
+/// The long office searches (200-900 s of mission time), run with `--ignored`.
+const LONG_OFFICE_SEEDS: [u64; 10] = [1, 4, 6, 9, 11, 12, 13, 15, 16, 19];
 
 #[test]
 fn apartment_episodes_are_unchanged() {

@@ -53,20 +53,17 @@ fn keys_behind_the_start_are_found_by_looking_around_first() {
     assert!(r["path_m"].as_f64().unwrap() < 2.0, "{r}");
 }
 
-/// Seed 78: the keys lie on a coffee table in a cramped living room; no pose within reach
-/// of them is drivable for the chair's rectangle. Every planner used to drive ~35 m there
-/// and fail; as in ObjectNav, such an episode is not valid: it is not run and counts in no
-/// figure, and the batch names it.
+/// Seed 78: the keys lay on a coffee table in a cramped living room that no drivable pose
+/// reached. Every planner used to drive ~35 m there and fail; then, as in ObjectNav, the
+/// episode was not run and the batch named it apart. Since #21 the generator keeps a
+/// mission's target where the chair can get within reach of it, so the episode runs (an
+/// episode still left out would be named apart as before: garvey-eval's suite tests).
 #[test]
-fn an_episode_whose_keys_no_drivable_pose_reaches_is_reported_apart() {
+fn an_episode_whose_keys_were_out_of_reach_now_runs() {
     let summary = batch(&[30, 78]);
-    assert_eq!(summary["episodes"], 1, "{summary}");
-    assert_eq!(summary["success_rate"], 1.0, "{summary}");
-    let invalid = summary["invalid"].as_array().unwrap();
-    assert_eq!(invalid.len(), 1, "{summary}");
-    assert_eq!(invalid[0][0], 78);
+    assert_eq!(summary["episodes"], 2, "{summary}");
     assert!(
-        invalid[0][1].as_str().unwrap().contains("no pose within"),
+        summary["invalid"].as_array().unwrap().is_empty(),
         "{summary}"
     );
     let r78 = summary["results"]
@@ -75,6 +72,6 @@ fn an_episode_whose_keys_no_drivable_pose_reaches_is_reported_apart() {
         .iter()
         .find(|r| r["seed"] == 78)
         .unwrap();
-    assert_eq!(r78["valid"], false);
-    assert_eq!(r78["path_m"], 0.0);
+    assert_eq!(r78["valid"], true, "{r78}");
+    assert!(r78["shortest_path_m"].is_number(), "{r78}");
 }

@@ -67,8 +67,9 @@ pub struct BuildingSpec {
     pub placement: TargetPlacement,
     /// Where the chair starts: at the entrance, or in a random room.
     pub start: StartPlace,
-    /// The mission's target class: the one a lost placement keeps within the chair's
-    /// reach (every target, when absent).
+    /// The mission's target class: the one the placement keeps within the chair's reach,
+    /// by the table or lost (a lost placement checks every target when absent; the
+    /// table's, none).
     pub target: Option<ObjectClassId>,
 }
 
@@ -522,8 +523,8 @@ fn generate_plan(
     for d in &shut {
         base_walls.push(building::door_panel(d, &plan.rooms[d.b.0 as usize]));
     }
-    // Targets on the furnished rooms; a lost target whose support no chair gets near is
-    // placed again without that support.
+    // Targets on the furnished rooms; a mission's (or lost) target whose support no chair
+    // gets near is placed again without that support.
     let mut unreachable_supports: Vec<(usize, usize)> = Vec::new();
     // Built once: moving the targets changes none of it.
     let mut reach: Option<ChairReach> = None;
@@ -557,7 +558,12 @@ fn generate_plan(
             start,
             ceiling_m: building::WALL_HEIGHT_M,
         };
-        if !lost || tries >= LOST_PLACEMENT_TRIES {
+        // A mission's target lies where the chair can get within reach of it, by the
+        // table as when lost: offices people in wheelchairs work in are built to be
+        // accessible, and a suite's target out of reach made 60 % of the office episodes
+        // invalid. Exports (no mission target) keep the table's placement as it is.
+        let keeps_in_reach = lost || spec.target.is_some();
+        if !keeps_in_reach || tries >= LOST_PLACEMENT_TRIES {
             break world;
         }
         // The mission's target (every target without one), but not one pinned to a scene:
@@ -585,8 +591,8 @@ fn generate_plan(
     Ok(world)
 }
 
-/// Placements of lost targets tried, each without the supports found out of reach
-/// before, until one keeps what it has.
+/// Placements of a mission's targets tried, each without the supports found out of
+/// reach before, until one keeps what it has.
 const LOST_PLACEMENT_TRIES: usize = 24;
 
 /// Within reach of a target, metres: inside the search's 1.2 m.

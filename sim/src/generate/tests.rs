@@ -786,6 +786,36 @@ fn a_lost_target_is_never_where_the_table_makes_it_most_likely() {
 }
 
 #[test]
+fn the_mission_target_lies_within_reach_by_the_plain_table_too() {
+    let t = tax();
+    let phone = t.object_id("phone").unwrap();
+    let mut moved = 0;
+    // Office seeds of the suite's range, where the table alone left most phones out of
+    // the chair's reach.
+    for seed in 1..=6 {
+        let plain = BuildingSpec::new(BuildingKind::Office, seed);
+        let mission = BuildingSpec {
+            target: Some(phone),
+            ..plain.clone()
+        };
+        let (a, b) = (
+            generate(&plain, &t).unwrap(),
+            generate(&mission, &t).unwrap(),
+        );
+        let mut reach = ChairReach::new(&b);
+        assert!(
+            supports_out_of_reach(&b, &mut reach, &t, |c| c == phone).is_empty(),
+            "seed {seed}: the phone is out of reach"
+        );
+        moved += usize::from(a.objects != b.objects);
+        // The building is the same; only the targets may have moved.
+        assert_eq!(a.rooms, b.rooms, "seed {seed}");
+        assert_eq!(a.start, b.start);
+    }
+    assert!(moved > 0, "no seed had its phone out of reach by the table");
+}
+
+#[test]
 fn a_random_start_is_in_some_room_the_chair_can_reach_and_turn_in() {
     let t = tax();
     let mut rooms_started = std::collections::BTreeSet::new();
