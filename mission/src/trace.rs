@@ -134,7 +134,7 @@ impl Plugin for TracePlugin {
 
     fn build(&self, app: &mut App) -> Result<(), CoreError> {
         app.init_resource::<MissionTrace>()
-            .add_systems(Stage::Record, (record_trace, count_objects_in_view));
+            .add_systems(Stage::Record, (record_trace, count_objects_in_view).chain());
         Ok(())
     }
 }

@@ -83,7 +83,10 @@ impl Default for FusionConfig {
 pub fn same_thing(a: &OrientedBox, b: &OrientedBox, config: &FusionConfig) -> bool {
     let side = |o: &OrientedBox| 2.0 * o.half_extents.x.min(o.half_extents.y);
     let near = config.duplicate_side_fraction * side(a).min(side(b));
-    a.center_distance(b) < near || a.iou(b) >= config.duplicate_iou
+    let d = a.center_distance(b);
+    // Boxes farther apart than their half-diagonals together cannot overlap: no IoU.
+    let apart = d > a.half_extents.length() + b.half_extents.length();
+    d < near || (!apart && a.iou(b) >= config.duplicate_iou)
 }
 
 /// For each detection, the better-scoring one of its class it duplicates (None: it stands
