@@ -90,10 +90,12 @@ pub fn same_thing(a: &OrientedBox, b: &OrientedBox, config: &FusionConfig) -> bo
 }
 
 /// For each detection, the better-scoring one of its class it duplicates (None: it stands
-/// on its own). Best first, so a chain of overlaps keeps its best box.
+/// on its own, or is not `usable`, which neither keeps nor duplicates anything). Best
+/// first, so a chain of overlaps keeps its best box.
 pub fn duplicate_detections(
     detections: &[FusionInput],
     config: &FusionConfig,
+    usable: impl Fn(&FusionInput) -> bool,
 ) -> Vec<Option<usize>> {
     let mut order: Vec<usize> = (0..detections.len()).collect();
     order.sort_by(|&a, &b| {
@@ -106,6 +108,9 @@ pub fn duplicate_detections(
     let mut kept: Vec<usize> = Vec::new();
     for i in order {
         let d = &detections[i];
+        if !usable(d) {
+            continue;
+        }
         of[i] = kept.iter().copied().find(|&k| {
             detections[k].class == d.class && same_thing(&detections[k].bbox, &d.bbox, config)
         });
@@ -268,19 +273,8 @@ impl ObjectFusion {
         let valid = |d: &FusionInput| {
             d.bbox.is_valid() && d.score.is_finite() && d.score >= self.config.min_score
         };
-        let valid_only: Vec<FusionInput> =
-            detections.iter().filter(|d| valid(d)).copied().collect();
-        let valid_index: Vec<usize> = (0..detections.len())
-            .filter(|&i| valid(&detections[i]))
-            .collect();
         // A duplicate goes where the detection it duplicates goes.
-        let mut duplicate_of = vec![None; detections.len()];
-        for (k, of) in duplicate_detections(&valid_only, &self.config)
-            .into_iter()
-            .enumerate()
-        {
-            duplicate_of[valid_index[k]] = of.map(|j| valid_index[j]);
-        }
+        let duplicate_of = duplicate_detections(detections, &self.config, valid);
         let usable = |di: usize, d: &FusionInput| valid(d) && duplicate_of[di].is_none();
         for (di, d) in detections.iter().enumerate() {
             if !usable(di, d) {
