@@ -7,7 +7,8 @@
 use bevy_ecs::prelude::With;
 use garvey_core::App;
 use garvey_core::ecs::{
-    MissionClock, MissionEnded, MissionOutcome, MissionStatus, Robot, RobotPose,
+    MissionClock, MissionEnded, MissionOutcome, MissionStatus, Robot, RobotPose, SearchIntent,
+    set_aside_note,
 };
 use garvey_core::mission::BudgetSection;
 use glam::Vec2;
@@ -113,7 +114,14 @@ impl<'a> Runner<'a> {
             return;
         }
         if let Some(reason) = over_budget(self.budget, upcoming_s, status.distance_m) {
-            let outcome = MissionOutcome::NotFound { reason };
+            let note = app
+                .world
+                .get_resource::<SearchIntent>()
+                .map(|i| set_aside_note(&i.set_aside))
+                .unwrap_or_default();
+            let outcome = MissionOutcome::NotFound {
+                reason: reason + &note,
+            };
             tracing::info!(?outcome, "mission ended");
             app.world.resource_mut::<MissionStatus>().outcome = Some(outcome.clone());
             app.world.write_message(MissionEnded { outcome });

@@ -33,6 +33,7 @@ pub use rooms::{InspectionState, Room, RoomId, SceneBelief};
 pub use search::{
     ActionKind, CameraControl, Candidate, FOUND_RADIUS_M, FoundTarget, IntendedAction, SearchGoal,
     SearchIntent, SearchPhase, SearchView, SurfaceBelief, SurfaceHypothesis, TargetBelief,
+    set_aside_note,
 };
 pub use sensing::{CameraIntrinsics, LatestFrame, RgbdFrame};
 pub use truth::{

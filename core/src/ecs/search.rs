@@ -216,6 +216,20 @@ pub struct SearchIntent {
     /// A target seen in too few frames to count yet: the chair holds still and the
     /// camera looks at it until it is confirmed or the look times out.
     pub verifying: Option<Vec3>,
+    /// Targets confirmed that no route reached, set aside while the search went on (a
+    /// detector's confirmation can be false; see `SearchTuning::max_set_aside` in the
+    /// search plugin), in the order they were set aside.
+    pub set_aside: Vec<Vec3>,
+}
+
+/// What a mission that ends without the target adds to its reason: the confirmed targets
+/// no route reached, [`SearchIntent::set_aside`] (empty when there were none).
+pub fn set_aside_note(set_aside: &[Vec3]) -> String {
+    match set_aside.len() {
+        0 => String::new(),
+        1 => " (1 target seen out of reach, set aside)".into(),
+        n => format!(" ({n} targets seen out of reach, set aside)"),
+    }
 }
 
 /// What the search knows that a view selector scores views by: the floor coverage, the

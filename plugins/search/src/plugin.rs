@@ -128,6 +128,11 @@ pub struct SearchTuning {
     pub inspect_fallback_m: f32,
     /// Approaches to a found target planned before it counts as unreachable.
     pub max_approaches: u32,
+    /// Confirmed targets no route reaches that are set aside, the search going on,
+    /// before the next one ends the mission as unreachable. A detector's confirmation
+    /// can be false (a phone-like thing on a shelf no pose reaches); on 10 office
+    /// episodes on the models, 5 of 7 failures were a search ended by one.
+    pub max_set_aside: u32,
     /// Trail points are kept this far apart, metres.
     pub trail_step_m: f32,
     /// Trail points kept (60 at 0.2 m: the last 12 m).
@@ -163,6 +168,7 @@ impl Default for SearchTuning {
             pass_keep: 0.5,
             inspect_fallback_m: 1.3,
             max_approaches: 4,
+            max_set_aside: 3,
             trail_step_m: 0.2,
             trail_len: 60,
             retrace_max_m: 2.5,
@@ -316,6 +322,9 @@ pub struct SearchRuntime {
     pub routes: RoutePlanner,
     /// The target, once confirmed.
     pub found: Option<FoundTarget>,
+    /// Confirmed targets no route reached, set aside: nothing within
+    /// [`SET_ASIDE_RADIUS_M`] of one is confirmed or looked at again.
+    pub set_aside: Vec<Vec3>,
     /// A target glimpsed in fewer frames than confirm it: where, and since when the chair
     /// has held still to look at it.
     pub verifying: Option<(Vec3, f64)>,
@@ -540,6 +549,7 @@ pub fn init_runtime(
         approach_blocked: Vec::new(),
         passes: 0,
         found: None,
+        set_aside: Vec::new(),
         verifying: None,
         verified_false: Vec::new(),
         last_frame_s: None,
@@ -829,6 +839,9 @@ fn update_target_belief(
     // Surfaces and the target from the fused objects.
     for o in &objects {
         if o.class == goal.target {
+            if near_set_aside(&rt.set_aside, o.bbox.center) {
+                continue;
+            }
             if rt.found.is_none()
                 && rt.verifying.is_none()
                 && o.observations < goal.confirm_frames
@@ -915,6 +928,7 @@ fn update_target_belief(
     // What the viewpoint selector reads in `Decide`.
     intent.found = rt.found;
     intent.verifying = rt.verifying.map(|(p, _)| p);
+    intent.set_aside.clone_from(&rt.set_aside);
     publish_view(rt, view);
 }
 
@@ -938,6 +952,7 @@ fn publish_intent(runtime: Option<Res<SearchRuntime>>, mut intent: ResMut<Search
     };
     intent.found = rt.found;
     intent.verifying = rt.verifying.map(|(p, _)| p);
+    intent.set_aside.clone_from(&rt.set_aside);
     intent.action = rt.current.as_ref().map(|a| IntendedAction {
         candidate: a.candidate,
         phase: match a.phase {
@@ -1065,7 +1080,13 @@ fn plan_and_request(
                         let id = new_route_id(rt);
                         rt.approach = Some((id, route));
                     } else {
-                        end_mission(&mut status, &mut ended, MissionOutcome::NotFound { reason });
+                        if !set_aside_found(rt, now, &reason) {
+                            end_mission(
+                                &mut status,
+                                &mut ended,
+                                MissionOutcome::NotFound { reason },
+                            );
+                        }
                         ask(NavCommand::Stop);
                         return;
                     }
@@ -1274,6 +1295,7 @@ fn decide_next(
                 if !rt.unreachable_rooms.is_empty() {
                     reason += &format!(" ({} rooms unreachable)", rt.unreachable_rooms.len());
                 }
+                reason += &garvey_core::ecs::set_aside_note(&rt.set_aside);
                 end_mission(status, ended, MissionOutcome::NotFound { reason });
                 return Some(NavCommand::Stop);
             }
@@ -1412,6 +1434,11 @@ fn follow_up(
                 return;
             }
             if let Some(outcome) = judge_approach(rt, pose, now, feedback.status) {
+                if let MissionOutcome::NotFound { reason } = &outcome
+                    && set_aside_found(rt, now, reason)
+                {
+                    return;
+                }
                 if let MissionOutcome::Found { .. } = outcome
                     && let Some(found) = rt.found
                 {
@@ -1472,6 +1499,45 @@ enum Awaiting {
 fn new_route_id(rt: &mut SearchRuntime) -> u64 {
     rt.next_route_id += 1;
     rt.next_route_id
+}
+
+/// How near a set-aside target a fused one counts as the same, metres (the fused box's
+/// centre moves a little as frames add to it).
+const SET_ASIDE_RADIUS_M: f32 = 0.5;
+
+/// Whether `p` lies where a target was set aside.
+fn near_set_aside(set_aside: &[Vec3], p: Vec3) -> bool {
+    set_aside.iter().any(|s| s.distance(p) < SET_ASIDE_RADIUS_M)
+}
+
+/// A confirmed target no route reaches (`reason` says why): set it aside and search on,
+/// unless `SearchTuning::max_set_aside` have been already. `false` when the mission
+/// should end as unreachable instead.
+fn set_aside_found(rt: &mut SearchRuntime, now: f64, reason: &str) -> bool {
+    let Some(found) = rt.found else {
+        return false;
+    };
+    if rt.set_aside.len() >= rt.config.tuning.max_set_aside as usize {
+        return false;
+    }
+    rt.set_aside.push(found.position);
+    rt.found = None;
+    rt.approach = None;
+    rt.approach_attempts = 0;
+    rt.approach_blocked.clear();
+    rt.approach_to_frontier = false;
+    rt.frontier_approaches = 0;
+    rt.approach_waits_for_map = None;
+    rt.decisions.push((
+        now,
+        format!(
+            "{reason}: set aside (a confirmation can be false), the search goes on ({} of {})",
+            rt.set_aside.len(),
+            rt.config.tuning.max_set_aside
+        ),
+    ));
+    tracing::info!(position = ?found.position, reason, "confirmed target set aside");
+    true
 }
 
 /// The approach's step judged: the mission's end, if it ends here.
@@ -2254,6 +2320,80 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<Route, 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A runtime on the two-room test map, searching for keys from the first room.
+    fn two_room_runtime() -> SearchRuntime {
+        let taxonomy = Taxonomy::embedded();
+        let goal = SearchGoal {
+            target: taxonomy.object_id("keys").unwrap(),
+            confirm_confidence: 0.5,
+            confirm_frames: 2,
+        };
+        let (rt, _view) = init_runtime(
+            Box::new(crate::policies::exhaustive::ExhaustivePolicy),
+            SearchConfig::default(),
+            NavProfile::default(),
+            &taxonomy,
+            &goal,
+            &garvey_core::testing::two_room_map(),
+            Pose2::new(1.0, 1.0, 0.0),
+            1,
+        )
+        .unwrap();
+        rt
+    }
+
+    fn found_at(x: f32, y: f32) -> FoundTarget {
+        FoundTarget {
+            position: Vec3::new(x, y, 0.7),
+            confidence: 0.9,
+            seen_s: 3.0,
+        }
+    }
+
+    /// A confirmed target no route reaches is set aside (the search goes on, and nothing
+    /// near it is confirmed again) up to `max_set_aside` times; the next one ends the
+    /// mission as unreachable.
+    #[test]
+    fn unreachable_confirmed_targets_are_set_aside_up_to_the_limit() {
+        let mut rt = two_room_runtime();
+        let limit = rt.config.tuning.max_set_aside;
+        assert!(limit >= 1);
+        for i in 0..limit {
+            rt.found = Some(found_at(2.0 + i as f32, 3.0));
+            rt.approach_attempts = 3;
+            assert!(set_aside_found(&mut rt, 10.0, "target unreachable: test"));
+            assert_eq!(rt.found, None);
+            assert_eq!(rt.approach_attempts, 0);
+            assert_eq!(rt.set_aside.len(), i as usize + 1);
+        }
+        assert!(near_set_aside(&rt.set_aside, Vec3::new(2.2, 3.1, 0.7)));
+        assert!(!near_set_aside(&rt.set_aside, Vec3::new(2.0, 1.0, 0.7)));
+        assert!(rt.decisions.iter().any(|(_, d)| d.contains("set aside")));
+        rt.found = Some(found_at(7.0, 1.0));
+        assert!(!set_aside_found(&mut rt, 11.0, "target unreachable: test"));
+        assert!(
+            rt.found.is_some(),
+            "the last one stays found, to end the mission"
+        );
+        assert_eq!(
+            garvey_core::ecs::set_aside_note(&rt.set_aside),
+            format!(" ({limit} targets seen out of reach, set aside)")
+        );
+    }
+
+    /// Nothing to set aside without a confirmed target, and `max_set_aside = 0` keeps
+    /// the old rule: the first unreachable target ends the mission.
+    #[test]
+    fn no_target_or_no_allowance_sets_nothing_aside() {
+        let mut rt = two_room_runtime();
+        assert!(!set_aside_found(&mut rt, 1.0, "target unreachable: test"));
+        rt.config.tuning.max_set_aside = 0;
+        rt.found = Some(found_at(2.0, 3.0));
+        assert!(!set_aside_found(&mut rt, 1.0, "target unreachable: test"));
+        assert!(rt.set_aside.is_empty());
+        assert_eq!(garvey_core::ecs::set_aside_note(&[]), "");
+    }
 
     fn settings(text: &str) -> PluginSettings {
         let mut s = PluginSettings::empty("planner", "indirect");
