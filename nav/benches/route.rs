@@ -1,7 +1,10 @@
 //! What garvey's own navigation costs: inflating the grid, a Dijkstra distance field (what
 //! every candidate action's travel cost comes from), the route planner for the chair's
 //! rectangle (cell and heading, turns in place, reversing; built once per map, then
-//! planning through a doorway) and one footprint-guard rollout per drive command.
+//! planning through a doorway) and one footprint-guard rollout per drive command. The
+//! planner is built again on each map update, so building it on the robot's map without a
+//! plan (`FloorMap::open(20.0)`: 40 x 40 m, an 800 x 800 lattice at 5 cm) is measured too,
+//! with a first route in it.
 //!
 //! `cargo bench -p garvey-nav --bench route`
 
@@ -59,6 +62,22 @@ fn benches(c: &mut Criterion) {
     let mut planner = RoutePlanner::new(&nav, config.footprint_m, RouteConfig::default());
     c.bench_function("route_through_doorway", |b| {
         b.iter(|| planner.plan(&nav, black_box(start), goal).unwrap())
+    });
+    let open = garvey_core::ecs::FloorMap::open(20.0).grid;
+    let open_nav = NavGrid::new(&open, 0.35, false);
+    c.bench_function("route_planner_new_40x40m_open", |b| {
+        b.iter(|| RoutePlanner::new(&open_nav, config.footprint_m, RouteConfig::default()))
+    });
+    c.bench_function("route_planner_new_and_a_3m_route_40x40m_open", |b| {
+        b.iter(|| {
+            let mut p = RoutePlanner::new(&open_nav, config.footprint_m, RouteConfig::default());
+            let to = RouteGoal {
+                position: Vec2::new(3.0, 0.0),
+                tolerance_m: 0.2,
+                yaw: None,
+            };
+            p.plan(&open_nav, Pose2::new(0.0, 0.0, 0.0), to).unwrap()
+        })
     });
     c.bench_function("footprint_guard_one_command", |b| {
         let near_wall = Pose2::new(3.4, 1.0, 0.0);

@@ -51,8 +51,11 @@ const ANGLES: usize = 2 * HEADINGS;
 /// Lattice states are checked at their ends only (and turns at their middle): they keep
 /// this much more than the margin, so the motion between keeps the margin.
 const LATTICE_SLACK_M: f32 = 0.015;
-/// A cache slot not computed yet.
-const UNKNOWN: u8 = u8::MAX;
+/// A cache slot not computed yet. Every "nothing yet" is all-zero bits, so the planner's
+/// arrays come from zeroed pages the OS hands out as a search first touches them: a 40 m
+/// open map (800 x 800 lattice cells, 150 MB of state) costs nothing to build, where
+/// filling it took half a second on each map update and dropped the camera's frames.
+const UNKNOWN: u8 = 0;
 
 fn heading_angle(k: usize) -> f32 {
     let (x, y) = STEPS[k % HEADINGS];
@@ -153,22 +156,40 @@ pub struct RoutePlanner {
     res: f32,
     width: usize,
     height: usize,
-    /// Clearance in centimetres (254 = 2.54 m or more), `UNKNOWN` when not computed.
+    /// Clearance in centimetres plus one (255 = 2.54 m or more), `UNKNOWN` when not
+    /// computed.
     cache: Vec<u8>,
-    /// Search state, kept between plans (only the touched entries are reset).
+    /// Search state, kept between plans (only the touched entries are reset): the cost so
+    /// far, 0 for a state not reached (every move costs time, so only the start has 0,
+    /// and it is closed before anything compares against it), ...
     g: Vec<f32>,
-    parent: Vec<(u32, Move)>,
+    /// ... the state it was reached from, and how.
+    parent: Vec<u32>,
+    moves: Vec<u8>,
     closed: Vec<bool>,
     touched: Vec<u32>,
 }
 
 /// How a lattice state was reached.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
 enum Move {
     Start,
     Forward,
     Backward,
     Turn,
+}
+
+impl Move {
+    /// The move a `moves` entry holds (`Move as u8`).
+    fn from_code(code: u8) -> Move {
+        match code {
+            1 => Move::Forward,
+            2 => Move::Backward,
+            3 => Move::Turn,
+            _ => Move::Start,
+        }
+    }
 }
 
 impl RoutePlanner {
@@ -190,8 +211,9 @@ impl RoutePlanner {
             width,
             height,
             cache: vec![UNKNOWN; width * height * ANGLES],
-            g: vec![f32::INFINITY; n],
-            parent: vec![(u32::MAX, Move::Start); n],
+            g: vec![0.0; n],
+            parent: vec![0; n],
+            moves: vec![0; n],
             closed: vec![false; n],
             touched: Vec::new(),
         }
@@ -211,7 +233,8 @@ impl RoutePlanner {
 
     /// Forgets cached clearances (the grid changed).
     pub fn invalidate(&mut self) {
-        self.cache.fill(UNKNOWN);
+        // A fresh zeroed allocation, not a fill: untouched pages stay untouched.
+        self.cache = vec![UNKNOWN; self.cache.len()];
     }
 
     /// Footprint clearance of the chair at the centre of cell `c` facing cache angle `a`.
@@ -219,13 +242,13 @@ impl RoutePlanner {
         let slot = c * ANGLES + a;
         let v = self.cache[slot];
         if v != UNKNOWN {
-            return v as f32 * 0.01;
+            return (v - 1) as f32 * 0.01;
         }
         let p = self.center(c);
         let [len, wid] = self.footprint_m;
         let d = footprint_clearance_m(nav, Pose2::new(p.x, p.y, cache_angle(a)), len, wid);
         let q = (d * 100.0).floor().clamp(0.0, 254.0) as u8;
-        self.cache[slot] = q;
+        self.cache[slot] = q + 1;
         q as f32 * 0.01
     }
 
@@ -387,13 +410,15 @@ impl RoutePlanner {
         // Reset what the last plan touched.
         for &t in &self.touched {
             let t = t as usize;
-            self.g[t] = f32::INFINITY;
-            self.parent[t] = (u32::MAX, Move::Start);
+            self.g[t] = 0.0;
+            self.parent[t] = 0;
+            self.moves[t] = 0;
             self.closed[t] = false;
         }
         self.touched.clear();
         let mut g = std::mem::take(&mut self.g);
         let mut parent = std::mem::take(&mut self.parent);
+        let mut moves = std::mem::take(&mut self.moves);
         let mut closed = std::mem::take(&mut self.closed);
         let mut touched = std::mem::take(&mut self.touched);
         let mut heap: BinaryHeap<Reverse<(u32, u32)>> = BinaryHeap::new();
@@ -427,12 +452,14 @@ impl RoutePlanner {
             let (x, y) = ((c % w) as i64, (c / w) as i64);
             let mut push = |s2: usize, cost: f32, mv: Move, heap: &mut BinaryHeap<_>| {
                 let ng = gs + cost;
-                if !closed[s2] && ng + 1e-6 < g[s2] {
-                    if g[s2].is_infinite() {
+                let reached = g[s2] > 0.0;
+                if !closed[s2] && (!reached || ng + 1e-6 < g[s2]) {
+                    if !reached {
                         touched.push(s2 as u32);
                     }
                     g[s2] = ng;
-                    parent[s2] = (s as u32, mv);
+                    parent[s2] = s as u32;
+                    moves[s2] = mv as u8;
                     let f = ng + hval(s2 / HEADINGS);
                     heap.push(Reverse(((f * 1e3) as u32, s2 as u32)));
                 }
@@ -474,17 +501,17 @@ impl RoutePlanner {
             }
         }
         let result = found.map(|end| {
-            let mut states = vec![(end, parent[end].1)];
+            let mut states = vec![(end, Move::from_code(moves[end]))];
             let mut s = end;
             while s != s0 {
-                let (p, _) = parent[s];
-                s = p as usize;
-                states.push((s, parent[s].1));
+                s = parent[s] as usize;
+                states.push((s, Move::from_code(moves[s])));
             }
             states.reverse();
             (states, g[end])
         });
-        (self.g, self.parent, self.closed, self.touched) = (g, parent, closed, touched);
+        (self.g, self.parent, self.moves, self.closed, self.touched) =
+            (g, parent, moves, closed, touched);
         let Some((states, cost_s)) = result else {
             return Err(unreachable());
         };
