@@ -21,7 +21,9 @@ pub struct PerceptionArgs {
 /// Models to load (defaults: the committed ones).
 #[derive(clap::Args, Debug, Clone)]
 pub struct ModelArgs {
-    /// The 2D detector (a sidecar `.toml` must sit beside it).
+    /// The 2D detector (a sidecar `.toml` must sit beside it): garvey's own, or a
+    /// COCO-trained torchvision Faster R-CNN exported with
+    /// training/coco/export_torchvision.py, whose sidecar maps COCO classes to the taxonomy.
     #[arg(long, default_value = "assets/models/detector2d.onnx")]
     pub detector: PathBuf,
     /// The Frustum PointNet.

@@ -7,12 +7,13 @@
 //! frames into [`garvey_core::ecs::DetectedObject`] entities. An oracle detector built
 //! from simulator ground truth (core's `VisibleObject`s) stands in for the networks in fast scenario tests.
 //!
-//! Pure modules (no ECS): [`image_prep`], [`proposals`], [`frustum`], [`box_decode`], [`oracle`],
+//! Pure modules (no ECS): [`image_prep`], [`detector_labels`], [`proposals`], [`frustum`], [`box_decode`], [`oracle`],
 //! [`fusion`]. The [`detector::Detector`] trait is what the plugin runs.
 
 pub mod box_decode;
 pub mod dataset_frames;
 pub mod detector;
+pub mod detector_labels;
 pub mod draw;
 pub mod error;
 pub mod evaluation;

@@ -2,6 +2,12 @@
 //! each model loaded with its sidecar through `garvey-onnx` (which refuses a missing or
 //! corrupt file, or a sidecar that does not match the graph, naming the file).
 //!
+//! The 2D detector is either garvey's own Faster R-CNN or a user's COCO-trained torchvision
+//! export (training/coco/export_torchvision.py): both have torchvision's graph contract
+//! (`image` in; `boxes`, `labels`, `scores` out), and the sidecar's `[model] kind` says
+//! what the labels mean ([`crate::detector_labels`]). From the proposals on, both take the
+//! same path: frustums, the Frustum PointNet, fusion.
+//!
 //! Per frame: resize + normalise ([`crate::image_prep`]), one detector session run,
 //! rescale + threshold + class-wise NMS ([`crate::proposals`]), frustum extraction
 //! ([`crate::frustum`]), one batched box-network run for all frustums, and decoding
@@ -9,6 +15,7 @@
 
 use crate::box_decode::{BoxHeadLayout, FrustumNetRow, decode_box};
 use crate::detector::{Detection3d, Detector, FrameDetections, FrameInput};
+use crate::detector_labels::LabelMap;
 use crate::error::PerceptionError;
 use crate::frustum::{
     FrustumCamera, FrustumCloud, FrustumConfig, FrustumExtractor, FrustumScratch, POINT_CHANNELS,
@@ -33,7 +40,10 @@ use std::time::Instant;
 #[serde(deny_unknown_fields, default)]
 pub struct OnnxPipelineConfig {
     /// The 2D detector; relative paths are tried from the working directory, then from the
-    /// garvey source tree.
+    /// garvey source tree. Its sidecar's `[model] kind` is `faster_rcnn` (garvey's own) or
+    /// `torchvision_coco` (a COCO-trained torchvision export made with
+    /// training/coco/export_torchvision.py, its COCO classes mapped to the taxonomy by the
+    /// sidecar's `[config.taxonomy]`).
     pub detector_model: PathBuf,
     /// The Frustum PointNet.
     pub box_model: PathBuf,
@@ -123,8 +133,8 @@ pub(crate) fn config_f64(sidecar: &ModelSidecar, key: &str) -> Option<f64> {
 struct Detector2d {
     model: ModelSession,
     input: InputSize,
-    classes: Vec<ObjectClassId>,
-    label_offset: i64,
+    /// What its labels mean (garvey's own classes or a COCO export's mapping).
+    labels: LabelMap,
     filter: ProposalFilter,
     buffer: Vec<f32>,
 }
@@ -203,7 +213,7 @@ impl OnnxPipeline {
             width: dims[2] as u32,
             height: dims[1] as u32,
         };
-        let det_classes = map_classes(&det.sidecar, &det_path, taxonomy)?;
+        let labels = LabelMap::from_sidecar(&det.sidecar, &det_path, taxonomy)?;
         let score_threshold = config
             .score_threshold
             .or_else(|| {
@@ -212,7 +222,6 @@ impl OnnxPipeline {
                     .map(|v| v as f32)
             })
             .unwrap_or(0.05);
-        let label_offset = config_f64(&det.sidecar, "label_offset").unwrap_or(1.0) as i64;
 
         let box_path = resolve_model_path(&config.box_model);
         let boxm = load_model(&box_path, config.intra_threads, BoxNet::OUTPUTS)?;
@@ -274,8 +283,7 @@ impl OnnxPipeline {
             det: Detector2d {
                 model: det,
                 input,
-                classes: det_classes,
-                label_offset,
+                labels,
                 filter: ProposalFilter {
                     score_threshold,
                     nms_iou: config.nms_iou,
@@ -310,6 +318,11 @@ impl OnnxPipeline {
     /// The detector's fixed input size.
     pub fn input_size(&self) -> InputSize {
         self.det.input
+    }
+
+    /// What the 2D detector's labels mean.
+    pub fn detector_labels(&self) -> &LabelMap {
+        &self.det.labels
     }
 
     /// 2D proposals for a frame (resize, session, rescale, filter); also returns the
@@ -360,12 +373,9 @@ impl OnnxPipeline {
         let t2 = Instant::now();
         let mut proposals = Vec::with_capacity(n);
         for i in 0..n {
-            let li = labels[i] - self.det.label_offset;
-            let Some(class) = usize::try_from(li)
-                .ok()
-                .and_then(|l| self.det.classes.get(l))
-            else {
-                continue; // background or out of range
+            // Background, out of range, or a COCO class the taxonomy has no counterpart of.
+            let Some(class) = self.det.labels.class_of(labels[i]) else {
+                continue;
             };
             let b = [
                 boxes[4 * i],
@@ -375,7 +385,7 @@ impl OnnxPipeline {
             ];
             proposals.push(Proposal2d {
                 bbox: scale.to_original(b),
-                class: *class,
+                class,
                 score: scores[i],
             });
         }
