@@ -57,6 +57,12 @@ const LATTICE_SLACK_M: f32 = 0.015;
 /// filling it took half a second on each map update and dropped the camera's frames.
 const UNKNOWN: u8 = 0;
 
+/// Whether the start state (its lattice cell's centre `c`, its heading allowed or not)
+/// already ends a search for `goal`: then nothing else needs to fit there.
+fn c0_is_goal(c: Vec2, goal: &RouteGoal, heading_ok: bool) -> bool {
+    heading_ok && c.distance(goal.position) <= goal.tolerance_m
+}
+
 fn heading_angle(k: usize) -> f32 {
     let (x, y) = STEPS[k % HEADINGS];
     (y as f32).atan2(x as f32)
@@ -180,6 +186,97 @@ enum Move {
     Turn,
 }
 
+/// The route planner's heuristic: a Dijkstra from the goal region over the lattice cells a
+/// disc fits in, run only as far as the search has asked. The search asks near its start
+/// and along its way, so on a large map most cells are never settled (a 3 m route on the
+/// 40 m open map settled all 640,000 before). Paused and resumed, the Dijkstra pops the
+/// same cells in the same order as a full run, so every value, and every route, is the
+/// one the full field gave.
+struct GoalDistances<'n> {
+    nav: &'n NavGrid,
+    origin: Vec2,
+    res: f32,
+    width: usize,
+    height: usize,
+    radius_m: f32,
+    step_s: f32,
+    d: Vec<f32>,
+    settled: Vec<bool>,
+    /// Whether the disc fits in a cell: 0 not computed yet, 1 yes, 2 no.
+    open: Vec<u8>,
+    heap: BinaryHeap<Reverse<(u32, usize)>>,
+}
+
+impl GoalDistances<'_> {
+    fn is_open(&mut self, i: usize) -> bool {
+        if self.open[i] == 0 {
+            let c = self.origin
+                + (Vec2::new((i % self.width) as f32, (i / self.width) as f32) + 0.5) * self.res;
+            self.open[i] = if self.nav.obstacle_distance_smooth(c) >= self.radius_m {
+                1
+            } else {
+                2
+            };
+        }
+        self.open[i] == 1
+    }
+
+    /// Travel seconds from cell `i` to the goal region, `f32::INFINITY` where no disc
+    /// gets there.
+    fn get(&mut self, i: usize) -> f32 {
+        if !self.settled[i] && self.is_open(i) {
+            while !self.settled[i] && self.settle_next().is_some() {}
+        }
+        if self.settled[i] {
+            self.d[i]
+        } else {
+            f32::INFINITY
+        }
+    }
+
+    /// Whether any cell `wanted` accepts is reachable, settling no further than the first
+    /// of them. Asked first, before any [`Self::get`].
+    fn any_reachable(&mut self, wanted: impl Fn(usize) -> bool) -> bool {
+        while let Some(i) = self.settle_next() {
+            if wanted(i) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// One Dijkstra step: settles the nearest cell not settled yet and says which; `None`
+    /// once none is left.
+    fn settle_next(&mut self) -> Option<usize> {
+        let (w, h) = (self.width, self.height);
+        while let Some(Reverse((dm, i))) = self.heap.pop() {
+            let di = dm as f32 * 1e-3;
+            if self.settled[i] || di > self.d[i] + 1e-6 {
+                continue;
+            }
+            self.settled[i] = true;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for (dx, dy, len) in crate::nav_grid::NEIGHBOURS_8 {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                    continue;
+                }
+                let n = ny as usize * w + nx as usize;
+                if !self.is_open(n) {
+                    continue;
+                }
+                let nd = di + len * self.step_s;
+                if nd + 1e-6 < self.d[n] {
+                    self.d[n] = nd;
+                    self.heap.push(Reverse(((nd * 1e3) as u32, n)));
+                }
+            }
+            return Some(i);
+        }
+        None
+    }
+}
+
 impl Move {
     /// The move a `moves` entry holds (`Move as u8`).
     fn from_code(code: u8) -> Move {
@@ -282,11 +379,27 @@ impl RoutePlanner {
 
     /// Travel seconds to the goal region for a disc of radius `radius_m` (an admissible
     /// heuristic: every footprint-clear state's centre is at least that far from
-    /// obstacles), per cell; `f32::INFINITY` where unreachable.
-    fn heuristic(&self, nav: &NavGrid, goal: &RouteGoal, radius_m: f32) -> Vec<f32> {
+    /// obstacles), per cell, computed as the search asks for them ([`GoalDistances`]).
+    fn heuristic<'n>(
+        &self,
+        nav: &'n NavGrid,
+        goal: &RouteGoal,
+        radius_m: f32,
+    ) -> GoalDistances<'n> {
         let (w, h) = (self.width, self.height);
-        let mut d = vec![f32::INFINITY; w * h];
-        let mut heap = BinaryHeap::new();
+        let mut field = GoalDistances {
+            nav,
+            origin: self.origin,
+            res: self.res,
+            width: w,
+            height: h,
+            radius_m,
+            step_s: self.res / self.config.forward_mps,
+            d: vec![f32::INFINITY; w * h],
+            settled: vec![false; w * h],
+            open: vec![0; w * h],
+            heap: BinaryHeap::new(),
+        };
         let r = (goal.tolerance_m / self.res).ceil() as i64 + 1;
         if let Some(g) = self.cell_of(goal.position) {
             for dy in -r..=r {
@@ -297,43 +410,50 @@ impl RoutePlanner {
                     }
                     let i = y as usize * w + x as usize;
                     let c = self.center(i);
-                    if c.distance(goal.position) <= goal.tolerance_m
-                        && nav.obstacle_distance_smooth(c) >= radius_m
-                    {
-                        d[i] = 0.0;
-                        heap.push(Reverse((0u32, i)));
+                    if c.distance(goal.position) <= goal.tolerance_m && field.is_open(i) {
+                        field.d[i] = 0.0;
+                        field.heap.push(Reverse((0u32, i)));
                     }
                 }
             }
         }
-        let step_s = self.res / self.config.forward_mps;
-        // Which cells a disc of `radius_m` fits in, computed once.
-        let open: Vec<bool> = (0..w * h)
-            .map(|i| nav.obstacle_distance_smooth(self.center(i)) >= radius_m)
-            .collect();
-        while let Some(Reverse((dm, i))) = heap.pop() {
-            let di = dm as f32 * 1e-3;
-            if di > d[i] + 1e-6 {
-                continue;
-            }
-            let (x, y) = ((i % w) as i64, (i / w) as i64);
-            for (dx, dy, len) in crate::nav_grid::NEIGHBOURS_8 {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+        field
+    }
+
+    /// Whether some lattice state in the goal region, at an allowed heading, has the
+    /// clearance a search needs to arrive there (`need_at` plus the slack): when none has,
+    /// no search can end there, and saying so at once spares one that would expand every
+    /// state it reaches first (`max_expansions` of them, a second and a half on the
+    /// robot's open map).
+    fn goal_state_fits(
+        &mut self,
+        nav: &NavGrid,
+        goal: &RouteGoal,
+        need_at: &dyn Fn(Vec2) -> f32,
+        yaw_ok: &dyn Fn(usize) -> bool,
+    ) -> bool {
+        let Some(g) = self.cell_of(goal.position) else {
+            return false;
+        };
+        let r = (goal.tolerance_m / self.res).ceil() as i64 + 1;
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let (x, y) = (g.0 as i64 + dx, g.1 as i64 + dy);
+                if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
                     continue;
                 }
-                let n = ny as usize * w + nx as usize;
-                if !open[n] {
+                let c = y as usize * self.width + x as usize;
+                let p = self.center(c);
+                if p.distance(goal.position) > goal.tolerance_m {
                     continue;
                 }
-                let nd = di + len * step_s;
-                if nd + 1e-6 < d[n] {
-                    d[n] = nd;
-                    heap.push(Reverse(((nd * 1e3) as u32, n)));
+                let need = need_at(p) + LATTICE_SLACK_M;
+                if (0..HEADINGS).any(|k| yaw_ok(k) && self.clearance(nav, c, 2 * k) >= need) {
+                    return true;
                 }
             }
         }
-        d
+        false
     }
 
     /// Plans a route from `start` to `goal`. Near the start (0.5 m) the footprint may be
@@ -375,24 +495,30 @@ impl RoutePlanner {
         // Every clear state's centre keeps half the width plus the margin, less a cell of
         // quantisation; the start's neighbourhood may be tighter.
         let radius = (wid * 0.5 + relaxed - self.res).max(0.0);
-        let hfield = self.heuristic(nav, &goal, radius);
+        let yaw_ok = |k: usize| {
+            goal.yaw
+                .is_none_or(|y| crate::follower::wrap_angle(heading_angle(k) - y).abs() <= 0.3)
+        };
+        let start_is_goal = c0_is_goal(
+            self.center(c0.1 * w + c0.0),
+            &goal,
+            yaw_ok(nearest_heading(start.yaw)),
+        );
+        if !start_is_goal && !self.goal_state_fits(nav, &goal, &need_at, &yaw_ok) {
+            return Err(unreachable());
+        }
+        let mut hfield = self.heuristic(nav, &goal, radius);
         let reach = (0.5 / self.res).ceil() as i64;
-        let start_reaches = (-reach..=reach).any(|dy| {
-            (-reach..=reach).any(|dx| {
-                let (x, y) = (c0.0 as i64 + dx, c0.1 as i64 + dy);
-                x >= 0
-                    && y >= 0
-                    && (x as usize) < w
-                    && (y as usize) < h
-                    && hfield[y as usize * w + x as usize].is_finite()
-            })
-        });
-        if !start_reaches {
+        let near_start = |i: usize| {
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            (x - c0.0 as i64).abs() <= reach && (y - c0.1 as i64).abs() <= reach
+        };
+        if !hfield.any_reachable(near_start) {
             return Err(unreachable());
         }
         let (origin, res) = (self.origin, self.res);
-        let hval = |c: usize| {
-            let v = hfield[c];
+        let mut hval = |c: usize| {
+            let v = hfield.get(c);
             if v.is_finite() {
                 v * cfg.heuristic_weight
             } else {
@@ -400,10 +526,6 @@ impl RoutePlanner {
                 let p = origin + (Vec2::new((c % w) as f32, (c / w) as f32) + 0.5) * res;
                 p.distance(goal.position) / cfg.forward_mps * cfg.heuristic_weight
             }
-        };
-        let yaw_ok = |k: usize| {
-            goal.yaw
-                .is_none_or(|y| crate::follower::wrap_angle(heading_angle(k) - y).abs() <= 0.3)
         };
         let center = |c: usize| origin + (Vec2::new((c % w) as f32, (c / w) as f32) + 0.5) * res;
         let goal_cell_ok = |c: usize| center(c).distance(goal.position) <= goal.tolerance_m;
@@ -882,6 +1004,55 @@ mod tests {
         assert!(m >= RouteConfig::default().margin_m - 0.01, "{m} {route:?}");
         let end = route.end();
         assert!(Vec2::new(end.x, end.y).distance(Vec2::new(1.5, 2.0)) <= 0.21);
+    }
+
+    /// The heuristic asked cell by cell, in any order, gives what the Dijkstra run to the
+    /// end gives: pausing it changes no value, so no route.
+    #[test]
+    fn the_heuristic_asked_piecemeal_equals_the_full_field() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let rp = planner(&nav);
+        let goal = RouteGoal {
+            position: Vec2::new(6.5, 2.0),
+            tolerance_m: 0.2,
+            yaw: None,
+        };
+        let mut full = rp.heuristic(&nav, &goal, 0.3);
+        while full.settle_next().is_some() {}
+        let mut lazy = rp.heuristic(&nav, &goal, 0.3);
+        let n = rp.width * rp.height;
+        // A fixed scramble of the cells (7919 is prime, so coprime with n).
+        for j in 0..n {
+            let i = (j * 7919) % n;
+            let expected = if full.settled[i] { full.d[i] } else { f32::INFINITY };
+            assert_eq!(lazy.get(i), expected, "cell {i}");
+        }
+        assert!(full.settled.iter().any(|&s| s) && full.settled.iter().any(|&s| !s));
+    }
+
+    /// A goal region where no heading of the chair fits (inside the wall between the
+    /// rooms) is refused before any search, as an unreachable goal.
+    #[test]
+    fn a_goal_the_chair_cannot_stand_at_is_refused_before_the_search() {
+        let nav = NavGrid::new(&two_rooms(), 0.35, false);
+        let mut rp = planner(&nav);
+        let goal = RouteGoal {
+            position: Vec2::new(4.0, 0.6),
+            tolerance_m: 0.1,
+            yaw: None,
+        };
+        let margin = rp.config.margin_m;
+        let need = move |_: Vec2| margin;
+        assert!(!rp.goal_state_fits(&nav, &goal, &need, &|_| true));
+        let err = rp.plan(&nav, Pose2::new(1.5, 1.0, 0.0), goal).unwrap_err();
+        assert!(matches!(err, NavError::Unreachable { .. }), "{err}");
+        assert!(rp.touched.is_empty(), "no lattice state was searched");
+        // An open spot fits.
+        let open = RouteGoal {
+            position: Vec2::new(2.0, 2.0),
+            ..goal
+        };
+        assert!(rp.goal_state_fits(&nav, &open, &need, &|_| true));
     }
 
     #[test]
