@@ -4,7 +4,7 @@
 //! planning through a doorway) and one footprint-guard rollout per drive command. The
 //! planner is built again on each map update, so building it on the robot's map without a
 //! plan (`FloorMap::open(20.0)`: 40 x 40 m, an 800 x 800 lattice at 5 cm) is measured too,
-//! with a first route in it.
+//! with a first route in it, and a route from a start boxed in there (it fails).
 //!
 //! `cargo bench -p garvey-nav --bench route`
 
@@ -77,6 +77,31 @@ fn benches(c: &mut Criterion) {
                 yaw: None,
             };
             p.plan(&open_nav, Pose2::new(0.0, 0.0, 0.0), to).unwrap()
+        })
+    });
+    // The start boxed in by a ring of walls 1-1.5 m round it (phantom obstacles, a closed
+    // door): the failure should cost little, not a Dijkstra over the whole open map.
+    let mut boxed = open.clone();
+    for y in 0..boxed.height {
+        for x in 0..boxed.width {
+            if (1.0..1.5).contains(&boxed.center_of(x, y).length()) {
+                boxed.set(x, y, CellState::Occupied);
+            }
+        }
+    }
+    let boxed_nav = NavGrid::new(&boxed, 0.35, false);
+    let mut boxed_planner =
+        RoutePlanner::new(&boxed_nav, config.footprint_m, RouteConfig::default());
+    c.bench_function("route_from_a_boxed_in_start_40x40m_open", |b| {
+        let to = RouteGoal {
+            position: Vec2::new(10.0, 10.0),
+            tolerance_m: 0.2,
+            yaw: None,
+        };
+        b.iter(|| {
+            boxed_planner
+                .plan(&boxed_nav, Pose2::new(0.0, 0.0, 0.0), to)
+                .unwrap_err()
         })
     });
     c.bench_function("footprint_guard_one_command", |b| {

@@ -204,6 +204,8 @@ struct GoalDistances<'n> {
     settled: Vec<bool>,
     /// Whether the disc fits in a cell: 0 not computed yet, 1 yes, 2 no.
     open: Vec<u8>,
+    /// The goal region's cells the disc fits in, where the Dijkstra starts.
+    seeds: Vec<usize>,
     heap: BinaryHeap<Reverse<(u32, usize)>>,
 }
 
@@ -234,15 +236,66 @@ impl GoalDistances<'_> {
         }
     }
 
-    /// Whether any cell `wanted` accepts is reachable, settling no further than the first
-    /// of them. Asked first, before any [`Self::get`].
-    fn any_reachable(&mut self, wanted: impl Fn(usize) -> bool) -> bool {
-        while let Some(i) = self.settle_next() {
-            if wanted(i) {
-                return true;
+    /// Whether any cell of `wanted` (cells of the lattice) is reachable, settling no
+    /// further than the first of them. Asked first, before any [`Self::get`].
+    ///
+    /// A flood from `wanted` over the cells a disc fits in runs in step with the Dijkstra:
+    /// when the start is boxed in, the flood runs out, and if it met no goal cell nothing
+    /// connects them, which is known after a few of its cells rather than after the
+    /// Dijkstra has settled everything reachable from the goal (a 40 m open map: 640,000
+    /// cells, 1.7 s). The answer is the Dijkstra's either way.
+    fn any_reachable(&mut self, wanted: &[usize]) -> bool {
+        let mut is_wanted = vec![false; self.d.len()];
+        let mut flooded = vec![false; self.d.len()];
+        let mut queue = std::collections::VecDeque::new();
+        for &i in wanted {
+            is_wanted[i] = true;
+            if self.is_open(i) && !flooded[i] {
+                flooded[i] = true;
+                queue.push_back(i);
             }
         }
-        false
+        let mut flooding = true;
+        loop {
+            match self.settle_next() {
+                Some(i) if is_wanted[i] => return true,
+                Some(_) => {}
+                None => return false,
+            }
+            if flooding && !self.flood_step(&mut queue, &mut flooded) {
+                // Every cell connected to the wanted ones is flooded: a goal cell among
+                // them, and the Dijkstra gets there; none, and it never will.
+                if !self.seeds.iter().any(|&g| flooded[g]) {
+                    return false;
+                }
+                flooding = false;
+            }
+        }
+    }
+
+    /// One cell of the flood expanded; `false` once the flood has run out.
+    fn flood_step(
+        &mut self,
+        queue: &mut std::collections::VecDeque<usize>,
+        flooded: &mut [bool],
+    ) -> bool {
+        let (w, h) = (self.width, self.height);
+        let Some(i) = queue.pop_front() else {
+            return false;
+        };
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        for (dx, dy, _) in crate::nav_grid::NEIGHBOURS_8 {
+            let (nx, ny) = (x + dx, y + dy);
+            if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
+                continue;
+            }
+            let n = ny as usize * w + nx as usize;
+            if !flooded[n] && self.is_open(n) {
+                flooded[n] = true;
+                queue.push_back(n);
+            }
+        }
+        true
     }
 
     /// One Dijkstra step: settles the nearest cell not settled yet and says which; `None`
@@ -398,6 +451,7 @@ impl RoutePlanner {
             d: vec![f32::INFINITY; w * h],
             settled: vec![false; w * h],
             open: vec![0; w * h],
+            seeds: Vec::new(),
             heap: BinaryHeap::new(),
         };
         let r = (goal.tolerance_m / self.res).ceil() as i64 + 1;
@@ -412,6 +466,7 @@ impl RoutePlanner {
                     let c = self.center(i);
                     if c.distance(goal.position) <= goal.tolerance_m && field.is_open(i) {
                         field.d[i] = 0.0;
+                        field.seeds.push(i);
                         field.heap.push(Reverse((0u32, i)));
                     }
                 }
@@ -509,11 +564,12 @@ impl RoutePlanner {
         }
         let mut hfield = self.heuristic(nav, &goal, radius);
         let reach = (0.5 / self.res).ceil() as i64;
-        let near_start = |i: usize| {
-            let (x, y) = ((i % w) as i64, (i / w) as i64);
-            (x - c0.0 as i64).abs() <= reach && (y - c0.1 as i64).abs() <= reach
-        };
-        if !hfield.any_reachable(near_start) {
+        let near_start: Vec<usize> = (-reach..=reach)
+            .flat_map(|dy| (-reach..=reach).map(move |dx| (c0.0 as i64 + dx, c0.1 as i64 + dy)))
+            .filter(|&(x, y)| x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
+            .map(|(x, y)| y as usize * w + x as usize)
+            .collect();
+        if !hfield.any_reachable(&near_start) {
             return Err(unreachable());
         }
         let (origin, res) = (self.origin, self.res);
@@ -1024,10 +1080,58 @@ mod tests {
         // A fixed scramble of the cells (7919 is prime, so coprime with n).
         for j in 0..n {
             let i = (j * 7919) % n;
-            let expected = if full.settled[i] { full.d[i] } else { f32::INFINITY };
+            let expected = if full.settled[i] {
+                full.d[i]
+            } else {
+                f32::INFINITY
+            };
             assert_eq!(lazy.get(i), expected, "cell {i}");
         }
         assert!(full.settled.iter().any(|&s| s) && full.settled.iter().any(|&s| !s));
+    }
+
+    /// The 40 m open map with a ring of walls 1-1.5 m round the origin: the start inside
+    /// it is boxed in.
+    fn open_map_with_a_box() -> NavGrid {
+        let mut grid = garvey_core::ecs::FloorMap::open(20.0).grid;
+        for y in 0..grid.height {
+            for x in 0..grid.width {
+                let r = grid.center_of(x, y).length();
+                if (1.0..1.5).contains(&r) {
+                    grid.set(x, y, CellState::Occupied);
+                }
+            }
+        }
+        NavGrid::new(&grid, 0.35, false)
+    }
+
+    /// A start boxed in on a large open map is found out by the flood from it, after a few
+    /// of its cells, not after the Dijkstra from the goal has settled the open map; the
+    /// same goal from outside the box is reachable.
+    #[test]
+    fn a_boxed_in_start_is_unreachable_without_settling_the_open_map() {
+        let nav = open_map_with_a_box();
+        let rp = planner(&nav);
+        let goal = RouteGoal {
+            position: Vec2::new(10.0, 10.0),
+            tolerance_m: 0.2,
+            yaw: None,
+        };
+        let around = |p: Vec2| -> Vec<usize> {
+            let (cx, cy) = rp.cell_of(p).unwrap();
+            (cy - 3..=cy + 3)
+                .flat_map(|y| (cx - 3..=cx + 3).map(move |x| y * rp.width + x))
+                .collect()
+        };
+        let mut field = rp.heuristic(&nav, &goal, 0.3);
+        assert!(!field.any_reachable(&around(Vec2::ZERO)));
+        let settled = field.settled.iter().filter(|&&s| s).count();
+        assert!(
+            settled < rp.width * rp.height / 100,
+            "{settled} cells settled"
+        );
+        let mut field = rp.heuristic(&nav, &goal, 0.3);
+        assert!(field.any_reachable(&around(Vec2::new(5.0, 0.0))));
     }
 
     /// A goal region where no heading of the chair fits (inside the wall between the
