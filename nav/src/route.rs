@@ -57,6 +57,19 @@ const LATTICE_SLACK_M: f32 = 0.015;
 /// filling it took half a second on each map update and dropped the camera's frames.
 const UNKNOWN: u8 = 0;
 
+/// The 8 neighbours of lattice cell `i` on a `w` x `h` lattice, with their step lengths
+/// in cells, in `NEIGHBOURS_8` order.
+fn lattice_neighbours(i: usize, w: usize, h: usize) -> impl Iterator<Item = (usize, f32)> {
+    let (x, y) = ((i % w) as i64, (i / w) as i64);
+    crate::nav_grid::NEIGHBOURS_8
+        .into_iter()
+        .filter_map(move |(dx, dy, len)| {
+            let (nx, ny) = (x + dx, y + dy);
+            (nx >= 0 && ny >= 0 && (nx as usize) < w && (ny as usize) < h)
+                .then(|| (ny as usize * w + nx as usize, len))
+        })
+}
+
 /// Whether the start state (its lattice cell's centre `c`, its heading allowed or not)
 /// already ends a search for `goal`: then nothing else needs to fit there.
 fn c0_is_goal(c: Vec2, goal: &RouteGoal, heading_ok: bool) -> bool {
@@ -279,17 +292,10 @@ impl GoalDistances<'_> {
         queue: &mut std::collections::VecDeque<usize>,
         flooded: &mut [bool],
     ) -> bool {
-        let (w, h) = (self.width, self.height);
         let Some(i) = queue.pop_front() else {
             return false;
         };
-        let (x, y) = ((i % w) as i64, (i / w) as i64);
-        for (dx, dy, _) in crate::nav_grid::NEIGHBOURS_8 {
-            let (nx, ny) = (x + dx, y + dy);
-            if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
-                continue;
-            }
-            let n = ny as usize * w + nx as usize;
+        for (n, _) in lattice_neighbours(i, self.width, self.height) {
             if !flooded[n] && self.is_open(n) {
                 flooded[n] = true;
                 queue.push_back(n);
@@ -301,20 +307,13 @@ impl GoalDistances<'_> {
     /// One Dijkstra step: settles the nearest cell not settled yet and says which; `None`
     /// once none is left.
     fn settle_next(&mut self) -> Option<usize> {
-        let (w, h) = (self.width, self.height);
         while let Some(Reverse((dm, i))) = self.heap.pop() {
             let di = dm as f32 * 1e-3;
             if self.settled[i] || di > self.d[i] + 1e-6 {
                 continue;
             }
             self.settled[i] = true;
-            let (x, y) = ((i % w) as i64, (i / w) as i64);
-            for (dx, dy, len) in crate::nav_grid::NEIGHBOURS_8 {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx as usize >= w || ny as usize >= h {
-                    continue;
-                }
-                let n = ny as usize * w + nx as usize;
+            for (n, len) in lattice_neighbours(i, self.width, self.height) {
                 if !self.is_open(n) {
                     continue;
                 }

@@ -49,6 +49,9 @@ import sys
 import tomllib
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "detector2d"))
+import sunrgbd  # noqa: E402  (the detection graph's sidecar lines, shared with garvey's own)
+
 REPO = Path(__file__).resolve().parents[2]
 
 ARCHS = {
@@ -167,34 +170,7 @@ def sidecar_text(*, name: str, description: str, width: int, height: int, score_
         "opset = 17",
         f"description = {toml_value(description)}",
         "",
-        "[[inputs]]",
-        'name = "image"',
-        'dtype = "float32"',
-        f"shape = [3, {height}, {width}]",
-        'description = "RGB, 0..1, CHW, resized to the export size; the graph normalises"',
-        "",
-        "[[outputs]]",
-        'name = "boxes"',
-        'dtype = "float32"',
-        'shape = ["detections", 4]',
-        'description = "x1 y1 x2 y2 in input pixels"',
-        "",
-        "[[outputs]]",
-        'name = "labels"',
-        'dtype = "int64"',
-        'shape = ["detections"]',
-        'description = "index into classes (torchvision COCO category id; 0 is background)"',
-        "",
-        "[[outputs]]",
-        'name = "scores"',
-        'dtype = "float32"',
-        'shape = ["detections"]',
-        "",
-        "[normalisation]",
-        "scale = 0.00392156862745098",
-        "mean = [0.0, 0.0, 0.0]",
-        "std = [1.0, 1.0, 1.0]",
-        "",
+        *sunrgbd.detector_io_lines(width, height, '"index into classes (torchvision COCO category id; 0 is background)"'),
         "[thresholds]",
         f"score_threshold = {toml_value(float(score_threshold))}",
         "",

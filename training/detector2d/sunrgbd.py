@@ -123,3 +123,41 @@ def ensure_sim_export(out: Path, frames: int, seed: int, width: int, height: int
     print("running:", " ".join(cmd), flush=True)
     subprocess.run(cmd, check=True, cwd=REPO)
     return out
+
+
+def detector_io_lines(width: int, height: int, labels_description: str) -> list[str]:
+    """The sidecar lines of a torchvision-style detection graph's contract (docs/DATA.md,
+    ONNX model contracts): `image` in, `boxes`, `labels` and `scores` out, and the
+    normalisation (the graph normalises itself). Shared by garvey's own detector
+    (training/detector2d/train.py) and a COCO export (training/coco/export_torchvision.py),
+    which the pipeline reads the same way."""
+    return [
+        "[[inputs]]",
+        'name = "image"',
+        'dtype = "float32"',
+        f"shape = [3, {height}, {width}]",
+        'description = "RGB, 0..1, CHW, resized to the export size; the graph normalises"',
+        "",
+        "[[outputs]]",
+        'name = "boxes"',
+        'dtype = "float32"',
+        'shape = ["detections", 4]',
+        'description = "x1 y1 x2 y2 in input pixels"',
+        "",
+        "[[outputs]]",
+        'name = "labels"',
+        'dtype = "int64"',
+        'shape = ["detections"]',
+        f"description = {labels_description}",
+        "",
+        "[[outputs]]",
+        'name = "scores"',
+        'dtype = "float32"',
+        'shape = ["detections"]',
+        "",
+        "[normalisation]",
+        "scale = 0.00392156862745098",
+        "mean = [0.0, 0.0, 0.0]",
+        "std = [1.0, 1.0, 1.0]",
+        "",
+    ]
