@@ -44,7 +44,6 @@ on a random image and compared with torch (refused on a mismatch; --no-check ski
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tomllib
 from pathlib import Path
@@ -142,16 +141,7 @@ def check_mapping(mapping: dict[str, str], categories: list[str], taxonomy: set[
             raise SystemExit(f"COCO_TO_TAXONOMY: `{coco}` -> `{garvey}`, which is not in assets/taxonomy.toml")
 
 
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    raise TypeError(type(v))
+toml_value = sunrgbd.toml_value
 
 
 def sidecar_text(*, name: str, description: str, width: int, height: int, score_threshold: float,

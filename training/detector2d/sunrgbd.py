@@ -9,6 +9,7 @@ Conventions the training code relies on (the same as the Rust runtime):
 """
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import shutil
@@ -161,3 +162,16 @@ def detector_io_lines(width: int, height: int, labels_description: str) -> list[
         "std = [1.0, 1.0, 1.0]",
         "",
     ]
+
+
+def toml_value(v) -> str:
+    """A Python value as a TOML value, for the sidecars the training scripts write."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(type(v))

@@ -332,16 +332,7 @@ def export(model, classes, args, metrics, root: Path, torch):
     print(f"exported {args.out} ({args.out.stat().st_size / 1e6:.1f} MB)", flush=True)
 
 
-def toml_value(v):
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, (int, float)):
-        return repr(float(v)) if isinstance(v, float) else str(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    raise TypeError(type(v))
+toml_value = sunrgbd.toml_value
 
 
 def write_sidecar(args, classes, metrics, root: Path):
