@@ -231,20 +231,7 @@ def calibrate_batch_norms(model, args, torch):
     body.eval()
 
 
-def single_image(model, torch):
-    """The model with one image in and the three output tensors out (torchvision takes a
-    list of images and returns a list of dicts)."""
-
-    class SingleImage(torch.nn.Module):
-        def __init__(self, m):
-            super().__init__()
-            self.m = m
-
-        def forward(self, image):
-            o = self.m([image])[0]
-            return o["boxes"], o["labels"], o["scores"]
-
-    return SingleImage(model).eval()
+single_image = sunrgbd.single_image
 
 
 def export(module, args, torch, example):

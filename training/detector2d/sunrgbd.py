@@ -175,3 +175,20 @@ def toml_value(v) -> str:
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(type(v))
+
+
+def single_image(model, torch):
+    """A torchvision detection model with one image in and the three output tensors out,
+    as the graph contract has them (torchvision takes a list of images and returns a list
+    of dicts). `torch` is passed in so this module does not import it."""
+
+    class SingleImage(torch.nn.Module):
+        def __init__(self, m):
+            super().__init__()
+            self.m = m
+
+        def forward(self, image):
+            o = self.m([image])[0]
+            return o["boxes"], o["labels"], o["scores"]
+
+    return SingleImage(model).eval()

@@ -281,19 +281,8 @@ def evaluate(model, frames: Frames, classes, torch, limit: int, score_threshold:
 
 
 def export(model, classes, args, metrics, root: Path, torch):
-    import torch.nn as nn
-
-    class Wrapper(nn.Module):
-        def __init__(self, m):
-            super().__init__()
-            self.m = m
-
-        def forward(self, image):
-            o = self.m([image])[0]
-            return o["boxes"], o["labels"], o["scores"]
-
     model.eval()
-    w = Wrapper(model).eval()
+    w = sunrgbd.single_image(model, torch)
     x = torch.rand(3, args.height, args.width)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     torch.onnx.export(
