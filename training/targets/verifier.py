@@ -80,6 +80,10 @@ def parse_args(argv=None):
     p.add_argument("--proposal-threshold", type=float, default=0.12)
     p.add_argument("--max-proposals", type=int, default=16,
                    help="the first stage's best peaks looked at per frame (training crops take up to 24)")
+    p.add_argument("--proposal-score-power", type=float, default=0.25,
+                   help="a hit's score is the verifier's class probability times the first stage's "
+                        "peak score to this power (0: the verifier's alone); 0.25 was best of 0, 0.25, "
+                        "0.5 and 1 on val")
     p.add_argument("--positive-copies", type=int, default=3)
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--time-budget-min", type=float, default=40.0)
@@ -340,17 +344,18 @@ def predict(model, crops, torch, batch=512):
 
 # ---------------------------------------------------------------- the cascade on val
 
-def cascade(props, probs_per_frame, num_classes):
+def cascade(props, probs_per_frame, num_classes, power=0.0):
     """Per frame: each peak re-classed by the verifier (its best target class, scored by
-    that probability), then class-agnostic NMS (a box whose centre lies in a better one's
+    that probability times the peak's first-stage score to `power`: the two stages see
+    different things, the whole frame and the crop), then class-agnostic NMS (a box whose centre lies in a better one's
     box, or IoU >= 0.3, is dropped). Returns evaluate.py's (classes, scores, boxes)."""
     out = []
-    for (_, _, boxes), probs in zip(props, probs_per_frame):
+    for (_, first, boxes), probs in zip(props, probs_per_frame):
         if not len(boxes):
             out.append((np.zeros(0, int), np.zeros(0, np.float32), np.zeros((0, 4), np.float32)))
             continue
         cls = probs[:, :num_classes].argmax(1)
-        sc = probs[np.arange(len(cls)), cls]
+        sc = probs[np.arange(len(cls)), cls] * np.power(np.asarray(first, np.float32), power)
         keep = []
         for k in np.argsort(-sc, kind="stable"):
             b = boxes[k]
@@ -382,8 +387,9 @@ def per_class_false(dets, frames, num_classes, threshold):
     return fp * 100.0 / max(len(frames), 1)
 
 
-# Finer near the top, where label smoothing (0.05) puts the confident probabilities.
-GRID = [round(0.3 + 0.05 * i, 3) for i in range(12)] + [round(0.9 + 0.005 * i, 3) for i in range(20)]
+# Fine throughout (times the first stage's score to a power, the scores spread lower), and
+# finer near the top, where label smoothing (0.05) puts the confident probabilities.
+GRID = [round(0.1 + 0.01 * i, 3) for i in range(80)] + [round(0.9 + 0.0025 * i, 4) for i in range(40)]
 
 
 def choose(dets, frames, classes, max_false):
@@ -406,7 +412,7 @@ def choose(dets, frames, classes, max_false):
     return chosen, m
 
 
-def evaluate_cascade(model, frames, images, props, classes, torch, max_false):
+def evaluate_cascade(model, frames, images, props, classes, torch, max_false, power):
     crops, owners = [], []
     for fi, (_, _, boxes) in enumerate(props):
         img = np.asarray(images[fi])
@@ -416,7 +422,7 @@ def evaluate_cascade(model, frames, images, props, classes, torch, max_false):
     probs = predict(model, np.stack(crops), torch) if crops else np.zeros((0, len(classes) + 1))
     owners = np.array(owners, int)
     per_frame = [probs[owners == fi] for fi in range(len(props))]
-    dets = cascade(props, per_frame, len(classes))
+    dets = cascade(props, per_frame, len(classes), power)
     return choose(dets, frames, classes, max_false)
 
 
@@ -478,7 +484,8 @@ def main(argv=None):
             f"by label {np.bincount(labels, minlength=len(classes) + 1).tolist()}")
         train(model, crops, labels, groups, a, rng, torch, classes, splits["val"], imgs["val"], val_props)
         torch.save({"model": model.state_dict(), "widths": widths}, ckpt)
-    chosen, m = evaluate_cascade(model, splits["val"], imgs["val"], val_props, classes, torch, a.max_false)
+    chosen, m = evaluate_cascade(model, splits["val"], imgs["val"], val_props, classes, torch, a.max_false,
+                                 a.proposal_score_power)
     log("val cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
     log("class thresholds " + json.dumps(dict(zip(classes, chosen))))
     export(model, classes, chosen, m, a, info, splits, argv, torch)
@@ -514,7 +521,8 @@ def train(model, crops, labels, groups, a, rng, torch, classes, val_frames, val_
         if step % 50 == 0:
             log(f"step {step} loss {loss.item():.4f} lr {lr:.2e} {step / (time.time() - t0):.2f} steps/s")
         if step % a.eval_every == 0:
-            chosen, m = evaluate_cascade(model, val_frames, val_images, val_props, classes, torch, a.max_false)
+            chosen, m = evaluate_cascade(model, val_frames, val_images, val_props, classes, torch, a.max_false,
+                                         a.proposal_score_power)
             log(f"eval step {step}: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}"
                 + " thresholds " + json.dumps(chosen))
             torch.save({"model": model.state_dict()}, a.work_dir / "ckpt.pt")
@@ -572,6 +580,7 @@ def export(model, classes, chosen, m, a, info, splits, argv, torch):
         "class_thresholds = " + json.dumps(chosen),
         f"proposal_threshold = {a.proposal_threshold}",
         f"max_proposals = {a.max_proposals}",
+        f"proposal_score_power = {a.proposal_score_power}",
         f"max_false_per_100_looks = {a.max_false}",
         "",
         "[config]",

@@ -104,9 +104,12 @@ pub fn cut_crop(
 }
 
 /// Each proposal re-classed by the verifier: its most likely target class (background,
-/// the last of `classes + 1` probabilities, is never picked) scored by that probability.
-/// `probs` is `[hits.len(), classes + 1]`.
-pub fn reclass(hits: &[TargetHit], probs: &[f32], classes: usize) -> Vec<TargetHit> {
+/// the last of `classes + 1` probabilities, is never picked) scored by that probability
+/// times the proposal's own (first-stage) score to `power`: the first stage saw the
+/// whole frame, the verifier the crop, and on the validation looks the product kept more
+/// targets at the same false rate than the verifier's probability alone (0 leaves it
+/// out). `probs` is `[hits.len(), classes + 1]`.
+pub fn reclass(hits: &[TargetHit], probs: &[f32], classes: usize, power: f32) -> Vec<TargetHit> {
     let row = classes + 1;
     hits.iter()
         .zip(probs.chunks_exact(row))
@@ -117,6 +120,12 @@ pub fn reclass(hits: &[TargetHit], probs: &[f32], classes: usize) -> Vec<TargetH
                     if v > best.1 { (i, v) } else { best }
                 },
             );
+            let first = if power == 0.0 {
+                1.0
+            } else {
+                hit.score.clamp(0.0, 1.0).powf(power)
+            };
+            let score = score * first;
             TargetHit {
                 class_index,
                 score: if score.is_nan() { 0.0 } else { score },
@@ -155,6 +164,10 @@ pub struct TargetVerifier {
     pub proposal_threshold: f32,
     /// At most this many proposals per frame, best first.
     pub max_proposals: usize,
+    /// A hit's score is the verifier's probability times its proposal's score to this
+    /// power (sidecar `[thresholds] proposal_score_power`; 0, the verifier's alone, when
+    /// absent).
+    pub proposal_score_power: f32,
     /// Final score threshold per class, from the sidecar.
     pub class_thresholds: Vec<f32>,
     buffer: Vec<f32>,
@@ -222,12 +235,25 @@ impl TargetVerifier {
             .threshold_f64("max_proposals")
             .unwrap_or(24.0)
             .clamp(1.0, 256.0) as usize;
+        let proposal_score_power = model
+            .sidecar
+            .threshold_f64("proposal_score_power")
+            .unwrap_or(0.0) as f32;
+        if !(0.0..=4.0).contains(&proposal_score_power) {
+            return Err(model_error(
+                &path,
+                format!(
+                    "sidecar [thresholds] proposal_score_power {proposal_score_power} is not within 0..=4"
+                ),
+            ));
+        }
         Ok(Self {
             model,
             rule,
             classes,
             proposal_threshold,
             max_proposals,
+            proposal_score_power,
             class_thresholds,
             buffer: Vec::new(),
         })
@@ -279,7 +305,12 @@ impl TargetVerifier {
                 ),
             });
         }
-        let hits = suppress_duplicates(reclass(&proposals, probs, self.classes));
+        let hits = suppress_duplicates(reclass(
+            &proposals,
+            probs,
+            self.classes,
+            self.proposal_score_power,
+        ));
         Ok(hits
             .into_iter()
             .filter(|hit| {
@@ -347,10 +378,21 @@ mod tests {
         let hits = [hit(3, 0.2, [0.0, 0.0, 4.0, 4.0])];
         // Background most likely, then class 1.
         let probs = [0.05, 0.3, 0.05, 0.0, 0.0, 0.0, 0.6];
-        let out = reclass(&hits, &probs, 6);
+        let out = reclass(&hits, &probs, 6, 0.0);
         assert_eq!(out[0].class_index, 1);
         assert_eq!(out[0].score, 0.3);
         assert_eq!(out[0].bbox, hits[0].bbox);
+    }
+
+    /// With a power, the proposal's own score weighs in: 0.3 * 0.0625^0.5 = 0.075.
+    #[test]
+    fn reclass_weighs_in_the_first_stage_score_to_the_power() {
+        let hits = [hit(3, 0.0625, [0.0, 0.0, 4.0, 4.0])];
+        let probs = [0.05, 0.3, 0.05, 0.0, 0.0, 0.0, 0.6];
+        let out = reclass(&hits, &probs, 6, 0.5);
+        assert_eq!(out[0].class_index, 1);
+        assert!((out[0].score - 0.075).abs() < 1e-6);
+        assert_eq!(reclass(&hits, &probs, 6, 0.0)[0].score, 0.3);
     }
 
     #[test]
