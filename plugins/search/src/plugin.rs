@@ -32,9 +32,9 @@ use garvey_core::ecs::{
     LiveObstacles, MissionClock, MissionEnded, MissionOutcome, MissionStatus, NavCommand,
     NavFeedback, NavProfile, NavRequest, NavStatus, NavigationGoal, ObjectId, PanTiltState, Robot,
     RobotPose, Room, RoomId, SceneBelief, SearchGoal, SearchIntent, SearchPhase, SearchView,
-    SurfaceBelief, TargetBelief, TargetFound,
+    SurfaceBelief, TargetBelief, TargetFound, TargetOrigin,
 };
-use garvey_core::ecs::{Leg, MapOrigin, OccupancyGrid, Route};
+use garvey_core::ecs::{CellState, Leg, MapOrigin, OccupancyGrid, Route};
 use garvey_core::frames::Pose2;
 use garvey_core::frames::wrap_angle;
 use garvey_core::mission::ActiveMission;
@@ -144,6 +144,14 @@ pub struct SearchTuning {
     pub verify_look_s: f64,
     /// A spot whose look confirmed nothing is not looked at again for this long, seconds.
     pub verify_again_after_s: f64,
+    /// Within reach of a confirmed target the detector has not seen again since the frame
+    /// that confirmed it, the chair holds still this long, the camera on it, for the
+    /// detector to see it again before the mission counts it found, seconds; 0 ends at
+    /// once. One not seen again while in view in at least half the frames is
+    /// rejected as false, and the search goes on (a detector's confirmation from afar
+    /// can be a look-alike, which it tells apart from near). Skipped where the target
+    /// is the simulator's truth (`TargetOrigin::simulator_truth`), which has none.
+    pub arrival_look_s: f64,
     /// Turn rate of a look-around without a pan-tilt unit (the base turns), rad/s.
     pub look_around_turn_rps: f32,
     /// An inspection begins once the chair faces the surface within this, radians.
@@ -174,6 +182,7 @@ impl Default for SearchTuning {
             retrace_max_m: 2.5,
             verify_look_s: 2.5,
             verify_again_after_s: 60.0,
+            arrival_look_s: 3.0,
             look_around_turn_rps: 0.6,
             face_tolerance_rad: 0.15,
             stall_dwell_within_m: 0.8,
@@ -325,12 +334,31 @@ pub struct SearchRuntime {
     /// Confirmed targets no route reached, set aside: nothing within
     /// [`SET_ASIDE_RADIUS_M`] of one is confirmed or looked at again.
     pub set_aside: Vec<Vec3>,
+    /// Per set-aside target, the known free cells within reach of it when it was set
+    /// aside: once a map built as the chair drives holds more floor there, it is let go
+    /// (see [`release_set_aside`]).
+    pub set_aside_floor: Vec<usize>,
+    /// Where set-aside targets were let go: one set aside there again does not count
+    /// against `max_set_aside` again.
+    pub released: Vec<Vec3>,
+    /// Distinct spots set aside so far (what `max_set_aside` limits).
+    pub set_aside_spots: u32,
     /// A target glimpsed in fewer frames than confirm it: where, and since when the chair
     /// has held still to look at it.
     pub verifying: Option<(Vec3, f64)>,
     /// Spots whose look timed out without a confirmation, and when: not looked at again
     /// for `SearchTuning::verify_again_after_s`.
     pub verified_false: Vec<(Vec3, f64)>,
+    /// The close look from within reach of the found target, under way.
+    pub arrival_look: Option<ArrivalLook>,
+    /// Confirmed targets the close look did not see again, and when: not confirmed again
+    /// for `SearchTuning::verify_again_after_s` (infinity: rejected twice there, never).
+    pub rejected: Vec<(Vec3, f64)>,
+    /// Whether the found target gets a close look (not where it is the simulator's truth).
+    pub looks_on_arrival: bool,
+    /// The found target was detected again after the frame that confirmed it (on the
+    /// way to it, or in the close look): it needs no more looking at.
+    pub found_seen_again: bool,
     /// Stamp of the last frame folded in.
     pub last_frame_s: Option<f64>,
     /// The [`LiveObstacles`] generation folded into `nav`.
@@ -550,8 +578,15 @@ pub fn init_runtime(
         passes: 0,
         found: None,
         set_aside: Vec::new(),
+        set_aside_floor: Vec::new(),
+        released: Vec::new(),
+        set_aside_spots: 0,
         verifying: None,
         verified_false: Vec::new(),
+        arrival_look: None,
+        rejected: Vec::new(),
+        looks_on_arrival: true,
+        found_seen_again: false,
         last_frame_s: None,
         live_obstacles_generation: 0,
         live_obstacles_changed: false,
@@ -686,6 +721,7 @@ fn adopt_map(rt: &mut SearchRuntime, view: &mut SearchView, map: &FloorMap, pose
     rt.known = map.grid.clone();
     view.coverage = view.coverage.carried_over(map);
     rt.map_updates += 1;
+    release_set_aside(rt, now);
     tracing::debug!(
         rooms = map.rooms.rooms.len(),
         unreachable = rt.unreachable_rooms.len(),
@@ -758,10 +794,11 @@ fn update_target_belief(
     goal: Option<Res<SearchGoal>>,
     map: Option<Res<FloorMap>>,
     mission: Option<Res<ActiveMission>>,
-    (frame, live, origin): (
+    (frame, live, origin, target_origin): (
         Res<LatestFrame>,
         Option<Res<LiveObstacles>>,
         Option<Res<MapOrigin>>,
+        Option<Res<TargetOrigin>>,
     ),
     clock: Res<MissionClock>,
     robots: Query<&RobotPose, With<Robot>>,
@@ -831,6 +868,7 @@ fn update_target_belief(
         adopt_map(rt, view, &map, pose.0, clock.time_s);
     }
     rt.map_grows = origin.is_some_and(|o| o.grows);
+    rt.looks_on_arrival = !target_origin.is_some_and(|o| o.simulator_truth);
     if rt.profile.depth_obstacles
         && let Some(live) = live.as_deref()
     {
@@ -839,7 +877,18 @@ fn update_target_belief(
     // Surfaces and the target from the fused objects.
     for o in &objects {
         if o.class == goal.target {
-            if near_set_aside(&rt.set_aside, o.bbox.center) {
+            if let Some(found) = rt.found
+                && o.bbox.center.distance(found.position) < SET_ASIDE_RADIUS_M
+                && o.last_seen_s > found.seen_s
+            {
+                rt.found_seen_again = true;
+                if let Some(look) = rt.arrival_look.as_mut() {
+                    look.seen_again = true;
+                }
+            }
+            if near_set_aside(&rt.set_aside, o.bbox.center)
+                || rejected_recently(rt, o.bbox.center, clock.time_s)
+            {
                 continue;
             }
             if rt.found.is_none()
@@ -858,6 +907,7 @@ fn update_target_belief(
                 && rt.found.is_none()
             {
                 rt.verifying = None;
+                rt.found_seen_again = false;
                 tracing::info!(position = ?o.bbox.center, confidence = o.confidence, "target confirmed");
                 rt.found = Some(FoundTarget {
                     position: o.bbox.center,
@@ -888,6 +938,18 @@ fn update_target_belief(
         let depth = (f.depth_m.len() == (f.intrinsics.width * f.intrinsics.height) as usize)
             .then_some(f.depth_m.as_slice());
         view.coverage.observe(&cam, depth, &rt.config.detection);
+        if let (Some(look), Some(found)) = (rt.arrival_look.as_mut(), rt.found) {
+            look.frames += 1;
+            let in_image = cam
+                .project(found.position)
+                .is_some_and(|(uv, _)| cam.in_image(uv));
+            let visible = depth.map_or(1.0, |d| {
+                rt.config
+                    .detection
+                    .visible_fraction(&cam, d, &[found.position])
+            });
+            look.in_view += u32::from(in_image && visible > 0.0);
+        }
         if rt.found.is_none() {
             rt.belief
                 .observe_without_target(&cam, depth, &rt.config.detection);
@@ -1031,6 +1093,12 @@ fn plan_and_request(
     // Found: approach, face, end (the end in `follow_up`, once the navigation layer says
     // how the approach went).
     if let Some(found) = rt.found {
+        if rt.arrival_look.is_some() {
+            // Within reach: hold still while the camera looks (judged in `follow_up`).
+            rt.awaiting = Awaiting::ArrivalLook;
+            ask(NavCommand::Stop);
+            return;
+        }
         let t = Vec2::new(found.position.x, found.position.y);
         // On a map still being built, wait for the next update before planning again.
         if rt.approach.is_none()
@@ -1440,15 +1508,27 @@ fn follow_up(
                     return;
                 }
                 if let MissionOutcome::Found { .. } = outcome
-                    && let Some(found) = rt.found
+                    && begin_arrival_look(rt, now)
                 {
-                    found_out.write(TargetFound {
-                        stamp_s: now,
-                        position: found.position,
-                        confidence: found.confidence,
-                    });
+                    return;
                 }
-                end_mission(&mut status, &mut ended, outcome);
+                end_found_or_not(rt, now, outcome, &mut status, &mut ended, &mut found_out);
+            }
+        }
+        Awaiting::ArrivalLook => {
+            let Some(look) = rt.arrival_look else { return };
+            match judge_arrival_look(&look, now, rt.config.tuning.arrival_look_s) {
+                ArrivalVerdict::Wait => {}
+                ArrivalVerdict::Rejected => reject_found(rt, now),
+                verdict => {
+                    let note = match verdict {
+                        ArrivalVerdict::SeenAgain => "seen again from within reach: found",
+                        _ => "not in view from within reach to be looked at again: counted found",
+                    };
+                    rt.decisions.push((now, note.to_string()));
+                    let outcome = MissionOutcome::Found { time_s: now };
+                    end_found_or_not(rt, now, outcome, &mut status, &mut ended, &mut found_out);
+                }
             }
         }
         Awaiting::Action => {
@@ -1493,6 +1573,135 @@ enum Awaiting {
         /// The approach route's id.
         route_id: u64,
     },
+    /// The close look at the found target from within reach.
+    ArrivalLook,
+}
+
+/// The close look at a confirmed target from within reach of it (see
+/// `SearchTuning::arrival_look_s`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArrivalLook {
+    /// When the chair arrived, mission seconds.
+    pub since_s: f64,
+    /// Frames taken since.
+    pub frames: u32,
+    /// Of those, the frames whose image holds the target's spot, not occluded.
+    pub in_view: u32,
+    /// A detection of the target class was fused there since.
+    pub seen_again: bool,
+}
+
+/// What the close look says so far.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ArrivalVerdict {
+    /// Look on.
+    Wait,
+    /// Seen again: found.
+    SeenAgain,
+    /// In view but not seen again: a false target.
+    Rejected,
+    /// Too rarely in view to say: counted found, as without the look.
+    NotInView,
+}
+
+/// The close look judged at `now`: seen again ends it at once; otherwise it lasts
+/// `look_s`, and rejects the target if it was in view in at least half the frames.
+fn judge_arrival_look(look: &ArrivalLook, now: f64, look_s: f64) -> ArrivalVerdict {
+    if look.seen_again {
+        ArrivalVerdict::SeenAgain
+    } else if now - look.since_s < look_s {
+        ArrivalVerdict::Wait
+    } else if look.frames > 0 && 2 * look.in_view >= look.frames {
+        ArrivalVerdict::Rejected
+    } else {
+        ArrivalVerdict::NotInView
+    }
+}
+
+/// Starts the close look on arrival within reach; `false` where none is due (the
+/// simulator's truth, a zero `arrival_look_s`, one already done, or a target the
+/// detector saw again on the way).
+fn begin_arrival_look(rt: &mut SearchRuntime, now: f64) -> bool {
+    if !rt.looks_on_arrival
+        || rt.config.tuning.arrival_look_s <= 0.0
+        || rt.arrival_look.is_some()
+        || rt.found_seen_again
+    {
+        return false;
+    }
+    rt.arrival_look = Some(ArrivalLook {
+        since_s: now,
+        frames: 0,
+        in_view: 0,
+        seen_again: false,
+    });
+    rt.decisions.push((
+        now,
+        "within reach of the target: a close look before it counts as found".to_string(),
+    ));
+    true
+}
+
+/// A found target the close look did not see again: rejected as false (not confirmed
+/// again there for `verify_again_after_s`; rejected there twice, never again: a
+/// look-alike on an office floor was confirmed from afar and rejected from near every
+/// minute), and the search goes on.
+fn reject_found(rt: &mut SearchRuntime, now: f64) {
+    let Some(found) = rt.found.take() else {
+        return;
+    };
+    let again = rt
+        .rejected
+        .iter()
+        .any(|(r, _)| r.distance(found.position) < SET_ASIDE_RADIUS_M);
+    // For good: rejected "at" the end of time, never `verify_again_after_s` ago.
+    rt.rejected
+        .push((found.position, if again { f64::INFINITY } else { now }));
+    rt.arrival_look = None;
+    rt.approach = None;
+    rt.approach_attempts = 0;
+    rt.approach_blocked.clear();
+    rt.approach_to_frontier = false;
+    rt.frontier_approaches = 0;
+    rt.approach_waits_for_map = None;
+    let p = found.position;
+    rt.decisions.push((
+        now,
+        format!(
+            "the target at ({:.2}, {:.2}) was not seen again from within reach: rejected as false, the search goes on",
+            p.x, p.y
+        ),
+    ));
+    tracing::info!(position = ?p, "confirmed target not seen again from within reach: rejected");
+}
+
+/// Whether `p` lies where the close look rejected a target within the last
+/// `verify_again_after_s`.
+fn rejected_recently(rt: &SearchRuntime, p: Vec3, now: f64) -> bool {
+    rt.rejected.iter().any(|(r, t)| {
+        r.distance(p) < SET_ASIDE_RADIUS_M && now - t < rt.config.tuning.verify_again_after_s
+    })
+}
+
+/// Ends the mission with `outcome`, announcing the target when it is found.
+fn end_found_or_not(
+    rt: &SearchRuntime,
+    now: f64,
+    outcome: MissionOutcome,
+    status: &mut MissionStatus,
+    ended: &mut MessageWriter<MissionEnded>,
+    found_out: &mut MessageWriter<TargetFound>,
+) {
+    if let MissionOutcome::Found { .. } = outcome
+        && let Some(found) = rt.found
+    {
+        found_out.write(TargetFound {
+            stamp_s: now,
+            position: found.position,
+            confidence: found.confidence,
+        });
+    }
+    end_mission(status, ended, outcome);
 }
 
 /// A fresh route id.
@@ -1517,10 +1726,17 @@ fn set_aside_found(rt: &mut SearchRuntime, now: f64, reason: &str) -> bool {
     let Some(found) = rt.found else {
         return false;
     };
-    if rt.set_aside.len() >= rt.config.tuning.max_set_aside as usize {
+    let again = near_set_aside(&rt.released, found.position);
+    if !again && rt.set_aside_spots >= rt.config.tuning.max_set_aside {
         return false;
     }
+    rt.set_aside_spots += u32::from(!again);
     rt.set_aside.push(found.position);
+    rt.set_aside_floor.push(free_cells_within(
+        &rt.known,
+        found.position.truncate(),
+        set_aside_floor_radius(rt),
+    ));
     rt.found = None;
     rt.approach = None;
     rt.approach_attempts = 0;
@@ -1532,13 +1748,75 @@ fn set_aside_found(rt: &mut SearchRuntime, now: f64, reason: &str) -> bool {
         now,
         format!(
             "{reason}: set aside (a confirmation can be false), the search goes on ({} of {})",
-            rt.set_aside.len(),
-            rt.config.tuning.max_set_aside
+            rt.set_aside_spots, rt.config.tuning.max_set_aside
         ),
     ));
     tracing::info!(position = ?found.position, reason, "confirmed target set aside");
     true
 }
+
+/// How far around a set-aside target its floor is counted: the reach and the chair's
+/// clearance, where a pose to see it from would stand.
+fn set_aside_floor_radius(rt: &SearchRuntime) -> f32 {
+    rt.config.reach_m + rt.profile.clearance_m
+}
+
+/// Known free cells of `grid` whose centres lie within `radius` of `p`.
+fn free_cells_within(grid: &OccupancyGrid, p: Vec2, radius: f32) -> usize {
+    let (lo, hi) = (p - Vec2::splat(radius), p + Vec2::splat(radius));
+    let cell = |q: Vec2| ((q - grid.origin) / grid.resolution_m).floor();
+    let (a, b) = (cell(lo).max(Vec2::ZERO), cell(hi));
+    if b.x < 0.0 || b.y < 0.0 {
+        return 0;
+    }
+    let (x1, y1) = (
+        (b.x as usize).min(grid.width.saturating_sub(1)),
+        (b.y as usize).min(grid.height.saturating_sub(1)),
+    );
+    let mut n = 0;
+    for y in a.y as usize..=y1 {
+        for x in a.x as usize..=x1 {
+            n += usize::from(
+                grid.get(x, y) == CellState::Free && grid.center_of(x, y).distance(p) <= radius,
+            );
+        }
+    }
+    n
+}
+
+/// A map built as the chair drives may not have held the floor to a target when it was
+/// set aside as out of reach: one whose surroundings now hold a quarter more known floor
+/// (and at least [`RELEASE_MIN_NEW_FLOOR_M2`]) is let go, to be confirmed and
+/// approached again.
+fn release_set_aside(rt: &mut SearchRuntime, now: f64) {
+    let radius = set_aside_floor_radius(rt);
+    let min_new = (RELEASE_MIN_NEW_FLOOR_M2 / rt.known.resolution_m.powi(2)).ceil() as usize;
+    let mut i = 0;
+    while i < rt.set_aside.len() {
+        let p = rt.set_aside[i];
+        let (then, free) = (
+            rt.set_aside_floor[i],
+            free_cells_within(&rt.known, p.truncate(), radius),
+        );
+        if free >= then + min_new.max(then / 4) {
+            rt.set_aside.remove(i);
+            rt.set_aside_floor.remove(i);
+            rt.released.push(p);
+            rt.decisions.push((
+                now,
+                format!(
+                    "the map holds more floor by the target set aside at ({:.2}, {:.2}) ({then} -> {free} cells): let go, to be approached again",
+                    p.x, p.y
+                ),
+            ));
+        } else {
+            i += 1;
+        }
+    }
+}
+
+/// New known floor by a set-aside target that lets it go, at the least, m².
+const RELEASE_MIN_NEW_FLOOR_M2: f32 = 0.25;
 
 /// The approach's step judged: the mission's end, if it ends here.
 fn judge_approach(
@@ -2393,6 +2671,112 @@ mod tests {
         assert!(!set_aside_found(&mut rt, 1.0, "target unreachable: test"));
         assert!(rt.set_aside.is_empty());
         assert_eq!(garvey_core::ecs::set_aside_note(&[]), "");
+    }
+
+    /// On a map that grows, a target set aside as out of reach is let go once the map
+    /// holds more floor by it, and setting it aside again there does not count against
+    /// `max_set_aside` again.
+    #[test]
+    fn a_set_aside_target_is_let_go_when_the_map_grows_by_it() {
+        let mut rt = two_room_runtime();
+        let (w, h) = (rt.known.width, rt.known.height);
+        rt.known = OccupancyGrid::filled(
+            rt.known.origin,
+            rt.known.resolution_m,
+            w,
+            h,
+            CellState::Unknown,
+        );
+        rt.found = Some(found_at(2.0, 3.0));
+        assert!(set_aside_found(&mut rt, 10.0, "target unreachable: test"));
+        assert_eq!((rt.set_aside_floor[0], rt.set_aside_spots), (0, 1));
+        release_set_aside(&mut rt, 11.0);
+        assert_eq!(rt.set_aside.len(), 1, "nothing new known: still set aside");
+        let p = Vec2::new(2.0, 3.0);
+        for y in 0..h {
+            for x in 0..w {
+                if rt.known.center_of(x, y).distance(p) < 1.0 {
+                    rt.known.set(x, y, CellState::Free);
+                }
+            }
+        }
+        let free = free_cells_within(&rt.known, p, set_aside_floor_radius(&rt));
+        assert!(free > 0 && free == free_cells_within(&rt.known, p, 1.0));
+        release_set_aside(&mut rt, 12.0);
+        assert!(rt.set_aside.is_empty() && rt.set_aside_floor.is_empty());
+        assert!(near_set_aside(&rt.released, Vec3::new(2.1, 3.0, 0.7)));
+        rt.found = Some(found_at(2.1, 3.0));
+        assert!(set_aside_found(&mut rt, 20.0, "target unreachable: test"));
+        assert_eq!(rt.set_aside_spots, 1, "the same spot again");
+        assert_eq!(
+            free_cells_within(&rt.known, Vec2::new(-50.0, -50.0), 1.0),
+            0
+        );
+    }
+
+    /// The close look from within reach: seen again ends it at once; not seen for the
+    /// whole look while in view in at least half the frames rejects the target; too rarely
+    /// in view to say counts it found, as without the look.
+    #[test]
+    fn the_close_look_on_arrival_finds_rejects_or_cannot_say() {
+        let look = |frames, in_view, seen_again| ArrivalLook {
+            since_s: 10.0,
+            frames,
+            in_view,
+            seen_again,
+        };
+        assert_eq!(
+            judge_arrival_look(&look(2, 2, true), 10.5, 3.0),
+            ArrivalVerdict::SeenAgain
+        );
+        assert_eq!(
+            judge_arrival_look(&look(20, 20, false), 12.9, 3.0),
+            ArrivalVerdict::Wait
+        );
+        assert_eq!(
+            judge_arrival_look(&look(45, 23, false), 13.0, 3.0),
+            ArrivalVerdict::Rejected
+        );
+        assert_eq!(
+            judge_arrival_look(&look(45, 22, false), 13.0, 3.0),
+            ArrivalVerdict::NotInView
+        );
+        assert_eq!(
+            judge_arrival_look(&look(0, 0, false), 13.0, 3.0),
+            ArrivalVerdict::NotInView
+        );
+    }
+
+    /// A rejected target frees the search (no target, no approach) and is not confirmed
+    /// again there until `verify_again_after_s` has passed (rejected twice, never); the simulator's truth, a
+    /// target seen again on the way and a zero look time get no look.
+    #[test]
+    fn a_target_the_close_look_rejects_is_not_confirmed_again_for_a_while() {
+        let mut rt = two_room_runtime();
+        rt.found = Some(found_at(2.0, 3.0));
+        assert!(begin_arrival_look(&mut rt, 20.0));
+        assert!(!begin_arrival_look(&mut rt, 20.1), "one look at a time");
+        reject_found(&mut rt, 23.0);
+        assert!(rt.found.is_none() && rt.arrival_look.is_none() && rt.approach.is_none());
+        let near = Vec3::new(2.2, 3.1, 0.7);
+        assert!(rejected_recently(&rt, near, 23.0 + 59.0));
+        assert!(!rejected_recently(&rt, near, 23.0 + 61.0));
+        assert!(!rejected_recently(&rt, Vec3::new(3.0, 3.0, 0.7), 24.0));
+        rt.found = Some(found_at(2.1, 3.0));
+        reject_found(&mut rt, 90.0);
+        assert!(
+            rejected_recently(&rt, near, 1e6),
+            "rejected twice: for good"
+        );
+        rt.found = Some(found_at(2.0, 3.0));
+        rt.looks_on_arrival = false;
+        assert!(!begin_arrival_look(&mut rt, 30.0));
+        rt.looks_on_arrival = true;
+        rt.found_seen_again = true;
+        assert!(!begin_arrival_look(&mut rt, 30.0), "seen again on the way");
+        rt.found_seen_again = false;
+        rt.config.tuning.arrival_look_s = 0.0;
+        assert!(!begin_arrival_look(&mut rt, 30.0));
     }
 
     fn settings(text: &str) -> PluginSettings {
