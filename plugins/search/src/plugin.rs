@@ -794,11 +794,10 @@ fn update_target_belief(
     goal: Option<Res<SearchGoal>>,
     map: Option<Res<FloorMap>>,
     mission: Option<Res<ActiveMission>>,
-    (frame, live, origin, target_origin): (
+    (frame, live, origin): (
         Res<LatestFrame>,
         Option<Res<LiveObstacles>>,
         Option<Res<MapOrigin>>,
-        Option<Res<TargetOrigin>>,
     ),
     clock: Res<MissionClock>,
     robots: Query<&RobotPose, With<Robot>>,
@@ -807,7 +806,7 @@ fn update_target_belief(
     mut belief_out: ResMut<TargetBelief>,
     mut status: ResMut<MissionStatus>,
     mut ended: MessageWriter<MissionEnded>,
-    profile: Option<Res<NavProfile>>,
+    (profile, target_origin): (Option<Res<NavProfile>>, Option<Res<TargetOrigin>>),
 ) {
     if status.is_over() {
         return;
