@@ -1641,6 +1641,16 @@ fn begin_arrival_look(rt: &mut SearchRuntime, now: f64) -> bool {
     true
 }
 
+/// The approach to a target given up (set aside or rejected): the next one starts afresh.
+fn forget_approach(rt: &mut SearchRuntime) {
+    rt.approach = None;
+    rt.approach_attempts = 0;
+    rt.approach_blocked.clear();
+    rt.approach_to_frontier = false;
+    rt.frontier_approaches = 0;
+    rt.approach_waits_for_map = None;
+}
+
 /// A found target the close look did not see again: rejected as false (not confirmed
 /// again there for `verify_again_after_s`; rejected there twice, never again: a
 /// look-alike on an office floor was confirmed from afar and rejected from near every
@@ -1657,12 +1667,7 @@ fn reject_found(rt: &mut SearchRuntime, now: f64) {
     rt.rejected
         .push((found.position, if again { f64::INFINITY } else { now }));
     rt.arrival_look = None;
-    rt.approach = None;
-    rt.approach_attempts = 0;
-    rt.approach_blocked.clear();
-    rt.approach_to_frontier = false;
-    rt.frontier_approaches = 0;
-    rt.approach_waits_for_map = None;
+    forget_approach(rt);
     let p = found.position;
     rt.decisions.push((
         now,
@@ -1737,12 +1742,7 @@ fn set_aside_found(rt: &mut SearchRuntime, now: f64, reason: &str) -> bool {
         set_aside_floor_radius(rt),
     ));
     rt.found = None;
-    rt.approach = None;
-    rt.approach_attempts = 0;
-    rt.approach_blocked.clear();
-    rt.approach_to_frontier = false;
-    rt.frontier_approaches = 0;
-    rt.approach_waits_for_map = None;
+    forget_approach(rt);
     rt.decisions.push((
         now,
         format!(
@@ -2724,26 +2724,21 @@ mod tests {
             in_view,
             seen_again,
         };
-        assert_eq!(
-            judge_arrival_look(&look(2, 2, true), 10.5, 3.0),
-            ArrivalVerdict::SeenAgain
-        );
-        assert_eq!(
-            judge_arrival_look(&look(20, 20, false), 12.9, 3.0),
-            ArrivalVerdict::Wait
-        );
-        assert_eq!(
-            judge_arrival_look(&look(45, 23, false), 13.0, 3.0),
-            ArrivalVerdict::Rejected
-        );
-        assert_eq!(
-            judge_arrival_look(&look(45, 22, false), 13.0, 3.0),
-            ArrivalVerdict::NotInView
-        );
-        assert_eq!(
-            judge_arrival_look(&look(0, 0, false), 13.0, 3.0),
-            ArrivalVerdict::NotInView
-        );
+        // (frames, in view, seen again, now): the verdict.
+        let cases = [
+            ((2, 2, true, 10.5), ArrivalVerdict::SeenAgain),
+            ((20, 20, false, 12.9), ArrivalVerdict::Wait),
+            ((45, 23, false, 13.0), ArrivalVerdict::Rejected),
+            ((45, 22, false, 13.0), ArrivalVerdict::NotInView),
+            ((0, 0, false, 13.0), ArrivalVerdict::NotInView),
+        ];
+        for ((frames, in_view, seen, now), verdict) in cases {
+            let got = judge_arrival_look(&look(frames, in_view, seen), now, 3.0);
+            assert_eq!(
+                got, verdict,
+                "{frames} frames, {in_view} in view, seen {seen}"
+            );
+        }
     }
 
     /// A rejected target frees the search (no target, no approach) and is not confirmed
