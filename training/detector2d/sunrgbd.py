@@ -6,6 +6,11 @@ Conventions the training code relies on (the same as the Rust runtime):
   pixel-centre projections (array column c has its centre at u = c).
 - 3D boxes are returned as garvey's OrientedBox in upright depth coordinates: centre,
   half extents (along the box x = orientation vector, along box y, up), yaw = atan2(oy, ox).
+
+Two readers of one interface (ids, labels, calib, depth, image): `SimExport` reads
+garvey's own exports strictly (any problem stops the run), `ToolboxExport` the real
+SUN RGB-D toolbox export leniently (training/sunrgbd_toolbox.py); `open_export` picks one
+by the training scripts' `--format`.
 """
 from __future__ import annotations
 
@@ -13,6 +18,7 @@ import json
 import os
 import subprocess
 import shutil
+import sys
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +26,9 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[2]
+# Appended, not inserted: training/ must not shadow the callers' own modules.
+sys.path.append(str(REPO / "training"))
+import sunrgbd_toolbox  # noqa: E402
 
 
 @dataclass
@@ -58,20 +67,23 @@ def read_labels(root: Path, i: int) -> list[Label]:
         v = [float(x) for x in t[1:]]
         if len(v) not in (12, 16):
             raise ValueError(f"{p}: line with {len(t)} tokens")
-        x, y, w, h = v[0:4]
-        c = np.array(v[4:7])
-        c1, c2, c3 = v[7:10]
-        ox, oy = v[-2], v[-1]
-        out.append(
-            Label(
-                classname=name,
-                box2d=np.array([x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h], dtype=np.float32),
-                center=c,
-                half_extents=np.array([c2, c1, c3]),
-                yaw=float(np.arctan2(oy, ox)),
-            )
-        )
+        out.append(label_of(name, v))
     return out
+
+
+def label_of(name: str, v: list[float]) -> Label:
+    """A label from the 12 or 16 numbers after its class name (1-based 2D box)."""
+    x, y, w, h = v[0:4]
+    c = np.array(v[4:7])
+    c1, c2, c3 = v[7:10]
+    ox, oy = v[-2], v[-1]
+    return Label(
+        classname=name,
+        box2d=np.array([x - 1.0, y - 1.0, x - 1.0 + w, y - 1.0 + h], dtype=np.float32),
+        center=c,
+        half_extents=np.array([c2, c1, c3]),
+        yaw=float(np.arctan2(oy, ox)),
+    )
 
 
 def image_path(root: Path, i: int) -> Path:
@@ -96,8 +108,80 @@ def read_depth(root: Path, i: int) -> np.ndarray:
 
 
 def taxonomy_objects() -> list[tuple[str, str]]:
-    t = tomllib.loads((REPO / "assets" / "taxonomy.toml").read_text())
-    return [(o["name"], o["kind"]) for o in t["objects"]]
+    return sunrgbd_toolbox.taxonomy(REPO)[0]
+
+
+class SimExport:
+    """garvey's simulator export, read strictly: the first problem stops the run."""
+
+    def __init__(self, root: Path):
+        self.root = root
+
+    def ids(self, split: str) -> list[int]:
+        return read_ids(self.root, split)
+
+    def labels(self, i: int) -> list[Label]:
+        return read_labels(self.root, i)
+
+    def calib(self, i: int):
+        return read_calib(self.root, i)
+
+    def depth(self, i: int) -> np.ndarray:
+        return read_depth(self.root, i)
+
+    def image(self, i: int) -> np.ndarray:
+        return read_image(self.root, i)
+
+    def eval_split(self) -> str:
+        """The split that `ids("test")` lists."""
+        return "test"
+
+    def done_reading(self, splits=()):
+        """Nothing to report: a strict read skips nothing."""
+
+
+class ToolboxExport(SimExport):
+    """The real SUN RGB-D toolbox export, read leniently (training/sunrgbd_toolbox.py):
+    labels with taxonomy class names after aliasing, only the parsing lines and depth rows;
+    what was skipped is printed once by `done_reading`."""
+
+    def __init__(self, root: Path):
+        super().__init__(root)
+        self.reader = sunrgbd_toolbox.ToolboxReader(root, [n for n, _ in taxonomy_objects()], repo=REPO)
+
+    def ids(self, split: str) -> list[int]:
+        return self.reader.split_ids(split)
+
+    def labels(self, i: int) -> list[Label]:
+        return [label_of(name, v) for _, name, v in self.reader.label_rows(i)]
+
+    def depth(self, i: int) -> np.ndarray:
+        return np.array(self.reader.depth_rows(i), dtype=np.float32).reshape(-1, 6)
+
+    def image(self, i: int) -> np.ndarray:
+        from PIL import Image
+
+        return np.asarray(Image.open(self.reader.image_path(i)).convert("RGB"))
+
+    def eval_split(self) -> str:
+        return self.reader.eval_split()
+
+    def done_reading(self, splits=()):
+        """Reads the labels of `splits` not read yet (each file is read once), then prints
+        the skip report of everything read."""
+        for split in splits:
+            for i in self.ids(split):
+                self.reader.label_rows(i)
+        print(self.reader.summary(), flush=True)
+
+
+def open_export(root: Path, fmt: str) -> SimExport:
+    """The reader of a training script's `--format`: `sim` or `sunrgbd`."""
+    return {"sim": SimExport, "sunrgbd": ToolboxExport}[fmt](root)
+
+
+add_format_option = sunrgbd_toolbox.add_format_option
+parse_args_with_format = sunrgbd_toolbox.parse_args_with_format
 
 
 def garvey_command() -> list[str]:
