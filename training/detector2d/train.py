@@ -25,7 +25,18 @@ back as fixed affines), and a larger `--width/--height` widens the anchors (512 
 Runs in the background-friendly way: checkpoints every --ckpt-every steps into
 --work-dir and resumes from the last one; `--export-only` evaluates and exports the
 last checkpoint. Uses CUDA when present, else CPU. Writes
-assets/models/detector2d.onnx and detector2d.toml (sidecar with measured metrics).
+assets/models/detector2d.onnx and detector2d.toml (sidecar with measured metrics), or
+--out and its .toml.
+
+`--data DIR --format sunrgbd` trains on the real SUN RGB-D as the Frustum PointNets
+toolbox exports it (docs/DATA.md): its train_data_idx.txt / val_data_idx.txt (the val
+split is then the test split), raw class names through assets/class_aliases.toml,
+frames of any size resized, boxes with them, to --width x --height; unknown classes and
+malformed label lines are skipped and counted in one skip report. For a quick check:
+
+    python training/detector2d/train.py --data DIR --format sunrgbd --steps 2 --batch 2 \
+        --eval-frames 2 --min-class-count 2 --threads 1 --fp32-weights \
+        --work-dir /tmp/d2d --out /tmp/d2d/detector2d.onnx
 """
 from __future__ import annotations
 
@@ -48,6 +59,7 @@ REPO = sunrgbd.REPO
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, help="an existing SUN RGB-D-layout export (default: made with --sim-frames)")
+    sunrgbd.add_format_option(p)
     p.add_argument("--sim-frames", type=int, default=4000, help="frames to export when --data is not given")
     p.add_argument("--sim-seed", type=int, default=1000)
     p.add_argument("--width", type=int, default=320)
@@ -76,8 +88,9 @@ def parse_args():
     p.add_argument("--rpn-post-nms-test", type=int, default=100,
                    help="RPN proposals passed to the box head at inference (baked into the export)")
     p.add_argument("--detections-per-img", type=int, default=50, help="most detections per image (baked into the export)")
-    p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "detector2d.onnx")
-    return p.parse_args()
+    p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "detector2d.onnx",
+                   help="the ONNX file; its sidecar is written beside it (.toml)")
+    return sunrgbd.parse_args_with_format(p)
 
 
 def anchor_sizes(width: int, height: int) -> tuple[int, ...]:
@@ -170,35 +183,47 @@ def load_onnx_weights(model, path: Path, torch):
     model.load_state_dict(state)
 
 
-def choose_classes(root: Path, min_count: int) -> list[str]:
+def choose_classes(data, min_count: int) -> list[str]:
     counts: dict[str, int] = {}
-    for i in sunrgbd.read_ids(root, "train"):
-        for l in sunrgbd.read_labels(root, i):
+    for i in data.ids("train"):
+        for l in data.labels(i):
             counts[l.classname] = counts.get(l.classname, 0) + 1
     return [n for n, kind in sunrgbd.taxonomy_objects() if kind != "target" and counts.get(n, 0) >= min_count]
 
 
 class Frames:
-    """Images and 2D targets of one split, loaded lazily and cached in memory as uint8."""
+    """Images and 2D targets of one split, loaded lazily and cached in memory as uint8.
+    With `size` (width, height), images of another size are resized to it, boxes too."""
 
-    def __init__(self, root: Path, split: str, classes: list[str]):
-        self.root = root
-        self.ids = sunrgbd.read_ids(root, split)
+    def __init__(self, data, split: str, classes: list[str], size: tuple[int, int] | None = None):
+        self.data = data
+        self.ids = data.ids(split)
         self.index = {c: i + 1 for i, c in enumerate(classes)}
+        self.size = size
         self.cache: dict[int, tuple] = {}
 
     def get(self, i: int):
         if i not in self.cache:
-            img = sunrgbd.read_image(self.root, i)
-            boxes, labels = [], []
-            for l in sunrgbd.read_labels(self.root, i):
-                if l.classname in self.index:
-                    b = l.box2d
-                    if b[2] - b[0] >= 2 and b[3] - b[1] >= 2:
-                        boxes.append(b)
-                        labels.append(self.index[l.classname])
-            self.cache[i] = (img, np.array(boxes, np.float32).reshape(-1, 4), np.array(labels, np.int64))
+            img = self.data.image(i)
+            known = [l for l in self.data.labels(i) if l.classname in self.index]
+            boxes = np.array([l.box2d for l in known], np.float32).reshape(-1, 4)
+            labels = np.array([self.index[l.classname] for l in known], np.int64)
+            if self.size and img.shape[:2] != (self.size[1], self.size[0]):
+                img, boxes = resized(img, boxes, self.size)
+            big = (boxes[:, 2] - boxes[:, 0] >= 2) & (boxes[:, 3] - boxes[:, 1] >= 2)
+            self.cache[i] = (img, boxes[big], labels[big])
         return self.cache[i]
+
+
+def resized(img: np.ndarray, boxes: np.ndarray, size: tuple[int, int]):
+    """An image stretched to `size` (width, height) and its pixel-edge boxes with it: the
+    exported graph takes one fixed size, and the runtime stretches frames to it."""
+    from PIL import Image
+
+    h, w = img.shape[:2]
+    out = np.asarray(Image.fromarray(img).resize(size, Image.BILINEAR))
+    scale = np.array([size[0] / w, size[1] / h, size[0] / w, size[1] / h], np.float32)
+    return out, boxes * scale
 
 
 def train_mode(model):
@@ -280,7 +305,7 @@ def evaluate(model, frames: Frames, classes, torch, limit: int, score_threshold:
             "map2d": float(np.mean(list(ap.values()))) if ap else 0.0, "torch_ms_per_frame": ms, "frames": len(ids)}
 
 
-def export(model, classes, args, metrics, root: Path, torch):
+def export(model, classes, args, metrics, root: Path, test: Frames, torch):
     model.eval()
     w = sunrgbd.single_image(model, torch)
     x = torch.rand(3, args.height, args.width)
@@ -303,9 +328,8 @@ def export(model, classes, args, metrics, root: Path, torch):
     import onnxruntime as ort
 
     sess = ort.InferenceSession(str(args.out), providers=["CPUExecutionProvider"])
-    ids = sunrgbd.read_ids(root, "test")[:3]
-    for i in ids:
-        img = to_tensor(sunrgbd.read_image(root, i), torch)
+    for i in test.ids[:3]:
+        img = to_tensor(test.get(i)[0], torch)
         b, l, s = sess.run(None, {"image": img.numpy()})
         with torch.no_grad():
             tb, tl, ts = w(img)
@@ -317,20 +341,25 @@ def export(model, classes, args, metrics, root: Path, torch):
             same = b[l == label]
             assert len(same) and iou(box, same).max() >= 0.9, \
                 f"frame {i}: the ONNX model lost the torch detection {label} {box}"
-    write_sidecar(args, classes, metrics, root)
+    write_sidecar(args, classes, metrics, root, test.data.eval_split())
     print(f"exported {args.out} ({args.out.stat().st_size / 1e6:.1f} MB)", flush=True)
 
 
 toml_value = sunrgbd.toml_value
 
 
-def write_sidecar(args, classes, metrics, root: Path):
+def write_sidecar(args, classes, metrics, root: Path, split: str):
     summary = {}
     ds = root / "dataset.toml"
     if ds.exists():
         summary = sunrgbd.tomllib.loads(ds.read_text())
     description = (f"garvey sim export, {summary.get('frames', '?')} frames at {args.width}x{args.height}, "
                    f"seed {args.sim_seed}, splits by building")
+    command = (f'python training/detector2d/train.py --sim-frames {args.sim_frames}' + (f' --sim-seed {args.sim_seed}' if args.sim_seed != 1000 else '')
+               + f' --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else '') + (' --fp32-weights' if args.fp32_weights else ''))
+    if args.format == "sunrgbd":
+        description = f"SUN RGB-D toolbox export {root}, frames resized to {args.width}x{args.height}"
+        command = f"python training/detector2d/train.py --data {root} --format sunrgbd --steps {args.steps}"
     lines = [
         "# Sidecar of detector2d.onnx (see shared/DATA.md, ONNX model contracts).",
         "format = 1",
@@ -340,7 +369,7 @@ def write_sidecar(args, classes, metrics, root: Path):
         'name = "detector2d-tiny-frcnn"',
         'kind = "faster_rcnn"',
         "opset = 17",
-        'description = "torchvision Faster R-CNN, tiny 5-layer backbone (stride 16), trained from scratch on garvey sim renders"',
+        f'description = "torchvision Faster R-CNN, tiny 5-layer backbone (stride 16), trained from scratch on {"SUN RGB-D" if args.format == "sunrgbd" else "garvey sim renders"}"',
         "",
         *sunrgbd.detector_io_lines(args.width, args.height, '"1-based index into classes (0 is background)"'),
         "[thresholds]",
@@ -357,11 +386,11 @@ def write_sidecar(args, classes, metrics, root: Path):
         "",
         "[training]",
         f"description = {toml_value(description)}",
-        f"command = {toml_value(f'python training/detector2d/train.py --sim-frames {args.sim_frames}' + (f' --sim-seed {args.sim_seed}' if args.sim_seed != 1000 else '') + f' --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else '') + (' --fp32-weights' if args.fp32_weights else ''))}",
+        f"command = {toml_value(command)}",
         f"steps = {metrics.get('steps', 0)}",
         "",
         "[metrics]",
-        f"split = {toml_value('test')}",
+        f"split = {toml_value(split)}",
         f"eval_frames = {metrics['frames']}",
         f"map2d = {metrics['map2d']:.4f}",
         f"torch_ms_per_frame = {metrics['torch_ms_per_frame']:.1f}",
@@ -388,7 +417,8 @@ def main():
     init = None
     if not ckpt and args.init_onnx:
         init = sunrgbd.tomllib.loads(args.init_onnx.with_suffix(".toml").read_text())
-    classes = ckpt["classes"] if ckpt else init["classes"] if init else choose_classes(root, args.min_class_count)
+    data = sunrgbd.open_export(root, args.format)
+    classes = ckpt["classes"] if ckpt else init["classes"] if init else choose_classes(data, args.min_class_count)
     print(f"{len(classes)} classes: {classes}", flush=True)
     model = build_model(len(classes), args.width, args.height, args.rpn_pre_nms_test, args.rpn_post_nms_test,
                         args.detections_per_img)
@@ -407,8 +437,10 @@ def main():
         model.frozen_bn = True
         print(f"started from the weights of {args.init_onnx}", flush=True)
     model.to(device)
-    train = Frames(root, "train", classes)
-    test = Frames(root, "test", classes)
+    size = (args.width, args.height) if args.format == "sunrgbd" else None
+    train = Frames(data, "train", classes, size)
+    test = Frames(data, "test", classes, size)
+    data.done_reading(("train", "test"))
     if not args.export_only:
         rng = random.Random(step)
         ids = [i for i in train.ids if len(train.get(i)[2]) > 0] if len(train.ids) < 3000 else train.ids
@@ -464,7 +496,7 @@ def main():
     metrics["steps"] = step
     (args.work_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
     print(json.dumps(metrics), flush=True)
-    export(model, classes, args, metrics, root, torch)
+    export(model, classes, args, metrics, root, test, torch)
 
 
 if __name__ == "__main__":
