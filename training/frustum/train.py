@@ -19,7 +19,16 @@ come from ground-truth 2D boxes jittered by up to 10% (the thesis's augmentation
 
 makes the data on first use (via training/detector2d's export helper, the same export
 the detector uses), caches frustums in --work-dir, checkpoints and resumes, evaluates on
-the test split and writes assets/models/frustum_pointnet.onnx + .toml.
+the test split and writes assets/models/frustum_pointnet.onnx + .toml (or --out).
+
+`--data DIR --format sunrgbd` trains on the real SUN RGB-D as the Frustum PointNets
+toolbox exports it (docs/DATA.md): its train_data_idx.txt / val_data_idx.txt (the val
+split is then the test split), raw class names through assets/class_aliases.toml, each
+frame's own K and Rtilt; unknown classes, malformed label lines and depth rows that are
+not 6 finite numbers are skipped and counted in one skip report. For a quick check:
+
+    python training/frustum/train.py --data DIR --format sunrgbd --steps 2 --batch 8 \
+        --min-class-count 2 --threads 1 --work-dir /tmp/fpn --out /tmp/fpn/frustum_pointnet.onnx
 """
 from __future__ import annotations
 
@@ -41,7 +50,8 @@ NUM_HEADING_BIN = 12
 
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", type=Path)
+    p.add_argument("--data", type=Path, help="an existing SUN RGB-D-layout export (default: made with --sim-frames)")
+    sunrgbd.add_format_option(p)
     p.add_argument("--sim-frames", type=int, default=4000)
     p.add_argument("--sim-seed", type=int, default=1000)
     p.add_argument("--width", type=int, default=320)
@@ -63,8 +73,9 @@ def parse_args():
     p.add_argument("--min-points", type=int, default=8)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--export-only", action="store_true")
-    p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "frustum_pointnet.onnx")
-    return p.parse_args()
+    p.add_argument("--out", type=Path, default=REPO / "assets" / "models" / "frustum_pointnet.onnx",
+                   help="the ONNX file; its sidecar is written beside it (.toml)")
+    return sunrgbd.parse_args_with_format(p)
 
 
 # ---------------------------------------------------------------- frustum geometry
@@ -137,17 +148,17 @@ def make_frustum(depth, u, v, box, rot, num_point, rng, min_points):
     return pts, choice
 
 
-def build_cache(root: Path, split: str, classes, args, augment: int, rng):
+def build_cache(data, split: str, classes, args, augment: int, rng):
     index = {c: i for i, c in enumerate(classes)}
     P, C, S, R, CEN, HB, HR, SZ, FR = [], [], [], [], [], [], [], [], []
-    ids = sunrgbd.read_ids(root, split)
+    ids = data.ids(split)
     t0 = time.time()
     for n, i in enumerate(ids):
-        labels = [l for l in sunrgbd.read_labels(root, i) if l.classname in index]
+        labels = [l for l in data.labels(i) if l.classname in index]
         if not labels:
             continue
-        depth = sunrgbd.read_depth(root, i)
-        rtilt, k = sunrgbd.read_calib(root, i)
+        depth = data.depth(i)
+        rtilt, k = data.calib(i)
         u, v, _ = project(depth[:, :3].astype(np.float64), rtilt, k)
         for l in labels:
             for a in range(augment):
@@ -174,11 +185,11 @@ def build_cache(root: Path, split: str, classes, args, augment: int, rng):
                 size=np.array(SZ, np.float32), truth=np.array(FR, np.float32))
 
 
-def choose_classes(root: Path, min_count: int):
+def choose_classes(data, min_count: int):
     counts = {}
     sizes = {}
-    for i in sunrgbd.read_ids(root, "train"):
-        for l in sunrgbd.read_labels(root, i):
+    for i in data.ids("train"):
+        for l in data.labels(i):
             counts[l.classname] = counts.get(l.classname, 0) + 1
             sizes.setdefault(l.classname, []).append(2 * l.half_extents)
     classes = [n for n, kind in sunrgbd.taxonomy_objects() if kind != "target" and counts.get(n, 0) >= min_count]
@@ -401,7 +412,7 @@ def evaluate(model, data, classes, torch, batch=64):
 
 # ---------------------------------------------------------------- export
 
-def export(model, classes, mean_sizes, args, metrics, torch):
+def export(model, classes, mean_sizes, args, metrics, data, torch):
     model.eval()
 
     class Wrapper(torch.nn.Module):
@@ -443,7 +454,7 @@ def export(model, classes, mean_sizes, args, metrics, torch):
         'name = "frustum-pointnet-v1-slim"',
         'kind = "frustum_pointnet_v1"',
         "opset = 17",
-        'description = "Frustum PointNet v1 (seg + T-Net + amodal box head), narrow layers, trained on garvey sim frustums"',
+        f'description = "Frustum PointNet v1 (seg + T-Net + amodal box head), narrow layers, trained on {"SUN RGB-D" if args.format == "sunrgbd" else "garvey sim"} frustums"',
         "",
         "[[inputs]]", 'name = "points"', 'dtype = "float32"', f'shape = ["batch", {args.num_point}, 6]',
         'description = "frustum points: rotated upright-camera x y z (m), r g b (0..1)"', "",
@@ -464,12 +475,12 @@ def export(model, classes, mean_sizes, args, metrics, torch):
         'frame = "upright camera, rotated by pi/2 + frustum angle"',
         "",
         "[training]",
-        f"description = {q(f'frustums from ground-truth 2D boxes jittered 10%, x{args.augment} per object, garvey sim export seed {args.sim_seed}')}",
-        f"command = {q(f'python training/frustum/train.py --sim-frames {args.sim_frames} --steps {args.steps}' + (f' --time-budget-h {args.time_budget_h}' if args.time_budget_h else ''))}",
+        f"description = {q(training_description(args))}",
+        f"command = {q(training_command(args))}",
         f"steps = {metrics.get('steps', 0)}",
         "",
         "[metrics]",
-        'split = "test"',
+        f"split = {q(data.eval_split())}",
         'boxes_2d = "ground truth"',
         f"frustums = {metrics['n']}",
         f"miou3d = {metrics['miou3d']:.4f}",
@@ -477,6 +488,18 @@ def export(model, classes, mean_sizes, args, metrics, torch):
     ]
     args.out.with_suffix(".toml").write_text("\n".join(lines) + "\n")
     print(f"exported {args.out} ({args.out.stat().st_size / 1e6:.2f} MB)", flush=True)
+
+
+def training_description(args) -> str:
+    source = f"SUN RGB-D toolbox export {args.data}" if args.format == "sunrgbd" else f"garvey sim export seed {args.sim_seed}"
+    return f"frustums from ground-truth 2D boxes jittered 10%, x{args.augment} per object, {source}"
+
+
+def training_command(args) -> str:
+    if args.format == "sunrgbd":
+        return f"python training/frustum/train.py --data {args.data} --format sunrgbd --steps {args.steps}"
+    return (f"python training/frustum/train.py --sim-frames {args.sim_frames} --steps {args.steps}"
+            + (f" --time-budget-h {args.time_budget_h}" if args.time_budget_h else ""))
 
 
 def main():
@@ -487,29 +510,31 @@ def main():
     root = args.data or sunrgbd.ensure_sim_export(
         Path(f"/work/data/sim_perception_{args.sim_frames}"), args.sim_frames, args.sim_seed, args.width, args.height, 12000)
     args.work_dir.mkdir(parents=True, exist_ok=True)
+    data = sunrgbd.open_export(root, args.format)
     meta_path = args.work_dir / "classes.json"
     if meta_path.exists():
         meta = json.loads(meta_path.read_text())
         classes, mean_sizes = meta["classes"], meta["mean_sizes"]
     else:
-        classes, mean_sizes = choose_classes(root, args.min_class_count)
+        classes, mean_sizes = choose_classes(data, args.min_class_count)
         meta_path.write_text(json.dumps({"classes": classes, "mean_sizes": mean_sizes}))
     print(f"{len(classes)} classes: {classes}", flush=True)
     rng = np.random.default_rng(0)
-    data = {}
+    frustums = {}
     for split, aug in (("train", args.augment), ("test", 1)):
         cache = args.work_dir / f"{split}_{args.cache_points}.npz"
         if not cache.exists():
-            d = build_cache(root, split, classes, args, aug, rng)
+            d = build_cache(data, split, classes, args, aug, rng)
             np.savez(cache, **d)
-        data[split] = dict(np.load(cache))
-        print(f"{split}: {len(data[split]['cls'])} frustums", flush=True)
+        frustums[split] = dict(np.load(cache))
+        print(f"{split}: {len(frustums[split]['cls'])} frustums", flush=True)
+    data.done_reading(("train", "test"))
     if args.num_point > args.cache_points:
         raise SystemExit(f"--num-point {args.num_point} exceeds --cache-points {args.cache_points}")
     if args.num_point < args.cache_points:
         # The cached points were drawn uniformly with replacement, so a uniform subset of
         # them is a frustum resampled to num_point by the same rule.
-        t = data["test"]
+        t = frustums["test"]
         sub = np.random.default_rng(1).integers(0, args.cache_points, (len(t["cls"]), args.num_point))
         t["points"] = np.take_along_axis(t["points"], sub[:, :, None], 1)
         t["seg"] = np.take_along_axis(t["seg"], sub, 1)
@@ -525,7 +550,7 @@ def main():
         step = ck["step"]
         trained_s = ck.get("trained_s", 0.0)
         print(f"resumed at step {step} after {trained_s / 3600:.2f} h", flush=True)
-    tr = data["train"]
+    tr = frustums["train"]
     n = len(tr["cls"])
     if not args.export_only:
         model.train()
@@ -567,13 +592,13 @@ def main():
                            str(ckpt_path) + ".tmp")
                 Path(str(ckpt_path) + ".tmp").replace(ckpt_path)
             if step % (args.ckpt_every * 5) == 0:
-                m = evaluate(model, data["test"], classes, torch)
+                m = evaluate(model, frustums["test"], classes, torch)
                 print(f"eval step {step}: miou3d {m['miou3d']:.3f} iou>=0.25 {m['acc25']:.3f}", flush=True)
-    metrics = evaluate(model, data["test"], classes, torch)
+    metrics = evaluate(model, frustums["test"], classes, torch)
     metrics["steps"] = step
     (args.work_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
     print(json.dumps(metrics), flush=True)
-    export(model, classes, mean_sizes, args, metrics, torch)
+    export(model, classes, mean_sizes, args, metrics, data, torch)
 
 
 if __name__ == "__main__":
