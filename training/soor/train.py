@@ -3,6 +3,7 @@
     python training/soor/train.py --sim-scenes 25000          # simulate, train, export all
     python training/soor/train.py --data data/soor-sim-25200  # an existing export
     python training/soor/train.py --data DIR --models soor3d_pairs --epochs 3
+    python training/soor/train.py --data SUNRGBD --format sunrgbd   # the real toolbox export
 
 Models (SOOR.md): `soor3d_pairs` (the default classifier), `soor3d_words` (thesis
 layout), `cooccurrence` (Object(i) Object(j) words only), `soor2d` (Song et al. 2020 on
@@ -13,6 +14,15 @@ script refuses splits that share a building. Classes with fewer than --min-per-c
 training scenes are re-balanced with copies whose pair order is permuted. Early stopping
 on validation top-1. Everything resumable: checkpoints and the encoded data live under
 --work (default training/soor/checkpoints/, git-ignored); logs go to --work/train.log.
+
+`--format sunrgbd` reads --data as the real SUN RGB-D toolbox export (docs/DATA.md):
+train_data_idx.txt / val_data_idx.txt (the val split then also serves as the test
+split), raw class names through assets/class_aliases.toml, scene labels from scenes.txt
+or scene/ID.txt; unknown object classes and malformed label lines are skipped, frames of
+a scene class the taxonomy lacks dropped, all counted in one skip report. Quick check:
+
+    python training/soor/train.py --data DIR --format sunrgbd --models soor3d_pairs,bag \
+        --epochs 1 --min-per-class 2 --out /tmp/soor --work /tmp/soor/work --restart
 """
 
 import argparse
@@ -434,11 +444,13 @@ def main():
     global LOG_PATH
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     src = ap.add_mutually_exclusive_group(required=True)
-    src.add_argument("--data", help="a SUN RGB-D-layout folder with train/val/test lists")
+    src.add_argument("--data", help="a SUN RGB-D-layout folder with train/val/test lists (or, with --format "
+                                    "sunrgbd, train_data_idx.txt/val_data_idx.txt)")
     src.add_argument("--sim-scenes", type=int, help="export this many balanced scenes from the simulator first")
     ap.add_argument("--sim-seed", type=int, default=0)
+    ds.toolbox.add_format_option(ap)
     ap.add_argument("--models", default=",".join(ALL_MODELS), help="comma list of " + ", ".join(ALL_MODELS))
-    ap.add_argument("--out", default=os.path.join(ROOT, "assets", "models"))
+    ap.add_argument("--out", default=os.path.join(ROOT, "assets", "models"), help="folder of the ONNX files and sidecars")
     ap.add_argument("--work", help="checkpoints, logs and results (default training/soor/checkpoints/<data folder name>)")
     ap.add_argument("--epochs", type=int, default=30)
     ap.add_argument("--patience", type=int, default=4)
@@ -464,7 +476,7 @@ def main():
                          "`garvey perception eval --write-labels`: its train and val scenes join --data's, "
                          "its test split is scored apart (metrics.extra_*); thresholds stay --data's")
     ap.add_argument("--restart", action="store_true", help="ignore checkpoints")
-    args = ap.parse_args()
+    args = ds.toolbox.parse_args_with_format(ap)
 
     if args.sim_scenes:
         args.data = os.path.join(ROOT, "data", "soor-sim-%d" % args.sim_scenes)
@@ -482,7 +494,11 @@ def main():
         simulate(args.sim_scenes, args.data, args.sim_seed)
     object_names, scene_names = ds.load_taxonomy(ROOT)
     n_obj, n_cls = len(object_names), len(scene_names)
-    splits = ds.read_dataset(args.data, object_names, scene_names, args.skip_unknown, args.limit)
+    if args.format == "sunrgbd":
+        splits, reader = ds.read_toolbox_dataset(args.data, object_names, scene_names, args.limit)
+        log(reader.summary())
+    else:
+        splits = ds.read_dataset(args.data, object_names, scene_names, args.skip_unknown, args.limit)
     for s in ("train", "val", "test"):
         if s not in splits:
             raise SystemExit("%s has no %s.txt" % (args.data, s))
@@ -505,6 +521,10 @@ def main():
     description = "%s: %d train / %d val / %d test scenes, splits by building (%d / %d / %d buildings)" % (
         os.path.relpath(args.data, ROOT), len(splits["train"]), len(splits["val"]), len(splits["test"]),
         len(bsets["train"]), len(bsets["val"]), len(bsets["test"]))
+    if args.format == "sunrgbd":
+        description = "%s: %d train / %d val / %d test scenes, the real SUN RGB-D as the toolbox exports it (--format sunrgbd)%s" % (
+            args.data, len(splits["train"]), len(splits["val"]), len(splits["test"]),
+            ", whose val split is also the test split" if splits["test"] is splits["val"] else "")
 
     for d in args.extra:
         ex = extras[os.path.basename(os.path.normpath(d))]
@@ -517,6 +537,8 @@ def main():
             d = tomllib.load(f)
         description += "; simulator export (garvey sim export: seed %s, units %s, %s frames, labels_only %s)" % (
             d.get("seed"), d.get("units"), d.get("frames"), d.get("labels_only"))
+    # The split the test metrics come from: a toolbox export without a test list has its val split.
+    test_split = "val" if splits["test"] is splits["val"] else "test"
     SoorGru, Bag = build_models(torch)
     wanted = [m for m in args.models.split(",") if m]
     for m in wanted:
@@ -562,7 +584,7 @@ def main():
                           scene_names, None, {"object_classes": object_names, "unseen_object_classes": unseen},
                           {"description": description, "command": command, "epochs": state["epoch"], "val_top1": round(state["best"], 4),
                            "train_seconds": round(state["seconds"]), **augmentation},
-                          flat_metrics(met, args.test_drop))
+                          flat_metrics(met, args.test_drop, test_split))
             results[name] = met
             log("%s test: %s" % (name, json.dumps(met)))
             continue
@@ -647,7 +669,7 @@ def main():
                        **augmentation,
                        "size_thresholds": "class-mean volumes of the training split, quartile boundaries (SOOR.md)",
                        "distance_thresholds": "quantiles of training-pair distances" + (", tuned on validation" if args.tune_distances else " (median)")},
-                      flat_metrics(met, args.test_drop))
+                      flat_metrics(met, args.test_drop, test_split))
         results[name] = met
         log("%s test: %s" % (name, json.dumps(met)))
         with open(rpath, "w") as f:
@@ -657,8 +679,8 @@ def main():
     log("done: %s" % {k: (v["top1"], v["top3"]) for k, v in results.items()})
 
 
-def flat_metrics(met, drop):
-    out = {"split": "test", "n": met["n"], "top1": met["top1"], "top2": met["top2"], "top3": met["top3"]}
+def flat_metrics(met, drop, split="test"):
+    out = {"split": split, "n": met["n"], "top1": met["top1"], "top2": met["top2"], "top3": met["top3"]}
     for g, v in met["groups"].items():
         out["%s_top1" % g] = v["top1"]
         out["%s_top3" % g] = v["top3"]
