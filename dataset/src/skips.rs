@@ -40,12 +40,23 @@ pub struct SkipReport {
     pub malformed_labels: SkipCount,
     /// Depth rows that do not parse or hold a non-finite number (NaN rows).
     pub bad_depth_rows: SkipCount,
+    /// Frames whose scene class the taxonomy lacks (the real dataset's `furniture_store`,
+    /// `idk`), per name: scene classification leaves the whole frame out.
+    pub unknown_scenes: BTreeMap<String, SkipCount>,
 }
 
 impl SkipReport {
     /// Counts a label of an unknown class at `file:line`.
     pub fn unknown_class(&mut self, name: &str, at: impl FnOnce() -> String) {
         self.unknown_classes
+            .entry(name.to_string())
+            .or_default()
+            .add(at);
+    }
+
+    /// Counts a frame left out for the unknown scene class `name`, labelled at `at`.
+    pub fn unknown_scene(&mut self, name: &str, at: impl FnOnce() -> String) {
+        self.unknown_scenes
             .entry(name.to_string())
             .or_default()
             .add(at);
@@ -69,6 +80,9 @@ impl SkipReport {
                 .or_default()
                 .merge(c);
         }
+        for (name, c) in &other.unknown_scenes {
+            self.unknown_scenes.entry(name.clone()).or_default().merge(c);
+        }
         self.malformed_labels.merge(&other.malformed_labels);
         self.bad_depth_rows.merge(&other.bad_depth_rows);
     }
@@ -83,6 +97,7 @@ impl SkipReport {
         self.unknown_classes.is_empty()
             && self.malformed_labels.count == 0
             && self.bad_depth_rows.count == 0
+            && self.unknown_scenes.is_empty()
     }
 
     /// One line per reason that occurred, for the end of a run.
@@ -114,6 +129,18 @@ impl SkipReport {
                 c.count, c.first
             ));
         }
+        if !self.unknown_scenes.is_empty() {
+            let names: Vec<String> = self
+                .unknown_scenes
+                .iter()
+                .map(|(name, c)| format!("'{name}' {} (first {})", c.count, c.first))
+                .collect();
+            let frames: usize = self.unknown_scenes.values().map(|c| c.count).sum();
+            lines.push(format!(
+                "skipped {frames} frames of unknown scene classes: {}",
+                names.join(", ")
+            ));
+        }
         lines
     }
 }
@@ -132,6 +159,7 @@ mod tests {
         let mut b = SkipReport::default();
         b.unknown_class("door", || "label/000009.txt:1".into());
         b.bad_depth_row(&"depth/000009.txt:7: token 1: 'NaN' is not a finite number");
+        b.unknown_scene("furniture_store", || "scenes.txt:12".into());
         a.merge(&b);
         assert_eq!(a.unknown_classes["door"].count, 3);
         assert_eq!(a.unknown_classes["door"].first, "label/000001.txt:4");
@@ -143,6 +171,8 @@ mod tests {
                  label/000002.txt:3), 'door' 3 (first label/000001.txt:4)",
                 "skipped 1 depth rows that are not 6 finite numbers (first \
                  depth/000009.txt:7: token 1: 'NaN' is not a finite number)",
+                "skipped 1 frames of unknown scene classes: 'furniture_store' 1 (first \
+                 scenes.txt:12)",
             ]
         );
     }

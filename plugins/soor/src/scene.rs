@@ -156,12 +156,14 @@ pub fn read_dataset(
             f64::from(calib.cy()) * 2.0 + 1.0,
         );
         let scene_name = reader.read_scene(id)?;
-        let label = taxonomy
-            .scene_id(&scene_name)
-            .map_err(|e| SoorError::Invalid {
-                origin: format!("{}: scene of frame {id}", dir.display()),
-                message: e.to_string(),
-            })?;
+        // The real dataset labels scenes the taxonomy lacks (furniture_store, idk):
+        // such a frame has no class to score, so it is left out and counted.
+        let Ok(label) = taxonomy.scene_id(&scene_name) else {
+            skips.unknown_scene(&scene_name, || {
+                format!("{}: scene of frame {id}", dir.display())
+            });
+            continue;
+        };
         let meta = reader.read_meta(id)?;
         scenes.push(Scene {
             source: path.display().to_string(),
@@ -245,5 +247,36 @@ mod tests {
         assert_eq!(r.skipped["door"], 1);
         assert_eq!(skips.malformed_labels.count, 1);
         assert!(skips.malformed_labels.first.contains("000001.txt:4"));
+    }
+
+    #[test]
+    fn a_frame_of_a_scene_the_taxonomy_lacks_is_left_out_and_counted() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        for sub in ["calib", "label_dimension", "scene"] {
+            std::fs::create_dir(root.join(sub)).unwrap();
+        }
+        let calib = "1 0 0 0 1 0 0 0 1\n529.5 0 0 0 529.5 0 365 265 1\n";
+        for (id, scene) in [(1, "bedroom"), (2, "furniture_store")] {
+            std::fs::write(root.join(format!("calib/{id:06}.txt")), calib).unwrap();
+            std::fs::write(
+                root.join(format!("label_dimension/{id:06}.txt")),
+                "bed 10 20 100 50 0 2 -0.5 1 0.5 0.25 0 1\n",
+            )
+            .unwrap();
+            std::fs::write(root.join(format!("scene/{id:06}.txt")), scene).unwrap();
+        }
+        std::fs::write(root.join("train_data_idx.txt"), "1\n2\n").unwrap();
+        let t = Taxonomy::embedded();
+        let query = DatasetQuery {
+            split: Some(Split::Train),
+            limit: 0,
+        };
+        let (scenes, skips) = read_dataset(root, query, &ClassMapper::new(&t), &t).unwrap();
+        assert_eq!(scenes.len(), 1);
+        assert_eq!(scenes[0].label, Some(t.scene_id("bedroom").unwrap()));
+        let store = &skips.unknown_scenes["furniture_store"];
+        assert_eq!(store.count, 1);
+        assert!(store.first.ends_with("scene of frame 2"), "{}", store.first);
     }
 }
