@@ -117,30 +117,38 @@ impl ObjectCensus {
         taxonomy: &Taxonomy,
         in_view: u32,
     ) -> Self {
-        let mut matched = std::collections::BTreeSet::new();
-        let mut real = 0;
-        for o in fused {
-            let c = glam::Vec3::from(o.center);
-            let nearest = truth
-                .objects
-                .iter()
-                .filter(|t| taxonomy.object_name(t.class) == o.class)
-                .map(|t| (t, t.bbox.center.distance(c)))
-                .filter(|(t, d)| *d <= t.bbox.half_extents.truncate().length().max(0.5))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((t, _)) = nearest {
-                real += 1;
-                matched.insert(t.id.0);
-            }
-        }
+        let matches: Vec<u32> = fused
+            .iter()
+            .filter_map(|o| true_object_of(o, truth, taxonomy))
+            .collect();
+        let real = matches.len() as u32;
+        let distinct: std::collections::BTreeSet<u32> = matches.into_iter().collect();
         Self {
             in_view,
             fused: fused.len() as u32,
             real,
-            distinct: matched.len() as u32,
+            distinct: distinct.len() as u32,
             false_objects: fused.len() as u32 - real,
         }
     }
+}
+
+/// The id of the nearest true object of `o`'s class whose centre is within
+/// `max(0.5 m, half its footprint diagonal)` of `o`'s: the census rule for a real object.
+pub fn true_object_of(
+    o: &ObjectSummary,
+    truth: &BuildingTruth,
+    taxonomy: &Taxonomy,
+) -> Option<u32> {
+    let c = glam::Vec3::from(o.center);
+    truth
+        .objects
+        .iter()
+        .filter(|t| taxonomy.object_name(t.class) == o.class)
+        .map(|t| (t, t.bbox.center.distance(c)))
+        .filter(|(t, d)| *d <= t.bbox.half_extents.truncate().length().max(0.5))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(t, _)| t.id.0)
 }
 
 /// One fused object in the summary.
@@ -162,6 +170,10 @@ pub struct ObjectSummary {
     pub size: [f32; 3],
     /// Box yaw, radians.
     pub yaw: f32,
+    /// Simulation only: whether a true object of its class is there (the census rule,
+    /// [`true_object_of`]); a false object is `false`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub real: Option<bool>,
 }
 
 /// One pass criterion and whether it held.
@@ -377,10 +389,14 @@ impl MissionReport {
                 center: o.bbox.center.to_array(),
                 size: o.bbox.size().to_array(),
                 yaw: o.bbox.yaw,
+                real: None,
             })
             .collect();
         objects.sort_by_key(|o| o.id);
         let object_census = world.get_resource::<WorldTruth>().map(|t| {
+            for o in &mut objects {
+                o.real = Some(true_object_of(o, &t.building, &taxonomy).is_some());
+            }
             ObjectCensus::count(
                 &objects,
                 &t.building,
@@ -720,6 +736,55 @@ mod tests {
     use super::*;
     use crate::trace::TraceSample;
     use garvey_core::frames::Pose2;
+
+    #[test]
+    fn the_census_counts_real_false_and_duplicate_objects() {
+        use garvey_core::ecs::{ObjectTruth, RoomId, TruthObjectId};
+        use garvey_core::geometry::OrientedBox;
+        use glam::Vec3;
+        let t = Taxonomy::embedded();
+        let chair = t.object_id("chair").unwrap();
+        let truth = BuildingTruth {
+            seed: 0,
+            kind: garvey_core::mission::BuildingKind::Apartment,
+            rooms: Vec::new(),
+            walls: Vec::new(),
+            doorways: Vec::new(),
+            objects: vec![ObjectTruth {
+                id: TruthObjectId(7),
+                class: chair,
+                room: RoomId(0),
+                bbox: OrientedBox::new(Vec3::ZERO, Vec3::new(0.5, 0.5, 0.9), 0.0),
+                on: None,
+            }],
+            start: Pose2::default(),
+        };
+        let fused = |class: &str, x: f32| ObjectSummary {
+            id: 0,
+            class: class.into(),
+            room: None,
+            confidence: 1.0,
+            observations: 2,
+            center: [x, 0.0, 0.0],
+            size: [0.5, 0.5, 0.9],
+            yaw: 0.0,
+            real: None,
+        };
+        // Two chairs on the true one (a duplicate), one 2 m off, a table on it.
+        let objects = [
+            fused("chair", 0.1),
+            fused("chair", 0.4),
+            fused("chair", 2.0),
+            fused("table", 0.0),
+        ];
+        let real: Vec<_> = objects
+            .iter()
+            .map(|o| true_object_of(o, &truth, &t))
+            .collect();
+        assert_eq!(real, [Some(7), Some(7), None, None]);
+        let c = ObjectCensus::count(&objects, &truth, &t, 1);
+        assert_eq!((c.fused, c.real, c.distinct, c.false_objects), (4, 2, 1, 2));
+    }
 
     #[test]
     fn class_changes_count_only_after_the_rooms_first_updates() {
