@@ -57,6 +57,16 @@ pub struct FusionConfig {
     /// every frame kept two chairs, and ONNX missions ended with 3 fused objects for
     /// every true one in view.
     pub duplicate_side_fraction: f32,
+    /// Objects of different classes stand in one place, and are one thing labelled two
+    /// ways, when one's centre lies in the inner share of the other's footprint (this
+    /// fraction of its half extents; 0 turns the rule off)...
+    pub one_place_footprint_fraction: f32,
+    /// ...and their heights overlap at least this much (intersection over union of the
+    /// two height intervals), so books on a table or a phone on it stay apart. The 2D
+    /// detector calls one coffee table a table, a chair and a desk in turn, and each
+    /// label's box keeps its class's size, so the cross-class IoU rule missed them: 96 of
+    /// 127 false objects in two 120 s ONNX missions lay on a real object of another class.
+    pub one_place_height_iou: f32,
 }
 
 impl Default for FusionConfig {
@@ -74,6 +84,8 @@ impl Default for FusionConfig {
             min_hit_ratio: 0.25,
             duplicate_iou: 0.4,
             duplicate_side_fraction: 0.5,
+            one_place_footprint_fraction: 0.75,
+            one_place_height_iou: 0.5,
         }
     }
 }
@@ -87,6 +99,29 @@ pub fn same_thing(a: &OrientedBox, b: &OrientedBox, config: &FusionConfig) -> bo
     // Boxes farther apart than their half-diagonals together cannot overlap: no IoU.
     let apart = d > a.half_extents.length() + b.half_extents.length();
     d < near || (!apart && a.iou(b) >= config.duplicate_iou)
+}
+
+/// Whether two boxes of different classes stand in one place
+/// ([`FusionConfig::one_place_footprint_fraction`], [`FusionConfig::one_place_height_iou`]).
+pub fn one_place(a: &OrientedBox, b: &OrientedBox, config: &FusionConfig) -> bool {
+    let f = config.one_place_footprint_fraction;
+    let inside = |outer: &OrientedBox, p: glam::Vec3| {
+        let d = (p - outer.center).truncate();
+        let (ax, ay) = outer.axes_2d();
+        d.dot(ax).abs() <= f * outer.half_extents.x && d.dot(ay).abs() <= f * outer.half_extents.y
+    };
+    f > 0.0
+        && (inside(a, b.center) || inside(b, a.center))
+        && height_iou(a, b) >= config.one_place_height_iou
+}
+
+/// Intersection over union of two boxes' height intervals.
+fn height_iou(a: &OrientedBox, b: &OrientedBox) -> f32 {
+    let (a0, a1) = (a.center.z - a.half_extents.z, a.center.z + a.half_extents.z);
+    let (b0, b1) = (b.center.z - b.half_extents.z, b.center.z + b.half_extents.z);
+    let inter = (a1.min(b1) - a0.max(b0)).max(0.0);
+    let union = a1.max(b1) - a0.min(b0);
+    if union > 0.0 { inter / union } else { 0.0 }
 }
 
 /// For each detection, the better-scoring one of its class it duplicates (None: it stands
@@ -376,16 +411,20 @@ impl ObjectFusion {
 }
 
 impl ObjectFusion {
-    /// Merges objects of one class that have come to be the same thing into the one seen
-    /// more often; the other is listed as removed (and its detections as going into the
-    /// one kept).
+    /// Merges objects that have come to be the same thing (of one class, [`same_thing`];
+    /// of two, [`one_place`]) into the one seen more often; the other is listed as removed
+    /// (and its detections as going into the one kept). The class is the one with the
+    /// most summed score, and its box keeps the size of that class's box.
     fn merge_duplicates(&mut self, result: &mut FusionUpdate) {
         let cfg = self.config;
         let mut i = 0;
         while i < self.objects.len() {
             let dup = (i + 1..self.objects.len()).find(|&j| {
-                self.objects[i].class == self.objects[j].class
-                    && same_thing(&self.objects[i].bbox, &self.objects[j].bbox, &cfg)
+                let (a, b) = (&self.objects[i], &self.objects[j]);
+                match a.class == b.class {
+                    true => same_thing(&a.bbox, &b.bbox, &cfg),
+                    false => one_place(&a.bbox, &b.bbox, &cfg),
+                }
             });
             let Some(j) = dup else {
                 i += 1;
@@ -401,8 +440,13 @@ impl ObjectFusion {
             let w = g.observations as f32 / (k.observations + g.observations).max(1) as f32;
             k.bbox.center = k.bbox.center.lerp(g.bbox.center, w);
             k.confidence = 1.0 - (1.0 - k.confidence) * (1.0 - g.confidence);
+            let kept_class = k.class;
             for (c, v) in &g.class_votes {
                 k.vote(*c, *v);
+            }
+            if k.class != kept_class && k.class == g.class {
+                k.bbox.half_extents = g.bbox.half_extents;
+                k.bbox.yaw = g.bbox.yaw;
             }
             k.observations += g.observations;
             k.misses += g.misses;
@@ -522,7 +566,8 @@ mod tests {
     #[test]
     fn classes_gate_the_association_and_unconfirmed_objects_go_stale() {
         let mut f = ObjectFusion::new(FusionConfig::default());
-        f.update(0.0, &[det(1, 2.0, 0.9), det(2, 2.0, 0.3)]);
+        // Class 2 beside class 1, not in one place with it (see one_place).
+        f.update(0.0, &[det(1, 2.0, 0.9), det(2, 2.6, 0.3)]);
         assert_eq!(f.objects().len(), 2);
         f.update(1.0, &[det(1, 2.0, 0.9)]);
         let u = f.update(10.0, &[]);
@@ -576,9 +621,40 @@ mod tests {
         );
         assert_eq!(u.removed, vec![ObjectId(1)]);
         assert_eq!(u.updated, vec![ObjectId(0)]);
-        // Different classes never merge.
+    }
+
+    #[test]
+    fn one_thing_labelled_two_ways_merges_and_things_on_it_stay_apart() {
+        let table = |class: u16, x: f32, score: f32| det(class, x, score);
         let mut f = ObjectFusion::new(FusionConfig::default());
-        f.update(0.0, &[det(3, 0.0, 0.9), det(4, 0.0, 0.9)]);
+        // A table the detector also calls a chair, with the chair's smaller box 10 cm off
+        // its centre: one object, of the class with more score, with that class's box.
+        let mut chair = table(4, 0.1, 0.4);
+        chair.bbox.half_extents = Vec3::new(0.25, 0.25, 0.4);
+        for k in 0..3 {
+            f.update(k as f64 * 0.2, &[table(3, 0.0, 0.9), chair]);
+        }
+        assert_eq!(f.objects().len(), 1, "{:?}", f.objects());
+        let o = &f.objects()[0];
+        assert_eq!((o.class, o.observations), (ObjectClassId(3), 6));
+        assert!((o.bbox.half_extents - Vec3::new(0.5, 0.3, 0.4)).length() < 1e-4, "{o:?}");
+        // Books on the table (above it) and a chair beside it (centre outside the inner
+        // three quarters of the table's footprint) stay apart.
+        let mut books = table(5, 0.0, 0.9);
+        books.bbox = OrientedBox::new(Vec3::new(0.0, 0.0, 0.9), Vec3::new(0.3, 0.2, 0.2), 0.0);
+        let mut beside = chair;
+        beside.bbox.center.x = 0.45;
+        beside.score = 0.9;
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        f.update(0.0, &[table(3, 0.0, 0.9), books, beside]);
+        assert_eq!(f.objects().len(), 3, "{:?}", f.objects());
+        // The rule off: the table and the chair on it stay two objects.
+        let off = FusionConfig {
+            one_place_footprint_fraction: 0.0,
+            ..FusionConfig::default()
+        };
+        let mut f = ObjectFusion::new(off);
+        f.update(0.0, &[table(3, 0.0, 0.9), chair]);
         assert_eq!(f.objects().len(), 2);
     }
 
