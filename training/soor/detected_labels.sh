@@ -18,7 +18,9 @@ seed=${2:-9000}
 frames=${3:-8000}
 frames_dir=data/sim-perception-$seed
 cargo build --release --bin garvey
-garvey=target/release/garvey
+# Where cargo put it: CARGO_TARGET_DIR may move the target folder.
+target_dir=$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+garvey=${GARVEY_BIN:-$target_dir/release/garvey}
 if [ ! -f "$frames_dir/test.txt" ]; then
   "$garvey" sim export --format sunrgbd --frames "$frames" --seed "$seed" --width 320 --height 240 \
     --depth-points 12000 --image-format png --out "$frames_dir"
