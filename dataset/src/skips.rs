@@ -81,7 +81,10 @@ impl SkipReport {
                 .merge(c);
         }
         for (name, c) in &other.unknown_scenes {
-            self.unknown_scenes.entry(name.clone()).or_default().merge(c);
+            self.unknown_scenes
+                .entry(name.clone())
+                .or_default()
+                .merge(c);
         }
         self.malformed_labels.merge(&other.malformed_labels);
         self.bad_depth_rows.merge(&other.bad_depth_rows);

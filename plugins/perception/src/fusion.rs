@@ -637,7 +637,10 @@ mod tests {
         assert_eq!(f.objects().len(), 1, "{:?}", f.objects());
         let o = &f.objects()[0];
         assert_eq!((o.class, o.observations), (ObjectClassId(3), 6));
-        assert!((o.bbox.half_extents - Vec3::new(0.5, 0.3, 0.4)).length() < 1e-4, "{o:?}");
+        assert!(
+            (o.bbox.half_extents - Vec3::new(0.5, 0.3, 0.4)).length() < 1e-4,
+            "{o:?}"
+        );
         // Books on the table (above it) and a chair beside it (centre outside the inner
         // three quarters of the table's footprint) stay apart.
         let mut books = table(5, 0.0, 0.9);
