@@ -107,15 +107,10 @@ impl SkipReport {
     pub fn summary_lines(&self) -> Vec<String> {
         let mut lines = Vec::new();
         if !self.unknown_classes.is_empty() {
-            let names: Vec<String> = self
-                .unknown_classes
-                .iter()
-                .map(|(name, c)| format!("'{name}' {} (first {})", c.count, c.first))
-                .collect();
             lines.push(format!(
                 "skipped {} labels of unknown object classes: {}",
                 self.unknown_count(),
-                names.join(", ")
+                per_name(&self.unknown_classes)
             ));
         }
         let c = &self.malformed_labels;
@@ -133,19 +128,23 @@ impl SkipReport {
             ));
         }
         if !self.unknown_scenes.is_empty() {
-            let names: Vec<String> = self
-                .unknown_scenes
-                .iter()
-                .map(|(name, c)| format!("'{name}' {} (first {})", c.count, c.first))
-                .collect();
             let frames: usize = self.unknown_scenes.values().map(|c| c.count).sum();
             lines.push(format!(
                 "skipped {frames} frames of unknown scene classes: {}",
-                names.join(", ")
+                per_name(&self.unknown_scenes)
             ));
         }
         lines
     }
+}
+
+/// `'name' count (first place)` per name, comma separated.
+fn per_name(counts: &BTreeMap<String, SkipCount>) -> String {
+    let names: Vec<String> = counts
+        .iter()
+        .map(|(name, c)| format!("'{name}' {} (first {})", c.count, c.first))
+        .collect();
+    names.join(", ")
 }
 
 #[cfg(test)]
