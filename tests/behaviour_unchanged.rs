@@ -31,8 +31,8 @@
 //! episodes hid). The office ones of 200 s or more (4, 11, 12, 13, 15, 16, 19) joined
 //! the `--ignored` test. Seeds 1, 6 and 9 had the phone in reach, so their worlds are
 //! the same and were not rerun.
-//! Regenerated with #23's scene classifier trained on rooms of whole buildings and
-//! fusion's one-place rule (objects of two classes in one place are one thing): apartments
+//! Regenerated with #23's scene classifier trained on rooms of whole buildings (fusion's
+//! one-place rule, off by default, gave the same 30 episodes with it on): apartments
 //! seed 4 (not found either way) drives 148.5 m instead of 154.2 m; offices seed 3 finds
 //! the phone at 46.6 s (was 52.6), 5 at 154.6 s (116.2) and 17 at 95.8 s (96.2); the
 //! other 26 episodes are the same. The long office seeds (the `--ignored` test) were not

@@ -59,7 +59,9 @@ pub struct FusionConfig {
     pub duplicate_side_fraction: f32,
     /// Objects of different classes stand in one place, and are one thing labelled two
     /// ways, when one's centre lies in the inner share of the other's footprint (this
-    /// fraction of its half extents; 0 turns the rule off)...
+    /// fraction of its half extents; 0, the default, turns the rule off; 0.75 was
+    /// measured: it halved the false objects of ONNX missions, but offices' search found
+    /// the phone in 5 of 10 development seeds against 7 without it)...
     pub one_place_footprint_fraction: f32,
     /// ...and their heights overlap at least this much (intersection over union of the
     /// two height intervals), so books on a table or a phone on it stay apart. The 2D
@@ -84,7 +86,7 @@ impl Default for FusionConfig {
             min_hit_ratio: 0.25,
             duplicate_iou: 0.4,
             duplicate_side_fraction: 0.5,
-            one_place_footprint_fraction: 0.75,
+            one_place_footprint_fraction: 0.0,
             one_place_height_iou: 0.5,
         }
     }
@@ -566,8 +568,7 @@ mod tests {
     #[test]
     fn classes_gate_the_association_and_unconfirmed_objects_go_stale() {
         let mut f = ObjectFusion::new(FusionConfig::default());
-        // Class 2 beside class 1, not in one place with it (see one_place).
-        f.update(0.0, &[det(1, 2.0, 0.9), det(2, 2.6, 0.3)]);
+        f.update(0.0, &[det(1, 2.0, 0.9), det(2, 2.0, 0.3)]);
         assert_eq!(f.objects().len(), 2);
         f.update(1.0, &[det(1, 2.0, 0.9)]);
         let u = f.update(10.0, &[]);
@@ -621,12 +622,20 @@ mod tests {
         );
         assert_eq!(u.removed, vec![ObjectId(1)]);
         assert_eq!(u.updated, vec![ObjectId(0)]);
+        // Different classes never merge while the one-place rule is off (the default).
+        let mut f = ObjectFusion::new(FusionConfig::default());
+        f.update(0.0, &[det(3, 0.0, 0.9), det(4, 0.0, 0.9)]);
+        assert_eq!(f.objects().len(), 2);
     }
 
     #[test]
     fn one_thing_labelled_two_ways_merges_and_things_on_it_stay_apart() {
         let table = |class: u16, x: f32, score: f32| det(class, x, score);
-        let mut f = ObjectFusion::new(FusionConfig::default());
+        let on = FusionConfig {
+            one_place_footprint_fraction: 0.75,
+            ..FusionConfig::default()
+        };
+        let mut f = ObjectFusion::new(on);
         // A table the detector also calls a chair, with the chair's smaller box 10 cm off
         // its centre: one object, of the class with more score, with that class's box.
         let mut chair = table(4, 0.1, 0.4);
@@ -648,15 +657,11 @@ mod tests {
         let mut beside = chair;
         beside.bbox.center.x = 0.45;
         beside.score = 0.9;
-        let mut f = ObjectFusion::new(FusionConfig::default());
+        let mut f = ObjectFusion::new(on);
         f.update(0.0, &[table(3, 0.0, 0.9), books, beside]);
         assert_eq!(f.objects().len(), 3, "{:?}", f.objects());
-        // The rule off: the table and the chair on it stay two objects.
-        let off = FusionConfig {
-            one_place_footprint_fraction: 0.0,
-            ..FusionConfig::default()
-        };
-        let mut f = ObjectFusion::new(off);
+        // The rule off (the default): the table and the chair on it stay two objects.
+        let mut f = ObjectFusion::new(FusionConfig::default());
         f.update(0.0, &[table(3, 0.0, 0.9), chair]);
         assert_eq!(f.objects().len(), 2);
     }
