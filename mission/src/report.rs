@@ -110,17 +110,19 @@ pub struct ObjectCensus {
 }
 
 impl ObjectCensus {
-    /// Counts `fused` (class, centre) against `truth`.
+    /// Counts `fused` (class, centre) against `truth`, and marks each object `real` or not.
     pub fn count(
-        fused: &[ObjectSummary],
+        fused: &mut [ObjectSummary],
         truth: &BuildingTruth,
         taxonomy: &Taxonomy,
         in_view: u32,
     ) -> Self {
-        let matches: Vec<u32> = fused
-            .iter()
-            .filter_map(|o| true_object_of(o, truth, taxonomy))
-            .collect();
+        let mut matches: Vec<u32> = Vec::new();
+        for o in fused.iter_mut() {
+            let true_object = true_object_of(o, truth, taxonomy);
+            o.real = Some(true_object.is_some());
+            matches.extend(true_object);
+        }
         let real = matches.len() as u32;
         let distinct: std::collections::BTreeSet<u32> = matches.into_iter().collect();
         Self {
@@ -394,11 +396,8 @@ impl MissionReport {
             .collect();
         objects.sort_by_key(|o| o.id);
         let object_census = world.get_resource::<WorldTruth>().map(|t| {
-            for o in &mut objects {
-                o.real = Some(true_object_of(o, &t.building, &taxonomy).is_some());
-            }
             ObjectCensus::count(
-                &objects,
+                &mut objects,
                 &t.building,
                 &taxonomy,
                 trace.objects_in_view.unwrap_or(0),
@@ -771,7 +770,7 @@ mod tests {
             real: None,
         };
         // Two chairs on the true one (a duplicate), one 2 m off, a table on it.
-        let objects = [
+        let mut objects = [
             fused("chair", 0.1),
             fused("chair", 0.4),
             fused("chair", 2.0),
@@ -782,8 +781,10 @@ mod tests {
             .map(|o| true_object_of(o, &truth, &t))
             .collect();
         assert_eq!(real, [Some(7), Some(7), None, None]);
-        let c = ObjectCensus::count(&objects, &truth, &t, 1);
+        let c = ObjectCensus::count(&mut objects, &truth, &t, 1);
         assert_eq!((c.fused, c.real, c.distinct, c.false_objects), (4, 2, 1, 2));
+        let marked: Vec<_> = objects.iter().map(|o| o.real).collect();
+        assert_eq!(marked, [Some(true), Some(true), Some(false), Some(false)]);
     }
 
     #[test]
