@@ -65,6 +65,11 @@ pub struct RenderSettings {
     pub diffuse: f32,
     /// Strength of a light at the camera (separates faces that the main light treats alike).
     pub headlight: f32,
+    /// Shade the colour image. `false` renders depth and the masks only and leaves the
+    /// image black: for runs where nothing reads colour (oracle perception, no
+    /// recording), where shading is four fifths of a frame's cost. Depth, masks and
+    /// their noise are the same either way.
+    pub colour: bool,
 }
 
 impl Default for RenderSettings {
@@ -82,6 +87,7 @@ impl Default for RenderSettings {
             ambient: 0.35,
             diffuse: 0.5,
             headlight: 0.2,
+            colour: true,
         }
     }
 }
@@ -365,6 +371,19 @@ impl RayScene {
         (p, normal, colour, instance, class)
     }
 
+    /// Instance and class ids of a surface index (0, 0 for floor and ceiling), as
+    /// [`Self::surface_at`] gives them, without the shading.
+    #[inline]
+    fn ids_of(&self, surface: u32) -> (u32, u16) {
+        match surface {
+            FLOOR | CEILING => (0, 0),
+            i => {
+                let s = &self.surfaces[i as usize];
+                (s.instance, s.class)
+            }
+        }
+    }
+
     /// Casts one ray from `origin` along `dir` (any length) up to `max_t`.
     pub fn cast(&self, origin: Vec3, dir: Vec3, max_t: f32) -> Option<RayHit> {
         let (o, d) = (Vec3A::from(origin), Vec3A::from(dir));
@@ -444,8 +463,15 @@ impl RayScene {
                             rgb_band[i * 3..i * 3 + 3].fill(0);
                             return;
                         };
-                        let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
                         depth_band[i] = t;
+                        if !settings.colour {
+                            let (inst, cls) = self.ids_of(s);
+                            inst_band[i] = inst;
+                            class_band[i] = cls;
+                            rgb_band[i * 3..i * 3 + 3].fill(0);
+                            return;
+                        }
+                        let (_, normal, colour, inst, cls) = self.surface_at(rays.origin, d, t, s);
                         inst_band[i] = inst;
                         class_band[i] = cls;
                         let view = d.normalize();

@@ -190,6 +190,32 @@ fn rendering_into_used_buffers_gives_the_fresh_frame() {
     assert_eq!(bits(&rgbd.depth_m), bits(&recycled.depth_m));
 }
 
+/// `colour = false` (oracle batches) must not change what oracle perception sees: depth,
+/// its noise and dropout, and the masks are the full render's, bit for bit.
+#[test]
+fn a_render_without_colour_has_the_full_renders_depth_and_masks_and_a_black_image() {
+    let w = furnished_room();
+    let scene = RayScene::new(&w);
+    let frames = CameraFrames::new(w.start, &CameraMount::default(), 0.3, -0.2);
+    let k = CameraIntrinsics::zed2_like(160, 120);
+    let full = RenderSettings::default();
+    let geometry = RenderSettings {
+        colour: false,
+        ..full
+    };
+    let bits = |d: &[f32]| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+    // Into buffers that held a coloured frame: the image must come back black.
+    let mut out = scene.render(&frames, &k, &full, 9);
+    let coloured = out.clone();
+    scene.render_into(&frames, &k, &geometry, 9, &mut out);
+    assert_eq!(bits(&out.depth_m), bits(&coloured.depth_m));
+    assert_eq!(out.instance, coloured.instance);
+    assert_eq!(out.class, coloured.class);
+    assert!(coloured.instance.iter().any(|&i| i > 0));
+    assert_eq!(out.rgb.len(), coloured.rgb.len());
+    assert!(out.rgb.iter().all(|&c| c == 0));
+}
+
 /// Frames rendered in parallel rayon tasks by two callers at once (two tests exporting
 /// frames): a pool thread waiting in one frame's parallel loop runs another frame's
 /// render, so the per-thread depth scratch buffer must not stay borrowed across those
