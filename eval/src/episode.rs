@@ -88,7 +88,7 @@ impl EpisodeSpec {
         };
         format!(
             "[mission]\nname = \"batch-{b}-{target}\"\nseed = {seed}\n\n[world]\nbuilding = \"{b}\"\n\n\
-             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = {{ use = \"{world}\", map = \"{map}\"{defects}{generator} }}\nperception = \"{perception}\"\n\
+             [target]\nclass = \"{target}\"\n\n[plugins]\nworld = {{ use = \"{world}\", map = \"{map}\"{defects}{generator}{render} }}\nperception = \"{perception}\"\n\
              scene = \"{scene}\"\nplanner = \"{planner}\"\nviewpoint = \"{viewpoint}\"\n\n[budget]\ntime_s = {budget:?}\n{camera}",
             target = self.target,
             seed = self.seed,
@@ -109,6 +109,13 @@ impl EpisodeSpec {
             .into_iter()
             .flatten()
             .collect::<String>(),
+            // Oracle perception reads depth and masks only, and a batch records nothing:
+            // the simulator skips shading, four fifths of a frame (same episodes).
+            render = if self.world == "sim" && self.perception == "oracle" {
+                ", render = { colour = false }"
+            } else {
+                ""
+            },
             perception = self.perception,
             scene = self.scene,
             planner = self.planner,
@@ -209,11 +216,24 @@ pub fn world_for_plugin(app: &App, plugin: &str) -> Result<SimWorld, garvey_core
         plugin: plugin.into(),
         message,
     };
+    if let Some(sim) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
+        return Ok((*sim.generated).clone());
+    }
     let mission = app
         .world
         .get_resource::<ActiveMission>()
         .ok_or_else(|| err("needs a mission (ActiveMission) to know the world".into()))?;
     generate_world(mission, app.world.resource::<Taxonomy>()).map_err(err)
+}
+
+/// The mission's world as generated: the simulator's own when it runs one (generating a
+/// building again is a fifth of a short episode), else generated here.
+fn episode_world(app: &App, taxonomy: &Taxonomy) -> Result<std::sync::Arc<SimWorld>, String> {
+    if let Some(sim) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
+        return Ok(sim.generated.clone());
+    }
+    let active = app.world.resource::<ActiveMission>();
+    generate_world(active, taxonomy).map(std::sync::Arc::new)
 }
 
 /// Generates the mission's world exactly as the simulator does.
@@ -306,8 +326,7 @@ pub fn run_episode(
     let mut app = mission
         .build_app(taxonomy.clone(), registry, spec.seed)
         .map_err(|e| e.to_string())?;
-    let active = app.world.resource::<ActiveMission>().clone();
-    let world = generate_world(&active, taxonomy)?;
+    let world = episode_world(&app, taxonomy)?;
     let target_class = taxonomy
         .object_id(&spec.target)
         .map_err(|e| e.to_string())?;
@@ -544,5 +563,19 @@ mod tests {
         let sim = garvey_sim::plugin::SimPluginConfig::of_mission(&active).unwrap();
         assert_eq!(sim.placement, TargetPlacement::Lost);
         assert_eq!(sim.start, StartPlace::RandomRoom);
+        // Oracle perception reads no colour, so the simulator shades none; the models do.
+        assert!(!sim.render.colour);
+        let onnx = EpisodeSpec {
+            perception: "onnx".into(),
+            ..spec
+        };
+        let m = Mission::from_toml_str(&onnx.mission_toml(), "t").unwrap();
+        let active = ActiveMission {
+            file: m.file,
+            seed: 3,
+            origin: "t".into(),
+        };
+        let sim = garvey_sim::plugin::SimPluginConfig::of_mission(&active).unwrap();
+        assert!(sim.render.colour);
     }
 }

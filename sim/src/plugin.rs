@@ -209,6 +209,10 @@ impl SimPlugin {
 pub struct SimState {
     /// The simulated building (its truth is core's [`WorldTruth`]).
     pub world: Arc<SimWorld>,
+    /// The building as generated for the mission: `world` without the obstacles the
+    /// robot's map does not hold (`unmapped`). What an evaluation measures against,
+    /// without generating it again (a fifth of a short episode's cost).
+    pub generated: Arc<SimWorld>,
     /// The Rapier world with the chair.
     pub physics: SimPhysics,
     /// The pan-tilt unit.
@@ -390,6 +394,7 @@ impl Plugin for SimPlugin {
         app.insert_resource(self.config.map.origin());
         let state = SimState {
             world: world.clone(),
+            generated: mapped.clone(),
             physics,
             pan_tilt,
             scene: Arc::new(RayScene::new(&world)),
