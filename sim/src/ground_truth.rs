@@ -13,7 +13,7 @@ use crate::camera::RenderedFrame;
 use crate::camera::primitive::Primitive;
 use crate::world::SimWorld;
 use garvey_core::ecs::CameraIntrinsics;
-use garvey_core::frames::CameraFrames;
+use garvey_core::frames::{CameraFrames, RigidTransform};
 use glam::Vec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -98,7 +98,15 @@ pub fn frame_truth_with(
                 .bbox
                 .corners()
                 .map(|c| optical_from_map.transform_point(c));
-            let unoccluded = unoccluded_pixels(o, &corners_optical, &rays, intrinsics);
+            let mask = (&frame.instance[..], inst as u32);
+            let unoccluded = unoccluded_pixels(
+                o,
+                &corners_optical,
+                &optical_from_map,
+                &rays,
+                intrinsics,
+                mask,
+            );
             VisibleObject {
                 id: o.id,
                 class: o.class,
@@ -123,42 +131,89 @@ pub fn frame_truth_with(
     }
 }
 
-/// Pixels object `o` covers when rendered alone.
+/// Pixels object `o` covers when rendered alone. `(instance mask, o's id in it)`: a pixel
+/// the frame shows `o` in is covered, with no ray to cast (most of a frame's truth cost
+/// for objects in full view). Elsewhere a pixel's ray is cast only at the parts whose
+/// bounds project onto it: under a table, at none of its legs.
 fn unoccluded_pixels(
     o: &crate::world::SimObject,
     corners_optical: &[Vec3; 8],
+    optical_from_map: &RigidTransform,
     rays: &RayGrid,
     k: &CameraIntrinsics,
+    (mask, inst): (&[u32], u32),
 ) -> u32 {
-    let prims: Vec<Primitive> = o.parts.iter().map(Primitive::from_part).collect();
-    // The image rectangle the amodal box projects to; the whole image when the box
-    // reaches behind the camera (its projection is then unbounded).
-    let (mut u0, mut v0, mut u1, mut v1) = (0i64, 0i64, k.width as i64 - 1, k.height as i64 - 1);
-    if corners_optical.iter().all(|c| c.z > 1e-3) {
-        let (mut lo, mut hi) = ((f32::MAX, f32::MAX), (f32::MIN, f32::MIN));
-        for c in corners_optical {
-            let (x, y) = (k.fx * c.x / c.z + k.cx, k.fy * c.y / c.z + k.cy);
-            lo = (lo.0.min(x), lo.1.min(y));
-            hi = (hi.0.max(x), hi.1.max(y));
-        }
-        u0 = u0.max(lo.0.floor() as i64 - 1);
-        v0 = v0.max(lo.1.floor() as i64 - 1);
-        u1 = u1.min(hi.0.ceil() as i64 + 1);
-        v1 = v1.min(hi.1.ceil() as i64 + 1);
-    }
+    let parts: Vec<(Primitive, PixelRect)> = o
+        .parts
+        .iter()
+        .map(|part| {
+            let p = Primitive::from_part(part);
+            let (lo, hi) = p.bounds();
+            let corners = std::array::from_fn::<_, 8, _>(|i| {
+                let pick = |bit: usize, a: f32, b: f32| if i & bit == 0 { a } else { b };
+                optical_from_map.transform_point(Vec3::new(
+                    pick(1, lo.x, hi.x),
+                    pick(2, lo.y, hi.y),
+                    pick(4, lo.z, hi.z),
+                ))
+            });
+            (p, PixelRect::of(&corners, k))
+        })
+        .collect();
+    let r = PixelRect::of(corners_optical, k);
     let mut count = 0;
-    for v in v0.max(0)..=v1 {
-        for u in u0.max(0)..=u1 {
+    let w = k.width as usize;
+    let mask = if mask.len() == w * k.height as usize { mask } else { &[] };
+    for v in r.v0..=r.v1 {
+        for u in r.u0..=r.u1 {
+            if mask.get(v as usize * w + u as usize) == Some(&inst) {
+                count += 1;
+                continue;
+            }
             let d = rays.dir(u as usize, v as usize);
-            if prims
-                .iter()
-                .any(|p| p.intersect(rays.origin, d, f32::INFINITY).is_some())
-            {
+            if parts.iter().any(|(p, pr)| {
+                pr.contains(u, v) && p.intersect(rays.origin, d, f32::INFINITY).is_some()
+            }) {
                 count += 1;
             }
         }
     }
     count
+}
+
+/// The pixels, inclusive and within the image, that a convex shape with these corners
+/// (optical frame) can cover: its projection's bounds and a pixel more; the whole image
+/// when it reaches behind the camera (its projection is then unbounded).
+#[derive(Debug, Clone, Copy)]
+struct PixelRect {
+    u0: i64,
+    v0: i64,
+    u1: i64,
+    v1: i64,
+}
+
+impl PixelRect {
+    fn of(corners_optical: &[Vec3; 8], k: &CameraIntrinsics) -> Self {
+        let (mut u0, mut v0, mut u1, mut v1) =
+            (0i64, 0i64, k.width as i64 - 1, k.height as i64 - 1);
+        if corners_optical.iter().all(|c| c.z > 1e-3) {
+            let (mut lo, mut hi) = ((f32::MAX, f32::MAX), (f32::MIN, f32::MIN));
+            for c in corners_optical {
+                let (x, y) = (k.fx * c.x / c.z + k.cx, k.fy * c.y / c.z + k.cy);
+                lo = (lo.0.min(x), lo.1.min(y));
+                hi = (hi.0.max(x), hi.1.max(y));
+            }
+            u0 = u0.max(lo.0.floor() as i64 - 1);
+            v0 = v0.max(lo.1.floor() as i64 - 1);
+            u1 = u1.min(hi.0.ceil() as i64 + 1);
+            v1 = v1.min(hi.1.ceil() as i64 + 1);
+        }
+        Self { u0, v0, u1, v1 }
+    }
+
+    fn contains(&self, u: i64, v: i64) -> bool {
+        (self.u0..=self.u1).contains(&u) && (self.v0..=self.v1).contains(&v)
+    }
 }
 
 #[cfg(test)]
@@ -221,6 +276,37 @@ mod tests {
             }
         }
         assert!(checked > 15, "{checked}");
+    }
+
+    /// The shortcuts (mask pixels, parts' own rectangles) count what casting every pixel
+    /// at every part counts.
+    #[test]
+    fn visibility_is_that_of_casting_every_pixel_at_every_part() {
+        let w = furnished_room();
+        let scene = RayScene::new(&w);
+        let k = CameraIntrinsics::zed2_like(160, 120);
+        let mut checked = 0;
+        for frames in views() {
+            let f = scene.render(&frames, &k, &RenderSettings::default(), 3);
+            let rays = RayGrid::new(&frames, &k);
+            for o in &frame_truth(&w, &f, &frames, &k).objects {
+                let obj = &w.objects[o.id.0 as usize];
+                let prims: Vec<Primitive> = obj.parts.iter().map(Primitive::from_part).collect();
+                let alone = (0..120)
+                    .flat_map(|v| (0..160).map(move |u| (u, v)))
+                    .filter(|&(u, v)| {
+                        let d = rays.dir(u, v);
+                        prims
+                            .iter()
+                            .any(|p| p.intersect(rays.origin, d, f32::INFINITY).is_some())
+                    })
+                    .count() as u32;
+                let expected = (o.pixels as f32 / alone.max(o.pixels) as f32).min(1.0);
+                assert_eq!(o.visibility, expected, "{:?}", o.id);
+                checked += 1;
+            }
+        }
+        assert!(checked > 10, "{checked}");
     }
 
     #[test]
