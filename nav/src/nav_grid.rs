@@ -227,7 +227,9 @@ impl NavGrid {
     /// inside obstacles; 0 outside the grid.
     pub fn obstacle_distance_smooth(&self, p: Vec2) -> f32 {
         let q = (p - self.origin) / self.resolution_m - Vec2::splat(0.5);
-        let (x0, y0) = (q.x.floor(), q.y.floor());
+        // `f32::floor` is a libm call on the x86-64 baseline, and route planning asks
+        // this for every footprint sample (a fifth of an oracle episode's time).
+        let (x0, y0) = (floor_fast(q.x), floor_fast(q.y));
         let (fx, fy) = (q.x - x0, q.y - y0);
         let half = -0.5 * self.resolution_m;
         let at = |x: f32, y: f32| -> f32 {
@@ -368,11 +370,35 @@ impl DistanceField {
     }
 }
 
+
+/// `x.floor()` without the libm call: exact for |x| < 2^31 (a grid index), and the
+/// library's answer for anything else (NaN, infinities, huge values).
+#[inline(always)]
+fn floor_fast(x: f32) -> f32 {
+    if x.abs() < 2_147_483_520.0 {
+        let t = x as i32 as f32;
+        if t > x { t - 1.0 } else { t }
+    } else {
+        x.floor()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     use garvey_core::testing::two_rooms;
+
+    #[test]
+    fn the_fast_floor_is_the_floor() {
+        let mut xs = vec![0.0f32, -0.0, 0.5, -0.5, 1.0, -1.0, 3.999_999_8, -3.000_000_2, 1e9, -1e9];
+        xs.extend([f32::MAX, f32::MIN, f32::INFINITY, f32::NEG_INFINITY, 3e9, -3e9]);
+        xs.extend((-20_000..20_000).map(|i| i as f32 * 0.013_7));
+        for x in xs {
+            assert_eq!(floor_fast(x), x.floor(), "{x}");
+        }
+        assert!(floor_fast(f32::NAN).is_nan());
+    }
 
     #[test]
     fn distance_field_agrees_with_geometry() {
