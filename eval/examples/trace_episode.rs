@@ -14,7 +14,9 @@
 //! - `TRACE_ROUTE=x0,y0,yaw0,x1,y1`: the footprint route between two poses and its time;
 //! - `TRACE_OBJ=i`: object i of the world.
 //!
-//! `TRACE_CAMERA=640x480` sets the camera (a suite's `[suite.camera]`).
+//! `TRACE_CAMERA=640x480` sets the camera (a suite's `[suite.camera]`); `TRACE_LOST=1`
+//! places the target as a lost-object suite does and starts in a random room;
+//! `TRACE_SCENE=soor` runs the scene classifier instead of the scene oracle.
 //!
 //! `TRACE_SURFACES=1` also lists the known surfaces at each decision.
 //!
@@ -38,6 +40,8 @@ fn main() {
     } else {
         BuildingKind::Apartment
     };
+    // A lost-object suite's episode: the lost placement and a random start.
+    let lost = std::env::var_os("TRACE_LOST").is_some();
     let spec = EpisodeSpec {
         building,
         seed,
@@ -46,12 +50,16 @@ fn main() {
         planner: arg(2, "indirect"),
         perception: "oracle".into(),
         viewpoint: arg(7, "nbv"),
-        scene: "oracle".into(),
+        scene: std::env::var("TRACE_SCENE").unwrap_or_else(|_| "oracle".into()),
         world: arg(4, "kinematic"),
         map: Default::default(),
         map_defects: None,
-        placement: Default::default(),
-        start: Default::default(),
+        placement: lost
+            .then_some(garvey_sim::generate::TargetPlacement::Lost)
+            .unwrap_or_default(),
+        start: lost
+            .then_some(garvey_sim::generate::StartPlace::RandomRoom)
+            .unwrap_or_default(),
         camera: std::env::var("TRACE_CAMERA").ok().map(|wh| {
             let (w, h) = wh.split_once('x').expect("TRACE_CAMERA=WIDTHxHEIGHT");
             garvey_core::mission::CameraSection {
@@ -423,12 +431,14 @@ fn main() {
                         let cfg = garvey_search::SearchConfig::default();
                         let prof = garvey_core::ecs::NavProfile::default();
                         let s0 = world.start;
+                        let walls = |a, b| world.wall_between(a, b);
                         let from_start = garvey_eval::episode::target_viewpoint_route_m(
                             map,
                             s0,
                             &[c],
                             &cfg,
                             &prof,
+                            &walls,
                         );
                         let from_end = end.and_then(|e| {
                             garvey_eval::episode::target_viewpoint_route_m(
@@ -437,6 +447,7 @@ fn main() {
                                 &[c],
                                 &cfg,
                                 &prof,
+                                &walls,
                             )
                         });
                         println!(

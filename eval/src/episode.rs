@@ -28,7 +28,7 @@ use garvey_core::taxonomy::Taxonomy;
 use garvey_maps::robot_map::RobotMapDefects;
 use garvey_mission::runner::{MissionRun, run_measured};
 use garvey_nav::nav_grid::NavGrid;
-use garvey_nav::route::{RouteGoal, RoutePlanner};
+use garvey_nav::route::{RoutePlanner, route_within_reach};
 use garvey_sim::generate::{StartPlace, TargetPlacement};
 use garvey_sim::map_source::MapSource;
 use garvey_sim::world::SimWorld;
@@ -272,30 +272,24 @@ pub fn shortest_path_to_target(
 
 /// Length of the shortest route the chair's rectangle can drive (the planner's own
 /// [`RoutePlanner`], on the floor map) from `start` to a pose within `config.reach_m` of
-/// any of `targets`, metres; `None` when there is none: the targets have no viewpoint.
+/// any of `targets` with no wall between them (`wall_between(pose, target)`: a target
+/// on a cabinet against a wall is not within reach from the room behind it), metres;
+/// `None` when there is none: the targets have no viewpoint.
 pub fn target_viewpoint_route_m(
     map: &FloorMap,
     start: Pose2,
     targets: &[Vec2],
     config: &garvey_search::SearchConfig,
     profile: &NavProfile,
+    wall_between: &dyn Fn(Vec2, Vec2) -> bool,
 ) -> Option<f64> {
     let nav = NavGrid::new(&map.grid, profile.clearance_m, false);
     let mut routes = RoutePlanner::new(&nav, profile.footprint_m, config.route);
     targets
         .iter()
         .filter_map(|&t| {
-            routes
-                .plan(
-                    &nav,
-                    start,
-                    RouteGoal {
-                        position: t,
-                        tolerance_m: config.reach_m,
-                        yaw: None,
-                    },
-                )
-                .ok()
+            let reaches = |q: Vec2| !wall_between(q, t);
+            route_within_reach(&mut routes, &nav, start, t, config.reach_m, &reaches)
                 .map(|r| f64::from(r.length_m()))
         })
         .min_by(f64::total_cmp)
@@ -365,13 +359,16 @@ pub fn run_episode(
     let reachable: Vec<Vec2> = targets
         .iter()
         .copied()
-        .filter(|&t| target_viewpoint_route_m(&map, start, &[t], &cfg, &profile).is_some())
+        .filter(|&t| {
+            let walls = |a, b| world.wall_between(a, b);
+            target_viewpoint_route_m(&map, start, &[t], &cfg, &profile, &walls).is_some()
+        })
         .collect();
     if reachable.is_empty() {
         return Ok(EpisodeResult::invalid(
             spec.seed,
             format!(
-                "no pose within {} m of any `{}` ({} in the world) is drivable from the start",
+                "no pose within {} m of any `{}` ({} in the world), with no wall between, is drivable from the start",
                 cfg.reach_m,
                 spec.target,
                 targets.len()
@@ -494,19 +491,40 @@ mod tests {
         // The table's centre is 1.5 m from its long edges: out of reach from the floor.
         let centre = Vec2::new(4.0, 3.0);
         assert_eq!(
-            target_viewpoint_route_m(&map, start, &[centre], &cfg, &NavProfile::default()),
+            target_viewpoint_route_m(
+                &map,
+                start,
+                &[centre],
+                &cfg,
+                &NavProfile::default(),
+                &|_, _| false
+            ),
             None
         );
         // Near its edge it is in reach; the route is at least the straight-line distance
         // to the reach circle.
         let edge = Vec2::new(4.0, 1.8);
-        let l = target_viewpoint_route_m(&map, start, &[edge], &cfg, &NavProfile::default())
-            .expect("a viewpoint");
+        let l = target_viewpoint_route_m(
+            &map,
+            start,
+            &[edge],
+            &cfg,
+            &NavProfile::default(),
+            &|_, _| false,
+        )
+        .expect("a viewpoint");
         let direct = f64::from(Vec2::new(1.0, 1.0).distance(edge) - cfg.reach_m);
         assert!(l >= direct - 0.05 && l < 6.0, "{l} vs {direct}");
         // Of several instances, the reachable one counts.
         assert_eq!(
-            target_viewpoint_route_m(&map, start, &[centre, edge], &cfg, &NavProfile::default()),
+            target_viewpoint_route_m(
+                &map,
+                start,
+                &[centre, edge],
+                &cfg,
+                &NavProfile::default(),
+                &|_, _| false
+            ),
             Some(l)
         );
     }

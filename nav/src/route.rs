@@ -887,6 +887,68 @@ impl RoutePlanner {
     }
 }
 
+/// Goal cells tried by [`route_within_reach`] after the planner's own pose is refused.
+const REACH_CANDIDATES: usize = 4;
+
+/// A route from `start` to a pose within `reach_m` of `target` from which `reaches(pose)`
+/// holds (a reach through a wall is none): the planner's own nearest such pose first;
+/// when `reaches` refuses it, drivable cells within reach that it accepts, nearest the
+/// target first and at least 0.3 m apart, up to [`REACH_CANDIDATES`], each as a goal of
+/// its own. `None` when none has a route.
+pub fn route_within_reach(
+    routes: &mut RoutePlanner,
+    nav: &NavGrid,
+    start: Pose2,
+    target: Vec2,
+    reach_m: f32,
+    reaches: &dyn Fn(Vec2) -> bool,
+) -> Option<Route> {
+    let goal = |position, tolerance_m| RouteGoal {
+        position,
+        tolerance_m,
+        yaw: None,
+    };
+    let first = routes.plan(nav, start, goal(target, reach_m)).ok()?;
+    let end = first.end();
+    if reaches(Vec2::new(end.x, end.y)) {
+        return Some(first);
+    }
+    let Some((cx, cy)) = nav.cell_of(target) else {
+        return None;
+    };
+    let r = (reach_m / nav.resolution_m).ceil() as i64;
+    let mut cells: Vec<(f32, Vec2)> = Vec::new();
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let (x, y) = (cx as i64 + dx, cy as i64 + dy);
+            if x < 0 || y < 0 || x as usize >= nav.width || y as usize >= nav.height {
+                continue;
+            }
+            let c = (x as usize, y as usize);
+            let p = nav.center_of(c);
+            let d = p.distance(target);
+            if d <= reach_m - 0.1 && nav.is_drivable(c) && reaches(p) {
+                cells.push((d, p));
+            }
+        }
+    }
+    cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut tried: Vec<Vec2> = Vec::new();
+    for (_, p) in cells {
+        if tried.len() >= REACH_CANDIDATES {
+            break;
+        }
+        if tried.iter().any(|q| q.distance(p) < 0.3) {
+            continue;
+        }
+        tried.push(p);
+        if let Ok(route) = routes.plan(nav, start, goal(p, 0.1)) {
+            return Some(route);
+        }
+    }
+    None
+}
+
 /// Within this distance of the chair a route is not judged blocked: it may leave a tight
 /// spot as tight as it is (the planner's own start rule).
 const START_SLACK_RADIUS_M: f32 = 0.5;

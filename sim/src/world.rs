@@ -58,6 +58,11 @@ pub struct Wall {
 }
 
 impl Wall {
+    /// Whether the line from `p` to `q` passes through this wall ([`WallTruth::blocks`]).
+    pub fn blocks(&self, p: Vec2, q: Vec2) -> bool {
+        self.truth().blocks(p, q)
+    }
+
     /// The wall as a gravity-aligned box.
     pub fn as_box(&self) -> OrientedBox {
         self.truth().as_box()
@@ -159,6 +164,12 @@ pub enum Texture {
 }
 
 impl SimWorld {
+    /// Whether a wall stands between `p` and `q` ([`Wall::blocks`]): a reach or a view
+    /// through it is none.
+    pub fn wall_between(&self, p: Vec2, q: Vec2) -> bool {
+        self.walls.iter().any(|w| w.blocks(p, q))
+    }
+
     /// The room holding a floor point.
     pub fn room_at(&self, p: Vec2) -> Option<&RoomPlan> {
         self.rooms.iter().find(|r| r.contains(p))

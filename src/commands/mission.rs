@@ -223,12 +223,14 @@ fn target_reachable(world: &garvey_core::prelude::World) -> Option<bool> {
         .get_resource::<garvey_core::ecs::NavProfile>()
         .copied()
         .unwrap_or_default();
+    let walls = |a, b| truth.building.wall_between(a, b);
     let route = garvey_eval::episode::target_viewpoint_route_m(
         map,
         truth.building.start,
         &targets,
         &config,
         &profile,
+        &walls,
     );
     Some(route.is_some())
 }

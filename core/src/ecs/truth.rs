@@ -65,6 +65,17 @@ pub struct WallTruth {
 }
 
 impl WallTruth {
+    /// Whether the straight line from `p` to `q` passes through the wall (crosses its
+    /// centre line; a low wall, under 1 m, is reached over). Ends on the line do not count.
+    pub fn blocks(&self, p: Vec2, q: Vec2) -> bool {
+        if self.height_m < 1.0 {
+            return false;
+        }
+        let (a, b) = (self.a, self.b);
+        let side = |o: Vec2, d: Vec2, x: Vec2| d.perp_dot(x - o);
+        side(a, b - a, p) * side(a, b - a, q) < 0.0 && side(p, q - p, a) * side(p, q - p, b) < 0.0
+    }
+
     /// The wall as a gravity-aligned box.
     pub fn as_box(&self) -> OrientedBox {
         let d = self.b - self.a;
@@ -112,6 +123,12 @@ pub struct BuildingTruth {
 }
 
 impl BuildingTruth {
+    /// Whether a wall stands between `p` and `q` ([`WallTruth::blocks`]): a reach or a
+    /// view through it is none.
+    pub fn wall_between(&self, p: Vec2, q: Vec2) -> bool {
+        self.walls.iter().any(|w| w.blocks(p, q))
+    }
+
     /// The true room a map's room stands for: the one holding most of it (sampled on a
     /// 0.25 m lattice over the region's bounds). With the generator's own plan that is
     /// the room of the same id; with rooms garvey segmented itself, ids differ, and this
@@ -205,6 +222,34 @@ impl WorldTruth {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_wall_blocks_the_lines_through_it_and_not_those_past_its_ends() {
+        let wall = |height_m| WallTruth {
+            a: Vec2::new(4.0, 0.0),
+            b: Vec2::new(4.0, 1.5),
+            thickness_m: 0.1,
+            height_m,
+        };
+        let (w, low) = (wall(2.6), wall(0.6));
+        assert!(w.blocks(Vec2::new(3.3, 0.7), Vec2::new(4.3, 0.7)));
+        assert!(
+            w.blocks(Vec2::new(4.3, 0.7), Vec2::new(3.3, 0.2)),
+            "either way"
+        );
+        assert!(
+            !w.blocks(Vec2::new(3.3, 1.9), Vec2::new(4.6, 1.9)),
+            "past its end: a doorway"
+        );
+        assert!(
+            !w.blocks(Vec2::new(4.3, 0.2), Vec2::new(4.3, 1.2)),
+            "along one side"
+        );
+        assert!(
+            !low.blocks(Vec2::new(3.3, 0.7), Vec2::new(4.3, 0.7)),
+            "reached over"
+        );
+    }
 
     fn two_true_rooms() -> BuildingTruth {
         let plan = |id, x: f32, scene| RoomPlan {

@@ -2,13 +2,15 @@
 //! lost target within reach, a random start with a way out): the building's floor map,
 //! a disc's flood from the entrance, and the search's route planner for the chair's
 //! rectangle, built once per building. Targets lie on supports, which the floor map
-//! leaves out, so moving them changes none of it.
+//! leaves out, so moving them changes none of it. A target is within reach only from a
+//! pose no wall stands between it and (a cabinet against a wall is not reached from the
+//! room behind).
 
-use crate::world::SimWorld;
+use crate::world::{SimWorld, Wall};
 use garvey_core::ecs::{FloorMap, NavProfile};
 use garvey_core::frames::Pose2;
 use garvey_nav::nav_grid::NavGrid;
-use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner};
+use garvey_nav::route::{RouteConfig, RouteGoal, RoutePlanner, route_within_reach};
 use glam::Vec2;
 
 /// Clearance of the disc's flood from the entrance, metres: the chair's half width
@@ -25,6 +27,7 @@ pub struct ChairReach {
     pub entrance: Pose2,
     nav: NavGrid,
     routes: RoutePlanner,
+    walls: Vec<Wall>,
 }
 
 impl ChairReach {
@@ -41,6 +44,7 @@ impl ChairReach {
             entrance: world.start,
             nav,
             routes,
+            walls: world.walls.clone(),
         }
     }
 
@@ -76,8 +80,22 @@ impl ChairReach {
         self.routes.plan(&self.nav, from, goal).is_ok()
     }
 
-    /// Whether a pose within `reach_m` of `p` can be driven to from the entrance.
+    /// Whether a pose within `reach_m` of `p`, with no wall between it and `p`, can be
+    /// driven to from the entrance.
     pub fn within_reach(&mut self, p: Vec2, reach_m: f32) -> bool {
-        self.disc_reaches(p, reach_m) && self.has_route(self.entrance, p, reach_m)
+        if !self.disc_reaches(p, reach_m) {
+            return false;
+        }
+        let walls = &self.walls;
+        let reaches = |q: Vec2| !walls.iter().any(|w| w.blocks(q, p));
+        route_within_reach(
+            &mut self.routes,
+            &self.nav,
+            self.entrance,
+            p,
+            reach_m,
+            &reaches,
+        )
+        .is_some()
     }
 }
