@@ -37,6 +37,11 @@
 //! the phone at 46.6 s (was 52.6), 5 at 154.6 s (116.2) and 17 at 95.8 s (96.2); the
 //! other 26 episodes are the same. The long office seeds (the `--ignored` test) were not
 //! rerun and keep their runs from before.
+//! Regenerated with #21's sight rules (a target is within reach only from a pose no wall
+//! stands between it and; a surface is inspected only from a pose in sight of it):
+//! apartments seed 4 (not found either way) ends "nothing left to search" at 571.2 s
+//! instead of at the 600 s budget, and offices seed 3 finds the phone at 55.0 s (was
+//! 46.6); the other 28 episodes are the same. The long office seeds were not rerun.
 
 use std::process::Command;
 

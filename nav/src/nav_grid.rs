@@ -249,6 +249,13 @@ impl NavGrid {
         if self.cell_of(p).is_none() { 0.0 } else { v }
     }
 
+    /// Whether the map's own obstacles (walls, mapped furniture; not the live ones) hold
+    /// the cell at `p`; false outside the grid.
+    pub fn map_blocked_at(&self, p: Vec2) -> bool {
+        self.cell_of(p)
+            .is_some_and(|(x, y)| self.map_blocked[y * self.width + x])
+    }
+
     /// Whether the robot disc fits at a cell.
     pub fn is_drivable(&self, c: Cell) -> bool {
         self.obstacle_distance(c) >= self.clearance_m
@@ -370,7 +377,6 @@ impl DistanceField {
     }
 }
 
-
 /// `x.floor()` without the libm call: exact for |x| < 2^31 (a grid index), and the
 /// library's answer for anything else (NaN, infinities, huge values).
 #[inline(always)]
@@ -391,8 +397,26 @@ mod tests {
 
     #[test]
     fn the_fast_floor_is_the_floor() {
-        let mut xs = vec![0.0f32, -0.0, 0.5, -0.5, 1.0, -1.0, 3.999_999_8, -3.000_000_2, 1e9, -1e9];
-        xs.extend([f32::MAX, f32::MIN, f32::INFINITY, f32::NEG_INFINITY, 3e9, -3e9]);
+        let mut xs = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            3.999_999_8,
+            -3.000_000_2,
+            1e9,
+            -1e9,
+        ];
+        xs.extend([
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            3e9,
+            -3e9,
+        ]);
         xs.extend((-20_000..20_000).map(|i| i as f32 * 0.013_7));
         for x in xs {
             assert_eq!(floor_fast(x), x.floor(), "{x}");

@@ -12,7 +12,7 @@ use crate::belief::{BeliefSnapshot, SurfaceHypothesis, TargetBeliefModel};
 use garvey_core::ActionOffer;
 use garvey_core::coverage::CoverageGrid;
 use garvey_core::detection_model::DetectionModel;
-use garvey_core::ecs::{Doorway, ObjectId, RoomId, RoomRegion};
+use garvey_core::ecs::{Doorway, ObjectId, RoomGraph, RoomId, RoomRegion};
 use garvey_core::frames::{CameraMount, Pose2};
 use garvey_nav::nav_grid::{DistanceField, NavGrid};
 use glam::{Vec2, Vec3};
@@ -164,13 +164,52 @@ pub fn door_entry_poses(nav: &NavGrid, room: &RoomRegion, doorways: &[Doorway]) 
     out
 }
 
-/// A pose from which to inspect a surface: drivable, reachable, facing it, with room to
-/// turn in place (`turn_clearance_m` from everything, the surface included) where there is
-/// any, else about `standoff_m` beyond the clearance from its footprint; the one with the
-/// shortest travel. Returns the pose and travel.
+/// Whether the chair at `p` could see `surface`: it stands in the surface's room (or in
+/// none: a doorway), or the straight line from it crosses none of the map's obstacles
+/// before it reaches the surface's footprint (padded by 1.5 cells, the footprint's own
+/// raster). A cabinet against a wall is not inspected from the room behind the wall.
+pub fn in_sight_of_surface(
+    nav: &NavGrid,
+    rooms: &RoomGraph,
+    p: Vec2,
+    surface: &SurfaceHypothesis,
+) -> bool {
+    if rooms.room_at(p).is_none_or(|r| r == surface.room) {
+        return true;
+    }
+    let c = Vec2::new(surface.bbox.center.x, surface.bbox.center.y);
+    let (ax, ay) = surface.bbox.axes_2d();
+    let pad = 1.5 * nav.resolution_m;
+    let (hx, hy) = (
+        surface.bbox.half_extents.x + pad,
+        surface.bbox.half_extents.y + pad,
+    );
+    let on_footprint = |q: Vec2| {
+        let d = q - c;
+        d.dot(ax).abs() <= hx && d.dot(ay).abs() <= hy
+    };
+    let steps = (p.distance(c) / (0.5 * nav.resolution_m)).ceil().max(1.0) as usize;
+    for i in 0..=steps {
+        let q = p.lerp(c, i as f32 / steps as f32);
+        if on_footprint(q) {
+            return true;
+        }
+        if nav.map_blocked_at(q) {
+            return false;
+        }
+    }
+    true
+}
+
+/// A pose from which to inspect a surface: drivable, reachable, in sight of it
+/// ([`in_sight_of_surface`]), facing it, with room to turn in place (`turn_clearance_m`
+/// from everything, the surface included) where there is any, else about `standoff_m`
+/// beyond the clearance from its footprint; the one with the shortest travel. Returns the
+/// pose and travel.
 pub fn inspect_pose(
     nav: &NavGrid,
     field: &DistanceField,
+    rooms: &RoomGraph,
     surface: &SurfaceHypothesis,
     standoff_m: f32,
     turn_clearance_m: f32,
@@ -205,6 +244,9 @@ pub fn inspect_pose(
             let Some(travel) = field.to_cell(cell) else {
                 continue;
             };
+            if !in_sight_of_surface(nav, rooms, p, surface) {
+                continue;
+            }
             // Prefer close views (each metre further counts like 3 m of travel) where the
             // chair can turn (a cramped pose counts like 4 m more).
             let cramped = if nav.obstacle_distance(cell) < turn_clearance_m {
@@ -254,6 +296,8 @@ pub struct CandidateInputs<'a> {
     pub belief: &'a TargetBeliefModel,
     /// Floor coverage.
     pub coverage: &'a CoverageGrid,
+    /// The floor plan's rooms (an inspection pose in another room must see the surface).
+    pub rooms: &'a RoomGraph,
     /// Vantage pose per reachable room.
     pub vantages: &'a BTreeMap<RoomId, Pose2>,
     /// Look-arounds done per room.
@@ -394,6 +438,7 @@ pub fn candidates(
         let Some((pose, travel_m)) = inspect_pose(
             inp.nav,
             inp.field,
+            inp.rooms,
             s,
             cfg.inspect_standoff_m,
             cfg.turn_clearance_m,
@@ -500,6 +545,39 @@ mod tests {
         assert_eq!(seen_as_expected_after_inspection(0.0, 0.001, 0.002), None);
     }
 
+    /// A cabinet against the wall between two rooms is inspected from its own room, not
+    /// from the nearer floor behind the wall (lost keys on such a cabinet were "looked
+    /// at" through the wall for a whole mission); through a doorway it may be.
+    #[test]
+    fn a_surface_is_inspected_from_where_it_can_be_seen() {
+        use garvey_core::geometry::OrientedBox;
+        use garvey_core::taxonomy::Taxonomy;
+        use garvey_core::testing::two_room_map;
+
+        let map = two_room_map();
+        let nav = NavGrid::new(&map.grid, 0.35, false);
+        let cabinet = |x: f32, y: f32| SurfaceHypothesis {
+            room: RoomId(1),
+            class: Taxonomy::embedded().object_id("cabinet").unwrap(),
+            bbox: OrientedBox::new(Vec3::new(x, y, 0.45), Vec3::new(0.25, 0.3, 0.45), 0.0),
+            best_pd: 0.0,
+        };
+        let by_the_wall = cabinet(4.3, 0.7);
+        let sees =
+            |x, y, s: &SurfaceHypothesis| in_sight_of_surface(&nav, &map.rooms, Vec2::new(x, y), s);
+        assert!(!sees(3.3, 0.7, &by_the_wall), "through the wall");
+        assert!(sees(5.2, 0.7, &by_the_wall), "in its room");
+        assert!(sees(3.3, 1.95, &cabinet(4.6, 1.95)), "through the doorway");
+        // Started in room 0, the chair is nearer the wall's far side, but goes round.
+        let field = nav.distance_field(Vec2::new(2.0, 0.8), 0.5).unwrap();
+        let (pose, _) = inspect_pose(&nav, &field, &map.rooms, &by_the_wall, 0.25, 0.6).unwrap();
+        assert_eq!(
+            map.rooms.room_at(Vec2::new(pose.x, pose.y)),
+            Some(RoomId(1)),
+            "{pose:?}"
+        );
+    }
+
     #[test]
     fn a_surface_seen_worse_than_expected_is_not_worth_the_same_look_again() {
         use crate::belief::TargetBeliefModel;
@@ -536,6 +614,7 @@ mod tests {
                 snapshot: &snapshot,
                 belief: &belief,
                 coverage: &coverage,
+                rooms: &map.rooms,
                 vantages: &vantages,
                 looks: &looks,
                 inspections: &inspections,

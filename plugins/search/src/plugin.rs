@@ -1281,6 +1281,7 @@ fn decide_next(
                 snapshot: &rt.snapshot,
                 belief: &rt.belief,
                 coverage: &view.coverage,
+                rooms: &rt.rooms,
                 vantages: &rt.vantages,
                 looks: &rt.looks,
                 inspections: &rt.inspections,
@@ -1418,7 +1419,7 @@ fn decide_next(
                         let ActionKind::Inspect { surface, .. } = new.kind else {
                             return Err(e);
                         };
-                        let Some(s) = rt.belief.surfaces.get(&surface) else {
+                        let Some(s) = rt.belief.surfaces.get(&surface).cloned() else {
                             return Err(e);
                         };
                         let c = Vec2::new(s.bbox.center.x, s.bbox.center.y);
@@ -1426,6 +1427,15 @@ fn decide_next(
                             + rt.config.tuning.inspect_fallback_m;
                         let route = plan_route_within(rt, pose, c, None, &[reach])?;
                         let end = route.end();
+                        if !planner::in_sight_of_surface(
+                            &rt.nav,
+                            &rt.rooms,
+                            Vec2::new(end.x, end.y),
+                            &s,
+                        ) {
+                            // The nearest reachable floor is behind a wall from it.
+                            return Err(e);
+                        }
                         let d = c - Vec2::new(end.x, end.y);
                         new.pose = Pose2::new(end.x, end.y, d.y.atan2(d.x));
                         Ok(route)
