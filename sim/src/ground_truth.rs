@@ -163,7 +163,11 @@ fn unoccluded_pixels(
     let r = PixelRect::of(corners_optical, k);
     let mut count = 0;
     let w = k.width as usize;
-    let mask = if mask.len() == w * k.height as usize { mask } else { &[] };
+    let mask = if mask.len() == w * k.height as usize {
+        mask
+    } else {
+        &[]
+    };
     for v in r.v0..=r.v1 {
         for u in r.u0..=r.u1 {
             if mask.get(v as usize * w + u as usize) == Some(&inst) {
