@@ -15,8 +15,7 @@
 //! - `TRACE_OBJ=i`: object i of the world.
 //!
 //! `TRACE_CAMERA=640x480` sets the camera (a suite's `[suite.camera]`); `TRACE_LOST=1`
-//! places the target as a lost-object suite does and starts in a random room;
-//! `TRACE_SCENE=soor` runs the scene classifier instead of the scene oracle.
+//! places the target as a lost-object suite does and starts in a random room.
 //!
 //! `TRACE_SURFACES=1` also lists the known surfaces at each decision.
 //!
@@ -50,16 +49,20 @@ fn main() {
         planner: arg(2, "indirect"),
         perception: "oracle".into(),
         viewpoint: arg(7, "nbv"),
-        scene: std::env::var("TRACE_SCENE").unwrap_or_else(|_| "oracle".into()),
+        scene: "oracle".into(),
         world: arg(4, "kinematic"),
         map: Default::default(),
         map_defects: None,
-        placement: lost
-            .then_some(garvey_sim::generate::TargetPlacement::Lost)
-            .unwrap_or_default(),
-        start: lost
-            .then_some(garvey_sim::generate::StartPlace::RandomRoom)
-            .unwrap_or_default(),
+        placement: if lost {
+            garvey_sim::generate::TargetPlacement::Lost
+        } else {
+            Default::default()
+        },
+        start: if lost {
+            garvey_sim::generate::StartPlace::RandomRoom
+        } else {
+            Default::default()
+        },
         camera: std::env::var("TRACE_CAMERA").ok().map(|wh| {
             let (w, h) = wh.split_once('x').expect("TRACE_CAMERA=WIDTHxHEIGHT");
             garvey_core::mission::CameraSection {

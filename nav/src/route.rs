@@ -913,9 +913,7 @@ pub fn route_within_reach(
     if reaches(Vec2::new(end.x, end.y)) {
         return Some(first);
     }
-    let Some((cx, cy)) = nav.cell_of(target) else {
-        return None;
-    };
+    let (cx, cy) = nav.cell_of(target)?;
     let r = (reach_m / nav.resolution_m).ceil() as i64;
     let mut cells: Vec<(f32, Vec2)> = Vec::new();
     for dy in -r..=r {
