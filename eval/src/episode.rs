@@ -572,13 +572,16 @@ mod tests {
             start: StartPlace::RandomRoom,
             ..spec
         };
-        let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
-        let active = ActiveMission {
-            file: m.file,
-            seed: 3,
-            origin: "t".into(),
+        let sim_of = |spec: &EpisodeSpec| {
+            let m = Mission::from_toml_str(&spec.mission_toml(), "t").unwrap();
+            let active = ActiveMission {
+                file: m.file,
+                seed: 3,
+                origin: "t".into(),
+            };
+            garvey_sim::plugin::SimPluginConfig::of_mission(&active).unwrap()
         };
-        let sim = garvey_sim::plugin::SimPluginConfig::of_mission(&active).unwrap();
+        let sim = sim_of(&spec);
         assert_eq!(sim.placement, TargetPlacement::Lost);
         assert_eq!(sim.start, StartPlace::RandomRoom);
         // Oracle perception reads no colour, so the simulator shades none; the models do.
@@ -587,13 +590,6 @@ mod tests {
             perception: "onnx".into(),
             ..spec
         };
-        let m = Mission::from_toml_str(&onnx.mission_toml(), "t").unwrap();
-        let active = ActiveMission {
-            file: m.file,
-            seed: 3,
-            origin: "t".into(),
-        };
-        let sim = garvey_sim::plugin::SimPluginConfig::of_mission(&active).unwrap();
-        assert!(sim.render.colour);
+        assert!(sim_of(&onnx).render.colour);
     }
 }

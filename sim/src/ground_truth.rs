@@ -238,14 +238,30 @@ mod tests {
         ]
     }
 
-    #[test]
-    fn boxes_match_the_instance_masks() {
+    /// The fixture room, 160x120 intrinsics, and each of [`views`] with its frame.
+    fn rendered_views() -> (
+        SimWorld,
+        CameraIntrinsics,
+        Vec<(CameraFrames, RenderedFrame)>,
+    ) {
         let w = furnished_room();
         let scene = RayScene::new(&w);
         let k = CameraIntrinsics::zed2_like(160, 120);
+        let frames = views()
+            .into_iter()
+            .map(|v| {
+                let f = scene.render(&v, &k, &RenderSettings::default(), 3);
+                (v, f)
+            })
+            .collect();
+        (w, k, frames)
+    }
+
+    #[test]
+    fn boxes_match_the_instance_masks() {
+        let (w, k, rendered) = rendered_views();
         let mut checked = 0;
-        for frames in views() {
-            let f = scene.render(&frames, &k, &RenderSettings::default(), 3);
+        for (frames, f) in rendered {
             let truth = frame_truth(&w, &f, &frames, &k);
             assert_eq!(truth.room, Some(RoomId(0)));
             for o in &truth.objects {
@@ -286,12 +302,9 @@ mod tests {
     /// at every part counts.
     #[test]
     fn visibility_is_that_of_casting_every_pixel_at_every_part() {
-        let w = furnished_room();
-        let scene = RayScene::new(&w);
-        let k = CameraIntrinsics::zed2_like(160, 120);
+        let (w, k, rendered) = rendered_views();
         let mut checked = 0;
-        for frames in views() {
-            let f = scene.render(&frames, &k, &RenderSettings::default(), 3);
+        for (frames, f) in rendered {
             let rays = RayGrid::new(&frames, &k);
             for o in &frame_truth(&w, &f, &frames, &k).objects {
                 let obj = &w.objects[o.id.0 as usize];
