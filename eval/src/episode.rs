@@ -209,31 +209,27 @@ pub fn spl_term(success: bool, shortest_m: f64, path_m: f64) -> f64 {
     shortest_m / path_m.max(shortest_m)
 }
 
-/// The simulated world of the app's mission, for plugins that need the building itself;
-/// errors name `plugin`.
-pub fn world_for_plugin(app: &App, plugin: &str) -> Result<SimWorld, garvey_core::CoreError> {
+/// The simulated world of the app's mission as generated, for plugins that need the
+/// building itself: the simulator's own when it runs one (generating a building again is
+/// a fifth of a short episode), else generated here; errors name `plugin`.
+pub fn world_for_plugin(
+    app: &App,
+    plugin: &str,
+) -> Result<std::sync::Arc<SimWorld>, garvey_core::CoreError> {
+    if let Some(sim) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
+        return Ok(sim.generated.clone());
+    }
     let err = |message: String| garvey_core::CoreError::Plugin {
         plugin: plugin.into(),
         message,
     };
-    if let Some(sim) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
-        return Ok((*sim.generated).clone());
-    }
     let mission = app
         .world
         .get_resource::<ActiveMission>()
         .ok_or_else(|| err("needs a mission (ActiveMission) to know the world".into()))?;
-    generate_world(mission, app.world.resource::<Taxonomy>()).map_err(err)
-}
-
-/// The mission's world as generated: the simulator's own when it runs one (generating a
-/// building again is a fifth of a short episode), else generated here.
-fn episode_world(app: &App, taxonomy: &Taxonomy) -> Result<std::sync::Arc<SimWorld>, String> {
-    if let Some(sim) = app.world.get_resource::<garvey_sim::plugin::SimState>() {
-        return Ok(sim.generated.clone());
-    }
-    let active = app.world.resource::<ActiveMission>();
-    generate_world(active, taxonomy).map(std::sync::Arc::new)
+    generate_world(mission, app.world.resource::<Taxonomy>())
+        .map(std::sync::Arc::new)
+        .map_err(err)
 }
 
 /// Generates the mission's world exactly as the simulator does.
@@ -320,7 +316,7 @@ pub fn run_episode(
     let mut app = mission
         .build_app(taxonomy.clone(), registry, spec.seed)
         .map_err(|e| e.to_string())?;
-    let world = episode_world(&app, taxonomy)?;
+    let world = world_for_plugin(&app, "episode").map_err(|e| e.to_string())?;
     let target_class = taxonomy
         .object_id(&spec.target)
         .map_err(|e| e.to_string())?;

@@ -128,7 +128,8 @@ impl Plugin for KinematicWorldPlugin {
             PanTiltState::default(),
         ));
         app.insert_resource(KinematicTruth {
-            world,
+            // Generated for it alone (no simulator runs beside it): no copy.
+            world: std::sync::Arc::unwrap_or_clone(world),
             truth_map,
             config: self.config,
             in_contact: false,
