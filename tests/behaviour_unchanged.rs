@@ -42,6 +42,10 @@
 //! apartments seed 4 (not found either way) ends "nothing left to search" at 571.2 s
 //! instead of at the 600 s budget, and offices seed 3 finds the phone at 55.0 s (was
 //! 46.6); the other 28 episodes are the same. The long office seeds were not rerun.
+//! Regenerated with the route planner's heuristic fix (its Dijkstra dropped every other
+//! cell beyond 8 s of travel, so far goals looked unreachable): apartments seed 4 (not
+//! found either way) ends at the 600 s budget instead of "nothing left to search" at
+//! 571.2 s; the other 29 episodes are the same. The long office seeds were not rerun.
 
 use std::process::Command;
 

@@ -308,10 +308,13 @@ impl GoalDistances<'_> {
     /// once none is left.
     fn settle_next(&mut self) -> Option<usize> {
         while let Some(Reverse((dm, i))) = self.heap.pop() {
-            let di = dm as f32 * 1e-3;
-            if self.settled[i] || di > self.d[i] + 1e-6 {
+            // Stale when the cell was pushed again nearer. Compared as keys: the key read
+            // back as seconds misses `d` by more than any fixed epsilon beyond 8 s (f32),
+            // and dropped every other cell there, so far goals looked unreachable.
+            if self.settled[i] || dm > heap_key(self.d[i]) {
                 continue;
             }
+            let di = self.d[i];
             self.settled[i] = true;
             for (n, len) in lattice_neighbours(i, self.width, self.height) {
                 if !self.is_open(n) {
@@ -320,13 +323,18 @@ impl GoalDistances<'_> {
                 let nd = di + len * self.step_s;
                 if nd + 1e-6 < self.d[n] {
                     self.d[n] = nd;
-                    self.heap.push(Reverse(((nd * 1e3) as u32, n)));
+                    self.heap.push(Reverse((heap_key(nd), n)));
                 }
             }
             return Some(i);
         }
         None
     }
+}
+
+/// A travel time's key in the Dijkstra's heap: whole milliseconds.
+fn heap_key(seconds: f32) -> u32 {
+    (seconds * 1e3) as u32
 }
 
 impl Move {
@@ -1147,6 +1155,40 @@ mod tests {
             assert_eq!(lazy.get(i), expected, "cell {i}");
         }
         assert!(full.settled.iter().any(|&s| s) && full.settled.iter().any(|&s| !s));
+    }
+
+    /// Far from the goal (travel times of minutes, where a key read back as seconds is
+    /// off by more than a microsecond) the Dijkstra still settles every cell a disc
+    /// fits in, each at its exact distance: it once dropped every other cell there, and
+    /// a start 25 m off looked unreachable.
+    #[test]
+    fn the_heuristic_settles_every_open_cell_of_a_large_map() {
+        let nav = NavGrid::new(&garvey_core::ecs::FloorMap::open(20.0).grid, 0.35, false);
+        let rp = planner(&nav);
+        let goal = RouteGoal {
+            position: Vec2::new(-18.0, -18.0),
+            tolerance_m: 0.2,
+            yaw: None,
+        };
+        let mut field = rp.heuristic(&nav, &goal, 0.3);
+        while field.settle_next().is_some() {}
+        let n = rp.width * rp.height;
+        let open = (0..n).filter(|&i| field.is_open(i)).count();
+        let settled = field.settled.iter().filter(|&&s| s).count();
+        assert_eq!(settled, open);
+        // Straight along a row, one cell per step: exact to float rounding.
+        let (gx, gy) = rp.cell_of(goal.position).unwrap();
+        let (fx, _) = rp.cell_of(Vec2::new(18.0, -18.0)).unwrap();
+        let far = gy * rp.width + fx;
+        let seeded = (0..=((goal.tolerance_m / rp.res) as usize))
+            .rev()
+            .find(|&k| field.d[gy * rp.width + gx + k] == 0.0)
+            .unwrap();
+        let expected = (fx - gx - seeded) as f32 * field.step_s;
+        assert!((field.d[far] - expected).abs() < 1e-3, "{} {expected}", field.d[far]);
+        let mut field = rp.heuristic(&nav, &goal, 0.3);
+        let (sx, sy) = rp.cell_of(Vec2::new(18.0, 18.0)).unwrap();
+        assert!(field.any_reachable(&[sy * rp.width + sx]));
     }
 
     /// The 40 m open map with a ring of walls 1-1.5 m round the origin: the start inside
