@@ -63,6 +63,11 @@ pub struct ObjectClass {
     /// Whether a small target can lie on it.
     #[serde(default)]
     pub support: bool,
+    /// The highest a support's top that things lie on stands, metres, where its box can
+    /// reach higher: a study carrel's privacy panels make a desk's box 1.1-1.3 m tall, its
+    /// work surface is at 0.7-0.8 m. `None`: the top of the box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub surface_max_m: Option<f32>,
 }
 
 #[derive(Deserialize)]

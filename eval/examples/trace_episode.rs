@@ -15,7 +15,8 @@
 //! - `TRACE_OBJ=i`: object i of the world.
 //!
 //! `TRACE_CAMERA=640x480` sets the camera (a suite's `[suite.camera]`); `TRACE_LOST=1`
-//! places the target as a lost-object suite does and starts in a random room.
+//! places the target as a lost-object suite does and starts in a random room;
+//! `TRACE_BUDGET=900` sets the mission's budget, seconds (default 600).
 //!
 //! `TRACE_SURFACES=1` also lists the known surfaces at each decision.
 //!
@@ -45,7 +46,8 @@ fn main() {
         building,
         seed,
         target: arg(6, "keys"),
-        budget_s: 600.0,
+        budget_s: std::env::var("TRACE_BUDGET")
+            .map_or(600.0, |b| b.parse().expect("TRACE_BUDGET seconds")),
         planner: arg(2, "indirect"),
         perception: "oracle".into(),
         viewpoint: arg(7, "nbv"),

@@ -1185,7 +1185,11 @@ mod tests {
             .find(|&k| field.d[gy * rp.width + gx + k] == 0.0)
             .unwrap();
         let expected = (fx - gx - seeded) as f32 * field.step_s;
-        assert!((field.d[far] - expected).abs() < 1e-3, "{} {expected}", field.d[far]);
+        assert!(
+            (field.d[far] - expected).abs() < 1e-3,
+            "{} {expected}",
+            field.d[far]
+        );
         let mut field = rp.heuristic(&nav, &goal, 0.3);
         let (sx, sy) = rp.cell_of(Vec2::new(18.0, 18.0)).unwrap();
         assert!(field.any_reachable(&[sy * rp.width + sx]));

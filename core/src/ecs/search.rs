@@ -72,14 +72,25 @@ pub struct SurfaceHypothesis {
     pub bbox: OrientedBox,
     /// Best detection probability any look at its top achieved.
     pub best_pd: f32,
+    /// Where its class's top that things lie on stands at most (the taxonomy's
+    /// `surface_max_m`: a carrel's work surface below its panels); `None`: the box's top.
+    pub surface_max_m: Option<f32>,
 }
 
 impl SurfaceHypothesis {
-    /// Points on the top face where a target would lie (a 3 x 3 grid, slightly inset).
+    /// Height of the top a target would lie on: the box's, or its class's surface height
+    /// where that is lower.
+    pub fn top_z(&self) -> f32 {
+        let top = self.bbox.center.z + self.bbox.half_extents.z;
+        self.surface_max_m.map_or(top, |m| top.min(m))
+    }
+
+    /// Points on the top a target would lie on ([`Self::top_z`]; a 3 x 3 grid, slightly
+    /// inset).
     pub fn top_points(&self) -> [Vec3; 9] {
         let (ax, ay) = self.bbox.axes_2d();
         let h = self.bbox.half_extents;
-        let z = self.bbox.center.z + h.z + 0.03;
+        let z = self.top_z() + 0.03;
         let c = Vec2::new(self.bbox.center.x, self.bbox.center.y);
         let mut out = [Vec3::ZERO; 9];
         let mut i = 0;

@@ -55,18 +55,21 @@ pub fn elsewhere_miss(fraction: f32) -> f32 {
 
 impl TargetBeliefModel {
     /// Adds or updates a surface (its box may be refined by fusion); keeps its evidence.
+    /// `surface_max_m` is its class's (the taxonomy's).
     pub fn upsert_surface(
         &mut self,
         id: ObjectId,
         room: RoomId,
         class: ObjectClassId,
         bbox: OrientedBox,
+        surface_max_m: Option<f32>,
     ) {
         let e = self.surfaces.entry(id).or_insert(SurfaceHypothesis {
             room,
             class,
             bbox,
             best_pd: 0.0,
+            surface_max_m,
         });
         e.room = room;
         e.class = class;
@@ -257,6 +260,7 @@ mod tests {
             RoomId(0),
             counter,
             OrientedBox::new(Vec3::new(3.0, 2.0, 0.375), Vec3::new(0.8, 0.8, 0.75), 0.0),
+            None,
         );
         let rooms = [RoomId(0), RoomId(1)];
         let beliefs: BTreeMap<_, _> = [

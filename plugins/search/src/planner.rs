@@ -561,6 +561,7 @@ mod tests {
             class: Taxonomy::embedded().object_id("cabinet").unwrap(),
             bbox: OrientedBox::new(Vec3::new(x, y, 0.45), Vec3::new(0.25, 0.3, 0.45), 0.0),
             best_pd: 0.0,
+            surface_max_m: None,
         };
         let by_the_wall = cabinet(4.3, 0.7);
         let sees =
@@ -596,6 +597,7 @@ mod tests {
             RoomId(0),
             counter,
             OrientedBox::new(Vec3::new(3.0, 2.0, 0.375), Vec3::new(0.8, 0.8, 0.75), 0.0),
+            None,
         );
         // Inspected once: the view gave 0.3 where the model promised about twice that.
         belief.surfaces.get_mut(&ObjectId(1)).unwrap().best_pd = 0.3;
@@ -641,5 +643,46 @@ mod tests {
         // Knowing the surface gives half what the model expects (occluded), it is not.
         let knowing = gain([(ObjectId(1), 0.5)].into());
         assert!(knowing < 0.25 * trusting, "{knowing} vs {trusting}");
+    }
+
+    /// A study carrel's box reaches 1.15 m with its privacy panels, nearly the camera's
+    /// 1.2 m: taken at its box's top, its work surface would look unseeable from
+    /// anywhere, and the phone on it was never looked for (office seed 13 of the lost
+    /// phone suite, every planner). The desk class's surface height puts it at 0.85 m.
+    #[test]
+    fn a_carrels_work_surface_is_looked_for_below_its_panels() {
+        use garvey_core::geometry::OrientedBox;
+        use garvey_core::taxonomy::Taxonomy;
+        let tax = Taxonomy::embedded();
+        let desk = tax.object_id("desk").unwrap();
+        let carrel = SurfaceHypothesis {
+            room: RoomId(0),
+            class: desk,
+            bbox: OrientedBox::new(Vec3::new(2.0, 0.0, 0.575), Vec3::new(0.66, 1.0, 1.15), 0.0),
+            best_pd: 0.0,
+            surface_max_m: tax.object(desk).surface_max_m,
+        };
+        assert_eq!(carrel.top_z(), 0.85);
+        assert!(
+            carrel
+                .top_points()
+                .iter()
+                .all(|p| (p.z - 0.88).abs() < 1e-6)
+        );
+        let (model, mount) = (DetectionModel::default(), CameraMount::default());
+        // The camera 1.3 m before the desk's centre, facing it.
+        let pose = Pose2::new(0.4, 0.0, 0.0);
+        let seen = expected_pd_from(pose, &mount, &carrel, &model, 260.0);
+        let by_the_box = SurfaceHypothesis {
+            surface_max_m: None,
+            ..carrel.clone()
+        };
+        let unseen = expected_pd_from(pose, &mount, &by_the_box, &model, 260.0);
+        assert!(seen > 0.3 && unseen < 0.05, "{seen} {unseen}");
+        // A table's box is its top.
+        assert_eq!(
+            tax.object(tax.object_id("table").unwrap()).surface_max_m,
+            None
+        );
     }
 }

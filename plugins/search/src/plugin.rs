@@ -923,7 +923,9 @@ fn update_target_belief(
         let Some(room) = o.room.or_else(|| map.rooms.room_of_object(c)) else {
             continue;
         };
-        rt.belief.upsert_surface(o.id, room, o.class, o.bbox);
+        let surface_max_m = taxonomy.object(o.class).surface_max_m;
+        rt.belief
+            .upsert_surface(o.id, room, o.class, o.bbox, surface_max_m);
     }
     // Negative evidence from the new frame.
     if let Some(f) = &frame.0

@@ -240,6 +240,7 @@ mod tests {
             class: ObjectClassId(8),
             bbox: OrientedBox::new(Vec3::new(3.3, 3.75, 0.37), Vec3::new(0.6, 0.6, 0.75), 0.0),
             best_pd: 0.0,
+            surface_max_m: None,
         };
         let surfaces = vec![(table, 0.9)];
         let elsewhere = BTreeMap::from([(RoomId(0), 0.1)]);
