@@ -201,11 +201,21 @@ pub fn in_sight_of_surface(
     true
 }
 
+/// An inspection that gave less than this share of what the detection model expected of
+/// it was hidden from where the chair stood (a carrel's end panel, a lamp in the way): the
+/// next one comes from another side.
+pub const HIDDEN_SIDE_SHARE: f32 = 0.5;
+
+/// Cosine of the angle, seen from the surface's centre, within which a pose counts as
+/// the side of an earlier one (60 degrees).
+const SAME_SIDE_COS: f32 = 0.5;
+
 /// A pose from which to inspect a surface: drivable, reachable, in sight of it
 /// ([`in_sight_of_surface`]), facing it, with room to turn in place (`turn_clearance_m`
 /// from everything, the surface included) where there is any, else about `standoff_m`
-/// beyond the clearance from its footprint; the one with the shortest travel. Returns the
-/// pose and travel.
+/// beyond the clearance from its footprint, and not on a side found hidden before
+/// (`hidden_sides`: directions from the surface's centre); the one with the shortest
+/// travel. Returns the pose and travel.
 pub fn inspect_pose(
     nav: &NavGrid,
     field: &DistanceField,
@@ -213,6 +223,7 @@ pub fn inspect_pose(
     surface: &SurfaceHypothesis,
     standoff_m: f32,
     turn_clearance_m: f32,
+    hidden_sides: &[Vec2],
 ) -> Option<(Pose2, f32)> {
     let c = Vec2::new(surface.bbox.center.x, surface.bbox.center.y);
     let (ax, ay) = surface.bbox.axes_2d();
@@ -231,6 +242,9 @@ pub fn inspect_pose(
         for i in 0..24 {
             let a = i as f32 / 24.0 * std::f32::consts::TAU;
             let dir = Vec2::new(a.cos(), a.sin());
+            if hidden_sides.iter().any(|h| h.dot(dir) > SAME_SIDE_COS) {
+                continue;
+            }
             // Distance from centre to the footprint edge along dir.
             let lx = dir.dot(ax).abs() / h.x.max(1e-3);
             let ly = dir.dot(ay).abs() / h.y.max(1e-3);
@@ -307,6 +321,9 @@ pub struct CandidateInputs<'a> {
     /// Per inspected surface, how well it was seen against the model's expectation (see
     /// `SearchRuntime::seen_as_expected`); expected detection probabilities are scaled by it.
     pub seen_as_expected: &'a BTreeMap<ObjectId, f32>,
+    /// Per surface, the sides an inspection found hidden (see
+    /// `SearchRuntime::hidden_sides`): the next inspection comes from another.
+    pub hidden_sides: &'a BTreeMap<ObjectId, Vec<Vec2>>,
     /// The detection model.
     pub model: &'a DetectionModel,
     /// Camera mount.
@@ -435,19 +452,24 @@ pub fn candidates(
         if done >= offer.inspections_per_surface || !inp.vantages.contains_key(&s.room) {
             continue;
         }
-        let Some((pose, travel_m)) = inspect_pose(
-            inp.nav,
-            inp.field,
-            inp.rooms,
-            s,
-            cfg.inspect_standoff_m,
-            cfg.turn_clearance_m,
-        ) else {
+        let hidden = inp.hidden_sides.get(&id).map_or(&[][..], Vec::as_slice);
+        let pose_avoiding = |sides: &[Vec2]| {
+            let (standoff, turn) = (cfg.inspect_standoff_m, cfg.turn_clearance_m);
+            inspect_pose(inp.nav, inp.field, inp.rooms, s, standoff, turn, sides)
+        };
+        // From another side, the model's promise holds again; only where no other side
+        // is left does the surface's record scale it down.
+        let (found, new_side) = match pose_avoiding(hidden) {
+            Some(found) => (Some(found), !hidden.is_empty()),
+            None if !hidden.is_empty() => (pose_avoiding(&[]), false),
+            None => (None, false),
+        };
+        let Some((pose, travel_m)) = found else {
             continue;
         };
         let gain = if offer.expected_gains {
-            let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px)
-                * seen_factor(inp, id);
+            let seen = if new_side { 1.0 } else { seen_factor(inp, id) };
+            let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px) * seen;
             let p = inp.snapshot.surfaces.get(&id).copied().unwrap_or(0.0);
             p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05))
         } else {
@@ -571,7 +593,8 @@ mod tests {
         assert!(sees(3.3, 1.95, &cabinet(4.6, 1.95)), "through the doorway");
         // Started in room 0, the chair is nearer the wall's far side, but goes round.
         let field = nav.distance_field(Vec2::new(2.0, 0.8), 0.5).unwrap();
-        let (pose, _) = inspect_pose(&nav, &field, &map.rooms, &by_the_wall, 0.25, 0.6).unwrap();
+        let (pose, _) =
+            inspect_pose(&nav, &field, &map.rooms, &by_the_wall, 0.25, 0.6, &[]).unwrap();
         assert_eq!(
             map.rooms.room_at(Vec2::new(pose.x, pose.y)),
             Some(RoomId(1)),
@@ -621,6 +644,7 @@ mod tests {
                 looks: &looks,
                 inspections: &inspections,
                 seen_as_expected: &seen,
+                hidden_sides: &BTreeMap::new(),
                 model: &model,
                 mount: &mount,
                 focal_px: 260.0,
@@ -683,6 +707,74 @@ mod tests {
         assert_eq!(
             tax.object(tax.object_id("table").unwrap()).surface_max_m,
             None
+        );
+    }
+
+    /// An inspection hidden from where the chair stood (a carrel's end panel) is not
+    /// repeated from that side: the next pose lies more than 60 degrees round, and the
+    /// model's promise from there is not scaled down by the hidden look.
+    #[test]
+    fn a_side_found_hidden_is_not_inspected_from_again() {
+        use garvey_core::geometry::OrientedBox;
+        use garvey_core::taxonomy::Taxonomy;
+        use garvey_core::testing::two_room_map;
+
+        let map = two_room_map();
+        let nav = NavGrid::new(&map.grid, 0.35, false);
+        let field = nav.distance_field(Vec2::new(1.0, 1.0), 0.5).unwrap();
+        let table = Taxonomy::embedded().object_id("table").unwrap();
+        let mut belief = TargetBeliefModel::default();
+        let bbox = OrientedBox::new(Vec3::new(2.0, 2.3, 0.375), Vec3::new(0.6, 0.6, 0.75), 0.0);
+        belief.upsert_surface(ObjectId(1), RoomId(0), table, bbox, None);
+        let s = &belief.surfaces[&ObjectId(1)];
+        let c = Vec2::new(2.0, 2.3);
+        let (first, _) = inspect_pose(&nav, &field, &map.rooms, s, 0.25, 0.6, &[]).unwrap();
+        let side = (Vec2::new(first.x, first.y) - c).normalize();
+        let (second, _) = inspect_pose(&nav, &field, &map.rooms, s, 0.25, 0.6, &[side]).unwrap();
+        let other = (Vec2::new(second.x, second.y) - c).normalize();
+        assert!(other.dot(side) <= 0.5, "{first:?} then {second:?}");
+        // The candidate's gain: the hidden look (a tenth of the promise) scales it down
+        // only where it comes from the same side.
+        let snapshot = BeliefSnapshot {
+            surfaces: [(ObjectId(1), 0.4)].into(),
+            ..Default::default()
+        };
+        let coverage = CoverageGrid::new(&map, 0.2);
+        let vantages: BTreeMap<_, _> = [(RoomId(0), Pose2::new(2.0, 1.0, 0.0))].into();
+        let (looks, inspections) = (BTreeMap::new(), [(ObjectId(1), 1)].into());
+        let seen: BTreeMap<_, _> = [(ObjectId(1), 0.1)].into();
+        let (model, mount) = (DetectionModel::default(), CameraMount::default());
+        let inspect_gain = |hidden: &BTreeMap<ObjectId, Vec<Vec2>>| {
+            let inp = CandidateInputs {
+                nav: &nav,
+                field: &field,
+                snapshot: &snapshot,
+                belief: &belief,
+                coverage: &coverage,
+                rooms: &map.rooms,
+                vantages: &vantages,
+                looks: &looks,
+                inspections: &inspections,
+                seen_as_expected: &seen,
+                hidden_sides: hidden,
+                model: &model,
+                mount: &mount,
+                focal_px: 260.0,
+                pan_tilt: true,
+                here: None,
+            };
+            let policy = crate::policies::IndirectPolicy::new(PlannerConfig::default());
+            let offer = garvey_core::SearchPolicy::offer(&policy);
+            candidates(&offer, &inp, &PlannerConfig::default())
+                .iter()
+                .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
+                .map_or(0.0, |c| c.gain)
+        };
+        let same_side = inspect_gain(&BTreeMap::new());
+        let new_side = inspect_gain(&[(ObjectId(1), vec![side])].into());
+        assert!(
+            new_side > 5.0 * same_side && new_side > 0.1,
+            "{new_side} {same_side}"
         );
     }
 }

@@ -317,6 +317,10 @@ pub struct SearchRuntime {
     /// back to for the view the model keeps promising (see
     /// `planner::seen_as_expected_after_inspection`).
     pub seen_as_expected: BTreeMap<ObjectId, f32>,
+    /// Per surface, the directions from its centre of the poses whose inspection gave less
+    /// than `planner::HIDDEN_SIDE_SHARE` of the expectation: hidden from that side. Kept
+    /// across search passes (the furniture in the way stays).
+    pub hidden_sides: BTreeMap<ObjectId, Vec<Vec2>>,
     /// The current action.
     pub current: Option<ActiveAction>,
     /// Approach to the found target, and its route id.
@@ -571,6 +575,7 @@ pub fn init_runtime(
         looks: BTreeMap::new(),
         inspections: BTreeMap::new(),
         seen_as_expected: BTreeMap::new(),
+        hidden_sides: BTreeMap::new(),
         current: None,
         approach: None,
         approach_attempts: 0,
@@ -1288,6 +1293,7 @@ fn decide_next(
                 looks: &rt.looks,
                 inspections: &rt.inspections,
                 seen_as_expected: &rt.seen_as_expected,
+                hidden_sides: &rt.hidden_sides,
                 model: &rt.config.detection,
                 mount: &mount,
                 focal_px: focal,
@@ -2073,6 +2079,11 @@ fn finish_action(
             expected_at(promised_pose),
         ) {
             rt.seen_as_expected.insert(surface, f);
+            let c = Vec2::new(s.bbox.center.x, s.bbox.center.y);
+            let side = (Vec2::new(pose.x, pose.y) - c).normalize_or_zero();
+            if f < planner::HIDDEN_SIDE_SHARE && side != Vec2::ZERO {
+                rt.hidden_sides.entry(surface).or_default().push(side);
+            }
         }
     }
     mark_done(rt, &kind, 1);
