@@ -602,65 +602,90 @@ mod tests {
         );
     }
 
-    #[test]
-    fn a_surface_seen_worse_than_expected_is_not_worth_the_same_look_again() {
-        use crate::belief::TargetBeliefModel;
-        use garvey_core::geometry::OrientedBox;
-        use garvey_core::taxonomy::Taxonomy;
-        use garvey_core::testing::two_room_map;
+    /// One surface in room 0 of the two-room map, inspected once, with the chair at
+    /// (1, 1): what an inspection candidate's gain is made of.
+    struct InspectedOnce {
+        map: garvey_core::ecs::FloorMap,
+        nav: NavGrid,
+        field: DistanceField,
+        coverage: CoverageGrid,
+        belief: TargetBeliefModel,
+        snapshot: BeliefSnapshot,
+        vantages: BTreeMap<RoomId, Pose2>,
+        inspections: BTreeMap<ObjectId, u32>,
+    }
 
-        let map = two_room_map();
-        let nav = NavGrid::new(&map.grid, 0.35, false);
-        let field = nav.distance_field(Vec2::new(1.0, 1.0), 0.5).unwrap();
-        let coverage = CoverageGrid::new(&map, 0.2);
-        let counter = Taxonomy::embedded().object_id("counter").unwrap();
-        let mut belief = TargetBeliefModel::default();
-        belief.upsert_surface(
-            ObjectId(1),
-            RoomId(0),
-            counter,
-            OrientedBox::new(Vec3::new(3.0, 2.0, 0.375), Vec3::new(0.8, 0.8, 0.75), 0.0),
-            None,
-        );
-        // Inspected once: the view gave 0.3 where the model promised about twice that.
-        belief.surfaces.get_mut(&ObjectId(1)).unwrap().best_pd = 0.3;
-        let snapshot = BeliefSnapshot {
-            surfaces: [(ObjectId(1), 0.4)].into(),
-            ..Default::default()
-        };
-        let vantages: BTreeMap<_, _> = [(RoomId(0), Pose2::new(2.0, 2.0, 0.0))].into();
-        let (looks, inspections) = (BTreeMap::new(), [(ObjectId(1), 1)].into());
-        let model = DetectionModel::default();
-        let mount = CameraMount::default();
-        let gain = |seen: BTreeMap<ObjectId, f32>| {
+    impl InspectedOnce {
+        /// A surface of `class` in `bbox`, with probability 0.4 and best detection
+        /// probability `best_pd`.
+        fn new(class: &str, bbox: garvey_core::geometry::OrientedBox, best_pd: f32) -> Self {
+            let map = garvey_core::testing::two_room_map();
+            let nav = NavGrid::new(&map.grid, 0.35, false);
+            let field = nav.distance_field(Vec2::new(1.0, 1.0), 0.5).unwrap();
+            let coverage = CoverageGrid::new(&map, 0.2);
+            let class = garvey_core::taxonomy::Taxonomy::embedded()
+                .object_id(class)
+                .unwrap();
+            let mut belief = TargetBeliefModel::default();
+            belief.upsert_surface(ObjectId(1), RoomId(0), class, bbox, None);
+            belief.surfaces.get_mut(&ObjectId(1)).unwrap().best_pd = best_pd;
+            Self {
+                map,
+                nav,
+                field,
+                coverage,
+                belief,
+                snapshot: BeliefSnapshot {
+                    surfaces: [(ObjectId(1), 0.4)].into(),
+                    ..Default::default()
+                },
+                vantages: [(RoomId(0), Pose2::new(2.0, 1.0, 0.0))].into(),
+                inspections: [(ObjectId(1), 1)].into(),
+            }
+        }
+
+        /// The gain the indirect policy's offer gives its inspection (0 when none is
+        /// listed), given how it was seen and the sides found hidden.
+        fn inspect_gain(
+            &self,
+            seen: &BTreeMap<ObjectId, f32>,
+            hidden: &BTreeMap<ObjectId, Vec<Vec2>>,
+        ) -> f32 {
+            let (model, mount) = (DetectionModel::default(), CameraMount::default());
             let inp = CandidateInputs {
-                nav: &nav,
-                field: &field,
-                snapshot: &snapshot,
-                belief: &belief,
-                coverage: &coverage,
-                rooms: &map.rooms,
-                vantages: &vantages,
-                looks: &looks,
-                inspections: &inspections,
-                seen_as_expected: &seen,
-                hidden_sides: &BTreeMap::new(),
+                nav: &self.nav,
+                field: &self.field,
+                snapshot: &self.snapshot,
+                belief: &self.belief,
+                coverage: &self.coverage,
+                rooms: &self.map.rooms,
+                vantages: &self.vantages,
+                looks: &BTreeMap::new(),
+                inspections: &self.inspections,
+                seen_as_expected: seen,
+                hidden_sides: hidden,
                 model: &model,
                 mount: &mount,
                 focal_px: 260.0,
                 pan_tilt: true,
                 here: None,
             };
-            let offer = crate::policies::IndirectPolicy::new(PlannerConfig::default());
-            candidates(
-                &garvey_core::SearchPolicy::offer(&offer),
-                &inp,
-                &PlannerConfig::default(),
-            )
-            .iter()
-            .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
-            .map_or(0.0, |c| c.gain)
-        };
+            let policy = crate::policies::IndirectPolicy::new(PlannerConfig::default());
+            let offer = garvey_core::SearchPolicy::offer(&policy);
+            candidates(&offer, &inp, &PlannerConfig::default())
+                .iter()
+                .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
+                .map_or(0.0, |c| c.gain)
+        }
+    }
+
+    #[test]
+    fn a_surface_seen_worse_than_expected_is_not_worth_the_same_look_again() {
+        use garvey_core::geometry::OrientedBox;
+        // Inspected once: the view gave 0.3 where the model promised about twice that.
+        let bbox = OrientedBox::new(Vec3::new(3.0, 2.0, 0.375), Vec3::new(0.8, 0.8, 0.75), 0.0);
+        let scene = InspectedOnce::new("counter", bbox, 0.3);
+        let gain = |seen: BTreeMap<ObjectId, f32>| scene.inspect_gain(&seen, &BTreeMap::new());
         // Taking the model at its word, another look is worth a good part of the 0.4.
         let trusting = gain(BTreeMap::new());
         assert!(trusting > 0.1, "{trusting}");
@@ -716,62 +741,21 @@ mod tests {
     #[test]
     fn a_side_found_hidden_is_not_inspected_from_again() {
         use garvey_core::geometry::OrientedBox;
-        use garvey_core::taxonomy::Taxonomy;
-        use garvey_core::testing::two_room_map;
-
-        let map = two_room_map();
-        let nav = NavGrid::new(&map.grid, 0.35, false);
-        let field = nav.distance_field(Vec2::new(1.0, 1.0), 0.5).unwrap();
-        let table = Taxonomy::embedded().object_id("table").unwrap();
-        let mut belief = TargetBeliefModel::default();
         let bbox = OrientedBox::new(Vec3::new(2.0, 2.3, 0.375), Vec3::new(0.6, 0.6, 0.75), 0.0);
-        belief.upsert_surface(ObjectId(1), RoomId(0), table, bbox, None);
-        let s = &belief.surfaces[&ObjectId(1)];
+        let scene = InspectedOnce::new("table", bbox, 0.0);
+        let (nav, field, rooms) = (&scene.nav, &scene.field, &scene.map.rooms);
+        let s = &scene.belief.surfaces[&ObjectId(1)];
         let c = Vec2::new(2.0, 2.3);
-        let (first, _) = inspect_pose(&nav, &field, &map.rooms, s, 0.25, 0.6, &[]).unwrap();
+        let (first, _) = inspect_pose(nav, field, rooms, s, 0.25, 0.6, &[]).unwrap();
         let side = (Vec2::new(first.x, first.y) - c).normalize();
-        let (second, _) = inspect_pose(&nav, &field, &map.rooms, s, 0.25, 0.6, &[side]).unwrap();
+        let (second, _) = inspect_pose(nav, field, rooms, s, 0.25, 0.6, &[side]).unwrap();
         let other = (Vec2::new(second.x, second.y) - c).normalize();
         assert!(other.dot(side) <= 0.5, "{first:?} then {second:?}");
-        // The candidate's gain: the hidden look (a tenth of the promise) scales it down
-        // only where it comes from the same side.
-        let snapshot = BeliefSnapshot {
-            surfaces: [(ObjectId(1), 0.4)].into(),
-            ..Default::default()
-        };
-        let coverage = CoverageGrid::new(&map, 0.2);
-        let vantages: BTreeMap<_, _> = [(RoomId(0), Pose2::new(2.0, 1.0, 0.0))].into();
-        let (looks, inspections) = (BTreeMap::new(), [(ObjectId(1), 1)].into());
+        // The hidden look (a tenth of the promise) scales the gain down only where the
+        // next look comes from the same side.
         let seen: BTreeMap<_, _> = [(ObjectId(1), 0.1)].into();
-        let (model, mount) = (DetectionModel::default(), CameraMount::default());
-        let inspect_gain = |hidden: &BTreeMap<ObjectId, Vec<Vec2>>| {
-            let inp = CandidateInputs {
-                nav: &nav,
-                field: &field,
-                snapshot: &snapshot,
-                belief: &belief,
-                coverage: &coverage,
-                rooms: &map.rooms,
-                vantages: &vantages,
-                looks: &looks,
-                inspections: &inspections,
-                seen_as_expected: &seen,
-                hidden_sides: hidden,
-                model: &model,
-                mount: &mount,
-                focal_px: 260.0,
-                pan_tilt: true,
-                here: None,
-            };
-            let policy = crate::policies::IndirectPolicy::new(PlannerConfig::default());
-            let offer = garvey_core::SearchPolicy::offer(&policy);
-            candidates(&offer, &inp, &PlannerConfig::default())
-                .iter()
-                .find(|c| matches!(c.kind, ActionKind::Inspect { .. }))
-                .map_or(0.0, |c| c.gain)
-        };
-        let same_side = inspect_gain(&BTreeMap::new());
-        let new_side = inspect_gain(&[(ObjectId(1), vec![side])].into());
+        let same_side = scene.inspect_gain(&seen, &BTreeMap::new());
+        let new_side = scene.inspect_gain(&seen, &[(ObjectId(1), vec![side])].into());
         assert!(
             new_side > 5.0 * same_side && new_side > 0.1,
             "{new_side} {same_side}"
