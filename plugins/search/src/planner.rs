@@ -48,6 +48,11 @@ pub struct PlannerConfig {
     pub max_inspections: u32,
     /// Distance from a surface's edge to inspect it from, metres (on top of clearance).
     pub inspect_standoff_m: f32,
+    /// From a side other than those an inspection found hidden, the model's promise is
+    /// scaled by the surface's record (how it was seen against the expectation) or by
+    /// this, whichever is more: another side is worth a look, but it often shows the
+    /// same clutter (1 would take the model at its word again).
+    pub hidden_side_promise: f32,
     /// Radius around a vantage pose assumed well seen by a look-around, metres.
     pub look_radius_m: f32,
     /// Candidates kept for the horizon search.
@@ -84,6 +89,7 @@ impl Default for PlannerConfig {
             max_looks_per_room: 2,
             max_inspections: 3,
             inspect_standoff_m: 0.25,
+            hidden_side_promise: 0.25,
             look_radius_m: 4.0,
             beam: 8,
             turn_clearance_m: 0.72,
@@ -457,8 +463,8 @@ pub fn candidates(
             let (standoff, turn) = (cfg.inspect_standoff_m, cfg.turn_clearance_m);
             inspect_pose(inp.nav, inp.field, inp.rooms, s, standoff, turn, sides)
         };
-        // From another side, the model's promise holds again; only where no other side
-        // is left does the surface's record scale it down.
+        // From another side, the surface's record scales the model's promise down less
+        // (`hidden_side_promise`).
         let (found, new_side) = match pose_avoiding(hidden) {
             Some(found) => (Some(found), !hidden.is_empty()),
             None if !hidden.is_empty() => (pose_avoiding(&[]), false),
@@ -468,7 +474,11 @@ pub fn candidates(
             continue;
         };
         let gain = if offer.expected_gains {
-            let seen = if new_side { 1.0 } else { seen_factor(inp, id) };
+            let seen = if new_side {
+                seen_factor(inp, id).max(cfg.hidden_side_promise)
+            } else {
+                seen_factor(inp, id)
+            };
             let pd = expected_pd_from(pose, inp.mount, s, inp.model, inp.focal_px) * seen;
             let p = inp.snapshot.surfaces.get(&id).copied().unwrap_or(0.0);
             p * ((pd - s.best_pd).max(0.0) / (1.0 - s.best_pd).max(0.05))
@@ -737,7 +747,7 @@ mod tests {
 
     /// An inspection hidden from where the chair stood (a carrel's end panel) is not
     /// repeated from that side: the next pose lies more than 60 degrees round, and the
-    /// model's promise from there is not scaled down by the hidden look.
+    /// model's promise from there is scaled down less by the hidden look.
     #[test]
     fn a_side_found_hidden_is_not_inspected_from_again() {
         use garvey_core::geometry::OrientedBox;
@@ -751,14 +761,11 @@ mod tests {
         let (second, _) = inspect_pose(nav, field, rooms, s, 0.25, 0.6, &[side]).unwrap();
         let other = (Vec2::new(second.x, second.y) - c).normalize();
         assert!(other.dot(side) <= 0.5, "{first:?} then {second:?}");
-        // The hidden look (a tenth of the promise) scales the gain down only where the
-        // next look comes from the same side.
+        // The hidden look (a tenth of the promise) scales the gain down to a tenth from
+        // the same side, to `hidden_side_promise` (a quarter) from another.
         let seen: BTreeMap<_, _> = [(ObjectId(1), 0.1)].into();
         let same_side = scene.inspect_gain(&seen, &BTreeMap::new());
         let new_side = scene.inspect_gain(&seen, &[(ObjectId(1), vec![side])].into());
-        assert!(
-            new_side > 5.0 * same_side && new_side > 0.1,
-            "{new_side} {same_side}"
-        );
+        assert!(new_side > 2.0 * same_side, "{new_side} {same_side}");
     }
 }
