@@ -121,6 +121,17 @@ impl Taxonomy {
                     message: format!("object class `{}` is listed twice", o.name),
                 });
             }
+            if let Some(m) = o.surface_max_m
+                && !(m.is_finite() && m > 0.0)
+            {
+                return Err(CoreError::Invalid {
+                    origin: origin.into(),
+                    message: format!(
+                        "object class `{}`: surface_max_m must be a height above the floor in metres, not {m}",
+                        o.name
+                    ),
+                });
+            }
         }
         let mut scene_ids = HashMap::new();
         for (i, s) in file.scenes.iter().enumerate() {
@@ -257,6 +268,22 @@ mod tests {
                 .to_string()
                 .contains("kitchen")
         );
+    }
+
+    #[test]
+    fn a_surface_height_that_is_no_height_is_refused_naming_the_class() {
+        for bad in ["0.0", "-0.5", "nan", "inf"] {
+            let text = format!(
+                "version = 1\nobjects = [{{ name = \"desk\", kind = \"furniture\", support = true, surface_max_m = {bad} }}]\nscenes = []"
+            );
+            let err = Taxonomy::from_toml_str(&text, "t.toml")
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains("t.toml") && err.contains("`desk`"), "{err}");
+        }
+        let desk = Taxonomy::embedded();
+        let desk = desk.object(desk.object_id("desk").unwrap());
+        assert_eq!(desk.surface_max_m, Some(0.85));
     }
 
     #[test]
