@@ -332,7 +332,8 @@ impl GoalDistances<'_> {
     }
 }
 
-/// A travel time's key in the Dijkstra's heap: whole milliseconds.
+/// A travel time's key in the searches' heaps (the heuristic's Dijkstra, the lattice A*):
+/// whole milliseconds.
 fn heap_key(seconds: f32) -> u32 {
     (seconds * 1e3) as u32
 }
@@ -611,7 +612,7 @@ impl RoutePlanner {
         let s0 = (c0.1 * w + c0.0) * HEADINGS + k0;
         g[s0] = 0.0;
         touched.push(s0 as u32);
-        heap.push(Reverse(((hval(c0.1 * w + c0.0) * 1e3) as u32, s0 as u32)));
+        heap.push(Reverse((heap_key(hval(c0.1 * w + c0.0)), s0 as u32)));
         let turn_s = |k: usize, k2: usize| {
             crate::follower::wrap_angle(heading_angle(k2) - heading_angle(k)).abs() / cfg.turn_rps
                 + cfg.turn_overhead_s
@@ -646,7 +647,7 @@ impl RoutePlanner {
                     parent[s2] = s as u32;
                     moves[s2] = mv as u8;
                     let f = ng + hval(s2 / HEADINGS);
-                    heap.push(Reverse(((f * 1e3) as u32, s2 as u32)));
+                    heap.push(Reverse((heap_key(f), s2 as u32)));
                 }
             };
             // Straight moves, forward and back.
