@@ -84,6 +84,10 @@ def parse_args(argv=None):
                    help="a hit's score is the verifier's class probability times the first stage's "
                         "peak score to this power (0: the verifier's alone); 0.25 was best of 0, 0.25, "
                         "0.5 and 1 on val")
+    p.add_argument("--extra", type=Path, action="append", default=[],
+                   help="another `garvey sim export-targets` directory (other seeds) whose frames, every split, "
+                        "all become training crops (never validation); read from its PNGs, its crops cached in "
+                        "--work-dir; may be given more than once")
     p.add_argument("--positive-copies", type=int, default=3)
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--time-budget-min", type=float, default=40.0)
@@ -239,6 +243,37 @@ def build_set(frames, images, props, num_classes, copies, rng):
         if (fi + 1) % 1000 == 0:
             log(f"  crops of {fi + 1}/{len(frames)} frames: {len(crops)} ({time.time() - t0:.0f} s)")
     return np.stack(crops), np.array(labels, np.int64), np.array(groups, np.int64)
+
+
+def extra_set(root: Path, session, a, classes, rng):
+    """build_set over every frame of another export, decoded one PNG at a time (no frame
+    cache: its frames only ever give training crops), cached as WORK/train_set_<name>.npz."""
+    path = a.work_dir / f"train_set_{root.name}.npz"
+    if path.exists():
+        z = np.load(path)
+        return z["crops"], z["labels"], z["groups"]
+    info, extra_classes, splits = ds.read_dataset(root)
+    if extra_classes != classes:
+        sys.exit(f"{root}/dataset.json: classes {extra_classes}, but --data has {classes}")
+    frames = [f for s in sorted(splits) for f in splits[s]]
+    parts, t0 = [], time.time()
+    for i, f in enumerate(frames):
+        img = ds.decode_png(root / f.path)
+        x = np.ascontiguousarray(img.transpose(2, 0, 1)[None], dtype=np.float32) / 255.0
+        heat, size, offset = session.run(["heatmap", "size", "offset"], {"image": x})
+        prop = peaks(heat[0], size[0], offset[0], a.proposal_threshold)
+        parts.append(build_set([f], [img], [prop], len(classes), a.positive_copies, rng))
+        if (i + 1) % 1000 == 0:
+            log(f"  {root.name}: crops of {i + 1}/{len(frames)} frames ({time.time() - t0:.0f} s)")
+    crops, labels, groups = (np.concatenate([p[k] for p in parts]) for k in range(3))
+    np.savez(path, crops=crops, labels=labels, groups=groups)
+    return crops, labels, groups
+
+
+def extra_description(root: Path) -> str:
+    spec = json.loads((root / "dataset.json").read_text())
+    first = spec["spec"]["first_seed"]
+    return f"{root}: {spec['frames']} frames, seeds {first}..{first + spec['spec']['units'] - 1}"
 
 
 # ---------------------------------------------------------------- the model
@@ -480,6 +515,10 @@ def main(argv=None):
             crops, labels, groups = build_set(splits["train"], imgs["train"], props["train"], len(classes),
                                               a.positive_copies, rng)
             np.savez(set_path, crops=crops, labels=labels, groups=groups)
+        for root in a.extra:
+            more = extra_set(root, session, a, classes, rng)
+            log(f"--extra {root}: {len(more[1])} crops")
+            crops, labels, groups = (np.concatenate([old, new]) for old, new in zip((crops, labels, groups), more))
         log(f"train set: {len(labels)} crops; by group {np.bincount(groups).tolist()}; "
             f"by label {np.bincount(labels, minlength=len(classes) + 1).tolist()}")
         train(model, crops, labels, groups, a, rng, torch, classes, splits["val"], imgs["val"], val_props)
@@ -595,7 +634,8 @@ def export(model, classes, chosen, m, a, info, splits, argv, torch):
         "[training]",
         f'command = "{cmd}"',
         f'description = "{a.data}: {sum(len(v) for v in splits.values())} frames, seeds '
-        f'{info["spec"]["first_seed"]}..{info["spec"]["first_seed"] + info["spec"]["units"] - 1}"',
+        f'{info["spec"]["first_seed"]}..{info["spec"]["first_seed"] + info["spec"]["units"] - 1}'
+        + "".join(f"; --extra {extra_description(e)}" for e in a.extra) + '"',
         f'proposal_model = "{a.proposal_model.name}"',
         f"seed = {a.seed}",
         "",
