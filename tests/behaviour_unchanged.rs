@@ -46,6 +46,9 @@
 //! cell beyond 8 s of travel, so far goals looked unreachable): apartments seed 4 (not
 //! found either way) ends at the 600 s budget instead of "nothing left to search" at
 //! 571.2 s; the other 29 episodes are the same. The long office seeds were not rerun.
+//! Regenerated with backing out that replays the trail's turns: apartments seed 4 (not
+//! found either way, 600 s) drives 154.9 m instead of 154.6 m; the other 29 episodes are
+//! the same. The long office seeds were not rerun.
 
 use std::process::Command;
 

@@ -135,7 +135,7 @@ pub struct SearchTuning {
     pub max_set_aside: u32,
     /// Trail points are kept this far apart, metres.
     pub trail_step_m: f32,
-    /// Trail points kept (60 at 0.2 m: the last 12 m).
+    /// Trail points kept (a point every 0.2 m or 20° of turning).
     pub trail_len: usize,
     /// How far back along its trail the chair may back out, metres.
     pub retrace_max_m: f32,
@@ -178,7 +178,7 @@ impl Default for SearchTuning {
             max_approaches: 4,
             max_set_aside: 3,
             trail_step_m: 0.2,
-            trail_len: 60,
+            trail_len: 100,
             retrace_max_m: 2.5,
             verify_look_s: 2.5,
             verify_again_after_s: 60.0,
@@ -413,6 +413,10 @@ pub struct SearchRuntime {
     /// Poses the chair has driven through, oldest first, about `SearchTuning::trail_step_m` apart:
     /// the way back out of a gap no new route leaves (see `retrace_then_plan`).
     pub trail: std::collections::VecDeque<Pose2>,
+    /// Where a back-out under way ends: the trail records nothing until the chair is
+    /// there, since what it drives through are the trail's own points in reverse (a
+    /// trail that recorded them led a second back-out into the gap again).
+    pub retrace_to: Option<Vec2>,
 }
 
 /// A frontier no route has reached so far.
@@ -610,6 +614,7 @@ pub fn init_runtime(
         progress_anchor: None,
         stall_failures: BTreeMap::new(),
         trail: std::collections::VecDeque::new(),
+        retrace_to: None,
         looked_from: Vec::new(),
         rooms: map.rooms.clone(),
         left_actions: Vec::new(),
@@ -1904,8 +1909,14 @@ fn judge_approach(
     }
 }
 
+/// A trail point also where the chair turned this far since the last one, radians, so
+/// that backing out turns back as it turned (dev lost keys 500015: a retrace without
+/// the turns asked for a turn in place in a doorway, and the chair stayed there).
+const TRAIL_TURN_RAD: f32 = 0.35;
+
 /// Progress watch and trail: standing still on purpose (dwelling) does not count as a
-/// stall; a trail point every `trail_step_m`, the last `trail_len` kept.
+/// stall; a trail point every `trail_step_m` or `TRAIL_TURN_RAD` of turning (none while
+/// backing out along it), the last `trail_len` kept.
 fn watch_progress(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
     let dwelling = rt.found.is_none()
         && matches!(
@@ -1920,8 +1931,15 @@ fn watch_progress(rt: &mut SearchRuntime, pose: Pose2, now: f64) {
         rt.progress_anchor = Some(pose);
         rt.stalled_since_s = Some(now);
     }
+    if let Some(end) = rt.retrace_to {
+        if end.distance(Vec2::new(pose.x, pose.y)) > 0.2 {
+            return;
+        }
+        rt.retrace_to = None;
+    }
     if rt.trail.back().is_none_or(|q| {
         Vec2::new(q.x, q.y).distance(Vec2::new(pose.x, pose.y)) >= rt.config.tuning.trail_step_m
+            || wrap_angle(q.yaw - pose.yaw).abs() >= TRAIL_TURN_RAD
     }) {
         if rt.trail.len() == rt.config.tuning.trail_len {
             rt.trail.pop_front();
@@ -2254,28 +2272,14 @@ fn retrace_then_plan(
     tries: &[(f32, Option<f32>)],
     margins: &[f32; 2],
 ) -> Option<Route> {
-    let here = Vec2::new(pose.x, pose.y);
     // Trapped only if even the trail point a metre back cannot be reached by a route;
     // otherwise the goal is out of reach from there too, and backing out would not help.
-    let mut back_m = 0.0;
-    let mut from = here;
-    let mut points = Vec::new();
-    for q in rt.trail.iter().rev() {
-        let qp = Vec2::new(q.x, q.y);
-        let step = from.distance(qp);
-        if step < 0.5 * rt.config.tuning.trail_step_m {
-            continue;
-        }
-        back_m += step;
-        if back_m > rt.config.tuning.retrace_max_m {
-            break;
-        }
-        // Backing along the leg leaves the chair facing from `qp` towards `from`.
-        let yaw = (from - qp).to_angle();
-        points.push((Pose2::new(qp.x, qp.y, yaw), back_m));
-        from = qp;
-    }
-    let probe = points.iter().find(|(_, d)| *d >= 1.0)?.0;
+    let points = retrace_steps(
+        pose,
+        rt.trail.iter().rev().copied(),
+        rt.config.tuning.retrace_max_m,
+    );
+    let probe = points.iter().find(|p| p.back_m >= 1.0)?.pose;
     let tight = margins[1];
     rt.routes.config.margin_m = tight;
     let probe_goal = RouteGoal {
@@ -2289,22 +2293,23 @@ fn retrace_then_plan(
         points
             .iter()
             .enumerate()
-            .filter(|(_, (_, back))| *back >= 0.4)
-            .find_map(|(i, &(start, back))| {
-                plan_with(rt, start, goal, tries, margins)
+            .filter(|(_, p)| p.back_m >= 0.4)
+            .find_map(|(i, p)| {
+                plan_with(rt, p.pose, goal, tries, margins)
                     .ok()
-                    .map(|r| (i, back, r))
+                    .map(|r| (i, p.back_m, r))
             })
     } else {
         None
     };
     let (last, back, onward) = found?;
+    // The points backed through leave the trail; it goes on from where the back-out ends.
+    let end = &points[last];
+    rt.trail.truncate(rt.trail.len() + 1 - end.trail_taken);
+    rt.retrace_to = Some(Vec2::new(end.pose.x, end.pose.y));
     let mut legs: Vec<Leg> = points[..=last]
         .iter()
-        .map(|(q, _)| Leg::Drive {
-            to: Vec2::new(q.x, q.y),
-            reverse: true,
-        })
+        .flat_map(|p| p.legs.iter().copied())
         .collect();
     legs.extend(onward.legs);
     let route = Route {
@@ -2320,6 +2325,63 @@ fn retrace_then_plan(
         ),
     ));
     Some(route)
+}
+
+/// One step back along the trail: the pose the chair had at a trail point, how far back
+/// it lies, and the legs that undo the motion since.
+#[derive(Debug, Clone, PartialEq)]
+struct RetraceStep {
+    pose: Pose2,
+    back_m: f32,
+    legs: Vec<Leg>,
+    /// Trail points taken back to this one, itself included.
+    trail_taken: usize,
+}
+
+/// The way back along `trail` (newest point first) from `pose`, at most `max_m` of
+/// driving: each step drives straight back to the point (reversing where it lies behind
+/// the heading, forward where the chair had reversed from it) and turns to the heading
+/// the chair had there. The chair went through each of those footprints, so it fits
+/// them again; turning somewhere else is what can wedge it.
+fn retrace_steps(pose: Pose2, trail: impl Iterator<Item = Pose2>, max_m: f32) -> Vec<RetraceStep> {
+    let mut out = Vec::new();
+    let (mut cur, mut back_m) = (pose, 0.0);
+    for (i, q) in trail.enumerate() {
+        let d = Vec2::new(q.x - cur.x, q.y - cur.y);
+        let dist = d.length();
+        if dist < 0.05 && wrap_angle(q.yaw - cur.yaw).abs() < 0.1 {
+            continue;
+        }
+        back_m += dist;
+        if back_m > max_m {
+            break;
+        }
+        let mut legs = Vec::new();
+        let mut yaw = cur.yaw;
+        if dist >= 0.05 {
+            let reverse = d.dot(Vec2::from_angle(cur.yaw)) < 0.0;
+            legs.push(Leg::Drive {
+                to: Vec2::new(q.x, q.y),
+                reverse,
+            });
+            yaw = if reverse {
+                (-d).to_angle()
+            } else {
+                d.to_angle()
+            };
+        }
+        if wrap_angle(q.yaw - yaw).abs() > 0.1 {
+            legs.push(Leg::Turn { yaw: q.yaw });
+        }
+        out.push(RetraceStep {
+            pose: q,
+            back_m,
+            legs,
+            trail_taken: i + 1,
+        });
+        cur = q;
+    }
+    out
 }
 
 fn describe(c: &Candidate) -> String {
@@ -2641,6 +2703,72 @@ mod tests {
         )
         .unwrap();
         rt
+    }
+
+    /// Backing out undoes the motion in reverse order: what the chair reversed into it
+    /// leaves forward, the turns it made in place it turns back, and what it drove
+    /// forward into it leaves reversing, so it never turns where it did not.
+    #[test]
+    fn backing_out_replays_the_drives_and_the_turns_in_reverse() {
+        let rt = two_room_runtime();
+        assert!(rt.trail.is_empty());
+        use std::f32::consts::FRAC_PI_2;
+        // East 1 m, a quarter turn left in place, then 0.5 m reversing south.
+        let mut trail: Vec<Pose2> = (0..=5)
+            .map(|i| Pose2::new(0.2 * i as f32, 0.0, 0.0))
+            .collect();
+        trail.extend([0.4, 0.8, 1.2, FRAC_PI_2].map(|yaw| Pose2::new(1.0, 0.0, yaw)));
+        trail.extend([-0.2, -0.4].map(|y| Pose2::new(1.0, y, FRAC_PI_2)));
+        let here = Pose2::new(1.0, -0.5, FRAC_PI_2);
+        let steps = retrace_steps(here, trail.iter().rev().copied(), 2.5);
+        let legs: Vec<Leg> = steps.iter().flat_map(|s| s.legs.clone()).collect();
+        let drive = |x: f32, y: f32, reverse| Leg::Drive {
+            to: Vec2::new(x, y),
+            reverse,
+        };
+        let mut want = vec![
+            drive(1.0, -0.4, false),
+            drive(1.0, -0.2, false),
+            drive(1.0, 0.0, false),
+        ];
+        want.extend([1.2, 0.8, 0.4, 0.0].map(|yaw| Leg::Turn { yaw }));
+        want.extend((0..5).rev().map(|i| drive(0.2 * i as f32, 0.0, true)));
+        assert_eq!(legs.len(), want.len(), "{legs:?}");
+        for (got, want) in legs.iter().zip(&want) {
+            match (got, want) {
+                (Leg::Turn { yaw: a }, Leg::Turn { yaw: b }) => {
+                    assert!((a - b).abs() < 1e-5, "{legs:?}")
+                }
+                (Leg::Drive { to: a, reverse: r }, Leg::Drive { to: b, reverse: q }) => {
+                    assert!(a.distance(*b) < 1e-5 && r == q, "{legs:?}")
+                }
+                _ => panic!("{got:?} where {want:?} was due: {legs:?}"),
+            }
+        }
+        let last = steps.last().unwrap();
+        assert!((last.back_m - 1.5).abs() < 1e-4 && last.pose == trail[0]);
+        assert_eq!(last.trail_taken, trail.len());
+        // At most max_m of driving back.
+        let short = retrace_steps(here, trail.iter().rev().copied(), 0.7);
+        assert!(short.last().unwrap().back_m <= 0.7 && short.len() < steps.len());
+    }
+
+    /// While the chair backs out along its trail, the trail records nothing (it would
+    /// record the way back in); it goes on once the chair is where the back-out ends.
+    #[test]
+    fn the_trail_records_nothing_while_backing_out_along_it() {
+        let mut rt = two_room_runtime();
+        watch_progress(&mut rt, Pose2::new(1.0, 1.0, 0.0), 0.0);
+        assert_eq!(rt.trail.len(), 1);
+        rt.retrace_to = Some(Vec2::new(2.0, 1.0));
+        watch_progress(&mut rt, Pose2::new(1.5, 1.0, 0.0), 1.0);
+        watch_progress(&mut rt, Pose2::new(1.5, 1.0, 1.0), 2.0);
+        assert_eq!(rt.trail.len(), 1);
+        watch_progress(&mut rt, Pose2::new(1.95, 1.0, 0.0), 3.0);
+        assert_eq!(rt.retrace_to, None);
+        assert_eq!(rt.trail.len(), 2);
+        watch_progress(&mut rt, Pose2::new(1.95, 1.0, 0.5), 4.0);
+        assert_eq!(rt.trail.len(), 3, "a turn in place is a trail point");
     }
 
     fn found_at(x: f32, y: f32) -> FoundTarget {
