@@ -88,6 +88,9 @@ def parse_args(argv=None):
                    help="another `garvey sim export-targets` directory (other seeds) whose frames, every split, "
                         "all become training crops (never validation); read from its PNGs, its crops cached in "
                         "--work-dir; may be given more than once")
+    p.add_argument("--threshold-data", type=Path,
+                   help="choose the per-class thresholds, and measure the sidecar's metrics, on every frame "
+                        "of this export (other seeds than --data and --extra) instead of --data's val split")
     p.add_argument("--positive-copies", type=int, default=3)
     p.add_argument("--steps", type=int, default=4000)
     p.add_argument("--time-budget-min", type=float, default=40.0)
@@ -268,6 +271,31 @@ def extra_set(root: Path, session, a, classes, rng):
     crops, labels, groups = (np.concatenate([p[k] for p in parts]) for k in range(3))
     np.savez(path, crops=crops, labels=labels, groups=groups)
     return crops, labels, groups
+
+
+class PngFrames:
+    """The frames of an export, decoded from their PNGs when asked for (no cache)."""
+
+    def __init__(self, root: Path, frames):
+        self.root, self.frames = root, frames
+
+    def __len__(self):
+        return len(self.frames)
+
+    def __getitem__(self, i):
+        return ds.decode_png(self.root / self.frames[i].path)
+
+
+def threshold_looks(root: Path, session, a, classes):
+    """Every frame of another export, its PNGs and its first-stage peaks (cached in the
+    work dir), for --threshold-data."""
+    _, other, splits = ds.read_dataset(root)
+    if other != classes:
+        sys.exit(f"{root}/dataset.json: classes {other}, but --data has {classes}")
+    frames = [f for s in sorted(splits) for f in splits[s]]
+    images = PngFrames(root, frames)
+    props = cached_props(session, images, f"thresholds_{root.name}", a.work_dir, a.proposal_threshold)
+    return frames, images, [(c[:a.max_proposals], s[:a.max_proposals], b[:a.max_proposals]) for c, s, b in props]
 
 
 def extra_description(root: Path) -> str:
@@ -523,9 +551,13 @@ def main(argv=None):
             f"by label {np.bincount(labels, minlength=len(classes) + 1).tolist()}")
         train(model, crops, labels, groups, a, rng, torch, classes, splits["val"], imgs["val"], val_props)
         torch.save({"model": model.state_dict(), "widths": widths}, ckpt)
-    chosen, m = evaluate_cascade(model, splits["val"], imgs["val"], val_props, classes, torch, a.max_false,
-                                 a.proposal_score_power)
-    log("val cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
+    if a.threshold_data:
+        frames, images, props = threshold_looks(a.threshold_data, session, a, classes)
+    else:
+        frames, images, props = splits["val"], imgs["val"], val_props
+    chosen, m = evaluate_cascade(model, frames, images, props, classes, torch, a.max_false, a.proposal_score_power)
+    m["looks"] = len(frames)
+    log(f"{a.threshold_data or 'val'} cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
     log("class thresholds " + json.dumps(dict(zip(classes, chosen))))
     export(model, classes, chosen, m, a, info, splits, argv, torch)
 
@@ -640,7 +672,7 @@ def export(model, classes, chosen, m, a, info, splits, argv, torch):
         f"seed = {a.seed}",
         "",
         "[metrics]",
-        'split = "val"',
+        f'looks = "{a.threshold_data or a.data}: {"every frame" if a.threshold_data else "the val split"}, {m["looks"]} looks"',
         'primary = "targets with pixels >= 16 and distance <= 2.5 m"',
         f"recall = {m['recall']:.4f}",
         f"targets = {m['targets']}",
