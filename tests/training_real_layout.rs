@@ -17,57 +17,11 @@
 //! and passes. Everything goes to cargo's git-ignored target tmp dir, never the source
 //! tree. One torch thread, one command at a time: about 30 s on 2 shared cores.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+#[path = "common/python.rs"]
+mod python;
 
-const PROBE: &str = "import torch, torchvision, numpy, PIL, onnx, onnxruntime";
-
-/// The Python to train with, or `None` after a SKIPPED message.
-fn torch_python() -> Option<PathBuf> {
-    let has_torch = |py: &Path| {
-        Command::new(py)
-            .args(["-c", PROBE])
-            .output()
-            .is_ok_and(|o| o.status.success())
-    };
-    if let Some(py) = std::env::var_os("GARVEY_TORCH_PYTHON") {
-        let py = PathBuf::from(py);
-        assert!(
-            has_torch(&py),
-            "GARVEY_TORCH_PYTHON={} cannot `{PROBE}`",
-            py.display()
-        );
-        return Some(py);
-    }
-    let py = PathBuf::from("python3");
-    if has_torch(&py) {
-        return Some(py);
-    }
-    eprintln!(
-        "\n\n*** SKIPPED training_real_layout: no Python with torch, torchvision, numpy, PIL, \
-         onnx and onnxruntime (GARVEY_TORCH_PYTHON is unset and python3 cannot `{PROBE}`), so \
-         the training commands were not run on the real SUN RGB-D layout ***\n"
-    );
-    None
-}
-
-/// Runs a script of the repository with `args` in `dir`; its stdout and stderr together.
-fn run(py: &Path, dir: &Path, script: &str, args: &[&str]) -> String {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let done = Command::new(py)
-        .arg(root.join(script))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap_or_else(|e| panic!("run {script}: {e}"));
-    let text = format!(
-        "{}\n{}",
-        String::from_utf8_lossy(&done.stdout),
-        String::from_utf8_lossy(&done.stderr)
-    );
-    assert!(done.status.success(), "{script} failed:\n{text}");
-    text
-}
+use python::{run, torch_python};
+use std::path::Path;
 
 /// The one skip-report line of a run.
 fn skip_report(out: &str) -> &str {
@@ -107,7 +61,9 @@ fn assert_label_skips(report: &str) {
 
 #[test]
 fn each_training_command_trains_on_a_sunrgbd_toolbox_export() {
-    let Some(py) = torch_python() else { return };
+    let Some(py) = torch_python("training_real_layout") else {
+        return;
+    };
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("training_real_layout");
     // The training commands resume from checkpoints in their work folders: start clean.
     let _ = std::fs::remove_dir_all(&tmp);

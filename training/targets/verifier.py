@@ -508,6 +508,7 @@ def main(argv=None):
     global LOG_PATH
     a = parse_args(argv)
     a.work_dir.mkdir(parents=True, exist_ok=True)
+    a.frames_dir.mkdir(parents=True, exist_ok=True)
     LOG_PATH = a.work_dir / "train.log"
     import torch
 
