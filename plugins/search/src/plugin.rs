@@ -2217,7 +2217,11 @@ fn plan_route_within(
     let tight = full.min(rt.profile.guard_margin_m + rt.config.tuning.tight_route_extra_m);
     let margins = [full, tight];
     let last = match plan_with(rt, pose, goal, &tries, &margins) {
-        Ok(r) => return Ok(r),
+        Ok(r) => {
+            // A route leaves from here: any back-out is over, and the trail goes on.
+            rt.retrace_to = None;
+            return Ok(r);
+        }
         Err(e) => e,
     };
     if let Some(f) = retrace_then_plan(rt, pose, goal, &tries, &margins) {
@@ -2769,6 +2773,11 @@ mod tests {
         assert_eq!(rt.trail.len(), 2);
         watch_progress(&mut rt, Pose2::new(1.95, 1.0, 0.5), 4.0);
         assert_eq!(rt.trail.len(), 3, "a turn in place is a trail point");
+        // A back-out given up before its end: the next route that leaves ends it too.
+        rt.retrace_to = Some(Vec2::new(5.0, 5.0));
+        let here = Pose2::new(1.0, 1.0, 0.0);
+        assert!(plan_route(&mut rt, here, Vec2::new(1.6, 1.0), None).is_ok());
+        assert_eq!(rt.retrace_to, None);
     }
 
     fn found_at(x: f32, y: f32) -> FoundTarget {
