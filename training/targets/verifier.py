@@ -248,31 +248,6 @@ def build_set(frames, images, props, num_classes, copies, rng):
     return np.stack(crops), np.array(labels, np.int64), np.array(groups, np.int64)
 
 
-def extra_set(root: Path, session, a, classes, rng):
-    """build_set over every frame of another export, decoded one PNG at a time (no frame
-    cache: its frames only ever give training crops), cached as WORK/train_set_<name>.npz."""
-    path = a.work_dir / f"train_set_{root.name}.npz"
-    if path.exists():
-        z = np.load(path)
-        return z["crops"], z["labels"], z["groups"]
-    info, extra_classes, splits = ds.read_dataset(root)
-    if extra_classes != classes:
-        sys.exit(f"{root}/dataset.json: classes {extra_classes}, but --data has {classes}")
-    frames = [f for s in sorted(splits) for f in splits[s]]
-    parts, t0 = [], time.time()
-    for i, f in enumerate(frames):
-        img = ds.decode_png(root / f.path)
-        x = np.ascontiguousarray(img.transpose(2, 0, 1)[None], dtype=np.float32) / 255.0
-        heat, size, offset = session.run(["heatmap", "size", "offset"], {"image": x})
-        prop = peaks(heat[0], size[0], offset[0], a.proposal_threshold)
-        parts.append(build_set([f], [img], [prop], len(classes), a.positive_copies, rng))
-        if (i + 1) % 1000 == 0:
-            log(f"  {root.name}: crops of {i + 1}/{len(frames)} frames ({time.time() - t0:.0f} s)")
-    crops, labels, groups = (np.concatenate([p[k] for p in parts]) for k in range(3))
-    np.savez(path, crops=crops, labels=labels, groups=groups)
-    return crops, labels, groups
-
-
 class PngFrames:
     """The frames of an export, decoded from their PNGs when asked for (no cache)."""
 
@@ -286,13 +261,33 @@ class PngFrames:
         return ds.decode_png(self.root / self.frames[i].path)
 
 
-def threshold_looks(root: Path, session, a, classes):
-    """Every frame of another export, its PNGs and its first-stage peaks (cached in the
-    work dir), for --threshold-data."""
+def every_frame(root: Path, classes):
+    """Every frame of another export, every split, checked to have --data's classes."""
     _, other, splits = ds.read_dataset(root)
     if other != classes:
         sys.exit(f"{root}/dataset.json: classes {other}, but --data has {classes}")
-    frames = [f for s in sorted(splits) for f in splits[s]]
+    return [f for s in sorted(splits) for f in splits[s]]
+
+
+def extra_set(root: Path, session, a, classes, rng):
+    """build_set over every frame of another export, read from its PNGs (no frame cache:
+    its frames only ever give training crops), cached as WORK/train_set_<name>.npz."""
+    path = a.work_dir / f"train_set_{root.name}.npz"
+    if path.exists():
+        z = np.load(path)
+        return z["crops"], z["labels"], z["groups"]
+    frames = every_frame(root, classes)
+    images = PngFrames(root, frames)
+    props = proposals(session, images, a.proposal_threshold)
+    crops, labels, groups = build_set(frames, images, props, len(classes), a.positive_copies, rng)
+    np.savez(path, crops=crops, labels=labels, groups=groups)
+    return crops, labels, groups
+
+
+def threshold_looks(root: Path, session, a, classes):
+    """Every frame of another export, its PNGs and its first-stage peaks (cached in the
+    work dir), for --threshold-data."""
+    frames = every_frame(root, classes)
     images = PngFrames(root, frames)
     props = cached_props(session, images, f"thresholds_{root.name}", a.work_dir, a.proposal_threshold)
     return frames, images, [(c[:a.max_proposals], s[:a.max_proposals], b[:a.max_proposals]) for c, s, b in props]
