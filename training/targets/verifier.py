@@ -25,7 +25,7 @@ Training crops, from the train split of a `garvey sim export-targets` directory:
   the way the first stage's boxes are off;
 - the distractors' boxes and random spots, as background.
 
-One command reproduces it (reuses train.py's frame caches in --frames-dir):
+One command reproduces it (reuses train.py's val frame cache in --frames-dir):
 
     nice -n 10 python training/targets/verifier.py --data /work/data/targets/sim2 \
         --frames-dir /work/data/targets/work2 --work-dir /work/data/targets/verifier
@@ -73,7 +73,7 @@ def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, required=True, help="a `garvey sim export-targets` directory")
     p.add_argument("--frames-dir", type=Path, required=True,
-                   help="where train.py keeps (or this run makes) the frames_<split>.npy caches")
+                   help="where train.py keeps (or this run makes) the frames_val.npy cache")
     p.add_argument("--work-dir", type=Path, default=Path("/work/data/targets/verifier"))
     p.add_argument("--out-dir", type=Path, default=REPO / "assets" / "models")
     p.add_argument("--proposal-model", type=Path, default=REPO / "assets" / "models" / "target_detector.onnx")
@@ -512,7 +512,10 @@ def main(argv=None):
     rng = np.random.default_rng(a.seed)
     info, classes, splits = ds.read_dataset(a.data)
     w, h = info["width"], info["height"]
-    imgs = {s: ds.frame_cache(a.data, splits[s], a.frames_dir, s, w, h) for s in ("train", "val")}
+    # Only val is cached in --frames-dir (it is evaluated every --eval-every steps); the
+    # train frames are read once or twice, for their peaks and crops, so from the PNGs.
+    imgs = {"train": PngFrames(a.data, splits["train"]),
+            "val": ds.frame_cache(a.data, splits["val"], a.frames_dir, "val", w, h)}
     session = ort_session(a.proposal_model, a.threads)
     props = {s: cached_props(session, imgs[s], s, a.work_dir, a.proposal_threshold) for s in ("train", "val")}
     for s in ("train", "val"):
