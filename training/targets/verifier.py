@@ -30,6 +30,10 @@ One command reproduces it (reuses train.py's val frame cache in --frames-dir):
     nice -n 10 python training/targets/verifier.py --data /work/data/targets/sim2 \
         --frames-dir /work/data/targets/work2 --work-dir /work/data/targets/verifier
 
+At test time each peak may be looked at in several views (--views: other crop side
+factors, mirror images), whose probabilities are averaged; the sidecar records them and
+the Rust side cuts the same crops.
+
 At the end: the cascade on the val split (proposals -> verifier -> class-agnostic NMS),
 per-class thresholds (the lowest with at most --max-false false detections of the class
 per 100 looks), OUT_DIR/target_verifier.onnx and its sidecar target_verifier.toml.
@@ -69,6 +73,24 @@ def log(msg: str):
             f.write(line + "\n")
 
 
+def parse_views(text: str):
+    """`2.0,2.0m` -> [(2.0, False), (2.0, True)]."""
+    views = []
+    for part in text.split(","):
+        part = part.strip()
+        mirror = part.endswith("m")
+        try:
+            factor = float(part[:-1] if mirror else part)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"view {part!r} is not a side factor with an optional m")
+        if not (factor > 0 and math.isfinite(factor)):
+            raise argparse.ArgumentTypeError(f"view {part!r}: the side factor must be positive")
+        views.append((factor, mirror))
+    if not 1 <= len(views) <= 8:
+        raise argparse.ArgumentTypeError(f"{len(views)} views, not 1..8")
+    return views
+
+
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, required=True, help="a `garvey sim export-targets` directory")
@@ -97,6 +119,10 @@ def parse_args(argv=None):
     p.add_argument("--batch", type=int, default=192)
     p.add_argument("--lr", type=float, default=3e-3)
     p.add_argument("--widths", default="24,48,96")
+    p.add_argument("--views", type=parse_views, default=[(SIDE_FACTOR, False)],
+                   help="the test views whose probabilities the cascade averages, comma-separated: a crop "
+                        "side factor, with `m` for its mirror image (e.g. 2.0,2.0m); default the training "
+                        "crop alone. Written to the sidecar's [config] views; the Rust verifier does the same")
     p.add_argument("--max-false", type=float, default=1.0, help="false detections of a class per 100 looks")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seed", type=int, default=0)
@@ -112,18 +138,18 @@ def parse_args(argv=None):
 
 # ---------------------------------------------------------------- crops (the shared rule)
 
-def crop_window(box):
+def crop_window(box, side_factor=SIDE_FACTOR):
     """(x0, y0, side) of the crop around a box x1 y1 x2 y2."""
     s = max(box[2] - box[0], box[3] - box[1])
-    side = float(np.clip(SIDE_FACTOR * s, SIDE_MIN, SIDE_MAX))
+    side = float(np.clip(side_factor * s, SIDE_MIN, SIDE_MAX))
     cx, cy = (box[0] + box[2]) / 2, (box[1] + box[3]) / 2
     return cx - side / 2, cy - side / 2, side
 
 
-def cut(image: np.ndarray, box) -> np.ndarray:
+def cut(image: np.ndarray, box, side_factor=SIDE_FACTOR) -> np.ndarray:
     """The 48 x 48 x 3 uint8 crop of `image` [H, W, 3] around `box` (see the module doc)."""
     h, w = image.shape[:2]
-    x0, y0, side = crop_window(box)
+    x0, y0, side = crop_window(box, side_factor)
     t = (np.arange(CROP) + 0.5) * side / CROP - 0.5
     xs, ys = x0 + t, y0 + t
     xf, yf = np.floor(xs), np.floor(ys)
@@ -470,15 +496,26 @@ def choose(dets, frames, classes, max_false):
     return chosen, m
 
 
-def evaluate_cascade(model, frames, images, props, classes, torch, max_false, power):
-    crops, owners = [], []
+def view_probs(model, images, props, views, torch, width):
+    """Each proposal's probabilities averaged over the test views (as the Rust verifier's
+    average_views), with the frame each came from."""
+    crops = {v: [] for v in range(len(views))}
+    owners = []
     for fi, (_, _, boxes) in enumerate(props):
         img = np.asarray(images[fi])
         for b in boxes:
-            crops.append(cut(img, b))
+            for v, (factor, mirror) in enumerate(views):
+                c = cut(img, b, factor)
+                crops[v].append(c[:, ::-1] if mirror else c)
             owners.append(fi)
-    probs = predict(model, np.stack(crops), torch) if crops else np.zeros((0, len(classes) + 1))
-    owners = np.array(owners, int)
+    if not owners:
+        return np.zeros((0, width)), np.zeros(0, int)
+    probs = sum(predict(model, np.stack(crops[v]), torch) for v in range(len(views))) / len(views)
+    return probs, np.array(owners, int)
+
+
+def evaluate_cascade(model, frames, images, props, classes, torch, max_false, power, views=((SIDE_FACTOR, False),)):
+    probs, owners = view_probs(model, images, props, list(views), torch, len(classes) + 1)
     per_frame = [probs[owners == fi] for fi in range(len(props))]
     dets = cascade(props, per_frame, len(classes), power)
     return choose(dets, frames, classes, max_false)
@@ -554,7 +591,8 @@ def main(argv=None):
         frames, images, props = threshold_looks(a.threshold_data, session, a, classes)
     else:
         frames, images, props = splits["val"], imgs["val"], val_props
-    chosen, m = evaluate_cascade(model, frames, images, props, classes, torch, a.max_false, a.proposal_score_power)
+    chosen, m = evaluate_cascade(model, frames, images, props, classes, torch, a.max_false, a.proposal_score_power,
+                                 a.views)
     m["looks"] = len(frames)
     log(f"{a.threshold_data or 'val'} cascade: " + ev.summary_line(m) + f" false/100 looks {m['false_per_100_looks']:.2f}")
     log("class thresholds " + json.dumps(dict(zip(classes, chosen))))
@@ -658,8 +696,11 @@ def export(model, classes, chosen, m, a, info, splits, argv, torch):
         f"side_factor = {SIDE_FACTOR}",
         f"side_min = {SIDE_MIN}",
         f"side_max = {SIDE_MAX}",
+        "views = [" + ", ".join(f"{{ side_factor = {f}, mirror = {str(m).lower()} }}" for f, m in a.views) + "]",
         'crop_rule = "square of side clamp(side_factor * max(w, h), side_min, side_max) on the box centre, '
         'bilinear samples at x0 + (u + 0.5) * side / crop - 0.5, black outside the frame"',
+        'views_rule = "each proposal is cut once per view (side_factor in place of the rule\'s, columns reversed '
+        'when mirror) and the views\' probabilities are averaged"',
         'nms = "class-agnostic: a peak whose centre lies in a better one\'s box, or IoU >= 0.3, is dropped"',
         "",
         "[training]",

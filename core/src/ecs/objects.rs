@@ -5,6 +5,7 @@ use crate::geometry::OrientedBox;
 use crate::taxonomy::ObjectClassId;
 use bevy_ecs::prelude::{Component, Resource};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// Stable id of a fused object (entity ids are not stable across runs; these are).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -39,4 +40,9 @@ pub struct TargetOrigin {
     /// The simulator reports the target: an ablation, named as such wherever results are
     /// shown.
     pub simulator_truth: bool,
+    /// The detector's measured per-look recall by target class name (its sidecar's
+    /// `[metrics.recall_by_class]`): what the planner's detection model is calibrated to.
+    /// Empty for the simulator's truth or a detector that measured none.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub measured_recall: BTreeMap<String, f32>,
 }

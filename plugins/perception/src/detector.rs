@@ -172,6 +172,7 @@ pub trait Detector: Send + Sync {
         garvey_core::ecs::TargetOrigin {
             description: format!("detector `{}`", self.name()),
             simulator_truth: false,
+            measured_recall: Default::default(),
         }
     }
 }

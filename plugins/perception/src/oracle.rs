@@ -306,6 +306,7 @@ impl Detector for OracleDetector {
         garvey_core::ecs::TargetOrigin {
             description: "simulator truth (perception = \"oracle\")".into(),
             simulator_truth: true,
+            measured_recall: Default::default(),
         }
     }
 

@@ -522,10 +522,12 @@ impl Detector for OnnxPipeline {
             Some(t) => garvey_core::ecs::TargetOrigin {
                 description: format!("target detector ({})", t.model_name()),
                 simulator_truth: false,
+                measured_recall: t.measured_recall(),
             },
             None => garvey_core::ecs::TargetOrigin {
                 description: "simulator truth (target_oracle)".into(),
                 simulator_truth: true,
+                measured_recall: Default::default(),
             },
         }
     }

@@ -21,6 +21,7 @@ use garvey_onnx::ort::value::Tensor;
 use garvey_onnx::{ModelSession, output_tensor};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -238,6 +239,20 @@ pub struct TargetDetector {
     last_run_s: Option<f64>,
 }
 
+/// A sidecar's `[metrics.recall_by_class]`, the entries that are recalls (0..=1).
+pub fn recall_by_class(metrics: &toml::Table) -> BTreeMap<String, f32> {
+    let Some(table) = metrics.get("recall_by_class").and_then(|t| t.as_table()) else {
+        return BTreeMap::new();
+    };
+    table
+        .iter()
+        .filter_map(|(class, v)| {
+            let r = v.as_float().or_else(|| v.as_integer().map(|i| i as f64))?;
+            (0.0..=1.0).contains(&r).then(|| (class.clone(), r as f32))
+        })
+        .collect()
+}
+
 pub(crate) fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError {
     PerceptionError::Model {
         path: path.to_path_buf(),
@@ -384,6 +399,17 @@ impl TargetDetector {
             .unwrap_or_default()
     }
 
+    /// The measured per-look recall by class that the detector's last stage reports (the
+    /// verifier's sidecar `[metrics.recall_by_class]` when it has one, else the first
+    /// stage's); values that are not numbers in 0..=1 are left out.
+    pub fn measured_recall(&self) -> BTreeMap<String, f32> {
+        let metrics = match &self.verifier {
+            Some(v) => v.metrics(),
+            None => &self.model.sidecar.metrics,
+        };
+        recall_by_class(metrics)
+    }
+
     /// The classes the model detects.
     pub fn classes(&self) -> &[ObjectClassId] {
         &self.classes
@@ -514,6 +540,19 @@ mod tests {
             cols,
             stride: 4.0,
         }
+    }
+
+    #[test]
+    fn the_measured_recall_is_the_sidecars_recalls_by_class() {
+        let metrics: toml::Table = toml::from_str(
+            "recall = 0.5\n[recall_by_class]\nkeys = 0.31\nphone = 1\nmug = 1.5\nwallet = \"high\"",
+        )
+        .unwrap();
+        let recall = recall_by_class(&metrics);
+        assert_eq!(recall.len(), 2, "{recall:?}");
+        assert_eq!(recall["keys"], 0.31);
+        assert_eq!(recall["phone"], 1.0);
+        assert!(recall_by_class(&toml::Table::new()).is_empty());
     }
 
     #[test]

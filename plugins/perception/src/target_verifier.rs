@@ -8,9 +8,10 @@
 //! most targets. The verifier sees each candidate large, with its surroundings.
 //!
 //! Per frame: the first stage's best `max_proposals` peaks at `proposal_threshold` ->
-//! [`cut_crop`] each -> one batched session run -> [`reclass`] (best target class and
-//! its probability) -> [`suppress_duplicates`] (one hit per object) -> the class's
-//! threshold.
+//! [`cut_crop`] each, once per test view (the sidecar's `[config] views`: a crop side
+//! factor and whether the crop is mirrored) -> one batched session run ->
+//! [`average_views`] -> [`reclass`] (best target class and its probability) ->
+//! [`suppress_duplicates`] (one hit per object) -> the class's threshold.
 
 use crate::error::PerceptionError;
 use crate::target_detector::{TargetHit, model_error};
@@ -52,6 +53,89 @@ impl CropRule {
         let (cx, cy) = ((bbox[0] + bbox[2]) * 0.5, (bbox[1] + bbox[3]) * 0.5);
         (cx - side * 0.5, cy - side * 0.5, side)
     }
+}
+
+/// One look the verifier takes at each proposal: the crop cut with this side factor,
+/// mirrored left to right or not. Several views' probabilities are averaged: on the
+/// tuning looks a tighter crop and its mirror image each kept more targets at the same
+/// false rate than the training crop alone (docs/DESIGN.md, target detection).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TestView {
+    /// Replaces the crop rule's `side_factor`.
+    pub side_factor: f32,
+    /// Columns reversed after cutting.
+    pub mirror: bool,
+}
+
+/// At most this many views: each costs one more crop per proposal.
+pub const MAX_VIEWS: usize = 8;
+
+/// The sidecar's `[config] views` (`[{ side_factor = 2.0, mirror = true }, ...]`), or
+/// the one view of `rule` when absent.
+pub fn views_from_config(config: &toml::Table, rule: &CropRule) -> Result<Vec<TestView>, String> {
+    let Some(value) = config.get("views") else {
+        return Ok(vec![TestView {
+            side_factor: rule.side_factor,
+            mirror: false,
+        }]);
+    };
+    let list = value
+        .as_array()
+        .ok_or("sidecar [config] views is not an array of { side_factor, mirror } tables")?;
+    if list.is_empty() || list.len() > MAX_VIEWS {
+        return Err(format!(
+            "sidecar [config] views has {} entries, not 1..={MAX_VIEWS}",
+            list.len()
+        ));
+    }
+    list.iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let t = v.as_table().ok_or(format!(
+                "sidecar [config] views[{i}] is not a {{ side_factor, mirror }} table"
+            ))?;
+            let side_factor = t
+                .get("side_factor")
+                .and_then(|f| f.as_float().or_else(|| f.as_integer().map(|i| i as f64)))
+                .filter(|f| f.is_finite() && *f > 0.0)
+                .ok_or(format!(
+                    "sidecar [config] views[{i}].side_factor is not a positive number"
+                ))? as f32;
+            let mirror = match t.get("mirror") {
+                None => false,
+                Some(m) => m.as_bool().ok_or(format!(
+                    "sidecar [config] views[{i}].mirror is not true or false"
+                ))?,
+            };
+            Ok(TestView {
+                side_factor,
+                mirror,
+            })
+        })
+        .collect()
+}
+
+/// Reverses each row of a CHW crop (`crop` x `crop` per channel) in place.
+pub fn mirror_crop(out: &mut [f32], crop: usize) {
+    for row in out.chunks_exact_mut(crop) {
+        row.reverse();
+    }
+}
+
+/// The mean over views of each proposal's probabilities: `probs` is
+/// `[views, proposals, width]` (each view's crops one after another), the result
+/// `[proposals, width]`.
+pub fn average_views(probs: &[f32], views: usize, proposals: usize, width: usize) -> Vec<f32> {
+    let per_view = proposals * width;
+    let mut mean = vec![0.0f32; per_view];
+    for view in probs.chunks_exact(per_view).take(views) {
+        for (m, p) in mean.iter_mut().zip(view) {
+            *m += p;
+        }
+    }
+    let k = 1.0 / views.max(1) as f32;
+    mean.iter_mut().for_each(|m| *m *= k);
+    mean
 }
 
 /// Cuts the crop around `bbox` from an RGB8 frame into `out` (CHW floats 0..1, `3 *
@@ -159,6 +243,9 @@ pub fn suppress_duplicates(mut hits: Vec<TargetHit>) -> Vec<TargetHit> {
 pub struct TargetVerifier {
     model: ModelSession,
     rule: CropRule,
+    /// The looks at each proposal whose probabilities are averaged (one, the crop rule's,
+    /// when the sidecar names none).
+    pub views: Vec<TestView>,
     classes: usize,
     /// First-stage peak threshold of its proposals.
     pub proposal_threshold: f32,
@@ -212,6 +299,8 @@ impl TargetVerifier {
                 format!("sidecar [config] crop rule {rule:?} is not usable"),
             ));
         }
+        let views =
+            views_from_config(&model.sidecar.config, &rule).map_err(|m| model_error(&path, m))?;
         let classes = detector_classes.len();
         let class_thresholds: Vec<f32> = match model.sidecar.threshold_list("class_thresholds") {
             Some(list) if list.len() == classes => list.iter().map(|v| *v as f32).collect(),
@@ -250,6 +339,7 @@ impl TargetVerifier {
         Ok(Self {
             model,
             rule,
+            views,
             classes,
             proposal_threshold,
             max_proposals,
@@ -257,6 +347,12 @@ impl TargetVerifier {
             class_thresholds,
             buffer: Vec::new(),
         })
+    }
+
+    /// The sidecar's `[metrics]`: what the verifier achieved where its thresholds were
+    /// chosen.
+    pub fn metrics(&self) -> &toml::Table {
+        &self.model.sidecar.metrics
     }
 
     /// The best `max_proposals` of the first stage's peaks, re-classed, one per object,
@@ -277,14 +373,25 @@ impl TargetVerifier {
             frame.intrinsics.width as usize,
             frame.intrinsics.height as usize,
         );
+        let n = proposals.len();
         let per = 3 * self.rule.crop * self.rule.crop;
         self.buffer.clear();
-        self.buffer.resize(per * proposals.len(), 0.0);
-        for (hit, out) in proposals.iter().zip(self.buffer.chunks_exact_mut(per)) {
-            cut_crop(&frame.rgb, w, h, hit.bbox, &self.rule, out);
+        self.buffer.resize(per * n * self.views.len(), 0.0);
+        let mut crops = self.buffer.chunks_exact_mut(per);
+        for view in &self.views {
+            let rule = CropRule {
+                side_factor: view.side_factor,
+                ..self.rule
+            };
+            for (hit, out) in proposals.iter().zip(crops.by_ref()) {
+                cut_crop(&frame.rgb, w, h, hit.bbox, &rule, out);
+                if view.mirror {
+                    mirror_crop(out, rule.crop);
+                }
+            }
         }
         let path = self.model.model_path.clone();
-        let shape = [proposals.len(), 3, self.rule.crop, self.rule.crop];
+        let shape = [n * self.views.len(), 3, self.rule.crop, self.rule.crop];
         let tensor = Tensor::from_array((shape, std::mem::take(&mut self.buffer)))
             .map_err(|e| model_error(&path, e))?;
         let outputs = self
@@ -294,20 +401,22 @@ impl TargetVerifier {
             .map_err(|e| model_error(&path, e))?;
         let (_, probs) =
             output_tensor::<f32>(&outputs, "probs", &path).map_err(|e| model_error(&path, e))?;
-        if probs.len() != proposals.len() * (self.classes + 1) {
+        let width = self.classes + 1;
+        if probs.len() != n * self.views.len() * width {
             return Err(PerceptionError::ModelOutput {
                 name: "probs".into(),
                 message: format!(
                     "{} values for {} crops of {} classes and background",
                     probs.len(),
-                    proposals.len(),
+                    n * self.views.len(),
                     self.classes
                 ),
             });
         }
+        let probs = average_views(probs, self.views.len(), n, width);
         let hits = suppress_duplicates(reclass(
             &proposals,
-            probs,
+            &probs,
             self.classes,
             self.proposal_score_power,
         ));
@@ -371,6 +480,63 @@ mod tests {
         // A window mostly off the frame's left edge is black there, with no panic.
         cut_crop(&rgb, w, h, [-10.0, -10.0, -6.0, -6.0], &rule, &mut out);
         assert!(out.iter().all(|v| *v == 0.0));
+    }
+
+    #[test]
+    fn views_come_from_the_sidecar_or_are_the_crop_rule_alone() {
+        let rule = CropRule::default();
+        let none = toml::Table::new();
+        assert_eq!(
+            views_from_config(&none, &rule).unwrap(),
+            vec![TestView {
+                side_factor: 2.5,
+                mirror: false
+            }]
+        );
+        let two: toml::Table =
+            toml::from_str("views = [{ side_factor = 2 }, { side_factor = 2.0, mirror = true }]")
+                .unwrap();
+        let views = views_from_config(&two, &rule).unwrap();
+        assert_eq!(views.len(), 2);
+        assert!(!views[0].mirror && views[1].mirror && views[0].side_factor == 2.0);
+        for (bad, says) in [
+            ("views = []", "views has 0 entries"),
+            ("views = [2.0]", "views[0] is not a"),
+            ("views = [{ side_factor = -1.0 }]", "views[0].side_factor"),
+            (
+                "views = [{ side_factor = 2.0, mirror = 1 }]",
+                "views[0].mirror",
+            ),
+        ] {
+            let table: toml::Table = toml::from_str(bad).unwrap();
+            let e = views_from_config(&table, &rule).unwrap_err();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_mirrored_crop_is_the_crop_reversed_left_to_right() {
+        // A 2x2 crop: rows [1, 2] and [3, 4] in each of its three channels.
+        let mut out: Vec<f32> = (0..3).flat_map(|_| [1.0, 2.0, 3.0, 4.0]).collect();
+        mirror_crop(&mut out, 2);
+        assert_eq!(&out[..4], &[2.0, 1.0, 4.0, 3.0]);
+        assert_eq!(&out[8..], &[2.0, 1.0, 4.0, 3.0]);
+    }
+
+    #[test]
+    fn the_views_probabilities_are_averaged_per_proposal() {
+        // Two views of two proposals, three probabilities each.
+        let probs = [
+            0.2, 0.2, 0.6, 1.0, 0.0, 0.0, // view 1
+            0.4, 0.4, 0.2, 0.0, 1.0, 0.0, // view 2
+        ];
+        let mean = average_views(&probs, 2, 2, 3);
+        let want = [0.3, 0.3, 0.4, 0.5, 0.5, 0.0];
+        assert!(
+            mean.iter().zip(want).all(|(m, w)| (m - w).abs() < 1e-6),
+            "{mean:?}"
+        );
+        assert_eq!(average_views(&probs[..6], 1, 2, 3), probs[..6].to_vec());
     }
 
     #[test]

@@ -75,6 +75,12 @@ pub struct SearchConfig {
     pub route: RouteConfig,
     /// The detection-probability model.
     pub detection: DetectionModel,
+    /// Where the perception reports its target detector's measured recall of the target
+    /// class (`TargetOrigin::measured_recall`), the detection model's `base_rate` becomes
+    /// that recall (within `MIN_CALIBRATED_BASE_RATE..=detection.base_rate`), so a look
+    /// that saw nothing counts for what the detector achieves, not for the simulator
+    /// truth's rate; `false` keeps `detection.base_rate` as configured.
+    pub calibrate_detection: bool,
     /// The runner's own tuning: replanning, switching, passes, trail, fallbacks.
     pub tuning: SearchTuning,
     /// Frontier exploration, where the map is being built as the chair drives.
@@ -98,6 +104,7 @@ impl Default for SearchConfig {
             planning: PlannerConfig::default(),
             route: RouteConfig::default(),
             detection: DetectionModel::default(),
+            calibrate_detection: true,
             tuning: SearchTuning::default(),
             frontier: FrontierConfig::default(),
             policy: None,
@@ -519,6 +526,26 @@ impl Plugin for SearchPlugin {
     }
 }
 
+/// The lowest base rate calibration gives: a detector that measured (almost) nothing for
+/// the target would make every inspection worthless to the planner, which would then
+/// stop inspecting.
+pub const MIN_CALIBRATED_BASE_RATE: f32 = 0.1;
+
+/// The detection model's base rate calibrated to the detector that reports the target:
+/// its measured recall of `target`, within `MIN_CALIBRATED_BASE_RATE..=` the configured
+/// rate. `None` (the configured rate stays) when calibration is off, or the origin is
+/// the simulator's truth or measured no recall of the target.
+pub fn calibrated_base_rate(
+    config: &SearchConfig,
+    origin: Option<&TargetOrigin>,
+    target: &str,
+) -> Option<f32> {
+    let origin = origin.filter(|o| config.calibrate_detection && !o.simulator_truth)?;
+    let recall = *origin.measured_recall.get(target)?;
+    let ceiling = config.detection.base_rate.max(MIN_CALIBRATED_BASE_RATE);
+    Some(recall.clamp(MIN_CALIBRATED_BASE_RATE, ceiling))
+}
+
 /// The plugin's settings until the map and robot exist.
 #[derive(Resource)]
 struct PendingSearch {
@@ -850,9 +877,19 @@ fn update_target_belief(
                 return;
             };
             let seed = mission.as_ref().map_or(0, |m| m.seed);
+            let mut config = pending.config.clone();
+            let target = taxonomy.object_name(goal.target);
+            if let Some(rate) = calibrated_base_rate(&config, target_origin.as_deref(), target) {
+                tracing::info!(
+                    "detection model calibrated to the target detector: base rate {rate:.2} \
+                     (its measured recall of {target}; configured {:.2})",
+                    config.detection.base_rate
+                );
+                config.detection.base_rate = rate;
+            }
             match init_runtime(
                 policy,
-                pending.config.clone(),
+                config,
                 profile.as_deref().copied().unwrap_or_default(),
                 &taxonomy,
                 &goal,
@@ -2688,6 +2725,41 @@ mod tests {
     use super::*;
 
     /// A runtime on the two-room test map, searching for keys from the first room.
+    #[test]
+    fn the_base_rate_is_the_detectors_measured_recall_within_bounds() {
+        let config = SearchConfig::default();
+        let origin = |truth: bool, recall: &[(&str, f32)]| TargetOrigin {
+            description: "target detector (test)".into(),
+            simulator_truth: truth,
+            measured_recall: recall.iter().map(|(c, r)| (c.to_string(), *r)).collect(),
+        };
+        let models = origin(false, &[("keys", 0.31), ("phone", 0.95), ("mug", 0.0)]);
+        assert_eq!(
+            calibrated_base_rate(&config, Some(&models), "keys"),
+            Some(0.31)
+        );
+        // Never more than the configured rate, never less than the floor.
+        assert_eq!(
+            calibrated_base_rate(&config, Some(&models), "phone"),
+            Some(0.9)
+        );
+        assert_eq!(
+            calibrated_base_rate(&config, Some(&models), "mug"),
+            Some(MIN_CALIBRATED_BASE_RATE)
+        );
+        // No figure for the class, the simulator's truth, no origin, or calibration off:
+        // the configured rate stays.
+        assert_eq!(calibrated_base_rate(&config, Some(&models), "wallet"), None);
+        let truth = origin(true, &[("keys", 0.31)]);
+        assert_eq!(calibrated_base_rate(&config, Some(&truth), "keys"), None);
+        assert_eq!(calibrated_base_rate(&config, None, "keys"), None);
+        let off = SearchConfig {
+            calibrate_detection: false,
+            ..SearchConfig::default()
+        };
+        assert_eq!(calibrated_base_rate(&off, Some(&models), "keys"), None);
+    }
+
     fn two_room_runtime() -> SearchRuntime {
         let taxonomy = Taxonomy::embedded();
         let goal = SearchGoal {
