@@ -99,7 +99,7 @@ fn unreachable_target_ends_cleanly_with_not_found() {
 /// Frustum PointNet, SOOR GRU, and the target detector for the keys). It must fuse real
 /// detections into rooms, find the true keys with the target detector and meet every pass
 /// criterion of the file. On seed 1 the keys lie in the key dish by the entrance; the
-/// committed target detector (both stages) confirms them 3.0 s in, from the start (the
+/// committed target detector (both stages) confirms them 2.6 s in, from the start (the
 /// first stage alone: 29 s; the oracle: 2 s).
 #[test]
 fn apartment_keys_passes_on_the_models() {
