@@ -2724,7 +2724,6 @@ fn approach_path(rt: &mut SearchRuntime, pose: Pose2, t: Vec2) -> Result<Route, 
 mod tests {
     use super::*;
 
-    /// A runtime on the two-room test map, searching for keys from the first room.
     #[test]
     fn the_base_rate_is_the_detectors_measured_recall_within_bounds() {
         let config = SearchConfig::default();
@@ -2760,6 +2759,7 @@ mod tests {
         assert_eq!(calibrated_base_rate(&off, Some(&models), "keys"), None);
     }
 
+    /// A runtime on the two-room test map, searching for keys from the first room.
     fn two_room_runtime() -> SearchRuntime {
         let taxonomy = Taxonomy::embedded();
         let goal = SearchGoal {
