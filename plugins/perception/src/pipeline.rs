@@ -125,7 +125,11 @@ fn model_error(path: &Path, message: impl std::fmt::Display) -> PerceptionError 
 
 /// A number from a sidecar's `[config]`, integer or float.
 pub(crate) fn config_f64(sidecar: &ModelSidecar, key: &str) -> Option<f64> {
-    let v = sidecar.config.get(key)?;
+    toml_number(sidecar.config.get(key)?)
+}
+
+/// A TOML value as a number, integer or float.
+pub(crate) fn toml_number(v: &toml::Value) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 

@@ -247,7 +247,7 @@ pub fn recall_by_class(metrics: &toml::Table) -> BTreeMap<String, f32> {
     table
         .iter()
         .filter_map(|(class, v)| {
-            let r = v.as_float().or_else(|| v.as_integer().map(|i| i as f64))?;
+            let r = crate::pipeline::toml_number(v)?;
             (0.0..=1.0).contains(&r).then(|| (class.clone(), r as f32))
         })
         .collect()

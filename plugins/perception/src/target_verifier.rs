@@ -96,7 +96,7 @@ pub fn views_from_config(config: &toml::Table, rule: &CropRule) -> Result<Vec<Te
             ))?;
             let side_factor = t
                 .get("side_factor")
-                .and_then(|f| f.as_float().or_else(|| f.as_integer().map(|i| i as f64)))
+                .and_then(crate::pipeline::toml_number)
                 .filter(|f| f.is_finite() && *f > 0.0)
                 .ok_or(format!(
                     "sidecar [config] views[{i}].side_factor is not a positive number"
